@@ -1,0 +1,66 @@
+//! Plan pictures like the paper's Fig. 3: the map, every particle's path coloured by its
+//! outcome, the starts, the final positions and the success radius around each goal.
+
+use heatplan::map::Scene;
+use heatplan::metrics::{classify, Outcome};
+use heatplan::params::{SIZE, SUCCESS_RADIUS_PX};
+use heatplan::sampler::Sampler;
+use plotters::prelude::*;
+
+/// Pixels per map cell in the picture.
+pub const SCALE: u32 = 8;
+
+/// Colour of goal k (also used for the paths that reach it).
+pub fn goal_colour(k: usize) -> RGBColor {
+    const P: [RGBColor; 4] = [RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14)];
+    P[k % P.len()]
+}
+
+fn to_px(p: [f32; 2]) -> (i32, i32) {
+    ((p[0] * SCALE as f32) as i32, (p[1] * SCALE as f32) as i32)
+}
+
+/// Draw the plan of a finished sampler (paths if recorded) over the scene's input image.
+pub fn plan_picture(scene: &Scene, seed: u64, sampler: &Sampler) -> Result<image::RgbImage, String> {
+    let side = SIZE as u32 * SCALE;
+    let input = heatplan::render::render(scene, seed);
+    let big = image::imageops::resize(&input, side, side, image::imageops::FilterType::Nearest);
+    // Fade the clutter so the paths stand out; keep obstacles black.
+    let mut buf: Vec<u8> = big
+        .pixels()
+        .zip(0..)
+        .flat_map(|(px, i)| {
+            let (x, y) = ((i % side) / SCALE, (i / side) / SCALE);
+            let obstacle = scene.map.obstacles()[(y * SIZE as u32 + x) as usize];
+            px.0.map(|c| if obstacle { 0 } else { ((c as u32 + 2 * 255) / 3) as u8 })
+        })
+        .collect();
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (side, side)).into_drawing_area();
+        let err = |e: DrawingAreaErrorKind<_>| format!("drawing the plan: {e}");
+        let outcomes: Vec<Outcome> = sampler.starts().iter().zip(sampler.positions()).map(|(&s, &e)| classify(scene, s, e)).collect();
+        let colour = |o: &Outcome| match o {
+            Outcome::Reached(k) => goal_colour(*k),
+            Outcome::Failed => RGBColor(214, 39, 40),
+            Outcome::Stranded => RGBColor(120, 120, 120),
+        };
+        if let Some(paths) = sampler.paths() {
+            for (path, o) in paths.iter().zip(&outcomes) {
+                let pts: Vec<(i32, i32)> = path.iter().step_by(2).map(|&p| to_px(p)).collect();
+                root.draw(&PathElement::new(pts, colour(o).mix(0.35).stroke_width(1))).map_err(err)?;
+            }
+        }
+        for (&s, o) in sampler.starts().iter().zip(&outcomes) {
+            root.draw(&Circle::new(to_px(s), 3, colour(o).mix(0.8).stroke_width(1))).map_err(err)?;
+        }
+        for (k, &g) in scene.goals.iter().enumerate() {
+            let r = (SUCCESS_RADIUS_PX * SCALE as f32) as i32;
+            root.draw(&Circle::new(to_px(g), r, goal_colour(k).stroke_width(2))).map_err(err)?;
+        }
+        for (&p, o) in sampler.positions().iter().zip(&outcomes) {
+            root.draw(&Circle::new(to_px(p), 3, colour(o).filled())).map_err(err)?;
+        }
+        root.present().map_err(err)?;
+    }
+    image::RgbImage::from_raw(side, side, buf).ok_or_else(|| "picture buffer has the wrong size".to_string())
+}

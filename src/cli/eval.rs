@@ -1,0 +1,154 @@
+//! `heatplan eval`: evaluate scenario files, or run the paper's protocol on random maps.
+
+use heatplan::eval::{episode, run_scene, summarise, Suite, Summary};
+use heatplan::fields::FieldKind;
+use heatplan::metrics::RunMetrics;
+use serde::Serialize;
+
+use super::{load_scenario, progress, FieldSource, SamplerArgs};
+
+#[derive(clap::Args)]
+pub struct EvalArgs {
+    /// Scenario files; without any, random episodes of the paper's protocol.
+    pub scenarios: Vec<String>,
+    /// Score field: exact, learned or gaussian.
+    #[arg(long, default_value = "exact")]
+    pub field: FieldKind,
+    /// Random episodes per setting.
+    #[arg(long, default_value_t = 100)]
+    pub episodes: usize,
+    /// Particles per episode (default 100; for files, the file's `particles`).
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Base seed of the random episodes (the benchmark seed; training never uses it).
+    #[arg(long, default_value_t = 2023)]
+    pub seed: u64,
+    /// Settings to run: comma-separated from uni, multi, unreachable, rich.
+    #[arg(long, value_delimiter = ',', default_value = "uni,multi,unreachable")]
+    pub settings: Vec<Suite>,
+    /// Print one JSON object to stdout.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub sampler: SamplerArgs,
+}
+
+#[derive(Serialize)]
+struct ScenarioReport {
+    name: String,
+    setting: String,
+    success_rate: Option<f64>,
+    collision_rate: f64,
+    refused_moves: u64,
+    stranded: usize,
+    kl: f64,
+    mode_shares: Vec<f64>,
+}
+
+#[derive(Serialize)]
+struct SettingReport {
+    setting: String,
+    #[serde(flatten)]
+    summary: Summary,
+}
+
+#[derive(Serialize)]
+struct Report {
+    field: String,
+    on_collision: String,
+    drift_clip_px: Option<f32>,
+    samples: Option<usize>,
+    scenarios: Vec<ScenarioReport>,
+    settings: Vec<SettingReport>,
+    summary: Summary,
+}
+
+fn report(name: String, setting: &str, m: &RunMetrics) -> ScenarioReport {
+    ScenarioReport {
+        name,
+        setting: setting.to_string(),
+        success_rate: m.success_rate,
+        collision_rate: m.collision_rate,
+        refused_moves: m.refused_moves,
+        stranded: m.stranded,
+        kl: m.kl,
+        mode_shares: m.mode_shares.clone(),
+    }
+}
+
+pub fn run(a: &EvalArgs) -> Result<(), String> {
+    let source = FieldSource::new(a.field)?;
+    let params = a.sampler.params();
+    let mut scenarios = Vec::new();
+    let mut groups: Vec<(String, Vec<RunMetrics>)> = Vec::new();
+    if !a.scenarios.is_empty() {
+        let loaded: Vec<_> = a.scenarios.iter().map(|p| load_scenario(p)).collect::<Result<_, _>>()?;
+        let pb = progress(loaded.len() as u64, "scenarios");
+        let mut runs = Vec::new();
+        for (sc, scene) in &loaded {
+            let field = source.fields(scene, sc.seed());
+            let m = run_scene(scene, &field, a.samples.unwrap_or(sc.particles()), params, sc.seed())?;
+            scenarios.push(report(sc.name.clone(), "file", &m));
+            runs.push(m);
+            pb.inc(1);
+        }
+        pb.finish_and_clear();
+        groups.push(("file".into(), runs));
+    } else {
+        if a.episodes == 0 {
+            return Err("--episodes: must be at least 1".into());
+        }
+        let samples = a.samples.unwrap_or(100);
+        for &suite in &a.settings {
+            let pb = progress(a.episodes as u64, suite.name());
+            let mut runs = Vec::new();
+            for e in 0..a.episodes {
+                let ep = episode(suite, a.seed, e);
+                let field = source.fields(&ep.scene, ep.seed);
+                let m = run_scene(&ep.scene, &field, samples, params, ep.seed)?;
+                scenarios.push(report(ep.name, suite.name(), &m));
+                runs.push(m);
+                pb.inc(1);
+            }
+            pb.finish_and_clear();
+            groups.push((suite.name().into(), runs));
+        }
+    }
+    let all: Vec<RunMetrics> = groups.iter().flat_map(|(_, r)| r.iter().cloned()).collect();
+    let rep = Report {
+        field: a.field.name().into(),
+        on_collision: params.on_collision.name().into(),
+        drift_clip_px: params.drift_clip_px,
+        samples: a.samples,
+        scenarios,
+        settings: groups.iter().map(|(s, r)| SettingReport { setting: s.clone(), summary: summarise(r) }).collect(),
+        summary: summarise(&all),
+    };
+    if a.json {
+        println!("{}", serde_json::to_string(&rep).map_err(|e| e.to_string())?);
+        return Ok(());
+    }
+    println!(
+        "field {}  on-collision {}  drift clip {}",
+        rep.field,
+        rep.on_collision,
+        params.drift_clip_px.map_or("none".to_string(), |c| format!("{c} px"))
+    );
+    println!("{:<12} {:>8} {:>10} {:>10} {:>10} {:>9} {:>8} {:>8}", "setting", "episodes", "success%", "+-95%", "worst%", "collide%", "strand", "kl");
+    let pct = |x: Option<f64>| x.map_or("n/a".to_string(), |v| format!("{:.2}", 100.0 * v));
+    for s in rep.settings.iter().map(|s| (&s.setting, &s.summary)).chain(std::iter::once((&"all".to_string(), &rep.summary))) {
+        let (name, m) = s;
+        println!(
+            "{:<12} {:>8} {:>10} {:>10} {:>10} {:>9.2} {:>8} {:>8.3}",
+            name,
+            m.episodes,
+            pct(m.success_rate),
+            pct(m.success_ci95),
+            pct(m.min_success_rate),
+            100.0 * m.collision_rate,
+            m.stranded,
+            m.kl
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,63 @@
+//! `heatplan plan`: plan one scenario, draw it and print its metrics.
+
+use heatplan::fields::FieldKind;
+use heatplan::metrics::evaluate;
+use heatplan::sampler::Sampler;
+
+use super::{load_scenario, FieldSource, SamplerArgs};
+
+#[derive(clap::Args)]
+pub struct PlanArgs {
+    /// Scenario JSON file.
+    pub scenario: String,
+    /// Output PNG of the plan.
+    #[arg(short, long, default_value = "plan.png")]
+    pub output: String,
+    /// Score field: exact, learned or gaussian.
+    #[arg(long, default_value = "exact")]
+    pub field: FieldKind,
+    /// Number of particles (default: the scenario's, or 100).
+    #[arg(long)]
+    pub particles: Option<usize>,
+    /// Sampler seed (default: the scenario's, or 0).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Print the metrics as JSON.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub sampler: SamplerArgs,
+}
+
+pub fn run(a: &PlanArgs) -> Result<(), String> {
+    let (sc, scene) = load_scenario(&a.scenario)?;
+    let n = a.particles.unwrap_or(sc.particles());
+    let seed = a.seed.unwrap_or(sc.seed());
+    let source = FieldSource::new(a.field)?;
+    let field = source.fields(&scene, sc.seed());
+    let mut sampler = Sampler::new(&scene, n, a.sampler.params(), seed)?.record_paths();
+    sampler.run(&field, &scene.map);
+    let m = evaluate(&scene, &sampler);
+    let picture = super::draw::plan_picture(&scene, sc.seed(), &sampler)?;
+    picture.save(&a.output).map_err(|e| format!("{}: cannot write: {e}", a.output))?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&m).map_err(|e| e.to_string())?);
+    } else {
+        println!("scenario      {}", sc.name);
+        println!("field         {}  on-collision {}  particles {n}", a.field.name(), a.sampler.on_collision.name());
+        match m.success_rate {
+            Some(s) => println!("success rate  {:.2}%", 100.0 * s),
+            None => println!("success rate  n/a (no particle has a reachable goal)"),
+        }
+        println!("collision     {:.2}%  ({} refused moves)", 100.0 * m.collision_rate, m.refused_moves);
+        println!("stranded      {}", m.stranded);
+        println!("kl            {:.3}", m.kl);
+        let shares: Vec<String> = m.mode_shares.iter().enumerate().map(|(k, s)| format!("goal {}: {:.1}%", k + 1, 100.0 * s)).collect();
+        println!("mode shares   {}", shares.join(", "));
+        for g in &m.unreachable_goals {
+            println!("note          goal {} lies inside an obstacle: unreachable", g + 1);
+        }
+        eprintln!("wrote {}", a.output);
+    }
+    Ok(())
+}

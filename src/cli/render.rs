@@ -1,0 +1,27 @@
+//! `heatplan render`: the network's input image of a scenario.
+
+use super::load_scenario;
+
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// Scenario JSON file.
+    pub scenario: String,
+    /// Output PNG.
+    #[arg(short, long, default_value = "input.png")]
+    pub output: String,
+    /// Upscale factor for viewing (1 = the network's 64 x 64 input).
+    #[arg(long, default_value_t = 1)]
+    pub scale: u32,
+}
+
+pub fn run(a: &RenderArgs) -> Result<(), String> {
+    let (sc, scene) = load_scenario(&a.scenario)?;
+    if a.scale == 0 || a.scale > 64 {
+        return Err(format!("--scale: must be in 1..=64, got {}", a.scale));
+    }
+    let img = heatplan::render::render(&scene, sc.seed());
+    let img = image::imageops::resize(&img, 64 * a.scale, 64 * a.scale, image::imageops::FilterType::Nearest);
+    img.save(&a.output).map_err(|e| format!("{}: cannot write: {e}", a.output))?;
+    eprintln!("wrote {}", a.output);
+    Ok(())
+}

@@ -1,0 +1,137 @@
+//! `heatplan train`: train the score U-net (SPEC sections 4, 5, 11; issue 3).
+//!
+//! ```text
+//! heatplan train [--steps N] [--batch B] [--seed S] [--out pretrained/heat.bpk]
+//!                [--run-dir runs/heat] [--resume RUN_DIR] [--lr LR] [--minutes M]
+//! ```
+//! Checkpoints (`ckpt.bpk`, `optim.bin`, `state.json`), `loss.csv`, `val.csv` and `loss.png`
+//! go to the run directory; `--resume` continues a run from its last checkpoint with the same
+//! data stream, so an interrupted run ends with the same weights as an uninterrupted one.
+
+use std::path::PathBuf;
+
+use heatplan::model::unet::UNetConfig;
+use heatplan::model::weights::Precision;
+use heatplan::train::{self, RunOptions, TrainConfig};
+
+/// Arguments of `heatplan train`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TrainArgs {
+    /// Total optimiser steps (the learning-rate schedule spans them).
+    #[arg(long, default_value_t = 4800)]
+    pub steps: usize,
+    /// Maps per step.
+    #[arg(long, default_value_t = 8)]
+    pub batch: usize,
+    /// Seed of the initial weights and of the training data stream.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Where the final weights go (burnpack, half precision unless --f32).
+    #[arg(long, default_value = "pretrained/heat.bpk")]
+    pub out: PathBuf,
+    /// Run directory for checkpoints and logs (default: runs/heat, or the --resume directory).
+    #[arg(long)]
+    pub run_dir: Option<PathBuf>,
+    /// Resume from the checkpoint in this run directory (or its state.json).
+    #[arg(long, value_name = "CHECKPOINT")]
+    pub resume: Option<PathBuf>,
+    /// Peak learning rate (Adam; linear warm-up then cosine decay).
+    #[arg(long, default_value_t = 2e-3)]
+    pub lr: f64,
+    /// Warm-up steps.
+    #[arg(long, default_value_t = 100)]
+    pub warmup: usize,
+    /// Stop this session after M minutes (checkpointed; continue with --resume).
+    #[arg(long)]
+    pub minutes: Option<f64>,
+    /// Minutes between checkpoints.
+    #[arg(long, default_value_t = 5.0)]
+    pub ckpt_minutes: f64,
+    /// Validate on the held-out maps every this many steps.
+    #[arg(long, default_value_t = 250)]
+    pub val_every: usize,
+    /// Number of held-out validation maps.
+    #[arg(long, default_value_t = 32)]
+    pub val_maps: usize,
+    /// Share of maps from the richer distribution (the rest: the paper's three settings).
+    #[arg(long, default_value_t = 0.5)]
+    pub rich_share: f64,
+    /// U-net base width.
+    #[arg(long, default_value_t = 16)]
+    pub width: usize,
+    /// Write f32 weights instead of f16.
+    #[arg(long)]
+    pub f32: bool,
+    /// Only export the run directory's checkpoint to --out (no training).
+    #[arg(long)]
+    pub export: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Run `heatplan train`.
+pub fn run(args: &TrainArgs) -> Result<(), String> {
+    let resume_dir = args.resume.as_ref().map(|p| {
+        if p.file_name().is_some_and(|n| n == "state.json") {
+            p.parent().map(PathBuf::from).unwrap_or_default()
+        } else {
+            p.clone()
+        }
+    });
+    let dir = args.run_dir.clone().or(resume_dir.clone()).unwrap_or_else(|| PathBuf::from("runs/heat"));
+    let precision = if args.f32 { Precision::F32 } else { Precision::F16 };
+    if args.export {
+        train::export(&dir, &args.out, precision)?;
+        eprintln!("exported {} -> {}", dir.display(), args.out.display());
+        return Ok(());
+    }
+    if args.batch == 0 || args.steps == 0 {
+        return Err("--steps and --batch must be positive".into());
+    }
+    let config = TrainConfig {
+        steps: args.steps,
+        batch: args.batch,
+        seed: args.seed,
+        lr: args.lr,
+        warmup: args.warmup,
+        rich_share: args.rich_share,
+        unet: UNetConfig { width: args.width, ..UNetConfig::default() },
+        val_maps: args.val_maps,
+        val_every: args.val_every,
+        ..TrainConfig::default()
+    };
+    let opts = RunOptions {
+        dir: dir.clone(),
+        out: args.out.clone(),
+        f32_out: args.f32,
+        ckpt_secs: args.ckpt_minutes * 60.0,
+        max_secs: args.minutes.map(|m| m * 60.0),
+        resume: resume_dir.is_some(),
+        progress: !args.quiet,
+    };
+    let report = train::train(&config, &opts)?;
+    eprintln!(
+        "{} {} / {} steps, {:.1} min in all, {:.2} s/step this session, last loss {:.5}",
+        if report.finished { "finished" } else { "paused at" },
+        report.steps_done,
+        config.steps,
+        report.elapsed_secs / 60.0,
+        report.secs_per_step,
+        report.last_loss
+    );
+    if let Some(v) = &report.validation {
+        eprintln!(
+            "validation: mse {:.5}, cosine per level [{}], mean {:.4}",
+            v.mse,
+            v.cosine.iter().map(|c| format!("{c:.3}")).collect::<Vec<_>>().join(", "),
+            v.mean_cosine()
+        );
+    }
+    if report.finished {
+        eprintln!("weights written to {}", args.out.display());
+    } else {
+        eprintln!("continue with: heatplan train --resume {} --steps {} ...(same options)", dir.display(), config.steps);
+    }
+    Ok(())
+}

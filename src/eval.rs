@@ -1,0 +1,124 @@
+//! The evaluation protocol (SPEC sections 8-9): episodes of the paper's three settings (uni,
+//! multi, unreachable) and of this project's richer distribution, each planned with its own
+//! seeded particles and summarised with the paper's metrics.
+
+use serde::Serialize;
+
+use crate::generate::{self, Setting};
+use crate::map::Scene;
+use crate::metrics::{evaluate, RunMetrics};
+use crate::params::SamplerParams;
+use crate::sampler::Sampler;
+use crate::score::ScoreField;
+
+/// Which random maps an evaluation draws its episodes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Suite {
+    /// The paper's distribution in one of its three settings.
+    Paper(Setting),
+    /// The richer distribution (discs, strokes, walls with gaps, sealed rooms, 1-4 goals).
+    Rich,
+}
+
+impl Suite {
+    pub fn name(self) -> &'static str {
+        match self {
+            Suite::Paper(s) => s.name(),
+            Suite::Rich => "rich",
+        }
+    }
+    /// The four suites in reporting order.
+    pub fn all() -> [Suite; 4] {
+        [Suite::Paper(Setting::Uni), Suite::Paper(Setting::Multi), Suite::Paper(Setting::Unreachable), Suite::Rich]
+    }
+}
+
+impl std::str::FromStr for Suite {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "rich" => Ok(Suite::Rich),
+            other => other.parse::<Setting>().map(Suite::Paper).map_err(|_| format!("unknown setting '{other}' (expected uni, multi, unreachable or rich)")),
+        }
+    }
+}
+
+/// SplitMix64: decorrelates the seeds of episodes, suites and samplers.
+pub fn mix_seed(a: u64, b: u64) -> u64 {
+    let mut z = a ^ b.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(0x632B_E59B_D9B4_E001);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// One episode of a suite: its scene and the seed of its image and particles.
+pub struct Episode {
+    pub name: String,
+    pub suite: Suite,
+    pub scene: Scene,
+    pub seed: u64,
+}
+
+/// Episode `e` of a suite for the base seed (deterministic; the same episodes for every field).
+pub fn episode(suite: Suite, base_seed: u64, e: usize) -> Episode {
+    let tag = match suite {
+        Suite::Paper(Setting::Uni) => 1,
+        Suite::Paper(Setting::Multi) => 2,
+        Suite::Paper(Setting::Unreachable) => 3,
+        Suite::Rich => 4,
+    };
+    let seed = mix_seed(mix_seed(base_seed, tag), e as u64);
+    let scene = match suite {
+        Suite::Paper(s) => generate::episode(seed, s),
+        Suite::Rich => generate::rich_episode(seed),
+    };
+    Episode { name: format!("{}-{e:03}", suite.name()), suite, scene, seed }
+}
+
+/// Plan one scene on a field and measure it.
+pub fn run_scene(scene: &Scene, field: &(impl ScoreField + ?Sized), particles: usize, params: SamplerParams, seed: u64) -> Result<RunMetrics, String> {
+    let mut sampler = Sampler::new(scene, particles, params, seed)?;
+    sampler.run(field, &scene.map);
+    Ok(evaluate(scene, &sampler))
+}
+
+/// Averages over runs (success over the runs where it is defined).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    pub episodes: usize,
+    pub success_rate: Option<f64>,
+    /// Half-width of the 95% confidence interval of the mean success rate (normal approx.).
+    pub success_ci95: Option<f64>,
+    pub min_success_rate: Option<f64>,
+    pub collision_rate: f64,
+    pub refused_moves: u64,
+    pub stranded: usize,
+    pub kl: f64,
+    pub kl_ci95: f64,
+}
+
+fn mean_ci(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    let var = if xs.len() > 1 { xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    (mean, 1.96 * (var / n).sqrt())
+}
+
+/// Summarise runs.
+pub fn summarise(runs: &[RunMetrics]) -> Summary {
+    let succ: Vec<f64> = runs.iter().filter_map(|r| r.success_rate).collect();
+    let kls: Vec<f64> = runs.iter().map(|r| r.kl).collect();
+    let (s_mean, s_ci) = mean_ci(&succ);
+    let (kl, kl_ci) = mean_ci(&kls);
+    Summary {
+        episodes: runs.len(),
+        success_rate: (!succ.is_empty()).then_some(s_mean),
+        success_ci95: (!succ.is_empty()).then_some(s_ci),
+        min_success_rate: succ.iter().cloned().reduce(f64::min),
+        collision_rate: runs.iter().map(|r| r.collision_rate).sum::<f64>() / runs.len().max(1) as f64,
+        refused_moves: runs.iter().map(|r| r.refused_moves).sum(),
+        stranded: runs.iter().map(|r| r.stranded).sum(),
+        kl,
+        kl_ci95: kl_ci,
+    }
+}

@@ -1,0 +1,51 @@
+//! Field sources: which score field a run plans on, and how it is computed for a scene.
+//!
+//! The exact insulator heat kernel and the plain Gaussian kernel are computed from the map and
+//! the goals; the learned field reads the rendered image alone (see [`crate::model`]).
+
+use crate::heat;
+use crate::map::Scene;
+use crate::score::ScoreGrid;
+
+/// The score fields a planner can use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FieldKind {
+    /// The insulator heat kernel solved from the map (the upper bound).
+    Exact,
+    /// The U-net's prediction from the rendered image alone.
+    Learned,
+    /// The analytic Gaussian kernel at the goals, blind to obstacles (the baseline).
+    Gaussian,
+}
+
+impl FieldKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            FieldKind::Exact => "exact",
+            FieldKind::Learned => "learned",
+            FieldKind::Gaussian => "gaussian",
+        }
+    }
+}
+
+impl std::str::FromStr for FieldKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "exact" => Ok(FieldKind::Exact),
+            "learned" => Ok(FieldKind::Learned),
+            "gaussian" => Ok(FieldKind::Gaussian),
+            other => Err(format!("unknown field '{other}' (expected exact, learned or gaussian)")),
+        }
+    }
+}
+
+/// Fields that need only the scene (no network).
+pub fn analytic_field(kind: FieldKind, scene: &Scene) -> Option<ScoreGrid> {
+    match kind {
+        FieldKind::Exact => Some(heat::exact_field(scene)),
+        FieldKind::Gaussian => Some(heat::gaussian_field(scene)),
+        FieldKind::Learned => None,
+    }
+}

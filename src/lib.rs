@@ -1,0 +1,32 @@
+//! heatplan: heat-inspired diffusion with insulators for collision-free motion planning.
+//!
+//! Obstacles are insulators: heat released at the goals flows around them, and its
+//! log-gradient (the score) leads particles along collision-free routes to the goals that can be
+//! reached. Modules follow the concepts of the paper:
+//!
+//! - [`params`]: every number of the method, in one place;
+//! - [`map`]: obstacles, insulators, free-space components, reachability;
+//! - [`scenario`]: the scenario JSON format (SPEC section 10) and its validation;
+//! - [`generate`]: seeded random maps (the paper's distribution and a richer one);
+//! - [`render`]: the network's visual input image, one renderer for training, CLI and page;
+//! - [`heat`]: the insulator heat-kernel solver (ten levels);
+//! - [`score`]: score fields and their bilinear lookup;
+//! - [`sampler`]: the annealed Langevin sampler;
+//! - [`metrics`]: success, collisions, KL, mode shares.
+
+pub mod eval;
+pub mod fields;
+pub mod generate;
+pub mod heat;
+pub mod map;
+pub mod metrics;
+pub mod model;
+pub mod params;
+pub mod render;
+pub mod sampler;
+pub mod scenario;
+pub mod score;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod train;
+#[cfg(target_arch = "wasm32")]
+pub mod web;

@@ -1,0 +1,114 @@
+//! Planning metrics (SPEC section 8): success, collisions, stranded particles, the paper's KL
+//! estimator and the share of each goal among the successful particles.
+
+use serde::Serialize;
+
+use crate::map::Scene;
+use crate::params::{px_to_unit, KL_STD, SUCCESS_RADIUS_PX};
+use crate::sampler::Sampler;
+
+/// What became of one particle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub enum Outcome {
+    /// Ended within 5 px of goal k, reachable from its start.
+    Reached(usize),
+    /// Its start has no reachable goal (reported, not scored).
+    Stranded,
+    /// Has a reachable goal but did not end near one (for example frozen by `stop`).
+    Failed,
+}
+
+/// Classify a particle from its start and end positions.
+pub fn classify(scene: &Scene, start: [f32; 2], end: [f32; 2]) -> Outcome {
+    let reachable = scene.reachable_goals(start);
+    if reachable.is_empty() {
+        return Outcome::Stranded;
+    }
+    reached_goal(scene, &reachable, end).map_or(Outcome::Failed, Outcome::Reached)
+}
+
+/// The nearest goal among `candidates` within the success radius of `p`, if any.
+pub fn reached_goal(scene: &Scene, candidates: &[usize], p: [f32; 2]) -> Option<usize> {
+    candidates
+        .iter()
+        .map(|&g| (g, dist(scene.goals[g], p)))
+        .filter(|&(_, d)| d <= SUCCESS_RADIUS_PX)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(g, _)| g)
+}
+
+fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+/// The paper's KL estimator over final positions (signed):
+/// `mean_i(-ln(N p(x_i) + 1e-10))`, p the sum over goals of 2-D normals of std 0.1563
+/// (normalised units). Floor about -6.48 at N = 100.
+pub fn kl(goals: &[[f32; 2]], positions: &[[f32; 2]]) -> f64 {
+    let n = positions.len() as f64;
+    if n == 0.0 {
+        return f64::NAN;
+    }
+    let s2 = (KL_STD as f64).powi(2);
+    let norm = 1.0 / (2.0 * std::f64::consts::PI * s2);
+    let total: f64 = positions
+        .iter()
+        .map(|p| {
+            let density: f64 = goals
+                .iter()
+                .map(|g| {
+                    let dx = px_to_unit(p[0]) as f64 - px_to_unit(g[0]) as f64;
+                    let dy = px_to_unit(p[1]) as f64 - px_to_unit(g[1]) as f64;
+                    norm * (-(dx * dx + dy * dy) / (2.0 * s2)).exp()
+                })
+                .sum();
+            -(n * density + 1e-10).ln()
+        })
+        .sum();
+    total / n
+}
+
+/// The metrics of one planning run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunMetrics {
+    pub particles: usize,
+    /// successes / particles with a reachable goal; None when no particle has one.
+    pub success_rate: Option<f64>,
+    /// particles that tried at least once to enter an obstacle / all particles.
+    pub collision_rate: f64,
+    /// Total refused moves (`reject`).
+    pub refused_moves: u64,
+    /// Particles whose start has no reachable goal.
+    pub stranded: usize,
+    pub kl: f64,
+    /// Share of the successful particles at each goal, in the scene's order (0 for a goal no
+    /// particle reached, e.g. an unreachable one).
+    pub mode_shares: Vec<f64>,
+    /// Goals in an insulator: unreachable from anywhere.
+    pub unreachable_goals: Vec<usize>,
+}
+
+/// Evaluate a finished (or running) sampler on its scene.
+pub fn evaluate(scene: &Scene, sampler: &Sampler) -> RunMetrics {
+    let outcomes: Vec<Outcome> = sampler.starts().iter().zip(sampler.positions()).map(|(&s, &e)| classify(scene, s, e)).collect();
+    let n = outcomes.len();
+    let stranded = outcomes.iter().filter(|o| **o == Outcome::Stranded).count();
+    let mut per_goal = vec![0usize; scene.goals.len()];
+    for o in &outcomes {
+        if let Outcome::Reached(g) = o {
+            per_goal[*g] += 1;
+        }
+    }
+    let successes: usize = per_goal.iter().sum();
+    let scored = n - stranded;
+    RunMetrics {
+        particles: n,
+        success_rate: (scored > 0).then(|| successes as f64 / scored as f64),
+        collision_rate: sampler.collided().iter().filter(|&&c| c).count() as f64 / n.max(1) as f64,
+        refused_moves: sampler.refused().iter().map(|&r| r as u64).sum(),
+        stranded,
+        kl: kl(&scene.goals, sampler.positions()),
+        mode_shares: per_goal.iter().map(|&c| if successes > 0 { c as f64 / successes as f64 } else { 0.0 }).collect(),
+        unreachable_goals: scene.unreachable_goals(),
+    }
+}

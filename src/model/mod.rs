@@ -1,0 +1,19 @@
+//! The learned score field (SPEC sections 4, 5, 11): a compact U-net in burn 0.22 that maps the
+//! 64 x 64 RGB map image to the sigma-scaled score fields of all ten heat levels in one pass.
+//!
+//! - [`backend`]: the one place where the device (Flex by default, ndarray by feature) is chosen;
+//! - [`unet`]: the architecture;
+//! - [`weights`]: burnpack bytes in and out (the shipped weights are embedded);
+//! - [`field`]: [`LearnedField`], image -> [`crate::score::ScoreGrid`].
+//!
+//! Training lives in [`crate::train`] (native only).
+
+pub mod backend;
+pub mod field;
+pub mod unet;
+pub mod weights;
+
+pub use backend::{device, Device};
+pub use field::{image_planes, LearnedField, LearnedScore};
+pub use unet::{UNet, UNetConfig};
+pub use weights::{Precision, PRETRAINED_BPK};

@@ -1,0 +1,199 @@
+//! A compact U-net (in the spirit of lucidrains' denoising-diffusion-pytorch, without the time
+//! embedding): image -> the sigma-scaled score fields of all ten levels in one forward pass.
+//!
+//! ```text
+//! input  [B, 5, 64, 64]   RGB in [0, 1] + fixed x / y coordinate planes in [-1, 1]
+//! stem   conv3x3 5 -> w
+//! down   64x64: Res(w, w)      -> skip0, conv3x3/2
+//!        32x32: Res(w, 2w)     -> skip1, conv3x3/2
+//!        16x16: Res(2w, 4w)    -> skip2, conv3x3/2
+//!         8x8 : Res(4w, 4w), Res(4w, 4w), Res(4w, 4w)
+//! up     16x16: nearest x2, cat skip2, Res(8w, 4w)
+//!        32x32: nearest x2, cat skip1, Res(6w, 2w)
+//!        64x64: nearest x2, cat skip0, Res(3w, w)
+//! head   GroupNorm, SiLU, conv3x3 w -> 20   (channel 2i, 2i+1 = level i's sigma * (dx, dy))
+//! ```
+//!
+//! Res = GroupNorm -> SiLU -> conv3x3 -> GroupNorm -> SiLU -> conv3x3, plus a 1x1 shortcut when
+//! the width changes. With w = 16 this is about 0.5 M parameters.
+//!
+//! Level conditioning: no time input. The ten levels share every feature and differ only in the
+//! head's output channels, so one pass gives all ten fields (the paper's time embedding needs
+//! ten passes per map for the same result).
+
+use burn::module::Module;
+use burn::nn::conv::{Conv2d, Conv2dConfig};
+use burn::nn::{GroupNorm, GroupNormConfig, PaddingConfig2d};
+use burn::tensor::activation::silu;
+use burn::tensor::{Device, Tensor, TensorData};
+
+use crate::params::{LEVELS, SIZE};
+
+/// Input channels: RGB + x + y coordinate planes.
+pub const IN_CHANNELS: usize = 5;
+/// Output channels: (dx, dy) for each of the ten levels.
+pub const OUT_CHANNELS: usize = 2 * LEVELS;
+
+/// Typical size (RMS over free cells of random training maps) of each level's sigma-scaled
+/// target. The head predicts the target divided by this scale, so every level's output is O(1)
+/// and the training loss weighs the ten levels equally (with the raw sigma-scaled MSE, the wall
+/// spikes of the top level, up to 500, would outweigh the level-0 field, RMS 1.8, 100 to 1).
+pub const LEVEL_SCALE: [f32; LEVELS] = [1.8, 2.15, 2.75, 3.6, 4.85, 6.5, 8.4, 10.9, 14.1, 17.8];
+
+/// `[1, 20, 1, 1]`: the scale of each output channel (both components of a level share it).
+pub fn channel_scale(device: &Device) -> Tensor<4> {
+    let v: Vec<f32> = (0..OUT_CHANNELS).map(|c| LEVEL_SCALE[c / 2]).collect();
+    Tensor::from_data(TensorData::new(v, [1, OUT_CHANNELS, 1, 1]), device)
+}
+
+/// Architecture hyper-parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct UNetConfig {
+    /// Base width w (channels at full resolution).
+    pub width: usize,
+    /// GroupNorm groups (must divide w).
+    pub groups: usize,
+}
+
+impl Default for UNetConfig {
+    fn default() -> Self {
+        UNetConfig { width: 16, groups: 8 }
+    }
+}
+
+fn conv3(c_in: usize, c_out: usize, stride: usize, device: &Device) -> Conv2d {
+    Conv2dConfig::new([c_in, c_out], [3, 3])
+        .with_stride([stride, stride])
+        .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
+        .init(device)
+}
+
+fn norm(groups: usize, c: usize, device: &Device) -> GroupNorm {
+    GroupNormConfig::new(groups.min(c), c).init(device)
+}
+
+/// Residual block: two GroupNorm/SiLU/conv3x3 stages plus a (1x1 when needed) shortcut.
+#[derive(Module, Debug)]
+pub struct ResBlock {
+    norm1: GroupNorm,
+    conv1: Conv2d,
+    norm2: GroupNorm,
+    conv2: Conv2d,
+    skip: Option<Conv2d>,
+}
+
+impl ResBlock {
+    fn new(c_in: usize, c_out: usize, groups: usize, device: &Device) -> Self {
+        ResBlock {
+            norm1: norm(groups, c_in, device),
+            conv1: conv3(c_in, c_out, 1, device),
+            norm2: norm(groups, c_out, device),
+            conv2: conv3(c_out, c_out, 1, device),
+            skip: (c_in != c_out).then(|| Conv2dConfig::new([c_in, c_out], [1, 1]).init(device)),
+        }
+    }
+
+    fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        let h = self.conv1.forward(silu(self.norm1.forward(x.clone())));
+        let h = self.conv2.forward(silu(self.norm2.forward(h)));
+        let s = match &self.skip {
+            Some(c) => c.forward(x),
+            None => x,
+        };
+        h + s
+    }
+}
+
+/// Nearest-neighbour x2 upsampling.
+fn up2(x: Tensor<4>) -> Tensor<4> {
+    let [b, c, h, w] = x.dims();
+    x.reshape([b, c, h, 1, w, 1]).expand([b, c, h, 2, w, 2]).reshape([b, c, 2 * h, 2 * w])
+}
+
+/// The score U-net.
+#[derive(Module, Debug)]
+pub struct UNet {
+    stem: Conv2d,
+    enc0: ResBlock,
+    down0: Conv2d,
+    enc1: ResBlock,
+    down1: Conv2d,
+    enc2: ResBlock,
+    down2: Conv2d,
+    mid: Vec<ResBlock>,
+    dec2: ResBlock,
+    dec1: ResBlock,
+    dec0: ResBlock,
+    out_norm: GroupNorm,
+    out_conv: Conv2d,
+}
+
+impl UNet {
+    /// A freshly initialised network (seed the device first for reproducible weights).
+    pub fn new(config: &UNetConfig, device: &Device) -> Self {
+        let (w, g) = (config.width, config.groups);
+        UNet {
+            stem: conv3(IN_CHANNELS, w, 1, device),
+            enc0: ResBlock::new(w, w, g, device),
+            down0: conv3(w, w, 2, device),
+            enc1: ResBlock::new(w, 2 * w, g, device),
+            down1: conv3(2 * w, 2 * w, 2, device),
+            enc2: ResBlock::new(2 * w, 4 * w, g, device),
+            down2: conv3(4 * w, 4 * w, 2, device),
+            mid: (0..3).map(|_| ResBlock::new(4 * w, 4 * w, g, device)).collect(),
+            dec2: ResBlock::new(8 * w, 4 * w, g, device),
+            dec1: ResBlock::new(6 * w, 2 * w, g, device),
+            dec0: ResBlock::new(3 * w, w, g, device),
+            out_norm: norm(g, w, device),
+            out_conv: conv3(w, OUT_CHANNELS, 1, device),
+        }
+    }
+
+    /// Base width w (channels of the stem).
+    pub fn width(&self) -> usize {
+        self.stem.weight.val().dims()[0]
+    }
+
+    /// `[B, 3, 64, 64]` RGB planes in [0, 1] -> `[B, 20, 64, 64]` sigma-scaled scores.
+    pub fn forward(&self, rgb: Tensor<4>) -> Tensor<4> {
+        let scale = channel_scale(&rgb.device());
+        self.forward_normalized(rgb) * scale
+    }
+
+    /// The head's output before the per-level [`LEVEL_SCALE`]: sigma-scaled scores / scale.
+    /// The coordinate planes are appended here.
+    pub fn forward_normalized(&self, rgb: Tensor<4>) -> Tensor<4> {
+        let [b, _, _, _] = rgb.dims();
+        let coords = coord_planes(&rgb.device()).expand([b, 2, SIZE, SIZE]);
+        let x = Tensor::cat(vec![rgb, coords], 1);
+        let x = self.stem.forward(x);
+        let s0 = self.enc0.forward(x);
+        let s1 = self.enc1.forward(self.down0.forward(s0.clone()));
+        let s2 = self.enc2.forward(self.down1.forward(s1.clone()));
+        let mut h = self.down2.forward(s2.clone());
+        for block in &self.mid {
+            h = block.forward(h);
+        }
+        let h = self.dec2.forward(Tensor::cat(vec![up2(h), s2], 1));
+        let h = self.dec1.forward(Tensor::cat(vec![up2(h), s1], 1));
+        let h = self.dec0.forward(Tensor::cat(vec![up2(h), s0], 1));
+        self.out_conv.forward(silu(self.out_norm.forward(h)))
+    }
+}
+
+/// The two fixed coordinate planes `[1, 2, 64, 64]`: x then y of each cell centre in [-1, 1].
+pub fn coord_planes(device: &Device) -> Tensor<4> {
+    let mut v = Vec::with_capacity(2 * SIZE * SIZE);
+    let c = |i: usize| (i as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0;
+    for _y in 0..SIZE {
+        for x in 0..SIZE {
+            v.push(c(x));
+        }
+    }
+    for y in 0..SIZE {
+        for _x in 0..SIZE {
+            v.push(c(y));
+        }
+    }
+    Tensor::from_data(TensorData::new(v, [1, 2, SIZE, SIZE]), device)
+}

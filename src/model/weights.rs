@@ -1,0 +1,91 @@
+//! Weights as burnpack bytes: save to / load from memory, no file system needed (the browser
+//! hands the bytes over, the library embeds `pretrained/heat.bpk`).
+
+use burn::store::{BurnpackStore, HalfPrecisionAdapter, ModuleSnapshot, ModuleStore};
+use burn::tensor::{Bytes, DType, Device};
+
+use super::unet::{UNet, UNetConfig};
+
+/// The shipped weights (`pretrained/heat.bpk`, half precision), embedded in the library.
+pub static PRETRAINED_BPK: &[u8] = include_bytes!("../../pretrained/heat.bpk");
+
+/// Storage precision of a weight file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    /// 32-bit floats (checkpoints).
+    F32,
+    /// 16-bit floats (shipped weights: half the size).
+    F16,
+}
+
+/// Serialise a network's weights to burnpack bytes.
+pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
+    let mut store = BurnpackStore::from_bytes(None)
+        .metadata("model", "heatplan-unet")
+        .metadata("width", model_width(model).to_string());
+    if precision == Precision::F16 {
+        store = store.with_to_adapter(HalfPrecisionAdapter::new());
+    }
+    model.save_into(&mut store).map_err(|e| format!("cannot serialise the weights: {e}"))?;
+    let bytes = store.get_bytes().map_err(|e| format!("cannot serialise the weights: {e}"))?;
+    Ok(bytes.to_vec())
+}
+
+/// Load burnpack bytes (f32 or f16) into a network of the given architecture on `device`.
+pub fn from_bytes(bytes: &[u8], config: &UNetConfig, device: &Device) -> Result<UNet, String> {
+    let mut model = UNet::new(config, device);
+    load_into(&mut model, bytes)?;
+    Ok(model)
+}
+
+/// Load burnpack bytes into an existing network (shapes must match).
+pub fn load_into(model: &mut UNet, bytes: &[u8]) -> Result<(), String> {
+    let mut store = BurnpackStore::from_bytes(Some(Bytes::from_bytes_vec(bytes.to_vec())));
+    // The half-precision adapter casts both ways (f32 -> f16 too), so only f16 files get it.
+    let half = store
+        .get_all_tensors()
+        .map_err(|e| format!("cannot read the weights: {e}"))?
+        .values()
+        .any(|t| t.dtype == DType::F16);
+    if half {
+        store = store.with_from_adapter(HalfPrecisionAdapter::new());
+    }
+    let result = model.load_from(&mut store).map_err(|e| format!("cannot load the weights: {e}"))?;
+    if !result.errors.is_empty() {
+        return Err(format!("cannot load the weights: {:?}", result.errors));
+    }
+    if !result.missing.is_empty() {
+        return Err(format!("weights are missing tensors: {:?}", result.missing));
+    }
+    Ok(())
+}
+
+/// The shipped network (default architecture) on `device`.
+pub fn pretrained(device: &Device) -> Result<UNet, String> {
+    from_bytes(PRETRAINED_BPK, &UNetConfig::default(), device)
+}
+
+/// Write weights to a file (native only), creating the parent directory.
+#[cfg(not(target_arch = "wasm32"))]
+pub fn save_file(model: &UNet, path: &std::path::Path, precision: Precision) -> Result<(), String> {
+    let bytes = to_bytes(model, precision)?;
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+    }
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, &bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Read weights from a file (native only).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn load_file(path: &std::path::Path, config: &UNetConfig, device: &Device) -> Result<UNet, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    from_bytes(&bytes, config, device)
+}
+
+fn model_width(model: &UNet) -> usize {
+    model.width()
+}

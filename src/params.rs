@@ -1,0 +1,142 @@
+//! Every number of the method in one place (SPEC sections 2-4, 7, 8).
+//!
+//! Pixel coordinates: x to the right, y down, origin at the top-left corner;
+//! cell (i, j) covers [i, i+1) x [j, j+1). Normalised units: 1 unit = 32 px,
+//! centred on the map, so px = 32 * (u + 1).
+
+/// Side of the square map in cells.
+pub const SIZE: usize = 64;
+/// Number of cells of one map.
+pub const CELLS: usize = SIZE * SIZE;
+/// Pixels per normalised unit.
+pub const PX_PER_UNIT: f32 = 32.0;
+/// Width of the insulating frame around the map, in cells.
+pub const FRAME: usize = 2;
+/// Obstacles are dilated by this many cells (a 3 x 3 dilation) to form insulators.
+pub const DILATION: usize = 1;
+/// Minimum distance of a goal or an initial particle from an obstacle, in px.
+pub const CLEARANCE_PX: f32 = 3.0;
+
+/// Number of noise levels T.
+pub const LEVELS: usize = 10;
+/// Level i runs `2 n_i^2` explicit steps of dt = 1/4; its free-space std is n_i px.
+pub const LEVEL_N: [usize; LEVELS] = [5, 8, 12, 17, 23, 31, 40, 52, 67, 85];
+/// The weight std is clamped at half the image.
+pub const SIGMA_CLAMP: f32 = 32.0;
+/// Probability floor before the log (SPEC section 4).
+pub const LOG_FLOOR: f32 = 1e-9;
+
+/// Explicit steps of level `i` (0-based).
+pub const fn level_steps(i: usize) -> usize {
+    2 * LEVEL_N[i] * LEVEL_N[i]
+}
+/// Heat time k_i = steps / 4.
+pub fn heat_time(i: usize) -> f32 {
+    level_steps(i) as f32 / 4.0
+}
+/// Free-space Gaussian std sqrt(2 k_i) = n_i, in px.
+pub fn sigma_px(i: usize) -> f32 {
+    LEVEL_N[i] as f32
+}
+/// Clamped weight std sigma'_i = min(sigma_i, 32), in px; lambda = sigma'^2.
+pub fn weight_sigma_px(i: usize) -> f32 {
+    sigma_px(i).min(SIGMA_CLAMP)
+}
+/// lambda(t_i) = sigma'_i^2.
+pub fn lambda(i: usize) -> f32 {
+    let s = weight_sigma_px(i);
+    s * s
+}
+
+/// Success radius around a goal, px (0.1563 normalised).
+pub const SUCCESS_RADIUS_PX: f32 = 5.0;
+/// Std of the goal normals of the KL estimator, normalised units.
+pub const KL_STD: f32 = 0.1563;
+
+/// Convert a pixel coordinate to normalised units.
+pub fn px_to_unit(px: f32) -> f32 {
+    px / PX_PER_UNIT - 1.0
+}
+/// Convert a normalised coordinate to pixels.
+pub fn unit_to_px(u: f32) -> f32 {
+    (u + 1.0) * PX_PER_UNIT
+}
+
+/// What happens when a particle's move would enter an obstacle (SPEC section 7).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OnCollision {
+    /// The paper's table: the particle stays where it is for the rest of the run.
+    Stop,
+    /// The move is refused; the particle stays for that iteration and goes on.
+    Reject,
+}
+
+impl OnCollision {
+    pub fn name(self) -> &'static str {
+        match self {
+            OnCollision::Stop => "stop",
+            OnCollision::Reject => "reject",
+        }
+    }
+}
+
+impl std::str::FromStr for OnCollision {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "stop" => Ok(OnCollision::Stop),
+            "reject" => Ok(OnCollision::Reject),
+            other => Err(format!("unknown collision rule '{other}' (expected 'stop' or 'reject')")),
+        }
+    }
+}
+
+/// Annealed Langevin sampler parameters (SPEC section 7). `Default` is the paper's recipe.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SamplerParams {
+    /// Iterations per level (100 in the paper).
+    pub iters_per_level: usize,
+    /// Step size eps (0.0008).
+    pub eps: f32,
+    /// Drift exponent k1 (0.6).
+    pub k1: f32,
+    /// Noise exponent k2 (0.4); the noise scale is alpha^((k1 + k2) / 2).
+    pub k2: f32,
+    /// Collision rule.
+    pub on_collision: OnCollision,
+    /// Robustness option: clip the drift of one iteration to this length in px (None = paper).
+    pub drift_clip_px: Option<f32>,
+    /// Robustness option: the |x| bound (normalised) beyond which a step is undone (0.99 in the
+    /// reference).
+    pub bound: f32,
+}
+
+impl Default for SamplerParams {
+    fn default() -> Self {
+        SamplerParams {
+            iters_per_level: 100,
+            eps: 0.0008,
+            k1: 0.6,
+            k2: 0.4,
+            on_collision: OnCollision::Stop,
+            drift_clip_px: None,
+            bound: 0.99,
+        }
+    }
+}
+
+impl SamplerParams {
+    /// The paper's recipe with this project's robustness option: a 1 px drift clip.
+    pub fn robust(on_collision: OnCollision) -> Self {
+        SamplerParams { on_collision, drift_clip_px: Some(1.0), ..Default::default() }
+    }
+    /// Step size of level `i` (0-based): alpha_i = eps * lambda_i / lambda_T.
+    pub fn alpha(&self, i: usize) -> f32 {
+        self.eps * lambda(i) / lambda(LEVELS - 1)
+    }
+    /// Total iterations of a run.
+    pub fn total_iters(&self) -> usize {
+        self.iters_per_level * LEVELS
+    }
+}

@@ -1,0 +1,262 @@
+//! The annealed Langevin sampler (SPEC section 7): for level 10 down to 1, 100 iterations each,
+//! `x <- x + alpha^k1 s(x) + alpha^((k1 + k2) / 2) z` in normalised units, with
+//! `alpha_i = eps * lambda_i / lambda_10`. Particles move on any [`ScoreField`]; the field is
+//! computed once per map, so a step is a bilinear lookup per particle.
+//!
+//! Collisions follow [`OnCollision`]: `stop` freezes the particle for the rest of the run (the
+//! paper's table), `reject` refuses the move for that iteration. A move is a collision when the
+//! straight segment it travels touches an obstacle cell, so `reject` paths are collision-free.
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+
+use crate::map::{Map, Scene, Starts};
+use crate::params::{px_to_unit, unit_to_px, OnCollision, SamplerParams, CLEARANCE_PX, LEVELS, PX_PER_UNIT, SIZE};
+use crate::score::ScoreField;
+
+/// A particle swarm in the middle of an annealed Langevin run.
+#[derive(Clone, Debug)]
+pub struct Sampler {
+    params: SamplerParams,
+    rng: StdRng,
+    start: Vec<[f32; 2]>,
+    pos: Vec<[f32; 2]>,
+    /// Tried at least once to enter an obstacle.
+    collided: Vec<bool>,
+    /// Frozen by the `stop` rule.
+    stopped: Vec<bool>,
+    /// Refused moves (the `reject` rule), per particle.
+    refused: Vec<u32>,
+    /// Iterations done, 0..=total.
+    t: usize,
+    paths: Option<Vec<Vec<[f32; 2]>>>,
+}
+
+impl Sampler {
+    /// `n` particles drawn from the scene's start region, seeded.
+    pub fn new(scene: &Scene, n: usize, params: SamplerParams, seed: u64) -> Result<Sampler, String> {
+        if n == 0 {
+            return Err("particles: must be at least 1".into());
+        }
+        validate_params(&params)?;
+        let mut rng = StdRng::seed_from_u64(seed);
+        let start = initial_positions(&scene.map, &scene.starts, n, params.bound, &mut rng)?;
+        Ok(Sampler::from_starts(start, params, rng))
+    }
+
+    /// Particles at the given start positions (pixel coordinates), seeded.
+    pub fn with_starts(start: Vec<[f32; 2]>, params: SamplerParams, seed: u64) -> Result<Sampler, String> {
+        validate_params(&params)?;
+        Ok(Sampler::from_starts(start, params, StdRng::seed_from_u64(seed)))
+    }
+
+    fn from_starts(start: Vec<[f32; 2]>, params: SamplerParams, rng: StdRng) -> Sampler {
+        let n = start.len();
+        Sampler {
+            params,
+            rng,
+            pos: start.clone(),
+            start,
+            collided: vec![false; n],
+            stopped: vec![false; n],
+            refused: vec![0; n],
+            t: 0,
+            paths: None,
+        }
+    }
+
+    /// Record every particle's path (its position after each iteration).
+    pub fn record_paths(mut self) -> Sampler {
+        self.paths = Some(self.pos.iter().map(|&p| vec![p]).collect());
+        self
+    }
+
+    pub fn params(&self) -> &SamplerParams {
+        &self.params
+    }
+    /// Number of particles.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+    /// Start positions, px.
+    pub fn starts(&self) -> &[[f32; 2]] {
+        &self.start
+    }
+    /// Current positions, px.
+    pub fn positions(&self) -> &[[f32; 2]] {
+        &self.pos
+    }
+    /// Which particles tried at least once to enter an obstacle.
+    pub fn collided(&self) -> &[bool] {
+        &self.collided
+    }
+    /// Which particles the `stop` rule froze.
+    pub fn stopped(&self) -> &[bool] {
+        &self.stopped
+    }
+    /// Refused moves per particle (`reject`).
+    pub fn refused(&self) -> &[u32] {
+        &self.refused
+    }
+    /// Recorded paths, if requested.
+    pub fn paths(&self) -> Option<&[Vec<[f32; 2]>]> {
+        self.paths.as_deref()
+    }
+    /// Iterations done so far.
+    pub fn iterations_done(&self) -> usize {
+        self.t
+    }
+    /// Has the run finished (all levels)?
+    pub fn done(&self) -> bool {
+        self.t >= self.params.total_iters()
+    }
+    /// Current level, 0-based (9 = the widest, first; 0 = the last), of the next iteration.
+    pub fn level(&self) -> usize {
+        let t = self.t.min(self.params.total_iters() - 1);
+        LEVELS - 1 - t / self.params.iters_per_level
+    }
+    /// Iteration within the current level (0-based).
+    pub fn iteration(&self) -> usize {
+        self.t.min(self.params.total_iters() - 1) % self.params.iters_per_level
+    }
+
+    /// One iteration for every particle. Does nothing once the run is done.
+    pub fn step(&mut self, field: &(impl ScoreField + ?Sized), map: &Map) {
+        if self.done() {
+            return;
+        }
+        let level = self.level();
+        let alpha = self.params.alpha(level);
+        let drift_scale = alpha.powf(self.params.k1);
+        let noise_scale = alpha.powf(0.5 * (self.params.k1 + self.params.k2));
+        for k in 0..self.pos.len() {
+            let z: [f32; 2] = [self.rng.sample(StandardNormal), self.rng.sample(StandardNormal)];
+            if self.stopped[k] {
+                continue;
+            }
+            let p = self.pos[k];
+            let s = field.score(level, p);
+            let drift = clip_px([drift_scale * PX_PER_UNIT * s[0] * PX_PER_UNIT, drift_scale * PX_PER_UNIT * s[1] * PX_PER_UNIT], self.params.drift_clip_px);
+            let q = [p[0] + drift[0] + noise_scale * z[0] * PX_PER_UNIT, p[1] + drift[1] + noise_scale * z[1] * PX_PER_UNIT];
+            if !within_bound(q, self.params.bound) {
+                continue; // the reference undoes a step that leaves the box
+            }
+            if map.segment_hits_obstacle(p, q) {
+                self.collided[k] = true;
+                match self.params.on_collision {
+                    OnCollision::Stop => self.stopped[k] = true,
+                    OnCollision::Reject => self.refused[k] += 1,
+                }
+                continue;
+            }
+            self.pos[k] = q;
+        }
+        if let Some(paths) = &mut self.paths {
+            for (path, &p) in paths.iter_mut().zip(&self.pos) {
+                path.push(p);
+            }
+        }
+        self.t += 1;
+    }
+
+    /// Run `n` iterations (fewer if the run ends).
+    pub fn steps(&mut self, n: usize, field: &(impl ScoreField + ?Sized), map: &Map) {
+        for _ in 0..n {
+            self.step(field, map);
+        }
+    }
+
+    /// Run to the end.
+    pub fn run(&mut self, field: &(impl ScoreField + ?Sized), map: &Map) {
+        while !self.done() {
+            self.step(field, map);
+        }
+    }
+}
+
+fn validate_params(p: &SamplerParams) -> Result<(), String> {
+    if p.iters_per_level == 0 {
+        return Err("iters_per_level: must be at least 1".into());
+    }
+    let finite_pos = |v: f32| v.is_finite() && v > 0.0;
+    if !finite_pos(p.eps) {
+        return Err(format!("eps: must be a positive number, got {}", p.eps));
+    }
+    if !p.k1.is_finite() || !p.k2.is_finite() {
+        return Err("k1, k2: must be finite".into());
+    }
+    if let Some(c) = p.drift_clip_px {
+        if !finite_pos(c) {
+            return Err(format!("drift_clip_px: must be a positive number, got {c}"));
+        }
+    }
+    if !(p.bound > 0.0 && p.bound <= 1.0) {
+        return Err(format!("bound: must be in (0, 1], got {}", p.bound));
+    }
+    Ok(())
+}
+
+/// Clip a displacement to at most `clip` px in length.
+fn clip_px(d: [f32; 2], clip: Option<f32>) -> [f32; 2] {
+    match clip {
+        Some(c) => {
+            let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            if len > c {
+                [d[0] * c / len, d[1] * c / len]
+            } else {
+                d
+            }
+        }
+        None => d,
+    }
+}
+
+/// Is the pixel position inside the box |x|, |y| <= bound (normalised units)?
+pub fn within_bound(p: [f32; 2], bound: f32) -> bool {
+    px_to_unit(p[0]).abs() <= bound && px_to_unit(p[1]).abs() <= bound
+}
+
+/// Is `p` a valid initial particle: inside the bound and at least 3 px from every obstacle?
+pub fn valid_start(map: &Map, p: [f32; 2], bound: f32) -> bool {
+    within_bound(p, bound) && map.has_clearance(p)
+}
+
+/// Draw `n` initial positions uniformly from the start region (SPEC section 7).
+pub fn initial_positions(map: &Map, starts: &Starts, n: usize, bound: f32, rng: &mut impl Rng) -> Result<Vec<[f32; 2]>, String> {
+    let (lo, hi) = (unit_to_px(-bound), unit_to_px(bound));
+    let region = match starts {
+        Starts::Points(points) => {
+            if points.is_empty() {
+                return Err("starts: the list of start points is empty".into());
+            }
+            for (i, &p) in points.iter().enumerate() {
+                if map.is_obstacle_at(p) || !within_bound(p, bound) {
+                    return Err(format!("starts[{i}]: ({}, {}) is inside an obstacle or off the map", p[0], p[1]));
+                }
+            }
+            return Ok((0..n).map(|k| points[k % points.len()]).collect());
+        }
+        Starts::Anywhere => [lo, lo, hi, hi],
+        Starts::Rect([x, y, w, h]) => [x.max(lo), y.max(lo), (x + w).min(hi), (y + h).min(hi)],
+    };
+    let [x0, y0, x1, y1] = region;
+    // Make sure the region holds a valid point before rejection sampling (quarter-px lattice).
+    let lattice = |a: f32, b: f32| (0..=((b - a) * 4.0).max(0.0) as usize).map(move |k| a + k as f32 * 0.25);
+    let exists = x1 > x0 && y1 > y0 && lattice(y0, y1).any(|y| lattice(x0, x1).any(|x| valid_start(map, [x, y], bound)));
+    if !exists {
+        return Err(format!("starts: no free point at least {CLEARANCE_PX} px from obstacles in the start region"));
+    }
+    let mut out = Vec::with_capacity(n);
+    while out.len() < n {
+        let p = [rng.random_range(x0..x1), rng.random_range(y0..y1)];
+        if valid_start(map, p, bound) {
+            out.push(p);
+        }
+    }
+    debug_assert!(out.iter().all(|p| p[0] < SIZE as f32 && p[1] < SIZE as f32));
+    Ok(out)
+}

@@ -1,0 +1,653 @@
+//! Training of the score U-net (native only; SPEC sections 4, 5, 11).
+//!
+//! - Data: random maps generated on the fly in a background thread — half from
+//!   [`generate::rich_random`] (rectangles, discs, strokes, L/U shapes, walls with gaps, sealed
+//!   rooms, 1-4 goals), half from the paper's distribution ([`generate::paper`], a share of them
+//!   with a sealed second goal) — rendered with [`render::render`], targets from the fast
+//!   solver [`heat::exact_field`] (sigma-scaled, 20 planes).
+//! - Loss: dense MSE over free (non-insulator) cells. The insulator mask is known at training
+//!   time only for the loss; the network sees only the image.
+//! - Adam, linear warm-up then cosine decay of the learning rate.
+//! - Reproducible: the weights are initialised from `seed`, and batch `k` is generated from
+//!   `(seed, k)` alone, so the same command and seed give the same weights, and a resumed run
+//!   continues exactly where the checkpoint left it.
+//! - Checkpoints every few minutes (`ckpt.bpk` weights, `optim.bin` Adam state, `state.json`)
+//!   in the run directory, with `loss.csv`, `val.csv` and `loss.png` next to them.
+//! - Validation: held-out maps from a seed stream the training never draws from; per-level
+//!   cosine similarity between learned and exact score over free cells reachable from a goal.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::Instant;
+
+use burn::module::Module;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::tensor::{Tensor, TensorData};
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+use crate::generate;
+use crate::heat;
+use crate::map::Scene;
+use crate::model::backend;
+use crate::model::unet::{channel_scale, UNet, UNetConfig, LEVEL_SCALE, OUT_CHANNELS};
+use crate::model::weights::{self, Precision};
+use crate::model::LearnedField;
+use crate::params::{CELLS, LEVELS, SIZE};
+use crate::render;
+use crate::score::ScoreGrid;
+
+/// Everything that defines a training run.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrainConfig {
+    /// Total optimiser steps (the cosine schedule spans them).
+    pub steps: usize,
+    /// Maps per step.
+    pub batch: usize,
+    /// Seed of the weights and of the data stream.
+    pub seed: u64,
+    /// Peak learning rate.
+    pub lr: f64,
+    /// Linear warm-up steps.
+    pub warmup: usize,
+    /// Final learning rate as a fraction of the peak.
+    pub lr_floor: f64,
+    /// Share of maps from the richer distribution (the rest: the paper's).
+    pub rich_share: f64,
+    /// Architecture.
+    pub unet: UNetConfig,
+    /// Held-out validation maps.
+    pub val_maps: usize,
+    /// Validate every this many steps (0 = only at the end).
+    pub val_every: usize,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            steps: 4800,
+            batch: 8,
+            seed: 0,
+            lr: 2e-3,
+            warmup: 100,
+            lr_floor: 0.02,
+            rich_share: 0.5,
+            unet: UNetConfig::default(),
+            val_maps: 32,
+            val_every: 250,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Learning rate at (0-based) step `k`: linear warm-up, then cosine decay to the floor.
+    pub fn lr_at(&self, k: usize) -> f64 {
+        if k < self.warmup {
+            return self.lr * (k + 1) as f64 / self.warmup as f64;
+        }
+        let span = self.steps.saturating_sub(self.warmup).max(1);
+        let t = ((k - self.warmup) as f64 / span as f64).min(1.0);
+        let c = 0.5 * (1.0 + (std::f64::consts::PI * t).cos());
+        self.lr * (self.lr_floor + (1.0 - self.lr_floor) * c)
+    }
+}
+
+/// Where the run writes and how long this session may run.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// Run directory (checkpoints, logs, plot).
+    pub dir: PathBuf,
+    /// Final weights (half precision unless `f32_out`).
+    pub out: PathBuf,
+    /// Ship f32 weights instead of f16.
+    pub f32_out: bool,
+    /// Seconds between checkpoints.
+    pub ckpt_secs: f64,
+    /// Stop (after a checkpoint) when this session has run this long, in seconds.
+    pub max_secs: Option<f64>,
+    /// Resume from this run directory's checkpoint.
+    pub resume: bool,
+    /// Show a progress bar on stderr.
+    pub progress: bool,
+}
+
+/// The persistent part of a checkpoint.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+pub struct TrainState {
+    /// Steps done.
+    pub step: usize,
+    /// Wall-clock training seconds over all sessions.
+    pub elapsed_secs: f64,
+    /// The run's configuration.
+    pub config: TrainConfig,
+}
+
+/// What a finished (or paused) session reports.
+#[derive(Clone, Debug)]
+pub struct TrainReport {
+    pub steps_done: usize,
+    pub finished: bool,
+    pub elapsed_secs: f64,
+    pub secs_per_step: f64,
+    pub last_loss: f32,
+    pub validation: Option<Validation>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Data
+
+/// One training example: input planes, target planes, loss mask.
+pub struct Example {
+    /// 3 x 64 x 64 RGB in [0, 1].
+    pub input: Vec<f32>,
+    /// 20 x 64 x 64 sigma-scaled target.
+    pub target: Vec<f32>,
+    /// 64 x 64: 1 in free cells, 0 in insulators.
+    pub mask: Vec<f32>,
+}
+
+/// A batch, ready to become tensors.
+pub struct Batch {
+    pub n: usize,
+    pub input: Vec<f32>,
+    pub target: Vec<f32>,
+    pub mask: Vec<f32>,
+}
+
+fn mix(a: u64, b: u64) -> u64 {
+    // splitmix64 of a combination: decorrelates (seed, index) streams.
+    let mut z = a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ b.wrapping_add(0xD1B5_4A32_D192_ED03);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Salt of the training stream; validation uses a different one, so they never share maps.
+const TRAIN_SALT: u64 = 0x7472_6169_6e00_0001;
+const VAL_SALT: u64 = 0x7661_6c69_6400_0002;
+
+/// A random training scene: rich distribution or the paper's (uni / multi / unreachable).
+pub fn random_scene(rng: &mut StdRng, rich_share: f64) -> Scene {
+    if rng.random_bool(rich_share) {
+        generate::rich_random(rng)
+    } else {
+        let setting = match rng.random_range(0..10) {
+            0..=3 => generate::Setting::Uni,
+            4..=6 => generate::Setting::Multi,
+            _ => generate::Setting::Unreachable,
+        };
+        generate::paper(rng, setting)
+    }
+}
+
+/// The example of one scene: rendered image, exact sigma-scaled field, free-cell mask.
+pub fn example(scene: &Scene, render_seed: u64) -> Example {
+    let img = render::render(scene, render_seed);
+    let input = render::input_planes(&img);
+    let target = heat::exact_field(scene).to_sigma_scaled();
+    let mask = scene.map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect();
+    Example { input, target, mask }
+}
+
+/// Batch `k` of the run with `seed`: a pure function of (seed, k).
+pub fn make_batch(seed: u64, k: usize, n: usize, rich_share: f64) -> Batch {
+    let mut rng = StdRng::seed_from_u64(mix(seed ^ TRAIN_SALT, k as u64));
+    let mut b = Batch {
+        n,
+        input: Vec::with_capacity(n * 3 * CELLS),
+        target: Vec::with_capacity(n * OUT_CHANNELS * CELLS),
+        mask: Vec::with_capacity(n * CELLS),
+    };
+    for _ in 0..n {
+        let scene = random_scene(&mut rng, rich_share);
+        let ex = example(&scene, rng.random());
+        b.input.extend(ex.input);
+        b.target.extend(ex.target);
+        b.mask.extend(ex.mask);
+    }
+    b
+}
+
+/// Background generator of batches `start..end` (bounded queue, runs ahead of the optimiser).
+fn spawn_loader(seed: u64, start: usize, end: usize, n: usize, rich_share: f64) -> mpsc::Receiver<(usize, Batch)> {
+    let (tx, rx) = mpsc::sync_channel(4);
+    std::thread::Builder::new()
+        .name("heatplan-data".into())
+        .spawn(move || {
+            for k in start..end {
+                if tx.send((k, make_batch(seed, k, n, rich_share))).is_err() {
+                    break;
+                }
+            }
+        })
+        .expect("spawn data thread");
+    rx
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validation
+
+/// Held-out validation scenes: a fixed mix of the paper's settings and rich maps, from a seed
+/// stream disjoint from training.
+pub fn validation_scenes(seed: u64, n: usize) -> Vec<(Scene, u64)> {
+    let mut rng = StdRng::seed_from_u64(mix(seed ^ VAL_SALT, 0));
+    (0..n)
+        .map(|i| {
+            let scene = match i % 4 {
+                0 => generate::paper(&mut rng, generate::Setting::Uni),
+                1 => generate::paper(&mut rng, generate::Setting::Multi),
+                2 => generate::paper(&mut rng, generate::Setting::Unreachable),
+                _ => generate::rich_random(&mut rng),
+            };
+            (scene, rng.random())
+        })
+        .collect()
+}
+
+/// Validation metrics.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct Validation {
+    /// Mean over maps of the per-cell cosine similarity (learned vs exact), per level, over free
+    /// cells in a component that holds a goal (cells where the exact score is ~0 are skipped).
+    pub cosine: [f64; LEVELS],
+    /// Masked MSE in per-level normalised units, as in training.
+    pub mse: f64,
+}
+
+impl Validation {
+    /// Mean cosine over the levels.
+    pub fn mean_cosine(&self) -> f64 {
+        self.cosine.iter().sum::<f64>() / LEVELS as f64
+    }
+}
+
+/// Cells that count for the field accuracy: free cells of a component holding a goal.
+pub fn reachable_free_cells(scene: &Scene) -> Vec<bool> {
+    let comps: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
+    scene.map.components().iter().map(|c| *c != 0 && comps.contains(c)).collect()
+}
+
+/// Per-level mean cosine similarity between two fields over `cells`.
+pub fn field_cosine(learned: &ScoreGrid, exact: &ScoreGrid, cells: &[bool]) -> [f64; LEVELS] {
+    let mut out = [0.0; LEVELS];
+    for (l, o) in out.iter_mut().enumerate() {
+        let (a, b) = (learned.level(l), exact.level(l));
+        let (mut sum, mut n) = (0.0f64, 0usize);
+        for c in 0..CELLS {
+            if !cells[c] {
+                continue;
+            }
+            let (p, q) = (a[c], b[c]);
+            let nq = (q[0] * q[0] + q[1] * q[1]).sqrt();
+            if nq < 1e-6 {
+                continue;
+            }
+            let np = (p[0] * p[0] + p[1] * p[1]).sqrt();
+            let cos = if np > 0.0 { (p[0] * q[0] + p[1] * q[1]) / (np * nq) } else { 0.0 };
+            sum += cos as f64;
+            n += 1;
+        }
+        *o = if n > 0 { sum / n as f64 } else { 1.0 };
+    }
+    out
+}
+
+/// Evaluate a learned field on scenes (rendered with their seeds).
+pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
+    let mut cos = [0.0; LEVELS];
+    let (mut se, mut cnt) = (0.0f64, 0.0f64);
+    for chunk in scenes.chunks(8) {
+        let exs: Vec<Example> = chunk.iter().map(|(s, r)| example(s, *r)).collect();
+        let planes: Vec<f32> = exs.iter().flat_map(|e| e.input.iter().copied()).collect();
+        let raw = field.raw_from_planes(&planes, exs.len());
+        for (j, ((scene, _), ex)) in chunk.iter().zip(&exs).enumerate() {
+            let out = &raw[j * OUT_CHANNELS * CELLS..(j + 1) * OUT_CHANNELS * CELLS];
+            for ch in 0..OUT_CHANNELS {
+                for c in 0..CELLS {
+                    let m = ex.mask[c] as f64;
+                    let d = ((out[ch * CELLS + c] - ex.target[ch * CELLS + c]) / LEVEL_SCALE[ch / 2]) as f64;
+                    se += m * d * d;
+                    cnt += m;
+                }
+            }
+            let learned = ScoreGrid::from_sigma_scaled(out);
+            let exact = ScoreGrid::from_sigma_scaled(&ex.target);
+            let c = field_cosine(&learned, &exact, &reachable_free_cells(scene));
+            for l in 0..LEVELS {
+                cos[l] += c[l];
+            }
+        }
+    }
+    let n = scenes.len().max(1) as f64;
+    for c in cos.iter_mut() {
+        *c /= n;
+    }
+    Validation { cosine: cos, mse: se / cnt.max(1.0) }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Training
+
+/// Masked MSE over free cells, in per-level normalised units: `pred` is the head's normalised
+/// output, `target` the sigma-scaled target, divided here by [`LEVEL_SCALE`] (equal level weights).
+fn masked_mse(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>) -> Tensor<1> {
+    let inv = channel_scale(&target.device()).recip();
+    let diff = pred - target * inv;
+    let denom = mask.clone().sum().into_scalar::<f32>() * OUT_CHANNELS as f32;
+    (diff.clone() * diff * mask).sum() / denom.max(1.0)
+}
+
+fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, Tensor<4>) {
+    let x = Tensor::from_data(TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]), device);
+    let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);
+    let m = Tensor::from_data(TensorData::new(b.mask.clone(), [b.n, 1, SIZE, SIZE]), device);
+    (x, y, m)
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Keep only the rows of a CSV log whose first column (step) is <= `step` (after a resume).
+fn truncate_log(path: &Path, step: usize) -> Result<(), String> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Ok(()) };
+    let mut out = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let keep = i == 0 || line.split(',').next().and_then(|s| s.parse::<usize>().ok()).is_some_and(|s| s <= step);
+        if keep {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    write_atomic(path, out.as_bytes())
+}
+
+fn open_log(path: &Path, header: &str) -> Result<std::fs::File, String> {
+    let exists = path.exists();
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    if !exists {
+        writeln!(f, "{header}").map_err(|e| e.to_string())?;
+    }
+    Ok(f)
+}
+
+/// A network with its Adam state on the autodiff device: one optimiser step at a time.
+pub struct Trainer {
+    /// The network being trained (autodiff device).
+    pub model: UNet,
+    /// Adam.
+    pub optim: burn::optim::ModuleOptimizer,
+    device: backend::Device,
+}
+
+impl Trainer {
+    /// A fresh network initialised from `seed`, with a fresh Adam.
+    pub fn new(config: &UNetConfig, seed: u64) -> Trainer {
+        let device = backend::train_device();
+        device.seed(seed);
+        Trainer { model: UNet::new(config, &device), optim: AdamConfig::new().init(), device }
+    }
+
+    /// One Adam step on `batch` at learning rate `lr`; returns the batch loss before the step.
+    pub fn step(&mut self, batch: &Batch, lr: f64) -> f32 {
+        let (x, y, m) = tensors(batch, &self.device);
+        let loss = masked_mse(self.model.forward_normalized(x), y, m);
+        let loss_v = loss.clone().into_scalar::<f32>();
+        let grads = GradientsParams::from_grads(loss.backward(), &self.model);
+        self.model = self.optim.step(lr, self.model.clone(), grads);
+        loss_v
+    }
+
+    /// The training loss on `batch` without a step.
+    pub fn loss(&self, batch: &Batch) -> f32 {
+        let device = backend::device();
+        let (x, y, m) = tensors(batch, &device);
+        masked_mse(self.model.valid().forward_normalized(x), y, m).into_scalar::<f32>()
+    }
+
+    /// The current network as an inference field.
+    pub fn field(&self) -> LearnedField {
+        LearnedField::new(self.model.valid(), backend::device())
+    }
+}
+
+/// Train (or resume) a run; see the module documentation.
+pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, String> {
+    std::fs::create_dir_all(&opts.dir).map_err(|e| format!("{}: {e}", opts.dir.display()))?;
+    let device = backend::train_device();
+    let state_path = opts.dir.join("state.json");
+    let ckpt_path = opts.dir.join("ckpt.bpk");
+    let optim_path = opts.dir.join("optim.bin");
+    let loss_path = opts.dir.join("loss.csv");
+    let val_path = opts.dir.join("val.csv");
+
+    let mut optim = AdamConfig::new().init();
+    let (model, mut state) = if opts.resume {
+        let text = std::fs::read_to_string(&state_path).map_err(|e| format!("{}: {e}", state_path.display()))?;
+        let state: TrainState = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", state_path.display()))?;
+        let mut cfg = state.config.clone();
+        // A resumed run may be extended (more steps); everything else must match.
+        cfg.steps = config.steps;
+        if cfg != *config {
+            return Err(format!(
+                "--resume: the checkpoint's configuration differs from this command's:\n  checkpoint {:?}\n  command    {:?}",
+                state.config, config
+            ));
+        }
+        let model = weights::load_file(&ckpt_path, &config.unet, &device)?;
+        let ob = std::fs::read(&optim_path).map_err(|e| format!("{}: {e}", optim_path.display()))?;
+        optim = optim
+            .from_bytes(burn::tensor::Bytes::from_bytes_vec(ob))
+            .map_err(|e| format!("{}: {e:?}", optim_path.display()))?;
+        truncate_log(&loss_path, state.step)?;
+        truncate_log(&val_path, state.step)?;
+        (model, TrainState { config: config.clone(), ..state })
+    } else {
+        for p in [&loss_path, &val_path] {
+            let _ = std::fs::remove_file(p);
+        }
+        device.seed(config.seed);
+        let model = UNet::new(&config.unet, &device);
+        (model, TrainState { step: 0, elapsed_secs: 0.0, config: config.clone() })
+    };
+
+    let mut trainer = Trainer { model, optim, device: device.clone() };
+    let mut loss_log = open_log(&loss_path, "step,loss,lr,elapsed_secs")?;
+    let mut val_log = open_log(
+        &val_path,
+        &format!("step,elapsed_secs,mse,mean_cosine,{}", (0..LEVELS).map(|l| format!("cos{l}")).collect::<Vec<_>>().join(",")),
+    )?;
+    let val_scenes = validation_scenes(config.seed, config.val_maps);
+
+    let start_step = state.step;
+    let rx = spawn_loader(config.seed, start_step, config.steps, config.batch, config.rich_share);
+    let bar = if opts.progress {
+        let bar = indicatif::ProgressBar::new(config.steps as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} loss {msg} ETA {eta_precise}",
+            )
+            .expect("template")
+            .progress_chars("=> "),
+        );
+        bar.set_position(start_step as u64);
+        bar.reset_eta();
+        Some(bar)
+    } else {
+        None
+    };
+
+    let session = Instant::now();
+    let base_elapsed = state.elapsed_secs;
+    let mut last_ckpt = Instant::now();
+    let mut ema: Option<f32> = None;
+    let mut last_loss = f32::NAN;
+    let mut last_val = None;
+    let mut session_steps = 0usize;
+
+    let save_ckpt = |model: &UNet, optim: &burn::optim::ModuleOptimizer, st: &TrainState| -> Result<(), String> {
+        weights::save_file(model, &ckpt_path, Precision::F32)?;
+        let ob = optim.into_bytes().map_err(|e| format!("optimizer state: {e:?}"))?;
+        write_atomic(&optim_path, &ob)?;
+        let json = serde_json::to_string_pretty(st).map_err(|e| e.to_string())?;
+        write_atomic(&state_path, json.as_bytes())?;
+        let _ = plot_loss(&loss_path, &val_path, &opts.dir.join("loss.png"));
+        Ok(())
+    };
+
+    while state.step < config.steps {
+        let (k, batch) = rx.recv().map_err(|_| "data thread stopped".to_string())?;
+        debug_assert_eq!(k, state.step);
+        let lr = config.lr_at(k);
+        let loss_v = trainer.step(&batch, lr);
+        if !loss_v.is_finite() {
+            return Err(format!("loss is not finite at step {k}"));
+        }
+        state.step += 1;
+        session_steps += 1;
+        last_loss = loss_v;
+        ema = Some(ema.map_or(loss_v, |e| 0.98 * e + 0.02 * loss_v));
+        state.elapsed_secs = base_elapsed + session.elapsed().as_secs_f64();
+        writeln!(loss_log, "{},{:.6},{:.6e},{:.1}", state.step, loss_v, lr, state.elapsed_secs).map_err(|e| e.to_string())?;
+        if let Some(bar) = &bar {
+            bar.set_position(state.step as u64);
+            bar.set_message(format!("{:.4} (ema {:.4}) lr {:.1e}", loss_v, ema.unwrap_or(loss_v), lr));
+        }
+
+        let is_last = state.step == config.steps;
+        if (config.val_every > 0 && state.step % config.val_every == 0) || is_last {
+            let field = trainer.field();
+            let v = validate(&field, &val_scenes);
+            writeln!(
+                val_log,
+                "{},{:.1},{:.6},{:.5},{}",
+                state.step,
+                state.elapsed_secs,
+                v.mse,
+                v.mean_cosine(),
+                v.cosine.iter().map(|c| format!("{c:.5}")).collect::<Vec<_>>().join(",")
+            )
+            .map_err(|e| e.to_string())?;
+            let _ = val_log.flush();
+            let msg = format!(
+                "step {} val mse {:.4} cosine {:.4} [{}]",
+                state.step,
+                v.mse,
+                v.mean_cosine(),
+                v.cosine.iter().map(|c| format!("{c:.3}")).collect::<Vec<_>>().join(" ")
+            );
+            match &bar {
+                Some(bar) => bar.println(msg),
+                None => eprintln!("{msg}"),
+            }
+            last_val = Some(v);
+        }
+
+        let out_of_time = opts.max_secs.is_some_and(|t| session.elapsed().as_secs_f64() >= t);
+        if is_last || out_of_time || last_ckpt.elapsed().as_secs_f64() >= opts.ckpt_secs {
+            let _ = loss_log.flush();
+            save_ckpt(&trainer.model, &trainer.optim, &state)?;
+            last_ckpt = Instant::now();
+        }
+        if out_of_time && !is_last {
+            break;
+        }
+    }
+    if let Some(bar) = &bar {
+        bar.finish();
+    }
+    let finished = state.step >= config.steps;
+    if finished {
+        let m = trainer.model.valid();
+        let precision = if opts.f32_out { Precision::F32 } else { Precision::F16 };
+        weights::save_file(&m, &opts.out, precision)?;
+    }
+    let secs_per_step = session.elapsed().as_secs_f64() / session_steps.max(1) as f64;
+    Ok(TrainReport {
+        steps_done: state.step,
+        finished,
+        elapsed_secs: state.elapsed_secs,
+        secs_per_step,
+        last_loss,
+        validation: last_val,
+    })
+}
+
+/// Export the checkpoint of a run directory as shipped weights.
+pub fn export(dir: &Path, out: &Path, precision: Precision) -> Result<(), String> {
+    let state_path = dir.join("state.json");
+    let text = std::fs::read_to_string(&state_path).map_err(|e| format!("{}: {e}", state_path.display()))?;
+    let state: TrainState = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", state_path.display()))?;
+    let model = weights::load_file(&dir.join("ckpt.bpk"), &state.config.unet, &backend::device())?;
+    weights::save_file(&model, out, precision)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Plot
+
+fn read_csv(path: &Path) -> Vec<Vec<f64>> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Vec::new() };
+    text.lines().skip(1).map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect()).collect()
+}
+
+/// Loss curve (per step and smoothed, log scale) with the validation MSE, as a PNG.
+pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), String> {
+    use plotters::prelude::*;
+    let rows = read_csv(loss_csv);
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.len() >= 2 && r[1] > 0.0).map(|r| (r[0], r[1])).collect();
+    let mut smooth = Vec::with_capacity(pts.len());
+    let mut e = pts.first().map_or(0.0, |p| p.1);
+    for &(s, l) in &pts {
+        e = 0.98 * e + 0.02 * l;
+        smooth.push((s, e));
+    }
+    let val: Vec<(f64, f64)> = read_csv(val_csv).iter().filter(|r| r.len() >= 3 && r[2] > 0.0).map(|r| (r[0], r[2])).collect();
+    let xmax = pts.last().map_or(1.0, |p| p.0).max(1.0);
+    let ymin = pts.iter().chain(&val).map(|p| p.1).fold(f64::INFINITY, f64::min).max(1e-6) * 0.8;
+    let ymax = pts.iter().chain(&val).map(|p| p.1).fold(0.0, f64::max) * 1.2;
+    let root = BitMapBackend::new(png, (900, 540)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("heatplan U-net: masked MSE (sigma-scaled score)", ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0f64..xmax, (ymin..ymax.max(ymin * 2.0)).log_scale())
+        .map_err(|e| e.to_string())?;
+    chart.configure_mesh().x_desc("step").y_desc("loss").draw().map_err(|e| e.to_string())?;
+    chart
+        .draw_series(LineSeries::new(pts.iter().copied(), RGBColor(180, 200, 235)))
+        .map_err(|e| e.to_string())?
+        .label("train (per step)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(180, 200, 235)));
+    chart
+        .draw_series(LineSeries::new(smooth, BLUE.stroke_width(2)))
+        .map_err(|e| e.to_string())?
+        .label("train (EMA 0.98)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE.stroke_width(2)));
+    if !val.is_empty() {
+        chart
+            .draw_series(LineSeries::new(val.iter().copied(), RED.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label("validation (held-out maps)")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+        chart.draw_series(val.iter().map(|&p| Circle::new(p, 3, RED.filled()))).map_err(|e| e.to_string())?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}

@@ -1,0 +1,171 @@
+// The demo page in Debian's chromium, driven by playwright-core:
+//  1. load ?scenario= with two goals, one sealed; wait for the run to finish; >= 95% of the
+//     particles reach the reachable goal, none the sealed one, none ends inside an obstacle;
+//  2. draw an obstacle with the pointer: the plan changes (new field, new run), still safe;
+//  3. the drawn map survives a reload (it lives in the URL); a bad import keeps the map;
+//  4. screenshots in tests/browser/out/.
+// Run: node page.test.mjs (after `make wasm`). Exit code 0 = pass.
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import { fileURLToPath } from 'node:url';
+import { launch } from './browser.mjs';
+import { serve } from '../../scripts/serve.mjs';
+
+const OUT = fileURLToPath(new URL('./out/', import.meta.url));
+fs.mkdirSync(OUT, { recursive: true });
+const WWW = fileURLToPath(new URL('../../www/', import.meta.url));
+
+export const SEALED = {
+  name: 'browser-test-two-goals-one-sealed',
+  size: 64,
+  obstacles: [{ rect: [36, 34, 28, 3] }, { rect: [36, 34, 3, 30] }],
+  goals: [[14, 14], [52, 50]],
+  starts: { rect: [4, 40, 26, 20] },
+  particles: 2000,
+  seed: 11,
+};
+
+const log = (...a) => console.log('[page]', ...a);
+let failures = 0;
+async function check(name, fn) {
+  try {
+    await fn();
+    log(`ok   ${name}`);
+  } catch (e) {
+    failures++;
+    log(`FAIL ${name}\n${e.stack || e}`);
+  }
+}
+
+/** Independent check in the page: how many particles sit on an obstacle cell. */
+async function particlesInObstacles(page) {
+  return page.evaluate(() => {
+    const pos = window.heatplan.positions();
+    const mask = window.heatplan.obstacles();
+    let n = 0;
+    for (let i = 0; i < pos.length; i += 2) {
+      const x = Math.floor(pos[i]);
+      const y = Math.floor(pos[i + 1]);
+      if (x < 0 || y < 0 || x >= 64 || y >= 64 || mask[y * 64 + x]) n++;
+    }
+    return n;
+  });
+}
+
+async function waitDone(page, minPlan = 1, timeout = 90000) {
+  await page.waitForFunction(
+    (minPlan) => {
+      const s = window.heatplan && window.heatplan.ready && window.heatplan.state();
+      return s && s.planVersion >= minPlan && s.done && !s.planning;
+    },
+    minPlan,
+    { timeout, polling: 100 },
+  );
+  return page.evaluate(() => window.heatplan.state());
+}
+
+/** Client coordinates of map point (x, y) in cells. */
+async function mapPoint(page, x, y) {
+  const r = await page.locator('#map').boundingBox();
+  return [r.x + (x / 64) * r.width, r.y + (y / 64) * r.height];
+}
+
+async function main() {
+  const server = await serve(WWW, 0);
+  const base = `http://127.0.0.1:${server.address().port}/`;
+  const { context, close } = await launch();
+  const page = context.pages()[0] || (await context.newPage());
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(e.message));
+  page.on('console', (m) => {
+    if (m.type() === 'error' && !/favicon/.test(m.text())) errors.push(m.text());
+  });
+
+  try {
+    const url = `${base}?scenario=${encodeURIComponent(JSON.stringify(SEALED))}&speed=8`;
+    await page.goto(url);
+
+    let first;
+    await check('run on two goals, one sealed: >= 95% reach the reachable goal, none the sealed one, none in an obstacle', async () => {
+      first = await waitDone(page);
+      log('state', JSON.stringify(first));
+      assert.equal(first.particles, SEALED.particles);
+      assert.ok(first.reachedPerGoal[0] >= 0.95 * first.particles, `reached A: ${first.reachedPerGoal[0]} of ${first.particles}`);
+      assert.equal(first.reachedPerGoal[1], 0, 'nobody reaches the sealed goal B');
+      assert.equal(first.inObstacle, 0);
+      assert.equal(await particlesInObstacles(page), 0);
+      const status = await page.evaluate(() => window.heatplan.statusText());
+      log('status line:', status);
+      assert.match(status, /goal B is sealed off/i);
+    });
+    await page.screenshot({ path: `${OUT}sealed-done.png` });
+
+    await check('drawing an obstacle with the pointer re-plans', async () => {
+      const before = await page.evaluate(() => {
+        const f = window.heatplan.engine.fields.field;
+        let h = 0;
+        for (let i = 0; i < f.length; i += 7) h = (h * 31 + Math.round(f[i] * 1e4)) | 0;
+        return { state: window.heatplan.state(), hash: h, obstacles: window.heatplan.obstacles().reduce((a, b) => a + b, 0) };
+      });
+      // Brush a wall across the left part of the map, between the start region and goal A,
+      // leaving a way round on the right.
+      await page.keyboard.press('b');
+      const [x0, y0] = await mapPoint(page, 2, 28);
+      const [x1, y1] = await mapPoint(page, 24, 28);
+      await page.mouse.move(x0, y0);
+      await page.mouse.down();
+      await page.mouse.move(x1, y1, { steps: 12 });
+      await page.mouse.up();
+      const after = await waitDone(page, before.state.planVersion + 1);
+      const now = await page.evaluate(() => {
+        const f = window.heatplan.engine.fields.field;
+        let h = 0;
+        for (let i = 0; i < f.length; i += 7) h = (h * 31 + Math.round(f[i] * 1e4)) | 0;
+        return { hash: h, obstacles: window.heatplan.obstacles().reduce((a, b) => a + b, 0), replans: window.heatplan.replans() };
+      });
+      log('after stroke', JSON.stringify(after));
+      log('re-plans (ms):', now.replans.map((r) => r.ms.toFixed(1)).join(', '));
+      assert.ok(now.obstacles > before.obstacles + 20, `the stroke added obstacle cells (${before.obstacles} -> ${now.obstacles})`);
+      assert.notEqual(now.hash, before.hash, 'the score field changed');
+      assert.ok(after.planVersion > before.state.planVersion, 'a new plan was installed');
+      assert.equal(after.inObstacle, 0);
+      assert.equal(await particlesInObstacles(page), 0, 'no particle inside the new wall either');
+      assert.equal(after.reachedPerGoal[1], 0);
+      assert.ok(after.reachedPerGoal[0] >= 0.9 * after.particles, `reached A after the stroke: ${after.reachedPerGoal[0]}`);
+      assert.match(page.url(), /[?&]scenario=/, 'the edited map is in the URL');
+    });
+    await page.screenshot({ path: `${OUT}after-stroke.png` });
+
+    await check('a bad import shows the validation message and keeps the map', async () => {
+      const before = await page.evaluate(() => window.heatplan.obstacles().join(''));
+      await page.setInputFiles('#import', { name: 'bad.json', mimeType: 'application/json', buffer: Buffer.from(JSON.stringify({ ...SEALED, size: 32 })) });
+      await page.waitForFunction(() => !document.getElementById('message').hidden);
+      const msg = await page.textContent('#message');
+      log('import message:', msg);
+      assert.match(msg, /size: must be 64/);
+      assert.equal(await page.evaluate(() => window.heatplan.obstacles().join('')), before);
+    });
+
+    await check('the drawn map survives a reload', async () => {
+      await page.waitForTimeout(400); // the URL is written 250 ms after the last edit
+      const before = await page.evaluate(() => window.heatplan.obstacles().join(''));
+      await page.reload();
+      await page.waitForFunction(() => window.heatplan && window.heatplan.ready && window.heatplan.state().planVersion >= 1);
+      assert.equal(await page.evaluate(() => window.heatplan.obstacles().join('')), before);
+    });
+
+    await check('no uncaught errors on the page', async () => {
+      assert.deepEqual(errors, []);
+    });
+  } finally {
+    await close();
+    server.close();
+  }
+  if (failures) {
+    log(`${failures} check(s) failed`);
+    process.exit(1);
+  }
+  log('all checks passed');
+}
+
+await main();

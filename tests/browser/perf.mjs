@@ -1,0 +1,129 @@
+// Measure the page in headless chromium: frame rate with 10,000 particles, and re-plan latency
+// (pointer edit -> new field installed and the run restarted, performance.now in the page) for
+// the exact, Gaussian and learned fields. Writes out/perf.json. Run: node perf.mjs
+import fs from 'node:fs';
+import { fileURLToPath } from 'node:url';
+import { launch } from './browser.mjs';
+import { serve } from '../../scripts/serve.mjs';
+
+const OUT = fileURLToPath(new URL('./out/', import.meta.url));
+fs.mkdirSync(OUT, { recursive: true });
+const WWW = fileURLToPath(new URL('../../www/', import.meta.url));
+const SCENARIO = {
+  name: 'perf-narrow-door', size: 64,
+  obstacles: [{ rect: [30, 0, 4, 28] }, { rect: [30, 35, 4, 29] }],
+  goals: [[52, 32]], starts: { rect: [4, 4, 20, 56] }, particles: 10000, seed: 5,
+};
+
+const server = await serve(WWW, 0);
+const base = `http://127.0.0.1:${server.address().port}/`;
+const { context, close } = await launch();
+const page = context.pages()[0] || (await context.newPage());
+page.on('pageerror', (e) => console.log('pageerror', e.message));
+const result = { userAgent: await page.evaluate(() => navigator.userAgent) };
+try {
+  await page.goto(`${base}?scenario=${encodeURIComponent(JSON.stringify(SCENARIO))}&speed=4`);
+  await page.waitForFunction(() => window.heatplan?.ready && window.heatplan.state().planVersion >= 1 && window.heatplan.state().particles === 10000);
+  await page.evaluate(() => {
+    window.heatplan.engine.autoRestart = true; // keep running for the measurement
+  });
+  // Frame rate over 5 s of running (the run loops).
+  const fps = await page.evaluate(() => new Promise((resolve) => {
+    const times = [];
+    const t0 = performance.now();
+    const tick = (t) => {
+      times.push(t);
+      if (t - t0 < 5000) requestAnimationFrame(tick);
+      else {
+        const gaps = times.slice(1).map((v, i) => v - times[i]).sort((a, b) => a - b);
+        const pf = window.heatplan.perf();
+        const work = pf.work.slice().sort((a, b) => a - b);
+        const step = pf.step.slice().sort((a, b) => a - b);
+        const draw = pf.draw.slice().sort((a, b) => a - b);
+        resolve({
+          frames: times.length - 1, seconds: (times[times.length - 1] - times[0]) / 1000,
+          fps: (times.length - 1) / ((times[times.length - 1] - times[0]) / 1000),
+          medianFrameMs: gaps[gaps.length >> 1], p95FrameMs: gaps[Math.floor(gaps.length * 0.95)],
+          medianWorkMs: work[work.length >> 1], p95WorkMs: work[Math.floor(work.length * 0.95)],
+          medianStepMs: step[step.length >> 1], p95StepMs: step[Math.floor(step.length * 0.95)],
+          medianDrawMs: draw[draw.length >> 1], p95DrawMs: draw[Math.floor(draw.length * 0.95)],
+          particles: window.heatplan.state().particles,
+        });
+      }
+    };
+    requestAnimationFrame(tick);
+  }));
+  result.fps10k = fps;
+  console.log('frame rate', JSON.stringify(fps));
+  if (process.env.FPS_ONLY) throw new Error('FPS_ONLY');
+
+  // Re-plan latency: goal moves with the goal tool, one at a time, for each field.
+  const box = await page.locator('#map').boundingBox();
+  const at = (x, y) => [box.x + (x / 64) * box.width, box.y + (y / 64) * box.height];
+  result.replan = {};
+  for (const field of ['exact', 'gaussian', 'learned']) {
+    const v0 = await page.evaluate(() => window.heatplan.state().planVersion);
+    const ok = await page.evaluate(async (field) => {
+      if (window.heatplan.engine.fieldKind === field) return 'same';
+      try {
+        window.heatplan.engine.setField(field);
+      } catch (e) {
+        return String(e.message);
+      }
+      return true;
+    }, field);
+    if (ok !== true && ok !== 'same') {
+      result.replan[field] = { error: ok };
+      continue;
+    }
+    if (ok === true) await page.waitForFunction((v0) => window.heatplan.state().planVersion > v0 || window.heatplan.state().error, v0, { timeout: 60000 });
+    const err = await page.evaluate(() => window.heatplan.state().error);
+    if (err) {
+      result.replan[field] = { error: err };
+      continue;
+    }
+    await page.keyboard.press('g');
+    const samples = [];
+    let goal = [52, 32];
+    for (let k = 0; k < 6; k++) {
+      const next = [50 + (k % 2 ? 4 : -2), 26 + k * 2];
+      const n0 = await page.evaluate(() => window.heatplan.replans().length);
+      const [x0, y0] = at(goal[0], goal[1]);
+      const [x1, y1] = at(next[0], next[1]);
+      await page.mouse.move(x0, y0);
+      await page.mouse.down();
+      await page.mouse.move(x1, y1, { steps: 2 });
+      await page.mouse.up();
+      goal = next;
+      await page.waitForFunction((n0) => window.heatplan.replans().length > n0 && !window.heatplan.state().planning, n0, { timeout: 60000 });
+      const r = await page.evaluate(() => window.heatplan.replans().slice(-1)[0]);
+      samples.push(r);
+    }
+    // A brush stroke, too.
+    await page.keyboard.press('b');
+    const n0 = await page.evaluate(() => window.heatplan.replans().length);
+    const [sx, sy] = at(10, 20);
+    const [ex, ey] = at(20, 20);
+    await page.mouse.move(sx, sy);
+    await page.mouse.down();
+    await page.mouse.move(ex, ey, { steps: 6 });
+    await page.mouse.up();
+    await page.waitForFunction((n0) => window.heatplan.replans().length > n0 && !window.heatplan.state().planning, n0, { timeout: 60000 });
+    const stroke = await page.evaluate((n0) => window.heatplan.replans().slice(n0), n0);
+    await page.keyboard.press('z');
+    const ms = samples.map((s) => s.ms).sort((a, b) => a - b);
+    result.replan[field] = {
+      goalMoveMs: { median: ms[ms.length >> 1], max: ms[ms.length - 1], all: ms.map((v) => +v.toFixed(1)) },
+      computeMs: samples.map((s) => +s.computeMs.toFixed(1)),
+      strokeMs: stroke.map((s) => +s.ms.toFixed(1)),
+      strokeSinceFirstEditMs: stroke.map((s) => +s.sinceFirstEdit.toFixed(1)),
+      mode: samples[0].mode,
+    };
+    console.log('re-plan', field, JSON.stringify(result.replan[field]));
+  }
+} finally {
+  await close();
+  server.close();
+}
+fs.writeFileSync(`${OUT}perf.json`, JSON.stringify(result, null, 2));
+console.log(`wrote ${OUT}perf.json`);

@@ -1,0 +1,173 @@
+//! Physics of the insulator heat kernel: conservation, insulation, sealed rooms, the free-space
+//! Gaussian, and agreement of the fast Chebyshev solver with the plain explicit loop.
+
+use heatplan::generate;
+use heatplan::heat::{self, reference};
+use heatplan::map::{idx, Map, Scene};
+use heatplan::params::{heat_time, CELLS, LEVELS, SIZE};
+use proptest::prelude::*;
+
+fn total(u: &[f32]) -> f64 {
+    u.iter().map(|&v| v as f64).sum()
+}
+
+/// Heat released by the goals: 1/n per goal in a free cell.
+fn released(scene: &Scene) -> f64 {
+    let valid = scene.goal_components().iter().filter(|c| c.is_some()).count();
+    valid as f64 / scene.goals.len() as f64
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    #[test]
+    fn heat_is_conserved_at_every_level(seed in any::<u64>()) {
+        let scene = generate::rich_episode(seed);
+        let h = heat::solve(&scene.map, &scene.goals);
+        for i in 0..LEVELS {
+            prop_assert!((total(h.raw(i)) - released(&scene)).abs() < 1e-4, "level {i}: raw {}", total(h.raw(i)));
+            prop_assert!((total(h.smoothed(i)) - released(&scene)).abs() < 1e-4, "level {i}: smoothed");
+        }
+    }
+
+    #[test]
+    fn no_heat_in_insulators_or_in_components_without_a_goal(seed in any::<u64>()) {
+        let scene = generate::rich_episode(seed);
+        let h = heat::solve(&scene.map, &scene.goals);
+        let heated: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
+        for i in 0..LEVELS {
+            for c in 0..CELLS {
+                let comp = scene.map.components()[c];
+                if comp == 0 || !heated.contains(&comp) {
+                    prop_assert!(h.raw(i)[c] == 0.0, "level {i}, cell {c}: {} (component {comp})", h.raw(i)[c]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn score_is_zero_in_insulators_and_finite(seed in any::<u64>()) {
+        let scene = generate::rich_episode(seed);
+        let f = heat::exact_field(&scene);
+        for i in 0..LEVELS {
+            for (c, v) in f.level(i).iter().enumerate() {
+                prop_assert!(v[0].is_finite() && v[1].is_finite());
+                if scene.map.insulators()[c] {
+                    prop_assert_eq!(*v, [0.0, 0.0]);
+                }
+            }
+        }
+    }
+}
+
+/// A closed ring of obstacle cells from (x0, y0) to (x1, y1) inclusive.
+fn ring(obstacle: &mut [bool], x0: usize, y0: usize, x1: usize, y1: usize) {
+    for x in x0..=x1 {
+        obstacle[idx(x, y0)] = true;
+        obstacle[idx(x, y1)] = true;
+    }
+    for y in y0..=y1 {
+        obstacle[idx(x0, y)] = true;
+        obstacle[idx(x1, y)] = true;
+    }
+}
+
+#[test]
+fn no_heat_leaks_into_a_sealed_room() {
+    let mut obstacle = vec![false; CELLS];
+    ring(&mut obstacle, 36, 36, 56, 56);
+    let map = Map::new(obstacle);
+    let outside = [12.5, 12.5];
+    let inside = [46.5, 46.5];
+    let h = heat::solve(&map, &[outside]);
+    for i in 0..LEVELS {
+        let room: f64 = (38..55).flat_map(|y| (38..55).map(move |x| (x, y))).map(|(x, y)| h.raw(i)[idx(x, y)] as f64).sum();
+        assert_eq!(room, 0.0, "level {i}");
+    }
+    // and the heat of a goal inside stays inside, conserved
+    let h = heat::solve(&map, &[inside]);
+    let last = h.raw(LEVELS - 1);
+    let room: f64 = (38..55).flat_map(|y| (38..55).map(move |x| (x, y))).map(|(x, y)| last[idx(x, y)] as f64).sum();
+    assert!((room - 1.0).abs() < 1e-4, "room holds {room}");
+}
+
+#[test]
+fn free_space_kernel_is_the_gaussian_of_std_sqrt_2k() {
+    let map = Map::empty();
+    let g = [32.5, 32.5];
+    let h = heat::solve(&map, &[g]);
+    for i in 0..3 {
+        let var = 2.0 * heat_time(i) as f64;
+        // second moment of the raw walk, per axis: exactly 2k on the open grid
+        let (mut mx, mut my) = (0.0, 0.0);
+        for c in 0..CELLS {
+            let (x, y) = ((c % SIZE) as f64 - 32.0, (c / SIZE) as f64 - 32.0);
+            mx += h.raw(i)[c] as f64 * x * x;
+            my += h.raw(i)[c] as f64 * y * y;
+        }
+        assert!((mx / var - 1.0).abs() < 2e-3 && (my / var - 1.0).abs() < 2e-3, "level {i}: {mx} {my} vs {var}");
+        // pointwise: the smoothed heat equals the Gaussian density of variance 2k (+ 1/2 per
+        // axis from the [1 2 1]/4 smoothing)
+        let v = var + 0.5;
+        let peak = 1.0 / (2.0 * std::f64::consts::PI * v);
+        let mut worst: f64 = 0.0;
+        for c in 0..CELLS {
+            let (x, y) = ((c % SIZE) as f64 - 32.0, (c / SIZE) as f64 - 32.0);
+            let gauss = peak * (-(x * x + y * y) / (2.0 * v)).exp();
+            worst = worst.max((h.smoothed(i)[c] as f64 - gauss).abs());
+        }
+        assert!(worst < 0.02 * peak, "level {i}: worst error {worst} against peak {peak}");
+    }
+}
+
+#[test]
+fn fast_solver_matches_the_plain_explicit_loop() {
+    for seed in [1u64, 2, 3] {
+        let scene = generate::rich_episode(seed);
+        let u0 = heat::source(&scene.map, &scene.goals);
+        let fast = heat::levels_chebyshev(&scene.map, &u0);
+        let plain = reference::levels(&scene.map, &u0);
+        for i in 0..LEVELS {
+            let peak = plain[i].iter().cloned().fold(0.0f32, f32::max);
+            let err = fast[i].iter().zip(&plain[i]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+            assert!(err <= 1e-5 * peak.max(1e-3) * 10.0 && err < 2e-6, "seed {seed} level {i}: max error {err}, peak {peak}");
+        }
+        // and the score fields agree where the heat is not vanishingly small
+        let a = heat::exact_field(&scene);
+        let b = reference::exact_field(&scene);
+        let h = reference::solve(&scene.map, &scene.goals);
+        for i in 0..LEVELS {
+            let total: f32 = h.smoothed(i).iter().sum();
+            for c in 0..CELLS {
+                if h.smoothed(i)[c] / total.max(1e-30) > 1e-6 {
+                    let (x, y) = (a.level(i)[c], b.level(i)[c]);
+                    assert!((x[0] - y[0]).abs() < 1e-2 && (x[1] - y[1]).abs() < 1e-2, "seed {seed} level {i} cell {c}: {x:?} vs {y:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn chebyshev_coefficients_sum_to_one() {
+    // x^n at x = 1 is 1 and T_k(1) = 1: the coefficients must sum to 1.
+    for n in [50usize, 288, 14450] {
+        let s: f64 = heat::power_coefficients(n).iter().sum();
+        assert!((s - 1.0).abs() < 1e-8, "n = {n}: {s}");
+    }
+}
+
+#[test]
+fn a_goal_in_an_insulator_releases_no_heat() {
+    let mut obstacle = vec![false; CELLS];
+    for y in 20..30 {
+        for x in 20..30 {
+            obstacle[idx(x, y)] = true;
+        }
+    }
+    let map = Map::new(obstacle);
+    let h = heat::solve(&map, &[[25.5, 25.5]]);
+    assert_eq!(total(h.raw(LEVELS - 1)), 0.0);
+    let f = heat::exact_field(&Scene::new(map, vec![[25.5, 25.5]]));
+    assert!(f.level(0).iter().all(|v| *v == [0.0, 0.0]));
+}

@@ -1,0 +1,128 @@
+//! The annealed Langevin sampler: determinism, obstacle-free positions under both collision
+//! rules, parameter validation, and end-to-end planning outcomes on the exact field.
+
+use heatplan::eval::{episode, run_scene, Suite};
+use heatplan::generate::{self, Setting};
+use heatplan::heat;
+use heatplan::map::{idx, Map, Scene, Starts};
+use heatplan::params::{OnCollision, SamplerParams, CELLS};
+use heatplan::sampler::Sampler;
+use proptest::prelude::*;
+
+fn short(on: OnCollision) -> SamplerParams {
+    SamplerParams { iters_per_level: 20, ..SamplerParams::robust(on) }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_run_and_another_seed_another() {
+    let scene = generate::episode(5, Setting::Multi);
+    let field = heat::exact_field(&scene);
+    let run = |seed| {
+        let mut s = Sampler::new(&scene, 50, SamplerParams::default(), seed).unwrap();
+        s.run(&field, &scene.map);
+        s.positions().to_vec()
+    };
+    assert_eq!(run(3), run(3));
+    assert_ne!(run(3), run(4));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    #[test]
+    fn no_particle_ever_stands_inside_an_obstacle(seed in any::<u64>(), reject in any::<bool>()) {
+        let scene = generate::rich_episode(seed);
+        let field = heat::exact_field(&scene);
+        let on = if reject { OnCollision::Reject } else { OnCollision::Stop };
+        // the paper's parameters (no drift clip), the harshest case
+        let params = SamplerParams { iters_per_level: 30, on_collision: on, ..SamplerParams::default() };
+        let mut s = Sampler::new(&scene, 60, params, seed).unwrap().record_paths();
+        s.run(&field, &scene.map);
+        for path in s.paths().unwrap() {
+            for w in path.windows(2) {
+                prop_assert!(!scene.map.is_obstacle_at(w[1]));
+                prop_assert!(!scene.map.segment_hits_obstacle(w[0], w[1]), "a move crossed an obstacle");
+            }
+        }
+    }
+}
+
+#[test]
+fn initial_particles_respect_the_start_region_and_the_clearance() {
+    let mut scene = generate::episode(9, Setting::Uni);
+    scene.starts = Starts::Rect([10.0, 10.0, 20.0, 20.0]);
+    if let Ok(s) = Sampler::new(&scene, 200, SamplerParams::default(), 1) {
+        for p in s.starts() {
+            assert!(p[0] >= 10.0 && p[0] <= 30.0 && p[1] >= 10.0 && p[1] <= 30.0);
+            assert!(scene.map.obstacle_distance(*p, 3.0) >= 3.0);
+        }
+    }
+    let mut full = vec![true; CELLS];
+    full[idx(40, 40)] = false;
+    let blocked = Scene { map: Map::new(full), goals: vec![[40.5, 40.5]], starts: Starts::Anywhere };
+    let err = Sampler::new(&blocked, 10, SamplerParams::default(), 1).unwrap_err();
+    assert!(err.contains("starts"), "{err}");
+}
+
+#[test]
+fn bad_sampler_parameters_are_errors() {
+    let scene = generate::episode(1, Setting::Uni);
+    for (p, field) in [
+        (SamplerParams { eps: -1.0, ..Default::default() }, "eps"),
+        (SamplerParams { eps: f32::NAN, ..Default::default() }, "eps"),
+        (SamplerParams { iters_per_level: 0, ..Default::default() }, "iters_per_level"),
+        (SamplerParams { drift_clip_px: Some(0.0), ..Default::default() }, "drift_clip"),
+        (SamplerParams { bound: 1.5, ..Default::default() }, "bound"),
+    ] {
+        let e = Sampler::new(&scene, 10, p, 0).unwrap_err();
+        assert!(e.contains(field), "{e}");
+    }
+    assert!(Sampler::new(&scene, 0, SamplerParams::default(), 0).unwrap_err().contains("particles"));
+}
+
+#[test]
+fn levels_run_from_the_widest_down() {
+    let scene = generate::episode(2, Setting::Uni);
+    let field = heat::exact_field(&scene);
+    let mut s = Sampler::new(&scene, 4, short(OnCollision::Reject), 0).unwrap();
+    assert_eq!((s.level(), s.iteration()), (9, 0));
+    s.steps(21, &field, &scene.map);
+    assert_eq!((s.level(), s.iteration()), (8, 1));
+    s.run(&field, &scene.map);
+    assert!(s.done());
+    assert_eq!(s.iterations_done(), 200);
+}
+
+#[test]
+fn exact_field_plans_reach_the_reachable_goals_on_the_paper_settings() {
+    for suite in [Suite::Paper(Setting::Uni), Suite::Paper(Setting::Multi), Suite::Paper(Setting::Unreachable), Suite::Rich] {
+        let mut total = 0.0;
+        let n = 6;
+        for e in 0..n {
+            let ep = episode(suite, 11, e);
+            let field = heat::exact_field(&ep.scene);
+            let m = run_scene(&ep.scene, &field, 100, SamplerParams::robust(OnCollision::Reject), ep.seed).unwrap();
+            total += m.success_rate.unwrap_or(1.0);
+        }
+        assert!(total / n as f64 >= 0.97, "{}: mean success {}", suite.name(), total / n as f64);
+    }
+}
+
+#[test]
+fn a_goal_sealed_in_a_room_receives_no_particle_from_outside() {
+    for e in 0..8 {
+        let ep = episode(Suite::Paper(Setting::Unreachable), 21, e);
+        let field = heat::exact_field(&ep.scene);
+        let mut s = Sampler::new(&ep.scene, 100, SamplerParams::robust(OnCollision::Reject), ep.seed).unwrap();
+        s.run(&field, &ep.scene.map);
+        for (start, end) in s.starts().iter().zip(s.positions()) {
+            let reachable = ep.scene.reachable_goals(*start);
+            for (g, goal) in ep.scene.goals.iter().enumerate() {
+                let d = ((goal[0] - end[0]).powi(2) + (goal[1] - end[1]).powi(2)).sqrt();
+                if !reachable.contains(&g) {
+                    assert!(d > 5.0, "episode {e}: a particle from {start:?} reached sealed goal {g}");
+                }
+            }
+        }
+    }
+}

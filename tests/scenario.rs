@@ -1,0 +1,305 @@
+//! Scenario format v1: parsing, every error naming its field, round trips, rasterisation, and
+//! the example files.
+
+use heatplan::map::{idx, Starts};
+use heatplan::params::SIZE;
+use heatplan::scenario::{parse, Scenario, ScenarioError, Shape, StartsSpec};
+
+const SPEC_EXAMPLE: &str = r#"{
+  "name": "two-goals-one-sealed",
+  "size": 64,
+  "obstacles": [ {"rect": [20, 8, 6, 40]}, {"disc": [44, 44, 5]} ],
+  "mask": null,
+  "goals": [[10.5, 10.5], [54.5, 50.0]],
+  "starts": {"rect": [40, 4, 20, 20]},
+  "particles": 100,
+  "seed": 7
+}"#;
+
+/// A minimal valid scenario with `extra` spliced in as further fields.
+fn with(extra: &str) -> String {
+    let sep = if extra.is_empty() { "" } else { ", " };
+    format!(r#"{{"name": "t", "size": 64, "obstacles": [], "goals": [[32, 32]]{sep}{extra}}}"#)
+}
+
+/// Replace one top-level field of the minimal scenario.
+fn replacing(field: &str, value: &str) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(&with("")).unwrap();
+    v[field] = serde_json::from_str(value).unwrap();
+    v.to_string()
+}
+
+/// The error of `parse` followed by `validate`, as text.
+fn error_of(json: &str) -> String {
+    match parse(json).and_then(|s| s.validate().map(|_| s)) {
+        Ok(_) => panic!("expected an error for {json}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_err(json: &str, needles: &[&str]) {
+    let msg = error_of(json);
+    for n in needles {
+        assert!(msg.contains(n), "error {msg:?} should contain {n:?} (input {json})");
+    }
+}
+
+#[test]
+fn spec_example_parses_and_validates() {
+    let s = parse(SPEC_EXAMPLE).unwrap();
+    assert_eq!(s.name, "two-goals-one-sealed");
+    assert_eq!(s.obstacles, vec![Shape::Rect([20.0, 8.0, 6.0, 40.0]), Shape::Disc([44.0, 44.0, 5.0])]);
+    assert_eq!(s.starts, Some(StartsSpec::Rect([40.0, 4.0, 20.0, 20.0])));
+    assert_eq!((s.particles(), s.seed()), (100, 7));
+    let (scene, _warnings) = s.to_scene().unwrap();
+    assert_eq!(scene.goals.len(), 2);
+    assert_eq!(scene.starts, Starts::Rect([40.0, 4.0, 20.0, 20.0]));
+}
+
+#[test]
+fn defaults() {
+    let s = parse(&with("")).unwrap();
+    assert_eq!((s.particles(), s.seed()), (100, 0));
+    assert_eq!(s.starts, None);
+    assert_eq!(s.mask, None);
+    assert_eq!(s.to_scene().unwrap().0.starts, Starts::Anywhere);
+    // obstacles may be omitted
+    let s = parse(r#"{"name": "t", "size": 64, "goals": [[32, 32]]}"#).unwrap();
+    assert!(s.obstacles.is_empty());
+}
+
+#[test]
+fn starts_as_points() {
+    let s = parse(&with(r#""starts": [[10, 10], [50.5, 20]]"#)).unwrap();
+    assert_eq!(s.starts, Some(StartsSpec::Points(vec![[10.0, 10.0], [50.5, 20.0]])));
+    assert_eq!(s.to_scene().unwrap().0.starts, Starts::Points(vec![[10.0, 10.0], [50.5, 20.0]]));
+}
+
+#[test]
+fn round_trip_json() {
+    for json in [SPEC_EXAMPLE.to_string(), with(r#""starts": [[10, 10]], "mask": null"#)] {
+        let s = parse(&json).unwrap();
+        let again = parse(&s.to_json()).unwrap();
+        assert_eq!(s, again);
+    }
+}
+
+#[test]
+fn round_trip_scene_via_mask() {
+    let s = parse(SPEC_EXAMPLE).unwrap();
+    let (scene, _) = s.to_scene().unwrap();
+    let back = Scenario::from_scene("copy", &scene, 50, 3);
+    assert!(back.obstacles.is_empty());
+    assert_eq!(back.mask.as_ref().unwrap().len(), SIZE);
+    let reparsed = parse(&back.to_json()).unwrap();
+    let (scene2, _) = reparsed.to_scene().unwrap();
+    assert_eq!(scene2, scene);
+    assert_eq!((reparsed.particles(), reparsed.seed(), reparsed.name.as_str()), (50, 3, "copy"));
+}
+
+#[test]
+fn rasterise_rect_by_cell_centres() {
+    let s = parse(&with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [10, 20, 5, 3]}]"#)).unwrap();
+    let cells = s.rasterise();
+    assert_eq!(cells.iter().filter(|&&b| b).count(), 15);
+    assert!(cells[idx(10, 20)] && cells[idx(14, 22)]);
+    assert!(!cells[idx(15, 20)] && !cells[idx(9, 20)] && !cells[idx(10, 23)]);
+    // Fractional edges: a cell is in when its centre is.
+    let s = parse(&with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [10.6, 20, 0.5, 1]}]"#)).unwrap();
+    assert!(s.rasterise().iter().all(|&b| !b), "no centre in [10.6, 11.1)");
+    let s = parse(&with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [10.5, 20, 0.5, 1]}]"#)).unwrap();
+    let cells = s.rasterise();
+    assert!(cells[idx(10, 20)] && cells.iter().filter(|&&b| b).count() == 1, "half-open includes x");
+}
+
+#[test]
+fn rasterise_disc_and_mask() {
+    let s = parse(&with("").replace(r#""obstacles": []"#, r#""obstacles": [{"disc": [20, 20, 3]}]"#)).unwrap();
+    let cells = s.rasterise();
+    // Cells whose centre is within 3 of (20, 20).
+    let expected = (0..SIZE * SIZE)
+        .filter(|&c| {
+            let (x, y) = ((c % SIZE) as f32 + 0.5, (c / SIZE) as f32 + 0.5);
+            (x - 20.0).powi(2) + (y - 20.0).powi(2) <= 9.0
+        })
+        .count();
+    assert_eq!(cells.iter().filter(|&&b| b).count(), expected);
+    assert!(cells[idx(19, 19)] && cells[idx(20, 20)] && !cells[idx(23, 20)]);
+
+    let mut rows = vec![".".repeat(64); 64];
+    rows[5] = format!("{}{}", "#".repeat(3), ".".repeat(61));
+    let mask = serde_json::to_string(&rows).unwrap();
+    let s = parse(&with(&format!(r#""mask": {mask}"#))).unwrap();
+    let cells = s.rasterise();
+    assert!(cells[idx(0, 5)] && cells[idx(2, 5)] && !cells[idx(3, 5)]);
+    assert_eq!(cells.iter().filter(|&&b| b).count(), 3);
+}
+
+#[test]
+fn error_not_json() {
+    assert_err("{\"name\": ", &["not JSON"]);
+    assert_err("", &["not JSON"]);
+    assert_err(r#"{"name": "t", "size": 64, "goals": [[1, 2] [3, 4]]}"#, &["not JSON", "goals"]);
+}
+
+#[test]
+fn error_unknown_field() {
+    let json = "{\n  \"name\": \"t\",\n  \"colour\": \"red\",\n  \"size\": 64, \"goals\": [[32, 32]]\n}";
+    let msg = error_of(json);
+    assert!(msg.contains("unknown field \"colour\"") && msg.contains("line 3 column"), "{msg}");
+    assert_err(&with(r#""starts": {"rect": [1, 1, 10, 10], "w": 3}"#), &["unknown field", "starts.w"]);
+    assert_err(&with("").replace(r#""obstacles": []"#, r#""obstacles": [{"box": [1, 1, 2, 2]}]"#), &["obstacles[0]", "box"]);
+}
+
+#[test]
+fn error_size() {
+    assert_err(&replacing("size", "32"), &["size: must be 64, got 32"]);
+    assert_err(&replacing("size", "64.5"), &["size"]);
+}
+
+#[test]
+fn error_missing_fields() {
+    assert_err(r#"{"name": "t", "size": 64}"#, &["goals", "missing"]);
+    assert_err(r#"{"size": 64, "goals": [[3, 3]]}"#, &["name", "missing"]);
+    assert_err(&with(r#""starts": {}"#), &["starts.rect", "missing"]);
+}
+
+#[test]
+fn error_goals() {
+    assert_err(&replacing("goals", "[]"), &["goals: at least one goal is required"]);
+    assert_err(&replacing("goals", "[[10, 10], [70, 5]]"), &["goals[1]: x = 70 is outside the map (0..64)"]);
+    assert_err(&replacing("goals", "[[10, -1]]"), &["goals[0]: y = -1 is outside the map"]);
+    assert_err(&replacing("goals", "[[10, 64]]"), &["goals[0]: y = 64 is outside"]);
+    assert_err(&replacing("goals", "[[10, 10], [20, \"a\"]]"), &["goals[1]", "invalid type"]);
+    assert_err(&replacing("goals", "[[10, 10], [20]]"), &["goals[1]"]);
+    assert_err(&replacing("goals", "{\"x\": 1}"), &["goals"]);
+}
+
+#[test]
+fn error_non_finite() {
+    // Beyond f64: serde_json refuses the literal; we still name the field.
+    assert_err(&with("").replace("[[32, 32]]", "[[32, 32], [10, 1e999]]"), &["goals[1]", "non-finite"]);
+    // Beyond f32 but finite in f64: parses as inf, caught by validation.
+    let json = with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [1, 1, 1e39, 2]}]"#);
+    assert_err(&json, &["obstacles[0].rect: non-finite number"]);
+    let json = with("").replace(r#""obstacles": []"#, r#""obstacles": [{"disc": [1e999, 1, 2]}]"#);
+    assert_err(&json, &["obstacles[0].disc", "non-finite"]);
+    assert_err(&with(r#""starts": [[1e40, 3]]"#), &["starts[0]: non-finite number"]);
+}
+
+#[test]
+fn error_shapes_outside_or_degenerate() {
+    let obst = |o: &str| with("").replace(r#""obstacles": []"#, &format!(r#""obstacles": [{o}]"#));
+    assert_err(&obst(r#"{"rect": [-1, 0, 5, 5]}"#), &["obstacles[0].rect: x = -1 is outside the map (0..64)"]);
+    assert_err(&obst(r#"{"rect": [60, 0, 5, 5]}"#), &["obstacles[0].rect: x + w = 65 is outside the map"]);
+    assert_err(&obst(r#"{"rect": [0, 60, 5, 5]}"#), &["obstacles[0].rect: y + h = 65"]);
+    assert_err(&obst(r#"{"rect": [0, 0, 0, 5]}"#), &["obstacles[0].rect: w must be positive"]);
+    assert_err(&obst(r#"{"rect": [0, 0, 5, -2]}"#), &["obstacles[0].rect: h must be positive"]);
+    assert_err(&obst(r#"{"rect": [0, 0, 5]}"#), &["obstacles[0]", "length"]);
+    assert_err(&obst(r#"{"disc": [10, 10, 0]}"#), &["obstacles[0].disc: r must be positive"]);
+    assert_err(&obst(r#"{"disc": [70, 10, 3]}"#), &["obstacles[0].disc: cx = 70 is outside"]);
+    assert_err(&obst(r#"{"rect": [0, 0, 64, 64]}, {"disc": [0, 0, 1]}"#), &["the map has no free cell"]);
+    // Touching the far edge is fine.
+    parse(&obst(r#"{"rect": [54, 0, 10, 5]}"#)).unwrap().validate().unwrap();
+}
+
+#[test]
+fn error_mask() {
+    let rows = serde_json::to_string(&vec![".".repeat(64); 10]).unwrap();
+    assert_err(&with(&format!(r#""mask": {rows}"#)), &["mask: expected 64 rows, got 10"]);
+    let mut rows = vec![".".repeat(64); 64];
+    rows[3] = ".".repeat(12);
+    let rows = serde_json::to_string(&rows).unwrap();
+    assert_err(&with(&format!(r#""mask": {rows}"#)), &["mask[3]: expected 64 characters, got 12"]);
+    assert_err(&with(r#""mask": "####""#), &["mask"]);
+}
+
+#[test]
+fn error_particles_and_seed() {
+    assert_err(&with(r#""particles": 0"#), &["particles: must be at least 1"]);
+    assert_err(&with(r#""particles": -3"#), &["particles"]);
+    assert_err(&with(r#""seed": -1"#), &["seed"]);
+    assert_err(&with(r#""seed": "x""#), &["seed"]);
+}
+
+#[test]
+fn error_starts() {
+    // The start region lies entirely inside an obstacle.
+    let json = with(r#""starts": {"rect": [0, 0, 20, 20]}"#)
+        .replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [0, 0, 30, 30]}]"#);
+    assert_err(&json, &["starts: no free point at least 3 px from obstacles in the start region"]);
+    assert_err(&with(r#""starts": {"rect": [50, 50, 20, 5]}"#), &["starts.rect: x + w = 70 is outside"]);
+    assert_err(&with(r#""starts": []"#), &["starts: the list of start points is empty"]);
+    assert_err(&with(r#""starts": [[3, 3], [65, 3]]"#), &["starts[1]: x = 65 is outside"]);
+    assert_err(&with(r#""starts": 5"#), &["starts"]);
+    let json = with(r#""starts": [[40, 40], [5, 5]]"#)
+        .replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [0, 0, 10, 10]}]"#);
+    assert_err(&json, &["starts[1]", "inside an obstacle"]);
+}
+
+#[test]
+fn warnings_for_unreachable_goals() {
+    let json = replacing("goals", "[[32, 32], [10, 12]]")
+        .replace(r#""obstacles":[]"#, r#""obstacles":[{"rect":[5,5,10,10]}]"#);
+    let s = parse(&json).unwrap();
+    let w = s.validate().unwrap();
+    assert!(w.iter().any(|m| m.contains("goals[1] at (10.0, 12.0) lies inside an obstacle: it is unreachable")), "{w:?}");
+    // In the dilation rim.
+    let json = replacing("goals", "[[32, 32], [15.5, 10]]")
+        .replace(r#""obstacles":[]"#, r#""obstacles":[{"rect":[5,5,10,10]}]"#);
+    let w = parse(&json).unwrap().validate().unwrap();
+    assert!(w.iter().any(|m| m.contains("goals[1]") && m.contains("insulator")), "{w:?}");
+    // Free but close.
+    let json = replacing("goals", "[[32, 32], [17, 10]]")
+        .replace(r#""obstacles":[]"#, r#""obstacles":[{"rect":[5,5,10,10]}]"#);
+    let w = parse(&json).unwrap().validate().unwrap();
+    assert!(w.iter().any(|m| m.contains("goals[1]") && m.contains("closer than 3")), "{w:?}");
+    // A clean scenario has no warnings.
+    assert!(parse(&with("")).unwrap().validate().unwrap().is_empty());
+}
+
+#[test]
+fn error_type_names_field() {
+    assert_err(&replacing("name", "5"), &["name"]);
+    assert_err("[1, 2]", &["scenario"]);
+    let e = parse(&replacing("size", "32")).unwrap_err();
+    assert_eq!(e.field_name(), Some("size"));
+    assert!(matches!(e, ScenarioError::Field { .. }));
+}
+
+#[test]
+fn every_example_file_parses_and_validates() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("json") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let s = parse(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let (scene, warnings) = s.to_scene().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(!scene.goals.is_empty());
+        let name = path.file_stem().unwrap().to_str().unwrap().to_string();
+        let reachable = scene.goal_components().iter().filter(|c| c.is_some()).count();
+        match name.as_str() {
+            "uni" => assert_eq!((scene.goals.len(), reachable), (1, 1)),
+            "multi" => assert_eq!((scene.goals.len(), reachable), (2, 2)),
+            "unreachable" | "goal-in-obstacle" => {
+                assert_eq!((scene.goals.len(), reachable), (2, 1), "{name}");
+                assert!(warnings.iter().any(|w| w.contains("unreachable")), "{name}: {warnings:?}");
+            }
+            "sealed-room" => {
+                assert!(matches!(scene.starts, Starts::Rect(_)));
+                // The goal is in a component no start point reaches.
+                let Starts::Rect(r) = scene.starts else { unreachable!() };
+                let c = scene.map.goal_component(scene.goals[0]).expect("the goal is free inside its room");
+                let start = [r[0] + r[2] / 2.0, r[1] + r[3] / 2.0];
+                assert_ne!(scene.map.component_at(start), Some(c), "{name}");
+            }
+            _ => {}
+        }
+        n += 1;
+    }
+    assert!(n >= 7, "expected at least 7 example scenarios, found {n}");
+}

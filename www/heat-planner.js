@@ -1,0 +1,209 @@
+// <heat-planner>: the demo as one custom element, for any page, with one script tag:
+//
+//   <script type="module" src="heat-planner.js"></script>
+//   <heat-planner scenario="sealed-room" particles="3000" field="exact" autoplay controls="minimal"></heat-planner>
+//
+// Attributes:
+//   scenario  a preset id (paper-one-goal, paper-two-goals, paper-unreachable, maze, narrow-door,
+//             sealed-room), a scenario JSON (SPEC section 10), or the URL of a scenario file
+//   particles 100 .. 20000 (default: the scenario's)
+//   field     exact | gaussian | learned (default exact)
+//   rule      reject | stop (default reject)
+//   autoplay  present = play on load (ignored when the user prefers reduced motion)
+//   controls  none | minimal (play, reset, field; default) | tools (minimal plus drawing tools)
+//
+// All paths are relative to this file, so the folder works from any static host, offline.
+
+import { Engine, LEVELS } from './js/engine.js';
+import { View } from './js/view.js';
+import { Tools } from './js/tools.js';
+import { presetById, DEFAULT_PRESET } from './js/presets.js';
+import { statusText, mapDescription, levelText, sealedGoals } from './js/words.js';
+
+const CSS = `
+:host { display: block; font: 14px/1.4 system-ui, sans-serif; color: #1f2933; max-width: 100%; }
+.wrap { display: flex; flex-direction: column; gap: 6px; }
+.box { width: 100%; display: flex; justify-content: center; }
+canvas { display: block; border-radius: 4px; box-shadow: 0 0 0 1px rgba(0,0,0,.12); touch-action: none; image-rendering: pixelated; background: #f6f3ec; }
+canvas:focus-visible { outline: 3px solid #1d4ed8; outline-offset: 2px; }
+.bar { display: flex; flex-wrap: wrap; gap: 6px; align-items: center; }
+.bar[hidden] { display: none; }
+button, select { font: inherit; font-size: 13px; border: 1px solid #b8b2a3; background: #f4f1ea; border-radius: 6px; padding: 3px 9px; cursor: pointer; }
+button.primary { background: #1d4ed8; color: #fff; border-color: #1d4ed8; min-width: 4.6em; }
+button[aria-pressed=true].tool { background: #1e3a8a; color: #fff; }
+.level { font-size: 12px; color: #52606d; font-variant-numeric: tabular-nums; }
+.status { font-size: 13px; margin: 0; }
+.sr { position: absolute; width: 1px; height: 1px; overflow: hidden; clip: rect(0 0 0 0); white-space: nowrap; }
+`;
+
+class HeatPlanner extends HTMLElement {
+  static get observedAttributes() {
+    return ['scenario', 'particles', 'field', 'rule', 'controls'];
+  }
+
+  constructor() {
+    super();
+    const root = this.attachShadow({ mode: 'open' });
+    root.innerHTML = `<style>${CSS}</style>
+      <div class="wrap">
+        <div class="box"><canvas role="img" tabindex="0" part="canvas"></canvas></div>
+        <p class="sr" id="desc"></p>
+        <div class="bar" part="controls">
+          <button class="primary" id="play" type="button" aria-pressed="false">Play</button>
+          <button id="reset" type="button">Reset</button>
+          <select id="field" aria-label="Field">
+            <option value="exact">Exact heat kernel</option>
+            <option value="gaussian">Plain Gaussian</option>
+            <option value="learned">Learned U-net</option>
+          </select>
+          <span id="tools" hidden>
+            <button class="tool" data-tool="brush" type="button" aria-pressed="true">Brush</button>
+            <button class="tool" data-tool="eraser" type="button" aria-pressed="false">Eraser</button>
+            <button class="tool" data-tool="goal" type="button" aria-pressed="false">Goal</button>
+          </span>
+          <span class="level" id="level"></span>
+        </div>
+        <p class="status" id="status" role="status" aria-live="polite"></p>
+      </div>`;
+    this.$ = (id) => root.getElementById(id);
+    this.canvas = root.querySelector('canvas');
+    this.canvas.setAttribute('aria-describedby', 'desc');
+    this.started = false;
+  }
+
+  connectedCallback() {
+    if (this.started) return;
+    this.started = true;
+    this.start().catch((e) => {
+      this.$('status').textContent = `Cannot start: ${e.message || e}`;
+    });
+  }
+
+  disconnectedCallback() {
+    this.stopped = true;
+  }
+
+  attributeChangedCallback(name) {
+    if (!this.eng || !this.eng.main) return;
+    if (name === 'scenario') this.loadScenarioAttr();
+    else if (name === 'particles') this.eng.setParticles(Number(this.getAttribute('particles')));
+    else if (name === 'field') this.setField(this.getAttribute('field'));
+    else if (name === 'rule') this.eng.setRule(this.getAttribute('rule') || 'reject');
+    else if (name === 'controls') this.applyControls();
+  }
+
+  setField(kind) {
+    try {
+      this.eng.setField(kind || 'exact');
+      this.$('field').value = this.eng.fieldKind;
+    } catch (e) {
+      this.$('status').textContent = e.message;
+    }
+  }
+
+  applyControls() {
+    const c = this.getAttribute('controls') || 'minimal';
+    this.shadowRoot.querySelector('.bar').hidden = c === 'none';
+    this.$('tools').hidden = c !== 'tools';
+    this.tools.enabled = c === 'tools';
+    this.canvas.style.cursor = c === 'tools' ? 'crosshair' : 'default';
+  }
+
+  async loadScenarioAttr() {
+    const a = (this.getAttribute('scenario') || '').trim();
+    let scenario;
+    if (!a) scenario = presetById(DEFAULT_PRESET).scenario;
+    else if (a.startsWith('{')) scenario = a;
+    else if (presetById(a)) scenario = presetById(a).scenario;
+    else {
+      const res = await fetch(new URL(a, document.baseURI));
+      if (!res.ok) throw new Error(`scenario: cannot fetch ${a} (${res.status})`);
+      scenario = await res.text();
+    }
+    const reduced = window.matchMedia?.('(prefers-reduced-motion: reduce)').matches;
+    this.eng.autoplayNext = this.hasAttribute('autoplay') && !reduced;
+    this.eng.loadScenario(scenario);
+    if (this.hasAttribute('particles')) this.eng.setParticles(Number(this.getAttribute('particles')));
+  }
+
+  async start() {
+    const eng = (this.eng = new Engine({ particles: 3000 }));
+    await eng.init();
+    this.view = new View(this.canvas);
+    this.tools = new Tools(eng, this.canvas, { onMessage: (m) => (this.$('status').textContent = m) });
+    this.applyControls();
+    if (this.getAttribute('rule')) eng.setRule(this.getAttribute('rule'));
+    if (this.getAttribute('field')) this.setField(this.getAttribute('field'));
+    this.$('play').addEventListener('click', () => eng.toggle());
+    this.$('reset').addEventListener('click', () => eng.resetRun());
+    this.$('field').addEventListener('change', () => this.setField(this.$('field').value));
+    if (!eng.hasLearned) this.$('field').querySelector('option[value=learned]').disabled = true;
+    this.shadowRoot.querySelectorAll('.tool').forEach((b) =>
+      b.addEventListener('click', () => {
+        this.tools.tool = b.dataset.tool;
+        this.shadowRoot.querySelectorAll('.tool').forEach((o) => o.setAttribute('aria-pressed', String(o === b)));
+      }),
+    );
+    this.canvas.addEventListener('keydown', (e) => {
+      if (e.key === ' ') {
+        e.preventDefault();
+        eng.toggle();
+      } else if (e.key === 'r') eng.resetRun();
+    });
+    const refresh = () => (this.layersKey = '');
+    for (const t of ['map', 'plan', 'reset']) eng.addEventListener(t, refresh);
+    try {
+      await this.loadScenarioAttr();
+    } catch (e) {
+      this.$('status').textContent = e.message;
+    }
+    new ResizeObserver(() => this.fit()).observe(this);
+    this.fit();
+    const frame = (now) => {
+      if (this.stopped) return;
+      eng.tick(now);
+      const level = eng.mode === 'forward' ? eng.forwardLevel() : eng.main.level();
+      const key = `${eng.mapVersion}:${eng.fieldVersion}:${level}:${this.view.cell}`;
+      if (key !== this.layersKey) {
+        this.layersKey = key;
+        const i = level - 1;
+        this.view.setLayers({
+          mask: eng.mask,
+          insulators: eng.info ? eng.info.insulators : null,
+          heat: eng.fields ? eng.fields.heat.subarray(i * 4096, (i + 1) * 4096) : null,
+          starts: eng.starts,
+          goals: eng.goals,
+          goalStates: eng.info ? eng.info.goalStates : [],
+          sealed: sealedGoals(eng),
+        });
+      }
+      eng.ensureFrame();
+      this.view.draw(eng.frame, this.tools.preview);
+      if (!this.lastText || now - this.lastText > 400) {
+        this.lastText = now;
+        this.$('status').textContent = statusText(eng);
+        this.$('level').textContent = eng.fields ? levelText(eng) : '';
+        this.$('desc').textContent = mapDescription(eng);
+        this.$('play').textContent = eng.running ? 'Pause' : 'Play';
+        this.$('play').setAttribute('aria-pressed', String(eng.running));
+      }
+      requestAnimationFrame(frame);
+    };
+    requestAnimationFrame(frame);
+  }
+
+  fit() {
+    const w = this.clientWidth || 480;
+    const h = this.hasAttribute('fill') ? Math.max(160, window.innerHeight - 90) : Infinity;
+    this.view.resize(Math.min(w, h));
+    this.layersKey = '';
+  }
+
+  /** Counts of the run (same as the page's window.heatplan.state()). */
+  state() {
+    return this.eng ? this.eng.state() : null;
+  }
+}
+
+if (!customElements.get('heat-planner')) customElements.define('heat-planner', HeatPlanner);
+export { HeatPlanner, LEVELS };

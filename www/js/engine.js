@@ -1,0 +1,524 @@
+// The page's engine: holds the map the user edits, asks the wasm library (in a worker when
+// possible) for the heat kernel and the score fields, runs the particles in the wasm sampler and
+// reports the state. No part of the method is computed here: JavaScript only moves data.
+
+import init, * as wasm from '../pkg/heatplan.js';
+import { computeFields } from './fields.js';
+
+const WASM_URL = new URL('../pkg/heatplan_bg.wasm', import.meta.url);
+let wasmReady = null;
+let memory = null;
+
+/** Load the wasm module once per page (idempotent). */
+export function loadWasm() {
+  if (!wasmReady) {
+    wasmReady = init({ module_or_path: WASM_URL }).then((exports) => {
+      memory = exports.memory;
+      return wasm;
+    });
+  }
+  return wasmReady;
+}
+
+/** Zero-copy views of a planner's particles (fresh each frame: memory may grow). */
+function particleViews(p) {
+  const n = p.particle_count();
+  if (!n || !memory) return { pos: new Float32Array(0), status: new Uint8Array(0), goal: new Int8Array(0) };
+  const buf = memory.buffer;
+  return {
+    pos: new Float32Array(buf, p.positions_ptr(), 2 * n),
+    status: new Uint8Array(buf, p.statuses_ptr(), n),
+    goal: new Int8Array(buf, p.reached_goals_ptr(), n),
+  };
+}
+
+export const SIZE = 64;
+export const CELLS = SIZE * SIZE;
+export const LEVELS = 10;
+export const STATUS = { MOVING: 0, REACHED: 1, COLLIDED: 2, STRANDED: 3 };
+export const GOAL_NAMES = 'ABCDEFGHIJKLMNOP';
+export const MAX_GOALS = 4;
+export const MIN_PARTICLES = 100;
+export const MAX_PARTICLES = 20000;
+
+function errorMessage(e) {
+  if (e && typeof e === 'object' && 'message' in e) return String(e.message);
+  return String(e);
+}
+
+/**
+ * Computes fields for a map snapshot: in a module worker when the browser allows it (the page
+ * keeps drawing while the heat kernel or the U-net runs), on the main thread otherwise.
+ */
+class FieldService {
+  constructor(onResult) {
+    this.onResult = onResult;
+    this.busy = null; // job in flight
+    this.queued = null; // latest job waiting (older waiting jobs are dropped: coalescing)
+    this.inline = null;
+    this.worker = null;
+    this.mode = 'inline';
+    try {
+      this.worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+      this.mode = 'worker';
+      this.worker.onmessage = (e) => this.finish(e.data);
+      this.worker.onerror = (e) => {
+        // e.g. a cross-origin embed: fall back to the main thread.
+        e.preventDefault?.();
+        this.worker = null;
+        this.mode = 'inline';
+        const job = this.busy;
+        this.busy = null;
+        if (job) this.request(job);
+      };
+    } catch (_) {
+      this.worker = null;
+    }
+  }
+
+  request(job) {
+    if (this.busy) {
+      this.queued = job;
+      return;
+    }
+    this.busy = job;
+    if (this.worker) {
+      const { mask, goals, starts } = job;
+      this.worker.postMessage({
+        id: job.id, field: job.field, startsKind: job.startsKind,
+        mask: mask.slice(), goals: goals.slice(), starts: starts.slice(),
+      });
+    } else {
+      // Let the current frame finish first.
+      setTimeout(() => this.finish(this.computeInline(job)), 0);
+    }
+  }
+
+  computeInline(job) {
+    try {
+      if (!this.inline) this.inline = new wasm.Planner();
+      return computeFields(this.inline, job);
+    } catch (e) {
+      return { id: job.id, error: errorMessage(e) };
+    }
+  }
+
+  finish(res) {
+    const job = this.busy;
+    this.busy = null;
+    if (job && res.id === job.id) this.onResult(job, res);
+    const next = this.queued;
+    this.queued = null;
+    if (next) this.request(next);
+  }
+}
+
+export class Engine extends EventTarget {
+  constructor(opts = {}) {
+    super();
+    this.particles = clampParticles(opts.particles ?? 3000);
+    this.fieldKind = opts.field ?? 'exact';
+    this.rule = opts.rule ?? 'reject';
+    this.speed = opts.speed ?? 4; // Langevin iterations per frame
+    this.seed = 1;
+    this.name = 'untitled';
+    this.mask = new Uint8Array(CELLS);
+    this.goals = []; // [[x, y], ...] px
+    this.starts = null; // null = anywhere, {rect:[x,y,w,h]} or {points:[[x,y],...]}
+    this.running = false;
+    this.autoRestart = false; // loop the run (the landing preset)
+    this.compare = false;
+    this.mode = 'plan'; // 'plan' | 'forward'
+    this.fields = null; // {heat, gheat, field, gfield} of the installed plan
+    this.fieldVersion = 0;
+    this.mapVersion = 0;
+    this.planVersion = 0;
+    this.reqId = 0;
+    this.installedId = 0;
+    this.pendingSince = null;
+    this.replans = []; // {ms, field, computeMs}
+    this.error = null;
+    this.warnings = [];
+    this.frame = { pos: new Float32Array(0), status: new Uint8Array(0), goal: new Int8Array(0) };
+    this.cmpFrame = { pos: new Float32Array(0), status: new Uint8Array(0), goal: new Int8Array(0) };
+    this.counts = null;
+    this.forwardFrame = 0;
+    this.holdUntil = 0;
+    this.userPaused = false;
+    this.autoplayNext = false;
+  }
+
+  async init() {
+    this.w = await loadWasm();
+    this.main = new this.w.Planner();
+    this.cmp = new this.w.Planner();
+    this.probe = new this.w.Planner();
+    this.hasLearned = this.main.has_learned();
+    this.svc = new FieldService((job, res) => this.install(job, res));
+    return this;
+  }
+
+  emit(type, detail) {
+    this.dispatchEvent(new CustomEvent(type, { detail }));
+  }
+
+  // -- scenario ------------------------------------------------------------------------------
+
+  /**
+   * Load a scenario JSON (string or object). Throws an Error with the validation message and
+   * leaves the current map untouched when it is invalid.
+   */
+  loadScenario(json, { keepParticles = false } = {}) {
+    const text = typeof json === 'string' ? json : JSON.stringify(json);
+    const warnings = this.probe.load_scenario(text); // throws with the message
+    this.mask = this.probe.obstacles();
+    const g = this.probe.goals();
+    this.goals = [];
+    for (let i = 0; i < g.length; i += 2) this.goals.push([g[i], g[i + 1]]);
+    const kind = this.probe.starts_kind();
+    const s = Array.from(this.probe.starts());
+    if (kind === 'rect') this.starts = { rect: s };
+    else if (kind === 'points') {
+      const pts = [];
+      for (let i = 0; i < s.length; i += 2) pts.push([s[i], s[i + 1]]);
+      this.starts = { points: pts };
+    } else this.starts = null;
+    this.name = this.probe.name();
+    if (!keepParticles) this.particles = clampParticles(this.probe.scenario_particles());
+    this.seed = Number(this.probe.scenario_seed());
+    this.warnings = Array.from(warnings);
+    this.mapChanged('load');
+    return this.warnings;
+  }
+
+  /** The current map as scenario JSON (compact for the URL, pretty for export). */
+  scenarioJSON(pretty = false) {
+    this.syncProbe();
+    return this.probe.scenario_json(this.name || 'untitled', this.particles, BigInt(this.seed), pretty);
+  }
+
+  startsArgs() {
+    if (!this.starts) return ['anywhere', new Float32Array(0)];
+    if (this.starts.rect) return ['rect', Float32Array.from(this.starts.rect)];
+    return ['points', Float32Array.from(this.starts.points.flat())];
+  }
+
+  goalsArray() {
+    return Float32Array.from(this.goals.flat());
+  }
+
+  syncProbe() {
+    const [kind, starts] = this.startsArgs();
+    this.probe.set_map(this.mask, this.goalsArray(), kind, starts);
+  }
+
+  /** Insulators and goal states of the current (edited) map, from the library. */
+  mapInfo() {
+    this.syncProbe();
+    let warnings = [];
+    try {
+      warnings = Array.from(this.probe.warnings());
+    } catch (e) {
+      warnings = [errorMessage(e)];
+    }
+    return { insulators: this.probe.insulators(), goalStates: this.probe.goal_states(), warnings };
+  }
+
+  /** Call after any edit of mask / goals / starts: re-plans (coalesced). */
+  mapChanged(reason = 'edit') {
+    this.mapVersion++;
+    try {
+      this.info = this.mapInfo();
+      this.error = null;
+    } catch (e) {
+      this.error = errorMessage(e);
+      this.emit('error', this.error);
+      return;
+    }
+    this.emit('map', { reason });
+    this.requestPlan();
+  }
+
+  requestPlan() {
+    const [startsKind, starts] = this.startsArgs();
+    const t0 = performance.now();
+    if (this.pendingSince === null) this.pendingSince = t0;
+    this.svc.request({
+      id: ++this.reqId, t0, field: this.fieldKind, startsKind, starts,
+      mask: this.mask.slice(), goals: this.goalsArray(), mapVersion: this.mapVersion,
+    });
+    this.emit('planning');
+  }
+
+  install(job, res) {
+    if (res.id <= this.installedId) return;
+    if (res.error) {
+      this.error = res.error;
+      this.pendingSince = null;
+      this.emit('error', res.error);
+      return;
+    }
+    try {
+      this.main.set_map(job.mask, job.goals, job.startsKind, job.starts);
+      this.main.set_field(job.field);
+      this.main.import_field(res.field);
+      this.cmp.set_map(job.mask, job.goals, job.startsKind, job.starts);
+      this.cmp.set_field('gaussian');
+      this.cmp.import_field(res.gfield);
+      this.main.set_rule(this.rule);
+      this.cmp.set_rule(this.rule);
+    } catch (e) {
+      this.error = errorMessage(e);
+      this.emit('error', this.error);
+      return;
+    }
+    this.installedId = res.id;
+    this.fields = { heat: res.heat, gheat: res.gheat, field: res.field, gfield: res.gfield, kind: job.field };
+    this.fieldVersion++;
+    const now = performance.now();
+    const latency = now - job.t0;
+    this.replans.push({ ms: latency, sinceFirstEdit: now - (this.pendingSince ?? job.t0), field: job.field, computeMs: res.ms, mode: this.svc.mode });
+    if (this.replans.length > 200) this.replans.shift();
+    if (job.id === this.reqId) this.pendingSince = null;
+    this.error = null;
+    // A new plan plays unless the user paused (or autoplay is off for the first plan).
+    const play = this.autoplayNext || (this.planVersion === 0 ? this.running : !this.userPaused);
+    if (this.autoplayNext) this.userPaused = false;
+    this.autoplayNext = false;
+    this.resetRun();
+    this.running = play && !this.error;
+    this.planVersion++;
+    this.emit('plan', { latency, computeMs: res.ms });
+  }
+
+  // -- run -----------------------------------------------------------------------------------
+
+  resetRun() {
+    if (!this.fields) return false;
+    this.error = null;
+    try {
+      this.main.set_rule(this.rule);
+      this.main.reset(this.particles, BigInt(this.seed));
+      if (this.compare) {
+        this.cmp.set_rule(this.rule);
+        this.cmp.reset(this.particles, BigInt(this.seed));
+      }
+    } catch (e) {
+      this.error = errorMessage(e);
+      this.running = false;
+      this.emit('error', this.error);
+      this.readFrame();
+      return false;
+    }
+    this.reachable = Array.from(this.main.reachable_counts());
+    this.forwardFrame = 0;
+    if (this.mode === 'forward') this.forwardReset();
+    this.readFrame();
+    this.emit('reset');
+    return true;
+  }
+
+  forwardReset() {
+    try {
+      this.main.forward_reset(this.particles, BigInt(this.seed), true);
+      if (this.compare) {
+        this.cmp.forward_reset(this.particles, BigInt(this.seed), false);
+        this.cmpSources = this.cmp.forward_sources();
+      }
+      this.forwardFrame = 0;
+      this.fwdSources = this.main.forward_sources();
+      this.fwdError = null;
+    } catch (e) {
+      this.fwdError = errorMessage(e);
+    }
+  }
+
+  setMode(mode) {
+    this.mode = mode;
+    if (mode === 'forward') this.forwardReset();
+    this.readFrame();
+    this.emit('mode');
+  }
+
+  /** Re-make the particle views if a memory growth detached them (call before drawing). */
+  ensureFrame() {
+    if (this.mode === 'plan' && this.frame.pos.length === 0 && this.main.particle_count() > 0) this.readFrame();
+    else if (this.compare && this.cmpFrame && this.cmpFrame.pos.length === 0 && this.cmp.particle_count() > 0) this.readFrame();
+  }
+
+  readFrame() {
+    const m = this.main;
+    if (this.mode === 'forward') {
+      const pos = m.forward_positions();
+      if (!this.fwdSources || this.fwdSources.length * 2 !== pos.length) this.fwdSources = m.forward_sources();
+      this.frame = { pos, status: null, goal: this.fwdSources, forward: true };
+      if (this.compare) {
+        const cpos = this.cmp.forward_positions();
+        if (!this.cmpSources || this.cmpSources.length * 2 !== cpos.length) this.cmpSources = this.cmp.forward_sources();
+        this.cmpFrame = { pos: cpos, status: null, goal: this.cmpSources, forward: true };
+      } else this.cmpFrame = null;
+      return;
+    }
+    // Calls that allocate come first: views are made last, so that no memory growth detaches them.
+    this.counts = m.has_run() ? m.counts() : null;
+    const cmp = this.compare && this.cmp.has_run();
+    this.cmpCounts = cmp ? this.cmp.counts() : null;
+    this.frame = particleViews(m);
+    if (cmp) {
+      this.cmpFrame = particleViews(this.cmp);
+    } else {
+      this.cmpFrame = null;
+      this.cmpCounts = null;
+    }
+  }
+
+  play() {
+    if (this.mode === 'plan' && this.main.done()) this.resetRun();
+    this.userPaused = false;
+    this.running = true;
+    this.emit('run');
+  }
+  pause() {
+    this.userPaused = true;
+    this.running = false;
+    this.emit('run');
+  }
+  toggle() {
+    this.running ? this.pause() : this.play();
+  }
+  stepOnce() {
+    this.userPaused = true;
+    this.running = false;
+    this.advance(1);
+    this.emit('run');
+  }
+
+  /** Forward process: heat time grows so that sigma grows linearly over FORWARD_FRAMES. */
+  forwardStepsAt(frame) {
+    const sigma = 85 * Math.min(1, frame / FORWARD_FRAMES);
+    return Math.round(2 * sigma * sigma);
+  }
+
+  forwardLevel() {
+    const steps = this.main.forward_steps();
+    let lv = 1;
+    for (let l = 1; l <= LEVELS; l++) if (steps >= this.w.level_explicit_steps(l)) lv = l;
+    return lv;
+  }
+
+  advance(iters) {
+    if (this.mode === 'forward') {
+      this.forwardFrame += iters;
+      const steps = this.forwardStepsAt(this.forwardFrame);
+      try {
+        this.main.forward_advance_to(steps);
+        if (this.compare) this.cmp.forward_advance_to(steps);
+      } catch (e) {
+        this.fwdError = errorMessage(e);
+      }
+      this.readFrame();
+      return;
+    }
+    if (!this.main.has_run()) return;
+    this.main.step(iters);
+    if (this.compare && this.cmp.has_run()) this.cmp.step(iters);
+    this.readFrame();
+  }
+
+  /** Called once per animation frame. */
+  tick(now) {
+    if (!this.running) return false;
+    if (this.mode === 'forward') {
+      if (this.forwardFrame >= FORWARD_FRAMES + FORWARD_HOLD) this.forwardReset();
+      else this.advance(1);
+      return true;
+    }
+    if (!this.main.has_run()) return false;
+    if (this.main.done()) {
+      if (this.autoRestart) {
+        if (!this.holdUntil) this.holdUntil = now + 2500;
+        if (now >= this.holdUntil) {
+          this.holdUntil = 0;
+          this.seed = (this.seed + 1) >>> 0;
+          this.resetRun();
+        }
+        return true;
+      }
+      this.running = false;
+      this.emit('done');
+      this.emit('run');
+      return false;
+    }
+    this.advance(this.speed);
+    if (this.main.done()) this.emit('done');
+    return true;
+  }
+
+  setField(kind) {
+    if (kind === this.fieldKind) return;
+    this.main.set_field(kind); // throws on unknown kinds
+    this.fieldKind = kind;
+    this.requestPlan();
+  }
+
+  setRule(rule) {
+    this.main.set_rule(rule); // throws on unknown rules
+    this.rule = rule;
+    this.resetRun();
+  }
+
+  setParticles(n) {
+    this.particles = clampParticles(n);
+    this.resetRun();
+  }
+
+  setCompare(on) {
+    this.compare = on;
+    this.resetRun();
+  }
+
+  /** Counts and level of the run: the test hook `window.heatplan.state()`. */
+  state() {
+    const m = this.main;
+    const c = this.counts;
+    const last = this.replans[this.replans.length - 1];
+    const s = {
+      level: m.level(),
+      iteration: m.iteration(),
+      iterationsDone: m.iterations_done(),
+      particles: c ? c[0] : 0,
+      moving: c ? c[1] : 0,
+      reached: c ? c[2] : 0,
+      collided: c ? c[3] : 0,
+      stranded: c ? c[4] : 0,
+      inObstacle: c ? c[5] : 0,
+      touched: c ? c[6] : 0,
+      refusedMoves: c ? c[7] : 0,
+      reachedPerGoal: c ? Array.from(c.slice(8)) : [],
+      running: this.running,
+      done: m.done(),
+      planning: this.svc.busy !== null || this.svc.queued !== null,
+      mode: this.mode,
+      field: this.fieldKind,
+      rule: this.rule,
+      goals: this.goals.length,
+      mapVersion: this.mapVersion,
+      planVersion: this.planVersion,
+      fieldVersion: this.fieldVersion,
+      lastReplanMs: last ? last.ms : null,
+      computeMs: last ? last.computeMs : null,
+      worker: this.svc.mode === 'worker',
+      error: this.error,
+    };
+    return s;
+  }
+}
+
+export const FORWARD_FRAMES = 420;
+export const FORWARD_HOLD = 90;
+
+export function clampParticles(n) {
+  n = Math.round(Number(n));
+  if (!Number.isFinite(n)) n = 3000;
+  return Math.max(MIN_PARTICLES, Math.min(MAX_PARTICLES, n));
+}

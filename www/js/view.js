@@ -1,0 +1,328 @@
+// Drawing of one map canvas: crisp 64 x 64 cells at any size (the backing store is a whole
+// multiple of 64 device pixels), the clutter background, insulators, obstacles, the heat kernel
+// as a colour map, score arrows, the start region, goals, particles and trails.
+
+import { SIZE, CELLS, STATUS, GOAL_NAMES } from './engine.js';
+
+export const GOAL_COLOURS = ['#1f9d55', '#d97706', '#7c3aed', '#0e7490', '#be185d', '#4d7c0f', '#9333ea', '#0369a1'];
+// Forward particles: darker shades of the goal colours, readable on the heat colour map.
+export const FORWARD_COLOURS = ['#065f46', '#1e3a8a', '#4c1d95', '#134e4a', '#831843', '#365314', '#581c87', '#0c4a6e'];
+export const COLOURS = {
+  moving: '#1d4ed8',
+  collided: '#dc2626',
+  stranded: '#6b7280',
+  forward: '#c2410c',
+  obstacle: '#17181c',
+  paper: '#f6f3ec',
+  rim: 'rgba(120, 113, 108, 0.28)',
+};
+
+// Heat colour map: transparent pale yellow -> orange -> deep red (log scale), 256 entries.
+const HEAT_LUT = (() => {
+  const stops = [
+    [0.0, [255, 247, 188, 0]],
+    [0.25, [254, 217, 118, 120]],
+    [0.5, [253, 141, 60, 170]],
+    [0.75, [227, 26, 28, 195]],
+    [1.0, [128, 0, 38, 215]],
+  ];
+  const lut = new Uint8ClampedArray(256 * 4);
+  for (let i = 0; i < 256; i++) {
+    const t = i / 255;
+    let k = 0;
+    while (k < stops.length - 2 && t > stops[k + 1][0]) k++;
+    const [t0, c0] = stops[k];
+    const [t1, c1] = stops[k + 1];
+    const u = (t - t0) / (t1 - t0);
+    for (let j = 0; j < 4; j++) lut[i * 4 + j] = c0[j] + u * (c1[j] - c0[j]);
+  }
+  return lut;
+})();
+
+function small(w, h) {
+  const c = document.createElement('canvas');
+  c.width = w;
+  c.height = h;
+  return c;
+}
+
+export class View {
+  constructor(canvas) {
+    this.canvas = canvas;
+    this.ctx = canvas.getContext('2d', { alpha: false });
+    this.cell = 8;
+    this.base = small(1, 1); // cached map layer
+    this.trail = small(1, 1);
+    this.heatSmall = small(SIZE, SIZE);
+    this.maskSmall = small(SIZE, SIZE);
+    this.bgSmall = small(SIZE, SIZE);
+    this.layers = null;
+    this.baseDirty = true;
+    this.trails = false;
+    this.trailsDirty = true;
+  }
+
+  /** Fit the canvas into `cssSize` CSS pixels, keeping each cell a whole number of device pixels. */
+  resize(cssSize) {
+    const dpr = window.devicePixelRatio || 1;
+    const cell = Math.max(2, Math.floor((cssSize * dpr) / SIZE));
+    const px = cell * SIZE;
+    if (this.canvas.width !== px) {
+      this.canvas.width = px;
+      this.canvas.height = px;
+      this.base = small(px, px);
+      this.trail = small(px, px);
+      this.baseDirty = true;
+      this.trailsDirty = true;
+    }
+    this.canvas.style.width = `${px / dpr}px`;
+    this.canvas.style.height = `${px / dpr}px`;
+    this.cell = cell;
+  }
+
+  /** Map-side layers: {mask, insulators, background (RGBA 64x64 or null), heat, score, sigma, starts, goals, goalStates, quiver}. */
+  setLayers(layers) {
+    this.layers = layers;
+    this.baseDirty = true;
+  }
+
+  clearTrails() {
+    this.trailsDirty = true;
+  }
+
+  drawBase() {
+    const L = this.layers;
+    const px = this.canvas.width;
+    const cell = this.cell;
+    const ctx = this.base.getContext('2d');
+    ctx.imageSmoothingEnabled = false;
+    ctx.globalAlpha = 1;
+    ctx.fillStyle = COLOURS.paper;
+    ctx.fillRect(0, 0, px, px);
+    if (!L) return;
+    if (L.background) {
+      const bctx = this.bgSmall.getContext('2d');
+      bctx.putImageData(new ImageData(new Uint8ClampedArray(L.background), SIZE, SIZE), 0, 0);
+      ctx.drawImage(this.bgSmall, 0, 0, px, px);
+    }
+    // Heat kernel (log scale over four decades below the maximum).
+    if (L.heat) {
+      const img = new ImageData(SIZE, SIZE);
+      let max = 0;
+      for (let i = 0; i < CELLS; i++) if (L.heat[i] > max) max = L.heat[i];
+      const lmax = Math.log(max || 1e-30);
+      const decades = Math.log(1e4);
+      for (let i = 0; i < CELLS; i++) {
+        const v = L.heat[i];
+        if (!(v > 0) || (L.insulators && L.insulators[i] && !L.gaussian)) continue;
+        const t = 1 + (Math.log(v) - lmax) / decades;
+        if (t <= 0) continue;
+        const k = Math.min(255, Math.round(t * 255)) * 4;
+        img.data[i * 4] = HEAT_LUT[k];
+        img.data[i * 4 + 1] = HEAT_LUT[k + 1];
+        img.data[i * 4 + 2] = HEAT_LUT[k + 2];
+        img.data[i * 4 + 3] = HEAT_LUT[k + 3];
+      }
+      this.heatSmall.getContext('2d').putImageData(img, 0, 0);
+      ctx.imageSmoothingEnabled = true;
+      ctx.imageSmoothingQuality = 'high';
+      ctx.drawImage(this.heatSmall, 0, 0, px, px);
+      ctx.imageSmoothingEnabled = false;
+    }
+    // Insulating rim (dilation and frame), then obstacles, cell-exact.
+    const m = new ImageData(SIZE, SIZE);
+    for (let i = 0; i < CELLS; i++) {
+      if (L.mask[i]) {
+        m.data[i * 4] = 23; m.data[i * 4 + 1] = 24; m.data[i * 4 + 2] = 28; m.data[i * 4 + 3] = 255;
+      } else if (L.insulators && L.insulators[i] && L.showRim !== false) {
+        m.data[i * 4] = 120; m.data[i * 4 + 1] = 113; m.data[i * 4 + 2] = 108; m.data[i * 4 + 3] = L.background ? 110 : 60;
+      }
+    }
+    this.maskSmall.getContext('2d').putImageData(m, 0, 0);
+    ctx.drawImage(this.maskSmall, 0, 0, px, px);
+    // Start region.
+    if (L.starts && L.starts.rect) {
+      const [x, y, w, h] = L.starts.rect;
+      ctx.fillStyle = 'rgba(29, 78, 216, 0.07)';
+      ctx.fillRect(x * cell, y * cell, w * cell, h * cell);
+      ctx.strokeStyle = 'rgba(29, 78, 216, 0.75)';
+      ctx.lineWidth = Math.max(1, cell / 4);
+      ctx.setLineDash([cell, cell * 0.6]);
+      ctx.strokeRect(x * cell, y * cell, w * cell, h * cell);
+      ctx.setLineDash([]);
+    } else if (L.starts && L.starts.points) {
+      ctx.fillStyle = 'rgba(29, 78, 216, 0.8)';
+      for (const [x, y] of L.starts.points) {
+        ctx.beginPath();
+        ctx.arc(x * cell, y * cell, cell * 0.6, 0, Math.PI * 2);
+        ctx.fill();
+      }
+    }
+    if (L.score && L.quiver) this.drawQuiver(ctx, L.score, L.sigma || 1, L.insulators);
+  }
+
+  drawQuiver(ctx, score, sigma, ins) {
+    const cell = this.cell;
+    const stepCells = 4;
+    const segs = [];
+    for (let cy = 2; cy < SIZE; cy += stepCells) {
+      for (let cx = 2; cx < SIZE; cx += stepCells) {
+        const i = cy * SIZE + cx;
+        if (ins && ins[i]) continue;
+        const dx = score[2 * i];
+        const dy = score[2 * i + 1];
+        const mag = Math.hypot(dx, dy);
+        if (!(mag > 1e-6)) continue;
+        // Length grows with the sigma-scaled magnitude, saturating at 3.2 cells.
+        const len = Math.min(1, 0.35 + 0.65 * Math.min(1, (mag * sigma) / 2)) * 3.2 * cell;
+        const ux = dx / mag;
+        const uy = dy / mag;
+        const x0 = (cx + 0.5) * cell - (ux * len) / 2;
+        const y0 = (cy + 0.5) * cell - (uy * len) / 2;
+        segs.push([x0, y0, x0 + ux * len, y0 + uy * len, ux, uy]);
+      }
+    }
+    const head = cell * 1.1;
+    const path = new Path2D();
+    for (const [x0, y0, x1, y1, ux, uy] of segs) {
+      path.moveTo(x0, y0);
+      path.lineTo(x1, y1);
+      path.moveTo(x1 - ux * head - uy * head * 0.55, y1 - uy * head + ux * head * 0.55);
+      path.lineTo(x1, y1);
+      path.lineTo(x1 - ux * head + uy * head * 0.55, y1 - uy * head - ux * head * 0.55);
+    }
+    ctx.lineCap = 'round';
+    ctx.lineJoin = 'round';
+    ctx.strokeStyle = 'rgba(255,255,255,0.85)';
+    ctx.lineWidth = Math.max(2, cell * 0.45);
+    ctx.stroke(path);
+    ctx.strokeStyle = 'rgba(17, 24, 39, 0.9)';
+    ctx.lineWidth = Math.max(1, cell * 0.2);
+    ctx.stroke(path);
+  }
+
+  drawGoals(ctx) {
+    const L = this.layers;
+    if (!L || !L.goals) return;
+    const cell = this.cell;
+    const r = cell * 1.7;
+    const fs = Math.max(10, Math.round(cell * 1.9));
+    ctx.font = `700 ${fs}px system-ui, sans-serif`;
+    ctx.textAlign = 'center';
+    ctx.textBaseline = 'middle';
+    L.goals.forEach(([x, y], k) => {
+      const bad = (L.goalStates && L.goalStates[k] !== 0) || (L.sealed && L.sealed[k]);
+      const col = bad ? '#4b5563' : GOAL_COLOURS[k % GOAL_COLOURS.length];
+      const cx = x * cell;
+      const cy = y * cell;
+      // Ring with a white halo, so it reads on any background and leaves the particles visible.
+      ctx.beginPath();
+      ctx.arc(cx, cy, r, 0, Math.PI * 2);
+      ctx.lineWidth = Math.max(3, cell * 0.75);
+      ctx.strokeStyle = 'rgba(255,255,255,0.9)';
+      ctx.stroke();
+      ctx.lineWidth = Math.max(1.5, cell * 0.35);
+      ctx.strokeStyle = col;
+      if (bad) ctx.setLineDash([cell * 0.6, cell * 0.45]);
+      ctx.stroke();
+      ctx.setLineDash([]);
+      // Label tag up and to the right (inside the map).
+      const tw = fs * 1.25;
+      let tx = cx + r + tw * 0.35;
+      let ty = cy - r - fs * 0.2;
+      if (tx + tw / 2 > this.canvas.width) tx = cx - r - tw * 0.35;
+      if (ty - fs / 2 < 0) ty = cy + r + fs * 0.2;
+      ctx.fillStyle = col;
+      roundRect(ctx, tx - tw / 2, ty - fs * 0.62, tw, fs * 1.24, fs * 0.3);
+      ctx.fill();
+      ctx.fillStyle = '#fff';
+      ctx.fillText(GOAL_NAMES[k], tx, ty + fs * 0.05);
+    });
+  }
+
+  drawParticles(ctx, frame, alpha = 0.9) {
+    const { pos, status, goal } = frame;
+    const n = pos.length / 2;
+    const cell = this.cell;
+    const s = Math.max(1.5, cell * 0.34);
+    const h = s / 2;
+    const groups = new Map();
+    const add = (key, i) => {
+      let p = groups.get(key);
+      if (!p) groups.set(key, (p = new Path2D()));
+      p.rect(pos[2 * i] * cell - h, pos[2 * i + 1] * cell - h, s, s);
+    };
+    for (let i = 0; i < n; i++) {
+      if (!status) add(goal && goal.length > i ? FORWARD_COLOURS[goal[i] % FORWARD_COLOURS.length] : COLOURS.forward, i);
+      else if (status[i] === STATUS.REACHED) add(GOAL_COLOURS[goal[i] % GOAL_COLOURS.length], i);
+      else if (status[i] === STATUS.COLLIDED) add(COLOURS.collided, i);
+      else if (status[i] === STATUS.STRANDED) add(COLOURS.stranded, i);
+      else add(COLOURS.moving, i);
+    }
+    ctx.globalAlpha = alpha;
+    for (const [colour, path] of groups) {
+      ctx.fillStyle = colour;
+      ctx.fill(path);
+    }
+    ctx.globalAlpha = 1;
+  }
+
+  /** Draw one frame: the cached map layer, trails, particles, goals and the tool preview. */
+  draw(frame, preview) {
+    if (this.baseDirty) {
+      this.drawBase();
+      this.baseDirty = false;
+    }
+    const ctx = this.ctx;
+    ctx.imageSmoothingEnabled = false;
+    ctx.drawImage(this.base, 0, 0);
+    if (this.trails && frame && frame.pos.length) {
+      const t = this.trail.getContext('2d');
+      if (this.trailsDirty) {
+        t.clearRect(0, 0, this.trail.width, this.trail.height);
+        this.trailsDirty = false;
+      }
+      t.globalCompositeOperation = 'destination-out';
+      t.fillStyle = 'rgba(0,0,0,0.05)';
+      t.fillRect(0, 0, this.trail.width, this.trail.height);
+      t.globalCompositeOperation = 'source-over';
+      this.drawParticles(t, frame, 0.35);
+      ctx.drawImage(this.trail, 0, 0);
+    }
+    if (frame && frame.pos.length) this.drawParticles(ctx, frame);
+    this.drawGoals(ctx);
+    if (preview) this.drawPreview(ctx, preview);
+  }
+
+  drawPreview(ctx, p) {
+    const cell = this.cell;
+    if (p.rect) {
+      const [x, y, w, h] = p.rect;
+      ctx.lineWidth = Math.max(1, cell / 4);
+      ctx.setLineDash([cell * 0.8, cell * 0.5]);
+      ctx.strokeStyle = p.kind === 'start' ? '#1d4ed8' : '#111827';
+      ctx.fillStyle = p.kind === 'start' ? 'rgba(29,78,216,0.12)' : 'rgba(17,24,39,0.35)';
+      ctx.fillRect(x * cell, y * cell, w * cell, h * cell);
+      ctx.strokeRect(x * cell, y * cell, w * cell, h * cell);
+      ctx.setLineDash([]);
+    }
+    if (p.brush) {
+      const [x, y, r] = p.brush;
+      ctx.beginPath();
+      ctx.arc(x * cell, y * cell, r * cell, 0, Math.PI * 2);
+      ctx.lineWidth = Math.max(1, cell / 5);
+      ctx.strokeStyle = p.erase ? '#dc2626' : '#111827';
+      ctx.stroke();
+    }
+  }
+}
+
+function roundRect(ctx, x, y, w, h, r) {
+  ctx.beginPath();
+  ctx.moveTo(x + r, y);
+  ctx.arcTo(x + w, y, x + w, y + h, r);
+  ctx.arcTo(x + w, y + h, x, y + h, r);
+  ctx.arcTo(x, y + h, x, y, r);
+  ctx.arcTo(x, y, x + w, y, r);
+  ctx.closePath();
+}

@@ -1,0 +1,108 @@
+// The run and the map in words: the status line and the canvas's text alternative.
+
+import { GOAL_NAMES } from './engine.js';
+
+const fmt = (n) => Number(n).toLocaleString('en-US');
+const goalName = (k) => `goal ${GOAL_NAMES[k]}`;
+
+function list(items) {
+  if (items.length <= 1) return items.join('');
+  return `${items.slice(0, -1).join(', ')} and ${items[items.length - 1]}`;
+}
+
+/** Why each goal cannot be reached, in words ([] when all can). */
+export function goalProblems(eng) {
+  const out = [];
+  const states = eng.info ? eng.info.goalStates : [];
+  const reach = eng.reachable || [];
+  eng.goals.forEach((_, k) => {
+    const st = states[k];
+    if (st === 1) out.push(`${goalName(k)} is covered by an obstacle`);
+    else if (st === 2) out.push(`${goalName(k)} sits in the insulating rim next to a wall, so it releases no heat`);
+    else if (reach.length > k && reach[k] === 0 && eng.fields) out.push(`${goalName(k)} is sealed off: no path leads to it from the start region`);
+  });
+  return out;
+}
+
+/** Sealed flags per goal (free, but no particle can reach it). */
+export function sealedGoals(eng) {
+  const reach = eng.reachable || [];
+  return eng.goals.map((_, k) => reach.length > k && reach[k] === 0);
+}
+
+/** The status line: who reached which goal, collisions, strandings, unreachable goals and why. */
+export function statusText(eng) {
+  if (eng.error) return `Cannot plan: ${eng.error}`;
+  if (!eng.goals.length) return 'No goal yet: choose the goal tool (g) and click on the map to add one.';
+  const s = eng.state();
+  const problems = goalProblems(eng);
+  const tail = problems.length ? ` ${capitalise(list(problems))}.` : '';
+  if (eng.mode === 'forward') {
+    return `Forward process: ${fmt(s.particles || eng.particles)} particles released at the goals spread out by the heat equation; walls reflect them, so they flow around obstacles and never leak into sealed rooms.${tail}`;
+  }
+  if (!s.particles) return `Computing the fields...${tail}`;
+  const parts = [];
+  const reached = s.reachedPerGoal
+    .map((n, k) => [n, k])
+    .filter(([n]) => n > 0)
+    .map(([n, k]) => `${fmt(n)} reached ${goalName(k)}`);
+  if (reached.length) parts.push(`${list(reached)} (of ${fmt(s.particles)})`);
+  else parts.push(`None of ${fmt(s.particles)} particles has reached a goal yet`);
+  if (s.moving) parts.push(`${fmt(s.moving)} ${s.done ? 'ended away from a goal' : 'still on the way'}`);
+  if (s.rule === 'stop') parts.push(`${fmt(s.collided)} collided and stopped`);
+  else parts.push(`${fmt(s.collided)} collided${s.touched ? ` (${fmt(s.touched)} had a move refused at a wall; their paths stay collision-free)` : ''}`);
+  if (s.stranded) parts.push(`${fmt(s.stranded)} stranded: no goal can be reached from where they start`);
+  const when = s.done ? 'Finished: ' : '';
+  return `${when}${capitalise(parts.join('; '))}.${tail}`;
+}
+
+/** Text alternative of the map canvas. */
+export function mapDescription(eng) {
+  let obstacles = 0;
+  for (const v of eng.mask) obstacles += v ? 1 : 0;
+  const pct = Math.round((100 * obstacles) / eng.mask.length);
+  const goals = eng.goals.map(([x, y], k) => `${GOAL_NAMES[k]} at (${Math.round(x)}, ${Math.round(y)})`);
+  const starts = !eng.starts
+    ? 'particles start anywhere in free space'
+    : eng.starts.rect
+      ? `particles start in the rectangle from (${eng.starts.rect[0]}, ${eng.starts.rect[1]}), ${eng.starts.rect[2]} by ${eng.starts.rect[3]} cells`
+      : `particles start at ${eng.starts.points.length} given points`;
+  const problems = goalProblems(eng);
+  return `Map of 64 by 64 cells, ${pct}% obstacles (${fmt(obstacles)} cells). ` +
+    `${goals.length ? `Goals: ${list(goals)}.` : 'No goals.'} ${capitalise(starts)}.` +
+    `${problems.length ? ` ${capitalise(list(problems))}.` : ''} ${statusText(eng)}`;
+}
+
+/** Level, iteration, heat time and sigma, in words. */
+export function levelText(eng) {
+  const w = eng.w;
+  if (eng.mode === 'forward') {
+    const steps = eng.main.forward_steps();
+    const k = steps / 4;
+    return `Forward process · heat time k = ${k.toFixed(1)} · σ = ${Math.sqrt(2 * k).toFixed(1)} px · past level ${eng.forwardLevel()} of 10`;
+  }
+  const s = eng.state();
+  const level = s.level;
+  const k = w.level_heat_time(level);
+  const sigma = w.level_sigma(level);
+  return `Level ${level} of 10 (counting down) · iteration ${s.iteration} / 100 · heat time k = ${k} · σ = ${sigma} px`;
+}
+
+function capitalise(s) {
+  return s ? s[0].toUpperCase() + s.slice(1) : s;
+}
+
+/** One line about the Gaussian side of the side-by-side view. */
+export function compareText(eng) {
+  const c = eng.cmpCounts;
+  if (eng.mode === 'forward') return 'Without insulators the particles walk straight through the walls.';
+  if (!c) return '';
+  const n = c[0];
+  const per = Array.from(c.slice(8));
+  const reached = per.map((v, k) => [v, k]).filter(([v]) => v > 0).map(([v, k]) => `${fmt(v)} at ${goalName(k)}`);
+  const away = n - per.reduce((a, b) => a + b, 0);
+  const parts = [];
+  if (reached.length) parts.push(list(reached));
+  if (away) parts.push(`${fmt(away)} elsewhere (${fmt(c[6])} ran into walls)`);
+  return `Gaussian: ${parts.join('; ')}.`;
+}
