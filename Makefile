@@ -1,3 +1,30 @@
+# heatplan: the commands of the README.
+#   make test   the whole test suite (Rust tests, the wasm32 library build, the browser test)
+#   make demo   build the wasm and serve the page on localhost
+#   make eval   the paper's protocol with the exact field
+
+.PHONY: test test-rust test-wasm build eval bench
+
+test: test-rust test-wasm test-browser
+
+# Rust unit, property and end-to-end tests (the test profile is optimised, see Cargo.toml).
+test-rust:
+	cargo test --all-targets
+
+# The library must build for the browser.
+test-wasm:
+	rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
+	cargo build --target wasm32-unknown-unknown --lib
+
+build:
+	cargo build --release
+
+eval: build
+	target/release/heatplan eval --field exact --on-collision reject --robust
+
+bench: build
+	target/release/heatplan bench
+
 # Web demo targets (issue 4). Other targets belong to the lead.
 PORT ?= 8080
 

@@ -12,13 +12,17 @@ scripts/setup-web.sh
 
 # simd128: burn's Flex kernels and the solver vectorise; every current browser has it.
 target_rustflags="${WEB_RUSTFLAGS:--C target-feature=+simd128}"
-# One codegen unit and fat LTO: dead code of the big dependencies (burn) goes, ~25% smaller.
+# Size (the page's budget is 3 MB with the weights): one codegen unit, fat LTO and opt-level s
+# for the dependencies (burn's kernels are most of the code), opt-level 3 for this crate (the
+# sampler and the heat solver run every frame). 2.36 MB at opt-level 3 -> 1.74 MB.
 export CARGO_PROFILE_RELEASE_LTO="${CARGO_PROFILE_RELEASE_LTO:-fat}"
 export CARGO_PROFILE_RELEASE_CODEGEN_UNITS="${CARGO_PROFILE_RELEASE_CODEGEN_UNITS:-1}"
+export CARGO_PROFILE_RELEASE_OPT_LEVEL="${CARGO_PROFILE_RELEASE_OPT_LEVEL:-s}"
 # Target-only rustflags (not RUSTFLAGS, which would also reach the host tools wasm-pack builds).
 export CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUSTFLAGS="$target_rustflags"
 
-wasm-pack build --target web --release --no-opt --no-pack --out-dir www/pkg --out-name heatplan .
+wasm-pack build --target web --release --no-opt --no-pack --out-dir www/pkg --out-name heatplan . \
+  -- --config "profile.release.package.heatplan.opt-level=${HEATPLAN_OPT_LEVEL:-3}"
 rm -f www/pkg/.gitignore
 
 wasm=www/pkg/heatplan_bg.wasm

@@ -9,7 +9,7 @@ use crate::map::Scene;
 use crate::metrics::{evaluate, RunMetrics};
 use crate::params::SamplerParams;
 use crate::sampler::Sampler;
-use crate::score::ScoreField;
+use crate::score::ScoreGrid;
 
 /// Which random maps an evaluation draws its episodes from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -75,10 +75,20 @@ pub fn episode(suite: Suite, base_seed: u64, e: usize) -> Episode {
     Episode { name: format!("{}-{e:03}", suite.name()), suite, scene, seed }
 }
 
-/// Plan one scene on a field and measure it.
-pub fn run_scene(scene: &Scene, field: &(impl ScoreField + ?Sized), particles: usize, params: SamplerParams, seed: u64) -> Result<RunMetrics, String> {
+/// The field a run actually plans on: the given one, with the wall treatment if the
+/// parameters ask for it.
+pub fn planning_field(field: &ScoreGrid, scene: &Scene, params: &SamplerParams) -> ScoreGrid {
+    match params.wall_push {
+        Some(w) => field.with_wall_push(&scene.map, w),
+        None => field.clone(),
+    }
+}
+
+/// Plan one scene on a field (with the wall treatment of `params`) and measure it.
+pub fn run_scene(scene: &Scene, field: &ScoreGrid, particles: usize, params: SamplerParams, seed: u64) -> Result<RunMetrics, String> {
+    let field = planning_field(field, scene, &params);
     let mut sampler = Sampler::new(scene, particles, params, seed)?;
-    sampler.run(field, &scene.map);
+    sampler.run(&field, &scene.map);
     Ok(evaluate(scene, &sampler))
 }
 
@@ -107,7 +117,7 @@ fn mean_ci(xs: &[f64]) -> (f64, f64) {
 /// Summarise runs.
 pub fn summarise(runs: &[RunMetrics]) -> Summary {
     let succ: Vec<f64> = runs.iter().filter_map(|r| r.success_rate).collect();
-    let kls: Vec<f64> = runs.iter().map(|r| r.kl).collect();
+    let kls: Vec<f64> = runs.iter().map(|r| r.kl).filter(|k| k.is_finite()).collect();
     let (s_mean, s_ci) = mean_ci(&succ);
     let (kl, kl_ci) = mean_ci(&kls);
     Summary {

@@ -80,7 +80,11 @@ pub struct RunMetrics {
     pub refused_moves: u64,
     /// Particles whose start has no reachable goal.
     pub stranded: usize,
+    /// The paper's KL over the final positions of the scored (non-stranded) particles: a
+    /// particle shut in a pocket with no goal says nothing about the planner.
     pub kl: f64,
+    /// The same estimator over all particles, stranded ones included.
+    pub kl_all: f64,
     /// Share of the successful particles at each goal, in the scene's order (0 for a goal no
     /// particle reached, e.g. an unreachable one).
     pub mode_shares: Vec<f64>,
@@ -100,6 +104,8 @@ pub fn evaluate(scene: &Scene, sampler: &Sampler) -> RunMetrics {
         }
     }
     let successes: usize = per_goal.iter().sum();
+    let scored_positions: Vec<[f32; 2]> =
+        outcomes.iter().zip(sampler.positions()).filter(|(o, _)| **o != Outcome::Stranded).map(|(_, &p)| p).collect();
     let scored = n - stranded;
     RunMetrics {
         particles: n,
@@ -107,7 +113,8 @@ pub fn evaluate(scene: &Scene, sampler: &Sampler) -> RunMetrics {
         collision_rate: sampler.collided().iter().filter(|&&c| c).count() as f64 / n.max(1) as f64,
         refused_moves: sampler.refused().iter().map(|&r| r as u64).sum(),
         stranded,
-        kl: kl(&scene.goals, sampler.positions()),
+        kl: kl(&scene.goals, &scored_positions),
+        kl_all: kl(&scene.goals, sampler.positions()),
         mode_shares: per_goal.iter().map(|&c| if successes > 0 { c as f64 / successes as f64 } else { 0.0 }).collect(),
         unreachable_goals: scene.unreachable_goals(),
     }

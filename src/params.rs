@@ -107,6 +107,14 @@ pub struct SamplerParams {
     pub on_collision: OnCollision,
     /// Robustness option: clip the drift of one iteration to this length in px (None = paper).
     pub drift_clip_px: Option<f32>,
+    /// Robustness option: refuse (without counting a collision) a move that would end closer
+    /// than this many px to an obstacle, unless it moves away from it (None = paper).
+    pub wall_margin_px: Option<f32>,
+    /// Robustness option (a treatment of walls and the frame): in the insulating rim (insulator
+    /// cells that are not obstacles: the dilation and the frame's inner ring) the score is
+    /// replaced by a push of this strength (grad log u per px) pointing into free space
+    /// (None = paper: the score is zero there).
+    pub wall_push: Option<f32>,
     /// Robustness option: the |x| bound (normalised) beyond which a step is undone (0.99 in the
     /// reference).
     pub bound: f32,
@@ -121,15 +129,19 @@ impl Default for SamplerParams {
             k2: 0.4,
             on_collision: OnCollision::Stop,
             drift_clip_px: None,
+            wall_margin_px: None,
+            wall_push: None,
             bound: 0.99,
         }
     }
 }
 
 impl SamplerParams {
-    /// The paper's recipe with this project's robustness option: a 1 px drift clip.
+    /// This project's robust recipe: the paper's, plus a 1 px drift clip, a unit push out of
+    /// the insulating rim and less noise (k2 = 0.6, noise alpha^0.6 instead of alpha^0.5).
+    /// The README's ablation shows what each part does.
     pub fn robust(on_collision: OnCollision) -> Self {
-        SamplerParams { on_collision, drift_clip_px: Some(1.0), ..Default::default() }
+        SamplerParams { on_collision, drift_clip_px: Some(1.0), wall_push: Some(1.0), k2: 0.6, ..Default::default() }
     }
     /// Step size of level `i` (0-based): alpha_i = eps * lambda_i / lambda_T.
     pub fn alpha(&self, i: usize) -> f32 {

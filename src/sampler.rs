@@ -153,6 +153,12 @@ impl Sampler {
                 }
                 continue;
             }
+            if let Some(m) = self.params.wall_margin_px {
+                let dq = map.obstacle_distance(q, m);
+                if dq < m && dq < map.obstacle_distance(p, m) {
+                    continue; // inside the wall margin and closing in: stay
+                }
+            }
             self.pos[k] = q;
         }
         if let Some(paths) = &mut self.paths {
@@ -192,6 +198,16 @@ fn validate_params(p: &SamplerParams) -> Result<(), String> {
     if let Some(c) = p.drift_clip_px {
         if !finite_pos(c) {
             return Err(format!("drift_clip_px: must be a positive number, got {c}"));
+        }
+    }
+    if let Some(m) = p.wall_margin_px {
+        if !(m.is_finite() && m >= 0.0) {
+            return Err(format!("wall_margin_px: must be a non-negative number, got {m}"));
+        }
+    }
+    if let Some(w) = p.wall_push {
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(format!("wall_push: must be a non-negative number, got {w}"));
         }
     }
     if !(p.bound > 0.0 && p.bound <= 1.0) {

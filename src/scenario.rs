@@ -418,7 +418,7 @@ fn json_error(json: &str, e: &serde_json::Error) -> ScenarioError {
     let suffix = format!(" at line {} column {}", e.line(), e.column());
     let msg = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
     let offset = byte_offset(json, e.line(), e.column());
-    let path = path_at(json, offset);
+    let path = path_at(json, offset, true);
     if msg.starts_with("number out of range") {
         return ScenarioError::field(or_top(&path), format!("non-finite number ({msg}{suffix})"));
     }
@@ -432,14 +432,17 @@ fn json_error(json: &str, e: &serde_json::Error) -> ScenarioError {
         return ScenarioError::UnknownField { field, line: e.line(), column: e.column() };
     }
     if let Some(name) = quoted_name(&msg, "missing field `") {
-        let field = if path.is_empty() { name } else { format!("{path}.{name}") };
+        // The error is at the end of the object that lacks the field: its path, not its last key.
+        let object = path_at(json, offset, false);
+        let field = if object.is_empty() { name } else { format!("{object}.{name}") };
         return ScenarioError::field(field, "missing (this field is required)");
     }
     ScenarioError::field(or_top(&path), format!("{msg}{suffix}"))
 }
 
+/// The path, or `scenario` for the top level (`scenario[0]` if the top level is an array).
 fn or_top(path: &str) -> String {
-    if path.is_empty() { "scenario".to_string() } else { path.to_string() }
+    if path.is_empty() || path.starts_with('[') { format!("scenario{path}") } else { path.to_string() }
 }
 
 /// The name between `prefix` and the next backquote of a serde message.
@@ -468,8 +471,9 @@ enum Frame {
     Array { index: usize },
 }
 
-/// The path (`goals[1]`, `obstacles[0].rect`) of the value being read at byte `offset`.
-pub fn path_at(json: &str, offset: usize) -> String {
+/// The path (`goals[1]`, `obstacles[0].rect`) of the value being read at byte `offset`. With
+/// `last_key` false, the key of the innermost open object is left out (the object's own path).
+pub fn path_at(json: &str, offset: usize, last_key: bool) -> String {
     let bytes = json.as_bytes();
     let mut stack: Vec<Frame> = Vec::new();
     let mut i = 0;
@@ -497,6 +501,11 @@ pub fn path_at(json: &str, offset: usize) -> String {
             _ => {}
         }
         i += 1;
+    }
+    if !last_key {
+        if let Some(Frame::Object { key, .. }) = stack.last_mut() {
+            *key = None;
+        }
     }
     let mut path = String::new();
     for frame in &stack {

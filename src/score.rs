@@ -5,6 +5,7 @@
 //! "per pixel" units (d log u / d px); the sampler converts to normalised units (x 32) and the
 //! training target is the sigma-scaled field (x sigma_i, SPEC section 4).
 
+use crate::map::Map;
 use crate::params::{sigma_px, CELLS, LEVELS, LOG_FLOOR, SIZE};
 
 /// "The score at (level, position)": grad log p in per-pixel units at a pixel position.
@@ -82,6 +83,52 @@ impl ScoreGrid {
             }
         }
     }
+}
+
+impl ScoreGrid {
+    /// The wall treatment of [`crate::params::SamplerParams::wall_push`]: in every insulator
+    /// cell that is not an obstacle, replace the score by `strength` times the unit vector
+    /// pointing away from neighbouring obstacles and toward neighbouring free cells. Uses the
+    /// map the sampler checks collisions against.
+    pub fn with_wall_push(&self, map: &Map, strength: f32) -> ScoreGrid {
+        let dirs = rim_directions(map);
+        let mut out = self.clone();
+        for i in 0..LEVELS {
+            for (v, d) in out.level_mut(i).iter_mut().zip(&dirs) {
+                if let Some(d) = d {
+                    *v = [strength * d[0], strength * d[1]];
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Unit directions out of the insulating rim, per cell (None outside the rim or where the
+/// neighbours cancel).
+pub fn rim_directions(map: &Map) -> Vec<Option<[f32; 2]>> {
+    let (ins, obs) = (map.insulators(), map.obstacles());
+    (0..CELLS)
+        .map(|c| {
+            if !ins[c] || obs[c] {
+                return None;
+            }
+            let (x, y) = ((c % SIZE) as i64, (c / SIZE) as i64);
+            let mut v = [0.0f32; 2];
+            for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
+                let (nx, ny) = (x + dx, y + dy);
+                if nx < 0 || ny < 0 || nx >= SIZE as i64 || ny >= SIZE as i64 {
+                    continue;
+                }
+                let n = ny as usize * SIZE + nx as usize;
+                let sign = if !ins[n] { 1.0 } else if obs[n] { -1.0 } else { 0.0 };
+                v[0] += sign * dx as f32;
+                v[1] += sign * dy as f32;
+            }
+            let len = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            (len > 0.0).then(|| [v[0] / len, v[1] / len])
+        })
+        .collect()
 }
 
 impl ScoreField for ScoreGrid {

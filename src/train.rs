@@ -544,8 +544,8 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
                 v.cosine.iter().map(|c| format!("{c:.3}")).collect::<Vec<_>>().join(" ")
             );
             match &bar {
-                Some(bar) => bar.println(msg),
-                None => eprintln!("{msg}"),
+                Some(bar) if !bar.is_hidden() => bar.println(msg),
+                _ => eprintln!("{msg}"),
             }
             last_val = Some(v);
         }
@@ -605,11 +605,13 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
         return Ok(());
     }
     let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.len() >= 2 && r[1] > 0.0).map(|r| (r[0], r[1])).collect();
+    // Bias-corrected exponential moving average (like Adam's first moment).
     let mut smooth = Vec::with_capacity(pts.len());
-    let mut e = pts.first().map_or(0.0, |p| p.1);
+    let (mut e, mut w) = (0.0, 0.0);
     for &(s, l) in &pts {
         e = 0.98 * e + 0.02 * l;
-        smooth.push((s, e));
+        w = 0.98 * w + 0.02;
+        smooth.push((s, e / w));
     }
     let val: Vec<(f64, f64)> = read_csv(val_csv).iter().filter(|r| r.len() >= 3 && r[2] > 0.0).map(|r| (r[0], r[2])).collect();
     let xmax = pts.last().map_or(1.0, |p| p.0).max(1.0);
@@ -618,13 +620,19 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
     let root = BitMapBackend::new(png, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)
-        .caption("heatplan U-net: masked MSE (sigma-scaled score)", ("sans-serif", 20))
+        .caption("heatplan U-net: masked MSE over free cells (per-level normalised score)", ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(60)
         .build_cartesian_2d(0f64..xmax, (ymin..ymax.max(ymin * 2.0)).log_scale())
         .map_err(|e| e.to_string())?;
-    chart.configure_mesh().x_desc("step").y_desc("loss").draw().map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("step")
+        .y_desc("loss")
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_label_formatter(&|v| format!("{v:.3}"))
+        .draw().map_err(|e| e.to_string())?;
     chart
         .draw_series(LineSeries::new(pts.iter().copied(), RGBColor(180, 200, 235)))
         .map_err(|e| e.to_string())?

@@ -207,11 +207,17 @@ impl Forward {
     /// `insulated = false` walks through obstacles (the plain Gaussian kernel's picture); the
     /// image border still reflects.
     fn new(map: &Map, goals: &[[f32; 2]], n: usize, seed: u64, insulated: bool) -> Result<Forward, JsError> {
+        let insulator: Vec<bool> = if insulated {
+            map.insulators().to_vec()
+        } else {
+            // Only a one-cell border, so that a walk never leaves the map.
+            (0..CELLS).map(|c| c % SIZE == 0 || c / SIZE == 0 || c % SIZE == SIZE - 1 || c / SIZE == SIZE - 1).collect()
+        };
         let sources: Vec<(u32, i8)> = goals
             .iter()
             .enumerate()
             .filter_map(|(k, &g)| cell_of(g).map(|(x, y)| (idx(x, y), k)))
-            .filter(|&(c, _)| !insulated || !map.insulators()[c])
+            .filter(|&(c, _)| !insulator[c])
             .map(|(c, k)| (c as u32, k as i8))
             .collect();
         if sources.is_empty() {
@@ -224,12 +230,7 @@ impl Forward {
             cell: (0..n).map(|k| sources[k % sources.len()].0).collect(),
             source: (0..n).map(|k| sources[k % sources.len()].1).collect(),
             jitter: Vec::with_capacity(n),
-            insulator: if insulated {
-                map.insulators().to_vec()
-            } else {
-                // Only a one-cell border, so that a walk never leaves the map.
-                (0..CELLS).map(|c| c % SIZE == 0 || c / SIZE == 0 || c % SIZE == SIZE - 1 || c / SIZE == SIZE - 1).collect()
-            },
+            insulator,
             steps: 0,
             rng: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1,
         };
@@ -515,6 +516,19 @@ impl Planner {
         Ok(())
     }
 
+    /// Load the U-net and run it `passes` times on the current map, so that the first real
+    /// re-plan with the learned field does not pay for loading and for the engine's tier-up.
+    /// Returns the last pass's duration in ms. Keeps the current field.
+    pub fn warm_up(&mut self, passes: usize) -> Result<f64, JsError> {
+        let mut last = 0.0;
+        for _ in 0..passes.max(1) {
+            let t0 = js_sys::Date::now();
+            self.learned_field()?;
+            last = js_sys::Date::now() - t0;
+        }
+        Ok(last)
+    }
+
     /// Has a field been computed (or imported) for the current map?
     pub fn has_field(&self) -> bool {
         self.field.is_some()
@@ -633,6 +647,11 @@ impl Planner {
         Ok(())
     }
 
+    /// Drop the run (e.g. when the last goal was removed).
+    pub fn clear_run(&mut self) {
+        self.run = None;
+    }
+
     /// Is there a run?
     pub fn has_run(&self) -> bool {
         self.run.is_some()
@@ -723,17 +742,22 @@ impl Planner {
         c
     }
 
-    /// Current level, 1-based as the paper counts (10 = the widest, first; 1 = the last).
+    /// The level of the last iteration run, 1-based as the paper counts (10 = the widest, run
+    /// first; 1 = the last); 10 before the first step.
     pub fn level(&self) -> usize {
-        self.run.as_ref().map_or(LEVELS, |r| r.sampler.level() + 1)
+        match &self.run {
+            Some(r) if r.sampler.iterations_done() > 0 => {
+                let last = r.sampler.iterations_done() - 1;
+                LEVELS - (last / r.sampler.params().iters_per_level).min(LEVELS - 1)
+            }
+            _ => LEVELS,
+        }
     }
-    /// Iteration within the current level, 1-based (0 before the first step).
+    /// The index of the last iteration run within its level, 1..=100 (0 before the first step).
     pub fn iteration(&self) -> usize {
         match &self.run {
-            None => 0,
-            Some(r) if r.sampler.iterations_done() == 0 => 0,
-            Some(r) if r.sampler.done() => r.sampler.params().iters_per_level,
-            Some(r) => r.sampler.iteration() + if r.sampler.iteration() == 0 { r.sampler.params().iters_per_level } else { 0 },
+            Some(r) if r.sampler.iterations_done() > 0 => (r.sampler.iterations_done() - 1) % r.sampler.params().iters_per_level + 1,
+            _ => 0,
         }
     }
     /// Iterations done in the whole run.

@@ -151,7 +151,7 @@ class HeatPlanner extends HTMLElement {
       } else if (e.key === 'r') eng.resetRun();
     });
     const refresh = () => (this.layersKey = '');
-    for (const t of ['map', 'plan', 'reset']) eng.addEventListener(t, refresh);
+    for (const t of ['map', 'plan', 'heat', 'reset']) eng.addEventListener(t, refresh);
     try {
       await this.loadScenarioAttr();
     } catch (e) {
@@ -170,7 +170,7 @@ class HeatPlanner extends HTMLElement {
         this.view.setLayers({
           mask: eng.mask,
           insulators: eng.info ? eng.info.insulators : null,
-          heat: eng.fields ? eng.fields.heat.subarray(i * 4096, (i + 1) * 4096) : null,
+          heat: eng.fields && eng.fields.heat ? eng.fields.heat.subarray(i * 4096, (i + 1) * 4096) : null,
           starts: eng.starts,
           goals: eng.goals,
           goalStates: eng.info ? eng.info.goalStates : [],
@@ -201,7 +201,7 @@ class HeatPlanner extends HTMLElement {
 
   /** Counts of the run (same as the page's window.heatplan.state()). */
   state() {
-    return this.eng ? this.eng.state() : null;
+    return this.eng && this.eng.main ? this.eng.state() : null;
   }
 }
 

@@ -56,7 +56,7 @@ struct SettingReport {
 struct Report {
     field: String,
     on_collision: String,
-    drift_clip_px: Option<f32>,
+    params: heatplan::params::SamplerParams,
     samples: Option<usize>,
     scenarios: Vec<ScenarioReport>,
     settings: Vec<SettingReport>,
@@ -118,7 +118,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     let rep = Report {
         field: a.field.name().into(),
         on_collision: params.on_collision.name().into(),
-        drift_clip_px: params.drift_clip_px,
+        params,
         samples: a.samples,
         scenarios,
         settings: groups.iter().map(|(s, r)| SettingReport { setting: s.clone(), summary: summarise(r) }).collect(),
@@ -128,11 +128,15 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         println!("{}", serde_json::to_string(&rep).map_err(|e| e.to_string())?);
         return Ok(());
     }
+    let opt = |v: Option<f32>| v.map_or("none".to_string(), |c| c.to_string());
     println!(
-        "field {}  on-collision {}  drift clip {}",
+        "field {}  on-collision {}  drift clip {}  wall push {}  wall margin {}  k2 {}",
         rep.field,
         rep.on_collision,
-        params.drift_clip_px.map_or("none".to_string(), |c| format!("{c} px"))
+        opt(params.drift_clip_px),
+        opt(params.wall_push),
+        opt(params.wall_margin_px),
+        params.k2
     );
     println!("{:<12} {:>8} {:>10} {:>10} {:>10} {:>9} {:>8} {:>8}", "setting", "episodes", "success%", "+-95%", "worst%", "collide%", "strand", "kl");
     let pct = |x: Option<f64>| x.map_or("n/a".to_string(), |v| format!("{:.2}", 100.0 * v));

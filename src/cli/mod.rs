@@ -22,7 +22,14 @@ pub struct SamplerArgs {
     /// Robustness option: clip each iteration's drift to this many px (default: no clip).
     #[arg(long, value_name = "PX")]
     pub drift_clip: Option<f32>,
-    /// Shorthand for the robust settings: `--drift-clip 1` (keeps --on-collision).
+    /// Robustness option: refuse moves that end closer than PX to an obstacle while closing in.
+    #[arg(long, value_name = "PX")]
+    pub wall_margin: Option<f32>,
+    /// Robustness option: push of this strength out of the insulating rim (a wall and frame
+    /// treatment; default: none, the score is zero there as in the paper).
+    #[arg(long, value_name = "STRENGTH")]
+    pub wall_push: Option<f32>,
+    /// This project's robust recipe: --drift-clip 1 --wall-push 1 --k2 0.6 (explicit flags win).
     #[arg(long)]
     pub robust: bool,
     /// Step size eps.
@@ -31,9 +38,9 @@ pub struct SamplerArgs {
     /// Drift exponent k1.
     #[arg(long, default_value_t = 0.6)]
     pub k1: f32,
-    /// Noise exponent k2.
-    #[arg(long, default_value_t = 0.4)]
-    pub k2: f32,
+    /// Noise exponent k2 (default 0.4, the paper's; 0.6 with --robust).
+    #[arg(long)]
+    pub k2: Option<f32>,
     /// Iterations per level.
     #[arg(long, default_value_t = 100)]
     pub iters_per_level: usize,
@@ -44,14 +51,16 @@ pub struct SamplerArgs {
 
 impl SamplerArgs {
     pub fn params(&self) -> SamplerParams {
+        let base = if self.robust { SamplerParams::robust(self.on_collision) } else { SamplerParams { on_collision: self.on_collision, ..SamplerParams::default() } };
         SamplerParams {
             iters_per_level: self.iters_per_level,
             eps: self.eps,
             k1: self.k1,
-            k2: self.k2,
-            on_collision: self.on_collision,
-            drift_clip_px: self.drift_clip.or(if self.robust { Some(1.0) } else { None }),
-            bound: self.bound,
+            k2: self.k2.unwrap_or(base.k2),
+            drift_clip_px: self.drift_clip.or(base.drift_clip_px),
+            wall_margin_px: self.wall_margin.or(base.wall_margin_px),
+            wall_push: self.wall_push.or(base.wall_push),
+            ..base
         }
     }
 }

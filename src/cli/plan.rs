@@ -34,8 +34,9 @@ pub fn run(a: &PlanArgs) -> Result<(), String> {
     let n = a.particles.unwrap_or(sc.particles());
     let seed = a.seed.unwrap_or(sc.seed());
     let source = FieldSource::new(a.field)?;
-    let field = source.fields(&scene, sc.seed());
-    let mut sampler = Sampler::new(&scene, n, a.sampler.params(), seed)?.record_paths();
+    let params = a.sampler.params();
+    let field = heatplan::eval::planning_field(&source.fields(&scene, sc.seed()), &scene, &params);
+    let mut sampler = Sampler::new(&scene, n, params, seed)?.record_paths();
     sampler.run(&field, &scene.map);
     let m = evaluate(&scene, &sampler);
     let picture = super::draw::plan_picture(&scene, sc.seed(), &sampler)?;

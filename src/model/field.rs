@@ -42,6 +42,11 @@ impl LearnedField {
         &self.model
     }
 
+    /// Number of trainable parameters.
+    pub fn num_params(&self) -> usize {
+        burn::module::Module::num_params(&self.model)
+    }
+
     /// Score fields of all ten levels for one image (one forward pass).
     pub fn fields(&self, img: &RgbImage) -> ScoreGrid {
         self.fields_from_planes(&image_planes(img), 1).pop().expect("one field")

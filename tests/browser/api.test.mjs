@@ -119,6 +119,9 @@ test('run arguments and imported fields are validated', () => {
   r.set_map(mask, new Float32Array([20, 20]), 'anywhere', new Float32Array());
   throwsWith(() => r.forward_reset(100, 1n, true), /^forward: no goal releases heat/);
   r.forward_reset(100, 1n, false); // without insulators the walk starts anyway
+  const edge = new Planner();
+  edge.set_map(new Uint8Array(4096), new Float32Array([0.5, 0.5]), 'anywhere', new Float32Array());
+  throwsWith(() => edge.forward_reset(100, 1n, false), /^forward: no goal releases heat/);
   r.forward_advance_to(50);
   assert.equal(r.forward_steps(), 50);
 });
@@ -139,9 +142,17 @@ test('after all those errors the module still plans', () => {
   const p = planned();
   p.reset(500, 7n);
   assert.equal(p.positions().length, 1000);
+  assert.deepEqual([p.level(), p.iteration()], [10, 0]);
+  p.step(1);
+  assert.deepEqual([p.level(), p.iteration()], [10, 1]);
+  p.step(99);
+  assert.deepEqual([p.level(), p.iteration()], [10, 100]);
+  p.step(1);
+  assert.deepEqual([p.level(), p.iteration()], [9, 1]);
   let done = 0;
   while (!p.done()) done += p.step(50);
-  assert.equal(done, 1000);
+  assert.equal(done, 899);
+  assert.deepEqual([p.level(), p.iteration(), p.iterations_done()], [1, 100, 1000]);
   const c = p.counts();
   // [particles, moving, reached, collided, stranded, in_obstacle, touched, refused, per goal...]
   assert.equal(c[0], 500);

@@ -154,6 +154,49 @@ async function main() {
       assert.equal(await page.evaluate(() => window.heatplan.obstacles().join('')), before);
     });
 
+    await check('keyboard: space pauses and plays, r resets', async () => {
+      await page.evaluate(() => window.heatplan.engine.play());
+      await page.locator('#map').focus();
+      await page.keyboard.press(' ');
+      assert.equal(await page.evaluate(() => window.heatplan.state().running), false);
+      await page.keyboard.press(' ');
+      assert.equal(await page.evaluate(() => window.heatplan.state().running), true);
+      await page.waitForFunction(() => window.heatplan.state().iterationsDone > 20);
+      await page.keyboard.press('r');
+      assert.ok((await page.evaluate(() => window.heatplan.state().iterationsDone)) < 20);
+    });
+
+    await check('the landing preset plays by itself, but not with reduced motion', async () => {
+      await page.goto(base);
+      await page.waitForFunction(() => window.heatplan?.ready && window.heatplan.state().planVersion >= 1);
+      await page.waitForFunction(() => window.heatplan.state().iterationsDone > 10, null, { timeout: 20000 });
+      const reduced = await context.newPage();
+      await reduced.emulateMedia({ reducedMotion: 'reduce' });
+      await reduced.goto(base);
+      await reduced.waitForFunction(() => window.heatplan?.ready && window.heatplan.state().planVersion >= 1);
+      await reduced.waitForTimeout(500);
+      const s = await reduced.evaluate(() => window.heatplan.state());
+      await reduced.close();
+      assert.equal(s.running, false);
+      assert.equal(s.iterationsDone, 0);
+    });
+
+    await check('the <heat-planner> element (embed.html) plans too', async () => {
+      const embed = await context.newPage();
+      embed.on('pageerror', (e) => errors.push(`embed: ${e.message}`));
+      await embed.goto(`${base}embed.html?scenario=${encodeURIComponent(JSON.stringify({ ...SEALED, particles: 500 }))}&speed=8`);
+      await embed.waitForFunction(() => {
+        const s = window.heatplan && window.heatplan.state();
+        return s && s.planVersion >= 1 && s.done;
+      }, null, { timeout: 90000 });
+      const s = await embed.evaluate(() => window.heatplan.state());
+      await embed.screenshot({ path: `${OUT}embed.png` });
+      await embed.close();
+      assert.equal(s.particles, 500);
+      assert.ok(s.reachedPerGoal[0] >= 475, `embed: reached A ${s.reachedPerGoal[0]}`);
+      assert.equal(s.reachedPerGoal[1], 0);
+    });
+
     await check('no uncaught errors on the page', async () => {
       assert.deepEqual(errors, []);
     });

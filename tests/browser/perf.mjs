@@ -26,9 +26,16 @@ try {
   await page.waitForFunction(() => window.heatplan?.ready && window.heatplan.state().planVersion >= 1 && window.heatplan.state().particles === 10000);
   await page.evaluate(() => {
     window.heatplan.engine.autoRestart = true; // keep running for the measurement
+    window.heatplan.engine.holdMs = 0;
   });
-  // Frame rate over 5 s of running (the run loops).
-  const fps = await page.evaluate(() => new Promise((resolve) => {
+  // Let the U-net warm-up (its own worker, at idle) finish before timing frames.
+  await page.waitForFunction(() => !window.heatplan.engine.hasLearned || (window.heatplan.engine.svc.warm && typeof window.heatplan.engine.svc.warm === 'object'), null, { timeout: 60000 });
+  result.learnedWarmUp = await page.evaluate(() => window.heatplan.engine.svc.warm);
+  result.loadAverage = (await import('node:os')).loadavg();
+  // Frame rate over 5 s of running (the run loops), at 4 and at 2 iterations per frame.
+  const measure = (speed) => page.evaluate((speed) => new Promise((resolve) => {
+    window.heatplan.engine.speed = speed;
+    window.heatplan.engine.play();
     const times = [];
     const t0 = performance.now();
     const tick = (t) => {
@@ -47,14 +54,17 @@ try {
           medianWorkMs: work[work.length >> 1], p95WorkMs: work[Math.floor(work.length * 0.95)],
           medianStepMs: step[step.length >> 1], p95StepMs: step[Math.floor(step.length * 0.95)],
           medianDrawMs: draw[draw.length >> 1], p95DrawMs: draw[Math.floor(draw.length * 0.95)],
-          particles: window.heatplan.state().particles,
+          particles: window.heatplan.state().particles, iterationsPerFrame: speed,
         });
       }
     };
     requestAnimationFrame(tick);
-  }));
-  result.fps10k = fps;
-  console.log('frame rate', JSON.stringify(fps));
+  }), speed);
+  result.fps10k = await measure(4);
+  console.log('frame rate', JSON.stringify(result.fps10k));
+  result.fps10kSpeed2 = await measure(2);
+  console.log('frame rate', JSON.stringify(result.fps10kSpeed2));
+  result.loadAverageAfter = (await import('node:os')).loadavg();
   if (process.env.FPS_ONLY) throw new Error('FPS_ONLY');
 
   // Re-plan latency: goal moves with the goal tool, one at a time, for each field.

@@ -32,8 +32,10 @@ let preview = null;
 // -- frame timing (for the README's figures and the perf line) --------------------------------
 const perf = { frames: 0, since: performance.now(), fps: 0, work: [], step: [], draw: [], workAvg: 0 };
 
-function show(msg, isError = false) {
+let messageKind = null;
+function show(msg, isError = false, kind = 'info') {
   const el = $('message');
+  messageKind = msg ? kind : null;
   if (!msg) {
     el.hidden = true;
     el.textContent = '';
@@ -64,7 +66,8 @@ function layersFor(which) {
     bgVersion = eng.mapVersion;
   }
   const gaussian = which === 'cmp';
-  const heat = f && $('heat').checked ? (gaussian ? f.gheat : f.heat).subarray(i * cells, (i + 1) * cells) : null;
+  const heatAll = f && $('heat').checked ? (gaussian ? f.gheat : f.heat) : null;
+  const heat = heatAll ? heatAll.subarray(i * cells, (i + 1) * cells) : null;
   const scoreAll = f ? (gaussian ? f.gfield : f.field) : null;
   const score = scoreAll && $('quiver').checked ? scoreAll.subarray(i * cells * 2, (i + 1) * cells * 2) : null;
   return {
@@ -212,6 +215,13 @@ function loadPreset(id, { autoplay = true, loop = false } = {}) {
   url.searchParams.delete('scenario');
   url.searchParams.set('preset', p.id);
   history.replaceState(null, '', url);
+  let saved = null;
+  try {
+    saved = localStorage.getItem(STORE_KEY);
+  } catch (_) {
+    /* no storage */
+  }
+  $('restore').hidden = !saved;
 }
 
 function syncControls() {
@@ -230,6 +240,12 @@ function download(name, blob) {
   a.click();
   a.remove();
   setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+}
+
+const FIELD_NAMES = { exact: 'the exact heat kernel', gaussian: 'the plain Gaussian kernel', learned: 'the learned U-net field' };
+function updateCaption() {
+  const overlay = $('heat').checked ? (eng.fieldKind === 'gaussian' ? ' · colours: the insulator heat kernel, for contrast' : ' · colours: the insulator heat kernel') : '';
+  $('map-caption').textContent = `Particles follow ${FIELD_NAMES[eng.fieldKind] || eng.fieldKind}${overlay}`;
 }
 
 function setTool(t) {
@@ -281,6 +297,8 @@ function wire() {
     refreshLayers(true);
   });
   eng.addEventListener('plan', () => {
+    if (messageKind === 'plan' && !eng.error) show(null);
+    updateCaption();
     view.clearTrails();
     cmpView.clearTrails();
     refreshLayers(true);
@@ -294,7 +312,7 @@ function wire() {
   });
   eng.addEventListener('done', () => updateTexts(performance.now(), true));
   eng.addEventListener('error', (e) => {
-    show(`Cannot plan: ${e.detail}`, true);
+    show(`Cannot plan: ${e.detail}`, true, 'plan');
     updateTexts(performance.now(), true);
   });
 
@@ -338,7 +356,10 @@ function wire() {
     eng.mapChanged('clear');
   });
   $('undo').addEventListener('click', undo);
-  for (const id of ['bg', 'heat', 'quiver']) $(id).addEventListener('change', () => refreshLayers(true));
+  for (const id of ['bg', 'heat', 'quiver']) $(id).addEventListener('change', () => {
+    refreshLayers(true);
+    updateCaption();
+  });
   $('forward').addEventListener('change', () => {
     eng.setMode($('forward').checked ? 'forward' : 'plan');
     if ($('forward').checked) eng.running = true;
@@ -347,7 +368,7 @@ function wire() {
   $('compare').addEventListener('change', () => {
     eng.setCompare($('compare').checked);
     $('cmp-figure').hidden = !eng.compare;
-    $('map-caption').textContent = eng.compare ? 'Insulator heat kernel (walls insulate)' : 'Insulator heat kernel';
+    updateCaption();
     fitCanvases();
   });
   $('preset').addEventListener('change', () => {
@@ -486,14 +507,8 @@ async function main() {
   }
   if (!loaded) {
     loadPreset(q.get('preset') || DEFAULT_PRESET, { autoplay, loop: !q.has('preset') && autoplay });
-    let saved = null;
-    try {
-      saved = localStorage.getItem(STORE_KEY);
-    } catch (_) {
-      /* no storage */
-    }
-    if (saved) $('restore').hidden = false;
   }
+  updateCaption();
   if (q.has('particles')) eng.particles = clampParticles(q.get('particles'));
   syncControls();
   if (!autoplay) eng.userPaused = true;

@@ -3,7 +3,7 @@
 // reports the state. No part of the method is computed here: JavaScript only moves data.
 
 import init, * as wasm from '../pkg/heatplan.js';
-import { computeFields } from './fields.js';
+import { computePlan, computeHeat } from './fields.js';
 
 const WASM_URL = new URL('../pkg/heatplan_bg.wasm', import.meta.url);
 let wasmReady = null;
@@ -51,29 +51,52 @@ function errorMessage(e) {
  * keeps drawing while the heat kernel or the U-net runs), on the main thread otherwise.
  */
 class FieldService {
-  constructor(onResult) {
-    this.onResult = onResult;
+  constructor(onPlan, onHeat) {
+    this.onPlan = onPlan;
+    this.onHeat = onHeat;
     this.busy = null; // job in flight
     this.queued = null; // latest job waiting (older waiting jobs are dropped: coalescing)
     this.inline = null;
-    this.worker = null;
+    this.workers = {}; // 'fast' (exact, Gaussian) and 'learned'
     this.mode = 'inline';
+    this.warm = null; // learned warm-up: null, 'running', {ms} or {error}
+    if (this.spawn('fast')) this.mode = 'worker';
+  }
+
+  /** Start a worker; false when the browser refuses (e.g. a cross-origin embed). */
+  spawn(name) {
+    if (this.workers[name]) return true;
+    if (this.mode === 'inline' && name !== 'fast') return false;
     try {
-      this.worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
-      this.mode = 'worker';
-      this.worker.onmessage = (e) => this.finish(e.data);
-      this.worker.onerror = (e) => {
-        // e.g. a cross-origin embed: fall back to the main thread.
+      const w = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+      w.onmessage = (e) => (e.data.warm ? (this.warm = e.data) : this.message(e.data));
+      w.onerror = (e) => {
+        // A module worker that fails to start: fall back to the main thread.
         e.preventDefault?.();
-        this.worker = null;
+        this.workers = {};
         this.mode = 'inline';
         const job = this.busy;
         this.busy = null;
         if (job) this.request(job);
       };
+      this.workers[name] = w;
+      return true;
     } catch (_) {
-      this.worker = null;
+      return false;
     }
+  }
+
+  /** Load the U-net and let the engine optimise it, in its own worker, before it is needed. */
+  prewarm() {
+    if (this.warm || this.mode !== 'worker' || !this.spawn('learned')) return;
+    this.warm = 'running';
+    this.workers.learned.postMessage({ warm: 3 });
+  }
+
+  workerFor(field) {
+    if (this.mode !== 'worker') return null;
+    if (field === 'learned' && this.spawn('learned')) return this.workers.learned;
+    return this.workers.fast;
   }
 
   request(job) {
@@ -82,34 +105,47 @@ class FieldService {
       return;
     }
     this.busy = job;
-    if (this.worker) {
+    const worker = this.workerFor(job.field);
+    if (worker) {
       const { mask, goals, starts } = job;
-      this.worker.postMessage({
+      worker.postMessage({
         id: job.id, field: job.field, startsKind: job.startsKind,
         mask: mask.slice(), goals: goals.slice(), starts: starts.slice(),
       });
     } else {
-      // Let the current frame finish first.
-      setTimeout(() => this.finish(this.computeInline(job)), 0);
+      // Let the current frame finish first; the heat follows in a later task.
+      setTimeout(() => {
+        const plan = this.inlineCall(computePlan, job);
+        this.message(plan);
+        if (!plan.error && !plan.heat) setTimeout(() => this.message(this.inlineCall(computeHeat, job)), 0);
+      }, 0);
     }
   }
 
-  computeInline(job) {
+  inlineCall(fn, job) {
     try {
       if (!this.inline) this.inline = new wasm.Planner();
-      return computeFields(this.inline, job);
+      return fn(this.inline, job);
     } catch (e) {
       return { id: job.id, error: errorMessage(e) };
     }
   }
 
-  finish(res) {
+  message(res) {
     const job = this.busy;
-    this.busy = null;
-    if (job && res.id === job.id) this.onResult(job, res);
-    const next = this.queued;
-    this.queued = null;
-    if (next) this.request(next);
+    if (!job || res.id !== job.id) return;
+    if (res.heatOnly) this.onHeat(job, res);
+    else {
+      job.planned = true;
+      this.onPlan(job, res);
+    }
+    // The job is over once its heat is there (or on an error).
+    if (res.error || res.heat) {
+      this.busy = null;
+      const next = this.queued;
+      this.queued = null;
+      if (next) this.request(next);
+    }
   }
 }
 
@@ -146,6 +182,7 @@ export class Engine extends EventTarget {
     this.holdUntil = 0;
     this.userPaused = false;
     this.autoplayNext = false;
+    this.holdMs = 2500; // pause between looped runs of the landing preset
   }
 
   async init() {
@@ -154,7 +191,7 @@ export class Engine extends EventTarget {
     this.cmp = new this.w.Planner();
     this.probe = new this.w.Planner();
     this.hasLearned = this.main.has_learned();
-    this.svc = new FieldService((job, res) => this.install(job, res));
+    this.svc = new FieldService((job, res) => this.install(job, res), (job, res) => this.installHeat(job, res));
     return this;
   }
 
@@ -273,10 +310,20 @@ export class Engine extends EventTarget {
       return;
     }
     this.installedId = res.id;
-    this.fields = { heat: res.heat, gheat: res.gheat, field: res.field, gfield: res.gfield, kind: job.field };
+    // Until this map's heat arrives (learned and Gaussian fields), the overlay keeps the last one.
+    const old = this.fields;
+    this.fields = {
+      heat: res.heat || (old && old.heat), gheat: res.gheat || (old && old.gheat),
+      field: res.field, gfield: res.gfield, kind: job.field, heatFor: res.heat ? res.id : old && old.heatFor,
+    };
     this.fieldVersion++;
     const now = performance.now();
     const latency = now - job.t0;
+    if (this.hasLearned && !this.svc.warm) {
+      // Warm the U-net up while the page is idle, so that choosing it re-plans at once.
+      if (window.requestIdleCallback) window.requestIdleCallback(() => this.svc.prewarm(), { timeout: 3000 });
+      else setTimeout(() => this.svc.prewarm(), 1000);
+    }
     this.replans.push({ ms: latency, sinceFirstEdit: now - (this.pendingSince ?? job.t0), field: job.field, computeMs: res.ms, mode: this.svc.mode });
     if (this.replans.length > 200) this.replans.shift();
     if (job.id === this.reqId) this.pendingSince = null;
@@ -291,11 +338,30 @@ export class Engine extends EventTarget {
     this.emit('plan', { latency, computeMs: res.ms });
   }
 
+  installHeat(job, res) {
+    if (!this.fields || res.id !== this.installedId) return;
+    this.fields.heat = res.heat;
+    this.fields.gheat = res.gheat;
+    this.fields.heatFor = res.id;
+    this.fieldVersion++;
+    this.emit('heat');
+  }
+
   // -- run -----------------------------------------------------------------------------------
 
   resetRun() {
     if (!this.fields) return false;
     this.error = null;
+    if (!this.goals.length) {
+      // Nothing to plan for: no particles until a goal is added (the status line says so).
+      this.main.clear_run();
+      this.cmp.clear_run();
+      this.running = false;
+      this.reachable = [];
+      this.readFrame();
+      this.emit('reset');
+      return false;
+    }
     try {
       this.main.set_rule(this.rule);
       this.main.reset(this.particles, BigInt(this.seed));
@@ -436,7 +502,7 @@ export class Engine extends EventTarget {
     if (!this.main.has_run()) return false;
     if (this.main.done()) {
       if (this.autoRestart) {
-        if (!this.holdUntil) this.holdUntil = now + 2500;
+        if (!this.holdUntil) this.holdUntil = now + this.holdMs;
         if (now >= this.holdUntil) {
           this.holdUntil = 0;
           this.seed = (this.seed + 1) >>> 0;
@@ -458,7 +524,7 @@ export class Engine extends EventTarget {
     if (kind === this.fieldKind) return;
     this.main.set_field(kind); // throws on unknown kinds
     this.fieldKind = kind;
-    this.requestPlan();
+    if (this.mapVersion > 0) this.requestPlan();
   }
 
   setRule(rule) {
@@ -497,7 +563,7 @@ export class Engine extends EventTarget {
       reachedPerGoal: c ? Array.from(c.slice(8)) : [],
       running: this.running,
       done: m.done(),
-      planning: this.svc.busy !== null || this.svc.queued !== null,
+      planning: this.svc.queued !== null || (this.svc.busy !== null && !this.svc.busy.planned),
       mode: this.mode,
       field: this.fieldKind,
       rule: this.rule,

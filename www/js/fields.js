@@ -1,23 +1,41 @@
 // One map's fields, computed by the wasm library: shared by the worker and the main-thread
-// fallback (no DOM, no page state here).
+// fallback (no DOM, no page state here). Two phases, so that a plan with the learned or the
+// Gaussian field is installed before the exact heat kernel (only drawn) is ready:
+//   computePlan -> {id, field, gfield, ms[, heat, gheat]}   (exact: the heat comes with it)
+//   computeHeat -> {id, heatOnly: true, heat, gheat, ms}
 
-/** Compute everything the page draws and runs for one map snapshot. */
-export function computeFields(planner, job) {
+/** The score field that drives the particles, and the Gaussian one for the side-by-side view. */
+export function computePlan(planner, job) {
   const t0 = performance.now();
   planner.set_map(job.mask, job.goals, job.startsKind, job.starts);
-  planner.set_field(job.field);
-  planner.compute_heat();
-  const tHeat = performance.now();
-  planner.compute_field();
-  const field = planner.export_field();
-  const heat = planner.export_heat();
-  const gheat = planner.export_gaussian_heat();
-  let gfield = field;
-  if (job.field !== 'gaussian') {
+  const res = { id: job.id };
+  if (job.field === 'exact') {
+    planner.set_field('exact');
+    planner.compute();
+    res.heat = planner.export_heat();
+    res.gheat = planner.export_gaussian_heat();
+  } else {
+    planner.set_field(job.field);
+    planner.compute_field();
+  }
+  res.field = planner.export_field();
+  if (job.field === 'gaussian') res.gfield = res.field.slice();
+  else {
     planner.set_field('gaussian');
     planner.compute_field();
-    gfield = planner.export_field();
+    res.gfield = planner.export_field();
   }
-  const t1 = performance.now();
-  return { id: job.id, field, heat, gheat, gfield, ms: t1 - t0, heatMs: tHeat - t0 };
+  res.ms = performance.now() - t0;
+  return res;
+}
+
+/** The exact heat kernel of the map (for the overlays), after computePlan on the same planner. */
+export function computeHeat(planner, job) {
+  const t0 = performance.now();
+  planner.compute_heat();
+  return { id: job.id, heatOnly: true, heat: planner.export_heat(), gheat: planner.export_gaussian_heat(), ms: performance.now() - t0 };
+}
+
+export function transfers(res) {
+  return [res.field, res.gfield, res.heat, res.gheat].filter(Boolean).map((a) => a.buffer);
 }

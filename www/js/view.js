@@ -174,17 +174,16 @@ export class View {
         const mag = Math.hypot(dx, dy);
         if (!(mag > 1e-6)) continue;
         // Length grows with the sigma-scaled magnitude, saturating at 3.2 cells.
-        const len = Math.min(1, 0.35 + 0.65 * Math.min(1, (mag * sigma) / 2)) * 3.2 * cell;
+        const len = (0.45 + 0.55 * Math.min(1, (mag * sigma) / 2)) * 3.2 * cell;
         const ux = dx / mag;
         const uy = dy / mag;
         const x0 = (cx + 0.5) * cell - (ux * len) / 2;
         const y0 = (cy + 0.5) * cell - (uy * len) / 2;
-        segs.push([x0, y0, x0 + ux * len, y0 + uy * len, ux, uy]);
+        segs.push([x0, y0, x0 + ux * len, y0 + uy * len, ux, uy, Math.min(0.9 * cell, len * 0.38)]);
       }
     }
-    const head = cell * 1.1;
     const path = new Path2D();
-    for (const [x0, y0, x1, y1, ux, uy] of segs) {
+    for (const [x0, y0, x1, y1, ux, uy, head] of segs) {
       path.moveTo(x0, y0);
       path.lineTo(x1, y1);
       path.moveTo(x1 - ux * head - uy * head * 0.55, y1 - uy * head + ux * head * 0.55);

@@ -85,7 +85,8 @@ export function levelText(eng) {
   const level = s.level;
   const k = w.level_heat_time(level);
   const sigma = w.level_sigma(level);
-  return `Level ${level} of 10 (counting down) · iteration ${s.iteration} / 100 · heat time k = ${k} · σ = ${sigma} px`;
+  const planning = s.planning ? ` · re-planning with the ${s.field} field…` : '';
+  return `Level ${level} of 10 (counting down) · iteration ${s.iteration} / 100 · heat time k = ${k} · σ = ${sigma} px${planning}`;
 }
 
 function capitalise(s) {

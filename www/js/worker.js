@@ -1,7 +1,8 @@
-// Field worker: computes the heat kernel and the score fields off the main thread, so the page
-// keeps drawing while a stroke or a goal move re-plans.
+// Field worker: computes the score fields and the heat kernel off the main thread, so the page
+// keeps drawing while a stroke or a goal move re-plans. The page runs two: one for the exact and
+// Gaussian fields, one for the learned U-net (warmed up while the page is idle).
 import init, { Planner } from '../pkg/heatplan.js';
-import { computeFields } from './fields.js';
+import { computePlan, computeHeat, transfers } from './fields.js';
 
 const ready = init({ module_or_path: new URL('../pkg/heatplan_bg.wasm', import.meta.url) });
 let planner = null;
@@ -11,9 +12,19 @@ self.onmessage = async (e) => {
   try {
     await ready;
     if (!planner) planner = new Planner();
-    const res = computeFields(planner, job);
-    self.postMessage(res, [res.field.buffer, res.heat.buffer, res.gheat.buffer].concat(res.gfield === res.field ? [] : [res.gfield.buffer]));
+    if (job.warm) {
+      const ms = planner.warm_up(job.warm);
+      self.postMessage({ warm: true, ms });
+      return;
+    }
+    const plan = computePlan(planner, job);
+    self.postMessage(plan, transfers(plan));
+    if (!plan.heat) {
+      const heat = computeHeat(planner, job);
+      self.postMessage(heat, transfers(heat));
+    }
   } catch (err) {
-    self.postMessage({ id: job.id, error: String(err && err.message ? err.message : err) });
+    if (job.warm) self.postMessage({ warm: true, error: String(err && err.message ? err.message : err) });
+    else self.postMessage({ id: job.id, error: String(err && err.message ? err.message : err) });
   }
 };

@@ -1,0 +1,164 @@
+//! The learned score field: shipped weights, weight I/O, a training smoke test, resumable and
+//! reproducible training, and the field accuracy of the shipped model on fixed maps.
+
+use heatplan::generate::{self, Setting};
+use heatplan::heat;
+use heatplan::model::unet::{UNet, UNetConfig};
+use heatplan::model::weights::{self, Precision};
+use heatplan::model::{device, image_planes, LearnedField, PRETRAINED_BPK};
+use heatplan::params::{CELLS, LEVELS};
+use heatplan::render;
+use heatplan::train::{self, make_batch, RunOptions, TrainConfig, Trainer};
+
+/// A few fixed held-out maps of each kind.
+fn fixed_scenes() -> Vec<(heatplan::map::Scene, u64)> {
+    let mut v = Vec::new();
+    for s in 0..2u64 {
+        v.push((generate::episode(900_000 + s, Setting::Uni), s));
+        v.push((generate::episode(910_000 + s, Setting::Multi), s));
+        v.push((generate::episode(920_000 + s, Setting::Unreachable), s));
+        v.push((generate::rich_episode(930_000 + s), s));
+    }
+    v
+}
+
+fn mean_cosine(field: &LearnedField, scenes: &[(heatplan::map::Scene, u64)]) -> ([f64; LEVELS], f64) {
+    let mut per = [0.0; LEVELS];
+    for (scene, seed) in scenes {
+        let learned = field.fields(&render::render(scene, *seed));
+        let exact = heat::exact_field(scene);
+        let c = train::field_cosine(&learned, &exact, &train::reachable_free_cells(scene));
+        for l in 0..LEVELS {
+            per[l] += c[l] / scenes.len() as f64;
+        }
+    }
+    (per, per.iter().sum::<f64>() / LEVELS as f64)
+}
+
+#[test]
+fn shipped_weights_load_and_give_finite_fields() {
+    assert!(PRETRAINED_BPK.len() <= 2 * 1024 * 1024, "shipped weights exceed 2 MB");
+    let field = LearnedField::pretrained().expect("shipped weights load");
+    let (scene, seed) = &fixed_scenes()[0];
+    let grid = field.fields(&render::render(scene, *seed));
+    for l in 0..LEVELS {
+        assert_eq!(grid.level(l).len(), CELLS);
+        assert!(grid.level(l).iter().all(|v| v[0].is_finite() && v[1].is_finite()));
+    }
+    let n = field.num_params();
+    assert!(n > 100_000 && n < 2_000_000, "{n} parameters");
+}
+
+#[test]
+fn batched_fields_match_single_fields() {
+    let field = LearnedField::pretrained().unwrap();
+    let imgs: Vec<_> = fixed_scenes().iter().take(3).map(|(s, r)| render::render(s, *r)).collect();
+    let batch = field.fields_batch(&imgs);
+    for (img, b) in imgs.iter().zip(&batch) {
+        let one = field.fields(img);
+        for l in 0..LEVELS {
+            for (p, q) in one.level(l).iter().zip(b.level(l)) {
+                assert!((p[0] - q[0]).abs() < 1e-4 && (p[1] - q[1]).abs() < 1e-4);
+            }
+        }
+    }
+}
+
+#[test]
+fn weights_round_trip_in_f32_and_f16() {
+    let dev = device();
+    dev.seed(3);
+    let model = UNet::new(&UNetConfig::default(), &dev);
+    let planes = image_planes(&render::render(&fixed_scenes()[1].0, 1));
+    let reference = LearnedField::new(model, dev.clone());
+    let want = reference.raw_from_planes(&planes, 1);
+    let bytes32 = weights::to_bytes(reference.model(), Precision::F32).unwrap();
+    let bytes16 = weights::to_bytes(reference.model(), Precision::F16).unwrap();
+    assert!(bytes16.len() < bytes32.len() * 6 / 10, "f16 {} vs f32 {}", bytes16.len(), bytes32.len());
+    let got32 = LearnedField::from_bytes(&bytes32).unwrap().raw_from_planes(&planes, 1);
+    assert_eq!(want, got32);
+    let got16 = LearnedField::from_bytes(&bytes16).unwrap().raw_from_planes(&planes, 1);
+    let scale = want.iter().map(|v| v.abs()).fold(0.0f32, f32::max).max(1e-3);
+    let err = want.iter().zip(&got16).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(err < 0.02 * scale, "f16 max error {err} (output scale {scale})");
+    assert!(LearnedField::from_bytes(&bytes32[..bytes32.len() / 2]).is_err());
+}
+
+#[test]
+fn a_few_training_steps_lower_the_loss() {
+    let config = UNetConfig { width: 8, groups: 4 };
+    let mut trainer = Trainer::new(&config, 1);
+    let batch = make_batch(1, 0, 2, 0.5);
+    let before = trainer.loss(&batch);
+    for _ in 0..12 {
+        let l = trainer.step(&batch, 3e-3);
+        assert!(l.is_finite());
+    }
+    let after = trainer.loss(&batch);
+    assert!(after < 0.8 * before, "loss {before} -> {after}");
+}
+
+#[test]
+fn training_is_reproducible_and_resumable() {
+    let base = std::env::temp_dir().join(format!("heatplan-train-test-{}", std::process::id()));
+    let config = TrainConfig {
+        steps: 4,
+        batch: 1,
+        seed: 5,
+        warmup: 1,
+        unet: UNetConfig { width: 8, groups: 4 },
+        val_maps: 2,
+        val_every: 2,
+        ..TrainConfig::default()
+    };
+    let opts = |name: &str, resume: bool, max_secs: Option<f64>| RunOptions {
+        dir: base.join(name),
+        out: base.join(name).join("w.bpk"),
+        f32_out: true,
+        ckpt_secs: 1e9,
+        max_secs,
+        resume,
+        progress: false,
+    };
+    let a = train::train(&config, &opts("a", false, None)).unwrap();
+    assert!(a.finished && a.steps_done == 4);
+    // Same command and seed, stopped after the first step (max_secs = 0) and resumed.
+    let b1 = train::train(&config, &opts("b", false, Some(0.0))).unwrap();
+    assert!(!b1.finished && b1.steps_done == 1);
+    let b = train::train(&config, &opts("b", true, None)).unwrap();
+    assert!(b.finished && b.steps_done == 4);
+    assert_eq!(a.last_loss, b.last_loss);
+    let planes = image_planes(&render::render(&fixed_scenes()[2].0, 2));
+    let load = |name: &str| {
+        weights::load_file(&base.join(name).join("w.bpk"), &config.unet, &device()).map(|m| LearnedField::new(m, device()))
+    };
+    assert_eq!(load("a").unwrap().raw_from_planes(&planes, 1), load("b").unwrap().raw_from_planes(&planes, 1));
+    for f in ["loss.csv", "val.csv", "state.json", "ckpt.bpk", "optim.bin"] {
+        assert!(base.join("a").join(f).exists(), "{f} missing");
+    }
+    let loss_a = std::fs::read_to_string(base.join("a/loss.csv")).unwrap();
+    let loss_b = std::fs::read_to_string(base.join("b/loss.csv")).unwrap();
+    let cols = |s: &str| s.lines().map(|l| l.split(',').take(3).collect::<Vec<_>>().join(",")).collect::<Vec<_>>();
+    assert_eq!(cols(&loss_a), cols(&loss_b));
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn shipped_model_matches_the_exact_field_and_an_untrained_one_does_not() {
+    let scenes = fixed_scenes();
+    let (per, mean) = mean_cosine(&LearnedField::pretrained().unwrap(), &scenes);
+    eprintln!("shipped model cosine per level {per:.3?}, mean {mean:.3}");
+    let dev = device();
+    dev.seed(11);
+    let untrained = LearnedField::new(UNet::new(&UNetConfig::default(), &dev), dev);
+    let (uper, umean) = mean_cosine(&untrained, &scenes);
+    eprintln!("untrained cosine per level {uper:.3?}, mean {umean:.3}");
+    assert!(mean > THRESHOLD, "shipped model: mean cosine {mean:.3} <= {THRESHOLD}");
+    assert!(per[0] > THRESHOLD_LEVEL, "shipped model: level-0 cosine {:.3}", per[0]);
+    assert!(umean < THRESHOLD, "untrained model passes: {umean:.3}");
+}
+
+/// The shipped model's mean cosine over levels on the fixed maps must exceed this.
+const THRESHOLD: f64 = 0.8;
+/// ... and its finest level (the one that lands the particles on the goals) this.
+const THRESHOLD_LEVEL: f64 = 0.85;
