@@ -35,7 +35,11 @@ export function serve(dir, port = 0, host = '127.0.0.1') {
           res.writeHead(404, { 'content-type': 'text/plain' }).end('not found');
           return;
         }
-        res.writeHead(200, { 'content-type': TYPES[path.extname(file)] || 'application/octet-stream', 'cache-control': 'no-cache' });
+        res.writeHead(200, {
+          'content-type': TYPES[path.extname(file)] || 'application/octet-stream',
+          'cache-control': 'no-cache',
+          'access-control-allow-origin': '*', // lets other origins embed <heat-planner>
+        });
         res.end(data);
       });
     });

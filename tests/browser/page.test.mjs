@@ -146,6 +146,22 @@ async function main() {
       assert.equal(await page.evaluate(() => window.heatplan.obstacles().join('')), before);
     });
 
+    await check('export JSON and save PNG download the scenario and the canvas', async () => {
+      const [json] = await Promise.all([page.waitForEvent('download'), page.click('#export')]);
+      await json.saveAs(`${OUT}exported.json`);
+      const sc = JSON.parse(fs.readFileSync(`${OUT}exported.json`, 'utf8'));
+      assert.equal(sc.size, 64);
+      assert.equal(sc.mask.length, 64);
+      assert.deepEqual(sc.goals, SEALED.goals);
+      const cells = sc.mask.join('').split('').filter((c) => c === '#').length;
+      assert.equal(cells, await page.evaluate(() => window.heatplan.obstacles().reduce((a, b) => a + b, 0)));
+      const [png] = await Promise.all([page.waitForEvent('download'), page.click('#png')]);
+      await png.saveAs(`${OUT}canvas.png`);
+      const bytes = fs.readFileSync(`${OUT}canvas.png`);
+      assert.equal(bytes.subarray(1, 4).toString(), 'PNG');
+      assert.ok(bytes.length > 2000);
+    });
+
     await check('the drawn map survives a reload', async () => {
       await page.waitForTimeout(400); // the URL is written 250 ms after the last edit
       const before = await page.evaluate(() => window.heatplan.obstacles().join(''));

@@ -21,8 +21,9 @@ try {
     await page.screenshot({ path: `${WWW}img/${file}` });
     console.log(`wrote www/img/${file}`);
   }
-  await shoot('?preset=sealed-room&particles=5000&speed=2', ['t'], 620, 'screenshot.png');
+  await shoot('?preset=sealed-room&particles=5000&speed=2', ['v'], 860, 'screenshot.png');
   await shoot('?preset=paper-unreachable&speed=2', ['c', 'v'], 700, 'compare.png');
+  await shoot('?preset=narrow-door&particles=10000&speed=2', ['t'], 330, 'door.png');
 } finally {
   await close();
   server.close();

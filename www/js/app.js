@@ -121,6 +121,9 @@ function updateTexts(now, force = false) {
     }
     lastStatusAt = now;
     $('map-desc').textContent = mapDescription(eng);
+    // Validation notes the status line does not already give (goals near walls, many goals).
+    const notes = (eng.info ? eng.info.warnings : []).filter((w) => !/unreachable|stranded/.test(w));
+    $('notes').textContent = notes.length ? `Note: ${notes.join('; ')}.` : '';
     if (eng.compare) $('cmp-status').textContent = compareText(eng);
   }
   $('play').textContent = eng.running ? 'Pause' : 'Play';
@@ -187,6 +190,14 @@ function saveNow() {
   } catch (_) {
     /* storage may be disabled */
   }
+}
+
+/** Keep a view setting in the address (null removes it). */
+function setParam(key, value) {
+  const url = new URL(location.href);
+  if (value === null) url.searchParams.delete(key);
+  else url.searchParams.set(key, value);
+  history.replaceState(null, '', url);
 }
 
 function pushUndo() {
@@ -333,13 +344,17 @@ function wire() {
   $('field').addEventListener('change', () => {
     try {
       eng.setField($('field').value);
+      setParam('field', eng.fieldKind === 'exact' ? null : eng.fieldKind);
       show(null);
     } catch (e) {
       show(e.message, true);
       $('field').value = eng.fieldKind;
     }
   });
-  $('rule').addEventListener('change', () => eng.setRule($('rule').value));
+  $('rule').addEventListener('change', () => {
+    eng.setRule($('rule').value);
+    setParam('rule', eng.rule === 'reject' ? null : eng.rule);
+  });
   $('trails').addEventListener('change', () => {
     view.trails = cmpView.trails = $('trails').checked;
     view.clearTrails();

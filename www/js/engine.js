@@ -107,11 +107,15 @@ class FieldService {
     this.busy = job;
     const worker = this.workerFor(job.field);
     if (worker) {
-      const { mask, goals, starts } = job;
-      worker.postMessage({
-        id: job.id, field: job.field, startsKind: job.startsKind,
-        mask: mask.slice(), goals: goals.slice(), starts: starts.slice(),
+      const msg = (phase) => ({
+        id: job.id, field: job.field, startsKind: job.startsKind, phase,
+        mask: job.mask.slice(), goals: job.goals.slice(), starts: job.starts.slice(),
       });
+      if (worker !== this.workers.fast) {
+        // Learned: the U-net in its worker, the heat kernel (overlay) in the other, in parallel.
+        worker.postMessage(msg('plan'));
+        this.workers.fast.postMessage(msg('heat'));
+      } else worker.postMessage(msg('both'));
     } else {
       // Let the current frame finish first; the heat follows in a later task.
       setTimeout(() => {
@@ -134,13 +138,18 @@ class FieldService {
   message(res) {
     const job = this.busy;
     if (!job || res.id !== job.id) return;
-    if (res.heatOnly) this.onHeat(job, res);
-    else {
+    if (res.heatOnly) {
+      job.heated = res;
+      // The heat may come before the plan (parallel workers): keep it until the plan is in.
+      if (job.planned) this.onHeat(job, res);
+    } else {
       job.planned = true;
       this.onPlan(job, res);
+      if (res.heat) job.heated = res;
+      else if (job.heated) this.onHeat(job, job.heated);
     }
-    // The job is over once its heat is there (or on an error).
-    if (res.error || res.heat) {
+    // The job is over once both its plan and its heat are there (or on an error).
+    if (res.error || (job.planned && job.heated)) {
       this.busy = null;
       const next = this.queued;
       this.queued = null;

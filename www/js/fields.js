@@ -29,9 +29,10 @@ export function computePlan(planner, job) {
   return res;
 }
 
-/** The exact heat kernel of the map (for the overlays), after computePlan on the same planner. */
-export function computeHeat(planner, job) {
+/** The exact heat kernel of the map (for the overlays); `fresh` = set the map first. */
+export function computeHeat(planner, job, fresh = false) {
   const t0 = performance.now();
+  if (fresh) planner.set_map(job.mask, job.goals, job.startsKind, job.starts);
   planner.compute_heat();
   return { id: job.id, heatOnly: true, heat: planner.export_heat(), gheat: planner.export_gaussian_heat(), ms: performance.now() - t0 };
 }

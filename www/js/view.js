@@ -266,14 +266,66 @@ export class View {
     ctx.globalAlpha = 1;
   }
 
+  /**
+   * Particles as solid squares written straight into a copy of the map layer's pixels: much
+   * cheaper than thousands of canvas rects when the canvas is rasterised on the CPU.
+   */
+  splat(frame) {
+    const px = this.canvas.width;
+    if (!this.base32 || this.frameData.width !== px) {
+      const data = this.base.getContext('2d').getImageData(0, 0, px, px);
+      this.base32 = new Uint32Array(data.data.buffer);
+      this.frameData = new ImageData(px, px);
+      this.frame32 = new Uint32Array(this.frameData.data.buffer);
+    }
+    const out = this.frame32;
+    out.set(this.base32);
+    const { pos, status, goal } = frame;
+    const n = pos.length / 2;
+    const cell = this.cell;
+    const size = Math.max(2, Math.round(cell * 0.34));
+    const half = size / 2;
+    const goalCols = GOAL_COLOURS.map(rgba32);
+    const fwdCols = FORWARD_COLOURS.map(rgba32);
+    const cMoving = rgba32(COLOURS.moving);
+    const cCollided = rgba32(COLOURS.collided);
+    const cStranded = rgba32(COLOURS.stranded);
+    const cForward = rgba32(COLOURS.forward);
+    for (let i = 0; i < n; i++) {
+      let c;
+      if (!status) c = goal && goal.length > i ? fwdCols[goal[i] % fwdCols.length] : cForward;
+      else {
+        const st = status[i];
+        c = st === STATUS.REACHED ? goalCols[goal[i] % goalCols.length] : st === STATUS.COLLIDED ? cCollided : st === STATUS.STRANDED ? cStranded : cMoving;
+      }
+      let x0 = Math.round(pos[2 * i] * cell - half);
+      let y0 = Math.round(pos[2 * i + 1] * cell - half);
+      let x1 = x0 + size;
+      let y1 = y0 + size;
+      if (x0 < 0) x0 = 0;
+      if (y0 < 0) y0 = 0;
+      if (x1 > px) x1 = px;
+      if (y1 > px) y1 = px;
+      for (let y = y0; y < y1; y++) out.fill(c, y * px + x0, y * px + x1);
+    }
+    this.ctx.putImageData(this.frameData, 0, 0);
+  }
+
   /** Draw one frame: the cached map layer, trails, particles, goals and the tool preview. */
   draw(frame, preview) {
     if (this.baseDirty) {
       this.drawBase();
       this.baseDirty = false;
+      this.base32 = null;
     }
     const ctx = this.ctx;
     ctx.imageSmoothingEnabled = false;
+    if (!this.trails && frame && frame.pos.length) {
+      this.splat(frame);
+      this.drawGoals(ctx);
+      if (preview) this.drawPreview(ctx, preview);
+      return;
+    }
     ctx.drawImage(this.base, 0, 0);
     if (this.trails && frame && frame.pos.length) {
       const t = this.trail.getContext('2d');
@@ -324,4 +376,18 @@ function roundRect(ctx, x, y, w, h, r) {
   ctx.arcTo(x, y + h, x, y, r);
   ctx.arcTo(x, y, x + w, y, r);
   ctx.closePath();
+}
+
+/** '#rrggbb' -> the little-endian RGBA word of an ImageData pixel. */
+const RGBA_CACHE = new Map();
+function rgba32(hex) {
+  let v = RGBA_CACHE.get(hex);
+  if (v === undefined) {
+    const r = parseInt(hex.slice(1, 3), 16);
+    const g = parseInt(hex.slice(3, 5), 16);
+    const b = parseInt(hex.slice(5, 7), 16);
+    v = ((255 << 24) | (b << 16) | (g << 8) | r) >>> 0;
+    RGBA_CACHE.set(hex, v);
+  }
+  return v;
 }

@@ -49,8 +49,8 @@ export function statusText(eng) {
   if (reached.length) parts.push(`${list(reached)} (of ${fmt(s.particles)})`);
   else parts.push(`None of ${fmt(s.particles)} particles has reached a goal yet`);
   if (s.moving) parts.push(`${fmt(s.moving)} ${s.done ? 'ended away from a goal' : 'still on the way'}`);
-  if (s.rule === 'stop') parts.push(`${fmt(s.collided)} collided and stopped`);
-  else parts.push(`${fmt(s.collided)} collided${s.touched ? ` (${fmt(s.touched)} had a move refused at a wall; their paths stay collision-free)` : ''}`);
+  if (s.rule === 'stop') parts.push(s.collided ? `${fmt(s.collided)} hit a wall and stopped there (stop rule)` : 'none hit a wall');
+  else parts.push(s.touched ? `no collisions: ${fmt(s.touched)} had a move refused at a wall and went on (reject rule), so every path stays collision-free` : 'no collisions');
   if (s.stranded) parts.push(`${fmt(s.stranded)} stranded: no goal can be reached from where they start`);
   const when = s.done ? 'Finished: ' : '';
   return `${when}${capitalise(parts.join('; '))}.${tail}`;

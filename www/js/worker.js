@@ -17,9 +17,15 @@ self.onmessage = async (e) => {
       self.postMessage({ warm: true, ms });
       return;
     }
+    if (job.phase === 'heat') {
+      // The heat of a learned plan, computed here while the other worker runs the U-net.
+      const heat = computeHeat(planner, job, true);
+      self.postMessage(heat, transfers(heat));
+      return;
+    }
     const plan = computePlan(planner, job);
     self.postMessage(plan, transfers(plan));
-    if (!plan.heat) {
+    if (!plan.heat && job.phase !== 'plan') {
       const heat = computeHeat(planner, job);
       self.postMessage(heat, transfers(heat));
     }
