@@ -1,17 +1,18 @@
 # heatplan: the commands of the README.
-#   make test   the whole test suite (Rust tests, the wasm32 library build, the browser test)
+#   make test   the whole test suite (Rust tests, then the wasm32 library build by wasm-pack
+#               with the node tests of its API and the browser test)
 #   make demo   build the wasm and serve the page on localhost
 #   make eval   the paper's protocol with the exact field
 
 .PHONY: test test-rust test-wasm build eval bench
 
-test: test-rust test-wasm test-browser
+test: test-rust test-browser
 
-# Rust unit, property and end-to-end tests (the test profile is optimised, see Cargo.toml).
+# Rust unit, property and end-to-end tests, in the release profile (shares the build of the CLI).
 test-rust:
-	cargo test --all-targets
+	cargo test --release --all-targets
 
-# The library must build for the browser.
+# The library alone for the browser, in the dev profile (`make wasm` builds it with wasm-pack).
 test-wasm:
 	rustup target list --installed | grep -qx wasm32-unknown-unknown || rustup target add wasm32-unknown-unknown
 	cargo build --target wasm32-unknown-unknown --lib

@@ -337,7 +337,7 @@ impl Planner {
         let starts = match (starts_kind, starts.len()) {
             ("anywhere", _) => Starts::Anywhere,
             ("points", n) => {
-                if n == 0 || n % 2 != 0 {
+                if n == 0 || !n.is_multiple_of(2) {
                     return Err(err(format!("starts: expected x, y pairs of points, got {n} numbers")));
                 }
                 let pts = parse_points("starts", starts)?;
@@ -835,7 +835,7 @@ fn parse_goals(goals: &[f32]) -> Result<Vec<[f32; 2]>, JsError> {
 }
 
 fn parse_points(field: &str, xy: &[f32]) -> Result<Vec<[f32; 2]>, JsError> {
-    if xy.len() % 2 != 0 {
+    if !xy.len().is_multiple_of(2) {
         return Err(err(format!("{field}: expected x, y pairs, got {} numbers", xy.len())));
     }
     let mut out = Vec::with_capacity(xy.len() / 2);

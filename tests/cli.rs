@@ -35,22 +35,26 @@ fn render_writes_the_network_input() {
 
 #[test]
 fn eval_json_has_the_documented_shape() {
-    let r = heatplan(&["eval", "--json", "--on-collision", "reject", "--robust", "examples/uni.json", "examples/unreachable.json"]);
+    let r = heatplan(&["eval", "--json", "--on-collision", "reject", "--robust", "examples/uni.json", "examples/goal-in-obstacle.json", "examples/sealed-room.json"]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert_eq!(v["field"], "exact");
     assert_eq!(v["on_collision"], "reject");
     let sc = v["scenarios"].as_array().unwrap();
-    assert_eq!(sc.len(), 2);
+    assert_eq!(sc.len(), 3);
     for s in sc {
         for k in ["name", "setting", "success_rate", "collision_rate", "stranded", "kl", "mode_shares"] {
             assert!(s.get(k).is_some(), "missing {k} in {s}");
         }
     }
-    // unreachable.json: one goal sealed, so no successful particle ends there
+    // goal-in-obstacle.json: goal 1 lies inside an obstacle, so no particle ends there
     let shares = sc[1]["mode_shares"].as_array().unwrap();
     assert_eq!(shares.len(), 2);
-    assert!(shares.iter().any(|s| s.as_f64().unwrap() == 0.0), "{shares:?}");
+    assert_eq!(shares[0].as_f64().unwrap(), 0.0, "{shares:?}");
+    assert!(sc[1]["success_rate"].as_f64().unwrap() >= 0.95);
+    // sealed-room.json: every start lies outside the room of the only goal: all stranded
+    assert!(sc[2]["success_rate"].is_null(), "{}", sc[2]);
+    assert_eq!(sc[2]["stranded"], 100);
     for k in ["success_rate", "collision_rate", "kl"] {
         assert!(v["summary"].get(k).is_some());
     }
@@ -83,7 +87,7 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     std::fs::write(&bad, r#"{"name": "x", "size": 64, "obstacles": [], "goals": [[70, 10]]}"#).unwrap();
     expect_error(&["render", &bad, "-o", &tmp("y.png")], "goals[0]");
     expect_error(&["plan", "does-not-exist.json"], "does-not-exist.json");
-    expect_error(&["plan", "examples/uni.json", "-o", &tmp("z.png"), "--eps", "-1"], "eps");
+    expect_error(&["plan", "examples/uni.json", "-o", &tmp("z.png"), "--eps=-1"], "eps");
 }
 
 #[test]

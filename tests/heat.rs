@@ -96,7 +96,8 @@ fn free_space_kernel_is_the_gaussian_of_std_sqrt_2k() {
     let map = Map::empty();
     let g = [32.5, 32.5];
     let h = heat::solve(&map, &[g]);
-    for i in 0..3 {
+    // levels 1 and 2 (std 5 and 8 px): the frame is 30 px away, beyond 3.7 std
+    for i in 0..2 {
         let var = 2.0 * heat_time(i) as f64;
         // second moment of the raw walk, per axis: exactly 2k on the open grid
         let (mut mx, mut my) = (0.0, 0.0);
