@@ -11,11 +11,13 @@
 //! - [`render`]: the network's visual input image, one renderer for training, CLI and page;
 //! - [`heat`]: the insulator heat-kernel solver (ten levels);
 //! - [`score`]: score fields and their bilinear lookup;
+//! - [`forward`]: the forward process, particles random-walking out of the goals;
 //! - [`sampler`]: the annealed Langevin sampler;
 //! - [`metrics`]: success, collisions, KL, mode shares.
 
 pub mod eval;
 pub mod fields;
+pub mod forward;
 pub mod generate;
 pub mod heat;
 pub mod map;

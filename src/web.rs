@@ -22,6 +22,9 @@ use std::rc::Rc;
 
 use wasm_bindgen::prelude::*;
 
+use crate::eval::planning_field;
+use crate::fields::FieldKind;
+use crate::forward::Forward;
 use crate::heat::{self, HeatLevels};
 use crate::map::{cell_of, idx, Map, Scene, Starts};
 use crate::metrics;
@@ -100,35 +103,6 @@ fn err(msg: impl AsRef<str>) -> JsError {
     JsError::new(msg.as_ref())
 }
 
-/// Which score field drives the particles.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum FieldKind {
-    /// The insulator heat kernel, solved exactly.
-    Exact,
-    /// The plain Gaussian kernel, no insulators (the paper's baseline kernel).
-    Gaussian,
-    /// The U-net's prediction from the rendered image.
-    Learned,
-}
-
-impl FieldKind {
-    fn parse(s: &str) -> Result<FieldKind, JsError> {
-        match s {
-            "exact" => Ok(FieldKind::Exact),
-            "gaussian" => Ok(FieldKind::Gaussian),
-            "learned" => Ok(FieldKind::Learned),
-            other => Err(err(format!("field: unknown field '{other}' (expected 'exact', 'gaussian' or 'learned')"))),
-        }
-    }
-    fn name(self) -> &'static str {
-        match self {
-            FieldKind::Exact => "exact",
-            FieldKind::Gaussian => "gaussian",
-            FieldKind::Learned => "learned",
-        }
-    }
-}
-
 /// One planning run: the sampler, the scene and field it started with, and the goals each
 /// particle can reach.
 struct Run {
@@ -145,6 +119,11 @@ struct Run {
 impl Run {
     fn new(scene: Scene, field: Rc<ScoreGrid>, n: usize, params: SamplerParams, seed: u64) -> Result<Run, JsError> {
         let sampler = Sampler::new(&scene, n, params, seed).map_err(err)?;
+        // The wall treatment of the robust recipe, exactly as the CLI applies it.
+        let field = match params.wall_push {
+            Some(_) => Rc::new(planning_field(&field, &scene, &params)),
+            None => field,
+        };
         // Reachable goals depend only on the start component: look each component up once.
         let mut by_component: std::collections::HashMap<Option<u32>, Rc<Vec<usize>>> = Default::default();
         let goal_comps = scene.goal_components();
@@ -185,99 +164,6 @@ impl Run {
             self.status[k] = s;
             self.goal[k] = g;
         }
-    }
-}
-
-/// The forward process (the paper's Fig. 1): particles released at the goals take the random
-/// walk of the revised explicit scheme, `u <- u + 1/4 (sum of free neighbours - V u)`: each
-/// step a particle picks one of its four neighbours with probability 1/4 and moves there unless
-/// it is an insulator (then it stays). Their histogram after `2 n_i^2` steps is the heat of
-/// level i (before smoothing).
-struct Forward {
-    cell: Vec<u32>,
-    /// The goal each particle was released at.
-    source: Vec<i8>,
-    jitter: Vec<[f32; 2]>,
-    insulator: Vec<bool>,
-    steps: usize,
-    rng: u64,
-}
-
-impl Forward {
-    /// `insulated = false` walks through obstacles (the plain Gaussian kernel's picture); the
-    /// image border still reflects.
-    fn new(map: &Map, goals: &[[f32; 2]], n: usize, seed: u64, insulated: bool) -> Result<Forward, JsError> {
-        let insulator: Vec<bool> = if insulated {
-            map.insulators().to_vec()
-        } else {
-            // Only a one-cell border, so that a walk never leaves the map.
-            (0..CELLS).map(|c| c % SIZE == 0 || c / SIZE == 0 || c % SIZE == SIZE - 1 || c / SIZE == SIZE - 1).collect()
-        };
-        let sources: Vec<(u32, i8)> = goals
-            .iter()
-            .enumerate()
-            .filter_map(|(k, &g)| cell_of(g).map(|(x, y)| (idx(x, y), k)))
-            .filter(|&(c, _)| !insulator[c])
-            .map(|(c, k)| (c as u32, k as i8))
-            .collect();
-        if sources.is_empty() {
-            return Err(err("forward: no goal releases heat (every goal lies in an insulator)"));
-        }
-        if n == 0 || n > MAX_RUN_PARTICLES {
-            return Err(err(format!("particles: must be 1..={MAX_RUN_PARTICLES}, got {n}")));
-        }
-        let mut f = Forward {
-            cell: (0..n).map(|k| sources[k % sources.len()].0).collect(),
-            source: (0..n).map(|k| sources[k % sources.len()].1).collect(),
-            jitter: Vec::with_capacity(n),
-            insulator,
-            steps: 0,
-            rng: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1,
-        };
-        for _ in 0..n {
-            let a = f.next() as f32 / u32::MAX as f32;
-            let b = f.next() as f32 / u32::MAX as f32;
-            f.jitter.push([0.15 + 0.7 * a, 0.15 + 0.7 * b]);
-        }
-        Ok(f)
-    }
-
-    #[inline]
-    fn next(&mut self) -> u32 {
-        // xorshift64*
-        self.rng ^= self.rng >> 12;
-        self.rng ^= self.rng << 25;
-        self.rng ^= self.rng >> 27;
-        (self.rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 32) as u32
-    }
-
-    fn advance(&mut self, steps: usize) {
-        const OFF: [i32; 4] = [-1, 1, -(SIZE as i32), SIZE as i32];
-        for _ in 0..steps {
-            let mut bits = 0u32;
-            for k in 0..self.cell.len() {
-                if k % 16 == 0 {
-                    bits = self.next();
-                }
-                let d = OFF[(bits & 3) as usize];
-                bits >>= 2;
-                // Insulators include the 2-cell frame, so a free cell never walks off the map.
-                let to = (self.cell[k] as i32 + d) as usize;
-                if !self.insulator[to] {
-                    self.cell[k] = to as u32;
-                }
-            }
-        }
-        self.steps += steps;
-    }
-
-    fn positions(&self) -> Vec<f32> {
-        let mut out = Vec::with_capacity(2 * self.cell.len());
-        for (c, j) in self.cell.iter().zip(&self.jitter) {
-            out.push((*c as usize % SIZE) as f32 + j[0]);
-            out.push((*c as usize / SIZE) as f32 + j[1]);
-        }
-        out
     }
 }
 
@@ -473,7 +359,7 @@ impl Planner {
 
     /// Choose the field: "exact", "gaussian" or "learned". Drops the computed field.
     pub fn set_field(&mut self, kind: &str) -> Result<(), JsError> {
-        let k = FieldKind::parse(kind)?;
+        let k: FieldKind = kind.parse().map_err(|e: String| err(format!("field: {e}")))?;
         if k != self.kind {
             self.kind = k;
             self.field = None;
@@ -634,7 +520,8 @@ impl Planner {
     }
 
     /// Start a run: `n` particles from the start region, seeded, on the computed field, with
-    /// the paper's sampler plus a 1 px drift clip.
+    /// the robust recipe of `SamplerParams::robust` (the paper's sampler plus a 1 px drift clip, the
+    /// wall push and k2 = 0.6), with the page's collision rule.
     pub fn reset(&mut self, n: usize, seed: u64) -> Result<(), JsError> {
         if n == 0 || n > MAX_RUN_PARTICLES {
             return Err(err(format!("particles: must be 1..={MAX_RUN_PARTICLES}, got {n}")));
@@ -779,7 +666,10 @@ impl Planner {
     /// `insulated`: walls reflect (the heat kernel with insulators); false: the particles walk
     /// through obstacles (the plain Gaussian kernel).
     pub fn forward_reset(&mut self, n: usize, seed: u64, insulated: bool) -> Result<(), JsError> {
-        self.forward = Some(Forward::new(&self.scene.map, &self.scene.goals, n, seed, insulated)?);
+        if n == 0 || n > MAX_RUN_PARTICLES {
+            return Err(err(format!("particles: must be 1..={MAX_RUN_PARTICLES}, got {n}")));
+        }
+        self.forward = Some(Forward::new(&self.scene.map, &self.scene.goals, n, seed, insulated).map_err(err)?);
         Ok(())
     }
     /// Advance the forward walk to `steps` explicit steps in all (never backwards); the heat
@@ -792,11 +682,11 @@ impl Planner {
     }
     /// Explicit steps walked so far.
     pub fn forward_steps(&self) -> usize {
-        self.forward.as_ref().map_or(0, |f| f.steps)
+        self.forward.as_ref().map_or(0, |f| f.steps())
     }
     /// The goal each forward particle was released at.
     pub fn forward_sources(&self) -> Vec<i8> {
-        self.forward.as_ref().map_or_else(Vec::new, |f| f.source.clone())
+        self.forward.as_ref().map_or_else(Vec::new, |f| f.sources().to_vec())
     }
     /// Positions of the forward particles, x0 y0 ... px.
     pub fn forward_positions(&self) -> Vec<f32> {

@@ -91,10 +91,6 @@ impl FieldSource {
         Ok(FieldSource { kind, learned })
     }
 
-    pub fn kind(&self) -> FieldKind {
-        self.kind
-    }
-
     /// The fields of a scene; the learned field sees only the image rendered with `seed`.
     pub fn fields(&self, scene: &Scene, seed: u64) -> ScoreGrid {
         match &self.learned {

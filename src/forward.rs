@@ -1,0 +1,123 @@
+//! The forward process of the paper's Fig. 1: particles released at the goals take the random
+//! walk whose expectation is the revised explicit scheme, so their histogram after `2 n_i^2`
+//! steps estimates the heat of level i (before smoothing). Used by the page to show heat
+//! spreading around the insulators, and tested against the solver.
+
+use crate::map::{cell_of, idx, Map};
+use crate::params::{CELLS, SIZE};
+
+/// The forward process (the paper's Fig. 1): particles released at the goals take the random
+/// walk of the revised explicit scheme, `u <- u + 1/4 (sum of free neighbours - V u)`: each
+/// step a particle picks one of its four neighbours with probability 1/4 and moves there unless
+/// it is an insulator (then it stays). Their histogram after `2 n_i^2` steps is the heat of
+/// level i (before smoothing).
+#[derive(Clone, Debug)]
+pub struct Forward {
+    cell: Vec<u32>,
+    /// The goal each particle was released at.
+    source: Vec<i8>,
+    jitter: Vec<[f32; 2]>,
+    insulator: Vec<bool>,
+    steps: usize,
+    rng: u64,
+}
+
+impl Forward {
+    /// `insulated = false` walks through obstacles (the plain Gaussian kernel's picture); the
+    /// image border still reflects.
+    pub fn new(map: &Map, goals: &[[f32; 2]], n: usize, seed: u64, insulated: bool) -> Result<Forward, String> {
+        let insulator: Vec<bool> = if insulated {
+            map.insulators().to_vec()
+        } else {
+            // Only a one-cell border, so that a walk never leaves the map.
+            (0..CELLS).map(|c| c % SIZE == 0 || c / SIZE == 0 || c % SIZE == SIZE - 1 || c / SIZE == SIZE - 1).collect()
+        };
+        let sources: Vec<(u32, i8)> = goals
+            .iter()
+            .enumerate()
+            .filter_map(|(k, &g)| cell_of(g).map(|(x, y)| (idx(x, y), k)))
+            .filter(|&(c, _)| !insulator[c])
+            .map(|(c, k)| (c as u32, k as i8))
+            .collect();
+        if sources.is_empty() {
+            return Err("forward: no goal releases heat (every goal lies in an insulator)".into());
+        }
+        if n == 0 {
+            return Err("particles: must be at least 1".into());
+        }
+        let mut f = Forward {
+            cell: (0..n).map(|k| sources[k % sources.len()].0).collect(),
+            source: (0..n).map(|k| sources[k % sources.len()].1).collect(),
+            jitter: Vec::with_capacity(n),
+            insulator,
+            steps: 0,
+            rng: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1,
+        };
+        for _ in 0..n {
+            let a = f.next() as f32 / u32::MAX as f32;
+            let b = f.next() as f32 / u32::MAX as f32;
+            f.jitter.push([0.15 + 0.7 * a, 0.15 + 0.7 * b]);
+        }
+        Ok(f)
+    }
+
+    #[inline]
+    fn next(&mut self) -> u32 {
+        // xorshift64*
+        self.rng ^= self.rng >> 12;
+        self.rng ^= self.rng << 25;
+        self.rng ^= self.rng >> 27;
+        (self.rng.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 32) as u32
+    }
+
+    /// Advance every particle by `steps` explicit steps.
+    pub fn advance(&mut self, steps: usize) {
+        const OFF: [i32; 4] = [-1, 1, -(SIZE as i32), SIZE as i32];
+        for _ in 0..steps {
+            let mut bits = 0u32;
+            for k in 0..self.cell.len() {
+                if k % 16 == 0 {
+                    bits = self.next();
+                }
+                let d = OFF[(bits & 3) as usize];
+                bits >>= 2;
+                // Insulators include the 2-cell frame, so a free cell never walks off the map.
+                let to = (self.cell[k] as i32 + d) as usize;
+                if !self.insulator[to] {
+                    self.cell[k] = to as u32;
+                }
+            }
+        }
+        self.steps += steps;
+    }
+
+    /// Positions x0 y0 x1 y1 ... in px (cell plus a fixed jitter, for drawing).
+    pub fn positions(&self) -> Vec<f32> {
+        let mut out = Vec::with_capacity(2 * self.cell.len());
+        for (c, j) in self.cell.iter().zip(&self.jitter) {
+            out.push((*c as usize % SIZE) as f32 + j[0]);
+            out.push((*c as usize / SIZE) as f32 + j[1]);
+        }
+        out
+    }
+}
+
+impl Forward {
+    /// Explicit steps taken so far.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+    /// The goal each particle was released at.
+    pub fn sources(&self) -> &[i8] {
+        &self.source
+    }
+    /// Histogram of the particles over the cells, normalised to sum 1 (the heat estimate).
+    pub fn histogram(&self) -> Vec<f32> {
+        let mut h = vec![0.0f32; CELLS];
+        let w = 1.0 / self.cell.len() as f32;
+        for &c in &self.cell {
+            h[c as usize] += w;
+        }
+        h
+    }
+}
