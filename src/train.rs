@@ -186,8 +186,17 @@ pub fn example(scene: &Scene, render_seed: u64) -> Example {
     let img = render::render(scene, render_seed);
     let input = render::input_planes(&img);
     let target = heat::exact_field(scene).to_sigma_scaled();
-    let mask = scene.map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect();
-    Example { input, target, mask }
+    let mask = scene
+        .map
+        .insulators()
+        .iter()
+        .map(|&i| if i { 0.0 } else { 1.0 })
+        .collect();
+    Example {
+        input,
+        target,
+        mask,
+    }
 }
 
 /// Batch `k` of the run with `seed`: a pure function of (seed, k).
@@ -210,7 +219,13 @@ pub fn make_batch(seed: u64, k: usize, n: usize, rich_share: f64) -> Batch {
 }
 
 /// Background generator of batches `start..end` (bounded queue, runs ahead of the optimiser).
-fn spawn_loader(seed: u64, start: usize, end: usize, n: usize, rich_share: f64) -> mpsc::Receiver<(usize, Batch)> {
+fn spawn_loader(
+    seed: u64,
+    start: usize,
+    end: usize,
+    n: usize,
+    rich_share: f64,
+) -> mpsc::Receiver<(usize, Batch)> {
     let (tx, rx) = mpsc::sync_channel(4);
     std::thread::Builder::new()
         .name("heatplan-data".into())
@@ -265,7 +280,12 @@ impl Validation {
 /// Cells that count for the field accuracy: free cells of a component holding a goal.
 pub fn reachable_free_cells(scene: &Scene) -> Vec<bool> {
     let comps: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
-    scene.map.components().iter().map(|c| *c != 0 && comps.contains(c)).collect()
+    scene
+        .map
+        .components()
+        .iter()
+        .map(|c| *c != 0 && comps.contains(c))
+        .collect()
 }
 
 /// Per-level mean cosine similarity between two fields over `cells`.
@@ -284,7 +304,11 @@ pub fn field_cosine(learned: &ScoreGrid, exact: &ScoreGrid, cells: &[bool]) -> [
                 continue;
             }
             let np = (p[0] * p[0] + p[1] * p[1]).sqrt();
-            let cos = if np > 0.0 { (p[0] * q[0] + p[1] * q[1]) / (np * nq) } else { 0.0 };
+            let cos = if np > 0.0 {
+                (p[0] * q[0] + p[1] * q[1]) / (np * nq)
+            } else {
+                0.0
+            };
             sum += cos as f64;
             n += 1;
         }
@@ -306,7 +330,8 @@ pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
             for ch in 0..OUT_CHANNELS {
                 for c in 0..CELLS {
                     let m = ex.mask[c] as f64;
-                    let d = ((out[ch * CELLS + c] - ex.target[ch * CELLS + c]) / LEVEL_SCALE[ch / 2]) as f64;
+                    let d = ((out[ch * CELLS + c] - ex.target[ch * CELLS + c])
+                        / LEVEL_SCALE[ch / 2]) as f64;
                     se += m * d * d;
                     cnt += m;
                 }
@@ -323,7 +348,10 @@ pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
     for c in cos.iter_mut() {
         *c /= n;
     }
-    Validation { cosine: cos, mse: se / cnt.max(1.0) }
+    Validation {
+        cosine: cos,
+        mse: se / cnt.max(1.0),
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -339,9 +367,18 @@ fn masked_mse(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>) -> Tensor<1> 
 }
 
 fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, Tensor<4>) {
-    let x = Tensor::from_data(TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]), device);
-    let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);
-    let m = Tensor::from_data(TensorData::new(b.mask.clone(), [b.n, 1, SIZE, SIZE]), device);
+    let x = Tensor::from_data(
+        TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]),
+        device,
+    );
+    let y = Tensor::from_data(
+        TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]),
+        device,
+    );
+    let m = Tensor::from_data(
+        TensorData::new(b.mask.clone(), [b.n, 1, SIZE, SIZE]),
+        device,
+    );
     (x, y, m)
 }
 
@@ -353,10 +390,17 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
 
 /// Keep only the rows of a CSV log whose first column (step) is <= `step` (after a resume).
 fn truncate_log(path: &Path, step: usize) -> Result<(), String> {
-    let Ok(text) = std::fs::read_to_string(path) else { return Ok(()) };
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(());
+    };
     let mut out = String::new();
     for (i, line) in text.lines().enumerate() {
-        let keep = i == 0 || line.split(',').next().and_then(|s| s.parse::<usize>().ok()).is_some_and(|s| s <= step);
+        let keep = i == 0
+            || line
+                .split(',')
+                .next()
+                .and_then(|s| s.parse::<usize>().ok())
+                .is_some_and(|s| s <= step);
         if keep {
             out.push_str(line);
             out.push('\n');
@@ -392,7 +436,11 @@ impl Trainer {
     pub fn new(config: &UNetConfig, seed: u64) -> Trainer {
         let device = backend::train_device();
         device.seed(seed);
-        Trainer { model: UNet::new(config, &device), optim: AdamConfig::new().init(), device }
+        Trainer {
+            model: UNet::new(config, &device),
+            optim: AdamConfig::new().init(),
+            device,
+        }
     }
 
     /// One Adam step on `batch` at learning rate `lr`; returns the batch loss before the step.
@@ -430,8 +478,10 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
 
     let mut optim = AdamConfig::new().init();
     let (model, mut state) = if opts.resume {
-        let text = std::fs::read_to_string(&state_path).map_err(|e| format!("{}: {e}", state_path.display()))?;
-        let state: TrainState = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", state_path.display()))?;
+        let text = std::fs::read_to_string(&state_path)
+            .map_err(|e| format!("{}: {e}", state_path.display()))?;
+        let state: TrainState =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", state_path.display()))?;
         let mut cfg = state.config.clone();
         // A resumed run may be extended (more steps); everything else must match.
         cfg.steps = config.steps;
@@ -442,32 +492,62 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
             ));
         }
         let model = weights::load_file(&ckpt_path, &config.unet, &device)?;
-        let ob = std::fs::read(&optim_path).map_err(|e| format!("{}: {e}", optim_path.display()))?;
+        let ob =
+            std::fs::read(&optim_path).map_err(|e| format!("{}: {e}", optim_path.display()))?;
         optim = optim
             .from_bytes(burn::tensor::Bytes::from_bytes_vec(ob))
             .map_err(|e| format!("{}: {e:?}", optim_path.display()))?;
         truncate_log(&loss_path, state.step)?;
         truncate_log(&val_path, state.step)?;
-        (model, TrainState { config: config.clone(), ..state })
+        (
+            model,
+            TrainState {
+                config: config.clone(),
+                ..state
+            },
+        )
     } else {
         for p in [&loss_path, &val_path] {
             let _ = std::fs::remove_file(p);
         }
         device.seed(config.seed);
         let model = UNet::new(&config.unet, &device);
-        (model, TrainState { step: 0, elapsed_secs: 0.0, config: config.clone() })
+        (
+            model,
+            TrainState {
+                step: 0,
+                elapsed_secs: 0.0,
+                config: config.clone(),
+            },
+        )
     };
 
-    let mut trainer = Trainer { model, optim, device: device.clone() };
+    let mut trainer = Trainer {
+        model,
+        optim,
+        device: device.clone(),
+    };
     let mut loss_log = open_log(&loss_path, "step,loss,lr,elapsed_secs")?;
     let mut val_log = open_log(
         &val_path,
-        &format!("step,elapsed_secs,mse,mean_cosine,{}", (0..LEVELS).map(|l| format!("cos{l}")).collect::<Vec<_>>().join(",")),
+        &format!(
+            "step,elapsed_secs,mse,mean_cosine,{}",
+            (0..LEVELS)
+                .map(|l| format!("cos{l}"))
+                .collect::<Vec<_>>()
+                .join(",")
+        ),
     )?;
     let val_scenes = validation_scenes(config.seed, config.val_maps);
 
     let start_step = state.step;
-    let rx = spawn_loader(config.seed, start_step, config.steps, config.batch, config.rich_share);
+    let rx = spawn_loader(
+        config.seed,
+        start_step,
+        config.steps,
+        config.batch,
+        config.rich_share,
+    );
     let bar = if opts.progress {
         let bar = indicatif::ProgressBar::new(config.steps as u64);
         bar.set_style(
@@ -492,9 +572,14 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
     let mut last_val = None;
     let mut session_steps = 0usize;
 
-    let save_ckpt = |model: &UNet, optim: &burn::optim::ModuleOptimizer, st: &TrainState| -> Result<(), String> {
+    let save_ckpt = |model: &UNet,
+                     optim: &burn::optim::ModuleOptimizer,
+                     st: &TrainState|
+     -> Result<(), String> {
         weights::save_file(model, &ckpt_path, Precision::F32)?;
-        let ob = optim.into_bytes().map_err(|e| format!("optimizer state: {e:?}"))?;
+        let ob = optim
+            .into_bytes()
+            .map_err(|e| format!("optimizer state: {e:?}"))?;
         write_atomic(&optim_path, &ob)?;
         let json = serde_json::to_string_pretty(st).map_err(|e| e.to_string())?;
         write_atomic(&state_path, json.as_bytes())?;
@@ -515,10 +600,20 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         last_loss = loss_v;
         ema = Some(ema.map_or(loss_v, |e| 0.98 * e + 0.02 * loss_v));
         state.elapsed_secs = base_elapsed + session.elapsed().as_secs_f64();
-        writeln!(loss_log, "{},{:.6},{:.6e},{:.1}", state.step, loss_v, lr, state.elapsed_secs).map_err(|e| e.to_string())?;
+        writeln!(
+            loss_log,
+            "{},{:.6},{:.6e},{:.1}",
+            state.step, loss_v, lr, state.elapsed_secs
+        )
+        .map_err(|e| e.to_string())?;
         if let Some(bar) = &bar {
             bar.set_position(state.step as u64);
-            bar.set_message(format!("{:.4} (ema {:.4}) lr {:.1e}", loss_v, ema.unwrap_or(loss_v), lr));
+            bar.set_message(format!(
+                "{:.4} (ema {:.4}) lr {:.1e}",
+                loss_v,
+                ema.unwrap_or(loss_v),
+                lr
+            ));
         }
 
         let is_last = state.step == config.steps;
@@ -532,7 +627,11 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
                 state.elapsed_secs,
                 v.mse,
                 v.mean_cosine(),
-                v.cosine.iter().map(|c| format!("{c:.5}")).collect::<Vec<_>>().join(",")
+                v.cosine
+                    .iter()
+                    .map(|c| format!("{c:.5}"))
+                    .collect::<Vec<_>>()
+                    .join(",")
             )
             .map_err(|e| e.to_string())?;
             let _ = val_log.flush();
@@ -541,7 +640,11 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
                 state.step,
                 v.mse,
                 v.mean_cosine(),
-                v.cosine.iter().map(|c| format!("{c:.3}")).collect::<Vec<_>>().join(" ")
+                v.cosine
+                    .iter()
+                    .map(|c| format!("{c:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(" ")
             );
             match &bar {
                 Some(bar) if !bar.is_hidden() => bar.println(msg),
@@ -550,7 +653,9 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
             last_val = Some(v);
         }
 
-        let out_of_time = opts.max_secs.is_some_and(|t| session.elapsed().as_secs_f64() >= t);
+        let out_of_time = opts
+            .max_secs
+            .is_some_and(|t| session.elapsed().as_secs_f64() >= t);
         if is_last || out_of_time || last_ckpt.elapsed().as_secs_f64() >= opts.ckpt_secs {
             let _ = loss_log.flush();
             save_ckpt(&trainer.model, &trainer.optim, &state)?;
@@ -566,7 +671,11 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
     let finished = state.step >= config.steps;
     if finished {
         let m = trainer.model.valid();
-        let precision = if opts.f32_out { Precision::F32 } else { Precision::F16 };
+        let precision = if opts.f32_out {
+            Precision::F32
+        } else {
+            Precision::F16
+        };
         weights::save_file(&m, &opts.out, precision)?;
     }
     let secs_per_step = session.elapsed().as_secs_f64() / session_steps.max(1) as f64;
@@ -580,12 +689,23 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
     })
 }
 
-/// Export the checkpoint of a run directory as shipped weights.
+/// Export the checkpoint of a run directory as shipped weights (and redraw its loss plot).
 pub fn export(dir: &Path, out: &Path, precision: Precision) -> Result<(), String> {
     let state_path = dir.join("state.json");
-    let text = std::fs::read_to_string(&state_path).map_err(|e| format!("{}: {e}", state_path.display()))?;
-    let state: TrainState = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", state_path.display()))?;
-    let model = weights::load_file(&dir.join("ckpt.bpk"), &state.config.unet, &backend::device())?;
+    let text = std::fs::read_to_string(&state_path)
+        .map_err(|e| format!("{}: {e}", state_path.display()))?;
+    let state: TrainState =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", state_path.display()))?;
+    let model = weights::load_file(
+        &dir.join("ckpt.bpk"),
+        &state.config.unet,
+        &backend::device(),
+    )?;
+    let _ = plot_loss(
+        &dir.join("loss.csv"),
+        &dir.join("val.csv"),
+        &dir.join("loss.png"),
+    );
     weights::save_file(&model, out, precision)
 }
 
@@ -593,8 +713,13 @@ pub fn export(dir: &Path, out: &Path, precision: Precision) -> Result<(), String
 // Plot
 
 fn read_csv(path: &Path) -> Vec<Vec<f64>> {
-    let Ok(text) = std::fs::read_to_string(path) else { return Vec::new() };
-    text.lines().skip(1).map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect()).collect()
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Vec::new();
+    };
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect())
+        .collect()
 }
 
 /// Loss curve (per step and smoothed, log scale) with the validation MSE, as a PNG.
@@ -604,7 +729,11 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
     if rows.is_empty() {
         return Ok(());
     }
-    let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.len() >= 2 && r[1] > 0.0).map(|r| (r[0], r[1])).collect();
+    let pts: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.len() >= 2 && r[1] > 0.0)
+        .map(|r| (r[0], r[1]))
+        .collect();
     // Bias-corrected exponential moving average (like Adam's first moment).
     let mut smooth = Vec::with_capacity(pts.len());
     let (mut e, mut w) = (0.0, 0.0);
@@ -613,14 +742,27 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
         w = 0.98 * w + 0.02;
         smooth.push((s, e / w));
     }
-    let val: Vec<(f64, f64)> = read_csv(val_csv).iter().filter(|r| r.len() >= 3 && r[2] > 0.0).map(|r| (r[0], r[2])).collect();
+    let val: Vec<(f64, f64)> = read_csv(val_csv)
+        .iter()
+        .filter(|r| r.len() >= 3 && r[2] > 0.0)
+        .map(|r| (r[0], r[2]))
+        .collect();
     let xmax = pts.last().map_or(1.0, |p| p.0).max(1.0);
-    let ymin = pts.iter().chain(&val).map(|p| p.1).fold(f64::INFINITY, f64::min).max(1e-6) * 0.8;
+    let ymin = pts
+        .iter()
+        .chain(&val)
+        .map(|p| p.1)
+        .fold(f64::INFINITY, f64::min)
+        .max(1e-6)
+        * 0.8;
     let ymax = pts.iter().chain(&val).map(|p| p.1).fold(0.0, f64::max) * 1.2;
     let root = BitMapBackend::new(png, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)
-        .caption("heatplan U-net: masked MSE over free cells (per-level normalised score)", ("sans-serif", 20))
+        .caption(
+            "heatplan U-net: masked MSE over free cells (per-level normalised score)",
+            ("sans-serif", 20),
+        )
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(60)
@@ -632,9 +774,13 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
         .y_desc("loss")
         .x_label_formatter(&|v| format!("{v:.0}"))
         .y_label_formatter(&|v| format!("{v:.3}"))
-        .draw().map_err(|e| e.to_string())?;
+        .draw()
+        .map_err(|e| e.to_string())?;
     chart
-        .draw_series(LineSeries::new(pts.iter().copied(), RGBColor(180, 200, 235)))
+        .draw_series(LineSeries::new(
+            pts.iter().copied(),
+            RGBColor(180, 200, 235),
+        ))
         .map_err(|e| e.to_string())?
         .label("train (per step)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(180, 200, 235)));
@@ -649,7 +795,9 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
             .map_err(|e| e.to_string())?
             .label("validation (held-out maps)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
-        chart.draw_series(val.iter().map(|&p| Circle::new(p, 3, RED.filled()))).map_err(|e| e.to_string())?;
+        chart
+            .draw_series(val.iter().map(|&p| Circle::new(p, 3, RED.filled())))
+            .map_err(|e| e.to_string())?;
     }
     chart
         .configure_series_labels()

@@ -26,7 +26,7 @@ use crate::eval::planning_field;
 use crate::fields::FieldKind;
 use crate::forward::Forward;
 use crate::heat::{self, HeatLevels};
-use crate::map::{cell_of, idx, Map, Scene, Starts};
+use crate::map::{Map, Scene, Starts};
 use crate::metrics;
 use crate::model::LearnedField;
 use crate::params::{heat_time, level_steps, sigma_px, OnCollision, SamplerParams, CELLS, LEVELS, SIZE};
@@ -676,7 +676,7 @@ impl Planner {
     /// time is steps / 4.
     pub fn forward_advance_to(&mut self, steps: usize) -> Result<(), JsError> {
         let f = self.forward.as_mut().ok_or_else(|| err("forward: call forward_reset() first"))?;
-        let todo = steps.saturating_sub(f.steps).min(level_steps(LEVELS - 1) * 2);
+        let todo = steps.saturating_sub(f.steps()).min(level_steps(LEVELS - 1) * 2);
         f.advance(todo);
         Ok(())
     }

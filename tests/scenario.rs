@@ -211,7 +211,7 @@ fn error_mask() {
     rows[3] = ".".repeat(12);
     let rows = serde_json::to_string(&rows).unwrap();
     assert_err(&with(&format!(r#""mask": {rows}"#)), &["mask[3]: expected 64 characters, got 12"]);
-    assert_err(&with(r#""mask": "####""#), &["mask"]);
+    assert_err(&with("\"mask\": \"####\""), &["mask"]);
 }
 
 #[test]

@@ -79,8 +79,16 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             p.clone()
         }
     });
-    let dir = args.run_dir.clone().or(resume_dir.clone()).unwrap_or_else(|| PathBuf::from("runs/heat"));
-    let precision = if args.f32 { Precision::F32 } else { Precision::F16 };
+    let dir = args
+        .run_dir
+        .clone()
+        .or(resume_dir.clone())
+        .unwrap_or_else(|| PathBuf::from("runs/heat"));
+    let precision = if args.f32 {
+        Precision::F32
+    } else {
+        Precision::F16
+    };
     if args.export {
         train::export(&dir, &args.out, precision)?;
         eprintln!("exported {} -> {}", dir.display(), args.out.display());
@@ -96,7 +104,10 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         lr: args.lr,
         warmup: args.warmup,
         rich_share: args.rich_share,
-        unet: UNetConfig { width: args.width, ..UNetConfig::default() },
+        unet: UNetConfig {
+            width: args.width,
+            ..UNetConfig::default()
+        },
         val_maps: args.val_maps,
         val_every: args.val_every,
         ..TrainConfig::default()
@@ -113,7 +124,11 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     let report = train::train(&config, &opts)?;
     eprintln!(
         "{} {} / {} steps, {:.1} min in all, {:.2} s/step this session, last loss {:.5}",
-        if report.finished { "finished" } else { "paused at" },
+        if report.finished {
+            "finished"
+        } else {
+            "paused at"
+        },
         report.steps_done,
         config.steps,
         report.elapsed_secs / 60.0,
@@ -124,14 +139,22 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         eprintln!(
             "validation: mse {:.5}, cosine per level [{}], mean {:.4}",
             v.mse,
-            v.cosine.iter().map(|c| format!("{c:.3}")).collect::<Vec<_>>().join(", "),
+            v.cosine
+                .iter()
+                .map(|c| format!("{c:.3}"))
+                .collect::<Vec<_>>()
+                .join(", "),
             v.mean_cosine()
         );
     }
     if report.finished {
         eprintln!("weights written to {}", args.out.display());
     } else {
-        eprintln!("continue with: heatplan train --resume {} --steps {} ...(same options)", dir.display(), config.steps);
+        eprintln!(
+            "continue with: heatplan train --resume {} --steps {} ...(same options)",
+            dir.display(),
+            config.steps
+        );
     }
     Ok(())
 }

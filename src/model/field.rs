@@ -22,7 +22,10 @@ pub struct LearnedField {
 impl LearnedField {
     /// Wrap a network (moved to inference mode) running on `device`.
     pub fn new(model: UNet, device: Device) -> LearnedField {
-        LearnedField { model: burn::module::Module::valid(&model), device }
+        LearnedField {
+            model: burn::module::Module::valid(&model),
+            device,
+        }
     }
 
     /// The shipped weights (embedded `pretrained/heat.bpk`) on the default device.
@@ -34,7 +37,10 @@ impl LearnedField {
     /// Weights handed over as burnpack bytes (e.g. fetched by the web page).
     pub fn from_bytes(bytes: &[u8]) -> Result<LearnedField, String> {
         let device = backend::device();
-        Ok(LearnedField::new(weights::from_bytes(bytes, &UNetConfig::default(), &device)?, device))
+        Ok(LearnedField::new(
+            weights::from_bytes(bytes, &UNetConfig::default(), &device)?,
+            device,
+        ))
     }
 
     /// The network.
@@ -49,7 +55,9 @@ impl LearnedField {
 
     /// Score fields of all ten levels for one image (one forward pass).
     pub fn fields(&self, img: &RgbImage) -> ScoreGrid {
-        self.fields_from_planes(&image_planes(img), 1).pop().expect("one field")
+        self.fields_from_planes(&image_planes(img), 1)
+            .pop()
+            .expect("one field")
     }
 
     /// Score fields for several images (one batched forward pass).
@@ -67,14 +75,27 @@ impl LearnedField {
             return Vec::new();
         }
         let out = self.raw_from_planes(planes, n);
-        out.chunks(OUT_CHANNELS * CELLS).map(ScoreGrid::from_sigma_scaled).collect()
+        out.chunks(OUT_CHANNELS * CELLS)
+            .map(ScoreGrid::from_sigma_scaled)
+            .collect()
     }
 
     /// The raw network output (sigma-scaled, `n x 20 x 64 x 64`) for planar RGB input.
     pub fn raw_from_planes(&self, planes: &[f32], n: usize) -> Vec<f32> {
-        assert_eq!(planes.len(), n * 3 * CELLS, "expected {n} x 3 x 64 x 64 input planes");
-        let x = Tensor::<4>::from_data(TensorData::new(planes.to_vec(), [n, 3, SIZE, SIZE]), &self.device);
-        self.model.forward(x).into_data().try_to_vec::<f32>().expect("f32 output")
+        assert_eq!(
+            planes.len(),
+            n * 3 * CELLS,
+            "expected {n} x 3 x 64 x 64 input planes"
+        );
+        let x = Tensor::<4>::from_data(
+            TensorData::new(planes.to_vec(), [n, 3, SIZE, SIZE]),
+            &self.device,
+        );
+        self.model
+            .forward(x)
+            .into_data()
+            .try_to_vec::<f32>()
+            .expect("f32 output")
     }
 }
 
@@ -89,7 +110,11 @@ impl ScoreField for LearnedScore {
 
 /// RGB image -> planar `3 x 64 x 64` floats in [0, 1] (the network input).
 pub fn image_planes(img: &RgbImage) -> Vec<f32> {
-    assert_eq!((img.width() as usize, img.height() as usize), (SIZE, SIZE), "image must be 64 x 64");
+    assert_eq!(
+        (img.width() as usize, img.height() as usize),
+        (SIZE, SIZE),
+        "image must be 64 x 64"
+    );
     let mut out = vec![0.0; 3 * CELLS];
     for (x, y, p) in img.enumerate_pixels() {
         let c = y as usize * SIZE + x as usize;

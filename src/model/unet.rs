@@ -57,7 +57,10 @@ pub struct UNetConfig {
 
 impl Default for UNetConfig {
     fn default() -> Self {
-        UNetConfig { width: 16, groups: 8 }
+        UNetConfig {
+            width: 16,
+            groups: 8,
+        }
     }
 }
 
@@ -107,7 +110,9 @@ impl ResBlock {
 /// Nearest-neighbour x2 upsampling.
 fn up2(x: Tensor<4>) -> Tensor<4> {
     let [b, c, h, w] = x.dims();
-    x.reshape([b, c, h, 1, w, 1]).expand([b, c, h, 2, w, 2]).reshape([b, c, 2 * h, 2 * w])
+    x.reshape([b, c, h, 1, w, 1])
+        .expand([b, c, h, 2, w, 2])
+        .reshape([b, c, 2 * h, 2 * w])
 }
 
 /// The score U-net.
@@ -140,7 +145,9 @@ impl UNet {
             down1: conv3(2 * w, 2 * w, 2, device),
             enc2: ResBlock::new(2 * w, 4 * w, g, device),
             down2: conv3(4 * w, 4 * w, 2, device),
-            mid: (0..3).map(|_| ResBlock::new(4 * w, 4 * w, g, device)).collect(),
+            mid: (0..3)
+                .map(|_| ResBlock::new(4 * w, 4 * w, g, device))
+                .collect(),
             dec2: ResBlock::new(8 * w, 4 * w, g, device),
             dec1: ResBlock::new(6 * w, 2 * w, g, device),
             dec0: ResBlock::new(3 * w, w, g, device),
