@@ -285,7 +285,13 @@ fn every_example_file_parses_and_validates() {
         match name.as_str() {
             "uni" => assert_eq!((scene.goals.len(), reachable), (1, 1)),
             "multi" => assert_eq!((scene.goals.len(), reachable), (2, 2)),
-            "unreachable" | "goal-in-obstacle" => {
+            "unreachable" => {
+                // two goals, one sealed in a room: they lie in different free components
+                let comps = scene.goal_components();
+                assert_eq!(scene.goals.len(), 2);
+                assert!(comps[0].is_some() && comps[1].is_some() && comps[0] != comps[1], "{name}: {comps:?}");
+            }
+            "goal-in-obstacle" => {
                 assert_eq!((scene.goals.len(), reachable), (2, 1), "{name}");
                 assert!(warnings.iter().any(|w| w.contains("unreachable")), "{name}: {warnings:?}");
             }
