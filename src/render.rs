@@ -48,6 +48,7 @@ pub fn background(seed: u64) -> RgbImage {
 
 /// 3 x 64 x 64 planar floats in [0, 1]: the R plane, then G, then B.
 pub fn input_planes(img: &RgbImage) -> Vec<f32> {
+    assert_eq!((img.width() as usize, img.height() as usize), (SIZE, SIZE), "image must be 64 x 64");
     let mut out = vec![0.0; 3 * CELLS];
     for (i, p) in img.pixels().enumerate() {
         for c in 0..3 {

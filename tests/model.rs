@@ -5,7 +5,8 @@ use heatplan::generate::{self, Setting};
 use heatplan::heat;
 use heatplan::model::unet::{UNet, UNetConfig};
 use heatplan::model::weights::{self, Precision};
-use heatplan::model::{device, image_planes, LearnedField, PRETRAINED_BPK};
+use heatplan::model::{device, LearnedField, PRETRAINED_BPK};
+use heatplan::render::input_planes;
 use heatplan::params::{CELLS, LEVELS};
 use heatplan::render;
 use heatplan::train::{self, make_batch, RunOptions, TrainConfig, Trainer};
@@ -82,7 +83,7 @@ fn weights_round_trip_in_f32_and_f16() {
     let dev = device();
     dev.seed(3);
     let model = UNet::new(&UNetConfig::default(), &dev);
-    let planes = image_planes(&render::render(&fixed_scenes()[1].0, 1));
+    let planes = input_planes(&render::render(&fixed_scenes()[1].0, 1));
     let reference = LearnedField::new(model, dev.clone());
     let want = reference.raw_from_planes(&planes, 1);
     let bytes32 = weights::to_bytes(reference.model(), Precision::F32).unwrap();
@@ -167,7 +168,7 @@ fn training_is_reproducible_and_resumable() {
     let b = train::train(&config, &opts("b", true, None)).unwrap();
     assert!(b.finished && b.steps_done == 4);
     assert_eq!(a.last_loss, b.last_loss);
-    let planes = image_planes(&render::render(&fixed_scenes()[2].0, 2));
+    let planes = input_planes(&render::render(&fixed_scenes()[2].0, 2));
     let load = |name: &str| {
         weights::load_file(&base.join(name).join("w.bpk"), &config.unet, &device())
             .map(|m| LearnedField::new(m, device()))

@@ -10,7 +10,8 @@ use super::backend;
 use super::unet::{UNet, UNetConfig, OUT_CHANNELS};
 use super::weights;
 use crate::params::{CELLS, SIZE};
-use crate::score::{ScoreField, ScoreGrid};
+use crate::render::input_planes;
+use crate::score::ScoreGrid;
 
 /// A trained U-net with its device: computes [`ScoreGrid`]s from images.
 #[derive(Debug)]
@@ -55,7 +56,7 @@ impl LearnedField {
 
     /// Score fields of all ten levels for one image (one forward pass).
     pub fn fields(&self, img: &RgbImage) -> ScoreGrid {
-        self.fields_from_planes(&image_planes(img), 1)
+        self.fields_from_planes(&input_planes(img), 1)
             .pop()
             .expect("one field")
     }
@@ -64,7 +65,7 @@ impl LearnedField {
     pub fn fields_batch(&self, imgs: &[RgbImage]) -> Vec<ScoreGrid> {
         let mut planes = Vec::with_capacity(imgs.len() * 3 * CELLS);
         for img in imgs {
-            planes.extend(image_planes(img));
+            planes.extend(input_planes(img));
         }
         self.fields_from_planes(&planes, imgs.len())
     }
@@ -97,30 +98,4 @@ impl LearnedField {
             .try_to_vec::<f32>()
             .expect("f32 output")
     }
-}
-
-/// A learned field bound to one map: the ten fields computed once, then every query is a lookup.
-pub struct LearnedScore(pub ScoreGrid);
-
-impl ScoreField for LearnedScore {
-    fn score(&self, level: usize, p: [f32; 2]) -> [f32; 2] {
-        self.0.score(level, p)
-    }
-}
-
-/// RGB image -> planar `3 x 64 x 64` floats in [0, 1] (the network input).
-pub fn image_planes(img: &RgbImage) -> Vec<f32> {
-    assert_eq!(
-        (img.width() as usize, img.height() as usize),
-        (SIZE, SIZE),
-        "image must be 64 x 64"
-    );
-    let mut out = vec![0.0; 3 * CELLS];
-    for (x, y, p) in img.enumerate_pixels() {
-        let c = y as usize * SIZE + x as usize;
-        for k in 0..3 {
-            out[k * CELLS + c] = p.0[k] as f32 / 255.0;
-        }
-    }
-    out
 }

@@ -14,6 +14,6 @@ pub mod unet;
 pub mod weights;
 
 pub use backend::{device, Device};
-pub use field::{image_planes, LearnedField, LearnedScore};
+pub use field::LearnedField;
 pub use unet::{UNet, UNetConfig};
 pub use weights::{Precision, PRETRAINED_BPK};
