@@ -266,41 +266,34 @@ fn rect_gap(a: [i32; 4], b: [i32; 4]) -> f32 {
 }
 
 /// 1 to 5 rects with sides 16..38 px, at least 12 px apart, covering about 40% of the map.
-/// The count is drawn first (uniform 1..=5, lowered when that many do not fit), then the sides
-/// are drawn around an equal share of the target area.
 pub fn paper_rects(rng: &mut impl Rng) -> Vec<[i32; 4]> {
-    let area = |rs: &[[i32; 4]]| rs.iter().map(|r| r[2] * r[3]).sum::<i32>() as f32 / CELLS as f32;
+    let cells = CELLS as i32;
     let mut best: Vec<[i32; 4]> = Vec::new();
+    let area = |rs: &[[i32; 4]]| rs.iter().map(|r| r[2] * r[3]).sum::<i32>();
     for _ in 0..100 {
-        let target = rng.random_range(0.36f32..0.44) * CELLS as f32;
-        for n in (1..=int(rng, 1, 5) as usize).rev() {
-            let Some(rects) = place_rects(rng, n, target) else { continue };
-            if (0.30..=0.48).contains(&area(&rects)) {
-                return rects;
+        let target = (rng.random_range(0.36f32..0.44) * cells as f32) as i32;
+        let mut rects: Vec<[i32; 4]> = Vec::new();
+        for _ in 0..80 {
+            let have = area(&rects);
+            if rects.len() == 5 || target - have < 16 * 16 / 2 {
+                break;
             }
-            if area(&rects) > area(&best) {
-                best = rects;
+            let (w, h) = (int(rng, 16, 38), int(rng, 16, 38));
+            let r = [int(rng, 0, SIZE as i32 - w), int(rng, 0, SIZE as i32 - h), w, h];
+            let fits = have + w * h <= target + target / 8;
+            if fits && rects.iter().all(|&o| rect_gap(o, r) >= 12.0) {
+                rects.push(r);
             }
+        }
+        let a = area(&rects) as f32 / cells as f32;
+        if (0.34..=0.48).contains(&a) {
+            return rects;
+        }
+        if area(&rects) > area(&best) {
+            best = rects;
         }
     }
     best
-}
-
-/// Place `n` rects of about `target / n` cells each, 12 px apart; None if one does not fit.
-fn place_rects(rng: &mut impl Rng, n: usize, target: f32) -> Option<Vec<[i32; 4]>> {
-    let share = target / n as f32;
-    let w_lo = ((share / 38.0).ceil() as i32).clamp(16, 38);
-    let mut rects: Vec<[i32; 4]> = Vec::new();
-    for _ in 0..n {
-        let r = (0..60).find_map(|_| {
-            let w = int(rng, w_lo, 38);
-            let h = ((share / w as f32) * rng.random_range(0.8f32..1.25)).round().clamp(16.0, 38.0) as i32;
-            let r = [int(rng, 0, SIZE as i32 - w), int(rng, 0, SIZE as i32 - h), w, h];
-            rects.iter().all(|&o| rect_gap(o, r) >= 12.0).then_some(r)
-        })?;
-        rects.push(r);
-    }
-    Some(rects)
 }
 
 fn paper_mask(rng: &mut impl Rng) -> Mask {

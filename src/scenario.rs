@@ -103,6 +103,13 @@ impl ScenarioError {
 /// Parse a scenario from JSON text and check its fields (not yet the map: see
 /// [`Scenario::to_scene`]).
 pub fn parse(json: &str) -> Result<Scenario, ScenarioError> {
+    if !json.trim_start().starts_with('{') {
+        // serde would accept a struct written as an array; the format is an object.
+        return Err(match serde_json::from_str::<de::IgnoredAny>(json) {
+            Err(e) => ScenarioError::NotJson(e.to_string()),
+            Ok(_) => ScenarioError::field("scenario", "expected a JSON object {\"name\": ..., \"size\": 64, ...}"),
+        });
+    }
     let scenario: Scenario = serde_json::from_str(json).map_err(|e| json_error(json, &e))?;
     scenario.check_fields()?;
     Ok(scenario)
@@ -322,7 +329,7 @@ pub fn stamp_shape(cells: &mut [bool], shape: &Shape) {
 pub fn shape_contains(shape: &Shape, p: [f32; 2]) -> bool {
     match *shape {
         Shape::Rect([x, y, w, h]) => p[0] >= x && p[0] < x + w && p[1] >= y && p[1] < y + h,
-        Shape::Disc([cx, cy, r]) => (p[0] - cx).powi(2) + (p[1] - cy).powi(2) <= r * r,
+        Shape::Disc([cx, cy, r]) => (p[0] - cx) * (p[0] - cx) + (p[1] - cy) * (p[1] - cy) <= r * r,
     }
 }
 
@@ -423,6 +430,8 @@ fn json_error(json: &str, e: &serde_json::Error) -> ScenarioError {
         return ScenarioError::field(or_top(&path), format!("non-finite number ({msg}{suffix})"));
     }
     if e.is_syntax() || e.is_eof() || e.is_io() {
+        // The offending character itself is not part of the path.
+        let path = path_at(json, offset.saturating_sub(1), true);
         let within = if path.is_empty() { String::new() } else { format!(" (in {path})") };
         return ScenarioError::NotJson(format!("{full}{within}"));
     }

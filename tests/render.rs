@@ -152,3 +152,32 @@ fn write_preview() {
     }
     sheet.save("/tmp/heatplan-render.png").unwrap();
 }
+
+/// `cargo test --test render -- --ignored` also writes /tmp/heatplan-examples.png: every
+/// scenario of examples/, rendered with its seed, 6x upscaled, in file-name order.
+#[test]
+#[ignore]
+fn write_examples_preview() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
+    let mut paths: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    paths.sort();
+    let scale = 6u32;
+    let side = SIZE as u32 * scale + 4;
+    let mut sheet = image::RgbImage::from_pixel(4 * side, paths.len().div_ceil(4) as u32 * side, image::Rgb([255; 3]));
+    for (k, path) in paths.iter().enumerate() {
+        let sc = heatplan::scenario::parse(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let (scene, _) = sc.to_scene().unwrap();
+        let img = render(&scene, sc.seed());
+        let (ox, oy) = ((k as u32 % 4) * side + 2, (k as u32 / 4) * side + 2);
+        for (x, y, p) in img.enumerate_pixels() {
+            for d in 0..scale * scale {
+                sheet.put_pixel(ox + x * scale + d % scale, oy + y * scale + d / scale, *p);
+            }
+        }
+    }
+    sheet.save("/tmp/heatplan-examples.png").unwrap();
+}

@@ -139,7 +139,10 @@ fn rasterise_disc_and_mask() {
 fn error_not_json() {
     assert_err("{\"name\": ", &["not JSON"]);
     assert_err("", &["not JSON"]);
-    assert_err(r#"{"name": "t", "size": 64, "goals": [[1, 2] [3, 4]]}"#, &["not JSON", "goals"]);
+    assert_eq!(
+        error_of(r#"{"name": "t", "size": 64, "goals": [[1, 2] [3, 4]]}"#),
+        "not JSON: expected `,` or `]` at line 1 column 44 (in goals[0])"
+    );
 }
 
 #[test]
@@ -261,7 +264,10 @@ fn warnings_for_unreachable_goals() {
 #[test]
 fn error_type_names_field() {
     assert_err(&replacing("name", "5"), &["name"]);
-    assert_err("[1, 2]", &["scenario"]);
+    assert_err("[1, 2]", &["scenario: expected a JSON object"]);
+    assert_err(r#"["t", 64, [], null, [[32, 32]], null, null, null]"#, &["scenario: expected a JSON object"]);
+    assert_err("[1, 2", &["not JSON"]);
+    assert_err("5", &["scenario: expected a JSON object"]);
     let e = parse(&replacing("size", "32")).unwrap_err();
     assert_eq!(e.field_name(), Some("size"));
     assert!(matches!(e, ScenarioError::Field { .. }));
@@ -309,3 +315,4 @@ fn every_example_file_parses_and_validates() {
     }
     assert!(n >= 7, "expected at least 7 example scenarios, found {n}");
 }
+
