@@ -100,7 +100,7 @@ impl FieldSource {
     }
 }
 
-/// A progress bar on stderr (hidden when stderr is not a terminal-friendly target is fine).
+/// A progress bar on stderr (indicatif hides it when stderr is not a terminal).
 pub fn progress(len: u64, msg: &str) -> indicatif::ProgressBar {
     let pb = indicatif::ProgressBar::new(len);
     pb.set_style(
