@@ -2,6 +2,8 @@
 //! multi, unreachable) and of this project's richer distribution, each planned with its own
 //! seeded particles and summarised with the paper's metrics.
 
+use std::borrow::Cow;
+
 use serde::Serialize;
 
 use crate::generate::{self, Setting};
@@ -75,12 +77,12 @@ pub fn episode(suite: Suite, base_seed: u64, e: usize) -> Episode {
     Episode { name: format!("{}-{e:03}", suite.name()), suite, scene, seed }
 }
 
-/// The field a run actually plans on: the given one, with the wall treatment if the
-/// parameters ask for it.
-pub fn planning_field(field: &ScoreGrid, scene: &Scene, params: &SamplerParams) -> ScoreGrid {
+/// The field a run actually plans on: the given one (borrowed), or a copy with the wall
+/// treatment if the parameters ask for it.
+pub fn planning_field<'a>(field: &'a ScoreGrid, scene: &Scene, params: &SamplerParams) -> Cow<'a, ScoreGrid> {
     match params.wall_push {
-        Some(w) => field.with_wall_push(&scene.map, w),
-        None => field.clone(),
+        Some(w) => Cow::Owned(field.with_wall_push(&scene.map, w)),
+        None => Cow::Borrowed(field),
     }
 }
 
@@ -88,7 +90,7 @@ pub fn planning_field(field: &ScoreGrid, scene: &Scene, params: &SamplerParams) 
 pub fn run_scene(scene: &Scene, field: &ScoreGrid, particles: usize, params: SamplerParams, seed: u64) -> Result<RunMetrics, String> {
     let field = planning_field(field, scene, &params);
     let mut sampler = Sampler::new(scene, particles, params, seed)?;
-    sampler.run(&field, &scene.map);
+    sampler.run(field.as_ref(), &scene.map);
     Ok(evaluate(scene, &sampler))
 }
 

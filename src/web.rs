@@ -18,6 +18,7 @@
 //! const st = p.statuses();        // Uint8Array, see STATUS_*
 //! ```
 
+use std::borrow::Cow;
 use std::rc::Rc;
 
 use wasm_bindgen::prelude::*;
@@ -120,9 +121,9 @@ impl Run {
     fn new(scene: Scene, field: Rc<ScoreGrid>, n: usize, params: SamplerParams, seed: u64) -> Result<Run, JsError> {
         let sampler = Sampler::new(&scene, n, params, seed).map_err(err)?;
         // The wall treatment of the robust recipe, exactly as the CLI applies it.
-        let field = match params.wall_push {
-            Some(_) => Rc::new(planning_field(&field, &scene, &params)),
-            None => field,
+        let field = match planning_field(&field, &scene, &params) {
+            Cow::Owned(pushed) => Rc::new(pushed),
+            Cow::Borrowed(_) => field.clone(),
         };
         // Reachable goals depend only on the start component: look each component up once.
         let mut by_component: std::collections::HashMap<Option<u32>, Rc<Vec<usize>>> = Default::default();

@@ -35,9 +35,10 @@ pub fn run(a: &PlanArgs) -> Result<(), String> {
     let seed = a.seed.unwrap_or(sc.seed());
     let source = FieldSource::new(a.field)?;
     let params = a.sampler.params();
-    let field = heatplan::eval::planning_field(&source.fields(&scene, sc.seed()), &scene, &params);
+    let computed = source.fields(&scene, sc.seed());
+    let field = heatplan::eval::planning_field(&computed, &scene, &params);
     let mut sampler = Sampler::new(&scene, n, params, seed)?.record_paths();
-    sampler.run(&field, &scene.map);
+    sampler.run(field.as_ref(), &scene.map);
     let m = evaluate(&scene, &sampler);
     let picture = super::draw::plan_picture(&scene, sc.seed(), &sampler)?;
     picture.save(&a.output).map_err(|e| format!("{}: cannot write: {e}", a.output))?;
