@@ -49,6 +49,8 @@ if command -v wasm-opt >/dev/null 2>&1 && [ "${WASM_OPT:-1}" != 0 ]; then
   fi
 fi
 node scripts/smoke-wasm.mjs www/pkg
+# The Gaussian-diffusion baseline's weights, fetched by the page when that field is chosen.
+cp pretrained/gaussian.bpk www/pkg/gaussian.bpk
 raw=$(stat -c %s "$wasm")
 gz=$(gzip -9 -c "$wasm" | wc -c)
 awk -v f="$wasm" -v r="$raw" -v g="$gz" 'BEGIN { printf "build-web: %s %d bytes (%.2f MB), gzipped %d bytes (%.2f MB)\n", f, r, r / 1048576, g, g / 1048576 }'

@@ -15,8 +15,12 @@ pub enum FieldKind {
     Exact,
     /// The U-net's prediction from the rendered image alone.
     Learned,
-    /// The analytic Gaussian kernel at the goals, blind to obstacles (the baseline).
+    /// The analytic Gaussian kernel at the goals, blind to obstacles (the baseline's kernel).
     Gaussian,
+    /// The Gaussian-diffusion baseline's U-net: the plain Gaussian kernel learned from the
+    /// image alone (`pretrained/gaussian.bpk`).
+    #[serde(rename = "learned-gaussian")]
+    LearnedGaussian,
 }
 
 impl FieldKind {
@@ -25,6 +29,16 @@ impl FieldKind {
             FieldKind::Exact => "exact",
             FieldKind::Learned => "learned",
             FieldKind::Gaussian => "gaussian",
+            FieldKind::LearnedGaussian => "learned-gaussian",
+        }
+    }
+
+    /// The network behind a learned field.
+    pub fn network(self) -> Option<crate::model::Target> {
+        match self {
+            FieldKind::Learned => Some(crate::model::Target::Heat),
+            FieldKind::LearnedGaussian => Some(crate::model::Target::Gaussian),
+            FieldKind::Exact | FieldKind::Gaussian => None,
         }
     }
 }
@@ -36,7 +50,8 @@ impl std::str::FromStr for FieldKind {
             "exact" => Ok(FieldKind::Exact),
             "learned" => Ok(FieldKind::Learned),
             "gaussian" => Ok(FieldKind::Gaussian),
-            other => Err(format!("unknown field '{other}' (expected exact, learned or gaussian)")),
+            "learned-gaussian" => Ok(FieldKind::LearnedGaussian),
+            other => Err(format!("unknown field '{other}' (expected exact, learned, gaussian or learned-gaussian)")),
         }
     }
 }
@@ -46,6 +61,6 @@ pub fn analytic_field(kind: FieldKind, scene: &Scene) -> Option<ScoreGrid> {
     match kind {
         FieldKind::Exact => Some(heat::exact_field(scene)),
         FieldKind::Gaussian => Some(heat::gaussian_field(scene)),
-        FieldKind::Learned => None,
+        FieldKind::Learned | FieldKind::LearnedGaussian => None,
     }
 }

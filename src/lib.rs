@@ -13,8 +13,12 @@
 //! - [`score`]: score fields and their bilinear lookup;
 //! - [`forward`]: the forward process, particles random-walking out of the goals;
 //! - [`sampler`]: the annealed Langevin sampler;
-//! - [`metrics`]: success, collisions, KL, mode shares.
+//! - [`metrics`]: success, collisions, KL, mode shares;
+//! - [`baselines`]: behaviour cloning, Gaussian diffusion, Gaussian diffusion + RRT*;
+//! - [`eval`]: the evaluation protocol;
+//! - [`table`]: the paper's Table 1, every method on the same episodes.
 
+pub mod baselines;
 pub mod eval;
 pub mod fields;
 pub mod forward;
@@ -26,6 +30,7 @@ pub mod model;
 pub mod params;
 pub mod render;
 pub mod sampler;
+pub mod table;
 pub mod scenario;
 pub mod score;
 #[cfg(not(target_arch = "wasm32"))]

@@ -94,7 +94,13 @@ pub struct RunMetrics {
 
 /// Evaluate a finished (or running) sampler on its scene.
 pub fn evaluate(scene: &Scene, sampler: &Sampler) -> RunMetrics {
-    let outcomes: Vec<Outcome> = sampler.starts().iter().zip(sampler.positions()).map(|(&s, &e)| classify(scene, s, e)).collect();
+    let refused = sampler.refused().iter().map(|&r| r as u64).sum();
+    evaluate_positions(scene, sampler.starts(), sampler.positions(), sampler.collided(), refused)
+}
+
+/// Evaluate any planner from its particles' starts, final positions and collision flags.
+pub fn evaluate_positions(scene: &Scene, starts: &[[f32; 2]], ends: &[[f32; 2]], collided: &[bool], refused_moves: u64) -> RunMetrics {
+    let outcomes: Vec<Outcome> = starts.iter().zip(ends).map(|(&s, &e)| classify(scene, s, e)).collect();
     let n = outcomes.len();
     let stranded = outcomes.iter().filter(|o| **o == Outcome::Stranded).count();
     let mut per_goal = vec![0usize; scene.goals.len()];
@@ -104,17 +110,16 @@ pub fn evaluate(scene: &Scene, sampler: &Sampler) -> RunMetrics {
         }
     }
     let successes: usize = per_goal.iter().sum();
-    let scored_positions: Vec<[f32; 2]> =
-        outcomes.iter().zip(sampler.positions()).filter(|(o, _)| **o != Outcome::Stranded).map(|(_, &p)| p).collect();
+    let scored_positions: Vec<[f32; 2]> = outcomes.iter().zip(ends).filter(|(o, _)| **o != Outcome::Stranded).map(|(_, &p)| p).collect();
     let scored = n - stranded;
     RunMetrics {
         particles: n,
         success_rate: (scored > 0).then(|| successes as f64 / scored as f64),
-        collision_rate: sampler.collided().iter().filter(|&&c| c).count() as f64 / n.max(1) as f64,
-        refused_moves: sampler.refused().iter().map(|&r| r as u64).sum(),
+        collision_rate: collided.iter().filter(|&&c| c).count() as f64 / n.max(1) as f64,
+        refused_moves,
         stranded,
         kl: kl(&scene.goals, &scored_positions),
-        kl_all: kl(&scene.goals, sampler.positions()),
+        kl_all: kl(&scene.goals, ends),
         mode_shares: per_goal.iter().map(|&c| if successes > 0 { c as f64 / successes as f64 } else { 0.0 }).collect(),
         unreachable_goals: scene.unreachable_goals(),
     }

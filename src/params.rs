@@ -103,6 +103,10 @@ pub struct SamplerParams {
     pub k1: f32,
     /// Noise exponent k2 (0.4); the noise scale is alpha^((k1 + k2) / 2).
     pub k2: f32,
+    /// Factor on the drift, `gain * alpha^k1 * s` (1 in the heat-kernel recipe; 1/2 in the
+    /// plain Langevin update of the Gaussian baseline, [`SamplerParams::langevin`]).
+    #[serde(default = "one")]
+    pub drift_gain: f32,
     /// Collision rule.
     pub on_collision: OnCollision,
     /// Robustness option: clip the drift of one iteration to this length in px (None = paper).
@@ -115,9 +119,19 @@ pub struct SamplerParams {
     /// replaced by a push of this strength (grad log u per px) pointing into free space
     /// (None = paper: the score is zero there).
     pub wall_push: Option<f32>,
+    /// After the last iteration, move each particle to Tweedie's denoised estimate
+    /// `x + sigma_1^2 s_1(x)` (the usual last step of score-based samplers; on by default in
+    /// [`SamplerParams::langevin`], whose plain update otherwise ends with the particles spread
+    /// as N(goal, sigma_1 = 5 px), most of them outside the 5 px success radius).
+    #[serde(default)]
+    pub final_denoise: bool,
     /// Robustness option: the |x| bound (normalised) beyond which a step is undone (0.99 in the
     /// reference).
     pub bound: f32,
+}
+
+fn one() -> f32 {
+    1.0
 }
 
 impl Default for SamplerParams {
@@ -127,10 +141,12 @@ impl Default for SamplerParams {
             eps: 0.0008,
             k1: 0.6,
             k2: 0.4,
+            drift_gain: 1.0,
             on_collision: OnCollision::Stop,
             drift_clip_px: None,
             wall_margin_px: None,
             wall_push: None,
+            final_denoise: false,
             bound: 0.99,
         }
     }
@@ -143,6 +159,13 @@ impl SamplerParams {
     pub fn robust(on_collision: OnCollision) -> Self {
         SamplerParams { on_collision, drift_clip_px: Some(1.0), wall_push: Some(1.0), k2: 0.6, ..Default::default() }
     }
+    /// The plain Langevin update of the paper's Gaussian-diffusion baseline (Algorithm 2):
+    /// `x <- x + eps_i/2 s + sqrt(eps_i) z` (k1 = 1, k2 = 0, gain 1/2) with [`LANGEVIN_EPS`]
+    /// annealed as in the heat recipe, on the same ten levels and 100 iterations each, then the
+    /// final denoising step.
+    pub fn langevin(on_collision: OnCollision) -> Self {
+        SamplerParams { eps: LANGEVIN_EPS, k1: 1.0, k2: 0.0, drift_gain: 0.5, final_denoise: true, on_collision, ..Default::default() }
+    }
     /// Step size of level `i` (0-based): alpha_i = eps * lambda_i / lambda_T.
     pub fn alpha(&self, i: usize) -> f32 {
         self.eps * lambda(i) / lambda(LEVELS - 1)
@@ -152,3 +175,19 @@ impl SamplerParams {
         self.iters_per_level * LEVELS
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Baselines (SPEC section 9, paper appendix B)
+
+/// Behaviour cloning: the expert's step along its shortest path, px.
+pub const BC_STEP_PX: f32 = 1.0;
+/// Behaviour cloning: steps of a rollout (Algorithm 1's N): long enough for the longest
+/// shortest path of a 64 x 64 map at one px per step.
+pub const BC_STEPS: usize = 200;
+/// Gaussian diffusion (Algorithm 2): the step size eps of `x <- x + eps_i/2 s + sqrt(eps_i) z`,
+/// annealed as in the heat recipe (`eps_i = eps * lambda_i / lambda_T`). The update samples its
+/// kernel only if each level mixes within its 100 iterations: at the last level the pull toward
+/// a goal contracts by `eps_1 / (2 sigma_1^2)` per iteration (normalised units), 3% with 0.06,
+/// e^-3 over the level. With the heat recipe's 0.0008 it is 0.04% and the particles barely
+/// move (`tests/baselines.rs` checks that 0.06 samples N(goal, sigma_1^2)).
+pub const LANGEVIN_EPS: f32 = 0.06;

@@ -12,7 +12,7 @@ use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 
 use crate::map::{Map, Scene, Starts};
-use crate::params::{px_to_unit, unit_to_px, OnCollision, SamplerParams, CLEARANCE_PX, LEVELS, PX_PER_UNIT, SIZE};
+use crate::params::{px_to_unit, sigma_px, unit_to_px, OnCollision, SamplerParams, CLEARANCE_PX, LEVELS, PX_PER_UNIT, SIZE};
 use crate::score::ScoreField;
 
 /// A particle swarm in the middle of an annealed Langevin run.
@@ -131,7 +131,7 @@ impl Sampler {
         }
         let level = self.level();
         let alpha = self.params.alpha(level);
-        let drift_scale = alpha.powf(self.params.k1);
+        let drift_scale = self.params.drift_gain * alpha.powf(self.params.k1);
         let noise_scale = alpha.powf(0.5 * (self.params.k1 + self.params.k2));
         for k in 0..self.pos.len() {
             let z: [f32; 2] = [self.rng.sample(StandardNormal), self.rng.sample(StandardNormal)];
@@ -142,31 +142,49 @@ impl Sampler {
             let s = field.score(level, p);
             let drift = clip_px([drift_scale * PX_PER_UNIT * s[0] * PX_PER_UNIT, drift_scale * PX_PER_UNIT * s[1] * PX_PER_UNIT], self.params.drift_clip_px);
             let q = [p[0] + drift[0] + noise_scale * z[0] * PX_PER_UNIT, p[1] + drift[1] + noise_scale * z[1] * PX_PER_UNIT];
-            if !within_bound(q, self.params.bound) {
-                continue; // the reference undoes a step that leaves the box
-            }
-            if map.segment_hits_obstacle(p, q) {
-                self.collided[k] = true;
-                match self.params.on_collision {
-                    OnCollision::Stop => self.stopped[k] = true,
-                    OnCollision::Reject => self.refused[k] += 1,
-                }
-                continue;
-            }
-            if let Some(m) = self.params.wall_margin_px {
-                let dq = map.obstacle_distance(q, m);
-                if dq < m && dq < map.obstacle_distance(p, m) {
-                    continue; // inside the wall margin and closing in: stay
+            self.try_move(k, q, map);
+        }
+        self.t += 1;
+        if self.done() && self.params.final_denoise {
+            // Tweedie's estimate of the noise-free point, E[x_0 | x_1] = x_1 + sigma_1^2 s_1(x_1),
+            // taken as one more (collision-checked) move.
+            let s2 = sigma_px(0) * sigma_px(0);
+            for k in 0..self.pos.len() {
+                if !self.stopped[k] {
+                    let (p, s) = (self.pos[k], field.score(0, self.pos[k]));
+                    self.try_move(k, [p[0] + s2 * s[0], p[1] + s2 * s[1]], map);
                 }
             }
-            self.pos[k] = q;
         }
         if let Some(paths) = &mut self.paths {
             for (path, &p) in paths.iter_mut().zip(&self.pos) {
                 path.push(p);
             }
         }
-        self.t += 1;
+    }
+
+    /// Move particle `k` to `q` unless the rules forbid it: out of the box (undone), through an
+    /// obstacle (a collision: `stop` or `reject`), into the wall margin while closing in.
+    fn try_move(&mut self, k: usize, q: [f32; 2], map: &Map) {
+        let p = self.pos[k];
+        if !within_bound(q, self.params.bound) {
+            return; // the reference undoes a step that leaves the box
+        }
+        if map.segment_hits_obstacle(p, q) {
+            self.collided[k] = true;
+            match self.params.on_collision {
+                OnCollision::Stop => self.stopped[k] = true,
+                OnCollision::Reject => self.refused[k] += 1,
+            }
+            return;
+        }
+        if let Some(m) = self.params.wall_margin_px {
+            let dq = map.obstacle_distance(q, m);
+            if dq < m && dq < map.obstacle_distance(p, m) {
+                return; // inside the wall margin and closing in: stay
+            }
+        }
+        self.pos[k] = q;
     }
 
     /// Run `n` iterations (fewer if the run ends).
@@ -194,6 +212,9 @@ fn validate_params(p: &SamplerParams) -> Result<(), String> {
     }
     if !p.k1.is_finite() || !p.k2.is_finite() {
         return Err("k1, k2: must be finite".into());
+    }
+    if !(p.drift_gain.is_finite() && p.drift_gain >= 0.0) {
+        return Err(format!("drift_gain: must be a non-negative number, got {}", p.drift_gain));
     }
     if let Some(c) = p.drift_clip_px {
         if !finite_pos(c) {

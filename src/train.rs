@@ -27,12 +27,14 @@ use burn::tensor::{Tensor, TensorData};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
+use crate::baselines::bc;
 use crate::generate;
 use crate::heat;
 use crate::map::Scene;
 use crate::model::backend;
-use crate::model::unet::{channel_scale, UNet, UNetConfig, LEVEL_SCALE, OUT_CHANNELS};
+use crate::model::unet::{UNet, UNetConfig, OUT_CHANNELS};
 use crate::model::weights::{self, Precision};
+pub use crate::model::Target;
 use crate::model::LearnedField;
 use crate::params::{CELLS, LEVELS, SIZE};
 use crate::render;
@@ -61,6 +63,14 @@ pub struct TrainConfig {
     pub val_maps: usize,
     /// Validate every this many steps (0 = only at the end).
     pub val_every: usize,
+    /// What the network predicts (older checkpoints without the field trained the heat kernel).
+    #[serde(default)]
+    pub target: Target,
+    /// Start from the features of these weights (every layer but the head, which starts fresh)
+    /// instead of a random initialisation: the baselines start from the heat kernel's network,
+    /// whose features already locate the goals in the image.
+    #[serde(default)]
+    pub init: Option<PathBuf>,
 }
 
 impl Default for TrainConfig {
@@ -76,6 +86,8 @@ impl Default for TrainConfig {
             unet: UNetConfig::default(),
             val_maps: 32,
             val_every: 250,
+            target: Target::Heat,
+            init: None,
         }
     }
 }
@@ -181,17 +193,21 @@ pub fn random_scene(rng: &mut StdRng, rich_share: f64) -> Scene {
     }
 }
 
-/// The example of one scene: rendered image, exact sigma-scaled field, free-cell mask.
-pub fn example(scene: &Scene, render_seed: u64) -> Example {
+/// The example of one scene: rendered image, the target of `kind`, the loss mask (free cells;
+/// every cell for the obstacle-blind Gaussian). The behaviour-cloning expert's goal is picked
+/// from `render_seed`.
+pub fn example(scene: &Scene, render_seed: u64, kind: Target) -> Example {
     let img = render::render(scene, render_seed);
     let input = render::input_planes(&img);
-    let target = heat::exact_field(scene).to_sigma_scaled();
-    let mask = scene
-        .map
-        .insulators()
-        .iter()
-        .map(|&i| if i { 0.0 } else { 1.0 })
-        .collect();
+    let target = match kind {
+        Target::Heat => heat::exact_field(scene).to_sigma_scaled(),
+        Target::Gaussian => heat::gaussian_field(scene).to_sigma_scaled(),
+        Target::Bc => bc::expert_target(scene, mix(render_seed, 0xbc)),
+    };
+    let mask = match kind {
+        Target::Gaussian => vec![1.0; CELLS],
+        Target::Heat | Target::Bc => scene.map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect(),
+    };
     Example {
         input,
         target,
@@ -200,7 +216,7 @@ pub fn example(scene: &Scene, render_seed: u64) -> Example {
 }
 
 /// Batch `k` of the run with `seed`: a pure function of (seed, k).
-pub fn make_batch(seed: u64, k: usize, n: usize, rich_share: f64) -> Batch {
+pub fn make_batch(seed: u64, k: usize, n: usize, rich_share: f64, kind: Target) -> Batch {
     let mut rng = StdRng::seed_from_u64(mix(seed ^ TRAIN_SALT, k as u64));
     let mut b = Batch {
         n,
@@ -210,7 +226,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, rich_share: f64) -> Batch {
     };
     for _ in 0..n {
         let scene = random_scene(&mut rng, rich_share);
-        let ex = example(&scene, rng.random());
+        let ex = example(&scene, rng.random(), kind);
         b.input.extend(ex.input);
         b.target.extend(ex.target);
         b.mask.extend(ex.mask);
@@ -225,13 +241,14 @@ fn spawn_loader(
     end: usize,
     n: usize,
     rich_share: f64,
+    kind: Target,
 ) -> mpsc::Receiver<(usize, Batch)> {
     let (tx, rx) = mpsc::sync_channel(4);
     std::thread::Builder::new()
         .name("heatplan-data".into())
         .spawn(move || {
             for k in start..end {
-                if tx.send((k, make_batch(seed, k, n, rich_share))).is_err() {
+                if tx.send((k, make_batch(seed, k, n, rich_share, kind))).is_err() {
                     break;
                 }
             }
@@ -318,11 +335,12 @@ pub fn field_cosine(learned: &ScoreGrid, exact: &ScoreGrid, cells: &[bool]) -> [
 }
 
 /// Evaluate a learned field on scenes (rendered with their seeds).
-pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
+pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)], kind: Target) -> Validation {
+    let scale = kind.output_scale();
     let mut cos = [0.0; LEVELS];
     let (mut se, mut cnt) = (0.0f64, 0.0f64);
     for chunk in scenes.chunks(8) {
-        let exs: Vec<Example> = chunk.iter().map(|(s, r)| example(s, *r)).collect();
+        let exs: Vec<Example> = chunk.iter().map(|(s, r)| example(s, *r, kind)).collect();
         let planes: Vec<f32> = exs.iter().flat_map(|e| e.input.iter().copied()).collect();
         let raw = field.raw_from_planes(&planes, exs.len());
         for (j, ((scene, _), ex)) in chunk.iter().zip(&exs).enumerate() {
@@ -331,7 +349,7 @@ pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
                 for c in 0..CELLS {
                     let m = ex.mask[c] as f64;
                     let d = ((out[ch * CELLS + c] - ex.target[ch * CELLS + c])
-                        / LEVEL_SCALE[ch / 2]) as f64;
+                        / scale[ch / 2]) as f64;
                     se += m * d * d;
                     cnt += m;
                 }
@@ -357,10 +375,10 @@ pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
 // ---------------------------------------------------------------------------------------------
 // Training
 
-/// Masked MSE over free cells, in per-level normalised units: `pred` is the head's normalised
-/// output, `target` the sigma-scaled target, divided here by [`LEVEL_SCALE`] (equal level weights).
-fn masked_mse(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>) -> Tensor<1> {
-    let inv = channel_scale(&target.device()).recip();
+/// Masked MSE in per-level normalised units: `pred` is the head's normalised output, `target`
+/// the raw target, divided here by [`Target::output_scale`] (equal level weights).
+fn masked_mse(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>, kind: Target) -> Tensor<1> {
+    let inv = crate::model::target::channel_scale(kind, &target.device()).recip();
     let diff = pred - target * inv;
     let denom = mask.clone().sum().into_scalar::<f32>() * OUT_CHANNELS as f32;
     (diff.clone() * diff * mask).sum() / denom.max(1.0)
@@ -428,17 +446,20 @@ pub struct Trainer {
     pub model: UNet,
     /// Adam.
     pub optim: burn::optim::ModuleOptimizer,
+    /// What it learns.
+    pub target: Target,
     device: backend::Device,
 }
 
 impl Trainer {
     /// A fresh network initialised from `seed`, with a fresh Adam.
-    pub fn new(config: &UNetConfig, seed: u64) -> Trainer {
+    pub fn new(config: &UNetConfig, seed: u64, target: Target) -> Trainer {
         let device = backend::train_device();
         device.seed(seed);
         Trainer {
             model: UNet::new(config, &device),
             optim: AdamConfig::new().init(),
+            target,
             device,
         }
     }
@@ -446,7 +467,7 @@ impl Trainer {
     /// One Adam step on `batch` at learning rate `lr`; returns the batch loss before the step.
     pub fn step(&mut self, batch: &Batch, lr: f64) -> f32 {
         let (x, y, m) = tensors(batch, &self.device);
-        let loss = masked_mse(self.model.forward_normalized(x), y, m);
+        let loss = masked_mse(self.model.forward_normalized(x), y, m, self.target);
         let loss_v = loss.clone().into_scalar::<f32>();
         let grads = GradientsParams::from_grads(loss.backward(), &self.model);
         self.model = self.optim.step(lr, self.model.clone(), grads);
@@ -457,12 +478,12 @@ impl Trainer {
     pub fn loss(&self, batch: &Batch) -> f32 {
         let device = backend::device();
         let (x, y, m) = tensors(batch, &device);
-        masked_mse(self.model.valid().forward_normalized(x), y, m).into_scalar::<f32>()
+        masked_mse(self.model.valid().forward_normalized(x), y, m, self.target).into_scalar::<f32>()
     }
 
     /// The current network as an inference field.
     pub fn field(&self) -> LearnedField {
-        LearnedField::new(self.model.valid(), backend::device())
+        LearnedField::new_for(self.model.valid(), backend::device(), self.target)
     }
 }
 
@@ -511,7 +532,10 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
             let _ = std::fs::remove_file(p);
         }
         device.seed(config.seed);
-        let model = UNet::new(&config.unet, &device);
+        let model = match &config.init {
+            Some(path) => weights::load_file(path, &config.unet, &device).map_err(|e| format!("--init: {e}"))?.with_fresh_head(&config.unet, &device),
+            None => UNet::new(&config.unet, &device),
+        };
         (
             model,
             TrainState {
@@ -525,6 +549,7 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
     let mut trainer = Trainer {
         model,
         optim,
+        target: config.target,
         device: device.clone(),
     };
     let mut loss_log = open_log(&loss_path, "step,loss,lr,elapsed_secs")?;
@@ -547,6 +572,7 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         config.steps,
         config.batch,
         config.rich_share,
+        config.target,
     );
     let bar = if opts.progress {
         let bar = indicatif::ProgressBar::new(config.steps as u64);
@@ -619,7 +645,7 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         let is_last = state.step == config.steps;
         if (config.val_every > 0 && state.step % config.val_every == 0) || is_last {
             let field = trainer.field();
-            let v = validate(&field, &val_scenes);
+            let v = validate(&field, &val_scenes, config.target);
             writeln!(
                 val_log,
                 "{},{:.1},{:.6},{:.5},{}",

@@ -10,7 +10,8 @@
 //! ```js
 //! const p = new Planner();
 //! p.load_scenario(json);          // or p.set_map(mask, goals, starts)
-//! p.set_field("exact");           // "exact" | "gaussian" | "learned"
+//! p.set_field("exact");           // "exact" | "gaussian" | "learned" | "learned-gaussian"
+//! // (the Gaussian baseline's U-net is not embedded: p.load_weights("learned-gaussian", bytes))
 //! p.compute();                    // heat kernel + score field of the chosen kind
 //! p.reset(10000, 7);              // particles from the start region
 //! p.step(5);                      // five Langevin iterations
@@ -182,6 +183,7 @@ pub struct Planner {
     run: Option<Run>,
     forward: Option<Forward>,
     learned: Option<LearnedField>,
+    learned_gaussian: Option<LearnedField>,
 }
 
 impl Default for Planner {
@@ -207,6 +209,7 @@ impl Planner {
             run: None,
             forward: None,
             learned: None,
+            learned_gaussian: None,
         }
     }
 
@@ -358,7 +361,9 @@ impl Planner {
 
     // -- fields ----------------------------------------------------------------------------
 
-    /// Choose the field: "exact", "gaussian" or "learned". Drops the computed field.
+    /// Choose the field: "exact", "gaussian" (analytic, no insulators), "learned" (the heat
+    /// kernel's U-net) or "learned-gaussian" (the Gaussian-diffusion baseline's U-net, after
+    /// [`Planner::load_weights`]). Drops the computed field.
     pub fn set_field(&mut self, kind: &str) -> Result<(), JsError> {
         let k: FieldKind = kind.parse().map_err(|e: String| err(format!("field: {e}")))?;
         if k != self.kind {
@@ -370,6 +375,27 @@ impl Planner {
     /// The chosen field's name.
     pub fn field(&self) -> String {
         self.kind.name().into()
+    }
+    /// Hand over burnpack weights for a learned field: "learned-gaussian" (the page fetches
+    /// `gaussian.bpk`) or "learned" (replaces the embedded heat-kernel weights). Drops the
+    /// computed field if it is of that kind.
+    pub fn load_weights(&mut self, kind: &str, bytes: &[u8]) -> Result<(), JsError> {
+        let k: FieldKind = kind.parse().map_err(|e: String| err(format!("load_weights: {e}")))?;
+        let target = k.network().ok_or_else(|| err(format!("load_weights: '{kind}' is not a learned field (expected learned or learned-gaussian)")))?;
+        let model = LearnedField::from_bytes_for(bytes, target).map_err(|e| err(format!("load_weights({kind}): {e}")))?;
+        match k {
+            FieldKind::Learned => self.learned = Some(model),
+            FieldKind::LearnedGaussian => self.learned_gaussian = Some(model),
+            _ => return Err(err(format!("load_weights: '{kind}' is not a learned field (expected learned or learned-gaussian)"))),
+        }
+        if self.kind == k {
+            self.field = None;
+        }
+        Ok(())
+    }
+    /// Are weights loaded for the learned Gaussian baseline?
+    pub fn has_learned_gaussian(&self) -> bool {
+        self.learned_gaussian.is_some()
     }
     /// Does this build embed trained weights for the learned U-net field?
     pub fn has_learned(&self) -> bool {
@@ -398,6 +424,10 @@ impl Planner {
             }
             FieldKind::Gaussian => heat::gaussian_field(&self.scene),
             FieldKind::Learned => self.learned_field()?,
+            FieldKind::LearnedGaussian => {
+                let model = self.learned_gaussian.as_ref().ok_or_else(|| err("learned-gaussian: no weights loaded (call load_weights(\"learned-gaussian\", bytes) with pretrained/gaussian.bpk)"))?;
+                model.fields(&self.network_image()?)
+            }
         };
         self.field = Some(Rc::new(grid));
         Ok(())

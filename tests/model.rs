@@ -124,8 +124,8 @@ fn a_few_training_steps_lower_the_loss() {
         width: 8,
         groups: 4,
     };
-    let mut trainer = Trainer::new(&config, 1);
-    let batch = make_batch(1, 0, 2, 0.5);
+    let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
+    let batch = make_batch(1, 0, 2, 0.5, train::Target::Heat);
     let before = trainer.loss(&batch);
     for _ in 0..25 {
         let l = trainer.step(&batch, 3e-3);

@@ -7,7 +7,7 @@
 //   scenario  a preset id (paper-one-goal, paper-two-goals, paper-unreachable, maze, narrow-door,
 //             sealed-room), a scenario JSON (SPEC section 10), or the URL of a scenario file
 //   particles 100 .. 20000 (default: the scenario's)
-//   field     exact | gaussian | learned (default exact)
+//   field     exact | gaussian | learned | learned-gaussian (default exact)
 //   rule      reject | stop (default reject)
 //   autoplay  present = play on load (ignored when the user prefers reduced motion)
 //   controls  none | minimal (play, reset, field; default) | tools (minimal plus drawing tools)
@@ -55,6 +55,7 @@ class HeatPlanner extends HTMLElement {
             <option value="exact">Exact heat kernel</option>
             <option value="gaussian">Plain Gaussian</option>
             <option value="learned">Learned U-net</option>
+            <option value="learned-gaussian">Gaussian-diffusion U-net</option>
           </select>
           <span id="tools" hidden>
             <button class="tool" data-tool="brush" type="button" aria-pressed="true">Brush</button>

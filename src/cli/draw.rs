@@ -22,6 +22,11 @@ fn to_px(p: [f32; 2]) -> (i32, i32) {
 
 /// Draw the plan of a finished sampler (paths if recorded) over the scene's input image.
 pub fn plan_picture(scene: &Scene, seed: u64, sampler: &Sampler) -> Result<image::RgbImage, String> {
+    trace_picture(scene, seed, sampler.starts(), sampler.positions(), sampler.paths().unwrap_or_default())
+}
+
+/// Draw any planner's particles: starts, paths (may be empty) and final positions.
+pub fn trace_picture(scene: &Scene, seed: u64, starts: &[[f32; 2]], positions: &[[f32; 2]], paths: &[Vec<[f32; 2]>]) -> Result<image::RgbImage, String> {
     let side = SIZE as u32 * SCALE;
     let input = heatplan::render::render(scene, seed);
     let big = image::imageops::resize(&input, side, side, image::imageops::FilterType::Nearest);
@@ -38,26 +43,26 @@ pub fn plan_picture(scene: &Scene, seed: u64, sampler: &Sampler) -> Result<image
     {
         let root = BitMapBackend::with_buffer(&mut buf, (side, side)).into_drawing_area();
         let err = |e: DrawingAreaErrorKind<_>| format!("drawing the plan: {e}");
-        let outcomes: Vec<Outcome> = sampler.starts().iter().zip(sampler.positions()).map(|(&s, &e)| classify(scene, s, e)).collect();
+        let outcomes: Vec<Outcome> = starts.iter().zip(positions).map(|(&s, &e)| classify(scene, s, e)).collect();
         let colour = |o: &Outcome| match o {
             Outcome::Reached(k) => goal_colour(*k),
             Outcome::Failed => RGBColor(214, 39, 40),
             Outcome::Stranded => RGBColor(120, 120, 120),
         };
-        if let Some(paths) = sampler.paths() {
-            for (path, o) in paths.iter().zip(&outcomes) {
-                let pts: Vec<(i32, i32)> = path.iter().step_by(2).map(|&p| to_px(p)).collect();
-                root.draw(&PathElement::new(pts, colour(o).mix(0.35).stroke_width(1))).map_err(err)?;
-            }
+        for (path, o) in paths.iter().zip(&outcomes) {
+            // Keep every vertex of short (planner) paths; thin out the long sampler paths.
+            let stride = if path.len() > 200 { 2 } else { 1 };
+            let pts: Vec<(i32, i32)> = path.iter().step_by(stride).map(|&p| to_px(p)).collect();
+            root.draw(&PathElement::new(pts, colour(o).mix(0.35).stroke_width(1))).map_err(err)?;
         }
-        for (&s, o) in sampler.starts().iter().zip(&outcomes) {
+        for (&s, o) in starts.iter().zip(&outcomes) {
             root.draw(&Circle::new(to_px(s), 3, colour(o).mix(0.8).stroke_width(1))).map_err(err)?;
         }
         for (k, &g) in scene.goals.iter().enumerate() {
             let r = (SUCCESS_RADIUS_PX * SCALE as f32) as i32;
             root.draw(&Circle::new(to_px(g), r, goal_colour(k).stroke_width(2))).map_err(err)?;
         }
-        for (&p, o) in sampler.positions().iter().zip(&outcomes) {
+        for (&p, o) in positions.iter().zip(&outcomes) {
             root.draw(&Circle::new(to_px(p), 3, colour(o).filled())).map_err(err)?;
         }
         root.present().map_err(err)?;

@@ -11,7 +11,7 @@ use super::{load_scenario, progress, FieldSource, SamplerArgs};
 pub struct EvalArgs {
     /// Scenario files; without any, random episodes of the paper's protocol.
     pub scenarios: Vec<String>,
-    /// Score field: exact, learned or gaussian.
+    /// Score field: exact, learned, gaussian (analytic) or learned-gaussian (the baseline's U-net).
     #[arg(long, default_value = "exact")]
     pub field: FieldKind,
     /// Random episodes per setting.
@@ -29,6 +29,25 @@ pub struct EvalArgs {
     /// Print one JSON object to stdout.
     #[arg(long)]
     pub json: bool,
+    /// The paper's Table 1: every method (BC, Gaussian, Gaussian + RRT*, heat kernel learned
+    /// and exact) on the same episodes; writes OUT/results.md, OUT/img/fig4.{png,svg} and plan
+    /// pictures. Uses --episodes, --samples, --seed, --settings (paper settings only),
+    /// --on-collision and --json.
+    #[arg(long)]
+    pub table: bool,
+    /// With --table: the methods (comma-separated; default all).
+    #[arg(long, value_delimiter = ',')]
+    pub methods: Vec<heatplan::table::Method>,
+    /// With --table: the report directory.
+    #[arg(long, default_value = "docs")]
+    pub out: std::path::PathBuf,
+    /// With --table: read heat.bpk, gaussian.bpk and bc.bpk from this directory instead of
+    /// the embedded weights.
+    #[arg(long)]
+    pub weights_dir: Option<std::path::PathBuf>,
+    /// With --table: the episode drawn for the plan pictures.
+    #[arg(long, default_value_t = 0)]
+    pub picture_episode: usize,
     #[command(flatten)]
     pub sampler: SamplerArgs,
 }
@@ -77,6 +96,9 @@ fn report(name: String, setting: &str, m: &RunMetrics) -> ScenarioReport {
 }
 
 pub fn run(a: &EvalArgs) -> Result<(), String> {
+    if a.table {
+        return run_table(a);
+    }
     let source = FieldSource::new(a.field)?;
     let params = a.sampler.params();
     let mut scenarios = Vec::new();
@@ -155,4 +177,33 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+fn run_table(a: &EvalArgs) -> Result<(), String> {
+    if !a.scenarios.is_empty() {
+        return Err("--table runs the paper's random episodes; it takes no scenario files".into());
+    }
+    let settings = a
+        .settings
+        .iter()
+        .map(|s| match s {
+            Suite::Paper(p) => Ok(*p),
+            Suite::Rich => Err("--table: the paper's Table 1 has the settings uni, multi and unreachable only (not rich)".to_string()),
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let methods = if a.methods.is_empty() { heatplan::table::Method::ALL.to_vec() } else { a.methods.clone() };
+    let command = std::iter::once("heatplan".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
+    super::table::run(&super::table::TableArgs {
+        episodes: a.episodes,
+        samples: a.samples.unwrap_or(100),
+        seed: a.seed,
+        settings,
+        methods,
+        on_collision: a.sampler.on_collision,
+        out: a.out.clone(),
+        weights_dir: a.weights_dir.clone(),
+        picture_episode: a.picture_episode,
+        json: a.json,
+        command,
+    })
 }

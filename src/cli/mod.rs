@@ -1,10 +1,12 @@
 //! Shared pieces of the subcommands: loading scenarios, choosing fields, sampler flags.
 
 pub mod bench;
+pub mod charts;
 pub mod draw;
 pub mod eval;
 pub mod plan;
 pub mod render;
+pub mod table;
 pub mod train;
 
 use heatplan::fields::{analytic_field, FieldKind};
@@ -32,13 +34,21 @@ pub struct SamplerArgs {
     /// This project's robust recipe: --drift-clip 1 --wall-push 1 --k2 0.6 (explicit flags win).
     #[arg(long)]
     pub robust: bool,
-    /// Step size eps.
-    #[arg(long, default_value_t = 0.0008)]
-    pub eps: f32,
-    /// Drift exponent k1.
-    #[arg(long, default_value_t = 0.6)]
-    pub k1: f32,
-    /// Noise exponent k2 (default 0.4, the paper's; 0.6 with --robust).
+    /// The Gaussian-diffusion baseline's plain Langevin update (Algorithm 2): eps 0.06, k1 1,
+    /// k2 0, drift gain 1/2, final denoising step (explicit flags win).
+    #[arg(long, conflicts_with = "robust")]
+    pub langevin: bool,
+    /// After the last iteration, move to Tweedie's denoised estimate x + sigma_1^2 s (on with
+    /// --langevin; `--final-denoise false` turns it off).
+    #[arg(long, value_name = "BOOL", num_args = 0..=1, default_missing_value = "true")]
+    pub final_denoise: Option<bool>,
+    /// Step size eps (default 0.0008, the paper's; 0.06 with --langevin).
+    #[arg(long)]
+    pub eps: Option<f32>,
+    /// Drift exponent k1 (default 0.6, the paper's; 1 with --langevin).
+    #[arg(long)]
+    pub k1: Option<f32>,
+    /// Noise exponent k2 (default 0.4, the paper's; 0.6 with --robust, 0 with --langevin).
     #[arg(long)]
     pub k2: Option<f32>,
     /// Iterations per level.
@@ -51,12 +61,19 @@ pub struct SamplerArgs {
 
 impl SamplerArgs {
     pub fn params(&self) -> SamplerParams {
-        let base = if self.robust { SamplerParams::robust(self.on_collision) } else { SamplerParams { on_collision: self.on_collision, ..SamplerParams::default() } };
+        let base = if self.robust {
+            SamplerParams::robust(self.on_collision)
+        } else if self.langevin {
+            SamplerParams::langevin(self.on_collision)
+        } else {
+            SamplerParams { on_collision: self.on_collision, ..SamplerParams::default() }
+        };
         SamplerParams {
             iters_per_level: self.iters_per_level,
-            eps: self.eps,
-            k1: self.k1,
+            eps: self.eps.unwrap_or(base.eps),
+            k1: self.k1.unwrap_or(base.k1),
             k2: self.k2.unwrap_or(base.k2),
+            final_denoise: self.final_denoise.unwrap_or(base.final_denoise),
             drift_clip_px: self.drift_clip.or(base.drift_clip_px),
             wall_margin_px: self.wall_margin.or(base.wall_margin_px),
             wall_push: self.wall_push.or(base.wall_push),
@@ -84,9 +101,9 @@ pub struct FieldSource {
 
 impl FieldSource {
     pub fn new(kind: FieldKind) -> Result<FieldSource, String> {
-        let learned = match kind {
-            FieldKind::Learned => Some(heatplan::model::LearnedField::pretrained().map_err(|e| format!("learned field: {e}"))?),
-            _ => None,
+        let learned = match kind.network() {
+            Some(t) => Some(heatplan::model::LearnedField::pretrained_for(t).map_err(|e| format!("{} field: {e}", kind.name()))?),
+            None => None,
         };
         Ok(FieldSource { kind, learned })
     }

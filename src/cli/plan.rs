@@ -13,7 +13,7 @@ pub struct PlanArgs {
     /// Output PNG of the plan.
     #[arg(short, long, default_value = "plan.png")]
     pub output: String,
-    /// Score field: exact, learned or gaussian.
+    /// Score field: exact, learned, gaussian (analytic) or learned-gaussian (the baseline's U-net).
     #[arg(long, default_value = "exact")]
     pub field: FieldKind,
     /// Number of particles (default: the scenario's, or 100).

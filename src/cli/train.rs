@@ -56,6 +56,15 @@ pub struct TrainArgs {
     /// Share of maps from the richer distribution (the rest: the paper's three settings).
     #[arg(long, default_value_t = 0.5)]
     pub rich_share: f64,
+    /// What the network learns: heat (the insulator heat kernel), gaussian (the plain Gaussian
+    /// kernel: the Gaussian-diffusion baseline) or bc (the expert's displacement: behaviour
+    /// cloning). The same architecture in all three cases.
+    #[arg(long, default_value = "heat")]
+    pub target: heatplan::train::Target,
+    /// Start from the features of these weights (burnpack, same architecture; the head starts
+    /// fresh) instead of a random initialisation: the baselines start from pretrained/heat.bpk.
+    #[arg(long, value_name = "WEIGHTS")]
+    pub init: Option<PathBuf>,
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
@@ -110,6 +119,8 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         },
         val_maps: args.val_maps,
         val_every: args.val_every,
+        target: args.target,
+        init: args.init.clone(),
         ..TrainConfig::default()
     };
     let opts = RunOptions {

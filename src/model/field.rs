@@ -7,41 +7,63 @@ use burn::tensor::{Device, Tensor, TensorData};
 use image::RgbImage;
 
 use super::backend;
+use super::target::{channel_scale, Target};
 use super::unet::{UNet, UNetConfig, OUT_CHANNELS};
 use super::weights;
 use crate::params::{CELLS, SIZE};
 use crate::render::input_planes;
 use crate::score::ScoreGrid;
 
-/// A trained U-net with its device: computes [`ScoreGrid`]s from images.
+/// A trained U-net with its device and what it was trained on: computes [`ScoreGrid`]s (or,
+/// for behaviour cloning, displacement fields) from images.
 #[derive(Debug)]
 pub struct LearnedField {
     model: UNet,
     device: Device,
+    target: Target,
 }
 
 impl LearnedField {
-    /// Wrap a network (moved to inference mode) running on `device`.
+    /// Wrap a heat-kernel network (moved to inference mode) running on `device`.
     pub fn new(model: UNet, device: Device) -> LearnedField {
+        LearnedField::new_for(model, device, Target::Heat)
+    }
+
+    /// Wrap a network trained on `target`.
+    pub fn new_for(model: UNet, device: Device, target: Target) -> LearnedField {
         LearnedField {
             model: burn::module::Module::valid(&model),
             device,
+            target,
         }
     }
 
-    /// The shipped weights (embedded `pretrained/heat.bpk`) on the default device.
+    /// The shipped heat-kernel weights (embedded `pretrained/heat.bpk`) on the default device.
     pub fn pretrained() -> Result<LearnedField, String> {
         let device = backend::device();
         Ok(LearnedField::new(weights::pretrained(&device)?, device))
     }
 
-    /// Weights handed over as burnpack bytes (e.g. fetched by the web page).
+    /// The shipped weights of a network, if this build embeds them.
+    pub fn pretrained_for(target: Target) -> Result<LearnedField, String> {
+        let bytes = weights::pretrained_bytes(target).ok_or_else(|| format!("this build carries no {} weights", target.name()))?;
+        LearnedField::from_bytes_for(bytes, target)
+    }
+
+    /// Heat-kernel weights handed over as burnpack bytes (e.g. fetched by the web page).
     pub fn from_bytes(bytes: &[u8]) -> Result<LearnedField, String> {
+        LearnedField::from_bytes_for(bytes, Target::Heat)
+    }
+
+    /// Weights of a network trained on `target`, as burnpack bytes.
+    pub fn from_bytes_for(bytes: &[u8], target: Target) -> Result<LearnedField, String> {
         let device = backend::device();
-        Ok(LearnedField::new(
-            weights::from_bytes(bytes, &UNetConfig::default(), &device)?,
-            device,
-        ))
+        Ok(LearnedField::new_for(weights::from_bytes(bytes, &UNetConfig::default(), &device)?, device, target))
+    }
+
+    /// What the network was trained on.
+    pub fn target(&self) -> Target {
+        self.target
     }
 
     /// The network.
@@ -81,7 +103,8 @@ impl LearnedField {
             .collect()
     }
 
-    /// The raw network output (sigma-scaled, `n x 20 x 64 x 64`) for planar RGB input.
+    /// The raw network output (the target's units: sigma-scaled scores, or px displacements for
+    /// behaviour cloning; `n x 20 x 64 x 64`) for planar RGB input.
     pub fn raw_from_planes(&self, planes: &[f32], n: usize) -> Vec<f32> {
         assert_eq!(
             planes.len(),
@@ -92,8 +115,7 @@ impl LearnedField {
             TensorData::new(planes.to_vec(), [n, 3, SIZE, SIZE]),
             &self.device,
         );
-        self.model
-            .forward(x)
+        (self.model.forward_normalized(x) * channel_scale(self.target, &self.device))
             .into_data()
             .try_to_vec::<f32>()
             .expect("f32 output")

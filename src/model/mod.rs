@@ -4,16 +4,19 @@
 //! - [`backend`]: the one place where the device (Flex by default, ndarray by feature) is chosen;
 //! - [`unet`]: the architecture;
 //! - [`weights`]: burnpack bytes in and out (the shipped weights are embedded);
-//! - [`field`]: [`LearnedField`], image -> [`crate::score::ScoreGrid`].
+//! - [`field`]: [`LearnedField`], image -> [`crate::score::ScoreGrid`];
+//! - [`target`]: what a network was trained on (heat kernel, Gaussian kernel, expert moves).
 //!
 //! Training lives in [`crate::train`] (native only).
 
 pub mod backend;
 pub mod field;
 pub mod unet;
+pub mod target;
 pub mod weights;
 
 pub use backend::{device, Device};
 pub use field::LearnedField;
+pub use target::Target;
 pub use unet::{UNet, UNetConfig};
 pub use weights::{Precision, PRETRAINED_BPK};

@@ -40,11 +40,6 @@ pub const OUT_CHANNELS: usize = 2 * LEVELS;
 /// spikes of the top level, up to 500, would outweigh the level-0 field, RMS 1.8, 100 to 1).
 pub const LEVEL_SCALE: [f32; LEVELS] = [1.8, 2.15, 2.75, 3.6, 4.85, 6.5, 8.4, 10.9, 14.1, 17.8];
 
-/// `[1, 20, 1, 1]`: the scale of each output channel (both components of a level share it).
-pub fn channel_scale(device: &Device) -> Tensor<4> {
-    let v: Vec<f32> = (0..OUT_CHANNELS).map(|c| LEVEL_SCALE[c / 2]).collect();
-    Tensor::from_data(TensorData::new(v, [1, OUT_CHANNELS, 1, 1]), device)
-}
 
 /// Architecture hyper-parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -156,18 +151,26 @@ impl UNet {
         }
     }
 
+    /// The same network with a freshly initialised head (output norm and conv): transfer of
+    /// the features to a new target.
+    pub fn with_fresh_head(self, config: &UNetConfig, device: &Device) -> Self {
+        UNet { out_norm: norm(config.groups, config.width, device), out_conv: conv3(config.width, OUT_CHANNELS, 1, device), ..self }
+    }
+
     /// Base width w (channels of the stem).
     pub fn width(&self) -> usize {
         self.stem.weight.val().dims()[0]
     }
 
-    /// `[B, 3, 64, 64]` RGB planes in [0, 1] -> `[B, 20, 64, 64]` sigma-scaled scores.
+    /// `[B, 3, 64, 64]` RGB planes in [0, 1] -> `[B, 20, 64, 64]` sigma-scaled heat-kernel
+    /// scores (a network trained on another target: see [`crate::model::Target::output_scale`]).
     pub fn forward(&self, rgb: Tensor<4>) -> Tensor<4> {
-        let scale = channel_scale(&rgb.device());
+        let scale = super::target::channel_scale(super::target::Target::Heat, &rgb.device());
         self.forward_normalized(rgb) * scale
     }
 
-    /// The head's output before the per-level [`LEVEL_SCALE`]: sigma-scaled scores / scale.
+    /// The head's output before the per-level output scale (the target divided by
+    /// [`crate::model::Target::output_scale`]; [`LEVEL_SCALE`] for the heat kernel).
     /// The coordinate planes are appended here.
     pub fn forward_normalized(&self, rgb: Tensor<4>) -> Tensor<4> {
         let [b, _, _, _] = rgb.dims();

@@ -4,10 +4,31 @@
 use burn::store::{BurnpackStore, HalfPrecisionAdapter, ModuleSnapshot, ModuleStore};
 use burn::tensor::{Bytes, DType, Device};
 
+use super::target::Target;
 use super::unet::{UNet, UNetConfig};
 
 /// The shipped weights (`pretrained/heat.bpk`, half precision), embedded in the library.
 pub static PRETRAINED_BPK: &[u8] = include_bytes!("../../pretrained/heat.bpk");
+/// The Gaussian-diffusion baseline's weights (`pretrained/gaussian.bpk`); native builds only
+/// (the page fetches them when asked, to keep the wasm small).
+#[cfg(not(target_arch = "wasm32"))]
+pub static PRETRAINED_GAUSSIAN_BPK: &[u8] = include_bytes!("../../pretrained/gaussian.bpk");
+/// The behaviour-cloning baseline's weights (`pretrained/bc.bpk`); native builds only.
+#[cfg(not(target_arch = "wasm32"))]
+pub static PRETRAINED_BC_BPK: &[u8] = include_bytes!("../../pretrained/bc.bpk");
+
+/// The embedded weights of a network, if this build carries them.
+pub fn pretrained_bytes(target: Target) -> Option<&'static [u8]> {
+    match target {
+        Target::Heat => Some(PRETRAINED_BPK),
+        #[cfg(not(target_arch = "wasm32"))]
+        Target::Gaussian => Some(PRETRAINED_GAUSSIAN_BPK),
+        #[cfg(not(target_arch = "wasm32"))]
+        Target::Bc => Some(PRETRAINED_BC_BPK),
+        #[cfg(target_arch = "wasm32")]
+        _ => None,
+    }
+}
 
 /// Storage precision of a weight file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -138,6 +138,23 @@ test('the learned field either works or explains why not', () => {
   }
 });
 
+test('the Gaussian-diffusion U-net needs its weights handed over, and checks them', () => {
+  const p = new Planner();
+  p.load_scenario(SPEC_EXAMPLE);
+  p.set_field('learned-gaussian');
+  assert.equal(p.has_learned_gaussian(), false);
+  throwsWith(() => p.compute_field(), /^learned-gaussian: no weights loaded/);
+  throwsWith(() => p.load_weights('learned-gaussian', new Uint8Array([1, 2, 3])), /^load_weights\(learned-gaussian\): /);
+  throwsWith(() => p.load_weights('exact', new Uint8Array(8)), /load_weights/);
+  assert.equal(p.has_learned_gaussian(), false);
+  p.load_weights('learned-gaussian', fs.readFileSync(fileURLToPath(new URL('gaussian.bpk', pkg))));
+  assert.equal(p.has_learned_gaussian(), true);
+  p.compute_field();
+  const f = p.export_field();
+  assert.equal(f.length, 81920);
+  assert.ok(f.some((v) => v !== 0) && f.every(Number.isFinite));
+});
+
 test('after all those errors the module still plans', () => {
   const p = planned();
   p.reset(500, 7n);

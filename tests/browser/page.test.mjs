@@ -2,6 +2,7 @@
 //  1. load ?scenario= with two goals, one sealed; wait for the run to finish; >= 95% of the
 //     particles reach the reachable goal, none the sealed one, none ends inside an obstacle;
 //  2. draw an obstacle with the pointer: the plan changes (new field, new run), still safe;
+//     the Gaussian-diffusion baseline's U-net (weights fetched on demand) plans on the same map;
 //  3. the drawn map survives a reload (it lives in the URL); a bad import keeps the map;
 //  4. screenshots in tests/browser/out/.
 // Run: node page.test.mjs (after `make wasm`). Exit code 0 = pass.
@@ -99,6 +100,24 @@ async function main() {
       assert.match(status, /goal B is sealed off/i);
     });
     await page.screenshot({ path: `${OUT}sealed-done.png` });
+
+    await check('the Gaussian-diffusion U-net (fetched weights) plans on the same map and is drawn to the sealed goal', async () => {
+      const v = await page.evaluate(() => window.heatplan.state().planVersion);
+      await page.selectOption('#field', 'learned-gaussian');
+      const g = await waitDone(page, v + 1);
+      log('gaussian state', JSON.stringify(g));
+      assert.equal(await page.evaluate(() => window.heatplan.engine.fields.kind), 'learned-gaussian');
+      assert.equal(g.particles, SEALED.particles);
+      assert.equal(await particlesInObstacles(page), 0, 'the reject rule still keeps particles out of obstacles');
+      // Blind to the insulators, the Gaussian kernel pulls particles toward the sealed goal too:
+      // fewer reach A than with the heat kernel.
+      assert.ok(g.reachedPerGoal[0] < first.reachedPerGoal[0] - 0.1 * g.particles, `Gaussian reached A ${g.reachedPerGoal[0]}, heat ${first.reachedPerGoal[0]}`);
+      assert.match(await page.textContent('#map-caption'), /Gaussian-diffusion baseline/);
+      await page.screenshot({ path: `${OUT}sealed-gaussian.png` });
+      const v2 = await page.evaluate(() => window.heatplan.state().planVersion);
+      await page.selectOption('#field', 'exact');
+      await waitDone(page, v2 + 1);
+    });
 
     await check('drawing an obstacle with the pointer re-plans', async () => {
       const before = await page.evaluate(() => {

@@ -253,9 +253,12 @@ function download(name, blob) {
   setTimeout(() => URL.revokeObjectURL(a.href), 1000);
 }
 
-const FIELD_NAMES = { exact: 'the exact heat kernel', gaussian: 'the plain Gaussian kernel', learned: 'the learned U-net field' };
+const FIELD_NAMES = {
+  exact: 'the exact heat kernel', gaussian: 'the plain Gaussian kernel', learned: 'the learned U-net field',
+  'learned-gaussian': 'the Gaussian-diffusion baseline (a U-net trained without insulators)',
+};
 function updateCaption() {
-  const overlay = $('heat').checked ? (eng.fieldKind === 'gaussian' ? ' · colours: the insulator heat kernel, for contrast' : ' · colours: the insulator heat kernel') : '';
+  const overlay = $('heat').checked ? (eng.fieldKind.includes('gaussian') ? ' · colours: the insulator heat kernel, for contrast' : ' · colours: the insulator heat kernel') : '';
   $('map-caption').textContent = `Particles follow ${FIELD_NAMES[eng.fieldKind] || eng.fieldKind}${overlay}`;
 }
 

@@ -6,6 +6,22 @@ import init, * as wasm from '../pkg/heatplan.js';
 import { computePlan, computeHeat } from './fields.js';
 
 const WASM_URL = new URL('../pkg/heatplan_bg.wasm', import.meta.url);
+// The Gaussian-diffusion baseline's U-net is not embedded in the wasm (it would add 1 MB for
+// everyone): fetched the first time that field is chosen.
+const GAUSSIAN_WEIGHTS_URL = new URL('../pkg/gaussian.bpk', import.meta.url);
+let gaussianWeights = null;
+
+/** The baseline's weights, fetched once per page. */
+export function loadGaussianWeights() {
+  if (!gaussianWeights) {
+    gaussianWeights = fetch(GAUSSIAN_WEIGHTS_URL).then((r) => {
+      if (!r.ok) throw new Error(`gaussian.bpk: HTTP ${r.status}`);
+      return r.arrayBuffer();
+    }).then((b) => new Uint8Array(b));
+    gaussianWeights.catch(() => (gaussianWeights = null)); // a later choice retries
+  }
+  return gaussianWeights;
+}
 let wasmReady = null;
 let memory = null;
 
@@ -95,7 +111,7 @@ class FieldService {
 
   workerFor(field) {
     if (this.mode !== 'worker') return null;
-    if (field === 'learned' && this.spawn('learned')) return this.workers.learned;
+    if ((field === 'learned' || field === 'learned-gaussian') && this.spawn('learned')) return this.workers.learned;
     return this.workers.fast;
   }
 
@@ -108,7 +124,7 @@ class FieldService {
     const worker = this.workerFor(job.field);
     if (worker) {
       const msg = (phase) => ({
-        id: job.id, field: job.field, startsKind: job.startsKind, phase,
+        id: job.id, field: job.field, startsKind: job.startsKind, phase, weights: job.weights,
         mask: job.mask.slice(), goals: job.goals.slice(), starts: job.starts.slice(),
       });
       if (worker !== this.workers.fast) {
@@ -289,11 +305,22 @@ export class Engine extends EventTarget {
     const [startsKind, starts] = this.startsArgs();
     const t0 = performance.now();
     if (this.pendingSince === null) this.pendingSince = t0;
-    this.svc.request({
+    const job = {
       id: ++this.reqId, t0, field: this.fieldKind, startsKind, starts,
       mask: this.mask.slice(), goals: this.goalsArray(), mapVersion: this.mapVersion,
-    });
+    };
     this.emit('planning');
+    if (job.field !== 'learned-gaussian') return this.svc.request(job);
+    // The baseline's weights travel with the job (the worker loads them once).
+    loadGaussianWeights().then((w) => {
+      if (job.id !== this.reqId) return; // a newer request took over
+      job.weights = w;
+      this.svc.request(job);
+    }, (e) => {
+      this.error = `learned-gaussian: ${errorMessage(e)}`;
+      this.pendingSince = null;
+      this.emit('error', this.error);
+    });
   }
 
   install(job, res) {

@@ -15,6 +15,10 @@ export function computePlan(planner, job) {
     res.heat = planner.export_heat();
     res.gheat = planner.export_gaussian_heat();
   } else {
+    if (job.field === 'learned-gaussian' && !planner.has_learned_gaussian()) {
+      if (!job.weights) throw new Error('learned-gaussian: the weights were not handed over');
+      planner.load_weights('learned-gaussian', job.weights);
+    }
     planner.set_field(job.field);
     planner.compute_field();
   }

@@ -1,0 +1,188 @@
+//! Behaviour cloning (the paper's first baseline, Algorithm 1).
+//!
+//! - The expert: from every free cell it moves [`BC_STEP_PX`] along a collision-free shortest
+//!   path (8-connected Dijkstra over the non-insulating cells, no corner cutting) toward **one**
+//!   goal, picked at random per demonstration among the goals its component can reach
+//!   ([`demonstration`]).
+//! - The learner: the same U-net as the heat kernel's, trained with MSE on that displacement
+//!   field (every output pair gets the same target; sampling reads pair 0, the "stationary t"
+//!   of Algorithm 1). Since the image does not say which goal the expert picked, MSE averages
+//!   the modes: between two goals the learned displacement points to neither.
+//! - The rollout: `x <- x + BC(y, x)` for [`BC_STEPS`] steps, no noise, with the same collision
+//!   rules and box bound as the diffusion sampler.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use super::Rollout;
+use crate::map::{idx, Map, Scene};
+use crate::params::{OnCollision, BC_STEPS, BC_STEP_PX, CELLS, LEVELS, SIZE};
+use crate::sampler::within_bound;
+use crate::score::bilinear;
+
+/// Shortest-path lengths (px) from every non-insulating cell to `goal`, 8-connected without
+/// corner cutting; `f32::INFINITY` where the goal cannot be reached (and in insulators).
+pub fn geodesic_distance(map: &Map, goal: [f32; 2]) -> Vec<f32> {
+    let ins = map.insulators();
+    let mut dist = vec![f32::INFINITY; CELLS];
+    let (gx, gy) = (goal[0].floor(), goal[1].floor());
+    if !(0.0..SIZE as f32).contains(&gx) || !(0.0..SIZE as f32).contains(&gy) {
+        return dist;
+    }
+    let g = idx(gx as usize, gy as usize);
+    if ins[g] {
+        return dist;
+    }
+    #[derive(PartialEq)]
+    struct Item(f32, usize);
+    impl Eq for Item {}
+    impl PartialOrd for Item {
+        fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for Item {
+        fn cmp(&self, o: &Self) -> Ordering {
+            o.0.total_cmp(&self.0) // min-heap
+        }
+    }
+    dist[g] = 0.0;
+    let mut heap = BinaryHeap::from([Item(0.0, g)]);
+    while let Some(Item(d, c)) = heap.pop() {
+        if d > dist[c] {
+            continue;
+        }
+        for (n, w) in moves(ins, c) {
+            let nd = d + w;
+            if nd < dist[n] {
+                dist[n] = nd;
+                heap.push(Item(nd, n));
+            }
+        }
+    }
+    dist
+}
+
+/// The 8-connected moves out of cell `c` between non-insulating cells, with their lengths; a
+/// diagonal needs both of its orthogonal cells free (no corner cutting).
+fn moves(ins: &[bool], c: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
+    let (x, y) = ((c % SIZE) as i64, (c / SIZE) as i64);
+    let free = move |x: i64, y: i64| (0..SIZE as i64).contains(&x) && (0..SIZE as i64).contains(&y) && !ins[idx(x as usize, y as usize)];
+    [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)].into_iter().filter_map(move |(dx, dy)| {
+        let ok = free(x + dx, y + dy) && (dx == 0 || dy == 0 || (free(x + dx, y) && free(x, y + dy)));
+        ok.then(|| (idx((x + dx) as usize, (y + dy) as usize), if dx != 0 && dy != 0 { std::f32::consts::SQRT_2 } else { 1.0 }))
+    })
+}
+
+/// The expert's displacement (px) from every cell toward `goal`: [`BC_STEP_PX`] toward the next
+/// cell of its shortest path, the rest of the way inside the goal's cell, zero where the goal
+/// cannot be reached.
+pub fn expert_displacement(map: &Map, goal: [f32; 2]) -> Vec<[f32; 2]> {
+    let dist = geodesic_distance(map, goal);
+    let ins = map.insulators();
+    let mut out = vec![[0.0; 2]; CELLS];
+    for c in 0..CELLS {
+        if !dist[c].is_finite() {
+            continue;
+        }
+        let centre = [(c % SIZE) as f32 + 0.5, (c / SIZE) as f32 + 0.5];
+        let target = if dist[c] == 0.0 {
+            goal
+        } else {
+            let next = moves(ins, c).min_by(|a, b| (dist[a.0] + a.1).total_cmp(&(dist[b.0] + b.1))).map(|(n, _)| n).expect("a reachable cell has a move");
+            [(next % SIZE) as f32 + 0.5, (next / SIZE) as f32 + 0.5]
+        };
+        let d = [target[0] - centre[0], target[1] - centre[1]];
+        let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
+        if len > 0.0 {
+            let s = len.min(BC_STEP_PX) / len;
+            out[c] = [d[0] * s, d[1] * s];
+        }
+    }
+    out
+}
+
+/// The goals an expert demonstration may head for: those in a component (not sealed in an
+/// insulator).
+pub fn demonstrable_goals(scene: &Scene) -> Vec<usize> {
+    scene.goal_components().iter().enumerate().filter(|(_, c)| c.is_some()).map(|(i, _)| i).collect()
+}
+
+/// One demonstration: in each free component, the expert heads for goal number
+/// `pick % (goals of that component)` (so from outside a sealed room it always heads for an
+/// open goal); zero motion in components without a goal.
+pub fn demonstration(scene: &Scene, pick: u64) -> Vec<[f32; 2]> {
+    let comps = scene.map.components();
+    let goal_comps = scene.goal_components();
+    let mut out = vec![[0.0; 2]; CELLS];
+    let mut seen: Vec<u32> = Vec::new();
+    for gc in goal_comps.iter().flatten() {
+        if seen.contains(gc) {
+            continue;
+        }
+        seen.push(*gc);
+        let here: Vec<usize> = (0..scene.goals.len()).filter(|&g| goal_comps[g] == Some(*gc)).collect();
+        let field = expert_displacement(&scene.map, scene.goals[here[(pick % here.len() as u64) as usize]]);
+        for c in 0..CELLS {
+            if comps[c] == *gc {
+                out[c] = field[c];
+            }
+        }
+    }
+    out
+}
+
+/// A demonstration as a training target: the U-net's 20 planar channels, every level's pair
+/// holding the same displacement field.
+pub fn expert_target(scene: &Scene, pick: u64) -> Vec<f32> {
+    let disp = demonstration(scene, pick);
+    let mut out = vec![0.0; 2 * LEVELS * CELLS];
+    for l in 0..LEVELS {
+        for (c, d) in disp.iter().enumerate() {
+            out[(2 * l) * CELLS + c] = d[0];
+            out[(2 * l + 1) * CELLS + c] = d[1];
+        }
+    }
+    out
+}
+
+/// The learned displacement field from the network's raw 20-channel output: pair 0.
+pub fn displacement_from_raw(raw: &[f32]) -> Vec<[f32; 2]> {
+    assert!(raw.len() >= 2 * CELLS, "expected at least 2 x 64 x 64 channels");
+    (0..CELLS).map(|c| [raw[c], raw[CELLS + c]]).collect()
+}
+
+/// Roll particles out along `field` for [`BC_STEPS`] steps: a move whose segment touches an
+/// obstacle is a collision (`stop` freezes the particle, `reject` refuses that move); a move
+/// out of the box |x| <= `bound` is undone.
+pub fn rollout(map: &Map, field: &[[f32; 2]], starts: &[[f32; 2]], on_collision: OnCollision, bound: f32, record_paths: bool) -> Rollout {
+    let n = starts.len();
+    let mut r = Rollout::at_starts(starts, record_paths);
+    let mut stopped = vec![false; n];
+    for (k, p) in r.positions.iter_mut().enumerate() {
+        if record_paths {
+            r.paths[k].push(*p);
+        }
+        for _ in 0..BC_STEPS {
+            if !stopped[k] {
+                let d = bilinear(field, *p);
+                let q = [p[0] + d[0], p[1] + d[1]];
+                if within_bound(q, bound) {
+                    if map.segment_hits_obstacle(*p, q) {
+                        r.collided[k] = true;
+                        match on_collision {
+                            OnCollision::Stop => stopped[k] = true,
+                            OnCollision::Reject => r.refused[k] += 1,
+                        }
+                    } else {
+                        *p = q;
+                    }
+                }
+            }
+            if record_paths {
+                r.paths[k].push(*p);
+            }
+        }
+    }
+    r
+}

@@ -1,0 +1,271 @@
+//! The paper's Table 1 (SPEC section 9): every method on the same episodes, with the same
+//! particles, the same collision rule and the same metrics.
+//!
+//! Methods: behaviour cloning, Gaussian diffusion, Gaussian diffusion + RRT*, and the heat
+//! kernel (learned from the image; exact from the map, the upper bound) with the paper's
+//! sampler and with this project's robust one. Every method of an episode starts its particles
+//! from the same positions (drawn from the episode's seed).
+
+use std::time::Instant;
+
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use serde::Serialize;
+
+use crate::baselines::{bc, gaussian, rrt::RrtParams};
+use crate::eval::{mix_seed, planning_field, summarise, Episode, Summary};
+use crate::generate::Setting;
+use crate::heat;
+use crate::map::Scene;
+use crate::metrics::{evaluate, RunMetrics};
+use crate::model::LearnedField;
+use crate::params::{OnCollision, SamplerParams};
+use crate::render;
+use crate::sampler::{initial_positions, Sampler};
+
+/// A row of the table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Behaviour cloning (Algorithm 1).
+    Bc,
+    /// Gaussian diffusion (Algorithm 2).
+    Gaussian,
+    /// Gaussian diffusion for the goal, RRT* for the motion (Algorithm 3).
+    GaussianRrt,
+    /// Gaussian diffusion on the analytic Gaussian kernel of the true goals (no network): what
+    /// the kernel itself does, without the U-net's error.
+    GaussianAnalytic,
+    /// Gaussian + RRT* on the analytic kernel.
+    GaussianRrtAnalytic,
+    /// The heat kernel learned from the image, the paper's sampler.
+    HeatLearned,
+    /// The heat kernel learned from the image, this project's robust sampler.
+    HeatLearnedRobust,
+    /// The exact heat kernel solved from the map (upper bound), the paper's sampler.
+    HeatExact,
+    /// The exact heat kernel, the robust sampler.
+    HeatExactRobust,
+}
+
+impl Method {
+    /// Every method, in the table's order.
+    pub const ALL: [Method; 9] = [
+        Method::Bc,
+        Method::Gaussian,
+        Method::GaussianRrt,
+        Method::GaussianAnalytic,
+        Method::GaussianRrtAnalytic,
+        Method::HeatLearned,
+        Method::HeatLearnedRobust,
+        Method::HeatExact,
+        Method::HeatExactRobust,
+    ];
+
+    /// Short name (CLI, JSON, file names).
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Bc => "bc",
+            Method::Gaussian => "gaussian",
+            Method::GaussianRrt => "gaussian-rrt",
+            Method::GaussianAnalytic => "gaussian-analytic",
+            Method::GaussianRrtAnalytic => "gaussian-rrt-analytic",
+            Method::HeatLearned => "heat-learned",
+            Method::HeatLearnedRobust => "heat-learned-robust",
+            Method::HeatExact => "heat-exact",
+            Method::HeatExactRobust => "heat-exact-robust",
+        }
+    }
+
+    /// Label for tables and charts.
+    pub fn label(self) -> &'static str {
+        match self {
+            Method::Bc => "BC",
+            Method::Gaussian => "Gaussian diffusion",
+            Method::GaussianRrt => "Gaussian diff + RRT*",
+            Method::GaussianAnalytic => "Gaussian diffusion, analytic kernel",
+            Method::GaussianRrtAnalytic => "Gaussian diff + RRT*, analytic kernel",
+            Method::HeatLearned => "heat kernel, learned",
+            Method::HeatLearnedRobust => "heat kernel, learned, robust",
+            Method::HeatExact => "heat kernel, exact",
+            Method::HeatExactRobust => "heat kernel, exact, robust",
+        }
+    }
+
+    /// Does the method read the obstacle map or the goal positions at inference time (rather
+    /// than the image alone)?
+    pub fn uses_map(self) -> bool {
+        !matches!(self, Method::Bc | Method::Gaussian | Method::HeatLearned)
+    }
+
+    /// Does it use the robust sampler (whose wall push reads the obstacle map)?
+    pub fn robust(self) -> bool {
+        matches!(self, Method::HeatLearnedRobust | Method::HeatExactRobust)
+    }
+
+    /// The paper's Table 1 row for this method: (success %, KL as printed) for uni, multi,
+    /// unreachable. The paper's heat-kernel row is its learned model with its sampler.
+    pub fn paper(self) -> Option<[(f64, f64); 3]> {
+        match self {
+            Method::Bc => Some([(100.0, 6.44), (0.0, 13.32), (0.0, 14.83)]),
+            Method::Gaussian => Some([(34.23, 10.37), (57.52, 11.91), (30.23, 12.32)]),
+            Method::GaussianRrt => Some([(98.81, 6.36), (97.31, 6.34), (50.31, 23.01)]),
+            Method::HeatLearned => Some([(98.5, 6.05), (99.98, 6.45), (100.0, 6.46)]),
+            _ => None,
+        }
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Method::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| {
+            format!("unknown method '{s}' (expected one of {})", Method::ALL.map(|m| m.name()).join(", "))
+        })
+    }
+}
+
+/// The paper prints its KL without the sign; on our signed scale (floor about -6.48 at
+/// N = 100, ceiling +23.03) a printed value at or below the floor's magnitude is negative.
+/// Every such value in Table 1 belongs to a row with at least 97% success, which only a
+/// negative KL allows.
+pub fn paper_kl_signed(printed: f64) -> f64 {
+    if printed <= 6.5 {
+        -printed
+    } else {
+        printed
+    }
+}
+
+/// The three trained networks of the table (all the same U-net architecture).
+pub struct Nets {
+    /// Heat-kernel score.
+    pub heat: LearnedField,
+    /// Gaussian-kernel score.
+    pub gaussian: LearnedField,
+    /// Behaviour-cloning displacement.
+    pub bc: LearnedField,
+}
+
+/// The table's protocol: particles, collision rule, planner parameters.
+#[derive(Clone, Debug, Serialize)]
+pub struct Protocol {
+    pub particles: usize,
+    pub on_collision: OnCollision,
+    /// The heat kernel's sampler (the paper's recipe).
+    pub heat: SamplerParams,
+    /// The heat kernel's robust sampler.
+    pub heat_robust: SamplerParams,
+    /// The Gaussian baseline's Langevin update (Algorithm 2).
+    pub langevin: SamplerParams,
+    /// RRT* of the Gaussian + RRT* baseline.
+    pub rrt: RrtParams,
+}
+
+impl Protocol {
+    /// The paper's protocol with `particles` per episode and the given collision rule.
+    pub fn new(particles: usize, on_collision: OnCollision) -> Protocol {
+        Protocol {
+            particles,
+            on_collision,
+            heat: SamplerParams { on_collision, ..SamplerParams::default() },
+            heat_robust: SamplerParams::robust(on_collision),
+            langevin: SamplerParams::langevin(on_collision),
+            rrt: RrtParams::default(),
+        }
+    }
+}
+
+/// Where the particles of one run went, for pictures.
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    pub starts: Vec<[f32; 2]>,
+    pub positions: Vec<[f32; 2]>,
+    pub paths: Vec<Vec<[f32; 2]>>,
+}
+
+/// One method on one episode.
+#[derive(Clone, Debug, Serialize)]
+pub struct MethodRun {
+    pub metrics: RunMetrics,
+    /// Particles for which RRT* found no path (Gaussian + RRT* only).
+    pub failed_plans: usize,
+    /// Wall-clock seconds: field (network or solver) plus planning.
+    pub secs: f64,
+    /// Paths, when asked for.
+    #[serde(skip)]
+    pub trace: Option<Trace>,
+}
+
+/// The starts every method of an episode shares.
+pub fn episode_starts(scene: &Scene, protocol: &Protocol, seed: u64) -> Result<Vec<[f32; 2]>, String> {
+    initial_positions(&scene.map, &scene.starts, protocol.particles, protocol.heat.bound, &mut StdRng::seed_from_u64(seed))
+}
+
+/// Run one method on one episode (recording every particle's path if `record`).
+pub fn run_method(method: Method, ep: &Episode, nets: &Nets, protocol: &Protocol, record: bool) -> Result<MethodRun, String> {
+    let t0 = Instant::now();
+    let scene = &ep.scene;
+    let image = || render::render(scene, ep.seed);
+    let (metrics, failed_plans, trace) = match method {
+        Method::HeatExact | Method::HeatExactRobust | Method::HeatLearned | Method::HeatLearnedRobust | Method::Gaussian | Method::GaussianAnalytic => {
+            let (field, params) = match method {
+                Method::HeatExact => (heat::exact_field(scene), protocol.heat),
+                Method::HeatExactRobust => (heat::exact_field(scene), protocol.heat_robust),
+                Method::HeatLearned => (nets.heat.fields(&image()), protocol.heat),
+                Method::HeatLearnedRobust => (nets.heat.fields(&image()), protocol.heat_robust),
+                Method::GaussianAnalytic => (heat::gaussian_field(scene), protocol.langevin),
+                _ => (nets.gaussian.fields(&image()), protocol.langevin),
+            };
+            let field = planning_field(&field, scene, &params);
+            // Sampler::new draws the same starts as episode_starts (same seed, same bound).
+            let mut sampler = Sampler::new(scene, protocol.particles, params, ep.seed)?;
+            if record {
+                sampler = sampler.record_paths();
+            }
+            sampler.run(field.as_ref(), &scene.map);
+            let trace = record.then(|| Trace { starts: sampler.starts().to_vec(), positions: sampler.positions().to_vec(), paths: sampler.paths().unwrap_or_default().to_vec() });
+            (evaluate(scene, &sampler), 0, trace)
+        }
+        Method::GaussianRrt | Method::GaussianRrtAnalytic | Method::Bc => {
+            let starts = episode_starts(scene, protocol, ep.seed)?;
+            let r = if method == Method::Bc {
+                let raw = nets.bc.raw_from_planes(&render::input_planes(&image()), 1);
+                bc::rollout(&scene.map, &bc::displacement_from_raw(&raw), &starts, protocol.on_collision, protocol.heat.bound, record)
+            } else {
+                let field = if method == Method::GaussianRrt { nets.gaussian.fields(&image()) } else { heat::gaussian_field(scene) };
+                let goals = gaussian::generate_goals(&field, &starts, mix_seed(ep.seed, 1))?;
+                gaussian::plan_to_goals(&scene.map, &starts, &goals, &protocol.rrt, mix_seed(ep.seed, 2), record)
+            };
+            let trace = record.then(|| Trace { starts: r.starts.clone(), positions: r.positions.clone(), paths: r.paths.clone() });
+            (r.metrics(scene), r.failed_plans, trace)
+        }
+    };
+    Ok(MethodRun { metrics, failed_plans, secs: t0.elapsed().as_secs_f64(), trace })
+}
+
+/// One cell group of the table: a method on a setting, over all episodes.
+#[derive(Clone, Debug, Serialize)]
+pub struct Cell {
+    pub method: Method,
+    pub setting: Setting,
+    #[serde(flatten)]
+    pub summary: Summary,
+    /// Share of the particles RRT* could not plan for.
+    pub failed_plan_rate: f64,
+    /// Mean seconds per episode.
+    pub secs_per_episode: f64,
+}
+
+/// Summarise one method's runs on one setting.
+pub fn cell(method: Method, setting: Setting, runs: &[MethodRun]) -> Cell {
+    let metrics: Vec<RunMetrics> = runs.iter().map(|r| r.metrics.clone()).collect();
+    let particles: usize = runs.iter().map(|r| r.metrics.particles).sum();
+    Cell {
+        method,
+        setting,
+        summary: summarise(&metrics),
+        failed_plan_rate: runs.iter().map(|r| r.failed_plans).sum::<usize>() as f64 / particles.max(1) as f64,
+        secs_per_episode: runs.iter().map(|r| r.secs).sum::<f64>() / runs.len().max(1) as f64,
+    }
+}
