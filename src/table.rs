@@ -92,10 +92,16 @@ impl Method {
         }
     }
 
-    /// Does the method read the obstacle map or the goal positions at inference time (rather
-    /// than the image alone)?
-    pub fn uses_map(self) -> bool {
-        !matches!(self, Method::Bc | Method::Gaussian | Method::HeatLearned)
+    /// What the method reads at inference time.
+    pub fn inputs(self) -> &'static str {
+        match self {
+            Method::Bc | Method::Gaussian | Method::HeatLearned => "image",
+            Method::GaussianRrt => "image + obstacle map (RRT*)",
+            Method::GaussianAnalytic => "goal positions",
+            Method::GaussianRrtAnalytic => "goal positions + obstacle map",
+            Method::HeatLearnedRobust => "image + obstacle map (wall push)",
+            Method::HeatExact | Method::HeatExactRobust => "goal positions + obstacle map",
+        }
     }
 
     /// Does it use the robust sampler (whose wall push reads the obstacle map)?

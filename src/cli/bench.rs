@@ -45,6 +45,9 @@ struct BenchReport {
     sampler_step_10k_ms: f64,
     /// Learned fields (all ten levels) for one map, one thread and all cores.
     learned: Option<LearnedBench>,
+    /// One RRT* plan (Gaussian + RRT* baseline, default parameters) between points whose
+    /// straight segment is blocked, so that the tree grows.
+    rrt_plan_ms: f64,
 }
 
 #[derive(Serialize)]
@@ -63,6 +66,35 @@ fn bench_learned(runs: usize, scene: &heatplan::map::Scene) -> Option<LearnedBen
     let one_thread_ms = one.install(|| median_ms(runs, || drop(std::hint::black_box(model.fields(&img)))));
     let all_cores_ms = median_ms(runs, || drop(std::hint::black_box(model.fields(&img))));
     Some(LearnedBench { one_thread_ms, all_cores_ms, threads: rayon::current_num_threads() })
+}
+
+/// Median time of one RRT* plan between free points of the maps whose straight segment
+/// crosses an obstacle (so that the tree grows).
+fn bench_rrt(runs: usize, scenes: &[heatplan::map::Scene]) -> Result<f64, String> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+    let mut pairs = Vec::new();
+    for _ in 0..10_000 {
+        if pairs.len() == 8 {
+            break;
+        }
+        let scene = &scenes[pairs.len() % scenes.len()];
+        let mut p = || [rng.random_range(4.0..60.0f32), rng.random_range(4.0..60.0f32)];
+        let (a, b) = (p(), p());
+        if scene.map.has_clearance(a) && scene.map.has_clearance(b) && scene.map.segment_hits_obstacle(a, b) {
+            pairs.push((scene, a, b));
+        }
+    }
+    if pairs.is_empty() {
+        return Err("bench: no blocked pair of points found for RRT*".into());
+    }
+    let params = heatplan::baselines::rrt::RrtParams::default();
+    let mut k = 0;
+    Ok(median_ms(runs, || {
+        let (scene, a, b) = pairs[k % pairs.len()];
+        let _ = std::hint::black_box(heatplan::baselines::rrt::plan(&scene.map, a, b, &params, &mut rng));
+        k += 1;
+    }))
 }
 
 pub fn run(a: &BenchArgs) -> Result<(), String> {
@@ -87,7 +119,8 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     let mut sampler = Sampler::new(&scenes[0], 10_000, SamplerParams::robust(heatplan::params::OnCollision::Reject), 1)?;
     let sampler_step_10k_ms = median_ms(a.runs, || sampler.step(&field, &scenes[0].map));
     let learned = bench_learned(a.runs, &scenes[0]);
-    let rep = BenchReport { solver_ms, plain_loop_ms, solver_ratio: plain_loop_ms / solver_ms, sampler_step_10k_ms, learned };
+    let rrt_plan_ms = bench_rrt(a.runs, &scenes)?;
+    let rep = BenchReport { solver_ms, plain_loop_ms, solver_ratio: plain_loop_ms / solver_ms, sampler_step_10k_ms, learned, rrt_plan_ms };
     if a.json {
         println!("{}", serde_json::to_string(&rep).map_err(|e| e.to_string())?);
     } else {
@@ -99,6 +132,7 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
             println!("learned fields, one map, 1 thread       {:>9.3} ms", l.one_thread_ms);
             println!("learned fields, one map, all cores      {:>9.3} ms", l.all_cores_ms);
         }
+        println!("RRT* plan, 1500 samples, blocked line   {:>9.3} ms", rep.rrt_plan_ms);
     }
     Ok(())
 }

@@ -222,7 +222,7 @@ fn markdown(a: &TableArgs, p: &Protocol, cells: &[Cell], pictures: &[(Setting, M
     }
     let _ = writeln!(md, "\n## What else happened to the particles\n");
     let _ = writeln!(md, "Collisions: particles that tried at least once to enter an obstacle. No plan: particles RRT* found no path for (they stay at their start). Stranded: particles whose start has no reachable goal (not scored). Time: field (network or solver) plus planning, per episode of {} particles, one thread for the networks.\n", a.samples);
-    let mut head = "| method | reads the obstacle map |".to_string();
+    let mut head = "| method | reads at inference |".to_string();
     let mut rule = "|---|---|".to_string();
     for s in suites {
         let _ = write!(head, " {0} collisions % | {0} no plan % | {0} stranded | {0} ms |", s.name());
@@ -230,7 +230,7 @@ fn markdown(a: &TableArgs, p: &Protocol, cells: &[Cell], pictures: &[(Setting, M
     }
     let _ = writeln!(md, "{head}\n{rule}");
     for &m in methods {
-        let _ = write!(md, "| {} | {} |", m.label(), if m.uses_map() { "yes" } else { "no" });
+        let _ = write!(md, "| {} | {} |", m.label(), m.inputs());
         for &s in suites {
             match find(m, s) {
                 Some(c) => {
@@ -245,6 +245,7 @@ fn markdown(a: &TableArgs, p: &Protocol, cells: &[Cell], pictures: &[(Setting, M
     let _ = writeln!(md, "- Heat kernel: the paper's sampler (eps {}, k1 {}, k2 {}, 100 iterations per level); robust: drift clip {} px, wall push {}, k2 {}.", p.heat.eps, p.heat.k1, p.heat.k2, p.heat_robust.drift_clip_px.unwrap_or(0.0), p.heat_robust.wall_push.unwrap_or(0.0), p.heat_robust.k2);
     let _ = writeln!(md, "- Gaussian diffusion: Algorithm 2, `x <- x + eps_i/2 s + sqrt(eps_i) z` with eps {} on the same ten annealed levels, 100 iterations each, then the final denoising step `x <- x + sigma_1^2 s`; the U-net trained on the plain Gaussian kernel (`pretrained/gaussian.bpk`).", p.langevin.eps);
     let _ = writeln!(md, "- Gaussian + RRT*: the same update generates one goal per particle (no collision checks), then RRT* ({} samples, step {} px, goal bias {}, rewiring radius up to {} px) plans from the particle's start; a failed plan leaves it at its start.", p.rrt.max_iters, p.rrt.step_px, p.rrt.goal_bias, p.rrt.radius_px);
+    let _ = writeln!(md, "- Analytic-kernel rows: the same two Gaussian baselines on the analytic Gaussian score of the true goals (no network), to tell what the kernel does from what the U-net's error does.");
     let _ = writeln!(md, "- BC: `x <- x + BC(y, x)` for {} steps (Algorithm 1), the U-net trained on the expert's 1 px step along a shortest path to one goal picked at random (`pretrained/bc.bpk`).\n", heatplan::params::BC_STEPS);
     let _ = writeln!(md, "## Figures\n\n![Fig. 4: success rate and KL per method and setting](img/fig4.png)\n\n([SVG](img/fig4.svg); the black diamonds are the paper's values.)\n");
     let _ = writeln!(md, "Plans of episode {} of each setting (paths coloured by the goal reached, red = failed, grey = stranded; circles: the 5 px success radius):\n", a.picture_episode);
