@@ -261,6 +261,19 @@ pub struct Cell {
     pub failed_plan_rate: f64,
     /// Mean seconds per episode.
     pub secs_per_episode: f64,
+    /// Multi-modality: among the episodes with two or more goals in a free component, the share
+    /// in which every such goal got at least [`MODE_FLOOR`] of the successful particles.
+    pub all_modes_reached: Option<f64>,
+}
+
+/// A goal counts as reached by a run when it gets at least this share of its successes.
+pub const MODE_FLOOR: f64 = 0.1;
+
+/// Did the run reach every goal that lies in a free component (at least [`MODE_FLOOR`] each)?
+/// None when the scene has fewer than two such goals.
+pub fn all_modes_reached(m: &RunMetrics) -> Option<bool> {
+    let open: Vec<usize> = (0..m.mode_shares.len()).filter(|g| !m.unreachable_goals.contains(g)).collect();
+    (open.len() >= 2).then(|| open.iter().all(|&g| m.mode_shares[g] >= MODE_FLOOR))
 }
 
 /// Summarise one method's runs on one setting.
@@ -273,5 +286,9 @@ pub fn cell(method: Method, setting: Setting, runs: &[MethodRun]) -> Cell {
         summary: summarise(&metrics),
         failed_plan_rate: runs.iter().map(|r| r.failed_plans).sum::<usize>() as f64 / particles.max(1) as f64,
         secs_per_episode: runs.iter().map(|r| r.secs).sum::<f64>() / runs.len().max(1) as f64,
+        all_modes_reached: {
+            let v: Vec<bool> = runs.iter().filter_map(|r| all_modes_reached(&r.metrics)).collect();
+            (!v.is_empty()).then(|| v.iter().filter(|&&b| b).count() as f64 / v.len() as f64)
+        },
     }
 }

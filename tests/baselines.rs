@@ -17,7 +17,7 @@ fn centre(c: usize) -> [f32; 2] {
 }
 
 #[test]
-fn geodesic_distance_is_euclidean_in_free_space_up_to_the_8_neighbour_metric() {
+fn geodesic_distance_is_euclidean_in_free_space_up_to_the_16_direction_metric() {
     let map = Map::empty();
     let goal = [20.5, 31.5];
     let d = bc::geodesic_distance(&map, goal);
@@ -27,8 +27,9 @@ fn geodesic_distance_is_euclidean_in_free_space_up_to_the_8_neighbour_metric() {
             continue;
         }
         let e = dist(centre(c), goal);
-        // 8-connected paths are at most 1.0824 x the straight line (22.5 degree worst case).
-        assert!(d[c] >= e - 1e-3 && d[c] <= 1.0824 * e + 1e-3, "cell {c}: geodesic {} vs euclidean {e}", d[c]);
+        // 16-direction paths are at most 1.028 x the straight line (the worst case is halfway
+        // between two directions, 13.3 degrees off).
+        assert!(d[c] >= e - 1e-3 && d[c] <= 1.028 * e + 1e-3, "cell {c}: geodesic {} vs euclidean {e}", d[c]);
     }
 }
 

@@ -96,3 +96,29 @@ fn a_goal_inside_an_obstacle_is_a_warning_not_an_error() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(String::from_utf8_lossy(&r.stderr).contains("unreachable"));
 }
+
+#[test]
+fn eval_table_writes_the_report_and_keeps_the_reading() {
+    let dir = tmp("table");
+    let args = ["eval", "--table", "--episodes", "2", "--samples", "20", "--methods", "bc,gaussian-rrt,heat-exact-robust", "--out", &dir, "--json"];
+    let r = heatplan(&args);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(v["cells"].as_array().unwrap().len(), 3 * 3, "three methods on three settings");
+    let md_path = std::path::Path::new(&dir).join("results.md");
+    let md = std::fs::read_to_string(&md_path).unwrap();
+    assert!(md.contains("heatplan eval --table --episodes 2"), "the command is quoted");
+    assert!(md.contains("| BC |") && md.contains("| 100 | 6.44 |"), "ours and the paper's rows");
+    for f in ["img/fig4.png", "img/fig4.svg", "img/table/uni-bc.png", "img/table/unreachable-heat-exact-robust.png"] {
+        assert!(std::path::Path::new(&dir).join(f).exists(), "{f} written");
+    }
+    // A reading written below the marker survives the next run.
+    let marker = md.find("<!-- reading").expect("marker");
+    std::fs::write(&md_path, format!("{}<!-- reading: everything below this line is kept when the table is made again -->\nMY READING\n", &md[..marker])).unwrap();
+    assert!(heatplan(&args).status.success());
+    assert!(std::fs::read_to_string(&md_path).unwrap().ends_with("MY READING\n"));
+    // The paper's table has three settings only.
+    let bad = heatplan(&["eval", "--table", "--settings", "rich", "--out", &dir]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("uni, multi and unreachable only"));
+}

@@ -1,11 +1,13 @@
 //! The paper's qualitative findings, asserted on a small fixed benchmark (the same episodes
-//! for every method): BC reaches a single goal but not both goals of the multi-goal setting;
+//! for every method): BC reaches a single goal, but MSE averages two goals into neither (on a
+//! start region between them);
 //! Gaussian diffusion collides; Gaussian + RRT* fails to plan for a large share of the particles
 //! in the unreachable setting (it generates the sealed goal); the heat kernel does none of this.
 
 use std::sync::OnceLock;
 
-use heatplan::eval::{episode, Suite};
+use heatplan::eval::{episode, Episode, Suite};
+use heatplan::map::{Map, Scene, Starts};
 use heatplan::generate::Setting;
 use heatplan::metrics::reached_goal;
 use heatplan::model::{LearnedField, Target};
@@ -55,22 +57,36 @@ fn summary(method: Method, setting: Setting) -> (Cell, Vec<MethodRun>) {
     (cell(method, setting, &r), r)
 }
 
-/// Episodes in which both goals got at least 10% of the successful particles.
-fn both_goals_share(runs: &[MethodRun]) -> f64 {
-    let both = runs.iter().filter(|r| r.metrics.mode_shares.len() == 2 && r.metrics.mode_shares.iter().all(|&s| s >= 0.1)).count();
-    both as f64 / runs.len() as f64
+/// Two goals left and right of a start region on their bisector, open space: the expert
+/// demonstrations head left or right at random, so MSE learns their mean, which points up the
+/// bisector to the middle of the segment between the goals, 16 px from each.
+fn symmetric_two_goals() -> Episode {
+    let mut scene = Scene::new(Map::empty(), vec![[16.0, 20.0], [48.0, 20.0]]);
+    scene.starts = Starts::Rect([26.0, 44.0, 12.0, 12.0]);
+    Episode { name: "symmetric-two-goals".into(), suite: Suite::Paper(Setting::Multi), scene, seed: 3 }
 }
 
 #[test]
-fn bc_reaches_a_single_goal_but_not_both_goals() {
+fn bc_reaches_a_single_goal_but_averages_two_goals_into_neither() {
     let (uni, _) = summary(Method::Bc, Setting::Uni);
-    let (multi, multi_runs) = summary(Method::Bc, Setting::Multi);
     let uni_s = uni.summary.success_rate.unwrap();
     assert!(uni_s >= 0.8, "BC on one goal: {uni_s}");
-    let both = both_goals_share(&multi_runs);
-    assert!(both <= 0.25, "BC reached both goals in {both} of the multi-goal episodes");
-    let multi_s = multi.summary.success_rate.unwrap();
-    assert!(multi_s < uni_s - 0.3, "BC multi {multi_s} vs uni {uni_s}: MSE should average the two modes");
+
+    let ep = symmetric_two_goals();
+    let protocol = Protocol::new(200, OnCollision::Stop);
+    let bc = run_method(Method::Bc, &ep, nets(), &protocol, true).unwrap();
+    let s = bc.metrics.success_rate.unwrap();
+    assert!(s <= 0.1, "BC reached a goal with {s} of the particles from the bisector");
+    // They end near the middle of the segment between the goals, the mean of the two modes.
+    let t = bc.trace.unwrap();
+    let mid = t.positions.iter().filter(|p| ((p[0] - 32.0).powi(2) + (p[1] - 20.0).powi(2)).sqrt() <= 8.0).count();
+    assert!(mid as f64 >= 0.8 * t.positions.len() as f64, "only {mid} of {} BC particles near the midpoint", t.positions.len());
+    // The heat kernel, from the same image (learned) or the map (exact), splits them.
+    for method in [Method::HeatLearnedRobust, Method::HeatExactRobust] {
+        let h = run_method(method, &ep, nets(), &protocol, false).unwrap();
+        assert!(h.metrics.success_rate.unwrap() >= 0.9, "{method:?}: {:?}", h.metrics.success_rate);
+        assert!(h.metrics.mode_shares.iter().all(|&m| m >= 0.25), "{method:?} mode shares {:?}", h.metrics.mode_shares);
+    }
 }
 
 #[test]
@@ -108,9 +124,9 @@ fn gaussian_plus_rrt_fails_on_the_sealed_goal_where_the_heat_kernel_does_not() {
 
 #[test]
 fn the_heat_kernel_reaches_both_goals() {
-    let (h, h_runs) = summary(Method::HeatLearnedRobust, Setting::Multi);
+    let (h, _) = summary(Method::HeatLearnedRobust, Setting::Multi);
     assert!(h.summary.success_rate.unwrap() >= 0.9);
-    let both = both_goals_share(&h_runs);
+    let both = h.all_modes_reached.unwrap();
     assert!(both >= 0.75, "the heat kernel reached both goals in only {both} of the episodes");
     assert_eq!(h.failed_plan_rate, 0.0);
 }

@@ -1,7 +1,8 @@
 //! Behaviour cloning (the paper's first baseline, Algorithm 1).
 //!
 //! - The expert: from every free cell it moves [`BC_STEP_PX`] along a collision-free shortest
-//!   path (8-connected Dijkstra over the non-insulating cells, no corner cutting) toward **one**
+//!   path (Dijkstra over the non-insulating cells with 16 move directions, no corner cutting)
+//!   toward **one**
 //!   goal, picked at random per demonstration among the goals its component can reach
 //!   ([`demonstration`]).
 //! - The learner: the same U-net as the heat kernel's, trained with MSE on that displacement
@@ -20,8 +21,9 @@ use crate::params::{OnCollision, BC_STEPS, BC_STEP_PX, CELLS, LEVELS, SIZE};
 use crate::sampler::within_bound;
 use crate::score::bilinear;
 
-/// Shortest-path lengths (px) from every non-insulating cell to `goal`, 8-connected without
-/// corner cutting; `f32::INFINITY` where the goal cannot be reached (and in insulators).
+/// Shortest-path lengths (px) from every non-insulating cell to `goal` over the 16-direction
+/// moves of [`moves`], without corner cutting; `f32::INFINITY` where the goal cannot be reached
+/// (and in insulators).
 pub fn geodesic_distance(map: &Map, goal: [f32; 2]) -> Vec<f32> {
     let ins = map.insulators();
     let mut dist = vec![f32::INFINITY; CELLS];
@@ -63,14 +65,26 @@ pub fn geodesic_distance(map: &Map, goal: [f32; 2]) -> Vec<f32> {
     dist
 }
 
-/// The 8-connected moves out of cell `c` between non-insulating cells, with their lengths; a
-/// diagonal needs both of its orthogonal cells free (no corner cutting).
+/// The moves out of cell `c` between non-insulating cells, with their lengths: the 8
+/// neighbours and the 8 knight moves (16 directions, so that shortest paths leave a cell within
+/// 14 degrees of the straight line and ties between equally short paths are rare). A move needs
+/// the cells it brushes free: both orthogonal cells of a diagonal, both cells beside the middle
+/// of a knight move (no corner cutting).
 fn moves(ins: &[bool], c: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
     let (x, y) = ((c % SIZE) as i64, (c / SIZE) as i64);
-    let free = move |x: i64, y: i64| (0..SIZE as i64).contains(&x) && (0..SIZE as i64).contains(&y) && !ins[idx(x as usize, y as usize)];
-    [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1)].into_iter().filter_map(move |(dx, dy)| {
-        let ok = free(x + dx, y + dy) && (dx == 0 || dy == 0 || (free(x + dx, y) && free(x, y + dy)));
-        ok.then(|| (idx((x + dx) as usize, (y + dy) as usize), if dx != 0 && dy != 0 { std::f32::consts::SQRT_2 } else { 1.0 }))
+    let free = move |dx: i64, dy: i64| {
+        let (nx, ny) = (x + dx, y + dy);
+        (0..SIZE as i64).contains(&nx) && (0..SIZE as i64).contains(&ny) && !ins[idx(nx as usize, ny as usize)]
+    };
+    const MOVES: [(i64, i64); 16] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1), (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)];
+    MOVES.into_iter().filter_map(move |(dx, dy)| {
+        let brushed = match (dx.abs(), dy.abs()) {
+            (1, 1) => free(dx, 0) && free(0, dy),
+            (1, 2) => free(0, dy / 2) && free(dx, dy / 2),
+            (2, 1) => free(dx / 2, 0) && free(dx / 2, dy),
+            _ => true,
+        };
+        (free(dx, dy) && brushed).then(|| (idx((x + dx) as usize, (y + dy) as usize), ((dx * dx + dy * dy) as f32).sqrt()))
     })
 }
 

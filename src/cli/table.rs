@@ -221,12 +221,17 @@ fn markdown(a: &TableArgs, p: &Protocol, cells: &[Cell], pictures: &[(Setting, M
         }
     }
     let _ = writeln!(md, "\n## What else happened to the particles\n");
-    let _ = writeln!(md, "Collisions: particles that tried at least once to enter an obstacle. No plan: particles RRT* found no path for (they stay at their start). Stranded: particles whose start has no reachable goal (not scored). Time: field (network or solver) plus planning, per episode of {} particles, one thread for the networks.\n", a.samples);
+    let _ = writeln!(md, "Collisions: particles that tried at least once to enter an obstacle. No plan: particles RRT* found no path for (they stay at their start). Stranded: particles whose start has no reachable goal (not scored). Both goals (multi): the share of the multi-goal episodes in which each goal got at least {:.0}% of the successful particles. Time: field (network or solver) plus planning, per episode of {} particles.\n", 100.0 * heatplan::table::MODE_FLOOR, a.samples);
     let mut head = "| method | reads at inference |".to_string();
     let mut rule = "|---|---|".to_string();
     for s in suites {
         let _ = write!(head, " {0} collisions % | {0} no plan % | {0} stranded | {0} ms |", s.name());
         rule.push_str("---:|---:|---:|---:|");
+    }
+    let multi = suites.contains(&Setting::Multi);
+    if multi {
+        head.push_str(" multi: both goals % |");
+        rule.push_str("---:|");
     }
     let _ = writeln!(md, "{head}\n{rule}");
     for &m in methods {
@@ -237,6 +242,14 @@ fn markdown(a: &TableArgs, p: &Protocol, cells: &[Cell], pictures: &[(Setting, M
                     let _ = write!(md, " {:.2} | {:.2} | {} | {:.1} |", 100.0 * c.summary.collision_rate, 100.0 * c.failed_plan_rate, c.summary.stranded, 1000.0 * c.secs_per_episode);
                 }
                 None => md.push_str(" | | | |"),
+            }
+        }
+        if multi {
+            match find(m, Setting::Multi).and_then(|c| c.all_modes_reached) {
+                Some(v) => {
+                    let _ = write!(md, " {:.0} |", 100.0 * v);
+                }
+                None => md.push_str(" |"),
             }
         }
         md.push('\n');
