@@ -36,7 +36,7 @@ pub struct ChartRow {
 /// Pixel size of the PNG (the SVG uses the same size).
 const SIZE: (u32, u32) = (1400, 560);
 /// Distinguishable colours (Tableau 10), cycled if there are more methods.
-const PALETTE: [RGBColor; 8] = [
+const PALETTE: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -45,6 +45,8 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
+    RGBColor(127, 127, 127),
 ];
 /// Units of the x axis per setting group (integer coordinates, so the group labels can sit at
 /// the group centres).
