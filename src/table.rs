@@ -1,10 +1,11 @@
 //! The paper's Table 1 (SPEC section 9): every method on the same episodes, with the same
 //! particles, the same collision rule and the same metrics.
 //!
-//! Methods: behaviour cloning, Gaussian diffusion, Gaussian diffusion + RRT*, and the heat
-//! kernel (learned from the image; exact from the map, the upper bound) with the paper's
-//! sampler and with this project's robust one. Every method of an episode starts its particles
-//! from the same positions (drawn from the episode's seed).
+//! Methods: behaviour cloning, Gaussian diffusion, Gaussian diffusion + RRT* (each also on the
+//! analytic Gaussian kernel of the true goals, to separate the kernel from the network's error),
+//! and the heat kernel (learned from the image; exact from the map, the upper bound) with the
+//! paper's sampler and with this project's robust one. Every method of an episode starts its
+//! particles from the same positions (drawn from the episode's seed).
 
 use std::time::Instant;
 

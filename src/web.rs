@@ -381,12 +381,14 @@ impl Planner {
     /// computed field if it is of that kind.
     pub fn load_weights(&mut self, kind: &str, bytes: &[u8]) -> Result<(), JsError> {
         let k: FieldKind = kind.parse().map_err(|e: String| err(format!("load_weights: {e}")))?;
-        let target = k.network().ok_or_else(|| err(format!("load_weights: '{kind}' is not a learned field (expected learned or learned-gaussian)")))?;
-        let model = LearnedField::from_bytes_for(bytes, target).map_err(|e| err(format!("load_weights({kind}): {e}")))?;
-        match k {
-            FieldKind::Learned => self.learned = Some(model),
-            FieldKind::LearnedGaussian => self.learned_gaussian = Some(model),
-            _ => return Err(err(format!("load_weights: '{kind}' is not a learned field (expected learned or learned-gaussian)"))),
+        let Some(target) = k.network() else {
+            return Err(err(format!("load_weights: '{kind}' is not a learned field (expected learned or learned-gaussian)")));
+        };
+        let model = Some(LearnedField::from_bytes_for(bytes, target).map_err(|e| err(format!("load_weights({kind}): {e}")))?);
+        if k == FieldKind::Learned {
+            self.learned = model;
+        } else {
+            self.learned_gaussian = model;
         }
         if self.kind == k {
             self.field = None;

@@ -149,12 +149,12 @@ fn pct(v: Option<f64>) -> String {
 
 /// The table as plain text for the terminal.
 fn text_table(cells: &[Cell]) -> String {
-    let mut s = format!("{:<30} {:<12} {:>9} {:>7} {:>8} {:>6} {:>9} {:>8} {:>9}\n", "method", "setting", "success%", "+-95%", "kl", "+-95%", "collide%", "noplan%", "s/episode");
+    let mut s = format!("{:<38} {:<12} {:>9} {:>7} {:>8} {:>6} {:>9} {:>8} {:>9}\n", "method", "setting", "success%", "+-95%", "kl", "+-95%", "collide%", "noplan%", "s/episode");
     for c in cells {
         let m = &c.summary;
         let _ = writeln!(
             s,
-            "{:<30} {:<12} {:>9} {:>7} {:>8.3} {:>6.3} {:>9.2} {:>8.2} {:>9.3}",
+            "{:<38} {:<12} {:>9} {:>7} {:>8.3} {:>6.3} {:>9.2} {:>8.2} {:>9.3}",
             c.method.label(),
             c.setting.name(),
             pct(m.success_rate),
