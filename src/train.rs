@@ -66,11 +66,6 @@ pub struct TrainConfig {
     /// What the network predicts (older checkpoints without the field trained the heat kernel).
     #[serde(default)]
     pub target: Target,
-    /// Start from the features of these weights (every layer but the head, which starts fresh)
-    /// instead of a random initialisation: the baselines start from the heat kernel's network,
-    /// whose features already locate the goals in the image.
-    #[serde(default)]
-    pub init: Option<PathBuf>,
 }
 
 impl Default for TrainConfig {
@@ -87,7 +82,6 @@ impl Default for TrainConfig {
             val_maps: 32,
             val_every: 250,
             target: Target::Heat,
-            init: None,
         }
     }
 }
@@ -532,10 +526,7 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
             let _ = std::fs::remove_file(p);
         }
         device.seed(config.seed);
-        let model = match &config.init {
-            Some(path) => weights::load_file(path, &config.unet, &device).map_err(|e| format!("--init: {e}"))?.with_fresh_head(&config.unet, &device),
-            None => UNet::new(&config.unet, &device),
-        };
+        let model = UNet::new(&config.unet, &device);
         (
             model,
             TrainState {

@@ -61,10 +61,6 @@ pub struct TrainArgs {
     /// cloning). The same architecture in all three cases.
     #[arg(long, default_value = "heat")]
     pub target: heatplan::train::Target,
-    /// Start from the features of these weights (burnpack, same architecture; the head starts
-    /// fresh) instead of a random initialisation: the baselines start from pretrained/heat.bpk.
-    #[arg(long, value_name = "WEIGHTS")]
-    pub init: Option<PathBuf>,
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
@@ -120,7 +116,6 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         val_maps: args.val_maps,
         val_every: args.val_every,
         target: args.target,
-        init: args.init.clone(),
         ..TrainConfig::default()
     };
     let opts = RunOptions {

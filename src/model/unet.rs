@@ -151,12 +151,6 @@ impl UNet {
         }
     }
 
-    /// The same network with a freshly initialised head (output norm and conv): transfer of
-    /// the features to a new target.
-    pub fn with_fresh_head(self, config: &UNetConfig, device: &Device) -> Self {
-        UNet { out_norm: norm(config.groups, config.width, device), out_conv: conv3(config.width, OUT_CHANNELS, 1, device), ..self }
-    }
-
     /// Base width w (channels of the stem).
     pub fn width(&self) -> usize {
         self.stem.weight.val().dims()[0]
