@@ -156,6 +156,24 @@ impl Sampler {
                 }
             }
         }
+        self.record();
+    }
+
+    /// Move every particle that is not frozen by `displacement(position)` (px), under the same
+    /// collision rules, without noise and without advancing the levels: the rollout of a policy
+    /// such as behaviour cloning.
+    pub fn step_by(&mut self, displacement: impl Fn([f32; 2]) -> [f32; 2], map: &Map) {
+        for k in 0..self.pos.len() {
+            if !self.stopped[k] {
+                let (p, d) = (self.pos[k], displacement(self.pos[k]));
+                self.try_move(k, [p[0] + d[0], p[1] + d[1]], map);
+            }
+        }
+        self.record();
+    }
+
+    /// Append the current positions to the recorded paths, if any.
+    fn record(&mut self) {
         if let Some(paths) = &mut self.paths {
             for (path, &p) in paths.iter_mut().zip(&self.pos) {
                 path.push(p);

@@ -13,15 +13,16 @@ use rand::rngs::StdRng;
 use rand::SeedableRng;
 use serde::Serialize;
 
-use crate::baselines::{bc, gaussian, rrt::RrtParams};
+use crate::baselines::{bc, gaussian, rrt::RrtParams, Rollout};
 use crate::eval::{mix_seed, planning_field, summarise, Episode, Summary};
 use crate::generate::Setting;
 use crate::heat;
 use crate::map::Scene;
-use crate::metrics::{evaluate, RunMetrics};
+use crate::metrics::RunMetrics;
 use crate::model::LearnedField;
 use crate::params::{OnCollision, SamplerParams};
 use crate::render;
+use crate::score::ScoreGrid;
 use crate::sampler::{initial_positions, Sampler};
 
 /// A row of the table.
@@ -183,14 +184,6 @@ impl Protocol {
     }
 }
 
-/// Where the particles of one run went, for pictures.
-#[derive(Clone, Debug, Default)]
-pub struct Trace {
-    pub starts: Vec<[f32; 2]>,
-    pub positions: Vec<[f32; 2]>,
-    pub paths: Vec<Vec<[f32; 2]>>,
-}
-
 /// One method on one episode.
 #[derive(Clone, Debug, Serialize)]
 pub struct MethodRun {
@@ -199,9 +192,9 @@ pub struct MethodRun {
     pub failed_plans: usize,
     /// Wall-clock seconds: field (network or solver) plus planning.
     pub secs: f64,
-    /// Paths, when asked for.
+    /// Where the particles went, with their paths, when asked for.
     #[serde(skip)]
-    pub trace: Option<Trace>,
+    pub trace: Option<Rollout>,
 }
 
 /// The starts every method of an episode shares.
@@ -214,41 +207,39 @@ pub fn run_method(method: Method, ep: &Episode, nets: &Nets, protocol: &Protocol
     let t0 = Instant::now();
     let scene = &ep.scene;
     let image = || render::render(scene, ep.seed);
-    let (metrics, failed_plans, trace) = match method {
-        Method::HeatExact | Method::HeatExactRobust | Method::HeatLearned | Method::HeatLearnedRobust | Method::Gaussian | Method::GaussianAnalytic => {
-            let (field, params) = match method {
-                Method::HeatExact => (heat::exact_field(scene), protocol.heat),
-                Method::HeatExactRobust => (heat::exact_field(scene), protocol.heat_robust),
-                Method::HeatLearned => (nets.heat.fields(&image()), protocol.heat),
-                Method::HeatLearnedRobust => (nets.heat.fields(&image()), protocol.heat_robust),
-                Method::GaussianAnalytic => (heat::gaussian_field(scene), protocol.langevin),
-                _ => (nets.gaussian.fields(&image()), protocol.langevin),
-            };
-            let field = planning_field(&field, scene, &params);
-            // Sampler::new draws the same starts as episode_starts (same seed, same bound).
-            let mut sampler = Sampler::new(scene, protocol.particles, params, ep.seed)?;
-            if record {
-                sampler = sampler.record_paths();
-            }
-            sampler.run(field.as_ref(), &scene.map);
-            let trace = record.then(|| Trace { starts: sampler.starts().to_vec(), positions: sampler.positions().to_vec(), paths: sampler.paths().unwrap_or_default().to_vec() });
-            (evaluate(scene, &sampler), 0, trace)
+    // The diffusion methods: the annealed sampler on a field. Sampler::new draws the same
+    // starts as episode_starts (same seed, same bound).
+    let sampled = |field: ScoreGrid, params: SamplerParams| -> Result<Rollout, String> {
+        let field = planning_field(&field, scene, &params);
+        let mut sampler = Sampler::new(scene, protocol.particles, params, ep.seed)?;
+        if record {
+            sampler = sampler.record_paths();
         }
-        Method::GaussianRrt | Method::GaussianRrtAnalytic | Method::Bc => {
+        sampler.run(field.as_ref(), &scene.map);
+        Ok(Rollout::of_sampler(&sampler))
+    };
+    // Gaussian + RRT*: goals from the Gaussian field, then RRT* to each.
+    let goal_then_rrt = |field: ScoreGrid| -> Result<Rollout, String> {
+        let starts = episode_starts(scene, protocol, ep.seed)?;
+        let goals = gaussian::generate_goals(&field, &starts, mix_seed(ep.seed, 1))?;
+        Ok(gaussian::plan_to_goals(&scene.map, &starts, &goals, &protocol.rrt, mix_seed(ep.seed, 2), record))
+    };
+    let rollout = match method {
+        Method::HeatExact => sampled(heat::exact_field(scene), protocol.heat)?,
+        Method::HeatExactRobust => sampled(heat::exact_field(scene), protocol.heat_robust)?,
+        Method::HeatLearned => sampled(nets.heat.fields(&image()), protocol.heat)?,
+        Method::HeatLearnedRobust => sampled(nets.heat.fields(&image()), protocol.heat_robust)?,
+        Method::Gaussian => sampled(nets.gaussian.fields(&image()), protocol.langevin)?,
+        Method::GaussianAnalytic => sampled(heat::gaussian_field(scene), protocol.langevin)?,
+        Method::GaussianRrt => goal_then_rrt(nets.gaussian.fields(&image()))?,
+        Method::GaussianRrtAnalytic => goal_then_rrt(heat::gaussian_field(scene))?,
+        Method::Bc => {
+            let raw = nets.bc.raw_from_planes(&render::input_planes(&image()), 1);
             let starts = episode_starts(scene, protocol, ep.seed)?;
-            let r = if method == Method::Bc {
-                let raw = nets.bc.raw_from_planes(&render::input_planes(&image()), 1);
-                bc::rollout(&scene.map, &bc::displacement_from_raw(&raw), &starts, protocol.on_collision, protocol.heat.bound, record)
-            } else {
-                let field = if method == Method::GaussianRrt { nets.gaussian.fields(&image()) } else { heat::gaussian_field(scene) };
-                let goals = gaussian::generate_goals(&field, &starts, mix_seed(ep.seed, 1))?;
-                gaussian::plan_to_goals(&scene.map, &starts, &goals, &protocol.rrt, mix_seed(ep.seed, 2), record)
-            };
-            let trace = record.then(|| Trace { starts: r.starts.clone(), positions: r.positions.clone(), paths: r.paths.clone() });
-            (r.metrics(scene), r.failed_plans, trace)
+            bc::rollout(&scene.map, &bc::displacement_from_raw(&raw), &starts, protocol.on_collision, protocol.heat.bound, record)?
         }
     };
-    Ok(MethodRun { metrics, failed_plans, secs: t0.elapsed().as_secs_f64(), trace })
+    Ok(MethodRun { metrics: rollout.metrics(scene), failed_plans: rollout.failed_plans, secs: t0.elapsed().as_secs_f64(), trace: record.then_some(rollout) })
 }
 
 /// One cell group of the table: a method on a setting, over all episodes.

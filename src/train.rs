@@ -329,7 +329,8 @@ pub fn field_cosine(learned: &ScoreGrid, exact: &ScoreGrid, cells: &[bool]) -> [
 }
 
 /// Evaluate a learned field on scenes (rendered with their seeds).
-pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)], kind: Target) -> Validation {
+pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
+    let kind = field.target();
     let scale = kind.output_scale();
     let mut cos = [0.0; LEVELS];
     let (mut se, mut cnt) = (0.0f64, 0.0f64);
@@ -636,7 +637,7 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         let is_last = state.step == config.steps;
         if (config.val_every > 0 && state.step % config.val_every == 0) || is_last {
             let field = trainer.field();
-            let v = validate(&field, &val_scenes, config.target);
+            let v = validate(&field, &val_scenes);
             writeln!(
                 val_log,
                 "{},{:.1},{:.6},{:.5},{}",

@@ -43,7 +43,7 @@ fn the_expert_reaches_its_goal_without_collisions_from_everywhere_it_can() {
         let comp = scene.map.goal_component(g).unwrap();
         let starts: Vec<[f32; 2]> = (0..CELLS).filter(|&c| scene.map.components()[c] == comp).step_by(7).map(centre).collect();
         assert!(!starts.is_empty());
-        let r = bc::rollout(&scene.map, &field, &starts, OnCollision::Stop, 0.99, false);
+        let r = bc::rollout(&scene.map, &field, &starts, OnCollision::Stop, 0.99, false).unwrap();
         for (k, &p) in r.positions.iter().enumerate() {
             assert!(!r.collided[k], "map {seed}: the expert collided from {:?}", starts[k]);
             assert!(dist(p, g) <= 1.0, "map {seed}: the expert from {:?} ended at {p:?}, {} px from its goal", starts[k], dist(p, g));

@@ -17,8 +17,8 @@ use std::collections::BinaryHeap;
 
 use super::Rollout;
 use crate::map::{idx, Map, Scene};
-use crate::params::{OnCollision, BC_STEPS, BC_STEP_PX, CELLS, LEVELS, SIZE};
-use crate::sampler::within_bound;
+use crate::params::{OnCollision, SamplerParams, BC_STEPS, BC_STEP_PX, CELLS, LEVELS, SIZE};
+use crate::sampler::Sampler;
 use crate::score::bilinear;
 
 /// Shortest-path lengths (px) from every non-insulating cell to `goal` over the 16-direction
@@ -166,37 +166,18 @@ pub fn displacement_from_raw(raw: &[f32]) -> Vec<[f32; 2]> {
     (0..CELLS).map(|c| [raw[c], raw[CELLS + c]]).collect()
 }
 
-/// Roll particles out along `field` for [`BC_STEPS`] steps: a move whose segment touches an
-/// obstacle is a collision (`stop` freezes the particle, `reject` refuses that move); a move
-/// out of the box |x| <= `bound` is undone.
-pub fn rollout(map: &Map, field: &[[f32; 2]], starts: &[[f32; 2]], on_collision: OnCollision, bound: f32, record_paths: bool) -> Rollout {
-    let n = starts.len();
-    let mut r = Rollout::at_starts(starts, record_paths);
-    let mut stopped = vec![false; n];
-    for (k, p) in r.positions.iter_mut().enumerate() {
-        if record_paths {
-            r.paths[k].push(*p);
-        }
-        for _ in 0..BC_STEPS {
-            if !stopped[k] {
-                let d = bilinear(field, *p);
-                let q = [p[0] + d[0], p[1] + d[1]];
-                if within_bound(q, bound) {
-                    if map.segment_hits_obstacle(*p, q) {
-                        r.collided[k] = true;
-                        match on_collision {
-                            OnCollision::Stop => stopped[k] = true,
-                            OnCollision::Reject => r.refused[k] += 1,
-                        }
-                    } else {
-                        *p = q;
-                    }
-                }
-            }
-            if record_paths {
-                r.paths[k].push(*p);
-            }
-        }
+/// Roll particles out along `field` for [`BC_STEPS`] steps, under the diffusion sampler's
+/// rules ([`Sampler::step_by`]): a move whose segment touches an obstacle is a collision (`stop`
+/// freezes the particle, `reject` refuses that move); a move out of the box |x| <= `bound` is
+/// undone.
+pub fn rollout(map: &Map, field: &[[f32; 2]], starts: &[[f32; 2]], on_collision: OnCollision, bound: f32, record_paths: bool) -> Result<Rollout, String> {
+    let params = SamplerParams { on_collision, bound, ..SamplerParams::default() };
+    let mut sampler = Sampler::with_starts(starts.to_vec(), params, 0)?;
+    if record_paths {
+        sampler = sampler.record_paths();
     }
-    r
+    for _ in 0..BC_STEPS {
+        sampler.step_by(|p| bilinear(field, p), map);
+    }
+    Ok(Rollout::of_sampler(&sampler))
 }

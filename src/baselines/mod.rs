@@ -14,6 +14,7 @@ pub mod rrt;
 
 use crate::map::Scene;
 use crate::metrics::{evaluate_positions, RunMetrics};
+use crate::sampler::Sampler;
 
 /// Where a baseline's particles went: the counterpart of a finished [`crate::sampler::Sampler`].
 #[derive(Clone, Debug, Default)]
@@ -41,6 +42,18 @@ impl Rollout {
             refused: vec![0; n],
             failed_plans: 0,
             paths: vec![Vec::new(); if record_paths { n } else { 0 }],
+        }
+    }
+
+    /// Where a sampler's particles are now (paths if it recorded them).
+    pub fn of_sampler(s: &Sampler) -> Rollout {
+        Rollout {
+            starts: s.starts().to_vec(),
+            positions: s.positions().to_vec(),
+            collided: s.collided().to_vec(),
+            refused: s.refused().to_vec(),
+            failed_plans: 0,
+            paths: s.paths().unwrap_or_default().to_vec(),
         }
     }
 

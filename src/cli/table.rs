@@ -13,7 +13,9 @@ use heatplan::eval::{episode, Suite};
 use heatplan::generate::Setting;
 use heatplan::model::{LearnedField, Target};
 use heatplan::params::OnCollision;
-use heatplan::table::{cell, paper_kl_signed, run_method, Cell, Method, MethodRun, Nets, Protocol, Trace};
+use heatplan::baselines::Rollout;
+use heatplan::eval::Episode;
+use heatplan::table::{cell, paper_kl_signed, run_method, Cell, Method, MethodRun, Nets, Protocol};
 
 use super::charts::{fig4, ChartRow};
 use super::progress;
@@ -64,19 +66,24 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
     let protocol = Protocol::new(a.samples, a.on_collision);
     let t0 = Instant::now();
     let mut cells: Vec<Cell> = Vec::new();
-    let mut traces: Vec<(Setting, Method, Trace)> = Vec::new();
+    // The pictured episode of each setting and every method's particles on it.
+    let mut pictured: Vec<(Setting, Episode, Vec<(Method, Rollout)>)> = Vec::new();
     for &setting in &a.settings {
         let suite = Suite::Paper(setting);
         let pb = progress(a.episodes as u64, suite.name());
         let mut runs: Vec<Vec<MethodRun>> = vec![Vec::new(); a.methods.len()];
         for e in 0..a.episodes {
             let ep = episode(suite, a.seed, e);
+            let mut traces = Vec::new();
             for (m, &method) in a.methods.iter().enumerate() {
                 let mut r = run_method(method, &ep, &nets, &protocol, e == a.picture_episode)?;
                 if let Some(t) = r.trace.take() {
-                    traces.push((setting, method, t));
+                    traces.push((method, t));
                 }
                 runs[m].push(r);
+            }
+            if e == a.picture_episode {
+                pictured.push((setting, ep, traces));
             }
             pb.inc(1);
         }
@@ -100,13 +107,14 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
     std::fs::create_dir_all(&pic_dir).map_err(|e| format!("{}: {e}", pic_dir.display()))?;
     fig4(&chart_rows(&cells), &img_dir.join("fig4.png"), &img_dir.join("fig4.svg"))?;
     let mut pictures = Vec::new();
-    for (setting, method, t) in &traces {
-        let ep = episode(Suite::Paper(*setting), a.seed, a.picture_episode);
-        let big = super::draw::trace_picture(&ep.scene, ep.seed, &t.starts, &t.positions, &t.paths)?;
-        let small = image::imageops::resize(&big, 256, 256, image::imageops::FilterType::Triangle);
-        let name = format!("{}-{}.png", setting.name(), method.name());
-        small.save(pic_dir.join(&name)).map_err(|e| format!("{}: {e}", pic_dir.join(&name).display()))?;
-        pictures.push((*setting, *method, format!("img/table/{name}")));
+    for (setting, ep, traces) in &pictured {
+        for (method, t) in traces {
+            let big = super::draw::trace_picture(&ep.scene, ep.seed, &t.starts, &t.positions, &t.paths)?;
+            let small = image::imageops::resize(&big, 256, 256, image::imageops::FilterType::Triangle);
+            let name = format!("{}-{}.png", setting.name(), method.name());
+            small.save(pic_dir.join(&name)).map_err(|e| format!("{}: {e}", pic_dir.join(&name).display()))?;
+            pictures.push((*setting, *method, format!("img/table/{name}")));
+        }
     }
     let md_path = a.out.join("results.md");
     let kept = std::fs::read_to_string(&md_path).ok().and_then(|old| old.find(READING_MARKER).map(|i| old[i..].to_string()));

@@ -40,8 +40,7 @@ impl LearnedField {
 
     /// The shipped heat-kernel weights (embedded `pretrained/heat.bpk`) on the default device.
     pub fn pretrained() -> Result<LearnedField, String> {
-        let device = backend::device();
-        Ok(LearnedField::new(weights::pretrained(&device)?, device))
+        LearnedField::pretrained_for(Target::Heat)
     }
 
     /// The shipped weights of a network, if this build embeds them.

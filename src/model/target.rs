@@ -53,7 +53,6 @@ impl std::str::FromStr for Target {
     }
 }
 
-
 /// `[1, 20, 1, 1]`: the output scale of each channel (both components of a level share it).
 pub fn channel_scale(target: Target, device: &burn::tensor::Device) -> burn::tensor::Tensor<4> {
     let s = target.output_scale();

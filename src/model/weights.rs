@@ -87,11 +87,6 @@ pub fn load_into(model: &mut UNet, bytes: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
-/// The shipped network (default architecture) on `device`.
-pub fn pretrained(device: &Device) -> Result<UNet, String> {
-    from_bytes(PRETRAINED_BPK, &UNetConfig::default(), device)
-}
-
 /// Write weights to a file (native only), creating the parent directory.
 #[cfg(not(target_arch = "wasm32"))]
 pub fn save_file(model: &UNet, path: &std::path::Path, precision: Precision) -> Result<(), String> {
