@@ -6,6 +6,7 @@ use std::borrow::Cow;
 
 use serde::Serialize;
 
+use crate::families::{self, Family};
 use crate::generate::{self, Setting};
 use crate::map::Scene;
 use crate::metrics::{evaluate, RunMetrics};
@@ -20,6 +21,8 @@ pub enum Suite {
     Paper(Setting),
     /// The richer distribution (discs, strokes, walls with gaps, sealed rooms, 1-4 goals).
     Rich,
+    /// One of the map families beyond the paper's (mazes, rooms, serpentines, ...).
+    Family(Family),
 }
 
 impl Suite {
@@ -27,7 +30,12 @@ impl Suite {
         match self {
             Suite::Paper(s) => s.name(),
             Suite::Rich => "rich",
+            Suite::Family(f) => f.name(),
         }
+    }
+    /// Every family suite, in reporting order.
+    pub fn families() -> Vec<Suite> {
+        Family::all().map(Suite::Family).collect()
     }
     /// The four suites in reporting order.
     pub fn all() -> [Suite; 4] {
@@ -40,7 +48,14 @@ impl std::str::FromStr for Suite {
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
             "rich" => Ok(Suite::Rich),
-            other => other.parse::<Setting>().map(Suite::Paper).map_err(|_| format!("unknown setting '{other}' (expected uni, multi, unreachable or rich)")),
+            other => match (other.parse::<Setting>(), Family::parse(other)) {
+                (Ok(s), _) => Ok(Suite::Paper(s)),
+                (_, Some(f)) => Ok(Suite::Family(f)),
+                _ => Err(format!(
+                    "unknown setting '{other}' (expected uni, multi, unreachable, rich or a family: {})",
+                    Family::NAMED.iter().map(|(_, n)| *n).collect::<Vec<_>>().join(", ")
+                )),
+            },
         }
     }
 }
@@ -68,11 +83,13 @@ pub fn episode(suite: Suite, base_seed: u64, e: usize) -> Episode {
         Suite::Paper(Setting::Multi) => 2,
         Suite::Paper(Setting::Unreachable) => 3,
         Suite::Rich => 4,
+        Suite::Family(f) => 100 + Family::all().position(|g| g == f).unwrap_or(0) as u64,
     };
     let seed = mix_seed(mix_seed(base_seed, tag), e as u64);
     let scene = match suite {
         Suite::Paper(s) => generate::episode(seed, s),
         Suite::Rich => generate::rich_episode(seed),
+        Suite::Family(f) => families::episode(seed, f),
     };
     Episode { name: format!("{}-{e:03}", suite.name()), suite, scene, seed }
 }

@@ -149,7 +149,7 @@ fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {
     (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1])
 }
 
-fn segment_dist2(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
+pub(crate) fn segment_dist2(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = dx * dx + dy * dy;
     let t = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
@@ -157,7 +157,7 @@ fn segment_dist2(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
 }
 
 /// A uniformly random unit vector (rejection in the unit disc: no trigonometry).
-fn unit_vector(rng: &mut impl Rng) -> [f32; 2] {
+pub(crate) fn unit_vector(rng: &mut impl Rng) -> [f32; 2] {
     loop {
         let (x, y) = (rng.random_range(-1.0f32..1.0), rng.random_range(-1.0f32..1.0));
         let n2 = x * x + y * y;
@@ -169,7 +169,7 @@ fn unit_vector(rng: &mut impl Rng) -> [f32; 2] {
 }
 
 /// Uniform integer in lo..=hi (as i32, portable between 32- and 64-bit targets).
-fn int(rng: &mut impl Rng, lo: i32, hi: i32) -> i32 {
+pub(crate) fn int(rng: &mut impl Rng, lo: i32, hi: i32) -> i32 {
     rng.random_range(lo..=hi)
 }
 
@@ -188,14 +188,14 @@ pub fn largest_component(map: &Map) -> Option<(u32, usize)> {
 
 /// Which component a new goal must be in.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Where {
+pub(crate) enum Where {
     Component(u32),
     AnyFree,
 }
 
 /// A goal uniform in [6.4, 57.6]^2, at least 3 px from obstacles, in a free cell of the wanted
 /// component, and `GOAL_SEPARATION` from `others`. None after many tries.
-fn sample_goal(rng: &mut impl Rng, map: &Map, place: Where, others: &[[f32; 2]]) -> Option<[f32; 2]> {
+pub(crate) fn sample_goal(rng: &mut impl Rng, map: &Map, place: Where, others: &[[f32; 2]]) -> Option<[f32; 2]> {
     for _ in 0..400 {
         let p = [rng.random_range(GOAL_MIN..GOAL_MAX), rng.random_range(GOAL_MIN..GOAL_MAX)];
         let ok_comp = match (place, map.goal_component(p)) {
@@ -247,7 +247,7 @@ fn cover_with_obstacle(rng: &mut impl Rng, mask: &mut Mask, g: [f32; 2], discs: 
 }
 
 /// Shuffle in place (Fisher-Yates with u32 indices: portable).
-fn shuffle<T>(rng: &mut impl Rng, v: &mut [T]) {
+pub(crate) fn shuffle<T>(rng: &mut impl Rng, v: &mut [T]) {
     for i in (1..v.len()).rev() {
         let j = rng.random_range(0..=i as u32) as usize;
         v.swap(i, j);

@@ -8,6 +8,7 @@
 //! - [`map`]: obstacles, insulators, free-space components, reachability;
 //! - [`scenario`]: the scenario JSON format (SPEC section 10) and its validation;
 //! - [`generate`]: seeded random maps (the paper's distribution and a richer one);
+//! - [`families`]: map families beyond the paper's (mazes, rooms with doors, serpentines, ...);
 //! - [`render`]: the network's visual input image, one renderer for training, CLI and page;
 //! - [`heat`]: the insulator heat-kernel solver (ten levels);
 //! - [`score`]: score fields and their bilinear lookup;
@@ -20,6 +21,7 @@
 
 pub mod baselines;
 pub mod eval;
+pub mod families;
 pub mod fields;
 pub mod forward;
 pub mod generate;

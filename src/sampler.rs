@@ -280,7 +280,24 @@ pub fn valid_start(map: &Map, p: [f32; 2], bound: f32) -> bool {
     within_bound(p, bound) && map.has_clearance(p)
 }
 
-/// Draw `n` initial positions uniformly from the start region (SPEC section 7).
+/// The valid start points of a quarter-px lattice over the region [x0, y0, x1, y1].
+pub fn start_lattice(map: &Map, region: [f32; 4], bound: f32) -> Vec<[f32; 2]> {
+    let [x0, y0, x1, y1] = region;
+    let steps = |a: f32, b: f32| ((b - a) * 4.0).max(0.0) as usize;
+    let mut out = Vec::new();
+    for ky in 0..=steps(y0, y1) {
+        for kx in 0..=steps(x0, x1) {
+            let p = [x0 + kx as f32 * 0.25, y0 + ky as f32 * 0.25];
+            if p[0] < x1 && p[1] < y1 && valid_start(map, p, bound) {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+/// Draw `n` initial positions uniformly from the start region (SPEC section 7). Always
+/// returns in bounded time: see the placement rule inside.
 pub fn initial_positions(map: &Map, starts: &Starts, n: usize, bound: f32, rng: &mut impl Rng) -> Result<Vec<[f32; 2]>, String> {
     let (lo, hi) = (unit_to_px(-bound), unit_to_px(bound));
     let region = match starts {
@@ -299,17 +316,34 @@ pub fn initial_positions(map: &Map, starts: &Starts, n: usize, bound: f32, rng: 
         Starts::Rect([x, y, w, h]) => [x.max(lo), y.max(lo), (x + w).min(hi), (y + h).min(hi)],
     };
     let [x0, y0, x1, y1] = region;
-    // Make sure the region holds a valid point before rejection sampling (quarter-px lattice).
-    let lattice = |a: f32, b: f32| (0..=((b - a) * 4.0).max(0.0) as usize).map(move |k| a + k as f32 * 0.25);
-    let exists = x1 > x0 && y1 > y0 && lattice(y0, y1).any(|y| lattice(x0, x1).any(|x| valid_start(map, [x, y], bound)));
-    if !exists {
-        return Err(format!("starts: no free point at least {CLEARANCE_PX} px from obstacles in the start region"));
+    if !(x1 > x0 && y1 > y0) {
+        return Err(format!("starts: the start region is empty inside the map's bound (|x|, |y| <= {bound})"));
     }
+    // Bounded placement, never open-ended rejection: first a few rejection draws (exactly
+    // uniform when the valid set has area); if they keep failing (a region whose valid points
+    // form a thin strip or a line, such as a rectangle over a 6 px corridor), draw from the
+    // valid points of a quarter-px lattice over the region, jittered within their lattice cell
+    // where the jitter stays valid.
     let mut out = Vec::with_capacity(n);
-    while out.len() < n {
+    let mut misses = 0usize;
+    while out.len() < n && misses < 64 * n.max(16) {
         let p = [rng.random_range(x0..x1), rng.random_range(y0..y1)];
         if valid_start(map, p, bound) {
             out.push(p);
+        } else {
+            misses += 1;
+        }
+    }
+    if out.len() < n {
+        let mut lattice = start_lattice(map, region, bound);
+        lattice.extend_from_slice(&out);
+        if lattice.is_empty() {
+            return Err(format!("starts: no free point at least {CLEARANCE_PX} px from obstacles in the start region"));
+        }
+        while out.len() < n {
+            let q = lattice[rng.random_range(0..lattice.len() as u32) as usize];
+            let j = [q[0] + rng.random_range(-0.125f32..0.125), q[1] + rng.random_range(-0.125f32..0.125)];
+            out.push(if valid_start(map, j, bound) { j } else { q });
         }
     }
     debug_assert!(out.iter().all(|p| p[0] < SIZE as f32 && p[1] < SIZE as f32));

@@ -28,6 +28,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 use crate::baselines::bc;
+use crate::families::{self, Family};
 use crate::generate;
 use crate::heat;
 use crate::map::Scene;
@@ -66,6 +67,14 @@ pub struct TrainConfig {
     /// What the network predicts (older checkpoints without the field trained the heat kernel).
     #[serde(default)]
     pub target: Target,
+    /// Share of maps from the new families ([`crate::families`]: mazes, rooms, serpentines,
+    /// ...); the rest split by `rich_share` as before. 0 = the first model's data.
+    #[serde(default)]
+    pub family_share: f64,
+    /// Warm start: initial weights from this file (a plain U-net's weights load into a
+    /// recurrent one, whose stage starts as the identity); None = random initialisation.
+    #[serde(default)]
+    pub init: Option<PathBuf>,
 }
 
 impl Default for TrainConfig {
@@ -82,6 +91,8 @@ impl Default for TrainConfig {
             val_maps: 32,
             val_every: 250,
             target: Target::Heat,
+            family_share: 0.0,
+            init: None,
         }
     }
 }
@@ -173,9 +184,13 @@ fn mix(a: u64, b: u64) -> u64 {
 const TRAIN_SALT: u64 = 0x7472_6169_6e00_0001;
 const VAL_SALT: u64 = 0x7661_6c69_6400_0002;
 
-/// A random training scene: rich distribution or the paper's (uni / multi / unreachable).
-pub fn random_scene(rng: &mut StdRng, rich_share: f64) -> Scene {
-    if rng.random_bool(rich_share) {
+/// A random training scene: one of the new families (with probability `family_share`), else
+/// the rich distribution (`rich_share` of the rest) or the paper's (uni / multi / unreachable).
+/// With `family_share` 0 no extra random number is drawn: the first model's data stream.
+pub fn random_scene(rng: &mut StdRng, rich_share: f64, family_share: f64) -> Scene {
+    if family_share > 0.0 && rng.random_bool(family_share) {
+        families::random_scene(rng)
+    } else if rng.random_bool(rich_share) {
         generate::rich_random(rng)
     } else {
         let setting = match rng.random_range(0..10) {
@@ -210,7 +225,7 @@ pub fn example(scene: &Scene, render_seed: u64, kind: Target) -> Example {
 }
 
 /// Batch `k` of the run with `seed`: a pure function of (seed, k).
-pub fn make_batch(seed: u64, k: usize, n: usize, rich_share: f64, kind: Target) -> Batch {
+pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) -> Batch {
     let mut rng = StdRng::seed_from_u64(mix(seed ^ TRAIN_SALT, k as u64));
     let mut b = Batch {
         n,
@@ -219,7 +234,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, rich_share: f64, kind: Target) 
         mask: Vec::with_capacity(n * CELLS),
     };
     for _ in 0..n {
-        let scene = random_scene(&mut rng, rich_share);
+        let scene = random_scene(&mut rng, mix_.rich_share, mix_.family_share);
         let ex = example(&scene, rng.random(), kind);
         b.input.extend(ex.input);
         b.target.extend(ex.target);
@@ -228,13 +243,27 @@ pub fn make_batch(seed: u64, k: usize, n: usize, rich_share: f64, kind: Target) 
     b
 }
 
+/// The shares of the training distributions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DataMix {
+    pub rich_share: f64,
+    pub family_share: f64,
+}
+
+impl DataMix {
+    /// The mix of a run's configuration.
+    pub fn of(config: &TrainConfig) -> DataMix {
+        DataMix { rich_share: config.rich_share, family_share: config.family_share }
+    }
+}
+
 /// Background generator of batches `start..end` (bounded queue, runs ahead of the optimiser).
 fn spawn_loader(
     seed: u64,
     start: usize,
     end: usize,
     n: usize,
-    rich_share: f64,
+    mix_: DataMix,
     kind: Target,
 ) -> mpsc::Receiver<(usize, Batch)> {
     let (tx, rx) = mpsc::sync_channel(4);
@@ -242,7 +271,7 @@ fn spawn_loader(
         .name("heatplan-data".into())
         .spawn(move || {
             for k in start..end {
-                if tx.send((k, make_batch(seed, k, n, rich_share, kind))).is_err() {
+                if tx.send((k, make_batch(seed, k, n, mix_, kind))).is_err() {
                     break;
                 }
             }
@@ -256,9 +285,10 @@ fn spawn_loader(
 
 /// Held-out validation scenes: a fixed mix of the paper's settings and rich maps, from a seed
 /// stream disjoint from training.
-pub fn validation_scenes(seed: u64, n: usize) -> Vec<(Scene, u64)> {
+/// With `families`, as many maps again from the new families follow (cycling through them).
+pub fn validation_scenes(seed: u64, n: usize, families: bool) -> Vec<(Scene, u64)> {
     let mut rng = StdRng::seed_from_u64(mix(seed ^ VAL_SALT, 0));
-    (0..n)
+    let mut out: Vec<(Scene, u64)> = (0..n)
         .map(|i| {
             let scene = match i % 4 {
                 0 => generate::paper(&mut rng, generate::Setting::Uni),
@@ -268,7 +298,15 @@ pub fn validation_scenes(seed: u64, n: usize) -> Vec<(Scene, u64)> {
             };
             (scene, rng.random())
         })
-        .collect()
+        .collect();
+    if families {
+        let all = Family::NAMED;
+        for i in 0..n {
+            let scene = families::scene(&mut rng, all[i % all.len()].0);
+            out.push((scene, rng.random()));
+        }
+    }
+    out
 }
 
 /// Validation metrics.
@@ -527,7 +565,12 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
             let _ = std::fs::remove_file(p);
         }
         device.seed(config.seed);
-        let model = UNet::new(&config.unet, &device);
+        let mut model = UNet::new(&config.unet, &device);
+        if let Some(init) = &config.init {
+            let bytes = std::fs::read(init).map_err(|e| format!("--init {}: {e}", init.display()))?;
+            let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
+            eprintln!("warm start from {} ({} tensors kept their initialisation)", init.display(), fresh.len());
+        }
         (
             model,
             TrainState {
@@ -555,7 +598,7 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
                 .join(",")
         ),
     )?;
-    let val_scenes = validation_scenes(config.seed, config.val_maps);
+    let val_scenes = validation_scenes(config.seed, config.val_maps, config.family_share > 0.0);
 
     let start_step = state.step;
     let rx = spawn_loader(
@@ -563,7 +606,7 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         start_step,
         config.steps,
         config.batch,
-        config.rich_share,
+        DataMix::of(config),
         config.target,
     );
     let bar = if opts.progress {

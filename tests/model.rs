@@ -125,7 +125,7 @@ fn a_few_training_steps_lower_the_loss() {
         groups: 4,
     };
     let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
-    let batch = make_batch(1, 0, 2, 0.5, train::Target::Heat);
+    let batch = make_batch(1, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0 }, train::Target::Heat);
     let before = trainer.loss(&batch);
     for _ in 0..25 {
         let l = trainer.step(&batch, 3e-3);

@@ -23,9 +23,18 @@ pub struct EvalArgs {
     /// Base seed of the random episodes (the benchmark seed; training never uses it).
     #[arg(long, default_value_t = 2023)]
     pub seed: u64,
-    /// Settings to run: comma-separated from uni, multi, unreachable, rich.
+    /// Settings to run: comma-separated from uni, multi, unreachable, rich and the map
+    /// families maze, maze-loops, rooms, serpentine, spiral, corridor, strokes, clutter, sealed.
     #[arg(long, value_delimiter = ',', default_value = "uni,multi,unreachable")]
     pub settings: Vec<Suite>,
+    /// Run every map family after --settings (the benchmark of the maps the paper never
+    /// trained on).
+    #[arg(long)]
+    pub families: bool,
+    /// Also write every random episode as a scenario file into this directory (to open in the
+    /// page or plan with `heatplan plan`).
+    #[arg(long, value_name = "DIR")]
+    pub export_episodes: Option<std::path::PathBuf>,
     /// Print one JSON object to stdout.
     #[arg(long)]
     pub json: bool,
@@ -121,11 +130,23 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
             return Err("--episodes: must be at least 1".into());
         }
         let samples = a.samples.unwrap_or(100);
-        for &suite in &a.settings {
+        let mut suites = a.settings.clone();
+        if a.families {
+            suites.extend(Suite::families().into_iter().filter(|s| !a.settings.contains(s)));
+        }
+        if let Some(dir) = &a.export_episodes {
+            std::fs::create_dir_all(dir).map_err(|e| format!("--export-episodes {}: {e}", dir.display()))?;
+        }
+        for &suite in &suites {
             let pb = progress(a.episodes as u64, suite.name());
             let mut runs = Vec::new();
             for e in 0..a.episodes {
                 let ep = episode(suite, a.seed, e);
+                if let Some(dir) = &a.export_episodes {
+                    let sc = heatplan::scenario::Scenario::from_scene(&ep.name, &ep.scene, samples, ep.seed);
+                    let path = dir.join(format!("{}.json", ep.name));
+                    std::fs::write(&path, sc.to_json()).map_err(|e| format!("{}: {e}", path.display()))?;
+                }
                 let field = source.fields(&ep.scene, ep.seed);
                 let m = run_scene(&ep.scene, &field, samples, params, ep.seed)?;
                 scenarios.push(report(ep.name, suite.name(), &m));
@@ -188,7 +209,7 @@ fn run_table(a: &EvalArgs) -> Result<(), String> {
         .iter()
         .map(|s| match s {
             Suite::Paper(p) => Ok(*p),
-            Suite::Rich => Err("--table: the paper's Table 1 has the settings uni, multi and unreachable only (not rich)".to_string()),
+            Suite::Rich | Suite::Family(_) => Err("--table: the paper's Table 1 has the settings uni, multi and unreachable only (not rich)".to_string()),
         })
         .collect::<Result<Vec<_>, _>>()?;
     let methods = if a.methods.is_empty() { heatplan::table::Method::ALL.to_vec() } else { a.methods.clone() };

@@ -61,9 +61,23 @@ pub struct TrainArgs {
     /// cloning). The same architecture in all three cases.
     #[arg(long, default_value = "heat")]
     pub target: heatplan::train::Target,
+    /// Share of maps from the new families (mazes, rooms, serpentines, spirals, corridors,
+    /// strokes, clutter, sealed rooms); the rest split by --rich-share.
+    #[arg(long, default_value_t = 0.0)]
+    pub family_share: f64,
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
+    /// Channels of the weight-tied recurrent stage at 16 x 16 (0 = the plain U-net).
+    #[arg(long, default_value_t = 0)]
+    pub recur_width: usize,
+    /// Iterations of the recurrent stage.
+    #[arg(long, default_value_t = heatplan::model::unet::RECUR_ITERS)]
+    pub recur_iters: usize,
+    /// Warm start from these weights (e.g. pretrained/heat.bpk; a plain U-net's weights load
+    /// into a recurrent one, whose new stage starts as the identity).
+    #[arg(long)]
+    pub init: Option<PathBuf>,
     /// Write f32 weights instead of f16.
     #[arg(long)]
     pub f32: bool,
@@ -111,8 +125,12 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         rich_share: args.rich_share,
         unet: UNetConfig {
             width: args.width,
+            recur_width: args.recur_width,
+            recur_iters: args.recur_iters,
             ..UNetConfig::default()
         },
+        family_share: args.family_share,
+        init: args.init.clone(),
         val_maps: args.val_maps,
         val_every: args.val_every,
         target: args.target,

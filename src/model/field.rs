@@ -8,7 +8,7 @@ use image::RgbImage;
 
 use super::backend;
 use super::target::{channel_scale, Target};
-use super::unet::{UNet, UNetConfig, OUT_CHANNELS};
+use super::unet::{UNet, OUT_CHANNELS};
 use super::weights;
 use crate::params::{CELLS, SIZE};
 use crate::render::input_planes;
@@ -57,7 +57,7 @@ impl LearnedField {
     /// Weights of a network trained on `target`, as burnpack bytes.
     pub fn from_bytes_for(bytes: &[u8], target: Target) -> Result<LearnedField, String> {
         let device = backend::device();
-        Ok(LearnedField::new_for(weights::from_bytes(bytes, &UNetConfig::default(), &device)?, device, target))
+        Ok(LearnedField::new_for(weights::from_bytes_any(bytes, &device)?, device, target))
     }
 
     /// What the network was trained on.

@@ -17,6 +17,11 @@
 //! Res = GroupNorm -> SiLU -> conv3x3 -> GroupNorm -> SiLU -> conv3x3, plus a 1x1 shortcut when
 //! the width changes. With w = 16 this is about 0.5 M parameters.
 //!
+//! Optionally ([`UNetConfig::recur_width`] > 0) a weight-tied recurrent stage ([`Recurrent`])
+//! refines the 16 x 16 skip before the decoder reads it: the plain U-net sees the whole map
+//! from its 8 x 8 middle but cannot follow a corridor that winds; the recurrent stage passes
+//! information along the free space one step per iteration.
+//!
 //! Level conditioning: no time input. The ten levels share every feature and differ only in the
 //! head's output channels, so one pass gives all ten fields (the paper's time embedding needs
 //! ten passes per map for the same result).
@@ -41,6 +46,9 @@ pub const OUT_CHANNELS: usize = 2 * LEVELS;
 pub const LEVEL_SCALE: [f32; LEVELS] = [1.8, 2.15, 2.75, 3.6, 4.85, 6.5, 8.4, 10.9, 14.1, 17.8];
 
 
+/// Iterations of the recurrent stage when a weight file does not say otherwise.
+pub const RECUR_ITERS: usize = 24;
+
 /// Architecture hyper-parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct UNetConfig {
@@ -48,6 +56,18 @@ pub struct UNetConfig {
     pub width: usize,
     /// GroupNorm groups (must divide w).
     pub groups: usize,
+    /// Channels of the weight-tied recurrent stage at 16 x 16 (0 = no recurrent stage, the
+    /// plain U-net of the first model).
+    #[serde(default)]
+    pub recur_width: usize,
+    /// Iterations of the recurrent stage (a run-time choice: more iterations carry information
+    /// further along a winding route).
+    #[serde(default = "recur_iters_default")]
+    pub recur_iters: usize,
+}
+
+fn recur_iters_default() -> usize {
+    RECUR_ITERS
 }
 
 impl Default for UNetConfig {
@@ -55,7 +75,16 @@ impl Default for UNetConfig {
         UNetConfig {
             width: 16,
             groups: 8,
+            recur_width: 0,
+            recur_iters: RECUR_ITERS,
         }
+    }
+}
+
+impl UNetConfig {
+    /// The plain U-net with a recurrent stage of `recur_width` channels.
+    pub fn recurrent(recur_width: usize) -> UNetConfig {
+        UNetConfig { recur_width, ..UNetConfig::default() }
     }
 }
 
@@ -102,6 +131,55 @@ impl ResBlock {
     }
 }
 
+/// The weight-tied recurrent stage (Bansal et al. 2022, "End-to-end algorithm synthesis with
+/// recurrent networks", with recall): at 16 x 16, the encoder's features are injected once
+/// (`e`), then `h <- h + Res(h + e)` runs `iters` times with the same weights. Each iteration
+/// spreads information two cells (8 px) along the free space the features describe, so heat
+/// can be carried around the folds of a corridor; the result is added to the 16 x 16 skip.
+/// The output projection starts at zero, so a plain U-net's weights load into a recurrent one
+/// and compute the same fields until training changes them.
+#[derive(Module, Debug)]
+pub struct Recurrent {
+    inject: Conv2d,
+    norm1: GroupNorm,
+    conv1: Conv2d,
+    norm2: GroupNorm,
+    conv2: Conv2d,
+    out: Conv2d,
+}
+
+impl Recurrent {
+    fn new(c_skip: usize, r: usize, groups: usize, device: &Device) -> Self {
+        Recurrent {
+            inject: Conv2dConfig::new([c_skip, r], [1, 1]).init(device),
+            norm1: norm(groups, r, device),
+            conv1: conv3(r, r, 1, device),
+            norm2: norm(groups, r, device),
+            conv2: conv3(r, r, 1, device),
+            out: Conv2dConfig::new([r, c_skip], [1, 1])
+                .with_initializer(burn::nn::Initializer::Zeros)
+                .init(device),
+        }
+    }
+
+    /// Channels of the recurrent state.
+    pub fn width(&self) -> usize {
+        self.inject.weight.val().dims()[0]
+    }
+
+    fn forward(&self, skip: Tensor<4>, iters: usize) -> Tensor<4> {
+        let e = self.inject.forward(skip.clone());
+        let mut h = e.zeros_like();
+        for _ in 0..iters {
+            let x = h.clone() + e.clone();
+            let d = self.conv1.forward(silu(self.norm1.forward(x)));
+            let d = self.conv2.forward(silu(self.norm2.forward(d)));
+            h = h + d;
+        }
+        skip + self.out.forward(h)
+    }
+}
+
 /// Nearest-neighbour x2 upsampling.
 fn up2(x: Tensor<4>) -> Tensor<4> {
     let [b, c, h, w] = x.dims();
@@ -121,6 +199,8 @@ pub struct UNet {
     enc2: ResBlock,
     down2: Conv2d,
     mid: Vec<ResBlock>,
+    recur: Option<Recurrent>,
+    recur_iters: usize,
     dec2: ResBlock,
     dec1: ResBlock,
     dec0: ResBlock,
@@ -143,6 +223,8 @@ impl UNet {
             mid: (0..3)
                 .map(|_| ResBlock::new(4 * w, 4 * w, g, device))
                 .collect(),
+            recur: (config.recur_width > 0).then(|| Recurrent::new(4 * w, config.recur_width, g, device)),
+            recur_iters: config.recur_iters,
             dec2: ResBlock::new(8 * w, 4 * w, g, device),
             dec1: ResBlock::new(6 * w, 2 * w, g, device),
             dec0: ResBlock::new(3 * w, w, g, device),
@@ -154,6 +236,22 @@ impl UNet {
     /// Base width w (channels of the stem).
     pub fn width(&self) -> usize {
         self.stem.weight.val().dims()[0]
+    }
+
+    /// The architecture of this network.
+    pub fn config(&self) -> UNetConfig {
+        UNetConfig {
+            width: self.width(),
+            groups: self.enc0.norm1.num_groups,
+            recur_width: self.recur.as_ref().map_or(0, |r| r.width()),
+            recur_iters: self.recur_iters,
+        }
+    }
+
+    /// The same network running its recurrent stage `iters` times.
+    pub fn with_recur_iters(mut self, iters: usize) -> Self {
+        self.recur_iters = iters;
+        self
     }
 
     /// `[B, 3, 64, 64]` RGB planes in [0, 1] -> `[B, 20, 64, 64]` sigma-scaled heat-kernel
@@ -174,6 +272,10 @@ impl UNet {
         let s0 = self.enc0.forward(x);
         let s1 = self.enc1.forward(self.down0.forward(s0.clone()));
         let s2 = self.enc2.forward(self.down1.forward(s1.clone()));
+        let s2 = match &self.recur {
+            Some(r) => r.forward(s2, self.recur_iters),
+            None => s2,
+        };
         let mut h = self.down2.forward(s2.clone());
         for block in &self.mid {
             h = block.forward(h);

@@ -56,6 +56,46 @@ pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
     Ok(bytes.to_vec())
 }
 
+/// The architecture a weight file holds, read from its tensors' shapes: the base width from
+/// the stem, the recurrent stage (if any) from its injection. The recurrent iterations are a
+/// run-time choice and get [`super::unet::RECUR_ITERS`].
+pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
+    let mut store = BurnpackStore::from_bytes(Some(Bytes::from_bytes_vec(bytes.to_vec())));
+    let tensors = store.get_all_tensors().map_err(|e| format!("cannot read the weights: {e}"))?;
+    let dim0 = |name: &str| tensors.get(name).map(|t| t.shape[0]);
+    let width = dim0("stem.weight").ok_or("not a heatplan U-net: the weights have no stem.weight")?;
+    Ok(UNetConfig {
+        width,
+        recur_width: dim0("recur.inject.weight").unwrap_or(0),
+        ..UNetConfig::default()
+    })
+}
+
+/// Load a network of the architecture the bytes hold (see [`config_of`]).
+pub fn from_bytes_any(bytes: &[u8], device: &Device) -> Result<UNet, String> {
+    from_bytes(bytes, &config_of(bytes)?, device)
+}
+
+/// Warm start: load `bytes` into `model`, where the model may have parts the file lacks (a
+/// recurrent stage added to a plain U-net); those keep their initialisation. Every tensor
+/// the file has must fit.
+pub fn load_warm_start(model: &mut UNet, bytes: &[u8]) -> Result<Vec<String>, String> {
+    let mut store = BurnpackStore::from_bytes(Some(Bytes::from_bytes_vec(bytes.to_vec()))).allow_partial(true);
+    let half = store
+        .get_all_tensors()
+        .map_err(|e| format!("cannot read the weights: {e}"))?
+        .values()
+        .any(|t| t.dtype == DType::F16);
+    if half {
+        store = store.with_from_adapter(HalfPrecisionAdapter::new());
+    }
+    let result = model.load_from(&mut store).map_err(|e| format!("cannot load the weights: {e}"))?;
+    if !result.errors.is_empty() {
+        return Err(format!("cannot load the weights: {:?}", result.errors));
+    }
+    Ok(result.missing.iter().map(|m| format!("{m:?}")).collect())
+}
+
 /// Load burnpack bytes (f32 or f16) into a network of the given architecture on `device`.
 pub fn from_bytes(bytes: &[u8], config: &UNetConfig, device: &Device) -> Result<UNet, String> {
     let mut model = UNet::new(config, device);
