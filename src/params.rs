@@ -48,6 +48,17 @@ pub fn lambda(i: usize) -> f32 {
     s * s
 }
 
+// Limits of one run: the same for the CLI, the scenario files and the page (the page reads
+// them from the wasm API).
+
+/// Largest particle count of one run. 100,000 particles x 1,000 iterations plan in seconds
+/// natively and keep the page's memory in the tens of MB; more is refused, not truncated.
+pub const MAX_PARTICLES: usize = 100_000;
+/// Largest number of goals of one scene (the exact field takes any; see [`TRAINED_MAX_GOALS`]).
+pub const MAX_GOALS: usize = 16;
+/// The network was trained on maps with at most this many goals: more only warn.
+pub const TRAINED_MAX_GOALS: usize = 4;
+
 /// Success radius around a goal, px (0.1563 normalised).
 pub const SUCCESS_RADIUS_PX: f32 = 5.0;
 /// Std of the goal normals of the KL estimator, normalised units.

@@ -23,10 +23,7 @@ use crate::params::{CELLS, CLEARANCE_PX, SIZE};
 
 /// Default number of particles of an episode (the paper's 100).
 pub const DEFAULT_PARTICLES: usize = 100;
-/// Largest accepted particle count.
-pub const MAX_PARTICLES: usize = 1_000_000;
-/// The network is trained on maps with at most this many goals (SPEC section 6).
-pub const TRAINED_MAX_GOALS: usize = 4;
+pub use crate::params::{MAX_GOALS, MAX_PARTICLES, TRAINED_MAX_GOALS};
 
 /// One obstacle shape, in pixel coordinates.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

@@ -75,6 +75,12 @@ pub struct TrainConfig {
     /// recurrent one, whose stage starts as the identity); None = random initialisation.
     #[serde(default)]
     pub init: Option<PathBuf>,
+    /// Recurrent stage: train with an iteration count drawn per step from this inclusive range
+    /// (a function of (seed, step)), so the stage learns to keep improving rather than to stop
+    /// at one count (Bansal et al.'s aim of running longer on harder maps). None = always
+    /// `unet.recur_iters`.
+    #[serde(default)]
+    pub recur_iters_train: Option<[usize; 2]>,
 }
 
 impl Default for TrainConfig {
@@ -93,6 +99,7 @@ impl Default for TrainConfig {
             target: Target::Heat,
             family_share: 0.0,
             init: None,
+            recur_iters_train: None,
         }
     }
 }
@@ -652,6 +659,10 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         let (k, batch) = rx.recv().map_err(|_| "data thread stopped".to_string())?;
         debug_assert_eq!(k, state.step);
         let lr = config.lr_at(k);
+        if let Some([lo, hi]) = config.recur_iters_train {
+            let iters = lo + (mix(config.seed ^ 0x6974_6572, k as u64) % (hi.saturating_sub(lo) as u64 + 1)) as usize;
+            trainer.model = trainer.model.clone().with_recur_iters(iters);
+        }
         let loss_v = trainer.step(&batch, lr);
         if !loss_v.is_finite() {
             return Err(format!("loss is not finite at step {k}"));
@@ -677,6 +688,7 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
             ));
         }
 
+        trainer.model = trainer.model.clone().with_recur_iters(config.unet.recur_iters);
         let is_last = state.step == config.steps;
         if (config.val_every > 0 && state.step % config.val_every == 0) || is_last {
             let field = trainer.field();

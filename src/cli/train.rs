@@ -74,6 +74,9 @@ pub struct TrainArgs {
     /// Iterations of the recurrent stage.
     #[arg(long, default_value_t = heatplan::model::unet::RECUR_ITERS)]
     pub recur_iters: usize,
+    /// Train the recurrent stage with an iteration count drawn per step from LO..=HI.
+    #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
+    pub recur_iters_train: Option<Vec<usize>>,
     /// Warm start from these weights (e.g. pretrained/heat.bpk; a plain U-net's weights load
     /// into a recurrent one, whose new stage starts as the identity).
     #[arg(long)]
@@ -131,6 +134,11 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         },
         family_share: args.family_share,
         init: args.init.clone(),
+        recur_iters_train: match args.recur_iters_train.as_deref() {
+            None => None,
+            Some([lo, hi]) if lo <= hi && *lo > 0 => Some([*lo, *hi]),
+            Some(v) => return Err(format!("--recur-iters-train: expected LO HI with 0 < LO <= HI, got {v:?}")),
+        },
         val_maps: args.val_maps,
         val_every: args.val_every,
         target: args.target,

@@ -47,7 +47,7 @@ pub const LEVEL_SCALE: [f32; LEVELS] = [1.8, 2.15, 2.75, 3.6, 4.85, 6.5, 8.4, 10
 
 
 /// Iterations of the recurrent stage when a weight file does not say otherwise.
-pub const RECUR_ITERS: usize = 24;
+pub const RECUR_ITERS: usize = 40;
 
 /// Architecture hyper-parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
