@@ -145,6 +145,10 @@ pub struct TrainState {
     pub elapsed_secs: f64,
     /// The run's configuration.
     pub config: TrainConfig,
+    /// Fingerprint (FNV-1a) of the optimiser file written with this state (older checkpoints
+    /// have none).
+    #[serde(default)]
+    pub optim_fnv: Option<u64>,
 }
 
 /// What a finished (or paused) session reports.
@@ -152,6 +156,8 @@ pub struct TrainState {
 pub struct TrainReport {
     pub steps_done: usize,
     pub finished: bool,
+    /// Stopped early by SIGINT / SIGTERM (after writing a checkpoint).
+    pub interrupted: bool,
     pub elapsed_secs: f64,
     pub secs_per_step: f64,
     pub last_loss: f32,
@@ -527,134 +533,190 @@ impl Trainer {
     }
 }
 
-/// Train (or resume) a run; see the module documentation.
-pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, String> {
-    std::fs::create_dir_all(&opts.dir).map_err(|e| format!("{}: {e}", opts.dir.display()))?;
-    let device = backend::train_device();
-    let state_path = opts.dir.join("state.json");
-    let ckpt_path = opts.dir.join("ckpt.bpk");
-    let optim_path = opts.dir.join("optim.bin");
-    let loss_path = opts.dir.join("loss.csv");
-    let val_path = opts.dir.join("val.csv");
+/// A run's files in its directory.
+struct RunFiles {
+    state: PathBuf,
+    ckpt: PathBuf,
+    optim: PathBuf,
+    loss: PathBuf,
+    val: PathBuf,
+    plot: PathBuf,
+}
 
-    let mut optim = AdamConfig::new().init();
-    let (model, mut state) = if opts.resume {
-        let text = std::fs::read_to_string(&state_path)
-            .map_err(|e| format!("{}: {e}", state_path.display()))?;
-        let state: TrainState =
-            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", state_path.display()))?;
-        let mut cfg = state.config.clone();
-        // A resumed run may be extended (more steps); everything else must match.
-        cfg.steps = config.steps;
-        if cfg != *config {
+impl RunFiles {
+    fn in_dir(dir: &Path) -> RunFiles {
+        RunFiles {
+            state: dir.join("state.json"),
+            ckpt: dir.join("ckpt.bpk"),
+            optim: dir.join("optim.bin"),
+            loss: dir.join("loss.csv"),
+            val: dir.join("val.csv"),
+            plot: dir.join("loss.png"),
+        }
+    }
+}
+
+/// 64-bit FNV-1a: a fingerprint of the optimiser file, so a resume notices a foreign one.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+}
+
+/// Stage 1, fresh run: a network initialised from the seed (or warm-started from
+/// `config.init`), a fresh Adam, empty logs.
+fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> Result<(Trainer, TrainState), String> {
+    for p in [&files.loss, &files.val] {
+        let _ = std::fs::remove_file(p);
+    }
+    device.seed(config.seed);
+    let mut model = UNet::new(&config.unet, device);
+    if let Some(init) = &config.init {
+        let bytes = std::fs::read(init).map_err(|e| format!("--init {}: {e}", init.display()))?;
+        let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
+        eprintln!("warm start from {} ({} tensors kept their initialisation)", init.display(), fresh.len());
+    }
+    let trainer = Trainer { model, optim: AdamConfig::new().init(), target: config.target, device: device.clone() };
+    Ok((trainer, TrainState { step: 0, elapsed_secs: 0.0, config: config.clone(), optim_fnv: None }))
+}
+
+/// Stage 1, resumed run: the checkpoint's network, Adam state and step, after checking that
+/// they belong to this command (same configuration but for `steps`, a step count within
+/// `steps`, weights of the configured shape, the optimiser file the checkpoint wrote).
+fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> Result<(Trainer, TrainState), String> {
+    let at = |p: &Path, e: &dyn std::fmt::Display| format!("--resume: {}: {e}", p.display());
+    let text = std::fs::read_to_string(&files.state).map_err(|e| at(&files.state, &e))?;
+    let state: TrainState = serde_json::from_str(&text).map_err(|e| at(&files.state, &e))?;
+    let mut cfg = state.config.clone();
+    // A resumed run may be extended or shortened (more or fewer steps); nothing else may change.
+    cfg.steps = config.steps;
+    if cfg != *config {
+        return Err(format!(
+            "--resume: the checkpoint's configuration differs from this command's:\n  checkpoint {:?}\n  command    {:?}",
+            state.config, config
+        ));
+    }
+    if state.step > config.steps {
+        return Err(format!(
+            "--resume: the checkpoint is at step {}, past --steps {}; pass --steps {} or more",
+            state.step, config.steps, state.step
+        ));
+    }
+    let ckpt = std::fs::read(&files.ckpt).map_err(|e| at(&files.ckpt, &e))?;
+    let found = weights::config_of(&ckpt).map_err(|e| at(&files.ckpt, &e))?;
+    if (found.width, found.recur_width) != (config.unet.width, config.unet.recur_width) {
+        return Err(format!(
+            "--resume: {} holds a network of width {} (recurrent {}), the run is configured for width {} (recurrent {})",
+            files.ckpt.display(),
+            found.width,
+            found.recur_width,
+            config.unet.width,
+            config.unet.recur_width
+        ));
+    }
+    let model = weights::from_bytes(&ckpt, &config.unet, device).map_err(|e| at(&files.ckpt, &e))?;
+    let ob = std::fs::read(&files.optim).map_err(|e| at(&files.optim, &e))?;
+    if let Some(expected) = state.optim_fnv {
+        if fnv1a(&ob) != expected {
             return Err(format!(
-                "--resume: the checkpoint's configuration differs from this command's:\n  checkpoint {:?}\n  command    {:?}",
-                state.config, config
+                "--resume: {} is not the optimiser state this checkpoint wrote (fingerprint differs)",
+                files.optim.display()
             ));
         }
-        let model = weights::load_file(&ckpt_path, &config.unet, &device)?;
-        let ob =
-            std::fs::read(&optim_path).map_err(|e| format!("{}: {e}", optim_path.display()))?;
-        optim = optim
-            .from_bytes(burn::tensor::Bytes::from_bytes_vec(ob))
-            .map_err(|e| format!("{}: {e:?}", optim_path.display()))?;
-        truncate_log(&loss_path, state.step)?;
-        truncate_log(&val_path, state.step)?;
-        (
-            model,
-            TrainState {
-                config: config.clone(),
-                ..state
-            },
-        )
-    } else {
-        for p in [&loss_path, &val_path] {
-            let _ = std::fs::remove_file(p);
-        }
-        device.seed(config.seed);
-        let mut model = UNet::new(&config.unet, &device);
-        if let Some(init) = &config.init {
-            let bytes = std::fs::read(init).map_err(|e| format!("--init {}: {e}", init.display()))?;
-            let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
-            eprintln!("warm start from {} ({} tensors kept their initialisation)", init.display(), fresh.len());
-        }
-        (
-            model,
-            TrainState {
-                step: 0,
-                elapsed_secs: 0.0,
-                config: config.clone(),
-            },
-        )
-    };
+    }
+    let optim = AdamConfig::new()
+        .init()
+        .from_bytes(burn::tensor::Bytes::from_bytes_vec(ob))
+        .map_err(|e| at(&files.optim, &format!("{e:?}")))?;
+    truncate_log(&files.loss, state.step)?;
+    truncate_log(&files.val, state.step)?;
+    let trainer = Trainer { model, optim, target: config.target, device: device.clone() };
+    Ok((trainer, TrainState { config: config.clone(), ..state }))
+}
 
-    let mut trainer = Trainer {
-        model,
-        optim,
-        target: config.target,
-        device: device.clone(),
-    };
-    let mut loss_log = open_log(&loss_path, "step,loss,lr,elapsed_secs")?;
-    let mut val_log = open_log(
-        &val_path,
-        &format!(
-            "step,elapsed_secs,mse,mean_cosine,{}",
-            (0..LEVELS)
-                .map(|l| format!("cos{l}"))
-                .collect::<Vec<_>>()
-                .join(",")
-        ),
-    )?;
-    let val_scenes = validation_scenes(config.seed, config.val_maps, config.family_share > 0.0);
+/// Stage 3: write the checkpoint (weights in f32, Adam state, state.json with the optimiser's
+/// fingerprint) and redraw the loss plot. Each file is replaced atomically.
+fn save_checkpoint(trainer: &Trainer, state: &mut TrainState, files: &RunFiles) -> Result<(), String> {
+    weights::save_file(&trainer.model, &files.ckpt, Precision::F32)?;
+    let ob = trainer.optim.into_bytes().map_err(|e| format!("optimizer state: {e:?}"))?;
+    write_atomic(&files.optim, &ob)?;
+    state.optim_fnv = Some(fnv1a(&ob));
+    let json = serde_json::to_string_pretty(state).map_err(|e| e.to_string())?;
+    write_atomic(&files.state, json.as_bytes())?;
+    let _ = plot_loss(&files.loss, &files.val, &files.plot);
+    Ok(())
+}
 
-    let start_step = state.step;
-    let rx = spawn_loader(
-        config.seed,
-        start_step,
-        config.steps,
-        config.batch,
-        DataMix::of(config),
-        config.target,
-    );
-    let bar = if opts.progress {
-        let bar = indicatif::ProgressBar::new(config.steps as u64);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} loss {msg} ETA {eta_precise}",
-            )
+/// Stage 2b: validate on the held-out maps, log the row and print a summary line.
+fn validate_and_log(
+    trainer: &Trainer,
+    scenes: &[(Scene, u64)],
+    state: &TrainState,
+    log: &mut std::fs::File,
+    bar: Option<&indicatif::ProgressBar>,
+) -> Result<Validation, String> {
+    let v = validate(&trainer.field(), scenes);
+    let cos = |sep: &str, prec: usize| v.cosine.iter().map(|c| format!("{c:.prec$}")).collect::<Vec<_>>().join(sep);
+    writeln!(log, "{},{:.1},{:.6},{:.5},{}", state.step, state.elapsed_secs, v.mse, v.mean_cosine(), cos(",", 5)).map_err(|e| e.to_string())?;
+    let _ = log.flush();
+    let msg = format!("step {} val mse {:.4} cosine {:.4} [{}]", state.step, v.mse, v.mean_cosine(), cos(" ", 3));
+    match bar {
+        Some(bar) if !bar.is_hidden() => bar.println(msg),
+        _ => eprintln!("{msg}"),
+    }
+    Ok(v)
+}
+
+fn progress_bar(steps: usize, at: usize) -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(steps as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {per_sec} loss {msg} ETA {eta_precise}")
             .expect("template")
             .progress_chars("=> "),
-        );
-        bar.set_position(start_step as u64);
-        bar.reset_eta();
-        Some(bar)
-    } else {
-        None
-    };
+    );
+    bar.set_position(at as u64);
+    bar.reset_eta();
+    bar
+}
+
+/// Set when SIGINT or SIGTERM arrives: the loop checkpoints and stops after the current step.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Install the SIGINT / SIGTERM handler once per process.
+fn catch_interrupts() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // If another handler is already installed (an embedding program), keep it.
+        let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst));
+    });
+}
+
+/// Ask a running [`train`] to checkpoint and stop after its current step (what SIGINT does).
+pub fn request_stop() {
+    INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// Train (or resume) a run; see the module documentation. The stages: open the run (fresh or
+/// resumed, [`start_fresh`] / [`resume`]), then per step an Adam step on the next batch, the
+/// loss log, validation every `val_every` steps, a checkpoint every `ckpt_secs`, at the end of
+/// the session's time, on SIGINT / SIGTERM, and at the last step, when the weights are exported.
+pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, String> {
+    std::fs::create_dir_all(&opts.dir).map_err(|e| format!("{}: {e}", opts.dir.display()))?;
+    catch_interrupts();
+    INTERRUPTED.store(false, std::sync::atomic::Ordering::SeqCst);
+    let device = backend::train_device();
+    let files = RunFiles::in_dir(&opts.dir);
+    let (mut trainer, mut state) = if opts.resume { resume(config, &files, &device)? } else { start_fresh(config, &files, &device)? };
+    let mut loss_log = open_log(&files.loss, "step,loss,lr,elapsed_secs")?;
+    let cos_cols = (0..LEVELS).map(|l| format!("cos{l}")).collect::<Vec<_>>().join(",");
+    let mut val_log = open_log(&files.val, &format!("step,elapsed_secs,mse,mean_cosine,{cos_cols}"))?;
+    let val_scenes = validation_scenes(config.seed, config.val_maps, config.family_share > 0.0);
+    let rx = spawn_loader(config.seed, state.step, config.steps, config.batch, DataMix::of(config), config.target);
+    let bar = opts.progress.then(|| progress_bar(config.steps, state.step));
 
     let session = Instant::now();
     let base_elapsed = state.elapsed_secs;
     let mut last_ckpt = Instant::now();
-    let mut ema: Option<f32> = None;
-    let mut last_loss = f32::NAN;
-    let mut last_val = None;
-    let mut session_steps = 0usize;
-
-    let save_ckpt = |model: &UNet,
-                     optim: &burn::optim::ModuleOptimizer,
-                     st: &TrainState|
-     -> Result<(), String> {
-        weights::save_file(model, &ckpt_path, Precision::F32)?;
-        let ob = optim
-            .into_bytes()
-            .map_err(|e| format!("optimizer state: {e:?}"))?;
-        write_atomic(&optim_path, &ob)?;
-        let json = serde_json::to_string_pretty(st).map_err(|e| e.to_string())?;
-        write_atomic(&state_path, json.as_bytes())?;
-        let _ = plot_loss(&loss_path, &val_path, &opts.dir.join("loss.png"));
-        Ok(())
-    };
-
+    let (mut ema, mut last_loss, mut last_val, mut session_steps) = (None::<f32>, f32::NAN, None, 0usize);
+    let mut interrupted = false;
     while state.step < config.steps {
         let (k, batch) = rx.recv().map_err(|_| "data thread stopped".to_string())?;
         debug_assert_eq!(k, state.step);
@@ -664,6 +726,7 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
             trainer.model = trainer.model.clone().with_recur_iters(iters);
         }
         let loss_v = trainer.step(&batch, lr);
+        trainer.model = trainer.model.clone().with_recur_iters(config.unet.recur_iters);
         if !loss_v.is_finite() {
             return Err(format!("loss is not finite at step {k}"));
         }
@@ -672,69 +735,23 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         last_loss = loss_v;
         ema = Some(ema.map_or(loss_v, |e| 0.98 * e + 0.02 * loss_v));
         state.elapsed_secs = base_elapsed + session.elapsed().as_secs_f64();
-        writeln!(
-            loss_log,
-            "{},{:.6},{:.6e},{:.1}",
-            state.step, loss_v, lr, state.elapsed_secs
-        )
-        .map_err(|e| e.to_string())?;
+        writeln!(loss_log, "{},{:.6},{:.6e},{:.1}", state.step, loss_v, lr, state.elapsed_secs).map_err(|e| e.to_string())?;
         if let Some(bar) = &bar {
             bar.set_position(state.step as u64);
-            bar.set_message(format!(
-                "{:.4} (ema {:.4}) lr {:.1e}",
-                loss_v,
-                ema.unwrap_or(loss_v),
-                lr
-            ));
+            bar.set_message(format!("{:.4} (ema {:.4}) lr {:.1e}", loss_v, ema.unwrap_or(loss_v), lr));
         }
-
-        trainer.model = trainer.model.clone().with_recur_iters(config.unet.recur_iters);
         let is_last = state.step == config.steps;
         if (config.val_every > 0 && state.step % config.val_every == 0) || is_last {
-            let field = trainer.field();
-            let v = validate(&field, &val_scenes);
-            writeln!(
-                val_log,
-                "{},{:.1},{:.6},{:.5},{}",
-                state.step,
-                state.elapsed_secs,
-                v.mse,
-                v.mean_cosine(),
-                v.cosine
-                    .iter()
-                    .map(|c| format!("{c:.5}"))
-                    .collect::<Vec<_>>()
-                    .join(",")
-            )
-            .map_err(|e| e.to_string())?;
-            let _ = val_log.flush();
-            let msg = format!(
-                "step {} val mse {:.4} cosine {:.4} [{}]",
-                state.step,
-                v.mse,
-                v.mean_cosine(),
-                v.cosine
-                    .iter()
-                    .map(|c| format!("{c:.3}"))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            );
-            match &bar {
-                Some(bar) if !bar.is_hidden() => bar.println(msg),
-                _ => eprintln!("{msg}"),
-            }
-            last_val = Some(v);
+            last_val = Some(validate_and_log(&trainer, &val_scenes, &state, &mut val_log, bar.as_ref())?);
         }
-
-        let out_of_time = opts
-            .max_secs
-            .is_some_and(|t| session.elapsed().as_secs_f64() >= t);
-        if is_last || out_of_time || last_ckpt.elapsed().as_secs_f64() >= opts.ckpt_secs {
+        let out_of_time = opts.max_secs.is_some_and(|t| session.elapsed().as_secs_f64() >= t);
+        interrupted = INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst);
+        if is_last || out_of_time || interrupted || last_ckpt.elapsed().as_secs_f64() >= opts.ckpt_secs {
             let _ = loss_log.flush();
-            save_ckpt(&trainer.model, &trainer.optim, &state)?;
+            save_checkpoint(&trainer, &mut state, &files)?;
             last_ckpt = Instant::now();
         }
-        if out_of_time && !is_last {
+        if (out_of_time || interrupted) && !is_last {
             break;
         }
     }
@@ -743,20 +760,15 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
     }
     let finished = state.step >= config.steps;
     if finished {
-        let m = trainer.model.valid();
-        let precision = if opts.f32_out {
-            Precision::F32
-        } else {
-            Precision::F16
-        };
-        weights::save_file(&m, &opts.out, precision)?;
+        let precision = if opts.f32_out { Precision::F32 } else { Precision::F16 };
+        weights::save_file(&trainer.model.valid(), &opts.out, precision)?;
     }
-    let secs_per_step = session.elapsed().as_secs_f64() / session_steps.max(1) as f64;
     Ok(TrainReport {
         steps_done: state.step,
         finished,
+        interrupted: interrupted && !finished,
         elapsed_secs: state.elapsed_secs,
-        secs_per_step,
+        secs_per_step: session.elapsed().as_secs_f64() / session_steps.max(1) as f64,
         last_loss,
         validation: last_val,
     })

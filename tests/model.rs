@@ -123,6 +123,7 @@ fn a_few_training_steps_lower_the_loss() {
     let config = UNetConfig {
         width: 8,
         groups: 4,
+        ..UNetConfig::default()
     };
     let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
     let batch = make_batch(1, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0 }, train::Target::Heat);
@@ -146,6 +147,7 @@ fn training_is_reproducible_and_resumable() {
         unet: UNetConfig {
             width: 8,
             groups: 4,
+            ..UNetConfig::default()
         },
         val_maps: 2,
         val_every: 2,
@@ -218,3 +220,107 @@ fn shipped_model_matches_the_exact_field_and_an_untrained_one_does_not() {
 const THRESHOLD: f64 = 0.6;
 /// ... and its finest level (the one that lands the particles on the goals) this (measured 0.988).
 const THRESHOLD_LEVEL: f64 = 0.9;
+
+fn tiny_config(steps: usize) -> TrainConfig {
+    TrainConfig {
+        steps,
+        batch: 1,
+        seed: 7,
+        warmup: 1,
+        unet: UNetConfig { width: 8, groups: 4, ..UNetConfig::default() },
+        val_maps: 2,
+        val_every: 0,
+        ..TrainConfig::default()
+    }
+}
+
+fn tiny_opts(dir: &std::path::Path, resume: bool) -> RunOptions {
+    RunOptions { dir: dir.to_path_buf(), out: dir.join("w.bpk"), f32_out: true, ckpt_secs: 1e9, max_secs: None, resume, progress: false }
+}
+
+#[test]
+fn resume_refuses_a_checkpoint_that_is_not_this_run() {
+    let base = std::env::temp_dir().join(format!("heatplan-resume-test-{}", std::process::id()));
+    let (c, d) = (base.join("c"), base.join("d"));
+    train::train(&tiny_config(3), &tiny_opts(&c, false)).unwrap();
+    // A step count above --steps.
+    let e = train::train(&tiny_config(2), &tiny_opts(&c, true)).unwrap_err();
+    assert!(e.contains("past --steps 2"), "{e}");
+    // An optimiser state of another run (another width).
+    let mut other = tiny_config(1);
+    other.unet = UNetConfig { width: 4, groups: 2, ..UNetConfig::default() };
+    train::train(&other, &tiny_opts(&d, false)).unwrap();
+    let own = std::fs::read(c.join("optim.bin")).unwrap();
+    std::fs::copy(d.join("optim.bin"), c.join("optim.bin")).unwrap();
+    let e = train::train(&tiny_config(4), &tiny_opts(&c, true)).unwrap_err();
+    assert!(e.contains("not the optimiser state"), "{e}");
+    std::fs::write(c.join("optim.bin"), own).unwrap();
+    // Weights of another width.
+    std::fs::copy(d.join("ckpt.bpk"), c.join("ckpt.bpk")).unwrap();
+    let e = train::train(&tiny_config(4), &tiny_opts(&c, true)).unwrap_err();
+    assert!(e.contains("width 4") && e.contains("width 8"), "{e}");
+    let _ = std::fs::remove_dir_all(&base);
+}
+
+#[test]
+fn sigterm_writes_a_checkpoint_and_the_run_resumes_from_it() {
+    let dir = std::env::temp_dir().join(format!("heatplan-sigterm-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let bin = env!("CARGO_BIN_EXE_heatplan");
+    let args = ["train", "--steps", "100000", "--batch", "1", "--width", "8", "--val-every", "0", "--val-maps", "2", "--quiet", "--ckpt-minutes", "1000"];
+    let mut child = std::process::Command::new(bin)
+        .args(args)
+        .arg("--run-dir")
+        .arg(&dir)
+        .arg("--out")
+        .arg(dir.join("w.bpk"))
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for a few steps in the loss log, then SIGTERM (as a scheduler would).
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(dir.join("loss.csv")).map_or(0, |s| s.lines().count()) < 4 {
+        assert!(t0.elapsed().as_secs() < 120, "training did not start");
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    let st = std::process::Command::new("kill").arg("-TERM").arg(child.id().to_string()).status().unwrap();
+    assert!(st.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "stderr: {err}");
+    assert!(err.contains("interrupted"), "{err}");
+    let state: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("state.json")).unwrap()).unwrap();
+    let step = state["step"].as_u64().unwrap() as usize;
+    let logged = std::fs::read_to_string(dir.join("loss.csv")).unwrap().lines().count() - 1;
+    assert!(step >= 3 && step == logged, "checkpoint at step {step}, {logged} steps logged");
+    // The checkpoint resumes (here shortened to step + 1 so the test ends).
+    let out = std::process::Command::new(bin)
+        .args(["train", "--steps", &(step + 1).to_string(), "--batch", "1", "--width", "8", "--val-every", "0", "--val-maps", "2", "--quiet"])
+        .arg("--resume")
+        .arg(&dir)
+        .arg("--out")
+        .arg(dir.join("w.bpk"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(dir.join("w.bpk").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_recurrent_stage_warm_started_from_plain_weights_changes_nothing_until_trained() {
+    let dev = device();
+    let plain = LearnedField::pretrained().unwrap();
+    let mut rec = UNet::new(&UNetConfig::recurrent(16), &dev);
+    let fresh = weights::load_warm_start(&mut rec, PRETRAINED_BPK).unwrap();
+    assert!(!fresh.is_empty() && fresh.iter().all(|k| k.contains("recur")), "{fresh:?}");
+    let rec = LearnedField::new(rec, dev);
+    let planes = input_planes(&render::render(&fixed_scenes()[1].0, 1));
+    let (a, b) = (plain.raw_from_planes(&planes, 1), rec.raw_from_planes(&planes, 1));
+    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "warm-started recurrent net differs by {worst}");
+    // The file records the architecture: the recurrent width comes back from the shapes.
+    let bytes = weights::to_bytes(rec.model(), Precision::F16).unwrap();
+    let cfg = weights::config_of(&bytes).unwrap();
+    assert_eq!((cfg.width, cfg.recur_width), (16, 16));
+}

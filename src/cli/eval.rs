@@ -14,6 +14,9 @@ pub struct EvalArgs {
     /// Score field: exact, learned, gaussian (analytic) or learned-gaussian (the baseline's U-net).
     #[arg(long, default_value = "exact")]
     pub field: FieldKind,
+    /// Weights of the learned field (default: the embedded `pretrained/` weights).
+    #[arg(long, value_name = "FILE.bpk")]
+    pub weights: Option<std::path::PathBuf>,
     /// Random episodes per setting.
     #[arg(long, default_value_t = 100)]
     pub episodes: usize,
@@ -108,7 +111,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     if a.table {
         return run_table(a);
     }
-    let source = FieldSource::new(a.field)?;
+    let source = FieldSource::with_weights(a.field, a.weights.as_deref())?;
     let params = a.sampler.params();
     let mut scenarios = Vec::new();
     let mut groups: Vec<(String, Vec<RunMetrics>)> = Vec::new();

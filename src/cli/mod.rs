@@ -101,9 +101,20 @@ pub struct FieldSource {
 
 impl FieldSource {
     pub fn new(kind: FieldKind) -> Result<FieldSource, String> {
-        let learned = match kind.network() {
-            Some(t) => Some(heatplan::model::LearnedField::pretrained_for(t).map_err(|e| format!("{} field: {e}", kind.name()))?),
-            None => None,
+        FieldSource::with_weights(kind, None)
+    }
+
+    /// A learned field from a weight file instead of the embedded weights (an error for the
+    /// analytic fields, which have none).
+    pub fn with_weights(kind: FieldKind, weights: Option<&std::path::Path>) -> Result<FieldSource, String> {
+        let learned = match (kind.network(), weights) {
+            (None, Some(_)) => return Err(format!("--weights: the {} field has no weights (use a learned field)", kind.name())),
+            (None, None) => None,
+            (Some(t), None) => Some(heatplan::model::LearnedField::pretrained_for(t).map_err(|e| format!("{} field: {e}", kind.name()))?),
+            (Some(t), Some(path)) => {
+                let bytes = std::fs::read(path).map_err(|e| format!("--weights {}: {e}", path.display()))?;
+                Some(heatplan::model::LearnedField::from_bytes_for(&bytes, t).map_err(|e| format!("--weights {}: {e}", path.display()))?)
+            }
         };
         Ok(FieldSource { kind, learned })
     }

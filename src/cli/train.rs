@@ -181,6 +181,14 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     }
     if report.finished {
         eprintln!("weights written to {}", args.out.display());
+    } else if report.interrupted {
+        eprintln!(
+            "interrupted: checkpoint written at step {}; continue with: heatplan train --resume {} --steps {} ...(same options)",
+            report.steps_done,
+            dir.display(),
+            config.steps
+        );
+        std::process::exit(130);
     } else {
         eprintln!(
             "continue with: heatplan train --resume {} --steps {} ...(same options)",

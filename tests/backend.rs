@@ -1,0 +1,63 @@
+//! The same model code on burn's two CPU backends: the shipped weights give the same fields on
+//! Flex (the default) and on ndarray (`--features ndarray`), within a stated tolerance.
+//!
+//! Both builds compare against one reference, `tests/data/backend-reference.json`, made on
+//! Flex (`HEATPLAN_BLESS_BACKEND=1 cargo test --release --test backend` rewrites it; only
+//! the Flex build may). The test command runs this file in both builds, so the two backends
+//! agree with each other to twice the tolerance.
+
+use heatplan::generate::{self, Setting};
+use heatplan::model::{backend, LearnedField};
+use heatplan::render::{self, input_planes};
+
+/// Largest allowed difference, in the network's normalised output units (each level's field
+/// divided by its typical size, so 1e-3 is a thousandth of a typical score).
+const TOL: f32 = 2e-3;
+/// Every STRIDE-th output value is kept in the reference (the file stays small).
+const STRIDE: usize = 97;
+
+fn sampled_outputs() -> Vec<Vec<f32>> {
+    let field = LearnedField::pretrained().expect("shipped weights");
+    let scenes = [
+        generate::episode(700_001, Setting::Uni),
+        generate::episode(700_002, Setting::Multi),
+        generate::episode(700_003, Setting::Unreachable),
+        generate::rich_episode(700_004),
+    ];
+    scenes
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let planes = input_planes(&render::render(s, i as u64));
+            let raw = field.raw_from_planes(&planes, 1);
+            let scale = field.target().output_scale();
+            // Channels 2l and 2l + 1 (x and y) belong to level l: 2 * CELLS values per level.
+            let per_level = raw.len() / scale.len();
+            raw.iter().enumerate().step_by(STRIDE).map(|(k, v)| v / scale[k / per_level])
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn shipped_weights_give_the_reference_fields_on_this_backend() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/backend-reference.json");
+    let got = sampled_outputs();
+    if std::env::var_os("HEATPLAN_BLESS_BACKEND").is_some() {
+        assert_eq!(backend::BACKEND_NAME, "flex", "the reference is made on the Flex backend");
+        std::fs::write(&path, serde_json::to_string(&got).unwrap()).unwrap();
+        return;
+    }
+    let text = std::fs::read_to_string(&path).expect("tests/data/backend-reference.json (bless it on flex)");
+    let want: Vec<Vec<f32>> = serde_json::from_str(&text).unwrap();
+    assert_eq!(want.len(), got.len());
+    let mut worst = 0.0f32;
+    for (w, g) in want.iter().zip(&got) {
+        assert_eq!(w.len(), g.len(), "reference made with other weights? re-bless it");
+        for (a, b) in w.iter().zip(g) {
+            worst = worst.max((a - b).abs());
+        }
+    }
+    eprintln!("backend {}: largest difference from the Flex reference {worst:.2e} (tolerance {TOL:.0e})", backend::BACKEND_NAME);
+    assert!(worst <= TOL, "backend {} differs from the reference by {worst}", backend::BACKEND_NAME);
+}
