@@ -41,32 +41,23 @@ impl Suite {
     pub fn all() -> [Suite; 4] {
         [Suite::Paper(Setting::Uni), Suite::Paper(Setting::Multi), Suite::Paper(Setting::Unreachable), Suite::Rich]
     }
+    /// Every suite: the four of [`Suite::all`], then the families. Its names are the table
+    /// `FromStr` reads.
+    pub fn every() -> impl Iterator<Item = Suite> {
+        Suite::all().into_iter().chain(Suite::families())
+    }
 }
 
 impl std::str::FromStr for Suite {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "rich" => Ok(Suite::Rich),
-            other => match (other.parse::<Setting>(), Family::parse(other)) {
-                (Ok(s), _) => Ok(Suite::Paper(s)),
-                (_, Some(f)) => Ok(Suite::Family(f)),
-                _ => Err(format!(
-                    "unknown setting '{other}' (expected uni, multi, unreachable, rich or a family: {})",
-                    Family::NAMED.iter().map(|(_, n)| *n).collect::<Vec<_>>().join(", ")
-                )),
-            },
-        }
+        Suite::every().find(|suite| suite.name() == s).ok_or_else(|| {
+            format!("unknown setting '{s}' (expected one of {})", Suite::every().map(Suite::name).collect::<Vec<_>>().join(", "))
+        })
     }
 }
 
-/// SplitMix64: decorrelates the seeds of episodes, suites and samplers.
-pub fn mix_seed(a: u64, b: u64) -> u64 {
-    let mut z = a ^ b.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(0x632B_E59B_D9B4_E001);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub use crate::seed::mix_seed;
 
 /// One episode of a suite: its scene and the seed of its image and particles.
 pub struct Episode {

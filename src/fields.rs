@@ -23,35 +23,20 @@ pub enum FieldKind {
     LearnedGaussian,
 }
 
-impl FieldKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            FieldKind::Exact => "exact",
-            FieldKind::Learned => "learned",
-            FieldKind::Gaussian => "gaussian",
-            FieldKind::LearnedGaussian => "learned-gaussian",
-        }
-    }
+crate::named_enum!(FieldKind, "field", {
+    Exact => "exact",
+    Learned => "learned",
+    Gaussian => "gaussian",
+    LearnedGaussian => "learned-gaussian",
+});
 
+impl FieldKind {
     /// The network behind a learned field.
     pub fn network(self) -> Option<crate::model::Target> {
         match self {
             FieldKind::Learned => Some(crate::model::Target::Heat),
             FieldKind::LearnedGaussian => Some(crate::model::Target::Gaussian),
             FieldKind::Exact | FieldKind::Gaussian => None,
-        }
-    }
-}
-
-impl std::str::FromStr for FieldKind {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "exact" => Ok(FieldKind::Exact),
-            "learned" => Ok(FieldKind::Learned),
-            "gaussian" => Ok(FieldKind::Gaussian),
-            "learned-gaussian" => Ok(FieldKind::LearnedGaussian),
-            other => Err(format!("unknown field '{other}' (expected exact, learned, gaussian or learned-gaussian)")),
         }
     }
 }

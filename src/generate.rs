@@ -39,15 +39,9 @@ pub enum Setting {
 impl Setting {
     /// All settings, in the paper's order.
     pub const ALL: [Setting; 3] = [Setting::Uni, Setting::Multi, Setting::Unreachable];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Setting::Uni => "uni",
-            Setting::Multi => "multi",
-            Setting::Unreachable => "unreachable",
-        }
-    }
 }
+
+crate::named_enum!(Setting, "setting", { Uni => "uni", Multi => "multi", Unreachable => "unreachable" });
 
 impl std::fmt::Display for Setting {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
@@ -55,17 +49,6 @@ impl std::fmt::Display for Setting {
     }
 }
 
-impl std::str::FromStr for Setting {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "uni" => Ok(Setting::Uni),
-            "multi" => Ok(Setting::Multi),
-            "unreachable" => Ok(Setting::Unreachable),
-            other => Err(format!("unknown setting '{other}' (expected 'uni', 'multi' or 'unreachable')")),
-        }
-    }
-}
 
 /// A paper map of the given setting from a seed (deterministic on every platform).
 pub fn episode(seed: u64, setting: Setting) -> Scene {

@@ -35,6 +35,7 @@ pub mod sampler;
 pub mod table;
 pub mod scenario;
 pub mod score;
+pub mod seed;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod train;
 #[cfg(target_arch = "wasm32")]

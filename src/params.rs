@@ -54,6 +54,9 @@ pub fn lambda(i: usize) -> f32 {
 /// Largest particle count of one run. 100,000 particles x 1,000 iterations plan in seconds
 /// natively and keep the page's memory in the tens of MB; more is refused, not truncated.
 pub const MAX_PARTICLES: usize = 100_000;
+/// Largest number of iterations per level (100 in the paper): 10 levels x 10,000 iterations
+/// bound the length of a run.
+pub const MAX_ITERS_PER_LEVEL: usize = 10_000;
 /// Largest number of goals of one scene (the exact field takes any; see [`TRAINED_MAX_GOALS`]).
 pub const MAX_GOALS: usize = 16;
 /// The network was trained on maps with at most this many goals: more only warn.
@@ -83,25 +86,7 @@ pub enum OnCollision {
     Reject,
 }
 
-impl OnCollision {
-    pub fn name(self) -> &'static str {
-        match self {
-            OnCollision::Stop => "stop",
-            OnCollision::Reject => "reject",
-        }
-    }
-}
-
-impl std::str::FromStr for OnCollision {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "stop" => Ok(OnCollision::Stop),
-            "reject" => Ok(OnCollision::Reject),
-            other => Err(format!("unknown collision rule '{other}' (expected 'stop' or 'reject')")),
-        }
-    }
-}
+crate::named_enum!(OnCollision, "collision rule", { Stop => "stop", Reject => "reject" });
 
 /// Annealed Langevin sampler parameters (SPEC section 7). `Default` is the paper's recipe.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -1,4 +1,4 @@
-//! The annealed Langevin sampler (SPEC section 7): for level 10 down to 1, 100 iterations each,
+//! The annealed Langevin sampler (`docs/method.md` §7): for level 10 down to 1, 100 iterations each,
 //! `x <- x + alpha^k1 s(x) + alpha^((k1 + k2) / 2) z` in normalised units, with
 //! `alpha_i = eps * lambda_i / lambda_10`. Particles move on any [`ScoreField`]; the field is
 //! computed once per map, so a step is a bilinear lookup per particle.
@@ -12,7 +12,9 @@ use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 
 use crate::map::{Map, Scene, Starts};
-use crate::params::{px_to_unit, sigma_px, unit_to_px, OnCollision, SamplerParams, CLEARANCE_PX, LEVELS, PX_PER_UNIT, SIZE};
+use crate::params::{
+    px_to_unit, sigma_px, unit_to_px, OnCollision, SamplerParams, CLEARANCE_PX, LEVELS, MAX_ITERS_PER_LEVEL, MAX_PARTICLES, PX_PER_UNIT, SIZE,
+};
 use crate::score::ScoreField;
 
 /// A particle swarm in the middle of an annealed Langevin run.
@@ -36,10 +38,8 @@ pub struct Sampler {
 impl Sampler {
     /// `n` particles drawn from the scene's start region, seeded.
     pub fn new(scene: &Scene, n: usize, params: SamplerParams, seed: u64) -> Result<Sampler, String> {
-        if n == 0 {
-            return Err("particles: must be at least 1".into());
-        }
-        validate_params(&params)?;
+        check_particles(n)?;
+        check_params(&params).map_err(|e| e.to_string())?;
         let mut rng = StdRng::seed_from_u64(seed);
         let start = initial_positions(&scene.map, &scene.starts, n, params.bound, &mut rng)?;
         Ok(Sampler::from_starts(start, params, rng))
@@ -47,7 +47,8 @@ impl Sampler {
 
     /// Particles at the given start positions (pixel coordinates), seeded.
     pub fn with_starts(start: Vec<[f32; 2]>, params: SamplerParams, seed: u64) -> Result<Sampler, String> {
-        validate_params(&params)?;
+        check_particles(start.len())?;
+        check_params(&params).map_err(|e| e.to_string())?;
         Ok(Sampler::from_starts(start, params, StdRng::seed_from_u64(seed)))
     }
 
@@ -220,39 +221,57 @@ impl Sampler {
     }
 }
 
-fn validate_params(p: &SamplerParams) -> Result<(), String> {
-    if p.iters_per_level == 0 {
-        return Err("iters_per_level: must be at least 1".into());
+/// A sampler parameter out of its range: the [`SamplerParams`] field and what is wrong.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{param}: {message}")]
+pub struct ParamError {
+    /// The field of [`SamplerParams`] (`eps`, `bound`, `drift_clip_px`, ...).
+    pub param: &'static str,
+    pub message: String,
+}
+
+/// Check every sampler parameter against its range (the same check for the CLI and the page).
+pub fn check_params(p: &SamplerParams) -> Result<(), ParamError> {
+    let bad = |param, message: String| Err(ParamError { param, message });
+    if !(1..=MAX_ITERS_PER_LEVEL).contains(&p.iters_per_level) {
+        return bad("iters_per_level", format!("must be in 1..={MAX_ITERS_PER_LEVEL}, got {}", p.iters_per_level));
     }
     let finite_pos = |v: f32| v.is_finite() && v > 0.0;
+    let finite_non_neg = |v: f32| v.is_finite() && v >= 0.0;
     if !finite_pos(p.eps) {
-        return Err(format!("eps: must be a positive number, got {}", p.eps));
+        return bad("eps", format!("must be a positive number, got {}", p.eps));
     }
-    if !p.k1.is_finite() || !p.k2.is_finite() {
-        return Err("k1, k2: must be finite".into());
+    if !p.k1.is_finite() {
+        return bad("k1", format!("must be finite, got {}", p.k1));
     }
-    if !(p.drift_gain.is_finite() && p.drift_gain >= 0.0) {
-        return Err(format!("drift_gain: must be a non-negative number, got {}", p.drift_gain));
+    if !p.k2.is_finite() {
+        return bad("k2", format!("must be finite, got {}", p.k2));
     }
-    if let Some(c) = p.drift_clip_px {
-        if !finite_pos(c) {
-            return Err(format!("drift_clip_px: must be a positive number, got {c}"));
-        }
+    if !finite_non_neg(p.drift_gain) {
+        return bad("drift_gain", format!("must be a non-negative number, got {}", p.drift_gain));
     }
-    if let Some(m) = p.wall_margin_px {
-        if !(m.is_finite() && m >= 0.0) {
-            return Err(format!("wall_margin_px: must be a non-negative number, got {m}"));
-        }
+    if let Some(c) = p.drift_clip_px.filter(|&c| !finite_pos(c)) {
+        return bad("drift_clip_px", format!("must be a positive number, got {c}"));
     }
-    if let Some(w) = p.wall_push {
-        if !(w.is_finite() && w >= 0.0) {
-            return Err(format!("wall_push: must be a non-negative number, got {w}"));
-        }
+    if let Some(m) = p.wall_margin_px.filter(|&m| !finite_non_neg(m)) {
+        return bad("wall_margin_px", format!("must be a non-negative number, got {m}"));
+    }
+    if let Some(w) = p.wall_push.filter(|&w| !finite_non_neg(w)) {
+        return bad("wall_push", format!("must be a non-negative number, got {w}"));
     }
     if !(p.bound > 0.0 && p.bound <= 1.0) {
-        return Err(format!("bound: must be in (0, 1], got {}", p.bound));
+        return bad("bound", format!("must be in (0, 1], got {}", p.bound));
     }
     Ok(())
+}
+
+/// A particle count must be in 1..=[`MAX_PARTICLES`].
+pub fn check_particles(n: usize) -> Result<(), String> {
+    if (1..=MAX_PARTICLES).contains(&n) {
+        Ok(())
+    } else {
+        Err(format!("particles: must be in 1..={MAX_PARTICLES}, got {n}"))
+    }
 }
 
 /// Clip a displacement to at most `clip` px in length.
@@ -280,45 +299,75 @@ pub fn valid_start(map: &Map, p: [f32; 2], bound: f32) -> bool {
     within_bound(p, bound) && map.has_clearance(p)
 }
 
-/// The valid start points of a quarter-px lattice over the region [x0, y0, x1, y1].
-pub fn start_lattice(map: &Map, region: [f32; 4], bound: f32) -> Vec<[f32; 2]> {
+/// The points of a quarter-px lattice over the region [x0, y0, x1, y1] (a non-finite or
+/// inverted region has none; at most 257 x 257 points for regions on the map).
+fn lattice_points(region: [f32; 4]) -> impl Iterator<Item = [f32; 2]> {
     let [x0, y0, x1, y1] = region;
-    let steps = |a: f32, b: f32| ((b - a) * 4.0).max(0.0) as usize;
-    let mut out = Vec::new();
-    for ky in 0..=steps(y0, y1) {
-        for kx in 0..=steps(x0, x1) {
-            let p = [x0 + kx as f32 * 0.25, y0 + ky as f32 * 0.25];
-            if p[0] < x1 && p[1] < y1 && valid_start(map, p, bound) {
-                out.push(p);
-            }
-        }
-    }
-    out
+    let steps = |a: f32, b: f32| if a.is_finite() && b.is_finite() { ((b - a) * 4.0).clamp(0.0, 4.0 * SIZE as f32) as usize } else { 0 };
+    let (nx, ny) = (steps(x0, x1), steps(y0, y1));
+    (0..=ny)
+        .flat_map(move |ky| (0..=nx).map(move |kx| [x0 + kx as f32 * 0.25, y0 + ky as f32 * 0.25]))
+        .filter(move |p| p[0] < x1 && p[1] < y1)
 }
 
-/// Draw `n` initial positions uniformly from the start region (SPEC section 7). Always
-/// returns in bounded time: see the placement rule inside.
-pub fn initial_positions(map: &Map, starts: &Starts, n: usize, bound: f32, rng: &mut impl Rng) -> Result<Vec<[f32; 2]>, String> {
+/// The valid start points of a quarter-px lattice over the region [x0, y0, x1, y1].
+pub fn start_lattice(map: &Map, region: [f32; 4], bound: f32) -> Vec<[f32; 2]> {
+    lattice_points(region).filter(|&p| valid_start(map, p, bound)).collect()
+}
+
+/// The start region [x0, y0, x1, y1] in px, clipped to the bound (None for start points).
+fn start_region(starts: &Starts, bound: f32) -> Option<[f32; 4]> {
     let (lo, hi) = (unit_to_px(-bound), unit_to_px(bound));
-    let region = match starts {
-        Starts::Points(points) => {
-            if points.is_empty() {
-                return Err("starts: the list of start points is empty".into());
-            }
-            for (i, &p) in points.iter().enumerate() {
-                if map.is_obstacle_at(p) || !within_bound(p, bound) {
-                    return Err(format!("starts[{i}]: ({}, {}) is inside an obstacle or off the map", p[0], p[1]));
-                }
-            }
-            return Ok((0..n).map(|k| points[k % points.len()]).collect());
+    match starts {
+        Starts::Points(_) => None,
+        Starts::Anywhere => Some([lo, lo, hi, hi]),
+        Starts::Rect([x, y, w, h]) => Some([x.max(lo), y.max(lo), (x + w).min(hi), (y + h).min(hi)]),
+    }
+}
+
+/// Why [`initial_positions`] cannot place particles in the start region, as (field, message)
+/// with field `starts` or `starts[i]`; None when it can. Scenario validation asks the same
+/// question with the default bound, so a valid scenario always gets its particles.
+pub fn start_problem(map: &Map, starts: &Starts, bound: f32) -> Option<(String, String)> {
+    if let Starts::Points(points) = starts {
+        if points.is_empty() {
+            return Some(("starts".into(), "the list of start points is empty".into()));
         }
-        Starts::Anywhere => [lo, lo, hi, hi],
-        Starts::Rect([x, y, w, h]) => [x.max(lo), y.max(lo), (x + w).min(hi), (y + h).min(hi)],
-    };
+        for (i, &p) in points.iter().enumerate() {
+            let what = if map.is_obstacle_at(p) {
+                "lies inside an obstacle".to_string()
+            } else if !within_bound(p, bound) {
+                let (lo, hi) = (unit_to_px(-bound), unit_to_px(bound));
+                format!("is outside the sampler's bound ({lo:.2}..{hi:.2} px, |x|, |y| <= {bound} normalised)")
+            } else {
+                continue;
+            };
+            return Some((format!("starts[{i}]"), format!("({}, {}) {what}", p[0], p[1])));
+        }
+        return None;
+    }
+    let region = start_region(starts, bound)?;
     let [x0, y0, x1, y1] = region;
     if !(x1 > x0 && y1 > y0) {
-        return Err(format!("starts: the start region is empty inside the map's bound (|x|, |y| <= {bound})"));
+        return Some(("starts".into(), format!("the start region is empty inside the map's bound (|x|, |y| <= {bound})")));
     }
+    if !lattice_points(region).any(|p| valid_start(map, p, bound)) {
+        return Some(("starts".into(), format!("no free point at least {CLEARANCE_PX} px from obstacles in the start region")));
+    }
+    None
+}
+
+/// Draw `n` initial positions uniformly from the start region (`docs/method.md` §7). Always
+/// returns in bounded time: see the placement rule inside.
+pub fn initial_positions(map: &Map, starts: &Starts, n: usize, bound: f32, rng: &mut impl Rng) -> Result<Vec<[f32; 2]>, String> {
+    if let Some((field, message)) = start_problem(map, starts, bound) {
+        return Err(format!("{field}: {message}"));
+    }
+    if let Starts::Points(points) = starts {
+        return Ok((0..n).map(|k| points[k % points.len()]).collect());
+    }
+    let region = start_region(starts, bound).expect("a rect or the whole map has a region");
+    let [x0, y0, x1, y1] = region;
     // Bounded placement, never open-ended rejection: first a few rejection draws (exactly
     // uniform when the valid set has area); if they keep failing (a region whose valid points
     // form a thin strip or a line, such as a rectangle over a 6 px corridor), draw from the

@@ -1,5 +1,9 @@
-//! The scenario file, JSON version 1 (SPEC section 10): parsing, validation with messages that
-//! name the offending field, rasterisation into a [`Scene`], and the way back.
+//! The scenario file, JSON version 1 (`docs/method.md` §10): parsing, validation with messages
+//! that name the offending field, rasterisation into a [`Scene`], and the way back.
+//!
+//! One validation path for every front end: [`load`] (bytes in; the scenario, its scene and
+//! its warnings out) is what the CLI calls on a file's bytes and what the page calls on the
+//! bytes of a dropped file or a URL; [`parse_bytes`] is its first half (text and fields, no map).
 //!
 //! ```json
 //! { "name": "demo", "size": 64,
@@ -10,7 +14,7 @@
 //!
 //! Rasterisation: cell (i, j) is an obstacle when its centre (i + .5, j + .5) lies inside a rect
 //! `[x, x + w) x [y, y + h)`, within `r` of a disc's centre, or under a `#` of the mask.
-//! No file I/O here: the CLI reads files, the browser page passes strings.
+//! No file I/O here: the CLI reads files, the browser page passes bytes.
 
 use std::fmt;
 
@@ -18,12 +22,21 @@ use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
 
-use crate::map::{cell_of, idx, Map, Scene, Starts};
-use crate::params::{CELLS, CLEARANCE_PX, SIZE};
+use crate::map::{idx, Map, Scene, Starts};
+use crate::params::{SamplerParams, CELLS, CLEARANCE_PX, SIZE};
+use crate::sampler::{start_lattice, start_problem};
 
 /// Default number of particles of an episode (the paper's 100).
 pub const DEFAULT_PARTICLES: usize = 100;
 pub use crate::params::{MAX_GOALS, MAX_PARTICLES, TRAINED_MAX_GOALS};
+/// Largest scenario file in bytes (a file with a full 64 x 64 mask is about 5 KB).
+pub const MAX_SCENARIO_BYTES: usize = 1 << 20;
+/// Largest number of obstacle shapes (a mask draws anything finer).
+pub const MAX_OBSTACLES: usize = 4096;
+/// Largest number of start points (each particle gets one in turn).
+pub const MAX_START_POINTS: usize = MAX_PARTICLES;
+/// JSON nested deeper than this is refused before it is read (the format nests 4 levels).
+pub const MAX_DEPTH: usize = 16;
 
 /// One obstacle shape, in pixel coordinates.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -66,9 +79,16 @@ pub struct Scenario {
     pub seed: Option<u64>,
 }
 
-/// What is wrong with a scenario. Every message names the field it is about.
+/// What is wrong with a scenario. Every message names the field it is about, or the byte,
+/// line and column where the text stops being UTF-8 or JSON.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ScenarioError {
+    /// More than [`MAX_SCENARIO_BYTES`].
+    #[error("the file has {bytes} bytes; a scenario has at most {MAX_SCENARIO_BYTES}")]
+    TooLarge { bytes: usize },
+    /// The bytes are not UTF-8 (`offset` counts from the start of the input, BOM included).
+    #[error("not UTF-8: byte 0x{byte:02X} at offset {offset} (line {line}) is not valid UTF-8")]
+    InvalidUtf8 { offset: usize, byte: u8, line: usize },
     /// The text is not JSON at all (syntax error, truncated input).
     #[error("not JSON: {0}")]
     NotJson(String),
@@ -97,19 +117,105 @@ impl ScenarioError {
     }
 }
 
-/// Parse a scenario from JSON text and check its fields (not yet the map: see
-/// [`Scenario::to_scene`]).
-pub fn parse(json: &str) -> Result<Scenario, ScenarioError> {
-    if !json.trim_start().starts_with('{') {
-        // serde would accept a struct written as an array; the format is an object.
-        return Err(match serde_json::from_str::<de::IgnoredAny>(json) {
-            Err(e) => ScenarioError::NotJson(e.to_string()),
-            Ok(_) => ScenarioError::field("scenario", "expected a JSON object {\"name\": ..., \"size\": 64, ...}"),
-        });
+/// A scenario checked through: the file, its rasterised scene and the warnings (unreachable
+/// goals, more goals than the network was trained with...), which do not make it invalid.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    pub scenario: Scenario,
+    pub scene: Scene,
+    pub warnings: Vec<String>,
+}
+
+/// The one validation path of every front end: [`parse_bytes`], then [`Scenario::to_scene`].
+/// A scenario that loads always plans: its start region has a valid start point for the
+/// sampler's default bound.
+pub fn load(bytes: &[u8]) -> Result<Loaded, ScenarioError> {
+    let scenario = parse_bytes(bytes)?;
+    let (scene, warnings) = scenario.to_scene()?;
+    Ok(Loaded { scenario, scene, warnings })
+}
+
+/// Parse a scenario from the bytes of a file and check its fields (not yet the map: see
+/// [`Scenario::to_scene`], or [`load`] for both).
+///
+/// - At most [`MAX_SCENARIO_BYTES`] bytes; a leading UTF-8 byte-order mark is skipped.
+/// - Bytes that are not UTF-8: [`ScenarioError::InvalidUtf8`] with the byte offset.
+/// - Text that is not JSON: [`ScenarioError::NotJson`] with line and column.
+/// - JSON of the wrong shape (an array, a string where a number belongs, a missing or unknown
+///   key): [`ScenarioError::Field`] or [`ScenarioError::UnknownField`], naming the path
+///   (`goals[1]`, `starts.rect`).
+/// - More than [`MAX_GOALS`] goals, [`MAX_OBSTACLES`] shapes, [`MAX_PARTICLES`] particles:
+///   an error naming the field.
+pub fn parse_bytes(bytes: &[u8]) -> Result<Scenario, ScenarioError> {
+    if bytes.len() > MAX_SCENARIO_BYTES {
+        return Err(ScenarioError::TooLarge { bytes: bytes.len() });
     }
-    let scenario: Scenario = serde_json::from_str(json).map_err(|e| json_error(json, &e))?;
+    const BOM: &[u8] = b"\xEF\xBB\xBF";
+    let (skipped, body) = match bytes.strip_prefix(BOM) {
+        Some(rest) => (BOM.len(), rest),
+        None => (0, bytes),
+    };
+    let text = std::str::from_utf8(body).map_err(|e| {
+        let at = e.valid_up_to();
+        let line = 1 + body[..at].iter().filter(|&&b| b == b'\n').count();
+        ScenarioError::InvalidUtf8 { offset: skipped + at, byte: body[at], line }
+    })?;
+    parse_text(text)
+}
+
+/// [`parse_bytes`] of a string.
+pub fn parse(json: &str) -> Result<Scenario, ScenarioError> {
+    parse_bytes(json.as_bytes())
+}
+
+/// JSON text to a scenario with checked fields. The text is first read as any JSON value, so
+/// that "not JSON" is told apart from "JSON of the wrong shape".
+fn parse_text(json: &str) -> Result<Scenario, ScenarioError> {
+    if let Some(offset) = too_deep(json) {
+        let path = path_at(json, offset, true);
+        return Err(ScenarioError::field(or_top(&path), format!("nested deeper than {MAX_DEPTH} levels (a scenario nests 4)")));
+    }
+    let value: serde_json::Value = serde_json::from_str(json).map_err(|e| json_error(json, &e, false))?;
+    if !value.is_object() {
+        // serde would accept a struct written as an array; the format is an object.
+        let got = match value {
+            serde_json::Value::Array(_) => "an array",
+            serde_json::Value::String(_) => "a string",
+            serde_json::Value::Number(_) => "a number",
+            serde_json::Value::Bool(_) => "a boolean",
+            _ => "null",
+        };
+        return Err(ScenarioError::field("scenario", format!("expected a JSON object {{\"name\": ..., \"size\": 64, ...}}, got {got}")));
+    }
+    let scenario: Scenario = serde_json::from_str(json).map_err(|e| json_error(json, &e, true))?;
     scenario.check_fields()?;
     Ok(scenario)
+}
+
+/// The byte offset where brackets outside strings first nest deeper than [`MAX_DEPTH`].
+fn too_deep(json: &str) -> Option<usize> {
+    let bytes = json.as_bytes();
+    let (mut depth, mut i) = (0usize, 0usize);
+    while i < bytes.len() {
+        match bytes[i] {
+            b'"' => {
+                i += 1;
+                while i < bytes.len() && bytes[i] != b'"' {
+                    i += if bytes[i] == b'\\' { 2 } else { 1 };
+                }
+            }
+            b'{' | b'[' => {
+                depth += 1;
+                if depth > MAX_DEPTH {
+                    return Some(i);
+                }
+            }
+            b'}' | b']' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        i += 1;
+    }
+    None
 }
 
 impl Scenario {
@@ -193,6 +299,17 @@ impl Scenario {
 
     /// Field checks that need no map: size, shapes, mask shape, goals, starts, particles.
     fn check_fields(&self) -> Result<(), ScenarioError> {
+        if self.goals.len() > MAX_GOALS {
+            return Err(ScenarioError::field("goals", format!("at most {MAX_GOALS} goals, got {}", self.goals.len())));
+        }
+        if self.obstacles.len() > MAX_OBSTACLES {
+            return Err(ScenarioError::field("obstacles", format!("at most {MAX_OBSTACLES} shapes, got {} (draw finer obstacles with a mask)", self.obstacles.len())));
+        }
+        if let Some(StartsSpec::Points(p)) = &self.starts {
+            if p.len() > MAX_START_POINTS {
+                return Err(ScenarioError::field("starts", format!("at most {MAX_START_POINTS} start points, got {}", p.len())));
+            }
+        }
         if self.size != SIZE {
             return Err(ScenarioError::field("size", format!("must be {SIZE}, got {}", self.size)));
         }
@@ -226,7 +343,7 @@ impl Scenario {
         match self.particles {
             Some(0) => Err(ScenarioError::field("particles", "must be at least 1")),
             Some(n) if n > MAX_PARTICLES => {
-                Err(ScenarioError::field("particles", format!("must be at most {MAX_PARTICLES}, got {n}")))
+                Err(ScenarioError::field("particles", format!("must be at most {MAX_PARTICLES} (params::MAX_PARTICLES), got {n}")))
             }
             _ => Ok(()),
         }
@@ -364,21 +481,20 @@ fn goal_warnings(scene: &Scene) -> Vec<String> {
     out
 }
 
-/// Errors and warnings about the start region.
+/// Errors and warnings about the start region. The errors are the sampler's own
+/// ([`start_problem`] with the default bound), so a scenario that validates always samples.
 fn start_checks(scene: &Scene) -> Result<Vec<String>, ScenarioError> {
     let map = &scene.map;
+    if let Some((field, message)) = start_problem(map, &scene.starts, SamplerParams::default().bound) {
+        return Err(ScenarioError::Field { field, message });
+    }
     let goal_comps: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
     let mut out = Vec::new();
     match &scene.starts {
         Starts::Anywhere => {}
         Starts::Rect(r) => {
-            let clear: Vec<[f32; 2]> = rect_probe_points(r).filter(|&p| map.has_clearance(p)).collect();
-            if clear.is_empty() {
-                return Err(ScenarioError::field(
-                    "starts",
-                    format!("no free point at least {CLEARANCE_PX} px from obstacles in the start region"),
-                ));
-            }
+            let [x, y, w, h] = *r;
+            let clear = start_lattice(map, [x, y, x + w, y + h], SamplerParams::default().bound);
             let reaches = clear.iter().any(|&p| map.component_at(p).is_some_and(|c| goal_comps.contains(&c)));
             if !reaches && !goal_comps.is_empty() {
                 out.push("starts: no goal is reachable from the start region".to_string());
@@ -387,9 +503,6 @@ fn start_checks(scene: &Scene) -> Result<Vec<String>, ScenarioError> {
         Starts::Points(points) => {
             for (i, &p) in points.iter().enumerate() {
                 let at = format!("starts[{i}] at ({:.1}, {:.1})", p[0], p[1]);
-                if map.is_obstacle_at(p) {
-                    return Err(ScenarioError::field(format!("starts[{i}]"), format!("{at} lies inside an obstacle")));
-                }
                 if !map.has_clearance(p) {
                     out.push(format!("{at} is closer than {CLEARANCE_PX} px to an obstacle"));
                 } else if !map.component_at(p).is_some_and(|c| goal_comps.contains(&c)) {
@@ -401,23 +514,13 @@ fn start_checks(scene: &Scene) -> Result<Vec<String>, ScenarioError> {
     Ok(out)
 }
 
-/// A grid of probe points inside a start rect (about every half pixel, at least its centre).
-fn rect_probe_points(r: &[f32; 4]) -> impl Iterator<Item = [f32; 2]> {
-    let [x, y, w, h] = *r;
-    let nx = ((w * 2.0).ceil() as usize).clamp(1, 2 * SIZE);
-    let ny = ((h * 2.0).ceil() as usize).clamp(1, 2 * SIZE);
-    (0..ny).flat_map(move |j| {
-        (0..nx).map(move |i| [x + (i as f32 + 0.5) * w / nx as f32, y + (j as f32 + 0.5) * h / ny as f32])
-    })
-    .filter(|&p| cell_of(p).is_some())
-}
-
 // ---------------------------------------------------------------------------------------------
 // serde_json errors -> field paths
 // ---------------------------------------------------------------------------------------------
 
 /// Turn a serde_json error into a [`ScenarioError`] naming the field at the error's position.
-fn json_error(json: &str, e: &serde_json::Error) -> ScenarioError {
+/// `is_json`: the text is known to be JSON, so the error is about its shape.
+fn json_error(json: &str, e: &serde_json::Error, is_json: bool) -> ScenarioError {
     let full = e.to_string();
     let suffix = format!(" at line {} column {}", e.line(), e.column());
     let msg = full.strip_suffix(&suffix).unwrap_or(&full).to_string();
@@ -426,14 +529,20 @@ fn json_error(json: &str, e: &serde_json::Error) -> ScenarioError {
     if msg.starts_with("number out of range") {
         return ScenarioError::field(or_top(&path), format!("non-finite number ({msg}{suffix})"));
     }
-    if e.is_syntax() || e.is_eof() || e.is_io() {
+    if !is_json && (e.is_syntax() || e.is_eof() || e.is_io()) {
         // The offending character itself is not part of the path.
         let path = path_at(json, offset.saturating_sub(1), true);
         let within = if path.is_empty() { String::new() } else { format!(" (in {path})") };
         return ScenarioError::NotJson(format!("{full}{within}"));
     }
+    if msg == "trailing characters" {
+        // serde_json's word for a fixed-size array with more elements than it takes.
+        return ScenarioError::field(or_top(&path), format!("too many values in this array ({msg}{suffix})"));
+    }
     if let Some(name) = quoted_name(&msg, "unknown field `") {
-        let parent = parent_path(&path);
+        // The object's own path: its last key is the unknown one (which may contain `.` or
+        // `[`, so it is not cut off the joined path).
+        let parent = path_at(json, offset, false);
         let field = if parent.is_empty() { name } else { format!("{parent}.{name}") };
         return ScenarioError::UnknownField { field, line: e.line(), column: e.column() };
     }
@@ -457,14 +566,6 @@ fn or_top(path: &str) -> String {
 fn quoted_name(msg: &str, prefix: &str) -> Option<String> {
     let rest = msg.strip_prefix(prefix)?;
     Some(rest[..rest.find('`')?].to_string())
-}
-
-/// `a.b[2]` -> `a.b`; `a.b` -> `a`; `a` -> ``.
-fn parent_path(path: &str) -> String {
-    match path.rfind(['.', '[']) {
-        Some(i) => path[..i].to_string(),
-        None => String::new(),
-    }
 }
 
 /// Byte offset of serde_json's (1-based line, byte column) position.
@@ -531,15 +632,19 @@ pub fn path_at(json: &str, offset: usize, last_key: bool) -> String {
     path
 }
 
-/// Read the JSON string starting at the quote at `start`; returns its raw text and the index
-/// after the closing quote (or the end of input).
+/// Read the JSON string starting at the quote at `start`; returns its text (escapes decoded
+/// where the string is complete) and the index after the closing quote (or the end of input).
 fn read_string(bytes: &[u8], start: usize) -> (String, usize) {
     let mut i = start + 1;
     while i < bytes.len() && bytes[i] != b'"' {
         i += if bytes[i] == b'\\' { 2 } else { 1 };
     }
     let end = i.min(bytes.len());
-    (String::from_utf8_lossy(&bytes[start + 1..end]).into_owned(), end + 1)
+    let decoded = (end < bytes.len())
+        .then(|| std::str::from_utf8(&bytes[start..=end]).ok().and_then(|s| serde_json::from_str::<String>(s).ok()))
+        .flatten();
+    let text = decoded.unwrap_or_else(|| String::from_utf8_lossy(&bytes[start + 1..end]).into_owned());
+    (text, end + 1)
 }
 
 // ---------------------------------------------------------------------------------------------

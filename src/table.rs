@@ -1,5 +1,6 @@
-//! The paper's Table 1 (SPEC section 9): every method on the same episodes, with the same
-//! particles, the same collision rule and the same metrics.
+//! The paper's Table 1 (`docs/method.md` §9): every method on the same episodes, with the same
+//! particles, the same collision rule and the same metrics. [`run_table`] is the protocol's
+//! loop, for the CLI's `eval --table` and for the tests.
 //!
 //! Methods: behaviour cloning, Gaussian diffusion, Gaussian diffusion + RRT* (each also on the
 //! analytic Gaussian kernel of the true goals, to separate the kernel from the network's error),
@@ -14,7 +15,7 @@ use rand::SeedableRng;
 use serde::Serialize;
 
 use crate::baselines::{bc, gaussian, rrt::RrtParams, Rollout};
-use crate::eval::{mix_seed, planning_field, summarise, Episode, Summary};
+use crate::eval::{episode, mix_seed, planning_field, summarise, Episode, Suite, Summary};
 use crate::generate::Setting;
 use crate::heat;
 use crate::map::Scene;
@@ -64,21 +65,6 @@ impl Method {
         Method::HeatExactRobust,
     ];
 
-    /// Short name (CLI, JSON, file names).
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Bc => "bc",
-            Method::Gaussian => "gaussian",
-            Method::GaussianRrt => "gaussian-rrt",
-            Method::GaussianAnalytic => "gaussian-analytic",
-            Method::GaussianRrtAnalytic => "gaussian-rrt-analytic",
-            Method::HeatLearned => "heat-learned",
-            Method::HeatLearnedRobust => "heat-learned-robust",
-            Method::HeatExact => "heat-exact",
-            Method::HeatExactRobust => "heat-exact-robust",
-        }
-    }
-
     /// Label for tables and charts.
     pub fn label(self) -> &'static str {
         match self {
@@ -124,14 +110,17 @@ impl Method {
     }
 }
 
-impl std::str::FromStr for Method {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Method::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| {
-            format!("unknown method '{s}' (expected one of {})", Method::ALL.map(|m| m.name()).join(", "))
-        })
-    }
-}
+crate::named_enum!(Method, "method", {
+    Bc => "bc",
+    Gaussian => "gaussian",
+    GaussianRrt => "gaussian-rrt",
+    GaussianAnalytic => "gaussian-analytic",
+    GaussianRrtAnalytic => "gaussian-rrt-analytic",
+    HeatLearned => "heat-learned",
+    HeatLearnedRobust => "heat-learned-robust",
+    HeatExact => "heat-exact",
+    HeatExactRobust => "heat-exact-robust",
+});
 
 /// The paper prints its KL without the sign; on our signed scale (floor about -6.48 at
 /// N = 100, ceiling +23.03) a printed value at or below the floor's magnitude is negative.
@@ -283,4 +272,80 @@ pub fn cell(method: Method, setting: Setting, runs: &[MethodRun]) -> Cell {
             (!v.is_empty()).then(|| v.iter().filter(|&&b| b).count() as f64 / v.len() as f64)
         },
     }
+}
+
+/// Which episodes of a table run keep every particle's path ([`MethodRun::trace`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Record {
+    None,
+    /// One episode (the CLI's pictured one).
+    Episode(usize),
+    All,
+}
+
+impl Record {
+    fn includes(self, e: usize) -> bool {
+        match self {
+            Record::None => false,
+            Record::Episode(k) => k == e,
+            Record::All => true,
+        }
+    }
+}
+
+/// What a table run covers: episodes `0..episodes` of each setting for the base seed.
+#[derive(Clone, Debug)]
+pub struct TableSpec {
+    pub settings: Vec<Setting>,
+    pub methods: Vec<Method>,
+    pub episodes: usize,
+    pub seed: u64,
+    pub record: Record,
+}
+
+/// One setting of a table run: each method's runs, one per episode in order.
+pub struct SettingRuns {
+    pub setting: Setting,
+    /// In the order of [`TableSpec::methods`].
+    pub runs: Vec<(Method, Vec<MethodRun>)>,
+    /// The recorded episodes (index and episode), as [`TableSpec::record`] asked.
+    pub recorded: Vec<(usize, Episode)>,
+}
+
+impl SettingRuns {
+    /// The table's cells of this setting, one per method.
+    pub fn cells(&self) -> Vec<Cell> {
+        self.runs.iter().map(|(m, r)| cell(*m, self.setting, r)).collect()
+    }
+}
+
+/// The Table 1 protocol: every method of the spec on the same episodes of each setting (the
+/// same starting particles), `progress(setting, episode)` after each episode.
+pub fn run_table(spec: &TableSpec, nets: &Nets, protocol: &Protocol, mut progress: impl FnMut(Setting, usize)) -> Result<Vec<SettingRuns>, String> {
+    if spec.episodes == 0 {
+        return Err("episodes: must be at least 1".into());
+    }
+    if let Record::Episode(e) = spec.record {
+        if e >= spec.episodes {
+            return Err(format!("episode {e} is not among the {} episodes", spec.episodes));
+        }
+    }
+    let mut out = Vec::with_capacity(spec.settings.len());
+    for &setting in &spec.settings {
+        let mut runs: Vec<Vec<MethodRun>> = vec![Vec::with_capacity(spec.episodes); spec.methods.len()];
+        let mut recorded = Vec::new();
+        for e in 0..spec.episodes {
+            let ep = episode(Suite::Paper(setting), spec.seed, e);
+            let record = spec.record.includes(e);
+            for (m, &method) in spec.methods.iter().enumerate() {
+                runs[m].push(run_method(method, &ep, nets, protocol, record)?);
+            }
+            if record {
+                recorded.push((e, ep));
+            }
+            progress(setting, e);
+        }
+        out.push(SettingRuns { setting, runs: spec.methods.iter().copied().zip(runs).collect(), recorded });
+    }
+    Ok(out)
 }

@@ -122,3 +122,108 @@ fn eval_table_writes_the_report_and_keeps_the_reading() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("uni, multi and unreachable only"));
 }
+
+// ---------------------------------------------------------------------------------------------
+// Issue 10: every flag read or refused, one validation path, nothing that hangs
+// ---------------------------------------------------------------------------------------------
+
+fn plan_json(extra: &[&str]) -> serde_json::Value {
+    let out = tmp("bound.png");
+    let mut args = vec!["plan", "examples/uni.json", "-o", &out, "--json", "--particles", "40"];
+    args.extend_from_slice(extra);
+    let r = heatplan(&args);
+    assert!(r.status.success(), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
+    serde_json::from_slice(&r.stdout).unwrap()
+}
+
+#[test]
+fn bound_is_read_and_checked() {
+    // uni.json starts anywhere: a smaller box changes the starts and so the result.
+    let paper = plan_json(&[]);
+    assert_eq!(plan_json(&["--bound", "0.99"]), paper, "0.99 is the default");
+    let small = plan_json(&["--bound", "0.5"]);
+    assert_ne!(small["kl"], paper["kl"], "--bound 0.5 changed nothing: {small}");
+    for bad in ["0", "2", "-7", "NaN"] {
+        expect_error(&["plan", "examples/uni.json", "-o", &tmp("b.png"), "--bound", bad], "--bound: must be in (0, 1]");
+        expect_error(&["eval", "examples/uni.json", "--bound", bad], "--bound");
+    }
+}
+
+#[test]
+fn out_of_range_flags_are_refused_naming_the_flag() {
+    let png = tmp("r.png");
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--particles", "1000000000"], "--particles: must be in 1..=100000");
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--particles", "0"], "--particles");
+    expect_error(&["eval", "examples/uni.json", "--samples", "1000000000"], "--samples: must be in 1..=100000");
+    expect_error(&["eval", "--episodes", "1", "--samples", "100001"], "--samples");
+    expect_error(&["eval", "--table", "--episodes", "1", "--samples", "1000000000"], "--samples");
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--iters-per-level", "0"], "--iters-per-level");
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--iters-per-level", "100000000"], "--iters-per-level: must be in 1..=10000");
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--drift-clip", "0"], "--drift-clip");
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--k2", "inf"], "--k2");
+    expect_error(&["bench", "--runs", "0"], "--runs");
+}
+
+#[test]
+fn flags_a_mode_does_not_read_are_refused() {
+    expect_error(&["eval", "--table", "--episodes", "1", "--robust"], "--robust: not used with --table");
+    expect_error(&["eval", "--table", "--episodes", "1", "--bound", "0.5"], "--bound");
+    expect_error(&["eval", "--table", "--episodes", "1", "--field", "learned"], "--field");
+    expect_error(&["eval", "examples/uni.json", "--episodes", "3"], "--episodes: not used with scenario files");
+    expect_error(&["eval", "examples/uni.json", "--seed", "1", "--settings", "uni"], "--seed, --settings: not used");
+    expect_error(&["eval", "--episodes", "1", "--methods", "bc"], "--methods: not used without --table");
+    expect_error(&["eval", "--episodes", "1", "--picture-episode", "0"], "--picture-episode");
+}
+
+/// Write `bytes` to a temporary scenario file and return its path.
+fn scenario_file(name: &str, bytes: &[u8]) -> String {
+    let path = tmp(name);
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+#[test]
+fn a_file_with_a_utf8_bom_loads() {
+    let mut bytes = b"\xEF\xBB\xBF".to_vec();
+    bytes.extend_from_slice(&std::fs::read("examples/uni.json").unwrap());
+    let path = scenario_file("bom.json", &bytes);
+    let r = heatplan(&["plan", &path, "-o", &tmp("bom.png"), "--json"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+}
+
+#[test]
+fn scenario_errors_name_the_file_and_match_the_library() {
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("utf8.json", b"{\"name\": \"\xFF\"}".to_vec(), "offset 10"),
+        ("shape.json", br#"{"name": "t", "size": 64, "goals": [[1, 2, 3]]}"#.to_vec(), "goals[0]"),
+        ("key.json", br#"{"name": "t", "size": 64, "goals": [[32, 32]], "a.b[3]": 1}"#.to_vec(), "unknown field \"a.b[3]\""),
+        ("goals.json", format!(r#"{{"name": "t", "size": 64, "goals": [{}]}}"#, vec!["[32, 32]"; 17].join(", ")).into_bytes(), "goals: at most 16 goals, got 17"),
+    ];
+    for (name, bytes, needle) in cases {
+        let path = scenario_file(name, &bytes);
+        let lib = heatplan::scenario::load(&bytes).unwrap_err().to_string();
+        assert!(lib.contains(needle), "{name}: library says {lib}");
+        for args in [vec!["plan", path.as_str(), "-o", "unused.png"], vec!["eval", path.as_str()], vec!["render", path.as_str(), "-o", "unused.png"]] {
+            let r = heatplan(&args);
+            assert_eq!(r.status.code(), Some(2), "{args:?}");
+            let err = String::from_utf8_lossy(&r.stderr);
+            assert!(err.contains(&format!("{path}: {lib}")), "{args:?}: expected '{path}: {lib}' in {err}");
+            assert!(!err.contains("not JSON") && !err.contains("a.b.a.b") && !err.contains("panicked"), "{err}");
+        }
+    }
+}
+
+#[test]
+fn a_start_rect_over_a_6px_corridor_plans_or_exits_2_within_a_second() {
+    let mask: Vec<String> = (0..64).map(|y| if (29..35).contains(&y) { ".".repeat(64) } else { "#".repeat(64) }).collect();
+    for (width_name, starts) in [("corridor-6.json", r#"{"rect": [10, 20, 40, 24]}"#), ("corridor-6-points.json", "[[20, 32], [40, 32]]")] {
+        let json = format!(r#"{{"name": "c", "size": 64, "mask": {}, "goals": [[50, 32]], "starts": {starts}}}"#, serde_json::to_string(&mask).unwrap());
+        let path = scenario_file(width_name, json.as_bytes());
+        let t = std::time::Instant::now();
+        let r = heatplan(&["plan", &path, "-o", &tmp("corridor.png"), "--json"]);
+        let secs = t.elapsed().as_secs_f64();
+        assert!(matches!(r.status.code(), Some(0) | Some(2)), "{}", String::from_utf8_lossy(&r.stderr));
+        assert!(secs < 1.0, "{width_name}: took {secs:.2} s");
+        assert!(r.status.success(), "{width_name}: {}", String::from_utf8_lossy(&r.stderr));
+    }
+}

@@ -316,3 +316,129 @@ fn every_example_file_parses_and_validates() {
     assert!(n >= 7, "expected at least 7 example scenarios, found {n}");
 }
 
+
+// ---------------------------------------------------------------------------------------------
+// The one validation path (issue 10): bytes in, the same errors for the CLI and the page
+// ---------------------------------------------------------------------------------------------
+
+use heatplan::params::SamplerParams;
+use heatplan::sampler::Sampler;
+use heatplan::scenario::{load, parse_bytes, MAX_GOALS, MAX_OBSTACLES, MAX_SCENARIO_BYTES};
+
+#[test]
+fn a_utf8_bom_is_skipped() {
+    let plain = with("");
+    let mut bytes = b"\xEF\xBB\xBF".to_vec();
+    bytes.extend_from_slice(plain.as_bytes());
+    assert_eq!(parse_bytes(&bytes).unwrap(), parse(&plain).unwrap());
+    // Only one, at the start: a BOM inside the text is not JSON.
+    let mut twice = b"\xEF\xBB\xBF".to_vec();
+    twice.extend_from_slice(&bytes);
+    assert!(matches!(parse_bytes(&twice), Err(ScenarioError::NotJson(_))));
+}
+
+#[test]
+fn invalid_utf8_names_its_byte_offset() {
+    let mut bytes = br#"{"name": ""#.to_vec();
+    bytes.push(0xFF);
+    bytes.extend_from_slice(br#"", "size": 64, "goals": [[32, 32]]}"#);
+    let e = parse_bytes(&bytes).unwrap_err();
+    assert_eq!(e, ScenarioError::InvalidUtf8 { offset: 10, byte: 0xFF, line: 1 });
+    assert_eq!(e.to_string(), "not UTF-8: byte 0xFF at offset 10 (line 1) is not valid UTF-8");
+    // The offset counts the BOM; the line counts newlines.
+    let mut with_bom = b"\xEF\xBB\xBF{\n\n".to_vec();
+    with_bom.extend_from_slice(&[b'"', 0xC3, b'"']);
+    assert_eq!(parse_bytes(&with_bom).unwrap_err(), ScenarioError::InvalidUtf8 { offset: 7, byte: 0xC3, line: 3 });
+}
+
+#[test]
+fn json_of_the_wrong_shape_is_not_called_not_json() {
+    for (json, field) in [
+        (replacing("goals", "[[1, 2, 3]]"), "goals[0]"),
+        (with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [1, 2, 3, 4, 5]}]"#), "obstacles[0].rect"),
+        (replacing("obstacles", r#"{"rect": [1, 2, 3, 4]}"#), "obstacles"),
+        (format!("{}1{}", "[".repeat(200), "]".repeat(200)), "scenario"),
+        (r#"{"name": "t", "size": 64, "goals": [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]}"#.to_string(), "goals"),
+    ] {
+        let e = parse(&json).unwrap_err();
+        assert!(!matches!(e, ScenarioError::NotJson(_)), "{json}: {e}");
+        assert!(e.field_name().is_some_and(|f| f.starts_with(field)), "{json}: {e} should name {field}");
+    }
+    let e = parse(&replacing("goals", "[[1, 2, 3]]")).unwrap_err().to_string();
+    assert!(e.contains("too many values"), "{e}");
+}
+
+#[test]
+fn an_unknown_key_with_dots_and_brackets_is_named_as_written() {
+    let e = parse(&with(r#""a.b[3]": 1"#)).unwrap_err();
+    assert!(matches!(&e, ScenarioError::UnknownField { field, .. } if field == "a.b[3]"), "{e}");
+    let e = parse(&with(r#""starts": {"rect": [1, 1, 10, 10], "a.b[3]": 1}"#)).unwrap_err();
+    assert_eq!(e.field_name(), Some("starts.a.b[3]"), "{e}");
+    // Escapes in keys are decoded.
+    let e = parse(&with(r#""x\"y": 1"#)).unwrap_err();
+    assert_eq!(e.field_name(), Some("x\"y"), "{e}");
+}
+
+#[test]
+fn goal_count_limits() {
+    let goals = |n: usize| format!("[{}]", (0..n).map(|k| format!("[{}, 32]", 4 + 3 * k)).collect::<Vec<_>>().join(", "));
+    let e = parse(&replacing("goals", &goals(MAX_GOALS + 1))).unwrap_err();
+    assert_eq!(e.to_string(), "goals: at most 16 goals, got 17");
+    let l = load(replacing("goals", &goals(MAX_GOALS)).as_bytes()).unwrap();
+    assert!(l.warnings.iter().any(|w| w.contains("trained with at most 4")), "{:?}", l.warnings);
+    let l = load(replacing("goals", &goals(4)).as_bytes()).unwrap();
+    assert!(!l.warnings.iter().any(|w| w.contains("trained with")), "{:?}", l.warnings);
+}
+
+#[test]
+fn size_limits() {
+    let big = vec![b' '; MAX_SCENARIO_BYTES + 1];
+    assert_eq!(parse_bytes(&big).unwrap_err(), ScenarioError::TooLarge { bytes: MAX_SCENARIO_BYTES + 1 });
+    let shapes = vec![r#"{"disc": [10, 10, 1]}"#; MAX_OBSTACLES + 1].join(", ");
+    let e = parse(&replacing("obstacles", &format!("[{shapes}]"))).unwrap_err();
+    assert_eq!(e.field_name(), Some("obstacles"), "{e}");
+    assert_err(&with(r#""particles": 100001"#), &["particles: must be at most 100000"]);
+}
+
+/// A 64-px wide corridor of `width` px (rows `y0..y0 + width` free), walls above and below.
+fn corridor(width: usize, y0: usize, starts: &str) -> String {
+    let mask: Vec<String> = (0..SIZE).map(|y| if (y0..y0 + width).contains(&y) { ".".repeat(64) } else { "#".repeat(64) }).collect();
+    format!(r#"{{"name": "corridor", "size": 64, "mask": {}, "goals": [[32, {}]], "starts": {starts}}}"#, serde_json::to_string(&mask).unwrap(), y0 as f32 + width as f32 / 2.0)
+}
+
+#[test]
+fn a_start_rect_over_a_6px_corridor_validates_and_samples() {
+    // Only the centre line y = 32 is 3 px from both walls.
+    let l = load(corridor(6, 29, r#"{"rect": [10, 20, 40, 24]}"#).as_bytes()).unwrap();
+    let t = std::time::Instant::now();
+    let s = Sampler::new(&l.scene, 1000, SamplerParams::default(), 1).unwrap();
+    assert!(t.elapsed().as_secs_f64() < 1.0, "placement took {:?}", t.elapsed());
+    assert!(s.starts().iter().all(|p| l.scene.map.has_clearance(*p)));
+    // 5 px: no valid start at all: an error at validation, naming starts.
+    let e = load(corridor(5, 29, r#"{"rect": [10, 20, 40, 24]}"#).as_bytes()).unwrap_err();
+    assert_eq!(e.field_name(), Some("starts"), "{e}");
+}
+
+#[test]
+fn what_the_sampler_needs_is_checked_at_validation() {
+    // Free space everywhere narrower than the clearance: valid cells, but no start point.
+    let e = load(corridor(4, 30, "null").as_bytes()).unwrap_err();
+    assert_eq!(e.field_name(), Some("starts"), "{e}");
+    // A start point on the map but outside the sampler's bound (|x| <= 0.99: x >= 0.32 px).
+    let e = load(with(r#""starts": [[0.1, 32]]"#).as_bytes()).unwrap_err();
+    assert_eq!(e.field_name(), Some("starts[0]"), "{e}");
+    assert!(e.to_string().contains("bound"), "{e}");
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+    /// Whatever the corridor and the start rect, a scenario that loads gets its particles.
+    #[test]
+    fn a_scenario_that_loads_always_samples(width in 3usize..12, y0 in 2usize..50, x in 0.0f32..50.0, y in 0.0f32..50.0, w in 0.1f32..14.0, h in 0.1f32..14.0) {
+        let json = corridor(width, y0, &format!(r#"{{"rect": [{x}, {y}, {w}, {h}]}}"#));
+        if let Ok(l) = load(json.as_bytes()) {
+            let s = Sampler::new(&l.scene, 64, SamplerParams::default(), 3);
+            proptest::prop_assert!(s.is_ok(), "{json}: {:?}", s.err());
+        }
+    }
+}

@@ -12,7 +12,7 @@ use heatplan::generate::Setting;
 use heatplan::metrics::reached_goal;
 use heatplan::model::{LearnedField, Target};
 use heatplan::params::OnCollision;
-use heatplan::table::{cell, run_method, Cell, Method, MethodRun, Nets, Protocol};
+use heatplan::table::{cell, run_method, run_table, Cell, Method, MethodRun, Nets, Protocol, Record, TableSpec};
 
 const EPISODES: usize = 12;
 const PARTICLES: usize = 60;
@@ -26,9 +26,20 @@ fn nets() -> &'static Nets {
     })
 }
 
+/// The library's Table 1 loop on one method and one setting, every path recorded.
 fn runs(method: Method, setting: Setting) -> Vec<MethodRun> {
     let protocol = Protocol::new(PARTICLES, OnCollision::Stop);
-    (0..EPISODES).map(|e| run_method(method, &episode(Suite::Paper(setting), SEED, e), nets(), &protocol, true).unwrap()).collect()
+    let spec = TableSpec { settings: vec![setting], methods: vec![method], episodes: EPISODES, seed: SEED, record: Record::All };
+    let mut done = 0;
+    let mut table = run_table(&spec, nets(), &protocol, |s, e| {
+        assert_eq!((s, e), (setting, done), "progress after each episode, in order");
+        done += 1;
+    })
+    .unwrap();
+    assert_eq!(done, EPISODES);
+    let (m, runs) = table.remove(0).runs.remove(0);
+    assert_eq!((m, runs.len()), (method, EPISODES));
+    runs
 }
 
 /// Share of the particles that end within the success radius of a goal they cannot reach

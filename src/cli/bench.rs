@@ -98,8 +98,8 @@ fn bench_rrt(runs: usize, scenes: &[heatplan::map::Scene]) -> Result<f64, String
 }
 
 pub fn run(a: &BenchArgs) -> Result<(), String> {
-    if a.runs == 0 {
-        return Err("--runs: must be at least 1".into());
+    if !(1..=10_000).contains(&a.runs) {
+        return Err(format!("--runs: must be in 1..=10000, got {}", a.runs));
     }
     let scenes: Vec<_> = (0..4).map(|e| episode(Suite::Rich, 99, e).scene).collect();
     let mut k = 0;

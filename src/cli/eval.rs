@@ -5,28 +5,31 @@ use heatplan::fields::FieldKind;
 use heatplan::metrics::RunMetrics;
 use serde::Serialize;
 
-use super::{load_scenario, progress, FieldSource, SamplerArgs};
+use super::{check_count, load_scenario, progress, refuse_unused, FieldSource, SamplerArgs};
 
 #[derive(clap::Args)]
 pub struct EvalArgs {
     /// Scenario files; without any, random episodes of the paper's protocol.
     pub scenarios: Vec<String>,
-    /// Score field: exact, learned, gaussian (analytic) or learned-gaussian (the baseline's U-net).
-    #[arg(long, default_value = "exact")]
-    pub field: FieldKind,
-    /// Random episodes per setting.
-    #[arg(long, default_value_t = 100)]
-    pub episodes: usize,
-    /// Particles per episode (default 100; for files, the file's `particles`).
+    /// Score field: exact (default), learned, gaussian (analytic) or learned-gaussian (the
+    /// baseline's U-net).
+    #[arg(long)]
+    pub field: Option<FieldKind>,
+    /// Random episodes per setting (default 100).
+    #[arg(long)]
+    pub episodes: Option<usize>,
+    /// Particles per episode (default 100; for files, the file's `particles`; at most 100000).
     #[arg(long)]
     pub samples: Option<usize>,
-    /// Base seed of the random episodes (the benchmark seed; training never uses it).
-    #[arg(long, default_value_t = 2023)]
-    pub seed: u64,
+    /// Base seed of the random episodes (default 2023, the benchmark seed; training never
+    /// uses it).
+    #[arg(long)]
+    pub seed: Option<u64>,
     /// Settings to run: comma-separated from uni, multi, unreachable, rich and the map
-    /// families maze, maze-loops, rooms, serpentine, spiral, corridor, strokes, clutter, sealed.
-    #[arg(long, value_delimiter = ',', default_value = "uni,multi,unreachable")]
-    pub settings: Vec<Suite>,
+    /// families maze, maze-loops, rooms, serpentine, spiral, corridor, strokes, clutter, sealed
+    /// (default uni,multi,unreachable).
+    #[arg(long, value_delimiter = ',')]
+    pub settings: Option<Vec<Suite>>,
     /// Run every map family after --settings (the benchmark of the maps the paper never
     /// trained on).
     #[arg(long)]
@@ -47,16 +50,16 @@ pub struct EvalArgs {
     /// With --table: the methods (comma-separated; default all).
     #[arg(long, value_delimiter = ',')]
     pub methods: Vec<heatplan::table::Method>,
-    /// With --table: the report directory.
-    #[arg(long, default_value = "docs")]
-    pub out: std::path::PathBuf,
+    /// With --table: the report directory (default docs).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
     /// With --table: read heat.bpk, gaussian.bpk and bc.bpk from this directory instead of
     /// the embedded weights.
     #[arg(long)]
     pub weights_dir: Option<std::path::PathBuf>,
-    /// With --table: the episode drawn for the plan pictures.
-    #[arg(long, default_value_t = 0)]
-    pub picture_episode: usize,
+    /// With --table: the episode drawn for the plan pictures (default 0).
+    #[arg(long)]
+    pub picture_episode: Option<usize>,
     #[command(flatten)]
     pub sampler: SamplerArgs,
 }
@@ -104,21 +107,45 @@ fn report(name: String, setting: &str, m: &RunMetrics) -> ScenarioReport {
     }
 }
 
+/// Default random episodes per setting.
+const EPISODES: usize = 100;
+/// Default base seed of the random episodes.
+const SEED: u64 = 2023;
+
 pub fn run(a: &EvalArgs) -> Result<(), String> {
+    if let Some(n) = a.samples {
+        check_count("--samples", n)?;
+    }
     if a.table {
         return run_table(a);
     }
-    let source = FieldSource::new(a.field)?;
-    let params = a.sampler.params();
+    let table_only = [
+        ("--methods", !a.methods.is_empty()),
+        ("--out", a.out.is_some()),
+        ("--weights-dir", a.weights_dir.is_some()),
+        ("--picture-episode", a.picture_episode.is_some()),
+    ];
+    refuse_unused("without --table", &table_only)?;
+    let field_kind = a.field.unwrap_or(FieldKind::Exact);
+    let source = FieldSource::new(field_kind)?;
+    let params = a.sampler.params()?;
     let mut scenarios = Vec::new();
     let mut groups: Vec<(String, Vec<RunMetrics>)> = Vec::new();
     if !a.scenarios.is_empty() {
-        let loaded: Vec<_> = a.scenarios.iter().map(|p| load_scenario(p)).collect::<Result<_, _>>()?;
+        let random_only = [
+            ("--episodes", a.episodes.is_some()),
+            ("--seed", a.seed.is_some()),
+            ("--settings", a.settings.is_some()),
+            ("--families", a.families),
+            ("--export-episodes", a.export_episodes.is_some()),
+        ];
+        refuse_unused("with scenario files (each file has its own seed)", &random_only)?;
+        let loaded: Vec<_> = a.scenarios.iter().map(|p| load_scenario(p).map(|l| (p, l))).collect::<Result<_, _>>()?;
         let pb = progress(loaded.len() as u64, "scenarios");
         let mut runs = Vec::new();
-        for (sc, scene) in &loaded {
+        for (path, (sc, scene)) in &loaded {
             let field = source.fields(scene, sc.seed());
-            let m = run_scene(scene, &field, a.samples.unwrap_or(sc.particles()), params, sc.seed())?;
+            let m = run_scene(scene, &field, a.samples.unwrap_or(sc.particles()), params, sc.seed()).map_err(|e| format!("{path}: {e}"))?;
             scenarios.push(report(sc.name.clone(), "file", &m));
             runs.push(m);
             pb.inc(1);
@@ -126,29 +153,29 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         pb.finish_and_clear();
         groups.push(("file".into(), runs));
     } else {
-        if a.episodes == 0 {
-            return Err("--episodes: must be at least 1".into());
-        }
+        let episodes = episodes(a)?;
+        let seed = a.seed.unwrap_or(SEED);
         let samples = a.samples.unwrap_or(100);
-        let mut suites = a.settings.clone();
+        let mut suites = settings(a);
         if a.families {
-            suites.extend(Suite::families().into_iter().filter(|s| !a.settings.contains(s)));
+            let given = suites.clone();
+            suites.extend(Suite::families().into_iter().filter(|s| !given.contains(s)));
         }
         if let Some(dir) = &a.export_episodes {
             std::fs::create_dir_all(dir).map_err(|e| format!("--export-episodes {}: {e}", dir.display()))?;
         }
         for &suite in &suites {
-            let pb = progress(a.episodes as u64, suite.name());
+            let pb = progress(episodes as u64, suite.name());
             let mut runs = Vec::new();
-            for e in 0..a.episodes {
-                let ep = episode(suite, a.seed, e);
+            for e in 0..episodes {
+                let ep = episode(suite, seed, e);
                 if let Some(dir) = &a.export_episodes {
                     let sc = heatplan::scenario::Scenario::from_scene(&ep.name, &ep.scene, samples, ep.seed);
                     let path = dir.join(format!("{}.json", ep.name));
                     std::fs::write(&path, sc.to_json()).map_err(|e| format!("{}: {e}", path.display()))?;
                 }
                 let field = source.fields(&ep.scene, ep.seed);
-                let m = run_scene(&ep.scene, &field, samples, params, ep.seed)?;
+                let m = run_scene(&ep.scene, &field, samples, params, ep.seed).map_err(|e| format!("{}: {e}", ep.name))?;
                 scenarios.push(report(ep.name, suite.name(), &m));
                 runs.push(m);
                 pb.inc(1);
@@ -159,7 +186,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     }
     let all: Vec<RunMetrics> = groups.iter().flat_map(|(_, r)| r.iter().cloned()).collect();
     let rep = Report {
-        field: a.field.name().into(),
+        field: field_kind.name().into(),
         on_collision: params.on_collision.name().into(),
         params,
         samples: a.samples,
@@ -200,12 +227,29 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// --episodes, checked (default 100).
+fn episodes(a: &EvalArgs) -> Result<usize, String> {
+    match a.episodes.unwrap_or(EPISODES) {
+        0 => Err("--episodes: must be at least 1".into()),
+        n => Ok(n),
+    }
+}
+
+/// --settings (default the paper's three).
+fn settings(a: &EvalArgs) -> Vec<Suite> {
+    a.settings.clone().unwrap_or_else(|| heatplan::generate::Setting::ALL.map(Suite::Paper).to_vec())
+}
+
 fn run_table(a: &EvalArgs) -> Result<(), String> {
     if !a.scenarios.is_empty() {
         return Err("--table runs the paper's random episodes; it takes no scenario files".into());
     }
-    let settings = a
-        .settings
+    // The table runs every method with its own recipe: only the collision rule is shared.
+    let mut unused: Vec<(&str, bool)> = a.sampler.given().into_iter().map(|f| (f, true)).collect();
+    unused.extend([("--field", a.field.is_some()), ("--families", a.families), ("--export-episodes", a.export_episodes.is_some())]);
+    refuse_unused("with --table (each method has its own recipe; only --on-collision is shared)", &unused)?;
+    let episodes = episodes(a)?;
+    let settings = settings(a)
         .iter()
         .map(|s| match s {
             Suite::Paper(p) => Ok(*p),
@@ -215,15 +259,15 @@ fn run_table(a: &EvalArgs) -> Result<(), String> {
     let methods = if a.methods.is_empty() { heatplan::table::Method::ALL.to_vec() } else { a.methods.clone() };
     let command = std::iter::once("heatplan".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     super::table::run(&super::table::TableArgs {
-        episodes: a.episodes,
+        episodes,
         samples: a.samples.unwrap_or(100),
-        seed: a.seed,
+        seed: a.seed.unwrap_or(SEED),
         settings,
         methods,
         on_collision: a.sampler.on_collision,
-        out: a.out.clone(),
+        out: a.out.clone().unwrap_or_else(|| "docs".into()),
         weights_dir: a.weights_dir.clone(),
-        picture_episode: a.picture_episode,
+        picture_episode: a.picture_episode.unwrap_or(0),
         json: a.json,
         command,
     })

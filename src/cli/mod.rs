@@ -11,11 +11,11 @@ pub mod train;
 
 use heatplan::fields::{analytic_field, FieldKind};
 use heatplan::map::Scene;
-use heatplan::params::{OnCollision, SamplerParams};
-use heatplan::scenario::{self, Scenario};
+use heatplan::params::{OnCollision, SamplerParams, MAX_PARTICLES};
+use heatplan::scenario::{self, Scenario, MAX_SCENARIO_BYTES};
 use heatplan::score::ScoreGrid;
 
-/// Sampler flags; every default is the paper's (SPEC section 7).
+/// Sampler flags; every default is the paper's (`docs/method.md` §7).
 #[derive(clap::Args, Clone, Debug)]
 pub struct SamplerArgs {
     /// Collision rule: `stop` (the paper's) or `reject`.
@@ -51,16 +51,37 @@ pub struct SamplerArgs {
     /// Noise exponent k2 (default 0.4, the paper's; 0.6 with --robust, 0 with --langevin).
     #[arg(long)]
     pub k2: Option<f32>,
-    /// Iterations per level.
-    #[arg(long, default_value_t = 100)]
-    pub iters_per_level: usize,
-    /// Undo steps that leave |x| <= BOUND (normalised units).
-    #[arg(long, default_value_t = 0.99)]
-    pub bound: f32,
+    /// Iterations per level (default 100, the paper's; at most 10000).
+    #[arg(long)]
+    pub iters_per_level: Option<usize>,
+    /// Undo steps that leave |x|, |y| <= BOUND (normalised units, in (0, 1]; default 0.99).
+    #[arg(long, allow_negative_numbers = true)]
+    pub bound: Option<f32>,
 }
 
 impl SamplerArgs {
-    pub fn params(&self) -> SamplerParams {
+    /// The flags given on the command line other than --on-collision (for the modes that use
+    /// no sampler flag but the collision rule, which refuse them).
+    pub fn given(&self) -> Vec<&'static str> {
+        let flags = [
+            ("--drift-clip", self.drift_clip.is_some()),
+            ("--wall-margin", self.wall_margin.is_some()),
+            ("--wall-push", self.wall_push.is_some()),
+            ("--robust", self.robust),
+            ("--langevin", self.langevin),
+            ("--final-denoise", self.final_denoise.is_some()),
+            ("--eps", self.eps.is_some()),
+            ("--k1", self.k1.is_some()),
+            ("--k2", self.k2.is_some()),
+            ("--iters-per-level", self.iters_per_level.is_some()),
+            ("--bound", self.bound.is_some()),
+        ];
+        flags.into_iter().filter(|f| f.1).map(|f| f.0).collect()
+    }
+
+    /// The sampler parameters of the flags, checked: an out-of-range value is an error naming
+    /// its flag.
+    pub fn params(&self) -> Result<SamplerParams, String> {
         let base = if self.robust {
             SamplerParams::robust(self.on_collision)
         } else if self.langevin {
@@ -68,8 +89,9 @@ impl SamplerArgs {
         } else {
             SamplerParams { on_collision: self.on_collision, ..SamplerParams::default() }
         };
-        SamplerParams {
-            iters_per_level: self.iters_per_level,
+        let params = SamplerParams {
+            iters_per_level: self.iters_per_level.unwrap_or(base.iters_per_level),
+            bound: self.bound.unwrap_or(base.bound),
             eps: self.eps.unwrap_or(base.eps),
             k1: self.k1.unwrap_or(base.k1),
             k2: self.k2.unwrap_or(base.k2),
@@ -78,19 +100,58 @@ impl SamplerArgs {
             wall_margin_px: self.wall_margin.or(base.wall_margin_px),
             wall_push: self.wall_push.or(base.wall_push),
             ..base
-        }
+        };
+        heatplan::sampler::check_params(&params).map_err(|e| {
+            let flag = match e.param {
+                "iters_per_level" => "--iters-per-level",
+                "drift_clip_px" => "--drift-clip",
+                "wall_margin_px" => "--wall-margin",
+                "wall_push" => "--wall-push",
+                "drift_gain" => "--langevin",
+                "eps" => "--eps",
+                "k1" => "--k1",
+                "k2" => "--k2",
+                "bound" => "--bound",
+                other => other,
+            };
+            format!("{flag}: {}", e.message)
+        })?;
+        Ok(params)
     }
 }
 
-/// Read and validate a scenario file; warnings go to stderr.
+/// A particle-count flag (`--particles`, `--samples`) must be in 1..=MAX_PARTICLES.
+pub fn check_count(flag: &str, n: usize) -> Result<usize, String> {
+    if (1..=MAX_PARTICLES).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!("{flag}: must be in 1..={MAX_PARTICLES} (params::MAX_PARTICLES), got {n}"))
+    }
+}
+
+/// Refuse flags that the chosen mode does not read: `given` lists (flag, was it given).
+pub fn refuse_unused(mode: &str, given: &[(&str, bool)]) -> Result<(), String> {
+    let unused: Vec<&str> = given.iter().filter(|g| g.1).map(|g| g.0).collect();
+    match unused.as_slice() {
+        [] => Ok(()),
+        [one] => Err(format!("{one}: not used {mode}")),
+        many => Err(format!("{}: not used {mode}", many.join(", "))),
+    }
+}
+
+/// Read and validate a scenario file through the library's one validation path
+/// ([`scenario::load`]); every error starts with the file name, warnings go to stderr.
 pub fn load_scenario(path: &str) -> Result<(Scenario, Scene), String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: cannot read: {e}"))?;
-    let sc = scenario::parse(&text).map_err(|e| format!("{path}: {e}"))?;
-    let (scene, warnings) = sc.to_scene().map_err(|e| format!("{path}: {e}"))?;
-    for w in warnings {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).map_err(|e| format!("{path}: cannot read: {e}"))?;
+    // Read at most one byte past the limit: a huge file (or /dev/zero) is refused, not read.
+    let mut bytes = Vec::new();
+    file.take(MAX_SCENARIO_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("{path}: cannot read: {e}"))?;
+    let loaded = scenario::load(&bytes).map_err(|e| format!("{path}: {e}"))?;
+    for w in &loaded.warnings {
         eprintln!("warning: {path}: {w}");
     }
-    Ok((sc, scene))
+    Ok((loaded.scenario, loaded.scene))
 }
 
 /// Computes the score fields of scenes for one field kind (the learned model is loaded once).

@@ -4,7 +4,7 @@ use heatplan::fields::FieldKind;
 use heatplan::metrics::evaluate;
 use heatplan::sampler::Sampler;
 
-use super::{load_scenario, FieldSource, SamplerArgs};
+use super::{check_count, load_scenario, FieldSource, SamplerArgs};
 
 #[derive(clap::Args)]
 pub struct PlanArgs {
@@ -16,7 +16,7 @@ pub struct PlanArgs {
     /// Score field: exact, learned, gaussian (analytic) or learned-gaussian (the baseline's U-net).
     #[arg(long, default_value = "exact")]
     pub field: FieldKind,
-    /// Number of particles (default: the scenario's, or 100).
+    /// Number of particles (default: the scenario's, or 100; at most 100000).
     #[arg(long)]
     pub particles: Option<usize>,
     /// Sampler seed (default: the scenario's, or 0).
@@ -30,14 +30,17 @@ pub struct PlanArgs {
 }
 
 pub fn run(a: &PlanArgs) -> Result<(), String> {
+    let params = a.sampler.params()?;
+    if let Some(n) = a.particles {
+        check_count("--particles", n)?;
+    }
     let (sc, scene) = load_scenario(&a.scenario)?;
     let n = a.particles.unwrap_or(sc.particles());
     let seed = a.seed.unwrap_or(sc.seed());
     let source = FieldSource::new(a.field)?;
-    let params = a.sampler.params();
     let computed = source.fields(&scene, sc.seed());
     let field = heatplan::eval::planning_field(&computed, &scene, &params);
-    let mut sampler = Sampler::new(&scene, n, params, seed)?.record_paths();
+    let mut sampler = Sampler::new(&scene, n, params, seed).map_err(|e| format!("{}: {e}", a.scenario))?.record_paths();
     sampler.run(field.as_ref(), &scene.map);
     let m = evaluate(&scene, &sampler);
     let picture = super::draw::plan_picture(&scene, sc.seed(), &sampler)?;

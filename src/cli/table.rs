@@ -9,13 +9,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use heatplan::eval::{episode, Suite};
+use heatplan::eval::Suite;
 use heatplan::generate::Setting;
 use heatplan::model::{LearnedField, Target};
 use heatplan::params::OnCollision;
-use heatplan::baselines::Rollout;
-use heatplan::eval::Episode;
-use heatplan::table::{cell, paper_kl_signed, run_method, Cell, Method, MethodRun, Nets, Protocol};
+use heatplan::table::{paper_kl_signed, run_table, Cell, Method, Nets, Protocol, Record, TableSpec};
 
 use super::charts::{fig4, ChartRow};
 use super::progress;
@@ -64,35 +62,33 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
     }
     let nets = load_nets(a.weights_dir.as_deref())?;
     let protocol = Protocol::new(a.samples, a.on_collision);
+    let spec = TableSpec {
+        settings: a.settings.clone(),
+        methods: a.methods.clone(),
+        episodes: a.episodes,
+        seed: a.seed,
+        record: Record::Episode(a.picture_episode),
+    };
     let t0 = Instant::now();
-    let mut cells: Vec<Cell> = Vec::new();
-    // The pictured episode of each setting and every method's particles on it.
-    let mut pictured: Vec<(Setting, Episode, Vec<(Method, Rollout)>)> = Vec::new();
-    for &setting in &a.settings {
-        let suite = Suite::Paper(setting);
-        let pb = progress(a.episodes as u64, suite.name());
-        let mut runs: Vec<Vec<MethodRun>> = vec![Vec::new(); a.methods.len()];
-        for e in 0..a.episodes {
-            let ep = episode(suite, a.seed, e);
-            let mut traces = Vec::new();
-            for (m, &method) in a.methods.iter().enumerate() {
-                let mut r = run_method(method, &ep, &nets, &protocol, e == a.picture_episode)?;
-                if let Some(t) = r.trace.take() {
-                    traces.push((method, t));
-                }
-                runs[m].push(r);
+    // One progress bar per setting, replaced when the next setting starts.
+    let mut bar: Option<(Setting, indicatif::ProgressBar)> = None;
+    let table = run_table(&spec, &nets, &protocol, |setting, _| {
+        if bar.as_ref().is_none_or(|(s, _)| *s != setting) {
+            if let Some((_, pb)) = bar.take() {
+                pb.finish_and_clear();
             }
-            if e == a.picture_episode {
-                pictured.push((setting, ep, traces));
-            }
+            bar = Some((setting, progress(a.episodes as u64, Suite::Paper(setting).name())));
+        }
+        if let Some((_, pb)) = &bar {
             pb.inc(1);
         }
+    });
+    if let Some((_, pb)) = bar.take() {
         pb.finish_and_clear();
-        for (m, &method) in a.methods.iter().enumerate() {
-            cells.push(cell(method, setting, &runs[m]));
-        }
     }
+    let table = table?;
     let secs = t0.elapsed().as_secs_f64();
+    let cells: Vec<Cell> = table.iter().flat_map(|s| s.cells()).collect();
 
     if a.json {
         let out = serde_json::json!({ "command": a.command, "seconds": secs, "protocol": protocol, "cells": cells });
@@ -107,8 +103,11 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
     std::fs::create_dir_all(&pic_dir).map_err(|e| format!("{}: {e}", pic_dir.display()))?;
     fig4(&chart_rows(&cells), &img_dir.join("fig4.png"), &img_dir.join("fig4.svg"))?;
     let mut pictures = Vec::new();
-    for (setting, ep, traces) in &pictured {
-        for (method, t) in traces {
+    for s in &table {
+        let Some((pic, ep)) = s.recorded.first() else { continue };
+        for (method, runs) in &s.runs {
+            let Some(t) = runs[*pic].trace.as_ref() else { continue };
+            let setting = &s.setting;
             let big = super::draw::trace_picture(&ep.scene, ep.seed, &t.starts, &t.positions, &t.paths)?;
             let small = image::imageops::resize(&big, 256, 256, image::imageops::FilterType::Triangle);
             let name = format!("{}-{}.png", setting.name(), method.name());
