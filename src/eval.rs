@@ -1,4 +1,4 @@
-//! The evaluation protocol (SPEC sections 8-9): episodes of the paper's three settings (uni,
+//! The evaluation protocol (`docs/method.md` §8-§9): episodes of the paper's three settings (uni,
 //! multi, unreachable) and of this project's richer distribution, each planned with its own
 //! seeded particles and summarised with the paper's metrics.
 

@@ -6,7 +6,7 @@
 //!
 //! - [`params`]: every number of the method, in one place;
 //! - [`map`]: obstacles, insulators, free-space components, reachability;
-//! - [`scenario`]: the scenario JSON format (SPEC section 10) and its validation;
+//! - [`scenario`]: the scenario JSON format (`docs/method.md` §10) and its validation;
 //! - [`generate`]: seeded random maps (the paper's distribution and a richer one);
 //! - [`families`]: map families beyond the paper's (mazes, rooms with doors, serpentines, ...);
 //! - [`render`]: the network's visual input image, one renderer for training, CLI and page;

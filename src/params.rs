@@ -1,4 +1,4 @@
-//! Every number of the method in one place (SPEC sections 2-4, 7, 8).
+//! Every number of the method in one place (`docs/method.md` §2-§4, §7, §8).
 //!
 //! Pixel coordinates: x to the right, y down, origin at the top-left corner;
 //! cell (i, j) covers [i, i+1) x [j, j+1). Normalised units: 1 unit = 32 px,
@@ -23,7 +23,7 @@ pub const LEVELS: usize = 10;
 pub const LEVEL_N: [usize; LEVELS] = [5, 8, 12, 17, 23, 31, 40, 52, 67, 85];
 /// The weight std is clamped at half the image.
 pub const SIGMA_CLAMP: f32 = 32.0;
-/// Probability floor before the log (SPEC section 4).
+/// Probability floor before the log (`docs/method.md` §4).
 pub const LOG_FLOOR: f32 = 1e-9;
 
 /// Explicit steps of level `i` (0-based).
@@ -76,7 +76,7 @@ pub fn unit_to_px(u: f32) -> f32 {
     (u + 1.0) * PX_PER_UNIT
 }
 
-/// What happens when a particle's move would enter an obstacle (SPEC section 7).
+/// What happens when a particle's move would enter an obstacle (`docs/method.md` §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum OnCollision {
@@ -88,7 +88,7 @@ pub enum OnCollision {
 
 crate::named_enum!(OnCollision, "collision rule", { Stop => "stop", Reject => "reject" });
 
-/// Annealed Langevin sampler parameters (SPEC section 7). `Default` is the paper's recipe.
+/// Annealed Langevin sampler parameters (`docs/method.md` §7). `Default` is the paper's recipe.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SamplerParams {
     /// Iterations per level (100 in the paper).
@@ -173,7 +173,7 @@ impl SamplerParams {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Baselines (SPEC section 9, paper appendix B)
+// Baselines (`docs/method.md` §9, paper appendix B)
 
 /// Behaviour cloning: the expert's step along its shortest path, px.
 pub const BC_STEP_PX: f32 = 1.0;

@@ -549,7 +549,7 @@ fn json_error(json: &str, e: &serde_json::Error, is_json: bool) -> ScenarioError
     if let Some(name) = quoted_name(&msg, "missing field `") {
         // The error is at the end of the object that lacks the field: its path, not its last
         // key. Once its closing brace is read, the object's path is the parent's last key.
-        let closed = json[..offset.min(json.len())].trim_end().ends_with('}');
+        let closed = json.as_bytes()[..offset.min(json.len())].trim_ascii_end().ends_with(b"}");
         let object = path_at(json, offset, closed);
         let field = if object.is_empty() { name } else { format!("{object}.{name}") };
         return ScenarioError::field(field, "missing (this field is required)");

@@ -126,3 +126,48 @@ fn a_goal_sealed_in_a_room_receives_no_particle_from_outside() {
         }
     }
 }
+
+#[test]
+fn runs_are_bounded() {
+    use heatplan::params::{MAX_ITERS_PER_LEVEL, MAX_PARTICLES};
+    let scene = generate::episode(1, Setting::Uni);
+    let e = Sampler::new(&scene, MAX_PARTICLES + 1, SamplerParams::default(), 0).unwrap_err();
+    assert!(e.contains("particles") && e.contains("100000"), "{e}");
+    let e = Sampler::with_starts(vec![[32.0, 32.0]; MAX_PARTICLES + 1], SamplerParams::default(), 0).unwrap_err();
+    assert!(e.contains("particles"), "{e}");
+    let p = SamplerParams { iters_per_level: MAX_ITERS_PER_LEVEL + 1, ..Default::default() };
+    assert!(Sampler::new(&scene, 10, p, 0).unwrap_err().contains("iters_per_level"));
+    let p = SamplerParams { k2: f32::INFINITY, ..Default::default() };
+    assert_eq!(heatplan::sampler::check_params(&p).unwrap_err().param, "k2");
+}
+
+#[test]
+fn start_problems_are_the_samplers_errors() {
+    use heatplan::sampler::start_problem;
+    // A 6 px corridor: only its centre line is 3 px from both walls; the lattice finds it.
+    let mut cells = vec![true; CELLS];
+    for y in 29..35 {
+        for x in 0..64 {
+            cells[idx(x, y)] = false;
+        }
+    }
+    let map = Map::new(cells);
+    let rect = Starts::Rect([10.0, 20.0, 40.0, 24.0]);
+    assert_eq!(start_problem(&map, &rect, 0.99), None);
+    let scene = Scene { map: map.clone(), goals: vec![[50.0, 32.0]], starts: rect };
+    let s = Sampler::new(&scene, 500, SamplerParams::default(), 4).unwrap();
+    assert!(s.starts().iter().all(|&p| map.has_clearance(p) && (p[1] - 32.0).abs() < 0.2), "starts off the centre line");
+    // A rect that misses the centre line, and a bound that leaves no region: errors naming starts.
+    for (starts, bound) in [(Starts::Rect([10.0, 20.0, 40.0, 11.0]), 0.99), (Starts::Rect([0.0, 0.0, 5.0, 5.0]), 0.5)] {
+        let (field, _) = start_problem(&map, &starts, bound).expect("a problem");
+        assert_eq!(field, "starts");
+        let scene = Scene { map: map.clone(), goals: vec![[50.0, 32.0]], starts };
+        let p = SamplerParams { bound, ..Default::default() };
+        assert!(Sampler::new(&scene, 10, p, 0).unwrap_err().starts_with("starts: "));
+    }
+    // Start points: inside an obstacle, outside the bound.
+    let (field, msg) = start_problem(&map, &Starts::Points(vec![[20.0, 32.0], [5.0, 5.0]]), 0.99).unwrap();
+    assert_eq!((field.as_str(), msg.contains("inside an obstacle")), ("starts[1]", true));
+    let (field, msg) = start_problem(&map, &Starts::Points(vec![[0.1, 32.0]]), 0.99).unwrap();
+    assert_eq!((field.as_str(), msg.contains("bound")), ("starts[0]", true));
+}

@@ -5,7 +5,8 @@ use heatplan::map::{idx, Starts};
 use heatplan::params::SIZE;
 use heatplan::scenario::{parse, Scenario, ScenarioError, Shape, StartsSpec};
 
-const SPEC_EXAMPLE: &str = r#"{
+/// The example of `docs/method.md` §10.
+const FORMAT_EXAMPLE: &str = r#"{
   "name": "two-goals-one-sealed",
   "size": 64,
   "obstacles": [ {"rect": [20, 8, 6, 40]}, {"disc": [44, 44, 5]} ],
@@ -46,7 +47,7 @@ fn assert_err(json: &str, needles: &[&str]) {
 
 #[test]
 fn spec_example_parses_and_validates() {
-    let s = parse(SPEC_EXAMPLE).unwrap();
+    let s = parse(FORMAT_EXAMPLE).unwrap();
     assert_eq!(s.name, "two-goals-one-sealed");
     assert_eq!(s.obstacles, vec![Shape::Rect([20.0, 8.0, 6.0, 40.0]), Shape::Disc([44.0, 44.0, 5.0])]);
     assert_eq!(s.starts, Some(StartsSpec::Rect([40.0, 4.0, 20.0, 20.0])));
@@ -77,7 +78,7 @@ fn starts_as_points() {
 
 #[test]
 fn round_trip_json() {
-    for json in [SPEC_EXAMPLE.to_string(), with(r#""starts": [[10, 10]], "mask": null"#)] {
+    for json in [FORMAT_EXAMPLE.to_string(), with(r#""starts": [[10, 10]], "mask": null"#)] {
         let s = parse(&json).unwrap();
         let again = parse(&s.to_json()).unwrap();
         assert_eq!(s, again);
@@ -86,7 +87,7 @@ fn round_trip_json() {
 
 #[test]
 fn round_trip_scene_via_mask() {
-    let s = parse(SPEC_EXAMPLE).unwrap();
+    let s = parse(FORMAT_EXAMPLE).unwrap();
     let (scene, _) = s.to_scene().unwrap();
     let back = Scenario::from_scene("copy", &scene, 50, 3);
     assert!(back.obstacles.is_empty());

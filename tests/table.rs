@@ -141,3 +141,18 @@ fn the_heat_kernel_reaches_both_goals() {
     assert!(both >= 0.75, "the heat kernel reached both goals in only {both} of the episodes");
     assert_eq!(h.failed_plan_rate, 0.0);
 }
+
+#[test]
+fn run_table_checks_its_spec_before_running() {
+    let protocol = Protocol::new(PARTICLES, OnCollision::Stop);
+    let spec = |episodes, record| TableSpec { settings: vec![Setting::Uni], methods: vec![Method::HeatExact], episodes, seed: SEED, record };
+    let err = |s: TableSpec| run_table(&s, nets(), &protocol, |_, _| panic!("ran an episode")).err().unwrap();
+    assert!(err(spec(0, Record::None)).contains("episodes"));
+    assert!(err(spec(2, Record::Episode(2))).contains("episode 2"));
+    // One recorded episode: only it keeps its paths.
+    let t = run_table(&spec(2, Record::Episode(1)), nets(), &protocol, |_, _| {}).unwrap();
+    assert_eq!(t[0].recorded.iter().map(|r| r.0).collect::<Vec<_>>(), vec![1]);
+    let runs = &t[0].runs[0].1;
+    assert!(runs[0].trace.is_none() && runs[1].trace.is_some());
+    assert_eq!(t[0].cells().len(), 1);
+}
