@@ -80,4 +80,20 @@ mod tests {
             assert_eq!(mix_seed(a, b), old(a, b));
         }
     }
+
+    #[test]
+    fn the_other_copies_are_splitmix_too() {
+        // render.rs's grain hash is splitmix itself; train.rs's mix is splitmix of a combination.
+        let finalise = |mut z: u64| {
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        };
+        let render_hash = |z: u64| finalise(z.wrapping_add(GOLDEN));
+        let train_mix = |a: u64, b: u64| finalise(a.wrapping_mul(GOLDEN) ^ b.wrapping_add(0xD1B5_4A32_D192_ED03));
+        for (a, b) in [(0, 0), (7, 0xbc), (u64::MAX, 3)] {
+            assert_eq!(render_hash(a), splitmix(a));
+            assert_eq!(train_mix(a, b), splitmix((a.wrapping_mul(GOLDEN) ^ b.wrapping_add(0xD1B5_4A32_D192_ED03)).wrapping_sub(GOLDEN)));
+        }
+    }
 }

@@ -443,3 +443,48 @@ proptest::proptest! {
         }
     }
 }
+
+/// The fuzz target's checks (`fuzz/fuzz_targets/scenario.rs`): no panic, `to_json` parses back,
+/// and a scenario that validates gets its particles.
+fn check_any_bytes(bytes: &[u8]) -> Result<(), String> {
+    let Ok(s) = parse_bytes(bytes) else { return Ok(()) };
+    let again = parse_bytes(s.to_json().as_bytes()).map_err(|e| format!("to_json does not parse back: {e}"))?;
+    if again.to_json() != s.to_json() {
+        return Err("to_json round trip changed the scenario".into());
+    }
+    let Ok((scene, _)) = s.to_scene() else { return Ok(()) };
+    Sampler::new(&scene, s.particles().min(200), SamplerParams::default(), s.seed()).map(|_| ()).map_err(|e| format!("validated but did not sample: {e}"))
+}
+
+proptest::proptest! {
+    // SCENARIO_MUTATIONS=N runs N cases (a short fuzz run without the nightly toolchain).
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(std::env::var("SCENARIO_MUTATIONS").ok().and_then(|v| v.parse().ok()).unwrap_or(400)))]
+    /// Byte-level mutations of the fuzz corpus: overwrite, insert, delete, truncate.
+    #[test]
+    fn mutated_scenarios_never_panic(file in 0usize..64, edits in proptest::collection::vec((0usize..6000, 0u8..=255, 0u8..4), 1..8)) {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/scenario");
+        let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+        files.sort();
+        let mut bytes = std::fs::read(&files[file % files.len()]).unwrap();
+        for (pos, byte, op) in edits {
+            let at = if bytes.is_empty() { 0 } else { pos % bytes.len() };
+            match op {
+                0 if !bytes.is_empty() => bytes[at] = byte,
+                1 => bytes.insert(at, byte),
+                2 if !bytes.is_empty() => { bytes.remove(at); }
+                _ => bytes.truncate(at),
+            }
+        }
+        let r = check_any_bytes(&bytes);
+        proptest::prop_assert!(r.is_ok(), "{:?}: {}", String::from_utf8_lossy(&bytes), r.unwrap_err());
+    }
+}
+
+#[test]
+fn the_fuzz_corpus_passes_the_fuzz_checks() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/scenario");
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        check_any_bytes(&std::fs::read(&path).unwrap()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    }
+}
