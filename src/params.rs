@@ -1,4 +1,4 @@
-//! Every number of the method in one place (SPEC sections 2-4, 7, 8).
+//! Every number of the method in one place (`docs/method.md` §2-§4, §7, §8).
 //!
 //! Pixel coordinates: x to the right, y down, origin at the top-left corner;
 //! cell (i, j) covers [i, i+1) x [j, j+1). Normalised units: 1 unit = 32 px,
@@ -23,7 +23,7 @@ pub const LEVELS: usize = 10;
 pub const LEVEL_N: [usize; LEVELS] = [5, 8, 12, 17, 23, 31, 40, 52, 67, 85];
 /// The weight std is clamped at half the image.
 pub const SIGMA_CLAMP: f32 = 32.0;
-/// Probability floor before the log (SPEC section 4).
+/// Probability floor before the log (`docs/method.md` §4).
 pub const LOG_FLOOR: f32 = 1e-9;
 
 /// Explicit steps of level `i` (0-based).
@@ -54,6 +54,9 @@ pub fn lambda(i: usize) -> f32 {
 /// Largest particle count of one run. 100,000 particles x 1,000 iterations plan in seconds
 /// natively and keep the page's memory in the tens of MB; more is refused, not truncated.
 pub const MAX_PARTICLES: usize = 100_000;
+/// Largest number of iterations per level (100 in the paper): 10 levels x 10,000 iterations
+/// bound the length of a run.
+pub const MAX_ITERS_PER_LEVEL: usize = 10_000;
 /// Largest number of goals of one scene (the exact field takes any; see [`TRAINED_MAX_GOALS`]).
 pub const MAX_GOALS: usize = 16;
 /// The network was trained on maps with at most this many goals: more only warn.
@@ -73,7 +76,7 @@ pub fn unit_to_px(u: f32) -> f32 {
     (u + 1.0) * PX_PER_UNIT
 }
 
-/// What happens when a particle's move would enter an obstacle (SPEC section 7).
+/// What happens when a particle's move would enter an obstacle (`docs/method.md` §7).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum OnCollision {
@@ -83,27 +86,9 @@ pub enum OnCollision {
     Reject,
 }
 
-impl OnCollision {
-    pub fn name(self) -> &'static str {
-        match self {
-            OnCollision::Stop => "stop",
-            OnCollision::Reject => "reject",
-        }
-    }
-}
+crate::named_enum!(OnCollision, "collision rule", { Stop => "stop", Reject => "reject" });
 
-impl std::str::FromStr for OnCollision {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "stop" => Ok(OnCollision::Stop),
-            "reject" => Ok(OnCollision::Reject),
-            other => Err(format!("unknown collision rule '{other}' (expected 'stop' or 'reject')")),
-        }
-    }
-}
-
-/// Annealed Langevin sampler parameters (SPEC section 7). `Default` is the paper's recipe.
+/// Annealed Langevin sampler parameters (`docs/method.md` §7). `Default` is the paper's recipe.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SamplerParams {
     /// Iterations per level (100 in the paper).
@@ -188,7 +173,7 @@ impl SamplerParams {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Baselines (SPEC section 9, paper appendix B)
+// Baselines (`docs/method.md` §9, paper appendix B)
 
 /// Behaviour cloning: the expert's step along its shortest path, px.
 pub const BC_STEP_PX: f32 = 1.0;

@@ -5,7 +5,8 @@ use heatplan::map::{idx, Starts};
 use heatplan::params::SIZE;
 use heatplan::scenario::{parse, Scenario, ScenarioError, Shape, StartsSpec};
 
-const SPEC_EXAMPLE: &str = r#"{
+/// The example of `docs/method.md` §10.
+const FORMAT_EXAMPLE: &str = r#"{
   "name": "two-goals-one-sealed",
   "size": 64,
   "obstacles": [ {"rect": [20, 8, 6, 40]}, {"disc": [44, 44, 5]} ],
@@ -46,7 +47,7 @@ fn assert_err(json: &str, needles: &[&str]) {
 
 #[test]
 fn spec_example_parses_and_validates() {
-    let s = parse(SPEC_EXAMPLE).unwrap();
+    let s = parse(FORMAT_EXAMPLE).unwrap();
     assert_eq!(s.name, "two-goals-one-sealed");
     assert_eq!(s.obstacles, vec![Shape::Rect([20.0, 8.0, 6.0, 40.0]), Shape::Disc([44.0, 44.0, 5.0])]);
     assert_eq!(s.starts, Some(StartsSpec::Rect([40.0, 4.0, 20.0, 20.0])));
@@ -77,7 +78,7 @@ fn starts_as_points() {
 
 #[test]
 fn round_trip_json() {
-    for json in [SPEC_EXAMPLE.to_string(), with(r#""starts": [[10, 10]], "mask": null"#)] {
+    for json in [FORMAT_EXAMPLE.to_string(), with(r#""starts": [[10, 10]], "mask": null"#)] {
         let s = parse(&json).unwrap();
         let again = parse(&s.to_json()).unwrap();
         assert_eq!(s, again);
@@ -86,7 +87,7 @@ fn round_trip_json() {
 
 #[test]
 fn round_trip_scene_via_mask() {
-    let s = parse(SPEC_EXAMPLE).unwrap();
+    let s = parse(FORMAT_EXAMPLE).unwrap();
     let (scene, _) = s.to_scene().unwrap();
     let back = Scenario::from_scene("copy", &scene, 50, 3);
     assert!(back.obstacles.is_empty());
@@ -316,3 +317,174 @@ fn every_example_file_parses_and_validates() {
     assert!(n >= 7, "expected at least 7 example scenarios, found {n}");
 }
 
+
+// ---------------------------------------------------------------------------------------------
+// The one validation path (issue 10): bytes in, the same errors for the CLI and the page
+// ---------------------------------------------------------------------------------------------
+
+use heatplan::params::SamplerParams;
+use heatplan::sampler::Sampler;
+use heatplan::scenario::{load, parse_bytes, MAX_GOALS, MAX_OBSTACLES, MAX_SCENARIO_BYTES};
+
+#[test]
+fn a_utf8_bom_is_skipped() {
+    let plain = with("");
+    let mut bytes = b"\xEF\xBB\xBF".to_vec();
+    bytes.extend_from_slice(plain.as_bytes());
+    assert_eq!(parse_bytes(&bytes).unwrap(), parse(&plain).unwrap());
+    // Only one, at the start: a BOM inside the text is not JSON.
+    let mut twice = b"\xEF\xBB\xBF".to_vec();
+    twice.extend_from_slice(&bytes);
+    assert!(matches!(parse_bytes(&twice), Err(ScenarioError::NotJson(_))));
+}
+
+#[test]
+fn invalid_utf8_names_its_byte_offset() {
+    let mut bytes = br#"{"name": ""#.to_vec();
+    bytes.push(0xFF);
+    bytes.extend_from_slice(br#"", "size": 64, "goals": [[32, 32]]}"#);
+    let e = parse_bytes(&bytes).unwrap_err();
+    assert_eq!(e, ScenarioError::InvalidUtf8 { offset: 10, byte: 0xFF, line: 1 });
+    assert_eq!(e.to_string(), "not UTF-8: byte 0xFF at offset 10 (line 1) is not valid UTF-8");
+    // The offset counts the BOM; the line counts newlines.
+    let mut with_bom = b"\xEF\xBB\xBF{\n\n".to_vec();
+    with_bom.extend_from_slice(&[b'"', 0xC3, b'"']);
+    assert_eq!(parse_bytes(&with_bom).unwrap_err(), ScenarioError::InvalidUtf8 { offset: 7, byte: 0xC3, line: 3 });
+}
+
+#[test]
+fn json_of_the_wrong_shape_is_not_called_not_json() {
+    for (json, field) in [
+        (replacing("goals", "[[1, 2, 3]]"), "goals[0]"),
+        (with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [1, 2, 3, 4, 5]}]"#), "obstacles[0].rect"),
+        (replacing("obstacles", r#"{"rect": [1, 2, 3, 4]}"#), "obstacles"),
+        (format!("{}1{}", "[".repeat(200), "]".repeat(200)), "scenario"),
+        (r#"{"name": "t", "size": 64, "goals": [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]}"#.to_string(), "goals"),
+    ] {
+        let e = parse(&json).unwrap_err();
+        assert!(!matches!(e, ScenarioError::NotJson(_)), "{json}: {e}");
+        assert!(e.field_name().is_some_and(|f| f.starts_with(field)), "{json}: {e} should name {field}");
+    }
+    let e = parse(&replacing("goals", "[[1, 2, 3]]")).unwrap_err().to_string();
+    assert!(e.contains("too many values"), "{e}");
+}
+
+#[test]
+fn an_unknown_key_with_dots_and_brackets_is_named_as_written() {
+    let e = parse(&with(r#""a.b[3]": 1"#)).unwrap_err();
+    assert!(matches!(&e, ScenarioError::UnknownField { field, .. } if field == "a.b[3]"), "{e}");
+    let e = parse(&with(r#""starts": {"rect": [1, 1, 10, 10], "a.b[3]": 1}"#)).unwrap_err();
+    assert_eq!(e.field_name(), Some("starts.a.b[3]"), "{e}");
+    // Escapes in keys are decoded.
+    let e = parse(&with(r#""x\"y": 1"#)).unwrap_err();
+    assert_eq!(e.field_name(), Some("x\"y"), "{e}");
+}
+
+#[test]
+fn goal_count_limits() {
+    let goals = |n: usize| format!("[{}]", (0..n).map(|k| format!("[{}, 32]", 4 + 3 * k)).collect::<Vec<_>>().join(", "));
+    let e = parse(&replacing("goals", &goals(MAX_GOALS + 1))).unwrap_err();
+    assert_eq!(e.to_string(), "goals: at most 16 goals, got 17");
+    let l = load(replacing("goals", &goals(MAX_GOALS)).as_bytes()).unwrap();
+    assert!(l.warnings.iter().any(|w| w.contains("trained with at most 4")), "{:?}", l.warnings);
+    let l = load(replacing("goals", &goals(4)).as_bytes()).unwrap();
+    assert!(!l.warnings.iter().any(|w| w.contains("trained with")), "{:?}", l.warnings);
+}
+
+#[test]
+fn size_limits() {
+    let big = vec![b' '; MAX_SCENARIO_BYTES + 1];
+    assert_eq!(parse_bytes(&big).unwrap_err(), ScenarioError::TooLarge { bytes: MAX_SCENARIO_BYTES + 1 });
+    let shapes = vec![r#"{"disc": [10, 10, 1]}"#; MAX_OBSTACLES + 1].join(", ");
+    let e = parse(&replacing("obstacles", &format!("[{shapes}]"))).unwrap_err();
+    assert_eq!(e.field_name(), Some("obstacles"), "{e}");
+    assert_err(&with(r#""particles": 100001"#), &["particles: must be at most 100000"]);
+}
+
+/// A 64-px wide corridor of `width` px (rows `y0..y0 + width` free), walls above and below.
+fn corridor(width: usize, y0: usize, starts: &str) -> String {
+    let mask: Vec<String> = (0..SIZE).map(|y| if (y0..y0 + width).contains(&y) { ".".repeat(64) } else { "#".repeat(64) }).collect();
+    format!(r#"{{"name": "corridor", "size": 64, "mask": {}, "goals": [[32, {}]], "starts": {starts}}}"#, serde_json::to_string(&mask).unwrap(), y0 as f32 + width as f32 / 2.0)
+}
+
+#[test]
+fn a_start_rect_over_a_6px_corridor_validates_and_samples() {
+    // Only the centre line y = 32 is 3 px from both walls.
+    let l = load(corridor(6, 29, r#"{"rect": [10, 20, 40, 24]}"#).as_bytes()).unwrap();
+    let t = std::time::Instant::now();
+    let s = Sampler::new(&l.scene, 1000, SamplerParams::default(), 1).unwrap();
+    assert!(t.elapsed().as_secs_f64() < 1.0, "placement took {:?}", t.elapsed());
+    assert!(s.starts().iter().all(|p| l.scene.map.has_clearance(*p)));
+    // 5 px: no valid start at all: an error at validation, naming starts.
+    let e = load(corridor(5, 29, r#"{"rect": [10, 20, 40, 24]}"#).as_bytes()).unwrap_err();
+    assert_eq!(e.field_name(), Some("starts"), "{e}");
+}
+
+#[test]
+fn what_the_sampler_needs_is_checked_at_validation() {
+    // Free space everywhere narrower than the clearance: valid cells, but no start point.
+    let e = load(corridor(4, 30, "null").as_bytes()).unwrap_err();
+    assert_eq!(e.field_name(), Some("starts"), "{e}");
+    // A start point on the map but outside the sampler's bound (|x| <= 0.99: x >= 0.32 px).
+    let e = load(with(r#""starts": [[0.1, 32]]"#).as_bytes()).unwrap_err();
+    assert_eq!(e.field_name(), Some("starts[0]"), "{e}");
+    assert!(e.to_string().contains("bound"), "{e}");
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+    /// Whatever the corridor and the start rect, a scenario that loads gets its particles.
+    #[test]
+    fn a_scenario_that_loads_always_samples(width in 3usize..12, y0 in 2usize..50, x in 0.0f32..50.0, y in 0.0f32..50.0, w in 0.1f32..14.0, h in 0.1f32..14.0) {
+        let json = corridor(width, y0, &format!(r#"{{"rect": [{x}, {y}, {w}, {h}]}}"#));
+        if let Ok(l) = load(json.as_bytes()) {
+            let s = Sampler::new(&l.scene, 64, SamplerParams::default(), 3);
+            proptest::prop_assert!(s.is_ok(), "{json}: {:?}", s.err());
+        }
+    }
+}
+
+/// The fuzz target's checks (`fuzz/fuzz_targets/scenario.rs`): no panic, `to_json` parses back,
+/// and a scenario that validates gets its particles.
+fn check_any_bytes(bytes: &[u8]) -> Result<(), String> {
+    let Ok(s) = parse_bytes(bytes) else { return Ok(()) };
+    let again = parse_bytes(s.to_json().as_bytes()).map_err(|e| format!("to_json does not parse back: {e}"))?;
+    if again.to_json() != s.to_json() {
+        return Err("to_json round trip changed the scenario".into());
+    }
+    let Ok((scene, _)) = s.to_scene() else { return Ok(()) };
+    Sampler::new(&scene, s.particles().min(200), SamplerParams::default(), s.seed()).map(|_| ()).map_err(|e| format!("validated but did not sample: {e}"))
+}
+
+proptest::proptest! {
+    // SCENARIO_MUTATIONS=N runs N cases (a short fuzz run without the nightly toolchain).
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(std::env::var("SCENARIO_MUTATIONS").ok().and_then(|v| v.parse().ok()).unwrap_or(400)))]
+    /// Byte-level mutations of the fuzz corpus: overwrite, insert, delete, truncate.
+    #[test]
+    fn mutated_scenarios_never_panic(file in 0usize..64, edits in proptest::collection::vec((0usize..6000, 0u8..=255, 0u8..4), 1..8)) {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/scenario");
+        let mut files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();
+        files.sort();
+        let mut bytes = std::fs::read(&files[file % files.len()]).unwrap();
+        for (pos, byte, op) in edits {
+            let at = if bytes.is_empty() { 0 } else { pos % bytes.len() };
+            match op {
+                0 if !bytes.is_empty() => bytes[at] = byte,
+                1 => bytes.insert(at, byte),
+                2 if !bytes.is_empty() => { bytes.remove(at); }
+                _ => bytes.truncate(at),
+            }
+        }
+        let r = check_any_bytes(&bytes);
+        proptest::prop_assert!(r.is_ok(), "{:?}: {}", String::from_utf8_lossy(&bytes), r.unwrap_err());
+    }
+}
+
+#[test]
+fn the_fuzz_corpus_passes_the_fuzz_checks() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/corpus/scenario");
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        check_any_bytes(&std::fs::read(&path).unwrap()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    }
+}

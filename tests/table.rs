@@ -12,7 +12,7 @@ use heatplan::generate::Setting;
 use heatplan::metrics::reached_goal;
 use heatplan::model::{LearnedField, Target};
 use heatplan::params::OnCollision;
-use heatplan::table::{cell, run_method, Cell, Method, MethodRun, Nets, Protocol};
+use heatplan::table::{cell, run_method, run_table, Cell, Method, MethodRun, Nets, Protocol, Record, TableSpec};
 
 const EPISODES: usize = 12;
 const PARTICLES: usize = 60;
@@ -26,9 +26,20 @@ fn nets() -> &'static Nets {
     })
 }
 
+/// The library's Table 1 loop on one method and one setting, every path recorded.
 fn runs(method: Method, setting: Setting) -> Vec<MethodRun> {
     let protocol = Protocol::new(PARTICLES, OnCollision::Stop);
-    (0..EPISODES).map(|e| run_method(method, &episode(Suite::Paper(setting), SEED, e), nets(), &protocol, true).unwrap()).collect()
+    let spec = TableSpec { settings: vec![setting], methods: vec![method], episodes: EPISODES, seed: SEED, record: Record::All };
+    let mut done = 0;
+    let mut table = run_table(&spec, nets(), &protocol, |s, e| {
+        assert_eq!((s, e), (setting, done), "progress after each episode, in order");
+        done += 1;
+    })
+    .unwrap();
+    assert_eq!(done, EPISODES);
+    let (m, runs) = table.remove(0).runs.remove(0);
+    assert_eq!((m, runs.len()), (method, EPISODES));
+    runs
 }
 
 /// Share of the particles that end within the success radius of a goal they cannot reach
@@ -129,4 +140,19 @@ fn the_heat_kernel_reaches_both_goals() {
     let both = h.all_modes_reached.unwrap();
     assert!(both >= 0.75, "the heat kernel reached both goals in only {both} of the episodes");
     assert_eq!(h.failed_plan_rate, 0.0);
+}
+
+#[test]
+fn run_table_checks_its_spec_before_running() {
+    let protocol = Protocol::new(PARTICLES, OnCollision::Stop);
+    let spec = |episodes, record| TableSpec { settings: vec![Setting::Uni], methods: vec![Method::HeatExact], episodes, seed: SEED, record };
+    let err = |s: TableSpec| run_table(&s, nets(), &protocol, |_, _| panic!("ran an episode")).err().unwrap();
+    assert!(err(spec(0, Record::None)).contains("episodes"));
+    assert!(err(spec(2, Record::Episode(2))).contains("episode 2"));
+    // One recorded episode: only it keeps its paths.
+    let t = run_table(&spec(2, Record::Episode(1)), nets(), &protocol, |_, _| {}).unwrap();
+    assert_eq!(t[0].recorded.iter().map(|r| r.0).collect::<Vec<_>>(), vec![1]);
+    let runs = &t[0].runs[0].1;
+    assert!(runs[0].trace.is_none() && runs[1].trace.is_some());
+    assert_eq!(t[0].cells().len(), 1);
 }
