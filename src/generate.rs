@@ -1,4 +1,4 @@
-//! Seeded random maps (SPEC section 6): the paper's distribution (rectangles, one or two goals,
+//! Seeded random maps (`docs/method.md` §6): the paper's distribution (rectangles, one or two goals,
 //! the settings uni / multi / unreachable) and a richer one for freehand drawing (discs, brush
 //! strokes, L and U shapes, thin walls with doors, sealed rooms, covered goals, up to 4 goals).
 //!

@@ -1,4 +1,4 @@
-//! The insulator heat-kernel solver (SPEC section 3): ten levels of heat released at the goals,
+//! The insulator heat-kernel solver (`docs/method.md` §3): ten levels of heat released at the goals,
 //! conducted with K = 1 in free cells and K = 0 in insulators, smoothed by a 3 x 3 Gaussian.
 //!
 //! The revised explicit scheme with dt = 1/4 is `u <- A u` with `A = I - L/4`, L the graph
@@ -178,7 +178,7 @@ pub fn solve(map: &Map, goals: &[[f32; 2]]) -> HeatLevels {
     HeatLevels::from_raw(levels_chebyshev(map, &source(map, goals)))
 }
 
-/// Score fields of the exact insulator heat kernel (SPEC section 4), all ten levels.
+/// Score fields of the exact insulator heat kernel (`docs/method.md` §4), all ten levels.
 pub fn score_fields(map: &Map, heat: &HeatLevels) -> ScoreGrid {
     ScoreGrid::from_levels((0..LEVELS).map(|i| score_from_heat(heat.smoothed(i), map.insulators())).collect())
 }

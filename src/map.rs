@@ -1,5 +1,5 @@
 //! The map: obstacle cells, the insulators derived from them, free-space components and goal
-//! reachability (SPEC section 2). Pure data, no I/O.
+//! reachability (`docs/method.md` §2). Pure data, no I/O.
 
 use crate::params::{CELLS, CLEARANCE_PX, DILATION, FRAME, SIZE};
 

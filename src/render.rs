@@ -1,4 +1,4 @@
-//! The network's visual input (SPEC section 5): one renderer for training, the CLI and the
+//! The network's visual input (`docs/method.md` §5): one renderer for training, the CLI and the
 //! browser page, so that what a user draws is what the network was trained on.
 //!
 //! An image is 64 x 64 RGB: a procedural clutter background (soft and crisp coloured

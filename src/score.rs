@@ -3,7 +3,7 @@
 //! Every field source (exact heat kernel, learned U-net, Gaussian baseline) produces a
 //! [`ScoreGrid`]; the sampler only sees the [`ScoreField`] trait. Scores are kept in
 //! "per pixel" units (d log u / d px); the sampler converts to normalised units (x 32) and the
-//! training target is the sigma-scaled field (x sigma_i, SPEC section 4).
+//! training target is the sigma-scaled field (x sigma_i, `docs/method.md` §4).
 
 use crate::map::Map;
 use crate::params::{sigma_px, CELLS, LEVELS, LOG_FLOOR, SIZE};
@@ -46,7 +46,7 @@ impl ScoreGrid {
         &mut self.data[i * CELLS..(i + 1) * CELLS]
     }
 
-    /// The sigma-scaled target of SPEC section 4 as planar channels: `2 * LEVELS` planes of
+    /// The sigma-scaled target of `docs/method.md` §4 as planar channels: `2 * LEVELS` planes of
     /// 64 x 64, channel 2i = sigma_i * d/dx, 2i + 1 = sigma_i * d/dy (pixel units).
     pub fn to_sigma_scaled(&self) -> Vec<f32> {
         let mut out = vec![0.0; 2 * LEVELS * CELLS];
@@ -158,7 +158,7 @@ pub fn bilinear(field: &[[f32; 2]], p: [f32; 2]) -> [f32; 2] {
     out
 }
 
-/// Score of one heat level (SPEC section 4): normalise `u` to a probability, clamp at 1e-9,
+/// Score of one heat level (`docs/method.md` §4): normalise `u` to a probability, clamp at 1e-9,
 /// take the log and differentiate with central differences; zero inside insulators.
 pub fn score_from_heat(u: &[f32], insulator: &[bool]) -> Vec<[f32; 2]> {
     let total: f32 = u.iter().sum();

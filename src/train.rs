@@ -1,4 +1,4 @@
-//! Training of the score U-net (native only; SPEC sections 4, 5, 11).
+//! Training of the score U-net (native only; `docs/method.md` §4, §5, §11).
 //!
 //! - Data: random maps generated on the fly in a background thread — half from
 //!   [`generate::rich_random`] (rectangles, discs, strokes, L/U shapes, walls with gaps, sealed

@@ -1,4 +1,4 @@
-//! The paper's baselines (SPEC section 9, paper appendix B):
+//! The paper's baselines (`docs/method.md` §9, §paper appendix B):
 //!
 //! - [`bc`]: behaviour cloning — the same U-net regresses the expert's displacement toward one
 //!   goal picked at random, so MSE averages the modes; sampled as Algorithm 1;

@@ -1,4 +1,4 @@
-//! `heatplan train`: train the score U-net (SPEC sections 4, 5, 11; issue 3).
+//! `heatplan train`: train the score U-net (`docs/method.md` §4, §5, §11; issue 3).
 //!
 //! ```text
 //! heatplan train [--steps N] [--batch B] [--seed S] [--out pretrained/heat.bpk]

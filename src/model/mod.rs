@@ -1,4 +1,4 @@
-//! The learned score field (SPEC sections 4, 5, 11): a compact U-net in burn 0.22 that maps the
+//! The learned score field (`docs/method.md` §4, §5, §11): a compact U-net in burn 0.22 that maps the
 //! 64 x 64 RGB map image to the sigma-scaled score fields of all ten heat levels in one pass.
 //!
 //! - [`backend`]: the one place where the device (Flex by default, ndarray by feature) is chosen;
