@@ -14,7 +14,8 @@
 //! - [`score`]: score fields and their bilinear lookup;
 //! - [`forward`]: the forward process, particles random-walking out of the goals;
 //! - [`sampler`]: the annealed Langevin sampler;
-//! - [`metrics`]: success, collisions, KL, mode shares;
+//! - [`metrics`]: success, collisions, KL, mode shares, the state of a particle;
+//! - [`session`]: one interactive run (scene, field, sampler, particle states), under the page;
 //! - [`baselines`]: behaviour cloning, Gaussian diffusion, Gaussian diffusion + RRT*;
 //! - [`eval`]: the evaluation protocol;
 //! - [`table`]: the paper's Table 1, every method on the same episodes.
@@ -35,6 +36,7 @@ pub mod sampler;
 pub mod table;
 pub mod scenario;
 pub mod score;
+pub mod session;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod train;
 #[cfg(target_arch = "wasm32")]

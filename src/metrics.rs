@@ -7,7 +7,73 @@ use crate::map::Scene;
 use crate::params::{px_to_unit, KL_STD, SUCCESS_RADIUS_PX};
 use crate::sampler::Sampler;
 
-/// What became of one particle.
+/// What a particle is doing, during a run or at its end: the one classification of the crate,
+/// shared by the evaluation below and by the interactive [`crate::session::Session`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ParticleState {
+    /// Not (yet) within 5 px of a goal reachable from its start; at the end of a run, a failure.
+    Moving,
+    /// Within 5 px of goal k, reachable from its start.
+    Reached(usize),
+    /// Frozen by the `stop` rule after it tried to enter an obstacle, away from every goal.
+    Collided,
+    /// Its start has no reachable goal (reported, not scored).
+    Stranded,
+}
+
+/// The discriminant of a [`ParticleState`], as one byte per particle for drawing (`state as u8`).
+#[cfg_attr(target_arch = "wasm32", wasm_bindgen::prelude::wasm_bindgen)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ParticleKind {
+    Moving = 0,
+    Reached = 1,
+    Collided = 2,
+    Stranded = 3,
+}
+
+impl ParticleState {
+    /// Classify a particle at `position` whose start reaches the goals `reachable`; `stopped`:
+    /// frozen by a collision.
+    pub fn classify(scene: &Scene, reachable: &[usize], position: [f32; 2], stopped: bool) -> ParticleState {
+        if reachable.is_empty() {
+            ParticleState::Stranded
+        } else if let Some(g) = reached_goal(scene, reachable, position) {
+            ParticleState::Reached(g)
+        } else if stopped {
+            ParticleState::Collided
+        } else {
+            ParticleState::Moving
+        }
+    }
+    /// The state without its goal.
+    pub fn kind(self) -> ParticleKind {
+        match self {
+            ParticleState::Moving => ParticleKind::Moving,
+            ParticleState::Reached(_) => ParticleKind::Reached,
+            ParticleState::Collided => ParticleKind::Collided,
+            ParticleState::Stranded => ParticleKind::Stranded,
+        }
+    }
+    /// The goal reached, if any.
+    pub fn goal(self) -> Option<usize> {
+        match self {
+            ParticleState::Reached(g) => Some(g),
+            _ => None,
+        }
+    }
+    /// The end-of-run view: moving and collided particles both failed.
+    pub fn outcome(self) -> Outcome {
+        match self {
+            ParticleState::Reached(g) => Outcome::Reached(g),
+            ParticleState::Stranded => Outcome::Stranded,
+            ParticleState::Moving | ParticleState::Collided => Outcome::Failed,
+        }
+    }
+}
+
+/// What became of one particle at the end of a run (the coarse view of [`ParticleState`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub enum Outcome {
     /// Ended within 5 px of goal k, reachable from its start.
@@ -20,11 +86,7 @@ pub enum Outcome {
 
 /// Classify a particle from its start and end positions.
 pub fn classify(scene: &Scene, start: [f32; 2], end: [f32; 2]) -> Outcome {
-    let reachable = scene.reachable_goals(start);
-    if reachable.is_empty() {
-        return Outcome::Stranded;
-    }
-    reached_goal(scene, &reachable, end).map_or(Outcome::Failed, Outcome::Reached)
+    ParticleState::classify(scene, &scene.reachable_goals(start), end, false).outcome()
 }
 
 /// The nearest goal among `candidates` within the success radius of `p`, if any.
@@ -95,12 +157,30 @@ pub struct RunMetrics {
 /// Evaluate a finished (or running) sampler on its scene.
 pub fn evaluate(scene: &Scene, sampler: &Sampler) -> RunMetrics {
     let refused = sampler.refused().iter().map(|&r| r as u64).sum();
-    evaluate_positions(scene, sampler.starts(), sampler.positions(), sampler.collided(), refused)
+    let states = states_of(scene, sampler.starts(), sampler.positions(), sampler.stopped());
+    evaluate_states(scene, &states, sampler.positions(), sampler.collided(), refused)
 }
 
-/// Evaluate any planner from its particles' starts, final positions and collision flags.
+/// Evaluate any planner from its particles' starts, final positions and collision flags (a
+/// particle that collided and ended away from the goals counts as [`ParticleState::Collided`]).
 pub fn evaluate_positions(scene: &Scene, starts: &[[f32; 2]], ends: &[[f32; 2]], collided: &[bool], refused_moves: u64) -> RunMetrics {
-    let outcomes: Vec<Outcome> = starts.iter().zip(ends).map(|(&s, &e)| classify(scene, s, e)).collect();
+    let states = states_of(scene, starts, ends, collided);
+    evaluate_states(scene, &states, ends, collided, refused_moves)
+}
+
+/// The state of each particle from its start, position and stop flag.
+pub fn states_of(scene: &Scene, starts: &[[f32; 2]], ends: &[[f32; 2]], stopped: &[bool]) -> Vec<ParticleState> {
+    let goal_comps = scene.goal_components();
+    let reach = |s: [f32; 2]| -> Vec<usize> {
+        let c = scene.map.component_at(s);
+        (0..scene.goals.len()).filter(|&g| c.is_some() && goal_comps[g] == c).collect()
+    };
+    starts.iter().zip(ends).enumerate().map(|(k, (&s, &e))| ParticleState::classify(scene, &reach(s), e, stopped.get(k).copied().unwrap_or(false))).collect()
+}
+
+/// The metrics of particles already classified.
+pub fn evaluate_states(scene: &Scene, states: &[ParticleState], ends: &[[f32; 2]], collided: &[bool], refused_moves: u64) -> RunMetrics {
+    let outcomes: Vec<Outcome> = states.iter().map(|s| s.outcome()).collect();
     let n = outcomes.len();
     let stranded = outcomes.iter().filter(|o| **o == Outcome::Stranded).count();
     let mut per_goal = vec![0usize; scene.goals.len()];

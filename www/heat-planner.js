@@ -6,7 +6,7 @@
 // Attributes:
 //   scenario  a preset id (paper-one-goal, paper-two-goals, paper-unreachable, maze, narrow-door,
 //             sealed-room), a scenario JSON (SPEC section 10), or the URL of a scenario file
-//   particles 100 .. 20000 (default: the scenario's)
+//   particles 100 .. the library's MAX_PARTICLES (default: the scenario's)
 //   field     exact | gaussian | learned | learned-gaussian (default exact)
 //   rule      reject | stop (default reject)
 //   autoplay  present = play on load (ignored when the user prefers reduced motion)
@@ -14,7 +14,8 @@
 //
 // All paths are relative to this file, so the folder works from any static host, offline.
 
-import { Engine, LEVELS } from './js/engine.js';
+import { Engine, CELLS } from './js/engine.js';
+import { Controller } from './js/controller.js';
 import { View } from './js/view.js';
 import { Tools } from './js/tools.js';
 import { presetById, DEFAULT_PRESET } from './js/presets.js';
@@ -43,6 +44,7 @@ class HeatPlanner extends HTMLElement {
 
   constructor() {
     super();
+    this.controller = new Controller(); // loading until the wasm is there
     const root = this.attachShadow({ mode: 'open' });
     root.innerHTML = `<style>${CSS}</style>
       <div class="wrap">
@@ -129,7 +131,13 @@ class HeatPlanner extends HTMLElement {
 
   async start() {
     const eng = (this.eng = new Engine({ particles: 3000 }));
-    await eng.init();
+    try {
+      await eng.init();
+    } catch (e) {
+      this.controller.fire('fail', e.message || e);
+      this.$('status').textContent = `This browser could not start the WebAssembly module: ${e.message || e}`;
+      return;
+    }
     this.view = new View(this.canvas);
     this.tools = new Tools(eng, this.canvas, { onMessage: (m) => (this.$('status').textContent = m) });
     this.applyControls();
@@ -158,12 +166,13 @@ class HeatPlanner extends HTMLElement {
     } catch (e) {
       this.$('status').textContent = e.message;
     }
+    this.controller.follow(eng);
     new ResizeObserver(() => this.fit()).observe(this);
     this.fit();
     const frame = (now) => {
       if (this.stopped) return;
       eng.tick(now);
-      const level = eng.mode === 'forward' ? eng.forwardLevel() : eng.main.level();
+      const level = eng.mode === 'forward' ? eng.forwardLevel() : eng.state().level;
       const key = `${eng.mapVersion}:${eng.fieldVersion}:${level}:${this.view.cell}`;
       if (key !== this.layersKey) {
         this.layersKey = key;
@@ -171,7 +180,7 @@ class HeatPlanner extends HTMLElement {
         this.view.setLayers({
           mask: eng.mask,
           insulators: eng.info ? eng.info.insulators : null,
-          heat: eng.fields && eng.fields.heat ? eng.fields.heat.subarray(i * 4096, (i + 1) * 4096) : null,
+          heat: eng.fields && eng.fields.heat ? eng.fields.heat.subarray(i * CELLS, (i + 1) * CELLS) : null,
           starts: eng.starts,
           goals: eng.goals,
           goalStates: eng.info ? eng.info.goalStates : [],
@@ -202,9 +211,11 @@ class HeatPlanner extends HTMLElement {
 
   /** Counts of the run (same as the page's window.heatplan.state()). */
   state() {
-    return this.eng && this.eng.main ? this.eng.state() : null;
+    const base = { phase: this.controller.phase, error: this.controller.error };
+    if (!this.eng || !this.eng.main || base.phase === 'loading') return { ...base, planVersion: 0, running: false, done: false };
+    return { ...this.eng.state(), ...base, error: this.eng.error ?? base.error };
   }
 }
 
 if (!customElements.get('heat-planner')) customElements.define('heat-planner', HeatPlanner);
-export { HeatPlanner, LEVELS };
+export { HeatPlanner };

@@ -1,7 +1,8 @@
 // The full demo page: controls, keyboard, status line, URL and local storage, import / export,
 // PNG, and the test hook window.heatplan.
 
-import { Engine, LEVELS, clampParticles } from './engine.js';
+import { Engine, LIMITS, CELLS, MAX_PARTICLES, clampParticles } from './engine.js';
+import { Controller } from './controller.js';
 import { View } from './view.js';
 import { Tools } from './tools.js';
 import { PRESETS, DEFAULT_PRESET, presetById } from './presets.js';
@@ -15,13 +16,14 @@ const TOOL_HINTS = {
   brush: 'Drag to paint obstacles. [ and ] change the size.',
   eraser: 'Drag to erase obstacles.',
   rect: 'Drag to draw a solid rectangle.',
-  goal: 'Click to add a goal (up to 4), drag one to move it, click one to remove it.',
+  goal: 'Click to add a goal, drag one to move it, click one to remove it.',
   start: 'Drag a rectangle where the particles start; click once to let them start anywhere.',
 };
 
 const eng = new Engine({ particles: 3000 });
-const view = new View($('map'));
-const cmpView = new View($('cmp'));
+const controller = new Controller();
+let view; // the canvases' views, made once the wasm (and so the map size) is there
+let cmpView;
 let tools;
 let bgImage = null;
 let bgVersion = -1;
@@ -48,14 +50,14 @@ function show(msg, isError = false, kind = 'info') {
 
 function currentLevel() {
   if (eng.mode === 'forward') return eng.forwardLevel();
-  return eng.main.level();
+  return eng.state().level;
 }
 
 function layersFor(which) {
   const f = eng.fields;
   const level = currentLevel();
   const i = level - 1;
-  const cells = 4096;
+  const cells = CELLS;
   const useBg = $('bg').checked;
   if (useBg && bgVersion !== eng.mapVersion) {
     try {
@@ -78,7 +80,7 @@ function layersFor(which) {
     gaussian,
     score,
     quiver: !!score,
-    sigma: eng.w.level_sigma(level),
+    sigma: LIMITS.levelTable[level - 1].sigma,
     starts: eng.starts,
     goals: eng.goals,
     goalStates: eng.info ? eng.info.goalStates : [],
@@ -111,7 +113,7 @@ let lastStatusAt = 0;
 function updateTexts(now, force = false) {
   $('levelinfo').textContent = levelText(eng);
   const s = eng.state();
-  $('progress-bar').style.width = eng.mode === 'forward' ? '0%' : `${(100 * s.iterationsDone) / (LEVELS * 100)}%`;
+  $('progress-bar').style.width = eng.mode === 'forward' ? '0%' : `${(100 * s.iterationsDone) / s.totalIterations}%`;
   // The live region is updated at most twice a second, and at once on changes of state.
   if (force || now - lastStatusAt > 500 || s.done) {
     const text = statusText(eng);
@@ -370,7 +372,7 @@ function wire() {
   });
   $('clear').addEventListener('click', () => {
     pushUndo();
-    eng.mask = new Uint8Array(4096);
+    eng.mask = new Uint8Array(CELLS);
     eng.mapChanged('clear');
   });
   $('undo').addEventListener('click', undo);
@@ -486,9 +488,13 @@ async function main() {
   try {
     await eng.init();
   } catch (e) {
+    controller.fire('fail', e.message || e);
     show(`This browser could not start the WebAssembly module: ${e.message || e}`, true);
     return;
   }
+  view = new View($('map'));
+  cmpView = new View($('cmp'));
+  $('particles').max = String(MAX_PARTICLES);
   if (!eng.hasLearned) {
     const o = $('field').querySelector('option[value=learned]');
     o.disabled = true;
@@ -530,23 +536,34 @@ async function main() {
   if (q.has('particles')) eng.particles = clampParticles(q.get('particles'));
   syncControls();
   if (!autoplay) eng.userPaused = true;
+  controller.follow(eng);
   fitCanvases();
   updateTexts(performance.now(), true);
   requestAnimationFrame(frame);
 }
 
-// The test hook and a small console API.
+/** The state of the page in every phase: during loading only the phase (and any error). */
+function pageState() {
+  const base = { phase: controller.phase, ready: window.heatplan.ready, error: controller.error };
+  if (!eng.main || controller.phase === 'loading') return { ...base, planVersion: 0, running: false, done: false };
+  return { ...eng.state(), ...base, error: eng.error ?? controller.error };
+}
+
+// The test hook and a small console API (a stub in index.html answers before this module runs).
 window.heatplan = {
-  state: () => eng.state(),
+  state: pageState,
   engine: eng,
+  controller,
+  limits: () => LIMITS,
   positions: () => Array.from(eng.mode === 'forward' ? eng.main.forward_positions() : eng.main.positions()),
-  statuses: () => Array.from(eng.main.statuses()),
+  statuses: () => Array.from(eng.frame.status || []),
   obstacles: () => Array.from(eng.mask),
   goals: () => eng.goals.map((g) => g.slice()),
   replans: () => eng.replans.slice(),
   perf: () => ({ fps: perf.fps, workAvg: perf.workAvg, work: perf.work.slice(), step: perf.step.slice(), draw: perf.draw.slice() }),
   scenario: () => eng.scenarioJSON(true),
   load: (json) => importText(typeof json === 'string' ? json : JSON.stringify(json), 'scenario'),
+  setSeed: (seed) => eng.setSeed(seed),
   statusText: () => $('status').textContent,
   ready: false,
 };

@@ -25,15 +25,42 @@ export function loadGaussianWeights() {
 let wasmReady = null;
 let memory = null;
 
+// Limits and sizes, read from the wasm library when it loads (live bindings: importers see the
+// values once loadWasm() has resolved; nothing here restates a number of the library).
+export let LIMITS = null;
+export let SIZE = 0;
+export let CELLS = 0;
+export let LEVELS = 0;
+export let ITERS_PER_LEVEL = 0;
+export let MAX_GOALS = 0;
+export let TRAINED_MAX_GOALS = 0;
+export let MAX_PARTICLES = 0;
+/** Particle state bytes (the library's ParticleKind). */
+export let STATUS = null;
+
 /** Load the wasm module once per page (idempotent). */
 export function loadWasm() {
   if (!wasmReady) {
     wasmReady = init({ module_or_path: WASM_URL }).then((exports) => {
       memory = exports.memory;
+      LIMITS = wasm.limits();
+      ({ size: SIZE, cells: CELLS, levels: LEVELS, itersPerLevel: ITERS_PER_LEVEL, maxGoals: MAX_GOALS, trainedMaxGoals: TRAINED_MAX_GOALS, maxParticles: MAX_PARTICLES } = LIMITS);
+      const K = wasm.ParticleKind;
+      STATUS = { MOVING: K.Moving, REACHED: K.Reached, COLLIDED: K.Collided, STRANDED: K.Stranded };
       return wasm;
     });
   }
   return wasmReady;
+}
+
+/** The letter of goal k (A, B, ...). */
+export function goalLetter(k) {
+  return String.fromCharCode(65 + k);
+}
+
+/** The next seed of a looped run: u64 arithmetic on decimal strings (exact beyond 2^53). */
+export function nextSeed(seed) {
+  return ((BigInt(seed) + 1n) % (1n << 64n)).toString();
 }
 
 /** Zero-copy views of a planner's particles (fresh each frame: memory may grow). */
@@ -43,19 +70,12 @@ function particleViews(p) {
   const buf = memory.buffer;
   return {
     pos: new Float32Array(buf, p.positions_ptr(), 2 * n),
-    status: new Uint8Array(buf, p.statuses_ptr(), n),
+    status: new Uint8Array(buf, p.states_ptr(), n),
     goal: new Int8Array(buf, p.reached_goals_ptr(), n),
   };
 }
 
-export const SIZE = 64;
-export const CELLS = SIZE * SIZE;
-export const LEVELS = 10;
-export const STATUS = { MOVING: 0, REACHED: 1, COLLIDED: 2, STRANDED: 3 };
-export const GOAL_NAMES = 'ABCDEFGHIJKLMNOP';
-export const MAX_GOALS = 4;
-export const MIN_PARTICLES = 100;
-export const MAX_PARTICLES = 20000;
+export const MIN_PARTICLES = 100; // the page's slider floor (a choice of the page, not a limit)
 
 function errorMessage(e) {
   if (e && typeof e === 'object' && 'message' in e) return String(e.message);
@@ -181,9 +201,9 @@ export class Engine extends EventTarget {
     this.fieldKind = opts.field ?? 'exact';
     this.rule = opts.rule ?? 'reject';
     this.speed = opts.speed ?? 4; // Langevin iterations per frame
-    this.seed = 1;
+    this.seed = '1'; // u64 as a decimal string
     this.name = 'untitled';
-    this.mask = new Uint8Array(CELLS);
+    this.mask = null; // set by init(), once the size is known
     this.goals = []; // [[x, y], ...] px
     this.starts = null; // null = anywhere, {rect:[x,y,w,h]} or {points:[[x,y],...]}
     this.running = false;
@@ -215,6 +235,8 @@ export class Engine extends EventTarget {
     this.main = new this.w.Planner();
     this.cmp = new this.w.Planner();
     this.probe = new this.w.Planner();
+    this.mask = new Uint8Array(CELLS);
+    this.particles = clampParticles(this.particles);
     this.hasLearned = this.main.has_learned();
     this.svc = new FieldService((job, res) => this.install(job, res), (job, res) => this.installHeat(job, res));
     return this;
@@ -234,20 +256,12 @@ export class Engine extends EventTarget {
     const text = typeof json === 'string' ? json : JSON.stringify(json);
     const warnings = this.probe.load_scenario(text); // throws with the message
     this.mask = this.probe.obstacles();
-    const g = this.probe.goals();
-    this.goals = [];
-    for (let i = 0; i < g.length; i += 2) this.goals.push([g[i], g[i + 1]]);
-    const kind = this.probe.starts_kind();
-    const s = Array.from(this.probe.starts());
-    if (kind === 'rect') this.starts = { rect: s };
-    else if (kind === 'points') {
-      const pts = [];
-      for (let i = 0; i < s.length; i += 2) pts.push([s[i], s[i + 1]]);
-      this.starts = { points: pts };
-    } else this.starts = null;
-    this.name = this.probe.name();
-    if (!keepParticles) this.particles = clampParticles(this.probe.scenario_particles());
-    this.seed = Number(this.probe.scenario_seed());
+    const info = this.probe.scenario(); // {name, particles, seed (string), goals, starts}
+    this.goals = info.goals;
+    this.starts = info.starts === 'anywhere' ? null : info.starts;
+    this.name = info.name;
+    if (!keepParticles) this.particles = clampParticles(info.particles);
+    this.seed = info.seed;
     this.warnings = Array.from(warnings);
     this.mapChanged('load');
     return this.warnings;
@@ -256,7 +270,7 @@ export class Engine extends EventTarget {
   /** The current map as scenario JSON (compact for the URL, pretty for export). */
   scenarioJSON(pretty = false) {
     this.syncProbe();
-    return this.probe.scenario_json(this.name || 'untitled', this.particles, BigInt(this.seed), pretty);
+    return this.probe.scenario_json(this.name || 'untitled', this.particles, this.seed, pretty);
   }
 
   startsArgs() {
@@ -393,17 +407,16 @@ export class Engine extends EventTarget {
       this.main.clear_run();
       this.cmp.clear_run();
       this.running = false;
-      this.reachable = [];
       this.readFrame();
       this.emit('reset');
       return false;
     }
     try {
       this.main.set_rule(this.rule);
-      this.main.reset(this.particles, BigInt(this.seed));
+      this.main.reset(this.particles, this.seed);
       if (this.compare) {
         this.cmp.set_rule(this.rule);
-        this.cmp.reset(this.particles, BigInt(this.seed));
+        this.cmp.reset(this.particles, this.seed);
       }
     } catch (e) {
       this.error = errorMessage(e);
@@ -412,7 +425,6 @@ export class Engine extends EventTarget {
       this.readFrame();
       return false;
     }
-    this.reachable = Array.from(this.main.reachable_counts());
     this.forwardFrame = 0;
     if (this.mode === 'forward') this.forwardReset();
     this.readFrame();
@@ -422,9 +434,9 @@ export class Engine extends EventTarget {
 
   forwardReset() {
     try {
-      this.main.forward_reset(this.particles, BigInt(this.seed), true);
+      this.main.forward_reset(this.particles, this.seed, true);
       if (this.compare) {
-        this.cmp.forward_reset(this.particles, BigInt(this.seed), false);
+        this.cmp.forward_reset(this.particles, this.seed, false);
         this.cmpSources = this.cmp.forward_sources();
       }
       this.forwardFrame = 0;
@@ -462,8 +474,10 @@ export class Engine extends EventTarget {
       return;
     }
     // Calls that allocate come first: views are made last, so that no memory growth detaches them.
-    this.counts = m.has_run() ? m.counts() : null;
-    const cmp = this.compare && this.cmp.has_run();
+    this.counts = m.particle_count() ? m.counts() : null;
+    this.progress = m.progress();
+    this.reachable = this.counts ? this.counts.reachablePerGoal : [];
+    const cmp = this.compare && this.cmp.particle_count() > 0;
     this.cmpCounts = cmp ? this.cmp.counts() : null;
     this.frame = particleViews(m);
     if (cmp) {
@@ -497,14 +511,14 @@ export class Engine extends EventTarget {
 
   /** Forward process: heat time grows so that sigma grows linearly over FORWARD_FRAMES. */
   forwardStepsAt(frame) {
-    const sigma = 85 * Math.min(1, frame / FORWARD_FRAMES);
+    const sigma = LIMITS.levelTable[LEVELS - 1].sigma * Math.min(1, frame / FORWARD_FRAMES);
     return Math.round(2 * sigma * sigma);
   }
 
   forwardLevel() {
     const steps = this.main.forward_steps();
     let lv = 1;
-    for (let l = 1; l <= LEVELS; l++) if (steps >= this.w.level_explicit_steps(l)) lv = l;
+    for (let l = 1; l <= LEVELS; l++) if (steps >= LIMITS.levelTable[l - 1].explicitSteps) lv = l;
     return lv;
   }
 
@@ -521,9 +535,9 @@ export class Engine extends EventTarget {
       this.readFrame();
       return;
     }
-    if (!this.main.has_run()) return;
+    if (!this.main.particle_count()) return;
     this.main.step(iters);
-    if (this.compare && this.cmp.has_run()) this.cmp.step(iters);
+    if (this.compare && this.cmp.particle_count()) this.cmp.step(iters);
     this.readFrame();
   }
 
@@ -535,13 +549,13 @@ export class Engine extends EventTarget {
       else this.advance(1);
       return true;
     }
-    if (!this.main.has_run()) return false;
+    if (!this.main.particle_count()) return false;
     if (this.main.done()) {
       if (this.autoRestart) {
         if (!this.holdUntil) this.holdUntil = now + this.holdMs;
         if (now >= this.holdUntil) {
           this.holdUntil = 0;
-          this.seed = (this.seed + 1) >>> 0;
+          this.seed = nextSeed(this.seed);
           this.resetRun();
         }
         return true;
@@ -569,6 +583,14 @@ export class Engine extends EventTarget {
     this.resetRun();
   }
 
+  /** The seed of the next runs: a decimal string, a BigInt or a safe integer (u64, exact; the
+   * library checks it and throws a message naming the seed). */
+  setSeed(v) {
+    this.probe.scenario_json('seed-check', 1, typeof v === 'bigint' ? v.toString() : v, false);
+    this.seed = String(v);
+    this.resetRun();
+  }
+
   setParticles(n) {
     this.particles = clampParticles(n);
     this.resetRun();
@@ -579,30 +601,33 @@ export class Engine extends EventTarget {
     this.resetRun();
   }
 
-  /** Counts and level of the run: the test hook `window.heatplan.state()`. */
+  /** Counts and level of the run, by name (the test hook `window.heatplan.state()`). */
   state() {
-    const m = this.main;
-    const c = this.counts;
+    const c = this.counts || {};
+    const pr = this.progress || this.main.progress();
     const last = this.replans[this.replans.length - 1];
-    const s = {
-      level: m.level(),
-      iteration: m.iteration(),
-      iterationsDone: m.iterations_done(),
-      particles: c ? c[0] : 0,
-      moving: c ? c[1] : 0,
-      reached: c ? c[2] : 0,
-      collided: c ? c[3] : 0,
-      stranded: c ? c[4] : 0,
-      inObstacle: c ? c[5] : 0,
-      touched: c ? c[6] : 0,
-      refusedMoves: c ? c[7] : 0,
-      reachedPerGoal: c ? Array.from(c.slice(8)) : [],
+    return {
+      level: pr.level,
+      iteration: pr.iteration,
+      iterationsDone: pr.iterationsDone,
+      totalIterations: pr.totalIterations,
+      particles: c.particles ?? 0,
+      moving: c.moving ?? 0,
+      reached: c.reached ?? 0,
+      collided: c.collided ?? 0,
+      stranded: c.stranded ?? 0,
+      inObstacle: c.inObstacle ?? 0,
+      touched: c.touched ?? 0,
+      refusedMoves: c.refusedMoves ?? 0,
+      reachedPerGoal: c.reachedPerGoal ?? [],
+      reachablePerGoal: c.reachablePerGoal ?? [],
       running: this.running,
-      done: m.done(),
+      done: pr.done,
       planning: this.svc.queued !== null || (this.svc.busy !== null && !this.svc.busy.planned),
       mode: this.mode,
       field: this.fieldKind,
       rule: this.rule,
+      seed: this.seed,
       goals: this.goals.length,
       mapVersion: this.mapVersion,
       planVersion: this.planVersion,
@@ -612,15 +637,16 @@ export class Engine extends EventTarget {
       worker: this.svc.mode === 'worker',
       error: this.error,
     };
-    return s;
   }
 }
 
 export const FORWARD_FRAMES = 420;
 export const FORWARD_HOLD = 90;
 
+/** A particle count within the page's floor and the library's MAX_PARTICLES (unclamped above
+ * until the wasm has loaded; init() clamps again). */
 export function clampParticles(n) {
   n = Math.round(Number(n));
   if (!Number.isFinite(n)) n = 3000;
-  return Math.max(MIN_PARTICLES, Math.min(MAX_PARTICLES, n));
+  return Math.max(MIN_PARTICLES, MAX_PARTICLES ? Math.min(MAX_PARTICLES, n) : n);
 }

@@ -11,7 +11,8 @@ export function computePlan(planner, job) {
   const res = { id: job.id };
   if (job.field === 'exact') {
     planner.set_field('exact');
-    planner.compute();
+    planner.compute_heat();
+    planner.compute_field();
     res.heat = planner.export_heat();
     res.gheat = planner.export_gaussian_heat();
   } else {

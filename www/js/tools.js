@@ -2,7 +2,7 @@
 // eraser with a size, rectangle, goal (click to add, drag to move, click to remove) and start
 // region. Edits change the engine's mask / goals / starts and ask it to re-plan.
 
-import { SIZE, MAX_GOALS } from './engine.js';
+import { SIZE, MAX_GOALS, TRAINED_MAX_GOALS } from './engine.js';
 
 export const TOOLS = ['brush', 'eraser', 'rect', 'goal', 'start'];
 
@@ -54,11 +54,12 @@ export class Tools {
       this.drag.goal = k;
       if (k < 0) {
         if (eng.goals.length >= MAX_GOALS) {
-          this.onMessage(`At most ${MAX_GOALS} goals (the network was trained with up to ${MAX_GOALS}). Click a goal to remove it.`);
+          this.onMessage(`At most ${MAX_GOALS} goals. Click a goal to remove it.`);
           this.drag = null;
           return;
         }
         eng.goals.push([round1(p[0]), round1(p[1])]);
+        if (eng.goals.length === TRAINED_MAX_GOALS + 1) this.onMessage(`Note: the learned field was trained with up to ${TRAINED_MAX_GOALS} goals; the exact field takes up to ${MAX_GOALS}.`);
         this.drag.goal = eng.goals.length - 1;
         this.drag.added = true;
         eng.mapChanged('goal');

@@ -2,7 +2,7 @@
 // multiple of 64 device pixels), the clutter background, insulators, obstacles, the heat kernel
 // as a colour map, score arrows, the start region, goals, particles and trails.
 
-import { SIZE, CELLS, STATUS, GOAL_NAMES } from './engine.js';
+import { SIZE, CELLS, STATUS, goalLetter } from './engine.js';
 
 export const GOAL_COLOURS = ['#1f9d55', '#d97706', '#7c3aed', '#0e7490', '#be185d', '#4d7c0f', '#9333ea', '#0369a1'];
 // Forward particles: darker shades of the goal colours, readable on the heat colour map.
@@ -210,7 +210,8 @@ export class View {
     ctx.textAlign = 'center';
     ctx.textBaseline = 'middle';
     L.goals.forEach(([x, y], k) => {
-      const bad = (L.goalStates && L.goalStates[k] !== 0) || (L.sealed && L.sealed[k]);
+      const st = L.goalStates && L.goalStates[k];
+      const bad = (st && st !== 'reachable' && st !== 'sealed') || (L.sealed && L.sealed[k]);
       const col = bad ? '#4b5563' : GOAL_COLOURS[k % GOAL_COLOURS.length];
       const cx = x * cell;
       const cy = y * cell;
@@ -235,7 +236,7 @@ export class View {
       roundRect(ctx, tx - tw / 2, ty - fs * 0.62, tw, fs * 1.24, fs * 0.3);
       ctx.fill();
       ctx.fillStyle = '#fff';
-      ctx.fillText(GOAL_NAMES[k], tx, ty + fs * 0.05);
+      ctx.fillText(goalLetter(k), tx, ty + fs * 0.05);
     });
   }
 

@@ -1,9 +1,9 @@
 // The run and the map in words: the status line and the canvas's text alternative.
 
-import { GOAL_NAMES } from './engine.js';
+import { goalLetter, LEVELS, ITERS_PER_LEVEL, LIMITS, SIZE } from './engine.js';
 
 const fmt = (n) => Number(n).toLocaleString('en-US');
-const goalName = (k) => `goal ${GOAL_NAMES[k]}`;
+const goalName = (k) => `goal ${goalLetter(k)}`;
 
 function list(items) {
   if (items.length <= 1) return items.join('');
@@ -17,8 +17,8 @@ export function goalProblems(eng) {
   const reach = eng.reachable || [];
   eng.goals.forEach((_, k) => {
     const st = states[k];
-    if (st === 1) out.push(`${goalName(k)} is covered by an obstacle`);
-    else if (st === 2) out.push(`${goalName(k)} sits in the insulating rim next to a wall, so it releases no heat`);
+    if (st === 'in-obstacle') out.push(`${goalName(k)} is covered by an obstacle`);
+    else if (st === 'in-rim') out.push(`${goalName(k)} sits in the insulating rim next to a wall, so it releases no heat`);
     else if (reach.length > k && reach[k] === 0 && eng.fields) out.push(`${goalName(k)} is sealed off: no path leads to it from the start region`);
   });
   return out;
@@ -61,32 +61,31 @@ export function mapDescription(eng) {
   let obstacles = 0;
   for (const v of eng.mask) obstacles += v ? 1 : 0;
   const pct = Math.round((100 * obstacles) / eng.mask.length);
-  const goals = eng.goals.map(([x, y], k) => `${GOAL_NAMES[k]} at (${Math.round(x)}, ${Math.round(y)})`);
+  const goals = eng.goals.map(([x, y], k) => `${goalLetter(k)} at (${Math.round(x)}, ${Math.round(y)})`);
   const starts = !eng.starts
     ? 'particles start anywhere in free space'
     : eng.starts.rect
       ? `particles start in the rectangle from (${eng.starts.rect[0]}, ${eng.starts.rect[1]}), ${eng.starts.rect[2]} by ${eng.starts.rect[3]} cells`
       : `particles start at ${eng.starts.points.length} given points`;
   const problems = goalProblems(eng);
-  return `Map of 64 by 64 cells, ${pct}% obstacles (${fmt(obstacles)} cells). ` +
+  return `Map of ${SIZE} by ${SIZE} cells, ${pct}% obstacles (${fmt(obstacles)} cells). ` +
     `${goals.length ? `Goals: ${list(goals)}.` : 'No goals.'} ${capitalise(starts)}.` +
     `${problems.length ? ` ${capitalise(list(problems))}.` : ''} ${statusText(eng)}`;
 }
 
 /** Level, iteration, heat time and sigma, in words. */
 export function levelText(eng) {
-  const w = eng.w;
   if (eng.mode === 'forward') {
     const steps = eng.main.forward_steps();
     const k = steps / 4;
-    return `Forward process · heat time k = ${k.toFixed(1)} · σ = ${Math.sqrt(2 * k).toFixed(1)} px · past level ${eng.forwardLevel()} of 10`;
+    return `Forward process · heat time k = ${k.toFixed(1)} · σ = ${Math.sqrt(2 * k).toFixed(1)} px · past level ${eng.forwardLevel()} of ${LEVELS}`;
   }
   const s = eng.state();
   const level = s.level;
-  const k = w.level_heat_time(level);
-  const sigma = w.level_sigma(level);
+  const k = LIMITS.levelTable[level - 1].heatTime;
+  const sigma = LIMITS.levelTable[level - 1].sigma;
   const planning = s.planning ? ` · re-planning with the ${s.field} field…` : '';
-  return `Level ${level} of 10 (counting down) · iteration ${s.iteration} / 100 · heat time k = ${k} · σ = ${sigma} px${planning}`;
+  return `Level ${level} of ${LEVELS} (counting down) · iteration ${s.iteration} / ${ITERS_PER_LEVEL} · heat time k = ${k} · σ = ${sigma} px${planning}`;
 }
 
 function capitalise(s) {
@@ -98,12 +97,12 @@ export function compareText(eng) {
   const c = eng.cmpCounts;
   if (eng.mode === 'forward') return 'Without insulators the particles walk straight through the walls.';
   if (!c) return '';
-  const n = c[0];
-  const per = Array.from(c.slice(8));
+  const n = c.particles;
+  const per = c.reachedPerGoal;
   const reached = per.map((v, k) => [v, k]).filter(([v]) => v > 0).map(([v, k]) => `${fmt(v)} at ${goalName(k)}`);
   const away = n - per.reduce((a, b) => a + b, 0);
   const parts = [];
   if (reached.length) parts.push(list(reached));
-  if (away) parts.push(`${fmt(away)} elsewhere (${fmt(c[6])} ran into walls)`);
+  if (away) parts.push(`${fmt(away)} elsewhere (${fmt(c.touched)} ran into walls)`);
   return `Gaussian: ${parts.join('; ')}.`;
 }

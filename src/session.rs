@@ -1,0 +1,739 @@
+//! One interactive planning run, natively: the scene being edited, the score field chosen for it
+//! (exact, Gaussian or learned, [`FieldKind`]), the heat kernel for drawing, the annealed
+//! Langevin sampler with the state of each particle ([`ParticleState`], the classification of
+//! [`crate::metrics`]), the goals each start can reach, and the forward process.
+//!
+//! The browser API ([`crate::web`]) only marshals this type; everything it answers is computed
+//! here, so `cargo test` covers it (`tests/session.rs`). Errors are messages that name the
+//! offending input (`"particles: must be 1..=100000, got 0"`), never panics.
+
+use std::collections::HashMap;
+use std::rc::Rc;
+
+use serde::Serialize;
+
+use crate::eval::planning_field;
+use crate::fields::FieldKind;
+use crate::forward::Forward;
+use crate::heat::{self, HeatLevels};
+use crate::map::{Map, Scene, Starts};
+use crate::metrics::{self, ParticleState, RunMetrics};
+use crate::model::LearnedField;
+use crate::params::{heat_time, level_steps, sigma_px, OnCollision, SamplerParams, CELLS, LEVELS, MAX_GOALS, MAX_PARTICLES, SIZE, TRAINED_MAX_GOALS};
+use crate::sampler::Sampler;
+use crate::scenario::{self, Scenario};
+use crate::score::ScoreGrid;
+
+/// Seed of the clutter background of the network's image: fixed, so that the page shows exactly
+/// what the learned field sees.
+pub const RENDER_SEED: u64 = 0;
+/// Floats of a whole score field: levels x cells x (dx, dy).
+pub const FIELD_LEN: usize = LEVELS * CELLS * 2;
+
+/// The limits and sizes a front end needs, all from [`crate::params`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Limits {
+    pub max_particles: usize,
+    pub max_goals: usize,
+    /// More goals than this only warn with the learned field.
+    pub trained_max_goals: usize,
+    /// Map side in cells.
+    pub size: usize,
+    pub cells: usize,
+    pub levels: usize,
+    pub iters_per_level: usize,
+    pub total_iterations: usize,
+    /// Floats of [`Session::export_field`].
+    pub field_len: usize,
+    /// Per level, 1-based order (index 0 = level 1): heat time, std and explicit steps.
+    pub level_table: Vec<LevelInfo>,
+}
+
+/// The numbers of one level.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct LevelInfo {
+    /// Heat time k = steps / 4.
+    pub heat_time: f32,
+    /// Free-space std, px.
+    pub sigma: f32,
+    /// Explicit steps 2 n^2.
+    pub explicit_steps: usize,
+}
+
+impl Limits {
+    /// The limits of the session's sampler recipe (the robust one).
+    pub fn current() -> Limits {
+        let p = SamplerParams::robust(OnCollision::Reject);
+        Limits {
+            max_particles: MAX_PARTICLES,
+            max_goals: MAX_GOALS,
+            trained_max_goals: TRAINED_MAX_GOALS,
+            size: SIZE,
+            cells: CELLS,
+            levels: LEVELS,
+            iters_per_level: p.iters_per_level,
+            total_iterations: p.total_iters(),
+            field_len: FIELD_LEN,
+            level_table: (0..LEVELS).map(|i| LevelInfo { heat_time: heat_time(i), sigma: sigma_px(i), explicit_steps: level_steps(i) }).collect(),
+        }
+    }
+}
+
+/// Why a goal can or cannot receive particles.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GoalState {
+    /// In free space, and (if there is a run) some particle can reach it.
+    Reachable,
+    /// Releases heat, but no particle of the run can reach it: a wall seals it off.
+    Sealed,
+    /// Covered by an obstacle.
+    InObstacle,
+    /// In the insulating rim (within one cell of an obstacle, or in the frame): no heat.
+    InRim,
+}
+
+/// The start region as a front end sees it: `"anywhere"`, `{"rect": [x, y, w, h]}` or
+/// `{"points": [[x, y], ...]}`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StartRegion {
+    Anywhere,
+    Rect([f32; 4]),
+    Points(Vec<[f32; 2]>),
+}
+
+/// The scene and the scenario settings of the last load, for a front end. The seed is a
+/// decimal string: exact beyond 2^53.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ScenarioInfo {
+    pub name: String,
+    pub particles: usize,
+    pub seed: String,
+    pub goals: Vec<[f32; 2]>,
+    pub starts: StartRegion,
+}
+
+/// Where a run is: level and iteration (1-based, as the paper counts), iterations done and in
+/// all, finished or not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Progress {
+    pub level: usize,
+    pub iteration: usize,
+    pub iterations_done: usize,
+    pub total_iterations: usize,
+    pub done: bool,
+}
+
+/// How many particles are in each state (and more), for the status line.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Counts {
+    pub particles: usize,
+    pub moving: usize,
+    pub reached: usize,
+    pub collided: usize,
+    pub stranded: usize,
+    /// Particles sitting on an obstacle cell (0 unless something is wrong).
+    pub in_obstacle: usize,
+    /// Particles that tried at least once to enter an obstacle.
+    pub touched: usize,
+    /// Refused moves in all (`reject`).
+    pub refused_moves: u64,
+    /// Particles at each goal.
+    pub reached_per_goal: Vec<usize>,
+    /// Particles whose start reaches each goal (0 for a free goal: sealed off).
+    pub reachable_per_goal: Vec<usize>,
+}
+
+/// A run: the sampler, the scene and field it started with, the state of every particle.
+struct Run {
+    sampler: Sampler,
+    scene: Scene,
+    field: Rc<ScoreGrid>,
+    /// Reachable goals per particle, shared by the particles of one start component.
+    reachable: Vec<Rc<Vec<usize>>>,
+    states: Vec<ParticleState>,
+    /// Flat views of `states` for drawing: the kind byte and the goal (-1 = none).
+    kinds: Vec<u8>,
+    goals: Vec<i8>,
+}
+
+impl Run {
+    fn classify(&mut self) {
+        let stopped = self.sampler.stopped();
+        for (k, &p) in self.sampler.positions().iter().enumerate() {
+            let s = ParticleState::classify(&self.scene, &self.reachable[k], p, stopped[k]);
+            self.states[k] = s;
+            self.kinds[k] = s.kind() as u8;
+            self.goals[k] = s.goal().map_or(-1, |g| g as i8);
+        }
+    }
+}
+
+/// One interactive planning session: a scene, its fields, a particle run, the forward process.
+pub struct Session {
+    scene: Scene,
+    name: String,
+    particles: usize,
+    seed: u64,
+    kind: FieldKind,
+    rule: OnCollision,
+    field: Option<Rc<ScoreGrid>>,
+    heat: Option<HeatLevels>,
+    run: Option<Run>,
+    forward: Option<Forward>,
+    learned: Option<LearnedField>,
+    learned_gaussian: Option<LearnedField>,
+}
+
+impl Default for Session {
+    fn default() -> Self {
+        Session::new()
+    }
+}
+
+/// A 1-based level (1..=10, as the paper counts) as a 0-based index.
+pub fn level_index(level: usize) -> Result<usize, String> {
+    if (1..=LEVELS).contains(&level) {
+        Ok(level - 1)
+    } else {
+        Err(format!("level: must be 1..={LEVELS}, got {level}"))
+    }
+}
+
+/// Flat x, y numbers as points on the map; `name` is the input's name in messages.
+pub fn points(name: &str, xy: &[f32]) -> Result<Vec<[f32; 2]>, String> {
+    if !xy.len().is_multiple_of(2) {
+        return Err(format!("{name}: expected x, y pairs, got {} numbers", xy.len()));
+    }
+    xy.chunks_exact(2)
+        .enumerate()
+        .map(|(i, c)| {
+            if !c[0].is_finite() || !c[1].is_finite() {
+                return Err(format!("{name}[{i}]: non-finite number"));
+            }
+            if !(0.0..SIZE as f32).contains(&c[0]) || !(0.0..SIZE as f32).contains(&c[1]) {
+                return Err(format!("{name}[{i}]: ({}, {}) is outside the map (0..{SIZE})", c[0], c[1]));
+            }
+            Ok([c[0], c[1]])
+        })
+        .collect()
+}
+
+/// A start region from its kind ("anywhere", "rect" = [x, y, w, h], "points" = x0 y0 ...) and
+/// numbers.
+pub fn starts_from(kind: &str, v: &[f32]) -> Result<Starts, String> {
+    match (kind, v.len()) {
+        ("anywhere", _) => Ok(Starts::Anywhere),
+        ("points", 0) => Err("starts: expected x, y pairs of points, got 0 numbers".into()),
+        ("points", _) => Ok(Starts::Points(points("starts", v)?)),
+        ("rect", 4) => {
+            let r = [v[0], v[1], v[2], v[3]];
+            if r.iter().any(|x| !x.is_finite()) {
+                return Err("starts: non-finite number".into());
+            }
+            if !(r[2] > 0.0 && r[3] > 0.0) {
+                return Err(format!("starts: w and h must be positive, got {} x {}", r[2], r[3]));
+            }
+            if r[0] < 0.0 || r[1] < 0.0 || r[0] + r[2] > SIZE as f32 || r[1] + r[3] > SIZE as f32 {
+                return Err(format!("starts: the rect must lie on the map (0..{SIZE})"));
+            }
+            Ok(Starts::Rect(r))
+        }
+        ("rect", n) => Err(format!("starts: a rect needs 4 numbers (x, y, w, h), got {n}")),
+        (other, _) => Err(format!("starts: unknown kind '{other}' (expected 'anywhere', 'rect' or 'points')")),
+    }
+}
+
+fn check_particles(n: usize) -> Result<(), String> {
+    if n == 0 || n > MAX_PARTICLES {
+        return Err(format!("particles: must be 1..={MAX_PARTICLES}, got {n}"));
+    }
+    Ok(())
+}
+
+fn normalised(u: &[f32]) -> Vec<f32> {
+    let total: f32 = u.iter().sum();
+    if total > 0.0 {
+        u.iter().map(|v| v / total).collect()
+    } else {
+        u.to_vec()
+    }
+}
+
+impl Session {
+    /// An empty map (only the frame insulates), no goals, exact field, `reject` rule.
+    pub fn new() -> Session {
+        Session {
+            scene: Scene::new(Map::empty(), Vec::new()),
+            name: "untitled".into(),
+            particles: scenario::DEFAULT_PARTICLES,
+            seed: 0,
+            kind: FieldKind::Exact,
+            rule: OnCollision::Reject,
+            field: None,
+            heat: None,
+            run: None,
+            forward: None,
+            learned: None,
+            learned_gaussian: None,
+        }
+    }
+
+    // -- the scene ------------------------------------------------------------------------------
+
+    /// The scene being edited (the run keeps the scene it started with).
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Set the map (`obstacles`: 4096 cells, row-major), the goals and the start region. Drops
+    /// the computed fields; the current run goes on.
+    pub fn set_map(&mut self, obstacles: Vec<bool>, goals: Vec<[f32; 2]>, starts: Starts) -> Result<(), String> {
+        if obstacles.len() != CELLS {
+            return Err(format!("mask: expected {CELLS} cells ({SIZE} x {SIZE}), got {}", obstacles.len()));
+        }
+        if goals.len() > MAX_GOALS {
+            return Err(format!("goals: at most {MAX_GOALS} goals, got {}", goals.len()));
+        }
+        points("goals", &goals.iter().flatten().copied().collect::<Vec<_>>())?;
+        if let Starts::Points(p) = &starts {
+            points("starts", &p.iter().flatten().copied().collect::<Vec<_>>())?;
+        }
+        let map = Map::new(obstacles);
+        if map.free_cells() == 0 {
+            return Err("mask: the map has no free cell".into());
+        }
+        self.scene = Scene { map, goals, starts };
+        self.drop_fields();
+        Ok(())
+    }
+
+    /// Load a scenario (SPEC section 10 JSON). On error the current scene is kept and the message
+    /// names the field. Returns the warnings (e.g. unreachable goals).
+    pub fn load_scenario(&mut self, json: &str) -> Result<Vec<String>, String> {
+        let sc = scenario::parse(json).map_err(|e| e.to_string())?;
+        let (scene, warnings) = sc.to_scene().map_err(|e| e.to_string())?;
+        if scene.goals.len() > MAX_GOALS {
+            return Err(format!("goals: at most {MAX_GOALS} goals, got {}", scene.goals.len()));
+        }
+        self.scene = scene;
+        self.name = sc.name.clone();
+        self.particles = sc.particles();
+        self.seed = sc.seed();
+        self.drop_fields();
+        Ok(warnings)
+    }
+
+    fn drop_fields(&mut self) {
+        self.field = None;
+        self.heat = None;
+        self.forward = None;
+    }
+
+    /// The current scene as a scenario (SPEC section 10 JSON, obstacles as a mask): indented
+    /// when `pretty`, compact otherwise.
+    pub fn scenario_json(&self, name: &str, particles: usize, seed: u64, pretty: bool) -> Result<String, String> {
+        check_particles(particles)?;
+        let sc = Scenario::from_scene(name, &self.scene, particles, seed);
+        if pretty {
+            Ok(sc.to_json())
+        } else {
+            serde_json::to_string(&sc).map_err(|e| e.to_string())
+        }
+    }
+
+    /// Warnings about the current scene (unreachable goals, goals close to walls, many goals).
+    pub fn warnings(&self) -> Result<Vec<String>, String> {
+        if self.scene.goals.is_empty() {
+            return Ok(vec!["goals: no goal yet; add one with the goal tool".into()]);
+        }
+        Scenario::from_scene(&self.name, &self.scene, self.particles, self.seed).validate().map_err(|e| e.to_string())
+    }
+
+    /// Name, particle count and seed of the last loaded scenario.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Particle count of the last loaded scenario.
+    pub fn scenario_particles(&self) -> usize {
+        self.particles
+    }
+    /// Seed of the last loaded scenario.
+    pub fn scenario_seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// The scene and the last loaded scenario's settings.
+    pub fn scenario_info(&self) -> ScenarioInfo {
+        let starts = match &self.scene.starts {
+            Starts::Anywhere => StartRegion::Anywhere,
+            Starts::Rect(r) => StartRegion::Rect(*r),
+            Starts::Points(p) => StartRegion::Points(p.clone()),
+        };
+        ScenarioInfo { name: self.name.clone(), particles: self.particles, seed: self.seed.to_string(), goals: self.scene.goals.clone(), starts }
+    }
+
+    /// Per goal of the current scene: in an obstacle, in the rim, sealed off from the run's
+    /// particles (needs a run on this scene's goals), or reachable.
+    pub fn goal_states(&self) -> Vec<GoalState> {
+        let reach = self.run.as_ref().filter(|r| r.scene == self.scene).map(|_| self.reachable_counts());
+        self.scene
+            .goals
+            .iter()
+            .enumerate()
+            .map(|(k, &g)| {
+                if self.scene.map.is_obstacle_at(g) {
+                    GoalState::InObstacle
+                } else if self.scene.map.goal_component(g).is_none() {
+                    GoalState::InRim
+                } else if reach.as_ref().is_some_and(|c| c[k] == 0) {
+                    GoalState::Sealed
+                } else {
+                    GoalState::Reachable
+                }
+            })
+            .collect()
+    }
+
+    // -- fields ---------------------------------------------------------------------------------
+
+    /// Choose the field; drops the computed one if the kind changes.
+    pub fn set_field(&mut self, kind: FieldKind) {
+        if kind != self.kind {
+            self.kind = kind;
+            self.field = None;
+        }
+    }
+    /// The chosen field.
+    pub fn field_kind(&self) -> FieldKind {
+        self.kind
+    }
+
+    /// Hand over burnpack weights for a learned field ("learned" replaces the embedded ones).
+    pub fn load_weights(&mut self, kind: FieldKind, bytes: &[u8]) -> Result<(), String> {
+        let target = kind.network().ok_or_else(|| format!("load_weights: '{}' is not a learned field (expected learned or learned-gaussian)", kind.name()))?;
+        let model = LearnedField::from_bytes_for(bytes, target).map_err(|e| format!("load_weights({}): {e}", kind.name()))?;
+        match kind {
+            FieldKind::Learned => self.learned = Some(model),
+            _ => self.learned_gaussian = Some(model),
+        }
+        if self.kind == kind {
+            self.field = None;
+        }
+        Ok(())
+    }
+    /// Are weights loaded for the learned Gaussian baseline?
+    pub fn has_learned_gaussian(&self) -> bool {
+        self.learned_gaussian.is_some()
+    }
+    /// Does this build embed trained weights for the learned heat-kernel field?
+    pub fn has_learned() -> bool {
+        !crate::model::PRETRAINED_BPK.is_empty()
+    }
+
+    /// The exact heat kernel (for drawing) and the chosen score field.
+    pub fn compute(&mut self) -> Result<(), String> {
+        self.compute_heat();
+        self.compute_field()
+    }
+
+    /// The exact insulator heat kernel of all levels.
+    pub fn compute_heat(&mut self) {
+        self.heat = Some(heat::solve(&self.scene.map, &self.scene.goals));
+    }
+
+    /// The chosen score field (the exact one reuses the heat of [`Session::compute_heat`]).
+    pub fn compute_field(&mut self) -> Result<(), String> {
+        let grid = match self.kind {
+            FieldKind::Exact => {
+                let h = match self.heat.take() {
+                    Some(h) => h,
+                    None => heat::solve(&self.scene.map, &self.scene.goals),
+                };
+                let g = heat::score_fields(&self.scene.map, &h);
+                self.heat = Some(h);
+                g
+            }
+            FieldKind::Gaussian => heat::gaussian_field(&self.scene),
+            FieldKind::Learned => self.learned_field()?,
+            FieldKind::LearnedGaussian => {
+                let model = self.learned_gaussian.as_ref().ok_or("learned-gaussian: no weights loaded (call load_weights(\"learned-gaussian\", bytes) with pretrained/gaussian.bpk)")?;
+                model.fields(&crate::render::render(&self.scene, RENDER_SEED))
+            }
+        };
+        self.field = Some(Rc::new(grid));
+        Ok(())
+    }
+
+    /// The learned heat-kernel field of the current scene (loads the embedded U-net once); also
+    /// the warm-up pass of the page.
+    pub fn learned_field(&mut self) -> Result<ScoreGrid, String> {
+        if self.learned.is_none() {
+            self.learned = Some(LearnedField::pretrained().map_err(|e| format!("learned: {e}"))?);
+        }
+        let model = self.learned.as_ref().ok_or("learned: no model")?;
+        Ok(model.fields(&crate::render::render(&self.scene, RENDER_SEED)))
+    }
+
+    /// Has a field been computed (or imported) for the current scene?
+    pub fn has_field(&self) -> bool {
+        self.field.is_some()
+    }
+
+    fn field_ref(&self) -> Result<&ScoreGrid, String> {
+        self.field.as_deref().ok_or_else(|| "field: nothing computed yet (call compute() first)".into())
+    }
+    fn heat_ref(&self) -> Result<&HeatLevels, String> {
+        self.heat.as_ref().ok_or_else(|| "heat: nothing computed yet (call compute() or compute_heat() first)".into())
+    }
+
+    /// The score field, all levels: level-major, row-major cells, (dx, dy) in d log u / d px.
+    pub fn export_field(&self) -> Result<Vec<f32>, String> {
+        let f = self.field_ref()?;
+        Ok((0..LEVELS).flat_map(|i| f.level(i).iter().flat_map(|v| [v[0], v[1]])).collect())
+    }
+
+    /// Install a field computed elsewhere (a worker), in the layout of [`Session::export_field`].
+    pub fn import_field(&mut self, data: &[f32]) -> Result<(), String> {
+        if data.len() != FIELD_LEN {
+            return Err(format!("field: expected {FIELD_LEN} floats ({LEVELS} levels x {SIZE} x {SIZE} x 2), got {}", data.len()));
+        }
+        if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+            return Err(format!("field: non-finite value at index {i}"));
+        }
+        let levels = data.chunks_exact(CELLS * 2).map(|l| l.chunks_exact(2).map(|c| [c[0], c[1]]).collect()).collect();
+        self.field = Some(Rc::new(ScoreGrid::from_levels(levels)));
+        Ok(())
+    }
+
+    /// The score field of one level (1-based): dx, dy per cell.
+    pub fn score(&self, level: usize) -> Result<Vec<f32>, String> {
+        let i = level_index(level)?;
+        Ok(self.field_ref()?.level(i).iter().flat_map(|v| [v[0], v[1]]).collect())
+    }
+
+    /// The exact heat kernel of one level (1-based) after smoothing, normalised to sum 1.
+    pub fn heat(&self, level: usize) -> Result<Vec<f32>, String> {
+        let i = level_index(level)?;
+        Ok(normalised(self.heat_ref()?.smoothed(i)))
+    }
+
+    /// All levels of [`Session::heat`], level-major.
+    pub fn export_heat(&self) -> Result<Vec<f32>, String> {
+        let h = self.heat_ref()?;
+        Ok((0..LEVELS).flat_map(|i| normalised(h.smoothed(i))).collect())
+    }
+
+    /// The plain Gaussian kernel (no insulators) of all levels for the side-by-side view: the
+    /// equal-weight mixture of normals of std sigma_i at the goals, at cell centres, normalised
+    /// per level.
+    pub fn export_gaussian_heat(&self) -> Vec<f32> {
+        let goals = &self.scene.goals;
+        let mut out = vec![0.0f32; LEVELS * CELLS];
+        if goals.is_empty() {
+            return out;
+        }
+        for (i, level) in out.chunks_exact_mut(CELLS).enumerate() {
+            let s2 = sigma_px(i) * sigma_px(i);
+            for (c, v) in level.iter_mut().enumerate() {
+                let p = [(c % SIZE) as f32 + 0.5, (c / SIZE) as f32 + 0.5];
+                *v = goals.iter().map(|g| (-((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2)).exp()).sum();
+            }
+            let total: f32 = level.iter().sum();
+            if total > 0.0 {
+                level.iter_mut().for_each(|v| *v /= total);
+            }
+        }
+        out
+    }
+
+    /// The network's input image as RGBA (exactly what the learned field sees).
+    pub fn render_image(&self) -> Vec<u8> {
+        crate::render::render(&self.scene, RENDER_SEED).pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect()
+    }
+
+    // -- the run --------------------------------------------------------------------------------
+
+    /// The collision rule of the next [`Session::reset`].
+    pub fn set_rule(&mut self, rule: OnCollision) {
+        self.rule = rule;
+    }
+    /// The collision rule.
+    pub fn rule(&self) -> OnCollision {
+        self.rule
+    }
+    /// The sampler parameters of a run: the robust recipe with the session's collision rule.
+    pub fn params(&self) -> SamplerParams {
+        SamplerParams::robust(self.rule)
+    }
+
+    /// Start a run: `n` particles from the start region, seeded, on the computed field (with the
+    /// wall treatment of the robust recipe, as the CLI and `eval::run_scene` apply it).
+    pub fn reset(&mut self, n: usize, seed: u64) -> Result<(), String> {
+        check_particles(n)?;
+        if self.scene.goals.is_empty() {
+            return Err("goals: add at least one goal before starting a run".into());
+        }
+        let base = self.field.clone().ok_or("field: nothing computed yet (call compute() first)")?;
+        let params = self.params();
+        let sampler = Sampler::new(&self.scene, n, params, seed)?;
+        let field = match planning_field(&base, &self.scene, &params) {
+            std::borrow::Cow::Owned(pushed) => Rc::new(pushed),
+            std::borrow::Cow::Borrowed(_) => base.clone(),
+        };
+        // Reachable goals depend only on the start component: look each component up once.
+        let mut cache: HashMap<Option<u32>, Rc<Vec<usize>>> = HashMap::new();
+        let goal_comps = self.scene.goal_components();
+        let reachable = sampler
+            .starts()
+            .iter()
+            .map(|&s| {
+                let c = self.scene.map.component_at(s);
+                cache.entry(c).or_insert_with(|| Rc::new((0..goal_comps.len()).filter(|&g| c.is_some() && goal_comps[g] == c).collect())).clone()
+            })
+            .collect();
+        let mut run = Run { sampler, scene: self.scene.clone(), field, reachable, states: vec![ParticleState::Moving; n], kinds: vec![0; n], goals: vec![-1; n] };
+        run.classify();
+        self.run = Some(run);
+        Ok(())
+    }
+
+    /// Drop the run.
+    pub fn clear_run(&mut self) {
+        self.run = None;
+    }
+    /// Is there a run?
+    pub fn has_run(&self) -> bool {
+        self.run.is_some()
+    }
+
+    /// Run up to `iterations` Langevin iterations; returns how many ran (fewer at the end).
+    pub fn step(&mut self, iterations: usize) -> Result<usize, String> {
+        let run = self.run.as_mut().ok_or("run: no run yet (call reset() first)")?;
+        let before = run.sampler.iterations_done();
+        let todo = iterations.min(run.sampler.params().total_iters() - before);
+        run.sampler.steps(todo, run.field.as_ref(), &run.scene.map);
+        run.classify();
+        Ok(run.sampler.iterations_done() - before)
+    }
+
+    /// The run's sampler (positions, starts, collision flags...).
+    pub fn sampler(&self) -> Option<&Sampler> {
+        self.run.as_ref().map(|r| &r.sampler)
+    }
+    /// Per-particle states of the run (empty without a run).
+    pub fn states(&self) -> &[ParticleState] {
+        self.run.as_ref().map_or(&[], |r| &r.states)
+    }
+    /// [`Session::states`] as [`ParticleKind`] bytes, for drawing.
+    pub fn state_kinds(&self) -> &[u8] {
+        self.run.as_ref().map_or(&[], |r| &r.kinds)
+    }
+    /// The goal each particle reached (-1 = none), for drawing.
+    pub fn reached_goals(&self) -> &[i8] {
+        self.run.as_ref().map_or(&[], |r| &r.goals)
+    }
+    /// Number of particles of the run (0 without a run).
+    pub fn particle_count(&self) -> usize {
+        self.states().len()
+    }
+
+    /// The counts of the run (all zero without a run).
+    pub fn counts(&self) -> Counts {
+        let Some(r) = &self.run else { return Counts::default() };
+        let mut c = Counts { particles: r.states.len(), reached_per_goal: vec![0; r.scene.goals.len()], reachable_per_goal: self.reachable_counts(), ..Counts::default() };
+        for s in &r.states {
+            match s {
+                ParticleState::Moving => c.moving += 1,
+                ParticleState::Reached(g) => {
+                    c.reached += 1;
+                    c.reached_per_goal[*g] += 1;
+                }
+                ParticleState::Collided => c.collided += 1,
+                ParticleState::Stranded => c.stranded += 1,
+            }
+        }
+        c.in_obstacle = r.sampler.positions().iter().filter(|&&p| r.scene.map.is_obstacle_at(p)).count();
+        c.touched = r.sampler.collided().iter().filter(|&&b| b).count();
+        c.refused_moves = r.sampler.refused().iter().map(|&x| x as u64).sum();
+        c
+    }
+
+    /// Per goal of the run: how many particles can reach it.
+    pub fn reachable_counts(&self) -> Vec<usize> {
+        let Some(r) = &self.run else { return Vec::new() };
+        let mut c = vec![0; r.scene.goals.len()];
+        for g in r.reachable.iter().flat_map(|v| v.iter()) {
+            c[*g] += 1;
+        }
+        c
+    }
+
+    /// The paper's metrics of the run so far ([`metrics::evaluate`]).
+    pub fn metrics(&self) -> Option<RunMetrics> {
+        self.run.as_ref().map(|r| metrics::evaluate(&r.scene, &r.sampler))
+    }
+
+    /// The level of the last iteration run, 1-based (10 = the widest, run first); 10 before the
+    /// first step.
+    pub fn level(&self) -> usize {
+        match self.sampler() {
+            Some(s) if s.iterations_done() > 0 => LEVELS - ((s.iterations_done() - 1) / s.params().iters_per_level).min(LEVELS - 1),
+            _ => LEVELS,
+        }
+    }
+    /// The index of the last iteration run within its level, 1..=100 (0 before the first step).
+    pub fn iteration(&self) -> usize {
+        match self.sampler() {
+            Some(s) if s.iterations_done() > 0 => (s.iterations_done() - 1) % s.params().iters_per_level + 1,
+            _ => 0,
+        }
+    }
+    /// Iterations done in the run.
+    pub fn iterations_done(&self) -> usize {
+        self.sampler().map_or(0, |s| s.iterations_done())
+    }
+    /// Iterations of a whole run.
+    pub fn total_iterations(&self) -> usize {
+        self.params().total_iters()
+    }
+    /// Has the run finished?
+    pub fn done(&self) -> bool {
+        self.sampler().is_some_and(|s| s.done())
+    }
+    /// Level, iteration, iterations done and in all, done.
+    pub fn progress(&self) -> Progress {
+        Progress { level: self.level(), iteration: self.iteration(), iterations_done: self.iterations_done(), total_iterations: self.total_iterations(), done: self.done() }
+    }
+
+    // -- the forward process --------------------------------------------------------------------
+
+    /// Release `n` particles at the goals; `insulated`: walls reflect them (the heat kernel),
+    /// otherwise they walk through obstacles (the plain Gaussian kernel).
+    pub fn forward_reset(&mut self, n: usize, seed: u64, insulated: bool) -> Result<(), String> {
+        check_particles(n)?;
+        self.forward = Some(Forward::new(&self.scene.map, &self.scene.goals, n, seed, insulated)?);
+        Ok(())
+    }
+    /// Advance the forward walk to `steps` explicit steps in all (never backwards; at most twice
+    /// the widest level's steps per call).
+    pub fn forward_advance_to(&mut self, steps: usize) -> Result<(), String> {
+        let f = self.forward.as_mut().ok_or("forward: call forward_reset() first")?;
+        f.advance(steps.saturating_sub(f.steps()).min(level_steps(LEVELS - 1) * 2));
+        Ok(())
+    }
+    /// The forward process, if released.
+    pub fn forward(&self) -> Option<&Forward> {
+        self.forward.as_ref()
+    }
+}
+
+/// A seed from its decimal digits (the exact u64; JS numbers lose digits beyond 2^53).
+pub fn parse_seed(s: &str) -> Result<u64, String> {
+    s.trim().parse().map_err(|_| format!("seed: expected an integer 0..={}, got '{s}'", u64::MAX))
+}
