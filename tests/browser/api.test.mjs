@@ -8,7 +8,7 @@ import { fileURLToPath } from 'node:url';
 
 const pkg = new URL('../../www/pkg/', import.meta.url);
 const wasm = await import(new URL('heatplan.js', pkg));
-wasm.initSync({ module: fs.readFileSync(fileURLToPath(new URL('heatplan_bg.wasm', pkg))) });
+const exports = wasm.initSync({ module: fs.readFileSync(fileURLToPath(new URL('heatplan_bg.wasm', pkg))) });
 const { Planner } = wasm;
 
 const SPEC_EXAMPLE = JSON.stringify({
@@ -39,9 +39,12 @@ function throwsWith(fn, re) {
 function planned(json = SPEC_EXAMPLE) {
   const p = new Planner();
   p.load_scenario(json);
-  p.compute();
+  p.compute_heat();
+  p.compute_field();
   return p;
 }
+
+const L = wasm.limits();
 
 test('set_map rejects bad masks, goals and start regions', () => {
   const p = new Planner();
@@ -55,7 +58,7 @@ test('set_map rejects bad masks, goals and start regions', () => {
   throwsWith(() => p.set_map(mask, new Float32Array([5, 5]), 'rect', new Float32Array([60, 2, 10, 4])), /^starts: the rect must lie on the map/);
   throwsWith(() => p.set_map(mask, new Float32Array([5, 5]), 'circle', new Float32Array()), /^starts: unknown kind 'circle'/);
   throwsWith(() => p.set_map(new Uint8Array(4096).fill(1), new Float32Array([5, 5]), 'anywhere', new Float32Array()), /no free cell/);
-  throwsWith(() => p.set_map(mask, new Float32Array(40), 'anywhere', new Float32Array()), /^goals: at most 16 goals/);
+  throwsWith(() => p.set_map(mask, new Float32Array(40), 'anywhere', new Float32Array()), new RegExp(`^goals: at most ${L.maxGoals} goals`));
 });
 
 test('load_scenario reports the offending field and keeps the current map', () => {
@@ -76,13 +79,11 @@ test('load_scenario reports the offending field and keeps the current map', () =
 test('field, rule and level arguments are checked', () => {
   const p = new Planner();
   throwsWith(() => p.set_field('neural'), /^field: unknown field 'neural'/);
-  assert.equal(p.field(), 'exact');
   throwsWith(() => p.set_rule('bounce'), /unknown collision rule 'bounce'/);
-  assert.equal(p.rule(), 'reject');
-  throwsWith(() => wasm.level_sigma(0), /^level: must be 1..=10/);
-  throwsWith(() => wasm.level_heat_time(11), /^level: must be 1..=10/);
-  assert.equal(wasm.level_sigma(10), 85);
-  assert.equal(wasm.level_heat_time(1), 12.5);
+  throwsWith(() => p.score(0), /^level: must be 1..=10/);
+  assert.equal(L.levelTable.length, L.levels);
+  assert.equal(L.levelTable[L.levels - 1].sigma, 85);
+  assert.equal(L.levelTable[0].heatTime, 12.5);
 });
 
 test('calls in the wrong order explain what is missing', () => {
@@ -94,16 +95,17 @@ test('calls in the wrong order explain what is missing', () => {
   throwsWith(() => p.heat(3), /^heat: nothing computed yet/);
   throwsWith(() => p.forward_advance_to(10), /^forward: call forward_reset/);
   const empty = new Planner();
-  empty.compute();
+  empty.compute_field();
   throwsWith(() => empty.reset(100, 1n), /^goals: add at least one goal/);
 });
 
 test('run arguments and imported fields are validated', () => {
   const p = planned();
-  throwsWith(() => p.reset(0, 1n), /^particles: must be 1..=100000/);
-  throwsWith(() => p.reset(1_000_000, 1n), /^particles: must be 1..=100000/);
-  throwsWith(() => p.import_field(new Float32Array(12)), /^field: expected 81920 floats/);
-  const bad = new Float32Array(81920);
+  const range = new RegExp(`^particles: must be 1..=${L.maxParticles}`);
+  throwsWith(() => p.reset(0, 1n), range);
+  throwsWith(() => p.reset(L.maxParticles + 1, 1n), range);
+  throwsWith(() => p.import_field(new Float32Array(12)), new RegExp(`^field: expected ${L.fieldLen} floats`));
+  const bad = new Float32Array(L.fieldLen);
   bad[5] = Infinity;
   throwsWith(() => p.import_field(bad), /^field: non-finite value at index 5/);
   throwsWith(() => p.score(0), /^level: must be 1..=10/);
@@ -112,7 +114,7 @@ test('run arguments and imported fields are validated', () => {
   const mask = new Uint8Array(4096);
   for (let y = 10; y < 30; y++) for (let x = 10; x < 30; x++) mask[y * 64 + x] = 1;
   q.set_map(mask, new Float32Array([50, 50]), 'rect', new Float32Array([12, 12, 10, 10]));
-  q.compute();
+  q.compute_field();
   throwsWith(() => q.reset(100, 1n), /^starts: no free point/);
   // The forward process needs a goal that releases heat.
   const r = new Planner();
@@ -131,8 +133,8 @@ test('the learned field either works or explains why not', () => {
   p.load_scenario(SPEC_EXAMPLE);
   p.set_field('learned');
   if (p.has_learned()) {
-    p.compute();
-    assert.equal(p.export_field().length, 81920);
+    p.compute_field();
+    assert.equal(p.export_field().length, L.fieldLen);
   } else {
     throwsWith(() => p.compute(), /^learned: /);
   }
@@ -151,36 +153,99 @@ test('the Gaussian-diffusion U-net needs its weights handed over, and checks the
   assert.equal(p.has_learned_gaussian(), true);
   p.compute_field();
   const f = p.export_field();
-  assert.equal(f.length, 81920);
+  assert.equal(f.length, L.fieldLen);
   assert.ok(f.some((v) => v !== 0) && f.every(Number.isFinite));
 });
 
 test('after all those errors the module still plans', () => {
   const p = planned();
-  p.reset(500, 7n);
+  p.reset(500, '7');
   assert.equal(p.positions().length, 1000);
-  assert.deepEqual([p.level(), p.iteration()], [10, 0]);
+  const at = () => { const g = p.progress(); return [g.level, g.iteration]; };
+  assert.deepEqual(at(), [L.levels, 0]);
   p.step(1);
-  assert.deepEqual([p.level(), p.iteration()], [10, 1]);
-  p.step(99);
-  assert.deepEqual([p.level(), p.iteration()], [10, 100]);
+  assert.deepEqual(at(), [L.levels, 1]);
+  p.step(L.itersPerLevel - 1);
+  assert.deepEqual(at(), [L.levels, L.itersPerLevel]);
   p.step(1);
-  assert.deepEqual([p.level(), p.iteration()], [9, 1]);
+  assert.deepEqual(at(), [L.levels - 1, 1]);
   let done = 0;
   while (!p.done()) done += p.step(50);
-  assert.equal(done, 899);
-  assert.deepEqual([p.level(), p.iteration(), p.iterations_done()], [1, 100, 1000]);
+  assert.equal(done, L.totalIterations - L.itersPerLevel - 1);
+  assert.deepEqual(p.progress(), { level: 1, iteration: L.itersPerLevel, iterationsDone: L.totalIterations, totalIterations: L.totalIterations, done: true });
   const c = p.counts();
-  // [particles, moving, reached, collided, stranded, in_obstacle, touched, refused, per goal...]
-  assert.equal(c[0], 500);
-  assert.equal(c[5], 0, 'no particle inside an obstacle');
-  assert.ok(c[2] >= 475, `at least 95% reached a goal, got ${c[2]}`);
-  assert.equal(p.statuses().length, 500);
-  assert.equal(p.heat(10).length, 4096);
-  assert.equal(p.score(10).length, 8192);
-  assert.equal(p.render_image().length, 64 * 64 * 4);
+  assert.equal(c.particles, 500);
+  assert.equal(c.moving + c.reached + c.collided + c.stranded, 500, 'the named counts add up');
+  assert.equal(c.reachedPerGoal.reduce((a, b) => a + b, 0), c.reached);
+  assert.equal(c.inObstacle, 0, 'no particle inside an obstacle');
+  assert.ok(c.reached >= 475, `at least 95% reached a goal, got ${c.reached}`);
+  assert.deepEqual(p.goal_states(), ['reachable', 'reachable']);
+  const m = p.metrics();
+  assert.equal(m.particles, 500);
+  assert.equal(m.success_rate, c.reached / (c.particles - c.stranded), 'the metrics use the same classification');
+  assert.equal(p.export_heat().length, L.levels * L.cells);
+  assert.equal(p.score(10).length, 2 * L.cells);
+  assert.equal(p.render_image().length, L.cells * 4);
   const json = p.scenario_json('again', 500, 7n, false);
   const q = new Planner();
   q.load_scenario(json);
   assert.deepEqual(q.obstacles(), p.obstacles(), 'the exported scenario loads back to the same map');
+  assert.deepEqual(q.scenario().starts, { rect: [40, 4, 20, 20] });
+});
+
+test('a wrong type for a string parameter is a JS Error naming the parameter, not a trap', () => {
+  const p = new Planner();
+  const mask = new Uint8Array(L.cells);
+  throwsWith(() => p.set_field(42), /^field: expected a string, got number/);
+  throwsWith(() => p.set_field({ kind: 'exact' }), /^field: expected a string, got object/);
+  throwsWith(() => p.set_rule(undefined), /^rule: expected a string, got undefined/);
+  throwsWith(() => p.load_scenario({ size: 64 }), /^json: expected a string, got object/);
+  throwsWith(() => p.load_scenario(7), /^json: expected a string, got number/);
+  throwsWith(() => p.set_map(mask, new Float32Array([5, 5]), 3, new Float32Array()), /^starts_kind: expected a string, got number/);
+  throwsWith(() => p.load_weights(null, new Uint8Array(3)), /^load_weights: expected a string, got object/);
+  throwsWith(() => p.scenario_json(1, 100, '1', false), /^name: expected a string, got number/);
+  throwsWith(() => p.scenario_json('x', 100, {}, false), /^seed: expected a string, got object/);
+  // The module still works.
+  p.load_scenario(SPEC_EXAMPLE);
+  p.set_field('gaussian');
+  p.compute_field();
+  p.reset(10, '3');
+  assert.equal(p.particle_count(), 10);
+});
+
+test('u64 seeds round-trip exactly (strings and BigInts, beyond 2^53)', () => {
+  const p = planned();
+  for (const seed of ['18446744073709551615', '9007199254740993', 18446744073709551615n, 2n ** 53n + 1n, '0']) {
+    const json = p.scenario_json('seeded', 100, seed, false);
+    assert.ok(json.includes(`"seed":${seed}`), json.slice(-60));
+    const q = new Planner();
+    q.load_scenario(json);
+    assert.equal(q.scenario().seed, String(seed));
+    p.reset(5, seed);
+  }
+  // 2^53 + 1 and 2^53 are different seeds (a JS number would merge them).
+  const starts = (seed) => { p.reset(20, seed); p.step(1); return Array.from(p.positions()); };
+  assert.notDeepEqual(starts('9007199254740993'), starts('9007199254740992'));
+  assert.deepEqual(starts(2n ** 53n + 1n), starts('9007199254740993'));
+  assert.deepEqual(starts(12), starts('12'), 'a safe integer is accepted as itself');
+  throwsWith(() => p.reset(5, 2 ** 53 + 2), /^seed: the number .* is not an exact/);
+  throwsWith(() => p.reset(5, -1), /^seed: the number -1 is not an exact/);
+  throwsWith(() => p.reset(5, '18446744073709551616'), /^seed: expected an integer 0..=18446744073709551615/);
+  throwsWith(() => p.reset(5, 2n ** 64n), /^seed: the BigInt is outside/);
+  throwsWith(() => p.reset(5, 'seven'), /^seed: expected an integer/);
+});
+
+test('the particle states are the library enum, read through zero-copy views', () => {
+  const p = planned();
+  p.reset(300, '5');
+  while (!p.done()) p.step(200);
+  const n = p.particle_count();
+  const c = p.counts();
+  const K = wasm.ParticleKind;
+  assert.equal(new Set([K.Moving, K.Reached, K.Collided, K.Stranded]).size, 4);
+  const st = new Uint8Array(exports.memory.buffer, p.states_ptr(), n);
+  const goal = new Int8Array(exports.memory.buffer, p.reached_goals_ptr(), n);
+  assert.equal(st.filter((s) => s === K.Reached).length, c.reached);
+  assert.equal(st.filter((s) => s === K.Moving).length, c.moving);
+  assert.equal(goal.filter((g) => g === 0).length, c.reachedPerGoal[0]);
 });

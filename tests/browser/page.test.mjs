@@ -4,7 +4,10 @@
 //  2. draw an obstacle with the pointer: the plan changes (new field, new run), still safe;
 //     the Gaussian-diffusion baseline's U-net (weights fetched on demand) plans on the same map;
 //  3. the drawn map survives a reload (it lives in the URL); a bad import keeps the map;
-//  4. screenshots in tests/browser/out/.
+//  4. window.heatplan.state() answers while the wasm loads (phase 'loading'); a wrong type for a
+//     string parameter is a JS Error; u64 seeds stay exact; dragging a start rectangle over a
+//     6 px corridor leaves the page answering;
+//  5. screenshots in tests/browser/out/.
 // Run: node page.test.mjs (after `make wasm`). Exit code 0 = pass.
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
@@ -87,6 +90,31 @@ async function main() {
     await page.goto(url);
 
     let first;
+    await check('window.heatplan.state() answers while the wasm is still loading', async () => {
+      const slow = await context.newPage();
+      slow.on('pageerror', (e) => errors.push(`slow: ${e.message}`));
+      let release;
+      const gate = new Promise((r) => (release = r));
+      await slow.route('**/heatplan_bg.wasm', async (route) => {
+        await gate;
+        await route.continue();
+      });
+      await slow.goto(url, { waitUntil: 'commit' });
+      // Before any module ran (the stub in index.html), then with app.js loaded but no wasm yet.
+      const early = await slow.evaluate(() => window.heatplan && window.heatplan.state());
+      assert.equal(early && early.phase, 'loading', JSON.stringify(early));
+      await slow.waitForFunction(() => window.heatplan && window.heatplan.engine, null, { timeout: 20000 });
+      const s = await slow.evaluate(() => window.heatplan.state());
+      log('state while loading', JSON.stringify(s));
+      assert.equal(s.phase, 'loading');
+      assert.equal(s.ready, false);
+      release();
+      await slow.waitForFunction(() => window.heatplan.ready && window.heatplan.state().phase !== 'loading', null, { timeout: 60000 });
+      const after = await slow.evaluate(() => window.heatplan.state());
+      assert.ok(['idle', 'planning', 'running', 'done'].includes(after.phase), after.phase);
+      await slow.close();
+    });
+
     await check('run on two goals, one sealed: >= 95% reach the reachable goal, none the sealed one, none in an obstacle', async () => {
       first = await waitDone(page);
       log('state', JSON.stringify(first));
@@ -98,6 +126,57 @@ async function main() {
       const status = await page.evaluate(() => window.heatplan.statusText());
       log('status line:', status);
       assert.match(status, /goal B is sealed off/i);
+      assert.equal(first.phase, 'done');
+      const log = await page.evaluate(() => window.heatplan.controller.log.map((t) => t.to));
+      for (const phase of ['idle', 'planning', 'running', 'done']) assert.ok(log.includes(phase), `the controller went through ${phase}: ${log}`);
+      assert.equal(first.totalIterations, await page.evaluate(() => window.heatplan.limits().totalIterations));
+    });
+
+    await check('a wrong type for a string parameter of the wasm API is a JS Error naming it', async () => {
+      const r = await page.evaluate(() => {
+        const out = [];
+        const p = window.heatplan.engine.main;
+        for (const f of [() => p.set_field(42), () => p.set_rule({}), () => p.load_scenario(7), () => window.heatplan.engine.probe.scenario_json('x', 10, 1.5, false)]) {
+          try {
+            f();
+            out.push('no error');
+          } catch (e) {
+            out.push(`${e instanceof Error}:${e.message}`);
+          }
+        }
+        return out;
+      });
+      log('wrong types:', JSON.stringify(r));
+      assert.match(r[0], /^true:field: expected a string, got number/);
+      assert.match(r[1], /^true:rule: expected a string, got object/);
+      assert.match(r[2], /^true:json: expected a string, got number/);
+      assert.match(r[3], /^true:seed: the number 1.5 is not an exact/);
+      assert.equal((await page.evaluate(() => window.heatplan.state())).error, null, 'the page goes on');
+    });
+
+    await check('u64 seeds round-trip exactly through the page', async () => {
+      // A seed beyond 2^53 in the scenario text (JSON.stringify of a JS number could not hold it).
+      const big = JSON.stringify({ ...SEALED, particles: 200 }).replace('"seed":11', '"seed":18446744073709551615');
+      await page.evaluate((t) => window.heatplan.load(t), big);
+      assert.equal((await page.evaluate(() => window.heatplan.state())).seed, '18446744073709551615');
+      assert.match(await page.evaluate(() => window.heatplan.scenario()), /"seed": 18446744073709551615\b/);
+      await page.evaluate(() => window.heatplan.setSeed('9007199254740993'));
+      assert.equal((await page.evaluate(() => window.heatplan.state())).seed, '9007199254740993');
+      assert.match(await page.evaluate(() => window.heatplan.scenario()), /"seed": 9007199254740993\b/);
+      await page.evaluate(() => window.heatplan.setSeed(2n ** 53n + 1n));
+      assert.equal((await page.evaluate(() => window.heatplan.state())).seed, '9007199254740993');
+      const bad = await page.evaluate(() => {
+        try {
+          window.heatplan.setSeed(2 ** 53 + 2);
+          return 'no error';
+        } catch (e) {
+          return e.message;
+        }
+      });
+      assert.match(bad, /^seed: the number .* is not an exact/);
+      // Back to the test's scenario.
+      await page.evaluate((t) => window.heatplan.load(t), JSON.stringify(SEALED));
+      await waitDone(page, (await page.evaluate(() => window.heatplan.state().planVersion)) + 1);
     });
     await page.screenshot({ path: `${OUT}sealed-done.png` });
 
@@ -230,6 +309,47 @@ async function main() {
       assert.equal(s.particles, 500);
       assert.ok(s.reachedPerGoal[0] >= 475, `embed: reached A ${s.reachedPerGoal[0]}`);
       assert.equal(s.reachedPerGoal[1], 0);
+    });
+
+    await check('dragging a start rectangle over a 6 px corridor does not freeze the page', async () => {
+      await page.goto(`${base}?speed=8&autoplay=0`);
+      await page.waitForFunction(() => window.heatplan?.ready && window.heatplan.state().planVersion >= 1);
+      const corridor = {
+        name: 'browser-test-corridor', size: 64,
+        obstacles: [{ rect: [10, 8, 44, 21] }, { rect: [10, 35, 44, 21] }],
+        goals: [[60, 32]], starts: { rect: [1, 2, 6, 60] }, particles: 20000, seed: 3,
+      };
+      const v = await page.evaluate((c) => {
+        window.heatplan.load(c);
+        return window.heatplan.state().planVersion;
+      }, corridor);
+      await page.waitForFunction((v) => window.heatplan.state().planVersion > v, v, { timeout: 60000 });
+      await page.evaluate(() => window.heatplan.engine.pause()); // the next plan waits at its start positions
+      await page.keyboard.press('a');
+      const before = await page.evaluate(() => window.heatplan.state().planVersion);
+      // Over the corridor (rows 29..35) and both walls: the valid start points form a thin line.
+      const [x0, y0] = await mapPoint(page, 16, 20);
+      const [x1, y1] = await mapPoint(page, 44, 44);
+      await page.mouse.move(x0, y0);
+      await page.mouse.down();
+      await page.mouse.move(x1, y1, { steps: 10 });
+      await page.mouse.up();
+      const t0 = Date.now();
+      const answer = await Promise.race([
+        page.evaluate(() => window.heatplan.state()),
+        new Promise((r) => setTimeout(() => r(null), 1000)),
+      ]);
+      log(`state() after the drag answered in ${Date.now() - t0} ms`);
+      assert.ok(answer, 'the page did not answer state() within a second of the drag');
+      const starts = await page.evaluate(() => window.heatplan.engine.starts);
+      assert.ok(starts && starts.rect && starts.rect[1] < 29 && starts.rect[1] + starts.rect[3] > 35, JSON.stringify(starts));
+      await page.waitForFunction((b) => window.heatplan.state().planVersion > b && window.heatplan.state().particles > 0, before, { timeout: 60000, polling: 100 });
+      const s = await page.evaluate(() => window.heatplan.state());
+      assert.equal(s.error, null);
+      assert.equal(s.particles, corridor.particles);
+      const ys = await page.evaluate(() => window.heatplan.engine.main.positions().filter((_, i) => i % 2 === 1));
+      assert.ok(ys.every((y) => y > 29 && y < 35), 'every particle starts in the corridor');
+      await page.screenshot({ path: `${OUT}corridor-start.png` });
     });
 
     await check('no uncaught errors on the page', async () => {
