@@ -73,7 +73,7 @@ test('load_scenario reports the offending field and keeps the current map', () =
   throwsWith(() => p.load_scenario(JSON.stringify({ ...JSON.parse(SPEC_EXAMPLE), obstacles: [{ rect: [0, 0, -1, 4] }] })), /obstacles\[0\]\.rect/);
   throwsWith(() => p.load_scenario(JSON.stringify({ ...JSON.parse(SPEC_EXAMPLE), particles: 0 })), /^particles: must be at least 1/);
   assert.deepEqual(p.obstacles(), before, 'a rejected scenario must not change the map');
-  assert.equal(p.name(), 'two-goals-one-sealed');
+  assert.equal(p.scenario().name, 'two-goals-one-sealed');
 });
 
 test('field, rule and level arguments are checked', () => {
@@ -92,7 +92,7 @@ test('calls in the wrong order explain what is missing', () => {
   throwsWith(() => p.reset(100, 1n), /^field: nothing computed yet/);
   throwsWith(() => p.step(1), /^run: no run yet/);
   throwsWith(() => p.export_field(), /^field: nothing computed yet/);
-  throwsWith(() => p.heat(3), /^heat: nothing computed yet/);
+  throwsWith(() => p.export_heat(), /^heat: nothing computed yet/);
   throwsWith(() => p.forward_advance_to(10), /^forward: call forward_reset/);
   const empty = new Planner();
   empty.compute_field();

@@ -101,7 +101,8 @@ async function main() {
       });
       await slow.goto(url, { waitUntil: 'commit' });
       // Before any module ran (the stub in index.html), then with app.js loaded but no wasm yet.
-      const early = await slow.evaluate(() => window.heatplan && window.heatplan.state());
+      await slow.waitForFunction(() => !!window.heatplan, null, { timeout: 20000 });
+      const early = await slow.evaluate(() => window.heatplan.state());
       assert.equal(early && early.phase, 'loading', JSON.stringify(early));
       await slow.waitForFunction(() => window.heatplan && window.heatplan.engine, null, { timeout: 20000 });
       const s = await slow.evaluate(() => window.heatplan.state());
