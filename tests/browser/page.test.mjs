@@ -128,8 +128,8 @@ async function main() {
       log('status line:', status);
       assert.match(status, /goal B is sealed off/i);
       assert.equal(first.phase, 'done');
-      const log = await page.evaluate(() => window.heatplan.controller.log.map((t) => t.to));
-      for (const phase of ['idle', 'planning', 'running', 'done']) assert.ok(log.includes(phase), `the controller went through ${phase}: ${log}`);
+      const trail = await page.evaluate(() => window.heatplan.controller.log.map((t) => t.to));
+      for (const phase of ['idle', 'planning', 'running', 'done']) assert.ok(trail.includes(phase), `the controller went through ${phase}: ${trail}`);
       assert.equal(first.totalIterations, await page.evaluate(() => window.heatplan.limits().totalIterations));
     });
 
