@@ -8,9 +8,15 @@
 
 test: test-rust test-browser
 
-# Rust unit, property and end-to-end tests, in the release profile (shares the build of the CLI).
+# Formatting and lints first (cheap, and they catch what review would), then the Rust unit,
+# property and end-to-end tests in the release profile (shares the build of the CLI), then the
+# same model code on burn's ndarray backend: the shipped weights must give the Flex reference
+# fields there too (tests/backend.rs).
 test-rust:
+	cargo fmt --check
+	cargo clippy --release --all-targets -- -D warnings
 	cargo test --release --all-targets
+	cargo test --release --no-default-features --features ndarray --test backend
 
 # The library alone for the browser, in the dev profile (`make wasm` builds it with wasm-pack).
 test-wasm:

@@ -129,7 +129,11 @@ fn try_scene(rng: &mut impl Rng, family: Family) -> Option<Scene> {
         goals.push(sample_goal(rng, &map, Where::AnyFree, &goals)?);
     }
     shuffle(rng, &mut goals);
-    Some(Scene { map, goals, starts: Starts::Anywhere })
+    Some(Scene {
+        map,
+        goals,
+        starts: Starts::Anywhere,
+    })
 }
 
 // ---------------------------------------------------------------------------------------------

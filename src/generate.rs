@@ -49,7 +49,6 @@ impl std::fmt::Display for Setting {
     }
 }
 
-
 /// A paper map of the given setting from a seed (deterministic on every platform).
 pub fn episode(seed: u64, setting: Setting) -> Scene {
     paper(&mut StdRng::seed_from_u64(seed), setting)
@@ -135,7 +134,11 @@ fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {
 pub(crate) fn segment_dist2(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if len2 > 0.0 {
+        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     dist2(p, [a[0] + t * dx, a[1] + t * dy])
 }
 
@@ -166,7 +169,9 @@ pub fn largest_component(map: &Map) -> Option<(u32, usize)> {
     for &c in map.components() {
         counts[c as usize] += 1;
     }
-    (1..counts.len()).map(|c| (c as u32, counts[c])).max_by_key(|&(c, n)| (n, std::cmp::Reverse(c)))
+    (1..counts.len())
+        .map(|c| (c as u32, counts[c]))
+        .max_by_key(|&(c, n)| (n, std::cmp::Reverse(c)))
 }
 
 /// Which component a new goal must be in.
@@ -332,10 +337,16 @@ fn try_paper(rng: &mut impl Rng, setting: Setting) -> Option<Scene> {
 /// The unreachable setting's guarantee: exactly one goal reachable from the largest component,
 /// and it (and a goal in a room) keep their clearance.
 fn check_unreachable(scene: &Scene, sealed: [f32; 2], room: bool) -> bool {
-    let Some((big, _)) = largest_component(&scene.map) else { return false };
+    let Some((big, _)) = largest_component(&scene.map) else {
+        return false;
+    };
     let reachable = scene.goal_components().iter().filter(|c| **c == Some(big)).count();
     let clear = scene.goals.iter().all(|&g| (g == sealed && !room) || scene.map.has_clearance(g));
-    let sealed_ok = if room { scene.map.goal_component(sealed) != Some(big) } else { scene.map.is_obstacle_at(sealed) };
+    let sealed_ok = if room {
+        scene.map.goal_component(sealed) != Some(big)
+    } else {
+        scene.map.is_obstacle_at(sealed)
+    };
     reachable == 1 && clear && sealed_ok
 }
 
@@ -461,7 +472,13 @@ fn u_shape(rng: &mut impl Rng, mask: &mut Mask) {
     // Local frame: u along the base, v along the arms (towards the opening).
     let horizontal = rng.random_bool(0.5);
     let s = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-    let to_xy = |u: f32, v: f32| if horizontal { [c[0] + u, c[1] + s * v] } else { [c[0] + s * v, c[1] + u] };
+    let to_xy = |u: f32, v: f32| {
+        if horizontal {
+            [c[0] + u, c[1] + s * v]
+        } else {
+            [c[0] + s * v, c[1] + u]
+        }
+    };
     let h = w / 2.0;
     rect_between(mask, to_xy(-h, 0.0), to_xy(h, t));
     rect_between(mask, to_xy(-h, 0.0), to_xy(-h + t, d));
@@ -587,7 +604,11 @@ fn try_rich(rng: &mut impl Rng, n: usize) -> Option<Scene> {
         return None;
     }
     for &k in kinds.iter().filter(|k| matches!(k, GoalKind::Main | GoalKind::AnyFree)) {
-        let place = if k == GoalKind::Main { Where::Component(big) } else { Where::AnyFree };
+        let place = if k == GoalKind::Main {
+            Where::Component(big)
+        } else {
+            Where::AnyFree
+        };
         goals.push(sample_goal(rng, &map, place, &goals)?);
     }
     let specials_ok = special.iter().all(|&(g, k)| match k {
@@ -598,5 +619,9 @@ fn try_rich(rng: &mut impl Rng, n: usize) -> Option<Scene> {
         return None;
     }
     shuffle(rng, &mut goals);
-    Some(Scene { map, goals, starts: Starts::Anywhere })
+    Some(Scene {
+        map,
+        goals,
+        starts: Starts::Anywhere,
+    })
 }

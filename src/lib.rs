@@ -33,11 +33,11 @@ pub mod model;
 pub mod params;
 pub mod render;
 pub mod sampler;
-pub mod table;
 pub mod scenario;
 pub mod score;
 pub mod seed;
 pub mod session;
+pub mod table;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod train;
 #[cfg(target_arch = "wasm32")]

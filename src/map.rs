@@ -34,7 +34,12 @@ impl Map {
         assert_eq!(obstacle.len(), CELLS, "obstacle mask must have {CELLS} cells");
         let insulator = insulators(&obstacle);
         let (component, n_components) = components(&insulator);
-        Map { obstacle, insulator, component, n_components }
+        Map {
+            obstacle,
+            insulator,
+            component,
+            n_components,
+        }
     }
 
     /// A map with no obstacles (the frame still insulates).
@@ -173,9 +178,7 @@ pub fn insulators(obstacle: &[bool]) -> Vec<bool> {
             let near = (-d..=d).any(|dy| {
                 (-d..=d).any(|dx| {
                     let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                    (0..SIZE as i64).contains(&nx)
-                        && (0..SIZE as i64).contains(&ny)
-                        && obstacle[idx(nx as usize, ny as usize)]
+                    (0..SIZE as i64).contains(&nx) && (0..SIZE as i64).contains(&ny) && obstacle[idx(nx as usize, ny as usize)]
                 })
             });
             ins[idx(x, y)] = frame || near;
@@ -229,7 +232,11 @@ pub struct Scene {
 
 impl Scene {
     pub fn new(map: Map, goals: Vec<[f32; 2]>) -> Scene {
-        Scene { map, goals, starts: Starts::Anywhere }
+        Scene {
+            map,
+            goals,
+            starts: Starts::Anywhere,
+        }
     }
 
     /// Component of each goal (None = unreachable from anywhere).
@@ -250,6 +257,11 @@ impl Scene {
 
     /// Indices of goals no particle can reach.
     pub fn unreachable_goals(&self) -> Vec<usize> {
-        self.goal_components().iter().enumerate().filter(|(_, c)| c.is_none()).map(|(i, _)| i).collect()
+        self.goal_components()
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.is_none())
+            .map(|(i, _)| i)
+            .collect()
     }
 }

@@ -1,4 +1,4 @@
-//! Planning metrics (SPEC section 8): success, collisions, stranded particles, the paper's KL
+//! Planning metrics (`docs/method.md` §8): success, collisions, stranded particles, the paper's KL
 //! estimator and the share of each goal among the successful particles.
 
 use serde::Serialize;
@@ -175,7 +175,12 @@ pub fn states_of(scene: &Scene, starts: &[[f32; 2]], ends: &[[f32; 2]], stopped:
         let c = scene.map.component_at(s);
         (0..scene.goals.len()).filter(|&g| c.is_some() && goal_comps[g] == c).collect()
     };
-    starts.iter().zip(ends).enumerate().map(|(k, (&s, &e))| ParticleState::classify(scene, &reach(s), e, stopped.get(k).copied().unwrap_or(false))).collect()
+    starts
+        .iter()
+        .zip(ends)
+        .enumerate()
+        .map(|(k, (&s, &e))| ParticleState::classify(scene, &reach(s), e, stopped.get(k).copied().unwrap_or(false)))
+        .collect()
 }
 
 /// The metrics of particles already classified.
@@ -190,7 +195,12 @@ pub fn evaluate_states(scene: &Scene, states: &[ParticleState], ends: &[[f32; 2]
         }
     }
     let successes: usize = per_goal.iter().sum();
-    let scored_positions: Vec<[f32; 2]> = outcomes.iter().zip(ends).filter(|(o, _)| **o != Outcome::Stranded).map(|(_, &p)| p).collect();
+    let scored_positions: Vec<[f32; 2]> = outcomes
+        .iter()
+        .zip(ends)
+        .filter(|(o, _)| **o != Outcome::Stranded)
+        .map(|(_, &p)| p)
+        .collect();
     let scored = n - stranded;
     RunMetrics {
         particles: n,
@@ -200,7 +210,10 @@ pub fn evaluate_states(scene: &Scene, states: &[ParticleState], ends: &[[f32; 2]
         stranded,
         kl: kl(&scene.goals, &scored_positions),
         kl_all: kl(&scene.goals, ends),
-        mode_shares: per_goal.iter().map(|&c| if successes > 0 { c as f64 / successes as f64 } else { 0.0 }).collect(),
+        mode_shares: per_goal
+            .iter()
+            .map(|&c| if successes > 0 { c as f64 / successes as f64 } else { 0.0 })
+            .collect(),
         unreachable_goals: scene.unreachable_goals(),
     }
 }

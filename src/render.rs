@@ -77,7 +77,11 @@ fn to_image(px: &[[f32; 3]]) -> RgbImage {
 
 /// A random mid-tone colour (each channel 60..240).
 fn random_colour(rng: &mut impl Rng) -> [f32; 3] {
-    [rng.random_range(60.0..240.0), rng.random_range(60.0..240.0), rng.random_range(60.0..240.0)]
+    [
+        rng.random_range(60.0..240.0),
+        rng.random_range(60.0..240.0),
+        rng.random_range(60.0..240.0),
+    ]
 }
 
 fn lerp3(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
@@ -118,7 +122,11 @@ impl Blob {
             reach: a.max(b),
             colour: random_colour(rng),
             opacity: rng.random_range(0.35..0.95),
-            soft: if rng.random_bool(0.3) { rng.random_range(0.05..0.2) } else { rng.random_range(0.5..1.0) },
+            soft: if rng.random_bool(0.3) {
+                rng.random_range(0.05..0.2)
+            } else {
+                rng.random_range(0.5..1.0)
+            },
         }
     }
 
@@ -248,9 +256,7 @@ fn apple_at(u: f32, v: f32) -> Option<[f32; 3]> {
         return Some(if pv.abs() < 0.22 && pu.abs() < 1.9 { LEAF_DARK } else { LEAF });
     }
     // Body: two lobes and a rounder bottom, minus a dimple at the top.
-    let in_body = d2(u, v, -1.9, 0.4) <= 4.3 * 4.3
-        || d2(u, v, 1.9, 0.4) <= 4.3 * 4.3
-        || d2(u, v, 0.0, 1.0) <= 3.6 * 3.6;
+    let in_body = d2(u, v, -1.9, 0.4) <= 4.3 * 4.3 || d2(u, v, 1.9, 0.4) <= 4.3 * 4.3 || d2(u, v, 0.0, 1.0) <= 3.6 * 3.6;
     if !in_body || d2(u, v, 0.0, -4.7) <= 1.4 * 1.4 {
         return None;
     }

@@ -105,7 +105,10 @@ pub enum ScenarioError {
 
 impl ScenarioError {
     fn field(field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
-        ScenarioError::Field { field: field.into(), message: message.into() }
+        ScenarioError::Field {
+            field: field.into(),
+            message: message.into(),
+        }
     }
 
     /// The path of the field the error is about, if any (e.g. `goals[1]`).
@@ -158,7 +161,11 @@ pub fn parse_bytes(bytes: &[u8]) -> Result<Scenario, ScenarioError> {
     let text = std::str::from_utf8(body).map_err(|e| {
         let at = e.valid_up_to();
         let line = 1 + body[..at].iter().filter(|&&b| b == b'\n').count();
-        ScenarioError::InvalidUtf8 { offset: skipped + at, byte: body[at], line }
+        ScenarioError::InvalidUtf8 {
+            offset: skipped + at,
+            byte: body[at],
+            line,
+        }
     })?;
     parse_text(text)
 }
@@ -173,7 +180,10 @@ pub fn parse(json: &str) -> Result<Scenario, ScenarioError> {
 fn parse_text(json: &str) -> Result<Scenario, ScenarioError> {
     if let Some(offset) = too_deep(json) {
         let path = path_at(json, offset, true);
-        return Err(ScenarioError::field(or_top(&path), format!("nested deeper than {MAX_DEPTH} levels (a scenario nests 4)")));
+        return Err(ScenarioError::field(
+            or_top(&path),
+            format!("nested deeper than {MAX_DEPTH} levels (a scenario nests 4)"),
+        ));
     }
     let value: serde_json::Value = serde_json::from_str(json).map_err(|e| json_error(json, &e, false))?;
     if !value.is_object() {
@@ -185,7 +195,10 @@ fn parse_text(json: &str) -> Result<Scenario, ScenarioError> {
             serde_json::Value::Bool(_) => "a boolean",
             _ => "null",
         };
-        return Err(ScenarioError::field("scenario", format!("expected a JSON object {{\"name\": ..., \"size\": 64, ...}}, got {got}")));
+        return Err(ScenarioError::field(
+            "scenario",
+            format!("expected a JSON object {{\"name\": ..., \"size\": 64, ...}}, got {got}"),
+        ));
     }
     let scenario: Scenario = serde_json::from_str(json).map_err(|e| json_error(json, &e, true))?;
     scenario.check_fields()?;
@@ -237,7 +250,11 @@ impl Scenario {
             Some(StartsSpec::Rect(r)) => Starts::Rect(*r),
             Some(StartsSpec::Points(p)) => Starts::Points(p.clone()),
         };
-        let scene = Scene { map, goals: self.goals.clone(), starts };
+        let scene = Scene {
+            map,
+            goals: self.goals.clone(),
+            starts,
+        };
         let mut warnings = goal_warnings(&scene);
         warnings.extend(start_checks(&scene)?);
         Ok((scene, warnings))
@@ -300,14 +317,26 @@ impl Scenario {
     /// Field checks that need no map: size, shapes, mask shape, goals, starts, particles.
     fn check_fields(&self) -> Result<(), ScenarioError> {
         if self.goals.len() > MAX_GOALS {
-            return Err(ScenarioError::field("goals", format!("at most {MAX_GOALS} goals, got {}", self.goals.len())));
+            return Err(ScenarioError::field(
+                "goals",
+                format!("at most {MAX_GOALS} goals, got {}", self.goals.len()),
+            ));
         }
         if self.obstacles.len() > MAX_OBSTACLES {
-            return Err(ScenarioError::field("obstacles", format!("at most {MAX_OBSTACLES} shapes, got {} (draw finer obstacles with a mask)", self.obstacles.len())));
+            return Err(ScenarioError::field(
+                "obstacles",
+                format!(
+                    "at most {MAX_OBSTACLES} shapes, got {} (draw finer obstacles with a mask)",
+                    self.obstacles.len()
+                ),
+            ));
         }
         if let Some(StartsSpec::Points(p)) = &self.starts {
             if p.len() > MAX_START_POINTS {
-                return Err(ScenarioError::field("starts", format!("at most {MAX_START_POINTS} start points, got {}", p.len())));
+                return Err(ScenarioError::field(
+                    "starts",
+                    format!("at most {MAX_START_POINTS} start points, got {}", p.len()),
+                ));
             }
         }
         if self.size != SIZE {
@@ -331,9 +360,7 @@ impl Scenario {
         match &self.starts {
             None => {}
             Some(StartsSpec::Rect(r)) => check_rect("starts.rect", r)?,
-            Some(StartsSpec::Points(p)) if p.is_empty() => {
-                return Err(ScenarioError::field("starts", "the list of start points is empty"))
-            }
+            Some(StartsSpec::Points(p)) if p.is_empty() => return Err(ScenarioError::field("starts", "the list of start points is empty")),
             Some(StartsSpec::Points(p)) => {
                 for (i, q) in p.iter().enumerate() {
                     check_point(&format!("starts[{i}]"), q)?;
@@ -342,9 +369,10 @@ impl Scenario {
         }
         match self.particles {
             Some(0) => Err(ScenarioError::field("particles", "must be at least 1")),
-            Some(n) if n > MAX_PARTICLES => {
-                Err(ScenarioError::field("particles", format!("must be at most {MAX_PARTICLES} (params::MAX_PARTICLES), got {n}")))
-            }
+            Some(n) if n > MAX_PARTICLES => Err(ScenarioError::field(
+                "particles",
+                format!("must be at most {MAX_PARTICLES} (params::MAX_PARTICLES), got {n}"),
+            )),
             _ => Ok(()),
         }
     }
@@ -369,7 +397,10 @@ fn check_on_map(field: &str, name: &str, value: f32) -> Result<(), ScenarioError
     if (0.0..=M).contains(&value) {
         Ok(())
     } else {
-        Err(ScenarioError::field(field, format!("{name} = {value} is outside the map (0..{SIZE})")))
+        Err(ScenarioError::field(
+            field,
+            format!("{name} = {value} is outside the map (0..{SIZE})"),
+        ))
     }
 }
 
@@ -417,7 +448,10 @@ fn check_mask(rows: &[String]) -> Result<(), ScenarioError> {
     for (i, row) in rows.iter().enumerate() {
         let n = row.chars().count();
         if n != SIZE {
-            return Err(ScenarioError::field(format!("mask[{i}]"), format!("expected {SIZE} characters, got {n}")));
+            return Err(ScenarioError::field(
+                format!("mask[{i}]"),
+                format!("expected {SIZE} characters, got {n}"),
+            ));
         }
     }
     Ok(())
@@ -544,7 +578,11 @@ fn json_error(json: &str, e: &serde_json::Error, is_json: bool) -> ScenarioError
         // `[`, so it is not cut off the joined path).
         let parent = path_at(json, offset, false);
         let field = if parent.is_empty() { name } else { format!("{parent}.{name}") };
-        return ScenarioError::UnknownField { field, line: e.line(), column: e.column() };
+        return ScenarioError::UnknownField {
+            field,
+            line: e.line(),
+            column: e.column(),
+        };
     }
     if let Some(name) = quoted_name(&msg, "missing field `") {
         // The error is at the end of the object that lacks the field: its path, not its last
@@ -559,7 +597,11 @@ fn json_error(json: &str, e: &serde_json::Error, is_json: bool) -> ScenarioError
 
 /// The path, or `scenario` for the top level (`scenario[0]` if the top level is an array).
 fn or_top(path: &str) -> String {
-    if path.is_empty() || path.starts_with('[') { format!("scenario{path}") } else { path.to_string() }
+    if path.is_empty() || path.starts_with('[') {
+        format!("scenario{path}")
+    } else {
+        path.to_string()
+    }
 }
 
 /// The name between `prefix` and the next backquote of a serde message.
@@ -590,14 +632,21 @@ pub fn path_at(json: &str, offset: usize, last_key: bool) -> String {
         match bytes[i] {
             b'"' => {
                 let (s, end) = read_string(bytes, i);
-                if let Some(Frame::Object { key, expect_key: expect @ true }) = stack.last_mut() {
+                if let Some(Frame::Object {
+                    key,
+                    expect_key: expect @ true,
+                }) = stack.last_mut()
+                {
                     *key = Some(s);
                     *expect = false;
                 }
                 i = end;
                 continue;
             }
-            b'{' => stack.push(Frame::Object { key: None, expect_key: true }),
+            b'{' => stack.push(Frame::Object {
+                key: None,
+                expect_key: true,
+            }),
             b'[' => stack.push(Frame::Array { index: 0 }),
             b'}' | b']' => {
                 stack.pop();
@@ -641,7 +690,11 @@ fn read_string(bytes: &[u8], start: usize) -> (String, usize) {
     }
     let end = i.min(bytes.len());
     let decoded = (end < bytes.len())
-        .then(|| std::str::from_utf8(&bytes[start..=end]).ok().and_then(|s| serde_json::from_str::<String>(s).ok()))
+        .then(|| {
+            std::str::from_utf8(&bytes[start..=end])
+                .ok()
+                .and_then(|s| serde_json::from_str::<String>(s).ok())
+        })
         .flatten();
     let text = decoded.unwrap_or_else(|| String::from_utf8_lossy(&bytes[start + 1..end]).into_owned());
     (text, end + 1)

@@ -22,7 +22,9 @@ pub struct ScoreGrid {
 impl ScoreGrid {
     /// All-zero fields.
     pub fn zeros() -> ScoreGrid {
-        ScoreGrid { data: vec![[0.0; 2]; LEVELS * CELLS] }
+        ScoreGrid {
+            data: vec![[0.0; 2]; LEVELS * CELLS],
+        }
     }
 
     /// From per-level fields (LEVELS x CELLS vectors).
@@ -121,7 +123,13 @@ pub fn rim_directions(map: &Map) -> Vec<Option<[f32; 2]>> {
                     continue;
                 }
                 let n = ny as usize * SIZE + nx as usize;
-                let sign = if !ins[n] { 1.0 } else if obs[n] { -1.0 } else { 0.0 };
+                let sign = if !ins[n] {
+                    1.0
+                } else if obs[n] {
+                    -1.0
+                } else {
+                    0.0
+                };
                 v[0] += sign * dx as f32;
                 v[1] += sign * dy as f32;
             }

@@ -19,8 +19,10 @@ use crate::heat::{self, HeatLevels};
 use crate::map::{Map, Scene, Starts};
 use crate::metrics::{self, ParticleState, RunMetrics};
 use crate::model::LearnedField;
-use crate::params::{heat_time, level_steps, sigma_px, OnCollision, SamplerParams, CELLS, LEVELS, MAX_GOALS, MAX_PARTICLES, SIZE, TRAINED_MAX_GOALS};
-use crate::sampler::Sampler;
+use crate::params::{
+    heat_time, level_steps, sigma_px, OnCollision, SamplerParams, CELLS, LEVELS, MAX_GOALS, MAX_PARTICLES, SIZE, TRAINED_MAX_GOALS,
+};
+use crate::sampler::{check_particles, Sampler};
 use crate::scenario::{self, Scenario};
 use crate::score::ScoreGrid;
 
@@ -76,7 +78,13 @@ impl Limits {
             iters_per_level: p.iters_per_level,
             total_iterations: p.total_iters(),
             field_len: FIELD_LEN,
-            level_table: (0..LEVELS).map(|i| LevelInfo { heat_time: heat_time(i), sigma: sigma_px(i), explicit_steps: level_steps(i) }).collect(),
+            level_table: (0..LEVELS)
+                .map(|i| LevelInfo {
+                    heat_time: heat_time(i),
+                    sigma: sigma_px(i),
+                    explicit_steps: level_steps(i),
+                })
+                .collect(),
         }
     }
 }
@@ -249,13 +257,6 @@ pub fn starts_from(kind: &str, v: &[f32]) -> Result<Starts, String> {
     }
 }
 
-fn check_particles(n: usize) -> Result<(), String> {
-    if n == 0 || n > MAX_PARTICLES {
-        return Err(format!("particles: must be 1..={MAX_PARTICLES}, got {n}"));
-    }
-    Ok(())
-}
-
 fn normalised(u: &[f32]) -> Vec<f32> {
     let total: f32 = u.iter().sum();
     if total > 0.0 {
@@ -313,14 +314,16 @@ impl Session {
         Ok(())
     }
 
-    /// Load a scenario (SPEC section 10 JSON). On error the current scene is kept and the message
-    /// names the field. Returns the warnings (e.g. unreachable goals).
-    pub fn load_scenario(&mut self, json: &str) -> Result<Vec<String>, String> {
-        let sc = scenario::parse(json).map_err(|e| e.to_string())?;
-        let (scene, warnings) = sc.to_scene().map_err(|e| e.to_string())?;
-        if scene.goals.len() > MAX_GOALS {
-            return Err(format!("goals: at most {MAX_GOALS} goals, got {}", scene.goals.len()));
-        }
+    /// Load a scenario file's bytes (`docs/method.md` §10 JSON) through the same validation as
+    /// the CLI ([`scenario::load`]: BOM, UTF-8, shape, limits, start region). On error the
+    /// current scene is kept and the message names the field. Returns the warnings (e.g.
+    /// unreachable goals, more goals than the network was trained with).
+    pub fn load_scenario(&mut self, bytes: &[u8]) -> Result<Vec<String>, String> {
+        let scenario::Loaded {
+            scenario: sc,
+            scene,
+            warnings,
+        } = scenario::load(bytes).map_err(|e| e.to_string())?;
         self.scene = scene;
         self.name = sc.name.clone();
         self.particles = sc.particles();
@@ -335,7 +338,7 @@ impl Session {
         self.forward = None;
     }
 
-    /// The current scene as a scenario (SPEC section 10 JSON, obstacles as a mask): indented
+    /// The current scene as a scenario (`docs/method.md` §10 JSON, obstacles as a mask): indented
     /// when `pretty`, compact otherwise.
     pub fn scenario_json(&self, name: &str, particles: usize, seed: u64, pretty: bool) -> Result<String, String> {
         check_particles(particles)?;
@@ -352,7 +355,9 @@ impl Session {
         if self.scene.goals.is_empty() {
             return Ok(vec!["goals: no goal yet; add one with the goal tool".into()]);
         }
-        Scenario::from_scene(&self.name, &self.scene, self.particles, self.seed).validate().map_err(|e| e.to_string())
+        Scenario::from_scene(&self.name, &self.scene, self.particles, self.seed)
+            .validate()
+            .map_err(|e| e.to_string())
     }
 
     /// Name, particle count and seed of the last loaded scenario.
@@ -375,7 +380,13 @@ impl Session {
             Starts::Rect(r) => StartRegion::Rect(*r),
             Starts::Points(p) => StartRegion::Points(p.clone()),
         };
-        ScenarioInfo { name: self.name.clone(), particles: self.particles, seed: self.seed.to_string(), goals: self.scene.goals.clone(), starts }
+        ScenarioInfo {
+            name: self.name.clone(),
+            particles: self.particles,
+            seed: self.seed.to_string(),
+            goals: self.scene.goals.clone(),
+            starts,
+        }
     }
 
     /// Per goal of the current scene: in an obstacle, in the rim, sealed off from the run's
@@ -416,7 +427,12 @@ impl Session {
 
     /// Hand over burnpack weights for a learned field ("learned" replaces the embedded ones).
     pub fn load_weights(&mut self, kind: FieldKind, bytes: &[u8]) -> Result<(), String> {
-        let target = kind.network().ok_or_else(|| format!("load_weights: '{}' is not a learned field (expected learned or learned-gaussian)", kind.name()))?;
+        let target = kind.network().ok_or_else(|| {
+            format!(
+                "load_weights: '{}' is not a learned field (expected learned or learned-gaussian)",
+                kind.name()
+            )
+        })?;
         let model = LearnedField::from_bytes_for(bytes, target).map_err(|e| format!("load_weights({}): {e}", kind.name()))?;
         match kind {
             FieldKind::Learned => self.learned = Some(model),
@@ -462,7 +478,9 @@ impl Session {
             FieldKind::Gaussian => heat::gaussian_field(&self.scene),
             FieldKind::Learned => self.learned_field()?,
             FieldKind::LearnedGaussian => {
-                let model = self.learned_gaussian.as_ref().ok_or("learned-gaussian: no weights loaded (call load_weights(\"learned-gaussian\", bytes) with pretrained/gaussian.bpk)")?;
+                let model = self.learned_gaussian.as_ref().ok_or(
+                    "learned-gaussian: no weights loaded (call load_weights(\"learned-gaussian\", bytes) with pretrained/gaussian.bpk)",
+                )?;
                 model.fields(&crate::render::render(&self.scene, RENDER_SEED))
             }
         };
@@ -486,10 +504,14 @@ impl Session {
     }
 
     fn field_ref(&self) -> Result<&ScoreGrid, String> {
-        self.field.as_deref().ok_or_else(|| "field: nothing computed yet (call compute() first)".into())
+        self.field
+            .as_deref()
+            .ok_or_else(|| "field: nothing computed yet (call compute() first)".into())
     }
     fn heat_ref(&self) -> Result<&HeatLevels, String> {
-        self.heat.as_ref().ok_or_else(|| "heat: nothing computed yet (call compute() or compute_heat() first)".into())
+        self.heat
+            .as_ref()
+            .ok_or_else(|| "heat: nothing computed yet (call compute() or compute_heat() first)".into())
     }
 
     /// The score field, all levels: level-major, row-major cells, (dx, dy) in d log u / d px.
@@ -501,12 +523,18 @@ impl Session {
     /// Install a field computed elsewhere (a worker), in the layout of [`Session::export_field`].
     pub fn import_field(&mut self, data: &[f32]) -> Result<(), String> {
         if data.len() != FIELD_LEN {
-            return Err(format!("field: expected {FIELD_LEN} floats ({LEVELS} levels x {SIZE} x {SIZE} x 2), got {}", data.len()));
+            return Err(format!(
+                "field: expected {FIELD_LEN} floats ({LEVELS} levels x {SIZE} x {SIZE} x 2), got {}",
+                data.len()
+            ));
         }
         if let Some(i) = data.iter().position(|v| !v.is_finite()) {
             return Err(format!("field: non-finite value at index {i}"));
         }
-        let levels = data.chunks_exact(CELLS * 2).map(|l| l.chunks_exact(2).map(|c| [c[0], c[1]]).collect()).collect();
+        let levels = data
+            .chunks_exact(CELLS * 2)
+            .map(|l| l.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
+            .collect();
         self.field = Some(Rc::new(ScoreGrid::from_levels(levels)));
         Ok(())
     }
@@ -542,7 +570,10 @@ impl Session {
             let s2 = sigma_px(i) * sigma_px(i);
             for (c, v) in level.iter_mut().enumerate() {
                 let p = [(c % SIZE) as f32 + 0.5, (c / SIZE) as f32 + 0.5];
-                *v = goals.iter().map(|g| (-((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2)).exp()).sum();
+                *v = goals
+                    .iter()
+                    .map(|g| (-((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2)).exp())
+                    .sum();
             }
             let total: f32 = level.iter().sum();
             if total > 0.0 {
@@ -554,7 +585,10 @@ impl Session {
 
     /// The network's input image as RGBA (exactly what the learned field sees).
     pub fn render_image(&self) -> Vec<u8> {
-        crate::render::render(&self.scene, RENDER_SEED).pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect()
+        crate::render::render(&self.scene, RENDER_SEED)
+            .pixels()
+            .flat_map(|p| [p[0], p[1], p[2], 255])
+            .collect()
     }
 
     // -- the run --------------------------------------------------------------------------------
@@ -594,10 +628,21 @@ impl Session {
             .iter()
             .map(|&s| {
                 let c = self.scene.map.component_at(s);
-                cache.entry(c).or_insert_with(|| Rc::new((0..goal_comps.len()).filter(|&g| c.is_some() && goal_comps[g] == c).collect())).clone()
+                cache
+                    .entry(c)
+                    .or_insert_with(|| Rc::new((0..goal_comps.len()).filter(|&g| c.is_some() && goal_comps[g] == c).collect()))
+                    .clone()
             })
             .collect();
-        let mut run = Run { sampler, scene: self.scene.clone(), field, reachable, states: vec![ParticleState::Moving; n], kinds: vec![0; n], goals: vec![-1; n] };
+        let mut run = Run {
+            sampler,
+            scene: self.scene.clone(),
+            field,
+            reachable,
+            states: vec![ParticleState::Moving; n],
+            kinds: vec![0; n],
+            goals: vec![-1; n],
+        };
         run.classify();
         self.run = Some(run);
         Ok(())
@@ -646,7 +691,12 @@ impl Session {
     /// The counts of the run (all zero without a run).
     pub fn counts(&self) -> Counts {
         let Some(r) = &self.run else { return Counts::default() };
-        let mut c = Counts { particles: r.states.len(), reached_per_goal: vec![0; r.scene.goals.len()], reachable_per_goal: self.reachable_counts(), ..Counts::default() };
+        let mut c = Counts {
+            particles: r.states.len(),
+            reached_per_goal: vec![0; r.scene.goals.len()],
+            reachable_per_goal: self.reachable_counts(),
+            ..Counts::default()
+        };
         for s in &r.states {
             match s {
                 ParticleState::Moving => c.moving += 1,
@@ -708,7 +758,13 @@ impl Session {
     }
     /// Level, iteration, iterations done and in all, done.
     pub fn progress(&self) -> Progress {
-        Progress { level: self.level(), iteration: self.iteration(), iterations_done: self.iterations_done(), total_iterations: self.total_iterations(), done: self.done() }
+        Progress {
+            level: self.level(),
+            iteration: self.iteration(),
+            iterations_done: self.iterations_done(),
+            total_iterations: self.total_iterations(),
+            done: self.done(),
+        }
     }
 
     // -- the forward process --------------------------------------------------------------------
@@ -735,5 +791,7 @@ impl Session {
 
 /// A seed from its decimal digits (the exact u64; JS numbers lose digits beyond 2^53).
 pub fn parse_seed(s: &str) -> Result<u64, String> {
-    s.trim().parse().map_err(|_| format!("seed: expected an integer 0..={}, got '{s}'", u64::MAX))
+    s.trim()
+        .parse()
+        .map_err(|_| format!("seed: expected an integer 0..={}, got '{s}'", u64::MAX))
 }

@@ -23,8 +23,8 @@ use crate::metrics::RunMetrics;
 use crate::model::LearnedField;
 use crate::params::{OnCollision, SamplerParams};
 use crate::render;
-use crate::score::ScoreGrid;
 use crate::sampler::{initial_positions, Sampler};
+use crate::score::ScoreGrid;
 
 /// A row of the table.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
@@ -165,7 +165,10 @@ impl Protocol {
         Protocol {
             particles,
             on_collision,
-            heat: SamplerParams { on_collision, ..SamplerParams::default() },
+            heat: SamplerParams {
+                on_collision,
+                ..SamplerParams::default()
+            },
             heat_robust: SamplerParams::robust(on_collision),
             langevin: SamplerParams::langevin(on_collision),
             rrt: RrtParams::default(),
@@ -188,7 +191,13 @@ pub struct MethodRun {
 
 /// The starts every method of an episode shares.
 pub fn episode_starts(scene: &Scene, protocol: &Protocol, seed: u64) -> Result<Vec<[f32; 2]>, String> {
-    initial_positions(&scene.map, &scene.starts, protocol.particles, protocol.heat.bound, &mut StdRng::seed_from_u64(seed))
+    initial_positions(
+        &scene.map,
+        &scene.starts,
+        protocol.particles,
+        protocol.heat.bound,
+        &mut StdRng::seed_from_u64(seed),
+    )
 }
 
 /// Run one method on one episode (recording every particle's path if `record`).
@@ -211,7 +220,14 @@ pub fn run_method(method: Method, ep: &Episode, nets: &Nets, protocol: &Protocol
     let goal_then_rrt = |field: ScoreGrid| -> Result<Rollout, String> {
         let starts = episode_starts(scene, protocol, ep.seed)?;
         let goals = gaussian::generate_goals(&field, &starts, mix_seed(ep.seed, 1))?;
-        Ok(gaussian::plan_to_goals(&scene.map, &starts, &goals, &protocol.rrt, mix_seed(ep.seed, 2), record))
+        Ok(gaussian::plan_to_goals(
+            &scene.map,
+            &starts,
+            &goals,
+            &protocol.rrt,
+            mix_seed(ep.seed, 2),
+            record,
+        ))
     };
     let rollout = match method {
         Method::HeatExact => sampled(heat::exact_field(scene), protocol.heat)?,
@@ -225,10 +241,22 @@ pub fn run_method(method: Method, ep: &Episode, nets: &Nets, protocol: &Protocol
         Method::Bc => {
             let raw = nets.bc.raw_from_planes(&render::input_planes(&image()), 1);
             let starts = episode_starts(scene, protocol, ep.seed)?;
-            bc::rollout(&scene.map, &bc::displacement_from_raw(&raw), &starts, protocol.on_collision, protocol.heat.bound, record)?
+            bc::rollout(
+                &scene.map,
+                &bc::displacement_from_raw(&raw),
+                &starts,
+                protocol.on_collision,
+                protocol.heat.bound,
+                record,
+            )?
         }
     };
-    Ok(MethodRun { metrics: rollout.metrics(scene), failed_plans: rollout.failed_plans, secs: t0.elapsed().as_secs_f64(), trace: record.then_some(rollout) })
+    Ok(MethodRun {
+        metrics: rollout.metrics(scene),
+        failed_plans: rollout.failed_plans,
+        secs: t0.elapsed().as_secs_f64(),
+        trace: record.then_some(rollout),
+    })
 }
 
 /// One cell group of the table: a method on a setting, over all episodes.
@@ -321,7 +349,12 @@ impl SettingRuns {
 
 /// The Table 1 protocol: every method of the spec on the same episodes of each setting (the
 /// same starting particles), `progress(setting, episode)` after each episode.
-pub fn run_table(spec: &TableSpec, nets: &Nets, protocol: &Protocol, mut progress: impl FnMut(Setting, usize)) -> Result<Vec<SettingRuns>, String> {
+pub fn run_table(
+    spec: &TableSpec,
+    nets: &Nets,
+    protocol: &Protocol,
+    mut progress: impl FnMut(Setting, usize),
+) -> Result<Vec<SettingRuns>, String> {
     if spec.episodes == 0 {
         return Err("episodes: must be at least 1".into());
     }
@@ -345,7 +378,11 @@ pub fn run_table(spec: &TableSpec, nets: &Nets, protocol: &Protocol, mut progres
             }
             progress(setting, e);
         }
-        out.push(SettingRuns { setting, runs: spec.methods.iter().copied().zip(runs).collect(), recorded });
+        out.push(SettingRuns {
+            setting,
+            runs: spec.methods.iter().copied().zip(runs).collect(),
+            recorded,
+        });
     }
     Ok(out)
 }

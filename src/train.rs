@@ -35,8 +35,8 @@ use crate::map::Scene;
 use crate::model::backend;
 use crate::model::unet::{UNet, UNetConfig, OUT_CHANNELS};
 use crate::model::weights::{self, Precision};
-pub use crate::model::Target;
 use crate::model::LearnedField;
+pub use crate::model::Target;
 use crate::params::{CELLS, LEVELS, SIZE};
 use crate::render;
 use crate::score::ScoreGrid;
@@ -230,11 +230,7 @@ pub fn example(scene: &Scene, render_seed: u64, kind: Target) -> Example {
         Target::Gaussian => vec![1.0; CELLS],
         Target::Heat | Target::Bc => scene.map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect(),
     };
-    Example {
-        input,
-        target,
-        mask,
-    }
+    Example { input, target, mask }
 }
 
 /// Batch `k` of the run with `seed`: a pure function of (seed, k).
@@ -266,19 +262,15 @@ pub struct DataMix {
 impl DataMix {
     /// The mix of a run's configuration.
     pub fn of(config: &TrainConfig) -> DataMix {
-        DataMix { rich_share: config.rich_share, family_share: config.family_share }
+        DataMix {
+            rich_share: config.rich_share,
+            family_share: config.family_share,
+        }
     }
 }
 
 /// Background generator of batches `start..end` (bounded queue, runs ahead of the optimiser).
-fn spawn_loader(
-    seed: u64,
-    start: usize,
-    end: usize,
-    n: usize,
-    mix_: DataMix,
-    kind: Target,
-) -> mpsc::Receiver<(usize, Batch)> {
+fn spawn_loader(seed: u64, start: usize, end: usize, n: usize, mix_: DataMix, kind: Target) -> mpsc::Receiver<(usize, Batch)> {
     let (tx, rx) = mpsc::sync_channel(4);
     std::thread::Builder::new()
         .name("heatplan-data".into())
@@ -342,12 +334,7 @@ impl Validation {
 /// Cells that count for the field accuracy: free cells of a component holding a goal.
 pub fn reachable_free_cells(scene: &Scene) -> Vec<bool> {
     let comps: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
-    scene
-        .map
-        .components()
-        .iter()
-        .map(|c| *c != 0 && comps.contains(c))
-        .collect()
+    scene.map.components().iter().map(|c| *c != 0 && comps.contains(c)).collect()
 }
 
 /// Per-level mean cosine similarity between two fields over `cells`.
@@ -366,11 +353,7 @@ pub fn field_cosine(learned: &ScoreGrid, exact: &ScoreGrid, cells: &[bool]) -> [
                 continue;
             }
             let np = (p[0] * p[0] + p[1] * p[1]).sqrt();
-            let cos = if np > 0.0 {
-                (p[0] * q[0] + p[1] * q[1]) / (np * nq)
-            } else {
-                0.0
-            };
+            let cos = if np > 0.0 { (p[0] * q[0] + p[1] * q[1]) / (np * nq) } else { 0.0 };
             sum += cos as f64;
             n += 1;
         }
@@ -394,8 +377,7 @@ pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
             for ch in 0..OUT_CHANNELS {
                 for c in 0..CELLS {
                     let m = ex.mask[c] as f64;
-                    let d = ((out[ch * CELLS + c] - ex.target[ch * CELLS + c])
-                        / scale[ch / 2]) as f64;
+                    let d = ((out[ch * CELLS + c] - ex.target[ch * CELLS + c]) / scale[ch / 2]) as f64;
                     se += m * d * d;
                     cnt += m;
                 }
@@ -431,18 +413,9 @@ fn masked_mse(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>, kind: Target)
 }
 
 fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, Tensor<4>) {
-    let x = Tensor::from_data(
-        TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]),
-        device,
-    );
-    let y = Tensor::from_data(
-        TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]),
-        device,
-    );
-    let m = Tensor::from_data(
-        TensorData::new(b.mask.clone(), [b.n, 1, SIZE, SIZE]),
-        device,
-    );
+    let x = Tensor::from_data(TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]), device);
+    let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);
+    let m = Tensor::from_data(TensorData::new(b.mask.clone(), [b.n, 1, SIZE, SIZE]), device);
     (x, y, m)
 }
 
@@ -558,7 +531,9 @@ impl RunFiles {
 
 /// 64-bit FNV-1a: a fingerprint of the optimiser file, so a resume notices a foreign one.
 fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+    bytes
+        .iter()
+        .fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
 /// Stage 1, fresh run: a network initialised from the seed (or warm-started from
@@ -572,10 +547,27 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
     if let Some(init) = &config.init {
         let bytes = std::fs::read(init).map_err(|e| format!("--init {}: {e}", init.display()))?;
         let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
-        eprintln!("warm start from {} ({} tensors kept their initialisation)", init.display(), fresh.len());
+        eprintln!(
+            "warm start from {} ({} tensors kept their initialisation)",
+            init.display(),
+            fresh.len()
+        );
     }
-    let trainer = Trainer { model, optim: AdamConfig::new().init(), target: config.target, device: device.clone() };
-    Ok((trainer, TrainState { step: 0, elapsed_secs: 0.0, config: config.clone(), optim_fnv: None }))
+    let trainer = Trainer {
+        model,
+        optim: AdamConfig::new().init(),
+        target: config.target,
+        device: device.clone(),
+    };
+    Ok((
+        trainer,
+        TrainState {
+            step: 0,
+            elapsed_secs: 0.0,
+            config: config.clone(),
+            optim_fnv: None,
+        },
+    ))
 }
 
 /// Stage 1, resumed run: the checkpoint's network, Adam state and step, after checking that
@@ -628,8 +620,19 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
         .map_err(|e| at(&files.optim, &format!("{e:?}")))?;
     truncate_log(&files.loss, state.step)?;
     truncate_log(&files.val, state.step)?;
-    let trainer = Trainer { model, optim, target: config.target, device: device.clone() };
-    Ok((trainer, TrainState { config: config.clone(), ..state }))
+    let trainer = Trainer {
+        model,
+        optim,
+        target: config.target,
+        device: device.clone(),
+    };
+    Ok((
+        trainer,
+        TrainState {
+            config: config.clone(),
+            ..state
+        },
+    ))
 }
 
 /// Stage 3: write the checkpoint (weights in f32, Adam state, state.json with the optimiser's
@@ -655,9 +658,24 @@ fn validate_and_log(
 ) -> Result<Validation, String> {
     let v = validate(&trainer.field(), scenes);
     let cos = |sep: &str, prec: usize| v.cosine.iter().map(|c| format!("{c:.prec$}")).collect::<Vec<_>>().join(sep);
-    writeln!(log, "{},{:.1},{:.6},{:.5},{}", state.step, state.elapsed_secs, v.mse, v.mean_cosine(), cos(",", 5)).map_err(|e| e.to_string())?;
+    writeln!(
+        log,
+        "{},{:.1},{:.6},{:.5},{}",
+        state.step,
+        state.elapsed_secs,
+        v.mse,
+        v.mean_cosine(),
+        cos(",", 5)
+    )
+    .map_err(|e| e.to_string())?;
     let _ = log.flush();
-    let msg = format!("step {} val mse {:.4} cosine {:.4} [{}]", state.step, v.mse, v.mean_cosine(), cos(" ", 3));
+    let msg = format!(
+        "step {} val mse {:.4} cosine {:.4} [{}]",
+        state.step,
+        v.mse,
+        v.mean_cosine(),
+        cos(" ", 3)
+    );
     match bar {
         Some(bar) if !bar.is_hidden() => bar.println(msg),
         _ => eprintln!("{msg}"),
@@ -704,12 +722,23 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
     INTERRUPTED.store(false, std::sync::atomic::Ordering::SeqCst);
     let device = backend::train_device();
     let files = RunFiles::in_dir(&opts.dir);
-    let (mut trainer, mut state) = if opts.resume { resume(config, &files, &device)? } else { start_fresh(config, &files, &device)? };
+    let (mut trainer, mut state) = if opts.resume {
+        resume(config, &files, &device)?
+    } else {
+        start_fresh(config, &files, &device)?
+    };
     let mut loss_log = open_log(&files.loss, "step,loss,lr,elapsed_secs")?;
     let cos_cols = (0..LEVELS).map(|l| format!("cos{l}")).collect::<Vec<_>>().join(",");
     let mut val_log = open_log(&files.val, &format!("step,elapsed_secs,mse,mean_cosine,{cos_cols}"))?;
     let val_scenes = validation_scenes(config.seed, config.val_maps, config.family_share > 0.0);
-    let rx = spawn_loader(config.seed, state.step, config.steps, config.batch, DataMix::of(config), config.target);
+    let rx = spawn_loader(
+        config.seed,
+        state.step,
+        config.steps,
+        config.batch,
+        DataMix::of(config),
+        config.target,
+    );
     let bar = opts.progress.then(|| progress_bar(config.steps, state.step));
 
     let session = Instant::now();
@@ -777,20 +806,10 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
 /// Export the checkpoint of a run directory as shipped weights (and redraw its loss plot).
 pub fn export(dir: &Path, out: &Path, precision: Precision) -> Result<(), String> {
     let state_path = dir.join("state.json");
-    let text = std::fs::read_to_string(&state_path)
-        .map_err(|e| format!("{}: {e}", state_path.display()))?;
-    let state: TrainState =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", state_path.display()))?;
-    let model = weights::load_file(
-        &dir.join("ckpt.bpk"),
-        &state.config.unet,
-        &backend::device(),
-    )?;
-    let _ = plot_loss(
-        &dir.join("loss.csv"),
-        &dir.join("val.csv"),
-        &dir.join("loss.png"),
-    );
+    let text = std::fs::read_to_string(&state_path).map_err(|e| format!("{}: {e}", state_path.display()))?;
+    let state: TrainState = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", state_path.display()))?;
+    let model = weights::load_file(&dir.join("ckpt.bpk"), &state.config.unet, &backend::device())?;
+    let _ = plot_loss(&dir.join("loss.csv"), &dir.join("val.csv"), &dir.join("loss.png"));
     weights::save_file(&model, out, precision)
 }
 
@@ -814,11 +833,7 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
     if rows.is_empty() {
         return Ok(());
     }
-    let pts: Vec<(f64, f64)> = rows
-        .iter()
-        .filter(|r| r.len() >= 2 && r[1] > 0.0)
-        .map(|r| (r[0], r[1]))
-        .collect();
+    let pts: Vec<(f64, f64)> = rows.iter().filter(|r| r.len() >= 2 && r[1] > 0.0).map(|r| (r[0], r[1])).collect();
     // Bias-corrected exponential moving average (like Adam's first moment).
     let mut smooth = Vec::with_capacity(pts.len());
     let (mut e, mut w) = (0.0, 0.0);
@@ -833,13 +848,7 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
         .map(|r| (r[0], r[2]))
         .collect();
     let xmax = pts.last().map_or(1.0, |p| p.0).max(1.0);
-    let ymin = pts
-        .iter()
-        .chain(&val)
-        .map(|p| p.1)
-        .fold(f64::INFINITY, f64::min)
-        .max(1e-6)
-        * 0.8;
+    let ymin = pts.iter().chain(&val).map(|p| p.1).fold(f64::INFINITY, f64::min).max(1e-6) * 0.8;
     let ymax = pts.iter().chain(&val).map(|p| p.1).fold(0.0, f64::max) * 1.2;
     let root = BitMapBackend::new(png, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -862,10 +871,7 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
         .draw()
         .map_err(|e| e.to_string())?;
     chart
-        .draw_series(LineSeries::new(
-            pts.iter().copied(),
-            RGBColor(180, 200, 235),
-        ))
+        .draw_series(LineSeries::new(pts.iter().copied(), RGBColor(180, 200, 235)))
         .map_err(|e| e.to_string())?
         .label("train (per step)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(180, 200, 235)));

@@ -5,9 +5,8 @@
 //! u64 end to end (a decimal string, a BigInt or a safe integer in, a decimal string out);
 //! structured answers are plain objects with named fields (serde, through JSON); per-particle
 //! data are typed arrays or zero-copy views, the states as [`crate::metrics::ParticleKind`]
-//! bytes. The page reads every limit and size from [`limits`].
-//! Typical use: `new Planner()`, `load_scenario(json)`, `compute_field()`, `reset(n, "7")`,
-//! `step(k)`, `counts()`.
+//! bytes. The page reads every limit and size from [`limits`]. Typical use: `new Planner()`,
+//! `load_scenario(json)`, `compute_field()`, `reset(n, "7")`, `step(k)`, `counts()`.
 
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
@@ -22,7 +21,12 @@ fn e(msg: impl AsRef<str>) -> JsError {
 
 /// A string parameter, or an error naming it.
 fn text(v: &JsValue, name: &str) -> R<String> {
-    v.as_string().ok_or_else(|| e(format!("{name}: expected a string, got {}", v.js_typeof().as_string().unwrap_or_default())))
+    v.as_string().ok_or_else(|| {
+        e(format!(
+            "{name}: expected a string, got {}",
+            v.js_typeof().as_string().unwrap_or_default()
+        ))
+    })
 }
 
 /// A parameter parsed from one of its names (a field kind, a rule...).
@@ -35,7 +39,9 @@ fn seed(v: &JsValue) -> R<u64> {
     match v.as_f64() {
         _ if v.is_bigint() => u64::try_from(v.clone()).map_err(|_| e("seed: the BigInt is outside 0..=18446744073709551615")),
         Some(f) if f >= 0.0 && f.fract() == 0.0 && f <= 9_007_199_254_740_991.0 => Ok(f as u64),
-        Some(f) => Err(e(format!("seed: the number {f} is not an exact non-negative integer (pass large seeds as a string or BigInt)"))),
+        Some(f) => Err(e(format!(
+            "seed: the number {f} is not an exact non-negative integer (pass large seeds as a string or BigInt)"
+        ))),
         None => session::parse_seed(&text(v, "seed")?).map_err(e),
     }
 }
@@ -78,13 +84,19 @@ impl Planner {
         let goals = session::points("goals", goals).map_err(e)?;
         self.0.set_map(mask.iter().map(|&b| b != 0).collect(), goals, starts).map_err(e)
     }
-    /// Load a scenario (SPEC section 10 JSON); returns its warnings. On error the map is kept.
+    /// Load a scenario (§10 JSON) from a string or a file's bytes (Uint8Array); warnings back.
     pub fn load_scenario(&mut self, json: JsValue) -> R<Vec<String>> {
-        self.0.load_scenario(&text(&json, "json")?).map_err(e)
+        let bytes = match json.dyn_ref::<js_sys::Uint8Array>() {
+            Some(a) => a.to_vec(),
+            None => text(&json, "json")?.into_bytes(),
+        };
+        self.0.load_scenario(&bytes).map_err(e)
     }
     /// The current map as scenario JSON (`pretty`: indented for export).
     pub fn scenario_json(&self, name: JsValue, particles: usize, seed_: JsValue, pretty: bool) -> R<String> {
-        self.0.scenario_json(&text(&name, "name")?, particles, seed(&seed_)?, pretty).map_err(e)
+        self.0
+            .scenario_json(&text(&name, "name")?, particles, seed(&seed_)?, pretty)
+            .map_err(e)
     }
     /// Warnings about the current map.
     pub fn warnings(&self) -> R<Vec<String>> {
@@ -188,7 +200,9 @@ impl Planner {
     }
     /// Particle positions, x0 y0 ... px.
     pub fn positions(&self) -> Vec<f32> {
-        self.0.sampler().map_or_else(Vec::new, |s| s.positions().iter().flatten().copied().collect())
+        self.0
+            .sampler()
+            .map_or_else(Vec::new, |s| s.positions().iter().flatten().copied().collect())
     }
     /// Particles of the run.
     pub fn particle_count(&self) -> usize {

@@ -33,7 +33,10 @@ fn sampled_outputs() -> Vec<Vec<f32>> {
             let scale = field.target().output_scale();
             // Channels 2l and 2l + 1 (x and y) belong to level l: 2 * CELLS values per level.
             let per_level = raw.len() / scale.len();
-            raw.iter().enumerate().step_by(STRIDE).map(|(k, v)| v / scale[k / per_level])
+            raw.iter()
+                .enumerate()
+                .step_by(STRIDE)
+                .map(|(k, v)| v / scale[k / per_level])
                 .collect()
         })
         .collect()
@@ -58,6 +61,13 @@ fn shipped_weights_give_the_reference_fields_on_this_backend() {
             worst = worst.max((a - b).abs());
         }
     }
-    eprintln!("backend {}: largest difference from the Flex reference {worst:.2e} (tolerance {TOL:.0e})", backend::BACKEND_NAME);
-    assert!(worst <= TOL, "backend {} differs from the reference by {worst}", backend::BACKEND_NAME);
+    eprintln!(
+        "backend {}: largest difference from the Flex reference {worst:.2e} (tolerance {TOL:.0e})",
+        backend::BACKEND_NAME
+    );
+    assert!(
+        worst <= TOL,
+        "backend {} differs from the reference by {worst}",
+        backend::BACKEND_NAME
+    );
 }

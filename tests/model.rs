@@ -6,9 +6,9 @@ use heatplan::heat;
 use heatplan::model::unet::{UNet, UNetConfig};
 use heatplan::model::weights::{self, Precision};
 use heatplan::model::{device, LearnedField, PRETRAINED_BPK};
-use heatplan::render::input_planes;
 use heatplan::params::{CELLS, LEVELS};
 use heatplan::render;
+use heatplan::render::input_planes;
 use heatplan::train::{self, make_batch, RunOptions, TrainConfig, Trainer};
 
 /// A few fixed held-out maps of each kind.
@@ -23,10 +23,7 @@ fn fixed_scenes() -> Vec<(heatplan::map::Scene, u64)> {
     v
 }
 
-fn mean_cosine(
-    field: &LearnedField,
-    scenes: &[(heatplan::map::Scene, u64)],
-) -> ([f64; LEVELS], f64) {
+fn mean_cosine(field: &LearnedField, scenes: &[(heatplan::map::Scene, u64)]) -> ([f64; LEVELS], f64) {
     let mut per = [0.0; LEVELS];
     for (scene, seed) in scenes {
         let learned = field.fields(&render::render(scene, *seed));
@@ -41,19 +38,13 @@ fn mean_cosine(
 
 #[test]
 fn shipped_weights_load_and_give_finite_fields() {
-    assert!(
-        PRETRAINED_BPK.len() <= 2 * 1024 * 1024,
-        "shipped weights exceed 2 MB"
-    );
+    assert!(PRETRAINED_BPK.len() <= 2 * 1024 * 1024, "shipped weights exceed 2 MB");
     let field = LearnedField::pretrained().expect("shipped weights load");
     let (scene, seed) = &fixed_scenes()[0];
     let grid = field.fields(&render::render(scene, *seed));
     for l in 0..LEVELS {
         assert_eq!(grid.level(l).len(), CELLS);
-        assert!(grid
-            .level(l)
-            .iter()
-            .all(|v| v[0].is_finite() && v[1].is_finite()));
+        assert!(grid.level(l).iter().all(|v| v[0].is_finite() && v[1].is_finite()));
     }
     let n = field.num_params();
     assert!(n > 100_000 && n < 2_000_000, "{n} parameters");
@@ -62,11 +53,7 @@ fn shipped_weights_load_and_give_finite_fields() {
 #[test]
 fn batched_fields_match_single_fields() {
     let field = LearnedField::pretrained().unwrap();
-    let imgs: Vec<_> = fixed_scenes()
-        .iter()
-        .take(3)
-        .map(|(s, r)| render::render(s, *r))
-        .collect();
+    let imgs: Vec<_> = fixed_scenes().iter().take(3).map(|(s, r)| render::render(s, *r)).collect();
     let batch = field.fields_batch(&imgs);
     for (img, b) in imgs.iter().zip(&batch) {
         let one = field.fields(img);
@@ -94,27 +81,12 @@ fn weights_round_trip_in_f32_and_f16() {
         bytes16.len(),
         bytes32.len()
     );
-    let got32 = LearnedField::from_bytes(&bytes32)
-        .unwrap()
-        .raw_from_planes(&planes, 1);
+    let got32 = LearnedField::from_bytes(&bytes32).unwrap().raw_from_planes(&planes, 1);
     assert_eq!(want, got32);
-    let got16 = LearnedField::from_bytes(&bytes16)
-        .unwrap()
-        .raw_from_planes(&planes, 1);
-    let scale = want
-        .iter()
-        .map(|v| v.abs())
-        .fold(0.0f32, f32::max)
-        .max(1e-3);
-    let err = want
-        .iter()
-        .zip(&got16)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0f32, f32::max);
-    assert!(
-        err < 0.02 * scale,
-        "f16 max error {err} (output scale {scale})"
-    );
+    let got16 = LearnedField::from_bytes(&bytes16).unwrap().raw_from_planes(&planes, 1);
+    let scale = want.iter().map(|v| v.abs()).fold(0.0f32, f32::max).max(1e-3);
+    let err = want.iter().zip(&got16).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(err < 0.02 * scale, "f16 max error {err} (output scale {scale})");
     assert!(LearnedField::from_bytes(&bytes32[..bytes32.len() / 2]).is_err());
 }
 
@@ -126,7 +98,16 @@ fn a_few_training_steps_lower_the_loss() {
         ..UNetConfig::default()
     };
     let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
-    let batch = make_batch(1, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0 }, train::Target::Heat);
+    let batch = make_batch(
+        1,
+        0,
+        2,
+        train::DataMix {
+            rich_share: 0.5,
+            family_share: 0.0,
+        },
+        train::Target::Heat,
+    );
     let before = trainer.loss(&batch);
     for _ in 0..25 {
         let l = trainer.step(&batch, 3e-3);
@@ -171,10 +152,8 @@ fn training_is_reproducible_and_resumable() {
     assert!(b.finished && b.steps_done == 4);
     assert_eq!(a.last_loss, b.last_loss);
     let planes = input_planes(&render::render(&fixed_scenes()[2].0, 2));
-    let load = |name: &str| {
-        weights::load_file(&base.join(name).join("w.bpk"), &config.unet, &device())
-            .map(|m| LearnedField::new(m, device()))
-    };
+    let load =
+        |name: &str| weights::load_file(&base.join(name).join("w.bpk"), &config.unet, &device()).map(|m| LearnedField::new(m, device()));
     assert_eq!(
         load("a").unwrap().raw_from_planes(&planes, 1),
         load("b").unwrap().raw_from_planes(&planes, 1)
@@ -203,15 +182,8 @@ fn shipped_model_matches_the_exact_field_and_an_untrained_one_does_not() {
     let untrained = LearnedField::new(UNet::new(&UNetConfig::default(), &dev), dev);
     let (uper, umean) = mean_cosine(&untrained, &scenes);
     eprintln!("untrained cosine per level {uper:.3?}, mean {umean:.3}");
-    assert!(
-        mean > THRESHOLD,
-        "shipped model: mean cosine {mean:.3} <= {THRESHOLD}"
-    );
-    assert!(
-        per[0] > THRESHOLD_LEVEL,
-        "shipped model: level-0 cosine {:.3}",
-        per[0]
-    );
+    assert!(mean > THRESHOLD, "shipped model: mean cosine {mean:.3} <= {THRESHOLD}");
+    assert!(per[0] > THRESHOLD_LEVEL, "shipped model: level-0 cosine {:.3}", per[0]);
     assert!(umean < THRESHOLD, "untrained model passes: {umean:.3}");
 }
 
@@ -227,7 +199,11 @@ fn tiny_config(steps: usize) -> TrainConfig {
         batch: 1,
         seed: 7,
         warmup: 1,
-        unet: UNetConfig { width: 8, groups: 4, ..UNetConfig::default() },
+        unet: UNetConfig {
+            width: 8,
+            groups: 4,
+            ..UNetConfig::default()
+        },
         val_maps: 2,
         val_every: 0,
         ..TrainConfig::default()
@@ -235,7 +211,15 @@ fn tiny_config(steps: usize) -> TrainConfig {
 }
 
 fn tiny_opts(dir: &std::path::Path, resume: bool) -> RunOptions {
-    RunOptions { dir: dir.to_path_buf(), out: dir.join("w.bpk"), f32_out: true, ckpt_secs: 1e9, max_secs: None, resume, progress: false }
+    RunOptions {
+        dir: dir.to_path_buf(),
+        out: dir.join("w.bpk"),
+        f32_out: true,
+        ckpt_secs: 1e9,
+        max_secs: None,
+        resume,
+        progress: false,
+    }
 }
 
 #[test]
@@ -248,7 +232,11 @@ fn resume_refuses_a_checkpoint_that_is_not_this_run() {
     assert!(e.contains("past --steps 2"), "{e}");
     // An optimiser state of another run (another width).
     let mut other = tiny_config(1);
-    other.unet = UNetConfig { width: 4, groups: 2, ..UNetConfig::default() };
+    other.unet = UNetConfig {
+        width: 4,
+        groups: 2,
+        ..UNetConfig::default()
+    };
     train::train(&other, &tiny_opts(&d, false)).unwrap();
     let own = std::fs::read(c.join("optim.bin")).unwrap();
     std::fs::copy(d.join("optim.bin"), c.join("optim.bin")).unwrap();
@@ -267,7 +255,22 @@ fn sigterm_writes_a_checkpoint_and_the_run_resumes_from_it() {
     let dir = std::env::temp_dir().join(format!("heatplan-sigterm-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let bin = env!("CARGO_BIN_EXE_heatplan");
-    let args = ["train", "--steps", "100000", "--batch", "1", "--width", "8", "--val-every", "0", "--val-maps", "2", "--quiet", "--ckpt-minutes", "1000"];
+    let args = [
+        "train",
+        "--steps",
+        "100000",
+        "--batch",
+        "1",
+        "--width",
+        "8",
+        "--val-every",
+        "0",
+        "--val-maps",
+        "2",
+        "--quiet",
+        "--ckpt-minutes",
+        "1000",
+    ];
     let mut child = std::process::Command::new(bin)
         .args(args)
         .arg("--run-dir")
@@ -283,7 +286,11 @@ fn sigterm_writes_a_checkpoint_and_the_run_resumes_from_it() {
         assert!(t0.elapsed().as_secs() < 120, "training did not start");
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
-    let st = std::process::Command::new("kill").arg("-TERM").arg(child.id().to_string()).status().unwrap();
+    let st = std::process::Command::new("kill")
+        .arg("-TERM")
+        .arg(child.id().to_string())
+        .status()
+        .unwrap();
     assert!(st.success());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
@@ -295,7 +302,20 @@ fn sigterm_writes_a_checkpoint_and_the_run_resumes_from_it() {
     assert!(step >= 3 && step == logged, "checkpoint at step {step}, {logged} steps logged");
     // The checkpoint resumes (here shortened to step + 1 so the test ends).
     let out = std::process::Command::new(bin)
-        .args(["train", "--steps", &(step + 1).to_string(), "--batch", "1", "--width", "8", "--val-every", "0", "--val-maps", "2", "--quiet"])
+        .args([
+            "train",
+            "--steps",
+            &(step + 1).to_string(),
+            "--batch",
+            "1",
+            "--width",
+            "8",
+            "--val-every",
+            "0",
+            "--val-maps",
+            "2",
+            "--quiet",
+        ])
         .arg("--resume")
         .arg(&dir)
         .arg("--out")

@@ -13,7 +13,10 @@ fn scenes() -> Vec<Scene> {
 }
 
 fn near_goal(scene: &Scene, x: usize, y: usize, r: f32) -> bool {
-    scene.goals.iter().any(|g| (x as f32 + 0.5 - g[0]).abs() <= r && (y as f32 + 0.5 - g[1]).abs() <= r)
+    scene
+        .goals
+        .iter()
+        .any(|g| (x as f32 + 0.5 - g[0]).abs() <= r && (y as f32 + 0.5 - g[1]).abs() <= r)
 }
 
 #[test]
@@ -50,7 +53,10 @@ fn obstacles_exactly_black_and_nothing_else_dark() {
 fn background_is_never_dark() {
     for seed in 0..200 {
         let img = background(seed);
-        let min = img.pixels().map(|p| p.0.iter().map(|&v| v as f32).sum::<f32>()).fold(f32::MAX, f32::min);
+        let min = img
+            .pixels()
+            .map(|p| p.0.iter().map(|&v| v as f32).sum::<f32>())
+            .fold(f32::MAX, f32::min);
         assert!(min >= MIN_BACKGROUND_SUM - 1.0, "seed {seed}: darkest background pixel sum {min}");
     }
 }

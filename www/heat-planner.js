@@ -5,7 +5,7 @@
 //
 // Attributes:
 //   scenario  a preset id (paper-one-goal, paper-two-goals, paper-unreachable, maze, narrow-door,
-//             sealed-room), a scenario JSON (SPEC section 10), or the URL of a scenario file
+//             sealed-room), a scenario JSON (docs/method.md §10), or the URL of a scenario file
 //   particles 100 .. the library's MAX_PARTICLES (default: the scenario's)
 //   field     exact | gaussian | learned | learned-gaussian (default exact)
 //   rule      reject | stop (default reject)

@@ -76,7 +76,24 @@ fn moves(ins: &[bool], c: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
         let (nx, ny) = (x + dx, y + dy);
         (0..SIZE as i64).contains(&nx) && (0..SIZE as i64).contains(&ny) && !ins[idx(nx as usize, ny as usize)]
     };
-    const MOVES: [(i64, i64); 16] = [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, -1), (-1, 1), (1, 1), (1, 2), (2, 1), (-1, 2), (-2, 1), (1, -2), (2, -1), (-1, -2), (-2, -1)];
+    const MOVES: [(i64, i64); 16] = [
+        (-1, 0),
+        (1, 0),
+        (0, -1),
+        (0, 1),
+        (-1, -1),
+        (1, -1),
+        (-1, 1),
+        (1, 1),
+        (1, 2),
+        (2, 1),
+        (-1, 2),
+        (-2, 1),
+        (1, -2),
+        (2, -1),
+        (-1, -2),
+        (-2, -1),
+    ];
     MOVES.into_iter().filter_map(move |(dx, dy)| {
         let brushed = match (dx.abs(), dy.abs()) {
             (1, 1) => free(dx, 0) && free(0, dy),
@@ -103,7 +120,10 @@ pub fn expert_displacement(map: &Map, goal: [f32; 2]) -> Vec<[f32; 2]> {
         let target = if dist[c] == 0.0 {
             goal
         } else {
-            let next = moves(ins, c).min_by(|a, b| (dist[a.0] + a.1).total_cmp(&(dist[b.0] + b.1))).map(|(n, _)| n).expect("a reachable cell has a move");
+            let next = moves(ins, c)
+                .min_by(|a, b| (dist[a.0] + a.1).total_cmp(&(dist[b.0] + b.1)))
+                .map(|(n, _)| n)
+                .expect("a reachable cell has a move");
             [(next % SIZE) as f32 + 0.5, (next / SIZE) as f32 + 0.5]
         };
         let d = [target[0] - centre[0], target[1] - centre[1]];
@@ -119,7 +139,13 @@ pub fn expert_displacement(map: &Map, goal: [f32; 2]) -> Vec<[f32; 2]> {
 /// The goals an expert demonstration may head for: those in a component (not sealed in an
 /// insulator).
 pub fn demonstrable_goals(scene: &Scene) -> Vec<usize> {
-    scene.goal_components().iter().enumerate().filter(|(_, c)| c.is_some()).map(|(i, _)| i).collect()
+    scene
+        .goal_components()
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.is_some())
+        .map(|(i, _)| i)
+        .collect()
 }
 
 /// One demonstration: in each free component, the expert heads for goal number
@@ -170,8 +196,19 @@ pub fn displacement_from_raw(raw: &[f32]) -> Vec<[f32; 2]> {
 /// rules ([`Sampler::step_by`]): a move whose segment touches an obstacle is a collision (`stop`
 /// freezes the particle, `reject` refuses that move); a move out of the box |x| <= `bound` is
 /// undone.
-pub fn rollout(map: &Map, field: &[[f32; 2]], starts: &[[f32; 2]], on_collision: OnCollision, bound: f32, record_paths: bool) -> Result<Rollout, String> {
-    let params = SamplerParams { on_collision, bound, ..SamplerParams::default() };
+pub fn rollout(
+    map: &Map,
+    field: &[[f32; 2]],
+    starts: &[[f32; 2]],
+    on_collision: OnCollision,
+    bound: f32,
+    record_paths: bool,
+) -> Result<Rollout, String> {
+    let params = SamplerParams {
+        on_collision,
+        bound,
+        ..SamplerParams::default()
+    };
     let mut sampler = Sampler::with_starts(starts.to_vec(), params, 0)?;
     if record_paths {
         sampler = sampler.record_paths();

@@ -49,7 +49,11 @@ pub fn load_nets(dir: Option<&Path>) -> Result<Nets, String> {
             None => LearnedField::pretrained_for(t).map_err(|e| format!("{} weights: {e}", t.name())),
         }
     };
-    Ok(Nets { heat: load(Target::Heat)?, gaussian: load(Target::Gaussian)?, bc: load(Target::Bc)? })
+    Ok(Nets {
+        heat: load(Target::Heat)?,
+        gaussian: load(Target::Gaussian)?,
+        bc: load(Target::Bc)?,
+    })
 }
 
 /// Run the table and write the report.
@@ -58,7 +62,10 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
         return Err("--episodes and --samples must be at least 1".into());
     }
     if a.picture_episode >= a.episodes {
-        return Err(format!("--picture-episode {} is not among the {} episodes", a.picture_episode, a.episodes));
+        return Err(format!(
+            "--picture-episode {} is not among the {} episodes",
+            a.picture_episode, a.episodes
+        ));
     }
     let nets = load_nets(a.weights_dir.as_deref())?;
     let protocol = Protocol::new(a.samples, a.on_collision);
@@ -111,15 +118,25 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
             let big = super::draw::trace_picture(&ep.scene, ep.seed, &t.starts, &t.positions, &t.paths)?;
             let small = image::imageops::resize(&big, 256, 256, image::imageops::FilterType::Triangle);
             let name = format!("{}-{}.png", setting.name(), method.name());
-            small.save(pic_dir.join(&name)).map_err(|e| format!("{}: {e}", pic_dir.join(&name).display()))?;
+            small
+                .save(pic_dir.join(&name))
+                .map_err(|e| format!("{}: {e}", pic_dir.join(&name).display()))?;
             pictures.push((*setting, *method, format!("img/table/{name}")));
         }
     }
     let md_path = a.out.join("results.md");
-    let kept = std::fs::read_to_string(&md_path).ok().and_then(|old| old.find(READING_MARKER).map(|i| old[i..].to_string()));
+    let kept = std::fs::read_to_string(&md_path)
+        .ok()
+        .and_then(|old| old.find(READING_MARKER).map(|i| old[i..].to_string()));
     let md = markdown(a, &protocol, &cells, &pictures, secs, kept.as_deref());
     std::fs::write(&md_path, md).map_err(|e| format!("{}: {e}", md_path.display()))?;
-    eprintln!("wrote {}, {}/fig4.{{png,svg}} and {} pictures in {}", md_path.display(), img_dir.display(), pictures.len(), pic_dir.display());
+    eprintln!(
+        "wrote {}, {}/fig4.{{png,svg}} and {} pictures in {}",
+        md_path.display(),
+        img_dir.display(),
+        pictures.len(),
+        pic_dir.display()
+    );
     Ok(())
 }
 
@@ -156,7 +173,10 @@ fn pct(v: Option<f64>) -> String {
 
 /// The table as plain text for the terminal.
 fn text_table(cells: &[Cell]) -> String {
-    let mut s = format!("{:<38} {:<12} {:>9} {:>7} {:>8} {:>6} {:>9} {:>8} {:>9}\n", "method", "setting", "success%", "+-95%", "kl", "+-95%", "collide%", "noplan%", "s/episode");
+    let mut s = format!(
+        "{:<38} {:<12} {:>9} {:>7} {:>8} {:>6} {:>9} {:>8} {:>9}\n",
+        "method", "setting", "success%", "+-95%", "kl", "+-95%", "collide%", "noplan%", "s/episode"
+    );
     for c in cells {
         let m = &c.summary;
         let _ = writeln!(
@@ -209,14 +229,24 @@ fn markdown(a: &TableArgs, p: &Protocol, cells: &[Cell], pictures: &[(Setting, M
             match find(m, s) {
                 Some(c) => {
                     let su = &c.summary;
-                    let _ = write!(md, " {} ± {} | {:.2} ± {:.2} |", pct(su.success_rate), pct(su.success_ci95), su.kl, su.kl_ci95);
+                    let _ = write!(
+                        md,
+                        " {} ± {} | {:.2} ± {:.2} |",
+                        pct(su.success_rate),
+                        pct(su.success_ci95),
+                        su.kl,
+                        su.kl_ci95
+                    );
                 }
                 None => md.push_str(" | |"),
             }
         }
         md.push('\n');
     }
-    let _ = writeln!(md, "\nThe paper's Table 1 (its KL is printed without the sign; its heat-kernel row is its learned model with its sampler):\n");
+    let _ = writeln!(
+        md,
+        "\nThe paper's Table 1 (its KL is printed without the sign; its heat-kernel row is its learned model with its sampler):\n"
+    );
     let _ = writeln!(md, "| method | uni success | uni KL | multi success | multi KL | unreachable success | unreachable KL |\n|---|---:|---:|---:|---:|---:|---:|");
     for &m in methods {
         if let Some(row) = m.paper() {
@@ -246,7 +276,14 @@ fn markdown(a: &TableArgs, p: &Protocol, cells: &[Cell], pictures: &[(Setting, M
         for &s in suites {
             match find(m, s) {
                 Some(c) => {
-                    let _ = write!(md, " {:.2} | {:.2} | {} | {:.1} |", 100.0 * c.summary.collision_rate, 100.0 * c.failed_plan_rate, c.summary.stranded, 1000.0 * c.secs_per_episode);
+                    let _ = write!(
+                        md,
+                        " {:.2} | {:.2} | {} | {:.1} |",
+                        100.0 * c.summary.collision_rate,
+                        100.0 * c.failed_plan_rate,
+                        c.summary.stranded,
+                        1000.0 * c.secs_per_episode
+                    );
                 }
                 None => md.push_str(" | | | |"),
             }
@@ -270,7 +307,12 @@ fn markdown(a: &TableArgs, p: &Protocol, cells: &[Cell], pictures: &[(Setting, M
     let _ = writeln!(md, "## Figures\n\n![Fig. 4: success rate and KL per method and setting](img/fig4.png)\n\n([SVG](img/fig4.svg); the black diamonds are the paper's values.)\n");
     let _ = writeln!(md, "Plans of episode {} of each setting (paths coloured by the goal reached, red = failed, grey = stranded; circles: the 5 px success radius):\n", a.picture_episode);
     let shown: Vec<Method> = methods.iter().copied().filter(|m| pictures.iter().any(|p| p.1 == *m)).collect();
-    let _ = writeln!(md, "| setting | {} |\n|---|{}", shown.iter().map(|m| m.label()).collect::<Vec<_>>().join(" | "), "---|".repeat(shown.len()));
+    let _ = writeln!(
+        md,
+        "| setting | {} |\n|---|{}",
+        shown.iter().map(|m| m.label()).collect::<Vec<_>>().join(" | "),
+        "---|".repeat(shown.len())
+    );
     for &s in suites {
         let _ = write!(md, "| {} |", s.name());
         for &m in &shown {

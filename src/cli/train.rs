@@ -106,11 +106,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         .clone()
         .or(resume_dir.clone())
         .unwrap_or_else(|| PathBuf::from("runs/heat"));
-    let precision = if args.f32 {
-        Precision::F32
-    } else {
-        Precision::F16
-    };
+    let precision = if args.f32 { Precision::F32 } else { Precision::F16 };
     if args.export {
         train::export(&dir, &args.out, precision)?;
         eprintln!("exported {} -> {}", dir.display(), args.out.display());
@@ -156,11 +152,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     let report = train::train(&config, &opts)?;
     eprintln!(
         "{} {} / {} steps, {:.1} min in all, {:.2} s/step this session, last loss {:.5}",
-        if report.finished {
-            "finished"
-        } else {
-            "paused at"
-        },
+        if report.finished { "finished" } else { "paused at" },
         report.steps_done,
         config.steps,
         report.elapsed_secs / 60.0,
@@ -171,11 +163,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         eprintln!(
             "validation: mse {:.5}, cosine per level [{}], mean {:.4}",
             v.mse,
-            v.cosine
-                .iter()
-                .map(|c| format!("{c:.3}"))
-                .collect::<Vec<_>>()
-                .join(", "),
+            v.cosine.iter().map(|c| format!("{c:.3}")).collect::<Vec<_>>().join(", "),
             v.mean_cosine()
         );
     }

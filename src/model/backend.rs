@@ -14,11 +14,7 @@
 pub use burn::tensor::Device;
 
 /// Name of the backend compiled in ("flex" or "ndarray").
-pub const BACKEND_NAME: &str = if cfg!(feature = "ndarray") {
-    "ndarray"
-} else {
-    "flex"
-};
+pub const BACKEND_NAME: &str = if cfg!(feature = "ndarray") { "ndarray" } else { "flex" };
 
 /// The inference device (no autodiff).
 pub fn device() -> Device {

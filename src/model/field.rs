@@ -77,9 +77,7 @@ impl LearnedField {
 
     /// Score fields of all ten levels for one image (one forward pass).
     pub fn fields(&self, img: &RgbImage) -> ScoreGrid {
-        self.fields_from_planes(&input_planes(img), 1)
-            .pop()
-            .expect("one field")
+        self.fields_from_planes(&input_planes(img), 1).pop().expect("one field")
     }
 
     /// Score fields for several images (one batched forward pass).
@@ -97,23 +95,14 @@ impl LearnedField {
             return Vec::new();
         }
         let out = self.raw_from_planes(planes, n);
-        out.chunks(OUT_CHANNELS * CELLS)
-            .map(ScoreGrid::from_sigma_scaled)
-            .collect()
+        out.chunks(OUT_CHANNELS * CELLS).map(ScoreGrid::from_sigma_scaled).collect()
     }
 
     /// The raw network output (the target's units: sigma-scaled scores, or px displacements for
     /// behaviour cloning; `n x 20 x 64 x 64`) for planar RGB input.
     pub fn raw_from_planes(&self, planes: &[f32], n: usize) -> Vec<f32> {
-        assert_eq!(
-            planes.len(),
-            n * 3 * CELLS,
-            "expected {n} x 3 x 64 x 64 input planes"
-        );
-        let x = Tensor::<4>::from_data(
-            TensorData::new(planes.to_vec(), [n, 3, SIZE, SIZE]),
-            &self.device,
-        );
+        assert_eq!(planes.len(), n * 3 * CELLS, "expected {n} x 3 x 64 x 64 input planes");
+        let x = Tensor::<4>::from_data(TensorData::new(planes.to_vec(), [n, 3, SIZE, SIZE]), &self.device);
         (self.model.forward_normalized(x) * channel_scale(self.target, &self.device))
             .into_data()
             .try_to_vec::<f32>()

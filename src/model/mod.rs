@@ -11,8 +11,8 @@
 
 pub mod backend;
 pub mod field;
-pub mod unet;
 pub mod target;
+pub mod unet;
 pub mod weights;
 
 pub use backend::{device, Device};

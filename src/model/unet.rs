@@ -45,7 +45,6 @@ pub const OUT_CHANNELS: usize = 2 * LEVELS;
 /// spikes of the top level, up to 500, would outweigh the level-0 field, RMS 1.8, 100 to 1).
 pub const LEVEL_SCALE: [f32; LEVELS] = [1.8, 2.15, 2.75, 3.6, 4.85, 6.5, 8.4, 10.9, 14.1, 17.8];
 
-
 /// Iterations of the recurrent stage when a weight file does not say otherwise.
 pub const RECUR_ITERS: usize = 40;
 
@@ -84,7 +83,10 @@ impl Default for UNetConfig {
 impl UNetConfig {
     /// The plain U-net with a recurrent stage of `recur_width` channels.
     pub fn recurrent(recur_width: usize) -> UNetConfig {
-        UNetConfig { recur_width, ..UNetConfig::default() }
+        UNetConfig {
+            recur_width,
+            ..UNetConfig::default()
+        }
     }
 }
 
@@ -220,9 +222,7 @@ impl UNet {
             down1: conv3(2 * w, 2 * w, 2, device),
             enc2: ResBlock::new(2 * w, 4 * w, g, device),
             down2: conv3(4 * w, 4 * w, 2, device),
-            mid: (0..3)
-                .map(|_| ResBlock::new(4 * w, 4 * w, g, device))
-                .collect(),
+            mid: (0..3).map(|_| ResBlock::new(4 * w, 4 * w, g, device)).collect(),
             recur: (config.recur_width > 0).then(|| Recurrent::new(4 * w, config.recur_width, g, device)),
             recur_iters: config.recur_iters,
             dec2: ResBlock::new(8 * w, 4 * w, g, device),

@@ -50,9 +50,7 @@ pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
     model
         .save_into(&mut store)
         .map_err(|e| format!("cannot serialise the weights: {e}"))?;
-    let bytes = store
-        .get_bytes()
-        .map_err(|e| format!("cannot serialise the weights: {e}"))?;
+    let bytes = store.get_bytes().map_err(|e| format!("cannot serialise the weights: {e}"))?;
     Ok(bytes.to_vec())
 }
 
@@ -115,9 +113,7 @@ pub fn load_into(model: &mut UNet, bytes: &[u8]) -> Result<(), String> {
     if half {
         store = store.with_from_adapter(HalfPrecisionAdapter::new());
     }
-    let result = model
-        .load_from(&mut store)
-        .map_err(|e| format!("cannot load the weights: {e}"))?;
+    let result = model.load_from(&mut store).map_err(|e| format!("cannot load the weights: {e}"))?;
     if !result.errors.is_empty() {
         return Err(format!("cannot load the weights: {:?}", result.errors));
     }
@@ -143,11 +139,7 @@ pub fn save_file(model: &UNet, path: &std::path::Path, precision: Precision) -> 
 
 /// Read weights from a file (native only).
 #[cfg(not(target_arch = "wasm32"))]
-pub fn load_file(
-    path: &std::path::Path,
-    config: &UNetConfig,
-    device: &Device,
-) -> Result<UNet, String> {
+pub fn load_file(path: &std::path::Path, config: &UNetConfig, device: &Device) -> Result<UNet, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
     from_bytes(&bytes, config, device)
 }

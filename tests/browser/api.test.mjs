@@ -101,7 +101,7 @@ test('calls in the wrong order explain what is missing', () => {
 
 test('run arguments and imported fields are validated', () => {
   const p = planned();
-  const range = new RegExp(`^particles: must be 1..=${L.maxParticles}`);
+  const range = new RegExp(`^particles: must be in 1..=${L.maxParticles}`);
   throwsWith(() => p.reset(0, 1n), range);
   throwsWith(() => p.reset(L.maxParticles + 1, 1n), range);
   throwsWith(() => p.import_field(new Float32Array(12)), new RegExp(`^field: expected ${L.fieldLen} floats`));

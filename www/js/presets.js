@@ -1,4 +1,4 @@
-// Preset scenarios, in the scenario format of SPEC section 10 (pixel coordinates, 64 x 64).
+// Preset scenarios, in the scenario format of docs/method.md §10 (pixel coordinates, 64 x 64).
 // The page hands them to the wasm parser like any imported file.
 
 export const PRESETS = [
