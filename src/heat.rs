@@ -130,7 +130,7 @@ impl Stencil {
 /// Chebyshev coefficients of x^n for even n: entry m is the coefficient of T_{2m}, truncated
 /// where they fall below [`CHEB_TOL`].
 pub fn power_coefficients(n: usize) -> Vec<f64> {
-    assert!(n % 2 == 0, "only even powers are used");
+    assert!(n.is_multiple_of(2), "only even powers are used");
     let half = n / 2;
     // ln(binom(n, n/2) / 2^n)
     let mut ln_b = -(n as f64) * std::f64::consts::LN_2;

@@ -21,18 +21,18 @@ fn geodesic_distance_is_euclidean_in_free_space_up_to_the_16_direction_metric() 
     let map = Map::empty();
     let goal = [20.5, 31.5];
     let d = bc::geodesic_distance(&map, goal);
-    for c in 0..CELLS {
+    for (c, &dc) in d.iter().enumerate().take(CELLS) {
         if map.insulators()[c] {
-            assert!(d[c].is_infinite());
+            assert!(dc.is_infinite());
             continue;
         }
         let e = dist(centre(c), goal);
         // 16-direction paths are at most 1.028 x the straight line (the worst case is halfway
         // between two directions, 13.3 degrees off).
         assert!(
-            d[c] >= e - 1e-3 && d[c] <= 1.028 * e + 1e-3,
+            dc >= e - 1e-3 && dc <= 1.028 * e + 1e-3,
             "cell {c}: geodesic {} vs euclidean {e}",
-            d[c]
+            dc
         );
     }
 }
@@ -62,9 +62,9 @@ fn the_expert_reaches_its_goal_without_collisions_from_everywhere_it_can() {
             );
         }
         // Cells that cannot reach the goal get no motion.
-        for c in 0..CELLS {
+        for (c, v) in field.iter().enumerate().take(CELLS) {
             if scene.map.components()[c] != comp {
-                assert_eq!(field[c], [0.0, 0.0]);
+                assert_eq!(*v, [0.0, 0.0]);
             }
         }
     }

@@ -271,7 +271,7 @@ fn sigterm_writes_a_checkpoint_and_the_run_resumes_from_it() {
         "--ckpt-minutes",
         "1000",
     ];
-    let mut child = std::process::Command::new(bin)
+    let child = std::process::Command::new(bin)
         .args(args)
         .arg("--run-dir")
         .arg(&dir)
