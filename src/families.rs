@@ -22,7 +22,7 @@
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-use crate::generate::{self, int, largest_component, sample_goal, segment_dist2, shuffle, Mask, Where};
+use crate::generate::{self, draw_stroke, int, largest_component, sample_goal, segment_dist2, shuffle, Mask, Stroke, Where};
 use crate::map::{idx, Scene, Starts};
 use crate::params::SIZE;
 
@@ -465,23 +465,12 @@ fn corridor(rng: &mut impl Rng) -> Mask {
     orient(rng, mask)
 }
 
-/// Freehand strokes: 6-14 thin (1-3 px) strokes of 3-8 segments each.
+/// Freehand strokes: 6-14 thin (1.6-4 px) strokes of 3-8 segments each.
 fn strokes(rng: &mut impl Rng) -> Mask {
+    const THIN: Stroke = Stroke { radius: 0.8..2.0, start: 2.0..62.0, segments: (3, 8), length: 5.0..14.0, turn: 1.0 };
     let mut mask = Mask::default();
     for _ in 0..int(rng, 6, 14) {
-        let r = rng.random_range(0.8f32..2.0);
-        let mut p = [rng.random_range(2.0f32..62.0), rng.random_range(2.0f32..62.0)];
-        let mut d = generate::unit_vector(rng);
-        for _ in 0..int(rng, 3, 8) {
-            let len = rng.random_range(5.0f32..14.0);
-            let q = [p[0] + len * d[0], p[1] + len * d[1]];
-            mask.capsule(p, q, r);
-            p = q;
-            let turn = rng.random_range(-1.0f32..1.0);
-            let nd = [d[0] - turn * d[1], d[1] + turn * d[0]];
-            let n = (nd[0] * nd[0] + nd[1] * nd[1]).sqrt();
-            d = [nd[0] / n, nd[1] / n];
-        }
+        draw_stroke(rng, &mut mask, &THIN);
     }
     mask
 }

@@ -430,18 +430,36 @@ pub fn draw_element(rng: &mut impl Rng, mask: &mut Mask, e: Element) {
     }
 }
 
-/// A freehand stroke: a random polyline of 2-6 segments, radius 1.5-3 px.
+/// How a freehand stroke is drawn: its radius, start, number and length of segments, and how
+/// sharply it may turn between them (the sideways share added to the direction).
+pub(crate) struct Stroke {
+    pub radius: std::ops::Range<f32>,
+    pub start: std::ops::Range<f32>,
+    pub segments: (i32, i32),
+    pub length: std::ops::Range<f32>,
+    pub turn: f32,
+}
+
+/// The rich distribution's strokes: 2-6 segments of 5-16 px, radius 1.5-3 px.
+const RICH_STROKE: Stroke = Stroke { radius: 1.5..3.0, start: 4.0..60.0, segments: (2, 6), length: 5.0..16.0, turn: 0.9 };
+
+/// A freehand stroke of the rich distribution.
 fn brush_stroke(rng: &mut impl Rng, mask: &mut Mask) {
-    let r = rng.random_range(1.5f32..3.0);
-    let mut p = [rng.random_range(4.0f32..60.0), rng.random_range(4.0f32..60.0)];
+    draw_stroke(rng, mask, &RICH_STROKE);
+}
+
+/// A freehand stroke: a random polyline drawn as capsules.
+pub(crate) fn draw_stroke(rng: &mut impl Rng, mask: &mut Mask, s: &Stroke) {
+    let r = rng.random_range(s.radius.clone());
+    let mut p = [rng.random_range(s.start.clone()), rng.random_range(s.start.clone())];
     let mut d = unit_vector(rng);
-    for _ in 0..int(rng, 2, 6) {
-        let len = rng.random_range(5.0f32..16.0);
+    for _ in 0..int(rng, s.segments.0, s.segments.1) {
+        let len = rng.random_range(s.length.clone());
         let q = [p[0] + len * d[0], p[1] + len * d[1]];
         mask.capsule(p, q, r);
         p = q;
         // Turn smoothly: add a sideways component and renormalise.
-        let turn = rng.random_range(-0.9f32..0.9);
+        let turn = rng.random_range(-s.turn..s.turn);
         let nd = [d[0] - turn * d[1], d[1] + turn * d[0]];
         let n = (nd[0] * nd[0] + nd[1] * nd[1]).sqrt();
         d = [nd[0] / n, nd[1] / n];

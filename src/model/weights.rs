@@ -75,23 +75,10 @@ pub fn from_bytes_any(bytes: &[u8], device: &Device) -> Result<UNet, String> {
 }
 
 /// Warm start: load `bytes` into `model`, where the model may have parts the file lacks (a
-/// recurrent stage added to a plain U-net); those keep their initialisation. Every tensor
-/// the file has must fit.
+/// recurrent stage added to a plain U-net); those keep their initialisation and are returned.
+/// Every tensor the file has must fit.
 pub fn load_warm_start(model: &mut UNet, bytes: &[u8]) -> Result<Vec<String>, String> {
-    let mut store = BurnpackStore::from_bytes(Some(Bytes::from_bytes_vec(bytes.to_vec()))).allow_partial(true);
-    let half = store
-        .get_all_tensors()
-        .map_err(|e| format!("cannot read the weights: {e}"))?
-        .values()
-        .any(|t| t.dtype == DType::F16);
-    if half {
-        store = store.with_from_adapter(HalfPrecisionAdapter::new());
-    }
-    let result = model.load_from(&mut store).map_err(|e| format!("cannot load the weights: {e}"))?;
-    if !result.errors.is_empty() {
-        return Err(format!("cannot load the weights: {:?}", result.errors));
-    }
-    Ok(result.missing.iter().map(|m| format!("{m:?}")).collect())
+    load(model, bytes, true)
 }
 
 /// Load burnpack bytes (f32 or f16) into a network of the given architecture on `device`.
@@ -101,9 +88,19 @@ pub fn from_bytes(bytes: &[u8], config: &UNetConfig, device: &Device) -> Result<
     Ok(model)
 }
 
-/// Load burnpack bytes into an existing network (shapes must match).
+/// Load burnpack bytes into an existing network (shapes must match, nothing may be missing).
 pub fn load_into(model: &mut UNet, bytes: &[u8]) -> Result<(), String> {
-    let mut store = BurnpackStore::from_bytes(Some(Bytes::from_bytes_vec(bytes.to_vec())));
+    let missing = load(model, bytes, false)?;
+    if !missing.is_empty() {
+        return Err(format!("weights are missing tensors: {missing:?}"));
+    }
+    Ok(())
+}
+
+/// Load f32 or f16 burnpack bytes into `model`; returns the model's tensors the file lacks
+/// (an error unless `partial`).
+fn load(model: &mut UNet, bytes: &[u8], partial: bool) -> Result<Vec<String>, String> {
+    let mut store = BurnpackStore::from_bytes(Some(Bytes::from_bytes_vec(bytes.to_vec()))).allow_partial(partial);
     // The half-precision adapter casts both ways (f32 -> f16 too), so only f16 files get it.
     let half = store
         .get_all_tensors()
@@ -117,10 +114,7 @@ pub fn load_into(model: &mut UNet, bytes: &[u8]) -> Result<(), String> {
     if !result.errors.is_empty() {
         return Err(format!("cannot load the weights: {:?}", result.errors));
     }
-    if !result.missing.is_empty() {
-        return Err(format!("weights are missing tensors: {:?}", result.missing));
-    }
-    Ok(())
+    Ok(result.missing.iter().map(|m| format!("{m:?}")).collect())
 }
 
 /// Write weights to a file (native only), creating the parent directory.

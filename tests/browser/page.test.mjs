@@ -175,9 +175,11 @@ async function main() {
         }
       });
       assert.match(bad, /^seed: the number .* is not an exact/);
-      // Back to the test's scenario.
+      // Back to the test's scenario (the version is read before the load: the plan may finish
+      // before a read after it).
+      const before = await page.evaluate(() => window.heatplan.state().planVersion);
       await page.evaluate((t) => window.heatplan.load(t), JSON.stringify(SEALED));
-      await waitDone(page, (await page.evaluate(() => window.heatplan.state().planVersion)) + 1);
+      await waitDone(page, before + 1);
     });
     await page.screenshot({ path: `${OUT}sealed-done.png` });
 
@@ -278,7 +280,8 @@ async function main() {
       assert.equal(await page.evaluate(() => window.heatplan.state().running), true);
       await page.waitForFunction(() => window.heatplan.state().iterationsDone > 20);
       await page.keyboard.press('r');
-      assert.ok((await page.evaluate(() => window.heatplan.state().iterationsDone)) < 20);
+      // The reset may take a frame or two to land on a loaded machine.
+      await page.waitForFunction(() => window.heatplan.state().iterationsDone < 20, null, { timeout: 10000 });
     });
 
     await check('the landing preset plays by itself, but not with reduced motion', async () => {
