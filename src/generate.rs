@@ -441,7 +441,13 @@ pub(crate) struct Stroke {
 }
 
 /// The rich distribution's strokes: 2-6 segments of 5-16 px, radius 1.5-3 px.
-const RICH_STROKE: Stroke = Stroke { radius: 1.5..3.0, start: 4.0..60.0, segments: (2, 6), length: 5.0..16.0, turn: 0.9 };
+const RICH_STROKE: Stroke = Stroke {
+    radius: 1.5..3.0,
+    start: 4.0..60.0,
+    segments: (2, 6),
+    length: 5.0..16.0,
+    turn: 0.9,
+};
 
 /// A freehand stroke of the rich distribution.
 fn brush_stroke(rng: &mut impl Rng, mask: &mut Mask) {

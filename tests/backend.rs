@@ -65,6 +65,22 @@ fn shipped_weights_give_the_reference_fields_on_this_backend() {
         "backend {}: largest difference from the Flex reference {worst:.2e} (tolerance {TOL:.0e})",
         backend::BACKEND_NAME
     );
+    // A timing to print beside the other backend's (not asserted: the machine is shared).
+    let field = LearnedField::pretrained().unwrap();
+    let planes = input_planes(&render::render(&generate::episode(700_001, Setting::Uni), 0));
+    let mut ms: Vec<f64> = (0..7)
+        .map(|_| {
+            let t = std::time::Instant::now();
+            field.raw_from_planes(&planes, 1);
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    ms.sort_by(f64::total_cmp);
+    eprintln!(
+        "backend {}: learned fields of one map, median of 7: {:.1} ms",
+        backend::BACKEND_NAME,
+        ms[3]
+    );
     assert!(
         worst <= TOL,
         "backend {} differs from the reference by {worst}",

@@ -166,10 +166,6 @@ pub struct FieldSource {
 }
 
 impl FieldSource {
-    pub fn new(kind: FieldKind) -> Result<FieldSource, String> {
-        FieldSource::with_weights(kind, None)
-    }
-
     /// A learned field from a weight file instead of the embedded weights (an error for the
     /// analytic fields, which have none).
     pub fn with_weights(kind: FieldKind, weights: Option<&std::path::Path>) -> Result<FieldSource, String> {

@@ -16,6 +16,9 @@ pub struct PlanArgs {
     /// Score field: exact, learned, gaussian (analytic) or learned-gaussian (the baseline's U-net).
     #[arg(long, default_value = "exact")]
     pub field: FieldKind,
+    /// Weights of the learned field (default: the embedded `pretrained/` weights).
+    #[arg(long, value_name = "FILE.bpk")]
+    pub weights: Option<std::path::PathBuf>,
     /// Number of particles (default: the scenario's, or 100; at most 100000).
     #[arg(long)]
     pub particles: Option<usize>,
@@ -37,7 +40,7 @@ pub fn run(a: &PlanArgs) -> Result<(), String> {
     let (sc, scene) = load_scenario(&a.scenario)?;
     let n = a.particles.unwrap_or(sc.particles());
     let seed = a.seed.unwrap_or(sc.seed());
-    let source = FieldSource::new(a.field)?;
+    let source = FieldSource::with_weights(a.field, a.weights.as_deref())?;
     let computed = source.fields(&scene, sc.seed());
     let field = heatplan::eval::planning_field(&computed, &scene, &params);
     let mut sampler = Sampler::new(&scene, n, params, seed)
