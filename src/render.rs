@@ -172,11 +172,8 @@ fn value_noise(rng: &mut impl Rng, spacing: usize) -> Vec<f32> {
 }
 
 /// splitmix64: per-pixel grain without a sequential RNG.
-fn hash(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+fn hash(z: u64) -> u64 {
+    crate::seed::splitmix(z)
 }
 
 /// Keep a background pixel light enough and away from the marker's saturated red.

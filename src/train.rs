@@ -185,12 +185,11 @@ pub struct Batch {
     pub mask: Vec<f32>,
 }
 
+/// The training stream's seed mixing (its own combination of `a` and `b`, kept so that runs
+/// stay reproducible across versions), through the one splitmix64 finaliser.
 fn mix(a: u64, b: u64) -> u64 {
-    // splitmix64 of a combination: decorrelates (seed, index) streams.
-    let mut z = a.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ b.wrapping_add(0xD1B5_4A32_D192_ED03);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+    use crate::seed::{splitmix, GOLDEN};
+    splitmix((a.wrapping_mul(GOLDEN) ^ b.wrapping_add(0xD1B5_4A32_D192_ED03)).wrapping_sub(GOLDEN))
 }
 
 /// Salt of the training stream; validation uses a different one, so they never share maps.
