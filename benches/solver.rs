@@ -10,9 +10,7 @@ fn solver(c: &mut Criterion) {
     let mut g = c.benchmark_group("heat solver, 10 levels + score");
     g.bench_function("chebyshev", |b| b.iter(|| heat::exact_field(std::hint::black_box(&scene))));
     g.sample_size(10);
-    g.bench_function("plain explicit loop", |b| {
-        b.iter(|| heat::reference::exact_field(std::hint::black_box(&scene)))
-    });
+    g.bench_function("plain explicit loop", |b| b.iter(|| heat::reference::exact_field(std::hint::black_box(&scene))));
     g.finish();
 }
 

@@ -39,12 +39,7 @@ impl Suite {
     }
     /// The four suites in reporting order.
     pub fn all() -> [Suite; 4] {
-        [
-            Suite::Paper(Setting::Uni),
-            Suite::Paper(Setting::Multi),
-            Suite::Paper(Setting::Unreachable),
-            Suite::Rich,
-        ]
+        [Suite::Paper(Setting::Uni), Suite::Paper(Setting::Multi), Suite::Paper(Setting::Unreachable), Suite::Rich]
     }
     /// Every suite: the four of [`Suite::all`], then the families. Its names are the table
     /// `FromStr` reads.
@@ -57,10 +52,7 @@ impl std::str::FromStr for Suite {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         Suite::every().find(|suite| suite.name() == s).ok_or_else(|| {
-            format!(
-                "unknown setting '{s}' (expected one of {})",
-                Suite::every().map(Suite::name).collect::<Vec<_>>().join(", ")
-            )
+            format!("unknown setting '{s}' (expected one of {})", Suite::every().map(Suite::name).collect::<Vec<_>>().join(", "))
         })
     }
 }
@@ -90,12 +82,7 @@ pub fn episode(suite: Suite, base_seed: u64, e: usize) -> Episode {
         Suite::Rich => generate::rich_episode(seed),
         Suite::Family(f) => families::episode(seed, f),
     };
-    Episode {
-        name: format!("{}-{e:03}", suite.name()),
-        suite,
-        scene,
-        seed,
-    }
+    Episode { name: format!("{}-{e:03}", suite.name()), suite, scene, seed }
 }
 
 /// The field a run actually plans on: the given one (borrowed), or a copy with the wall
@@ -133,11 +120,7 @@ pub struct Summary {
 fn mean_ci(xs: &[f64]) -> (f64, f64) {
     let n = xs.len() as f64;
     let mean = xs.iter().sum::<f64>() / n;
-    let var = if xs.len() > 1 {
-        xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
+    let var = if xs.len() > 1 { xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
     (mean, 1.96 * (var / n).sqrt())
 }
 

@@ -129,11 +129,7 @@ fn try_scene(rng: &mut impl Rng, family: Family) -> Option<Scene> {
         goals.push(sample_goal(rng, &map, Where::AnyFree, &goals)?);
     }
     shuffle(rng, &mut goals);
-    Some(Scene {
-        map,
-        goals,
-        starts: Starts::Anywhere,
-    })
+    Some(Scene { map, goals, starts: Starts::Anywhere })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -467,13 +463,7 @@ fn corridor(rng: &mut impl Rng) -> Mask {
 
 /// Freehand strokes: 6-14 thin (1.6-4 px) strokes of 3-8 segments each.
 fn strokes(rng: &mut impl Rng) -> Mask {
-    const THIN: Stroke = Stroke {
-        radius: 0.8..2.0,
-        start: 2.0..62.0,
-        segments: (3, 8),
-        length: 5.0..14.0,
-        turn: 1.0,
-    };
+    const THIN: Stroke = Stroke { radius: 0.8..2.0, start: 2.0..62.0, segments: (3, 8), length: 5.0..14.0, turn: 1.0 };
     let mut mask = Mask::default();
     for _ in 0..int(rng, 6, 14) {
         draw_stroke(rng, &mut mask, &THIN);

@@ -30,9 +30,7 @@ impl Forward {
             map.insulators().to_vec()
         } else {
             // Only a one-cell border, so that a walk never leaves the map.
-            (0..CELLS)
-                .map(|c| c % SIZE == 0 || c / SIZE == 0 || c % SIZE == SIZE - 1 || c / SIZE == SIZE - 1)
-                .collect()
+            (0..CELLS).map(|c| c % SIZE == 0 || c / SIZE == 0 || c % SIZE == SIZE - 1 || c / SIZE == SIZE - 1).collect()
         };
         let sources: Vec<(u32, i8)> = goals
             .iter()

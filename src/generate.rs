@@ -134,11 +134,7 @@ fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {
 pub(crate) fn segment_dist2(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
+    let t = if len2 > 0.0 { (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
     dist2(p, [a[0] + t * dx, a[1] + t * dy])
 }
 
@@ -169,9 +165,7 @@ pub fn largest_component(map: &Map) -> Option<(u32, usize)> {
     for &c in map.components() {
         counts[c as usize] += 1;
     }
-    (1..counts.len())
-        .map(|c| (c as u32, counts[c]))
-        .max_by_key(|&(c, n)| (n, std::cmp::Reverse(c)))
+    (1..counts.len()).map(|c| (c as u32, counts[c])).max_by_key(|&(c, n)| (n, std::cmp::Reverse(c)))
 }
 
 /// Which component a new goal must be in.
@@ -204,9 +198,7 @@ fn far_from(p: [f32; 2], others: &[[f32; 2]]) -> bool {
 
 /// A point anywhere in the goal range, `GOAL_SEPARATION` from `others`.
 fn sample_point(rng: &mut impl Rng, others: &[[f32; 2]]) -> Option<[f32; 2]> {
-    (0..200)
-        .map(|_| [rng.random_range(GOAL_MIN..GOAL_MAX), rng.random_range(GOAL_MIN..GOAL_MAX)])
-        .find(|&p| far_from(p, others))
+    (0..200).map(|_| [rng.random_range(GOAL_MIN..GOAL_MAX), rng.random_range(GOAL_MIN..GOAL_MAX)]).find(|&p| far_from(p, others))
 }
 
 /// Draw a closed room (a ring 1-2 cells thick, no door) around the goal `g`, leaving at least
@@ -342,11 +334,7 @@ fn check_unreachable(scene: &Scene, sealed: [f32; 2], room: bool) -> bool {
     };
     let reachable = scene.goal_components().iter().filter(|c| **c == Some(big)).count();
     let clear = scene.goals.iter().all(|&g| (g == sealed && !room) || scene.map.has_clearance(g));
-    let sealed_ok = if room {
-        scene.map.goal_component(sealed) != Some(big)
-    } else {
-        scene.map.is_obstacle_at(sealed)
-    };
+    let sealed_ok = if room { scene.map.goal_component(sealed) != Some(big) } else { scene.map.is_obstacle_at(sealed) };
     reachable == 1 && clear && sealed_ok
 }
 
@@ -441,13 +429,7 @@ pub(crate) struct Stroke {
 }
 
 /// The rich distribution's strokes: 2-6 segments of 5-16 px, radius 1.5-3 px.
-const RICH_STROKE: Stroke = Stroke {
-    radius: 1.5..3.0,
-    start: 4.0..60.0,
-    segments: (2, 6),
-    length: 5.0..16.0,
-    turn: 0.9,
-};
+const RICH_STROKE: Stroke = Stroke { radius: 1.5..3.0, start: 4.0..60.0, segments: (2, 6), length: 5.0..16.0, turn: 0.9 };
 
 /// A freehand stroke of the rich distribution.
 fn brush_stroke(rng: &mut impl Rng, mask: &mut Mask) {
@@ -628,11 +610,7 @@ fn try_rich(rng: &mut impl Rng, n: usize) -> Option<Scene> {
         return None;
     }
     for &k in kinds.iter().filter(|k| matches!(k, GoalKind::Main | GoalKind::AnyFree)) {
-        let place = if k == GoalKind::Main {
-            Where::Component(big)
-        } else {
-            Where::AnyFree
-        };
+        let place = if k == GoalKind::Main { Where::Component(big) } else { Where::AnyFree };
         goals.push(sample_goal(rng, &map, place, &goals)?);
     }
     let specials_ok = special.iter().all(|&(g, k)| match k {
@@ -643,9 +621,5 @@ fn try_rich(rng: &mut impl Rng, n: usize) -> Option<Scene> {
         return None;
     }
     shuffle(rng, &mut goals);
-    Some(Scene {
-        map,
-        goals,
-        starts: Starts::Anywhere,
-    })
+    Some(Scene { map, goals, starts: Starts::Anywhere })
 }

@@ -82,12 +82,7 @@ impl Stencil {
                 if !free(c) {
                     continue;
                 }
-                let links = [
-                    (c - 1, &mut s.left),
-                    (c + 1, &mut s.right),
-                    (c - SIZE, &mut s.up),
-                    (c + SIZE, &mut s.down),
-                ];
+                let links = [(c - 1, &mut s.left), (c + 1, &mut s.right), (c - SIZE, &mut s.up), (c + SIZE, &mut s.down)];
                 let mut v = 0.0;
                 for (n, w) in links {
                     if free(n) {
@@ -106,13 +101,7 @@ impl Stencil {
     fn apply(&self, t: &[f32], prev: &[f32], a: f32, b: f32, out: &mut [f32]) {
         let lo = SIZE;
         let hi = CELLS - SIZE;
-        let (d, l, r, u, w) = (
-            &self.diag[lo..hi],
-            &self.left[lo..hi],
-            &self.right[lo..hi],
-            &self.up[lo..hi],
-            &self.down[lo..hi],
-        );
+        let (d, l, r, u, w) = (&self.diag[lo..hi], &self.left[lo..hi], &self.right[lo..hi], &self.up[lo..hi], &self.down[lo..hi]);
         let tc = &t[lo..hi];
         let tl = &t[lo - 1..hi - 1];
         let tr = &t[lo + 1..hi + 1];
@@ -212,11 +201,7 @@ pub fn gaussian_field(scene: &Scene) -> ScoreGrid {
         for (c, v) in grid.level_mut(i).iter_mut().enumerate() {
             let p = [(c % SIZE) as f32 + 0.5, (c / SIZE) as f32 + 0.5];
             // Log-sum-exp weights for stability far from every goal.
-            let logw: Vec<f32> = scene
-                .goals
-                .iter()
-                .map(|g| -((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2))
-                .collect();
+            let logw: Vec<f32> = scene.goals.iter().map(|g| -((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2)).collect();
             let m = logw.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
             let (mut num, mut den) = ([0.0f32; 2], 0.0f32);
             for (g, lw) in scene.goals.iter().zip(&logw) {
@@ -279,12 +264,9 @@ pub mod reference {
                         }
                         let mut sum = 0.0;
                         let mut v = 0.0;
-                        for (nx, ny) in [
-                            (x as i64 - 1, y as i64),
-                            (x as i64 + 1, y as i64),
-                            (x as i64, y as i64 - 1),
-                            (x as i64, y as i64 + 1),
-                        ] {
+                        for (nx, ny) in
+                            [(x as i64 - 1, y as i64), (x as i64 + 1, y as i64), (x as i64, y as i64 - 1), (x as i64, y as i64 + 1)]
+                        {
                             if nx < 0 || ny < 0 || nx >= SIZE as i64 || ny >= SIZE as i64 {
                                 continue;
                             }

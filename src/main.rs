@@ -8,11 +8,7 @@ mod cli;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(
-    name = "heatplan",
-    version,
-    about = "Heat-inspired diffusion with insulators for collision-free motion planning"
-)]
+#[command(name = "heatplan", version, about = "Heat-inspired diffusion with insulators for collision-free motion planning")]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -34,12 +34,7 @@ impl Map {
         assert_eq!(obstacle.len(), CELLS, "obstacle mask must have {CELLS} cells");
         let insulator = insulators(&obstacle);
         let (component, n_components) = components(&insulator);
-        Map {
-            obstacle,
-            insulator,
-            component,
-            n_components,
-        }
+        Map { obstacle, insulator, component, n_components }
     }
 
     /// A map with no obstacles (the frame still insulates).
@@ -232,11 +227,7 @@ pub struct Scene {
 
 impl Scene {
     pub fn new(map: Map, goals: Vec<[f32; 2]>) -> Scene {
-        Scene {
-            map,
-            goals,
-            starts: Starts::Anywhere,
-        }
+        Scene { map, goals, starts: Starts::Anywhere }
     }
 
     /// Component of each goal (None = unreachable from anywhere).
@@ -247,21 +238,11 @@ impl Scene {
     /// Indices of the goals reachable from position `p`.
     pub fn reachable_goals(&self, p: [f32; 2]) -> Vec<usize> {
         let Some(c) = self.map.component_at(p) else { return Vec::new() };
-        self.goal_components()
-            .iter()
-            .enumerate()
-            .filter(|(_, gc)| **gc == Some(c))
-            .map(|(i, _)| i)
-            .collect()
+        self.goal_components().iter().enumerate().filter(|(_, gc)| **gc == Some(c)).map(|(i, _)| i).collect()
     }
 
     /// Indices of goals no particle can reach.
     pub fn unreachable_goals(&self) -> Vec<usize> {
-        self.goal_components()
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| c.is_none())
-            .map(|(i, _)| i)
-            .collect()
+        self.goal_components().iter().enumerate().filter(|(_, c)| c.is_none()).map(|(i, _)| i).collect()
     }
 }

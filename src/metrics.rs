@@ -195,12 +195,7 @@ pub fn evaluate_states(scene: &Scene, states: &[ParticleState], ends: &[[f32; 2]
         }
     }
     let successes: usize = per_goal.iter().sum();
-    let scored_positions: Vec<[f32; 2]> = outcomes
-        .iter()
-        .zip(ends)
-        .filter(|(o, _)| **o != Outcome::Stranded)
-        .map(|(_, &p)| p)
-        .collect();
+    let scored_positions: Vec<[f32; 2]> = outcomes.iter().zip(ends).filter(|(o, _)| **o != Outcome::Stranded).map(|(_, &p)| p).collect();
     let scored = n - stranded;
     RunMetrics {
         particles: n,
@@ -210,10 +205,7 @@ pub fn evaluate_states(scene: &Scene, states: &[ParticleState], ends: &[[f32; 2]
         stranded,
         kl: kl(&scene.goals, &scored_positions),
         kl_all: kl(&scene.goals, ends),
-        mode_shares: per_goal
-            .iter()
-            .map(|&c| if successes > 0 { c as f64 / successes as f64 } else { 0.0 })
-            .collect(),
+        mode_shares: per_goal.iter().map(|&c| if successes > 0 { c as f64 / successes as f64 } else { 0.0 }).collect(),
         unreachable_goals: scene.unreachable_goals(),
     }
 }

@@ -153,28 +153,14 @@ impl SamplerParams {
     /// the insulating rim and less noise (k2 = 0.6, noise alpha^0.6 instead of alpha^0.5).
     /// The README's ablation shows what each part does.
     pub fn robust(on_collision: OnCollision) -> Self {
-        SamplerParams {
-            on_collision,
-            drift_clip_px: Some(1.0),
-            wall_push: Some(1.0),
-            k2: 0.6,
-            ..Default::default()
-        }
+        SamplerParams { on_collision, drift_clip_px: Some(1.0), wall_push: Some(1.0), k2: 0.6, ..Default::default() }
     }
     /// The plain Langevin update of the paper's Gaussian-diffusion baseline (Algorithm 2):
     /// `x <- x + eps_i/2 s + sqrt(eps_i) z` (k1 = 1, k2 = 0, gain 1/2) with [`LANGEVIN_EPS`]
     /// annealed as in the heat recipe, on the same ten levels and 100 iterations each, then the
     /// final denoising step.
     pub fn langevin(on_collision: OnCollision) -> Self {
-        SamplerParams {
-            eps: LANGEVIN_EPS,
-            k1: 1.0,
-            k2: 0.0,
-            drift_gain: 0.5,
-            final_denoise: true,
-            on_collision,
-            ..Default::default()
-        }
+        SamplerParams { eps: LANGEVIN_EPS, k1: 1.0, k2: 0.0, drift_gain: 0.5, final_denoise: true, on_collision, ..Default::default() }
     }
     /// Step size of level `i` (0-based): alpha_i = eps * lambda_i / lambda_T.
     pub fn alpha(&self, i: usize) -> f32 {

@@ -77,11 +77,7 @@ fn to_image(px: &[[f32; 3]]) -> RgbImage {
 
 /// A random mid-tone colour (each channel 60..240).
 fn random_colour(rng: &mut impl Rng) -> [f32; 3] {
-    [
-        rng.random_range(60.0..240.0),
-        rng.random_range(60.0..240.0),
-        rng.random_range(60.0..240.0),
-    ]
+    [rng.random_range(60.0..240.0), rng.random_range(60.0..240.0), rng.random_range(60.0..240.0)]
 }
 
 fn lerp3(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
@@ -122,11 +118,7 @@ impl Blob {
             reach: a.max(b),
             colour: random_colour(rng),
             opacity: rng.random_range(0.35..0.95),
-            soft: if rng.random_bool(0.3) {
-                rng.random_range(0.05..0.2)
-            } else {
-                rng.random_range(0.5..1.0)
-            },
+            soft: if rng.random_bool(0.3) { rng.random_range(0.05..0.2) } else { rng.random_range(0.5..1.0) },
         }
     }
 

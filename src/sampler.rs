@@ -143,16 +143,10 @@ impl Sampler {
             let p = self.pos[k];
             let s = field.score(level, p);
             let drift = clip_px(
-                [
-                    drift_scale * PX_PER_UNIT * s[0] * PX_PER_UNIT,
-                    drift_scale * PX_PER_UNIT * s[1] * PX_PER_UNIT,
-                ],
+                [drift_scale * PX_PER_UNIT * s[0] * PX_PER_UNIT, drift_scale * PX_PER_UNIT * s[1] * PX_PER_UNIT],
                 self.params.drift_clip_px,
             );
-            let q = [
-                p[0] + drift[0] + noise_scale * z[0] * PX_PER_UNIT,
-                p[1] + drift[1] + noise_scale * z[1] * PX_PER_UNIT,
-            ];
+            let q = [p[0] + drift[0] + noise_scale * z[0] * PX_PER_UNIT, p[1] + drift[1] + noise_scale * z[1] * PX_PER_UNIT];
             self.try_move(k, q, map);
         }
         self.t += 1;
@@ -244,10 +238,7 @@ pub struct ParamError {
 pub fn check_params(p: &SamplerParams) -> Result<(), ParamError> {
     let bad = |param, message: String| Err(ParamError { param, message });
     if !(1..=MAX_ITERS_PER_LEVEL).contains(&p.iters_per_level) {
-        return bad(
-            "iters_per_level",
-            format!("must be in 1..={MAX_ITERS_PER_LEVEL}, got {}", p.iters_per_level),
-        );
+        return bad("iters_per_level", format!("must be in 1..={MAX_ITERS_PER_LEVEL}, got {}", p.iters_per_level));
     }
     let finite_pos = |v: f32| v.is_finite() && v > 0.0;
     let finite_non_neg = |v: f32| v.is_finite() && v >= 0.0;
@@ -368,16 +359,10 @@ pub fn start_problem(map: &Map, starts: &Starts, bound: f32) -> Option<(String, 
     let region = start_region(starts, bound)?;
     let [x0, y0, x1, y1] = region;
     if !(x1 > x0 && y1 > y0) {
-        return Some((
-            "starts".into(),
-            format!("the start region is empty inside the map's bound (|x|, |y| <= {bound})"),
-        ));
+        return Some(("starts".into(), format!("the start region is empty inside the map's bound (|x|, |y| <= {bound})")));
     }
     if !lattice_points(region).any(|p| valid_start(map, p, bound)) {
-        return Some((
-            "starts".into(),
-            format!("no free point at least {CLEARANCE_PX} px from obstacles in the start region"),
-        ));
+        return Some(("starts".into(), format!("no free point at least {CLEARANCE_PX} px from obstacles in the start region")));
     }
     None
 }
@@ -412,9 +397,7 @@ pub fn initial_positions(map: &Map, starts: &Starts, n: usize, bound: f32, rng: 
         let mut lattice = start_lattice(map, region, bound);
         lattice.extend_from_slice(&out);
         if lattice.is_empty() {
-            return Err(format!(
-                "starts: no free point at least {CLEARANCE_PX} px from obstacles in the start region"
-            ));
+            return Err(format!("starts: no free point at least {CLEARANCE_PX} px from obstacles in the start region"));
         }
         while out.len() < n {
             let q = lattice[rng.random_range(0..lattice.len() as u32) as usize];

@@ -105,10 +105,7 @@ pub enum ScenarioError {
 
 impl ScenarioError {
     fn field(field: impl Into<String>, message: impl Into<String>) -> ScenarioError {
-        ScenarioError::Field {
-            field: field.into(),
-            message: message.into(),
-        }
+        ScenarioError::Field { field: field.into(), message: message.into() }
     }
 
     /// The path of the field the error is about, if any (e.g. `goals[1]`).
@@ -161,11 +158,7 @@ pub fn parse_bytes(bytes: &[u8]) -> Result<Scenario, ScenarioError> {
     let text = std::str::from_utf8(body).map_err(|e| {
         let at = e.valid_up_to();
         let line = 1 + body[..at].iter().filter(|&&b| b == b'\n').count();
-        ScenarioError::InvalidUtf8 {
-            offset: skipped + at,
-            byte: body[at],
-            line,
-        }
+        ScenarioError::InvalidUtf8 { offset: skipped + at, byte: body[at], line }
     })?;
     parse_text(text)
 }
@@ -180,10 +173,7 @@ pub fn parse(json: &str) -> Result<Scenario, ScenarioError> {
 fn parse_text(json: &str) -> Result<Scenario, ScenarioError> {
     if let Some(offset) = too_deep(json) {
         let path = path_at(json, offset, true);
-        return Err(ScenarioError::field(
-            or_top(&path),
-            format!("nested deeper than {MAX_DEPTH} levels (a scenario nests 4)"),
-        ));
+        return Err(ScenarioError::field(or_top(&path), format!("nested deeper than {MAX_DEPTH} levels (a scenario nests 4)")));
     }
     let value: serde_json::Value = serde_json::from_str(json).map_err(|e| json_error(json, &e, false))?;
     if !value.is_object() {
@@ -195,10 +185,7 @@ fn parse_text(json: &str) -> Result<Scenario, ScenarioError> {
             serde_json::Value::Bool(_) => "a boolean",
             _ => "null",
         };
-        return Err(ScenarioError::field(
-            "scenario",
-            format!("expected a JSON object {{\"name\": ..., \"size\": 64, ...}}, got {got}"),
-        ));
+        return Err(ScenarioError::field("scenario", format!("expected a JSON object {{\"name\": ..., \"size\": 64, ...}}, got {got}")));
     }
     let scenario: Scenario = serde_json::from_str(json).map_err(|e| json_error(json, &e, true))?;
     scenario.check_fields()?;
@@ -250,11 +237,7 @@ impl Scenario {
             Some(StartsSpec::Rect(r)) => Starts::Rect(*r),
             Some(StartsSpec::Points(p)) => Starts::Points(p.clone()),
         };
-        let scene = Scene {
-            map,
-            goals: self.goals.clone(),
-            starts,
-        };
+        let scene = Scene { map, goals: self.goals.clone(), starts };
         let mut warnings = goal_warnings(&scene);
         warnings.extend(start_checks(&scene)?);
         Ok((scene, warnings))
@@ -263,9 +246,7 @@ impl Scenario {
     /// The scenario of a scene; its obstacles are written as a mask.
     pub fn from_scene(name: &str, scene: &Scene, particles: usize, seed: u64) -> Scenario {
         let obstacles = scene.map.obstacles();
-        let mask = (0..SIZE)
-            .map(|y| (0..SIZE).map(|x| if obstacles[idx(x, y)] { '#' } else { '.' }).collect())
-            .collect();
+        let mask = (0..SIZE).map(|y| (0..SIZE).map(|x| if obstacles[idx(x, y)] { '#' } else { '.' }).collect()).collect();
         let starts = match &scene.starts {
             Starts::Anywhere => None,
             Starts::Rect(r) => Some(StartsSpec::Rect(*r)),
@@ -317,26 +298,17 @@ impl Scenario {
     /// Field checks that need no map: size, shapes, mask shape, goals, starts, particles.
     fn check_fields(&self) -> Result<(), ScenarioError> {
         if self.goals.len() > MAX_GOALS {
-            return Err(ScenarioError::field(
-                "goals",
-                format!("at most {MAX_GOALS} goals, got {}", self.goals.len()),
-            ));
+            return Err(ScenarioError::field("goals", format!("at most {MAX_GOALS} goals, got {}", self.goals.len())));
         }
         if self.obstacles.len() > MAX_OBSTACLES {
             return Err(ScenarioError::field(
                 "obstacles",
-                format!(
-                    "at most {MAX_OBSTACLES} shapes, got {} (draw finer obstacles with a mask)",
-                    self.obstacles.len()
-                ),
+                format!("at most {MAX_OBSTACLES} shapes, got {} (draw finer obstacles with a mask)", self.obstacles.len()),
             ));
         }
         if let Some(StartsSpec::Points(p)) = &self.starts {
             if p.len() > MAX_START_POINTS {
-                return Err(ScenarioError::field(
-                    "starts",
-                    format!("at most {MAX_START_POINTS} start points, got {}", p.len()),
-                ));
+                return Err(ScenarioError::field("starts", format!("at most {MAX_START_POINTS} start points, got {}", p.len())));
             }
         }
         if self.size != SIZE {
@@ -369,10 +341,9 @@ impl Scenario {
         }
         match self.particles {
             Some(0) => Err(ScenarioError::field("particles", "must be at least 1")),
-            Some(n) if n > MAX_PARTICLES => Err(ScenarioError::field(
-                "particles",
-                format!("must be at most {MAX_PARTICLES} (params::MAX_PARTICLES), got {n}"),
-            )),
+            Some(n) if n > MAX_PARTICLES => {
+                Err(ScenarioError::field("particles", format!("must be at most {MAX_PARTICLES} (params::MAX_PARTICLES), got {n}")))
+            }
             _ => Ok(()),
         }
     }
@@ -397,10 +368,7 @@ fn check_on_map(field: &str, name: &str, value: f32) -> Result<(), ScenarioError
     if (0.0..=M).contains(&value) {
         Ok(())
     } else {
-        Err(ScenarioError::field(
-            field,
-            format!("{name} = {value} is outside the map (0..{SIZE})"),
-        ))
+        Err(ScenarioError::field(field, format!("{name} = {value} is outside the map (0..{SIZE})")))
     }
 }
 
@@ -448,10 +416,7 @@ fn check_mask(rows: &[String]) -> Result<(), ScenarioError> {
     for (i, row) in rows.iter().enumerate() {
         let n = row.chars().count();
         if n != SIZE {
-            return Err(ScenarioError::field(
-                format!("mask[{i}]"),
-                format!("expected {SIZE} characters, got {n}"),
-            ));
+            return Err(ScenarioError::field(format!("mask[{i}]"), format!("expected {SIZE} characters, got {n}")));
         }
     }
     Ok(())
@@ -494,20 +459,13 @@ fn goal_warnings(scene: &Scene) -> Vec<String> {
         if map.is_obstacle_at(g) {
             out.push(format!("{at} lies inside an obstacle: it is unreachable"));
         } else if map.goal_component(g).is_none() {
-            out.push(format!(
-                "{at} lies in an insulator (within one cell of an obstacle, or in the 2-cell frame): it is unreachable"
-            ));
+            out.push(format!("{at} lies in an insulator (within one cell of an obstacle, or in the 2-cell frame): it is unreachable"));
         } else if !map.has_clearance(g) {
-            out.push(format!(
-                "{at} is closer than {CLEARANCE_PX} px to an obstacle (training goals keep at least {CLEARANCE_PX} px)"
-            ));
+            out.push(format!("{at} is closer than {CLEARANCE_PX} px to an obstacle (training goals keep at least {CLEARANCE_PX} px)"));
         }
     }
     if scene.goals.len() > TRAINED_MAX_GOALS {
-        out.push(format!(
-            "goals: {} goals; the network was trained with at most {TRAINED_MAX_GOALS}",
-            scene.goals.len()
-        ));
+        out.push(format!("goals: {} goals; the network was trained with at most {TRAINED_MAX_GOALS}", scene.goals.len()));
     }
     if scene.goal_components().iter().all(Option::is_none) {
         out.push("goals: no goal is reachable; every particle will be stranded".to_string());
@@ -578,11 +536,7 @@ fn json_error(json: &str, e: &serde_json::Error, is_json: bool) -> ScenarioError
         // `[`, so it is not cut off the joined path).
         let parent = path_at(json, offset, false);
         let field = if parent.is_empty() { name } else { format!("{parent}.{name}") };
-        return ScenarioError::UnknownField {
-            field,
-            line: e.line(),
-            column: e.column(),
-        };
+        return ScenarioError::UnknownField { field, line: e.line(), column: e.column() };
     }
     if let Some(name) = quoted_name(&msg, "missing field `") {
         // The error is at the end of the object that lacks the field: its path, not its last
@@ -632,21 +586,14 @@ pub fn path_at(json: &str, offset: usize, last_key: bool) -> String {
         match bytes[i] {
             b'"' => {
                 let (s, end) = read_string(bytes, i);
-                if let Some(Frame::Object {
-                    key,
-                    expect_key: expect @ true,
-                }) = stack.last_mut()
-                {
+                if let Some(Frame::Object { key, expect_key: expect @ true }) = stack.last_mut() {
                     *key = Some(s);
                     *expect = false;
                 }
                 i = end;
                 continue;
             }
-            b'{' => stack.push(Frame::Object {
-                key: None,
-                expect_key: true,
-            }),
+            b'{' => stack.push(Frame::Object { key: None, expect_key: true }),
             b'[' => stack.push(Frame::Array { index: 0 }),
             b'}' | b']' => {
                 stack.pop();
@@ -690,11 +637,7 @@ fn read_string(bytes: &[u8], start: usize) -> (String, usize) {
     }
     let end = i.min(bytes.len());
     let decoded = (end < bytes.len())
-        .then(|| {
-            std::str::from_utf8(&bytes[start..=end])
-                .ok()
-                .and_then(|s| serde_json::from_str::<String>(s).ok())
-        })
+        .then(|| std::str::from_utf8(&bytes[start..=end]).ok().and_then(|s| serde_json::from_str::<String>(s).ok()))
         .flatten();
     let text = decoded.unwrap_or_else(|| String::from_utf8_lossy(&bytes[start + 1..end]).into_owned());
     (text, end + 1)

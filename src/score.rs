@@ -22,9 +22,7 @@ pub struct ScoreGrid {
 impl ScoreGrid {
     /// All-zero fields.
     pub fn zeros() -> ScoreGrid {
-        ScoreGrid {
-            data: vec![[0.0; 2]; LEVELS * CELLS],
-        }
+        ScoreGrid { data: vec![[0.0; 2]; LEVELS * CELLS] }
     }
 
     /// From per-level fields (LEVELS x CELLS vectors).

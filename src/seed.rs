@@ -93,10 +93,7 @@ mod tests {
         let train_mix = |a: u64, b: u64| finalise(a.wrapping_mul(GOLDEN) ^ b.wrapping_add(0xD1B5_4A32_D192_ED03));
         for (a, b) in [(0, 0), (7, 0xbc), (u64::MAX, 3)] {
             assert_eq!(render_hash(a), splitmix(a));
-            assert_eq!(
-                train_mix(a, b),
-                splitmix((a.wrapping_mul(GOLDEN) ^ b.wrapping_add(0xD1B5_4A32_D192_ED03)).wrapping_sub(GOLDEN))
-            );
+            assert_eq!(train_mix(a, b), splitmix((a.wrapping_mul(GOLDEN) ^ b.wrapping_add(0xD1B5_4A32_D192_ED03)).wrapping_sub(GOLDEN)));
         }
     }
 }

@@ -79,11 +79,7 @@ impl Limits {
             total_iterations: p.total_iters(),
             field_len: FIELD_LEN,
             level_table: (0..LEVELS)
-                .map(|i| LevelInfo {
-                    heat_time: heat_time(i),
-                    sigma: sigma_px(i),
-                    explicit_steps: level_steps(i),
-                })
+                .map(|i| LevelInfo { heat_time: heat_time(i), sigma: sigma_px(i), explicit_steps: level_steps(i) })
                 .collect(),
         }
     }
@@ -319,11 +315,7 @@ impl Session {
     /// current scene is kept and the message names the field. Returns the warnings (e.g.
     /// unreachable goals, more goals than the network was trained with).
     pub fn load_scenario(&mut self, bytes: &[u8]) -> Result<Vec<String>, String> {
-        let scenario::Loaded {
-            scenario: sc,
-            scene,
-            warnings,
-        } = scenario::load(bytes).map_err(|e| e.to_string())?;
+        let scenario::Loaded { scenario: sc, scene, warnings } = scenario::load(bytes).map_err(|e| e.to_string())?;
         self.scene = scene;
         self.name = sc.name.clone();
         self.particles = sc.particles();
@@ -355,9 +347,7 @@ impl Session {
         if self.scene.goals.is_empty() {
             return Ok(vec!["goals: no goal yet; add one with the goal tool".into()]);
         }
-        Scenario::from_scene(&self.name, &self.scene, self.particles, self.seed)
-            .validate()
-            .map_err(|e| e.to_string())
+        Scenario::from_scene(&self.name, &self.scene, self.particles, self.seed).validate().map_err(|e| e.to_string())
     }
 
     /// Name, particle count and seed of the last loaded scenario.
@@ -427,12 +417,9 @@ impl Session {
 
     /// Hand over burnpack weights for a learned field ("learned" replaces the embedded ones).
     pub fn load_weights(&mut self, kind: FieldKind, bytes: &[u8]) -> Result<(), String> {
-        let target = kind.network().ok_or_else(|| {
-            format!(
-                "load_weights: '{}' is not a learned field (expected learned or learned-gaussian)",
-                kind.name()
-            )
-        })?;
+        let target = kind
+            .network()
+            .ok_or_else(|| format!("load_weights: '{}' is not a learned field (expected learned or learned-gaussian)", kind.name()))?;
         let model = LearnedField::from_bytes_for(bytes, target).map_err(|e| format!("load_weights({}): {e}", kind.name()))?;
         match kind {
             FieldKind::Learned => self.learned = Some(model),
@@ -504,14 +491,10 @@ impl Session {
     }
 
     fn field_ref(&self) -> Result<&ScoreGrid, String> {
-        self.field
-            .as_deref()
-            .ok_or_else(|| "field: nothing computed yet (call compute() first)".into())
+        self.field.as_deref().ok_or_else(|| "field: nothing computed yet (call compute() first)".into())
     }
     fn heat_ref(&self) -> Result<&HeatLevels, String> {
-        self.heat
-            .as_ref()
-            .ok_or_else(|| "heat: nothing computed yet (call compute() or compute_heat() first)".into())
+        self.heat.as_ref().ok_or_else(|| "heat: nothing computed yet (call compute() or compute_heat() first)".into())
     }
 
     /// The score field, all levels: level-major, row-major cells, (dx, dy) in d log u / d px.
@@ -523,18 +506,12 @@ impl Session {
     /// Install a field computed elsewhere (a worker), in the layout of [`Session::export_field`].
     pub fn import_field(&mut self, data: &[f32]) -> Result<(), String> {
         if data.len() != FIELD_LEN {
-            return Err(format!(
-                "field: expected {FIELD_LEN} floats ({LEVELS} levels x {SIZE} x {SIZE} x 2), got {}",
-                data.len()
-            ));
+            return Err(format!("field: expected {FIELD_LEN} floats ({LEVELS} levels x {SIZE} x {SIZE} x 2), got {}", data.len()));
         }
         if let Some(i) = data.iter().position(|v| !v.is_finite()) {
             return Err(format!("field: non-finite value at index {i}"));
         }
-        let levels = data
-            .chunks_exact(CELLS * 2)
-            .map(|l| l.chunks_exact(2).map(|c| [c[0], c[1]]).collect())
-            .collect();
+        let levels = data.chunks_exact(CELLS * 2).map(|l| l.chunks_exact(2).map(|c| [c[0], c[1]]).collect()).collect();
         self.field = Some(Rc::new(ScoreGrid::from_levels(levels)));
         Ok(())
     }
@@ -570,10 +547,7 @@ impl Session {
             let s2 = sigma_px(i) * sigma_px(i);
             for (c, v) in level.iter_mut().enumerate() {
                 let p = [(c % SIZE) as f32 + 0.5, (c / SIZE) as f32 + 0.5];
-                *v = goals
-                    .iter()
-                    .map(|g| (-((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2)).exp())
-                    .sum();
+                *v = goals.iter().map(|g| (-((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2)).exp()).sum();
             }
             let total: f32 = level.iter().sum();
             if total > 0.0 {
@@ -585,10 +559,7 @@ impl Session {
 
     /// The network's input image as RGBA (exactly what the learned field sees).
     pub fn render_image(&self) -> Vec<u8> {
-        crate::render::render(&self.scene, RENDER_SEED)
-            .pixels()
-            .flat_map(|p| [p[0], p[1], p[2], 255])
-            .collect()
+        crate::render::render(&self.scene, RENDER_SEED).pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect()
     }
 
     // -- the run --------------------------------------------------------------------------------
@@ -791,7 +762,5 @@ impl Session {
 
 /// A seed from its decimal digits (the exact u64; JS numbers lose digits beyond 2^53).
 pub fn parse_seed(s: &str) -> Result<u64, String> {
-    s.trim()
-        .parse()
-        .map_err(|_| format!("seed: expected an integer 0..={}, got '{s}'", u64::MAX))
+    s.trim().parse().map_err(|_| format!("seed: expected an integer 0..={}, got '{s}'", u64::MAX))
 }

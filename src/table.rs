@@ -165,10 +165,7 @@ impl Protocol {
         Protocol {
             particles,
             on_collision,
-            heat: SamplerParams {
-                on_collision,
-                ..SamplerParams::default()
-            },
+            heat: SamplerParams { on_collision, ..SamplerParams::default() },
             heat_robust: SamplerParams::robust(on_collision),
             langevin: SamplerParams::langevin(on_collision),
             rrt: RrtParams::default(),
@@ -191,13 +188,7 @@ pub struct MethodRun {
 
 /// The starts every method of an episode shares.
 pub fn episode_starts(scene: &Scene, protocol: &Protocol, seed: u64) -> Result<Vec<[f32; 2]>, String> {
-    initial_positions(
-        &scene.map,
-        &scene.starts,
-        protocol.particles,
-        protocol.heat.bound,
-        &mut StdRng::seed_from_u64(seed),
-    )
+    initial_positions(&scene.map, &scene.starts, protocol.particles, protocol.heat.bound, &mut StdRng::seed_from_u64(seed))
 }
 
 /// Run one method on one episode (recording every particle's path if `record`).
@@ -220,14 +211,7 @@ pub fn run_method(method: Method, ep: &Episode, nets: &Nets, protocol: &Protocol
     let goal_then_rrt = |field: ScoreGrid| -> Result<Rollout, String> {
         let starts = episode_starts(scene, protocol, ep.seed)?;
         let goals = gaussian::generate_goals(&field, &starts, mix_seed(ep.seed, 1))?;
-        Ok(gaussian::plan_to_goals(
-            &scene.map,
-            &starts,
-            &goals,
-            &protocol.rrt,
-            mix_seed(ep.seed, 2),
-            record,
-        ))
+        Ok(gaussian::plan_to_goals(&scene.map, &starts, &goals, &protocol.rrt, mix_seed(ep.seed, 2), record))
     };
     let rollout = match method {
         Method::HeatExact => sampled(heat::exact_field(scene), protocol.heat)?,
@@ -241,14 +225,7 @@ pub fn run_method(method: Method, ep: &Episode, nets: &Nets, protocol: &Protocol
         Method::Bc => {
             let raw = nets.bc.raw_from_planes(&render::input_planes(&image()), 1);
             let starts = episode_starts(scene, protocol, ep.seed)?;
-            bc::rollout(
-                &scene.map,
-                &bc::displacement_from_raw(&raw),
-                &starts,
-                protocol.on_collision,
-                protocol.heat.bound,
-                record,
-            )?
+            bc::rollout(&scene.map, &bc::displacement_from_raw(&raw), &starts, protocol.on_collision, protocol.heat.bound, record)?
         }
     };
     Ok(MethodRun {
@@ -378,11 +355,7 @@ pub fn run_table(
             }
             progress(setting, e);
         }
-        out.push(SettingRuns {
-            setting,
-            runs: spec.methods.iter().copied().zip(runs).collect(),
-            recorded,
-        });
+        out.push(SettingRuns { setting, runs: spec.methods.iter().copied().zip(runs).collect(), recorded });
     }
     Ok(out)
 }

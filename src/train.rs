@@ -261,10 +261,7 @@ pub struct DataMix {
 impl DataMix {
     /// The mix of a run's configuration.
     pub fn of(config: &TrainConfig) -> DataMix {
-        DataMix {
-            rich_share: config.rich_share,
-            family_share: config.family_share,
-        }
+        DataMix { rich_share: config.rich_share, family_share: config.family_share }
     }
 }
 
@@ -393,10 +390,7 @@ pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
     for c in cos.iter_mut() {
         *c /= n;
     }
-    Validation {
-        cosine: cos,
-        mse: se / cnt.max(1.0),
-    }
+    Validation { cosine: cos, mse: se / cnt.max(1.0) }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -431,12 +425,7 @@ fn truncate_log(path: &Path, step: usize) -> Result<(), String> {
     };
     let mut out = String::new();
     for (i, line) in text.lines().enumerate() {
-        let keep = i == 0
-            || line
-                .split(',')
-                .next()
-                .and_then(|s| s.parse::<usize>().ok())
-                .is_some_and(|s| s <= step);
+        let keep = i == 0 || line.split(',').next().and_then(|s| s.parse::<usize>().ok()).is_some_and(|s| s <= step);
         if keep {
             out.push_str(line);
             out.push('\n');
@@ -447,11 +436,7 @@ fn truncate_log(path: &Path, step: usize) -> Result<(), String> {
 
 fn open_log(path: &Path, header: &str) -> Result<std::fs::File, String> {
     let exists = path.exists();
-    let mut f = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut f = std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(|e| format!("{}: {e}", path.display()))?;
     if !exists {
         writeln!(f, "{header}").map_err(|e| e.to_string())?;
     }
@@ -474,12 +459,7 @@ impl Trainer {
     pub fn new(config: &UNetConfig, seed: u64, target: Target) -> Trainer {
         let device = backend::train_device();
         device.seed(seed);
-        Trainer {
-            model: UNet::new(config, &device),
-            optim: AdamConfig::new().init(),
-            target,
-            device,
-        }
+        Trainer { model: UNet::new(config, &device), optim: AdamConfig::new().init(), target, device }
     }
 
     /// One Adam step on `batch` at learning rate `lr`; returns the batch loss before the step.
@@ -530,9 +510,7 @@ impl RunFiles {
 
 /// 64-bit FNV-1a: a fingerprint of the optimiser file, so a resume notices a foreign one.
 fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes
-        .iter()
-        .fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3))
 }
 
 /// Stage 1, fresh run: a network initialised from the seed (or warm-started from
@@ -546,27 +524,10 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
     if let Some(init) = &config.init {
         let bytes = std::fs::read(init).map_err(|e| format!("--init {}: {e}", init.display()))?;
         let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
-        eprintln!(
-            "warm start from {} ({} tensors kept their initialisation)",
-            init.display(),
-            fresh.len()
-        );
+        eprintln!("warm start from {} ({} tensors kept their initialisation)", init.display(), fresh.len());
     }
-    let trainer = Trainer {
-        model,
-        optim: AdamConfig::new().init(),
-        target: config.target,
-        device: device.clone(),
-    };
-    Ok((
-        trainer,
-        TrainState {
-            step: 0,
-            elapsed_secs: 0.0,
-            config: config.clone(),
-            optim_fnv: None,
-        },
-    ))
+    let trainer = Trainer { model, optim: AdamConfig::new().init(), target: config.target, device: device.clone() };
+    Ok((trainer, TrainState { step: 0, elapsed_secs: 0.0, config: config.clone(), optim_fnv: None }))
 }
 
 /// Stage 1, resumed run: the checkpoint's network, Adam state and step, after checking that
@@ -613,25 +574,12 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
             ));
         }
     }
-    let optim = AdamConfig::new()
-        .init()
-        .from_bytes(burn::tensor::Bytes::from_bytes_vec(ob))
-        .map_err(|e| at(&files.optim, &format!("{e:?}")))?;
+    let optim =
+        AdamConfig::new().init().from_bytes(burn::tensor::Bytes::from_bytes_vec(ob)).map_err(|e| at(&files.optim, &format!("{e:?}")))?;
     truncate_log(&files.loss, state.step)?;
     truncate_log(&files.val, state.step)?;
-    let trainer = Trainer {
-        model,
-        optim,
-        target: config.target,
-        device: device.clone(),
-    };
-    Ok((
-        trainer,
-        TrainState {
-            config: config.clone(),
-            ..state
-        },
-    ))
+    let trainer = Trainer { model, optim, target: config.target, device: device.clone() };
+    Ok((trainer, TrainState { config: config.clone(), ..state }))
 }
 
 /// Stage 3: write the checkpoint (weights in f32, Adam state, state.json with the optimiser's
@@ -657,24 +605,10 @@ fn validate_and_log(
 ) -> Result<Validation, String> {
     let v = validate(&trainer.field(), scenes);
     let cos = |sep: &str, prec: usize| v.cosine.iter().map(|c| format!("{c:.prec$}")).collect::<Vec<_>>().join(sep);
-    writeln!(
-        log,
-        "{},{:.1},{:.6},{:.5},{}",
-        state.step,
-        state.elapsed_secs,
-        v.mse,
-        v.mean_cosine(),
-        cos(",", 5)
-    )
-    .map_err(|e| e.to_string())?;
+    writeln!(log, "{},{:.1},{:.6},{:.5},{}", state.step, state.elapsed_secs, v.mse, v.mean_cosine(), cos(",", 5))
+        .map_err(|e| e.to_string())?;
     let _ = log.flush();
-    let msg = format!(
-        "step {} val mse {:.4} cosine {:.4} [{}]",
-        state.step,
-        v.mse,
-        v.mean_cosine(),
-        cos(" ", 3)
-    );
+    let msg = format!("step {} val mse {:.4} cosine {:.4} [{}]", state.step, v.mse, v.mean_cosine(), cos(" ", 3));
     match bar {
         Some(bar) if !bar.is_hidden() => bar.println(msg),
         _ => eprintln!("{msg}"),
@@ -721,23 +655,12 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
     INTERRUPTED.store(false, std::sync::atomic::Ordering::SeqCst);
     let device = backend::train_device();
     let files = RunFiles::in_dir(&opts.dir);
-    let (mut trainer, mut state) = if opts.resume {
-        resume(config, &files, &device)?
-    } else {
-        start_fresh(config, &files, &device)?
-    };
+    let (mut trainer, mut state) = if opts.resume { resume(config, &files, &device)? } else { start_fresh(config, &files, &device)? };
     let mut loss_log = open_log(&files.loss, "step,loss,lr,elapsed_secs")?;
     let cos_cols = (0..LEVELS).map(|l| format!("cos{l}")).collect::<Vec<_>>().join(",");
     let mut val_log = open_log(&files.val, &format!("step,elapsed_secs,mse,mean_cosine,{cos_cols}"))?;
     let val_scenes = validation_scenes(config.seed, config.val_maps, config.family_share > 0.0);
-    let rx = spawn_loader(
-        config.seed,
-        state.step,
-        config.steps,
-        config.batch,
-        DataMix::of(config),
-        config.target,
-    );
+    let rx = spawn_loader(config.seed, state.step, config.steps, config.batch, DataMix::of(config), config.target);
     let bar = opts.progress.then(|| progress_bar(config.steps, state.step));
 
     let session = Instant::now();
@@ -819,10 +742,7 @@ fn read_csv(path: &Path) -> Vec<Vec<f64>> {
     let Ok(text) = std::fs::read_to_string(path) else {
         return Vec::new();
     };
-    text.lines()
-        .skip(1)
-        .map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect())
-        .collect()
+    text.lines().skip(1).map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect()).collect()
 }
 
 /// Loss curve (per step and smoothed, log scale) with the validation MSE, as a PNG.
@@ -841,21 +761,14 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
         w = 0.98 * w + 0.02;
         smooth.push((s, e / w));
     }
-    let val: Vec<(f64, f64)> = read_csv(val_csv)
-        .iter()
-        .filter(|r| r.len() >= 3 && r[2] > 0.0)
-        .map(|r| (r[0], r[2]))
-        .collect();
+    let val: Vec<(f64, f64)> = read_csv(val_csv).iter().filter(|r| r.len() >= 3 && r[2] > 0.0).map(|r| (r[0], r[2])).collect();
     let xmax = pts.last().map_or(1.0, |p| p.0).max(1.0);
     let ymin = pts.iter().chain(&val).map(|p| p.1).fold(f64::INFINITY, f64::min).max(1e-6) * 0.8;
     let ymax = pts.iter().chain(&val).map(|p| p.1).fold(0.0, f64::max) * 1.2;
     let root = BitMapBackend::new(png, (900, 540)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(
-            "heatplan U-net: masked MSE over free cells (per-level normalised score)",
-            ("sans-serif", 20),
-        )
+        .caption("heatplan U-net: masked MSE over free cells (per-level normalised score)", ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(60)
@@ -885,15 +798,8 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
             .map_err(|e| e.to_string())?
             .label("validation (held-out maps)")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
-        chart
-            .draw_series(val.iter().map(|&p| Circle::new(p, 3, RED.filled())))
-            .map_err(|e| e.to_string())?;
+        chart.draw_series(val.iter().map(|&p| Circle::new(p, 3, RED.filled()))).map_err(|e| e.to_string())?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(|e| e.to_string())?;
     root.present().map_err(|e| e.to_string())
 }

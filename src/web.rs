@@ -1,12 +1,10 @@
-//! The browser API (`wasm-pack build --target web`): marshalling only, over the native
-//! [`Session`], in the style of the Rust and WebAssembly book's game of life. Every fallible
-//! call throws a JS `Error` whose message names the problem; string parameters are `JsValue`s
-//! checked here (a number or an object is an error naming the parameter, not a trap); seeds are
-//! u64 end to end (a decimal string, a BigInt or a safe integer in, a decimal string out);
-//! structured answers are plain objects with named fields (serde, through JSON); per-particle
-//! data are typed arrays or zero-copy views, the states as [`crate::metrics::ParticleKind`]
-//! bytes. The page reads every limit and size from [`limits`]. Typical use: `new Planner()`,
-//! `load_scenario(json)`, `compute_field()`, `reset(n, "7")`, `step(k)`, `counts()`.
+//! The browser API (`wasm-pack build --target web`): marshalling only, over the native [`Session`], in
+//! the style of the Rust and WebAssembly book's game of life. Fallible calls throw a JS `Error` naming the
+//! problem; string parameters are checked `JsValue`s (a number or an object is an error naming the
+//! parameter, not a trap); seeds are u64 end to end (decimal string, BigInt or safe integer in, decimal
+//! string out); answers are plain objects with named fields; per-particle data are typed arrays or
+//! zero-copy views (states as [`crate::metrics::ParticleKind`] bytes); the page reads every limit from
+//! [`limits`]. Typical use: `new Planner()`, `load_scenario(json)`, `compute_field()`, `reset(n, "7")`.
 
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
@@ -21,12 +19,7 @@ fn e(msg: impl AsRef<str>) -> JsError {
 
 /// A string parameter, or an error naming it.
 fn text(v: &JsValue, name: &str) -> R<String> {
-    v.as_string().ok_or_else(|| {
-        e(format!(
-            "{name}: expected a string, got {}",
-            v.js_typeof().as_string().unwrap_or_default()
-        ))
-    })
+    v.as_string().ok_or_else(|| e(format!("{name}: expected a string, got {}", v.js_typeof().as_string().unwrap_or_default())))
 }
 
 /// A parameter parsed from one of its names (a field kind, a rule...).
@@ -39,9 +32,7 @@ fn seed(v: &JsValue) -> R<u64> {
     match v.as_f64() {
         _ if v.is_bigint() => u64::try_from(v.clone()).map_err(|_| e("seed: the BigInt is outside 0..=18446744073709551615")),
         Some(f) if f >= 0.0 && f.fract() == 0.0 && f <= 9_007_199_254_740_991.0 => Ok(f as u64),
-        Some(f) => Err(e(format!(
-            "seed: the number {f} is not an exact non-negative integer (pass large seeds as a string or BigInt)"
-        ))),
+        Some(f) => Err(e(format!("seed: the number {f} is not an exact non-negative integer (pass large seeds as a string or BigInt)"))),
         None => session::parse_seed(&text(v, "seed")?).map_err(e),
     }
 }
@@ -94,9 +85,7 @@ impl Planner {
     }
     /// The current map as scenario JSON (`pretty`: indented for export).
     pub fn scenario_json(&self, name: JsValue, particles: usize, seed_: JsValue, pretty: bool) -> R<String> {
-        self.0
-            .scenario_json(&text(&name, "name")?, particles, seed(&seed_)?, pretty)
-            .map_err(e)
+        self.0.scenario_json(&text(&name, "name")?, particles, seed(&seed_)?, pretty).map_err(e)
     }
     /// Warnings about the current map.
     pub fn warnings(&self) -> R<Vec<String>> {
@@ -200,9 +189,7 @@ impl Planner {
     }
     /// Particle positions, x0 y0 ... px.
     pub fn positions(&self) -> Vec<f32> {
-        self.0
-            .sampler()
-            .map_or_else(Vec::new, |s| s.positions().iter().flatten().copied().collect())
+        self.0.sampler().map_or_else(Vec::new, |s| s.positions().iter().flatten().copied().collect())
     }
     /// Particles of the run.
     pub fn particle_count(&self) -> usize {

@@ -33,11 +33,7 @@ fn sampled_outputs() -> Vec<Vec<f32>> {
             let scale = field.target().output_scale();
             // Channels 2l and 2l + 1 (x and y) belong to level l: 2 * CELLS values per level.
             let per_level = raw.len() / scale.len();
-            raw.iter()
-                .enumerate()
-                .step_by(STRIDE)
-                .map(|(k, v)| v / scale[k / per_level])
-                .collect()
+            raw.iter().enumerate().step_by(STRIDE).map(|(k, v)| v / scale[k / per_level]).collect()
         })
         .collect()
 }
@@ -61,10 +57,7 @@ fn shipped_weights_give_the_reference_fields_on_this_backend() {
             worst = worst.max((a - b).abs());
         }
     }
-    eprintln!(
-        "backend {}: largest difference from the Flex reference {worst:.2e} (tolerance {TOL:.0e})",
-        backend::BACKEND_NAME
-    );
+    eprintln!("backend {}: largest difference from the Flex reference {worst:.2e} (tolerance {TOL:.0e})", backend::BACKEND_NAME);
     // A timing to print beside the other backend's (not asserted: the machine is shared).
     let field = LearnedField::pretrained().unwrap();
     let planes = input_planes(&render::render(&generate::episode(700_001, Setting::Uni), 0));
@@ -76,14 +69,6 @@ fn shipped_weights_give_the_reference_fields_on_this_backend() {
         })
         .collect();
     ms.sort_by(f64::total_cmp);
-    eprintln!(
-        "backend {}: learned fields of one map, median of 7: {:.1} ms",
-        backend::BACKEND_NAME,
-        ms[3]
-    );
-    assert!(
-        worst <= TOL,
-        "backend {} differs from the reference by {worst}",
-        backend::BACKEND_NAME
-    );
+    eprintln!("backend {}: learned fields of one map, median of 7: {:.1} ms", backend::BACKEND_NAME, ms[3]);
+    assert!(worst <= TOL, "backend {} differs from the reference by {worst}", backend::BACKEND_NAME);
 }

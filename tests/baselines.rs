@@ -29,11 +29,7 @@ fn geodesic_distance_is_euclidean_in_free_space_up_to_the_16_direction_metric() 
         let e = dist(centre(c), goal);
         // 16-direction paths are at most 1.028 x the straight line (the worst case is halfway
         // between two directions, 13.3 degrees off).
-        assert!(
-            dc >= e - 1e-3 && dc <= 1.028 * e + 1e-3,
-            "cell {c}: geodesic {} vs euclidean {e}",
-            dc
-        );
+        assert!(dc >= e - 1e-3 && dc <= 1.028 * e + 1e-3, "cell {c}: geodesic {} vs euclidean {e}", dc);
     }
 }
 
@@ -45,21 +41,12 @@ fn the_expert_reaches_its_goal_without_collisions_from_everywhere_it_can() {
         let g = scene.goals[goals[0]];
         let field = bc::expert_displacement(&scene.map, g);
         let comp = scene.map.goal_component(g).unwrap();
-        let starts: Vec<[f32; 2]> = (0..CELLS)
-            .filter(|&c| scene.map.components()[c] == comp)
-            .step_by(7)
-            .map(centre)
-            .collect();
+        let starts: Vec<[f32; 2]> = (0..CELLS).filter(|&c| scene.map.components()[c] == comp).step_by(7).map(centre).collect();
         assert!(!starts.is_empty());
         let r = bc::rollout(&scene.map, &field, &starts, OnCollision::Stop, 0.99, false).unwrap();
         for (k, &p) in r.positions.iter().enumerate() {
             assert!(!r.collided[k], "map {seed}: the expert collided from {:?}", starts[k]);
-            assert!(
-                dist(p, g) <= 1.0,
-                "map {seed}: the expert from {:?} ended at {p:?}, {} px from its goal",
-                starts[k],
-                dist(p, g)
-            );
+            assert!(dist(p, g) <= 1.0, "map {seed}: the expert from {:?} ended at {p:?}, {} px from its goal", starts[k], dist(p, g));
         }
         // Cells that cannot reach the goal get no motion.
         for (c, v) in field.iter().enumerate().take(CELLS) {
@@ -92,10 +79,7 @@ fn a_demonstration_heads_for_one_goal_its_component_can_reach() {
                     headed.insert((pick % 2, g));
                 }
                 if goal_comps.iter().filter(|c| **c == Some(*gc)).count() == 1 {
-                    assert!(
-                        cells.iter().all(|&c| demo[c] == field[c]),
-                        "map {seed}: the only goal of a component is not followed"
-                    );
+                    assert!(cells.iter().all(|&c| demo[c] == field[c]), "map {seed}: the only goal of a component is not followed");
                 }
             }
             // Components without a goal: no motion.
@@ -131,11 +115,7 @@ fn plain_langevin_samples_the_finest_gaussian_and_the_final_step_lands_on_the_go
     let field = heat::gaussian_field(&scene);
     let g = scene.goals[0];
     let run = |eps: f32, final_denoise: bool| {
-        let params = SamplerParams {
-            eps,
-            final_denoise,
-            ..SamplerParams::langevin(OnCollision::Reject)
-        };
+        let params = SamplerParams { eps, final_denoise, ..SamplerParams::langevin(OnCollision::Reject) };
         let mut s = Sampler::new(&scene, 2000, params, 7).unwrap();
         s.run(&field, &scene.map);
         s.positions().to_vec()
@@ -147,10 +127,7 @@ fn plain_langevin_samples_the_finest_gaussian_and_the_final_step_lands_on_the_go
     let msd = noisy.iter().map(|&p| dist(p, g).powi(2)).sum::<f32>() / noisy.len() as f32;
     assert!((40.0..60.0).contains(&msd), "mean squared distance {msd}, expected about 50");
     let within = noisy.iter().filter(|&&p| dist(p, g) <= SUCCESS_RADIUS_PX).count() as f32 / noisy.len() as f32;
-    assert!(
-        (0.3..0.5).contains(&within),
-        "{within} within 5 px, expected about 1 - e^-1/2 = 0.39"
-    );
+    assert!((0.3..0.5).contains(&within), "{within} within 5 px, expected about 1 - e^-1/2 = 0.39");
     // Tweedie's step x + sigma^2 s lands on the goal (the field is sampled at cell centres, so
     // up to the bilinear interpolation error).
     let clean = run(heatplan::params::LANGEVIN_EPS, true);

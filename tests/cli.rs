@@ -4,11 +4,7 @@
 use std::process::Command;
 
 fn heatplan(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_heatplan"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("run heatplan")
+    Command::new(env!("CARGO_BIN_EXE_heatplan")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("run heatplan")
 }
 
 fn tmp(name: &str) -> String {
@@ -20,16 +16,7 @@ fn tmp(name: &str) -> String {
 #[test]
 fn plan_draws_a_picture_and_prints_metrics() {
     let out = tmp("plan.png");
-    let r = heatplan(&[
-        "plan",
-        "examples/uni.json",
-        "-o",
-        &out,
-        "--on-collision",
-        "reject",
-        "--robust",
-        "--json",
-    ]);
+    let r = heatplan(&["plan", "examples/uni.json", "-o", &out, "--on-collision", "reject", "--robust", "--json"]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let m: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert!(m["success_rate"].as_f64().unwrap() >= 0.95, "{m}");
@@ -84,16 +71,7 @@ fn eval_json_has_the_documented_shape() {
 
 #[test]
 fn eval_runs_the_random_protocol() {
-    let r = heatplan(&[
-        "eval",
-        "--json",
-        "--episodes",
-        "3",
-        "--samples",
-        "20",
-        "--settings",
-        "uni,unreachable",
-    ]);
+    let r = heatplan(&["eval", "--json", "--episodes", "3", "--samples", "20", "--settings", "uni,unreachable"]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert_eq!(v["scenarios"].as_array().unwrap().len(), 6);
@@ -152,22 +130,14 @@ fn eval_table_writes_the_report_and_keeps_the_reading() {
     let md = std::fs::read_to_string(&md_path).unwrap();
     assert!(md.contains("heatplan eval --table --episodes 2"), "the command is quoted");
     assert!(md.contains("| BC |") && md.contains("| 100 | 6.44 |"), "ours and the paper's rows");
-    for f in [
-        "img/fig4.png",
-        "img/fig4.svg",
-        "img/table/uni-bc.png",
-        "img/table/unreachable-heat-exact-robust.png",
-    ] {
+    for f in ["img/fig4.png", "img/fig4.svg", "img/table/uni-bc.png", "img/table/unreachable-heat-exact-robust.png"] {
         assert!(std::path::Path::new(&dir).join(f).exists(), "{f} written");
     }
     // A reading written below the marker survives the next run.
     let marker = md.find("<!-- reading").expect("marker");
     std::fs::write(
         &md_path,
-        format!(
-            "{}<!-- reading: everything below this line is kept when the table is made again -->\nMY READING\n",
-            &md[..marker]
-        ),
+        format!("{}<!-- reading: everything below this line is kept when the table is made again -->\nMY READING\n", &md[..marker]),
     )
     .unwrap();
     assert!(heatplan(&args).status.success());
@@ -199,10 +169,7 @@ fn bound_is_read_and_checked() {
     let small = plan_json(&["--bound", "0.5"]);
     assert_ne!(small["kl"], paper["kl"], "--bound 0.5 changed nothing: {small}");
     for bad in ["0", "2", "-7", "NaN"] {
-        expect_error(
-            &["plan", "examples/uni.json", "-o", &tmp("b.png"), "--bound", bad],
-            "--bound: must be in (0, 1]",
-        );
+        expect_error(&["plan", "examples/uni.json", "-o", &tmp("b.png"), "--bound", bad], "--bound: must be in (0, 1]");
         expect_error(&["eval", "examples/uni.json", "--bound", bad], "--bound");
     }
 }
@@ -210,25 +177,13 @@ fn bound_is_read_and_checked() {
 #[test]
 fn out_of_range_flags_are_refused_naming_the_flag() {
     let png = tmp("r.png");
-    expect_error(
-        &["plan", "examples/uni.json", "-o", &png, "--particles", "1000000000"],
-        "--particles: must be in 1..=100000",
-    );
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--particles", "1000000000"], "--particles: must be in 1..=100000");
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--particles", "0"], "--particles");
-    expect_error(
-        &["eval", "examples/uni.json", "--samples", "1000000000"],
-        "--samples: must be in 1..=100000",
-    );
+    expect_error(&["eval", "examples/uni.json", "--samples", "1000000000"], "--samples: must be in 1..=100000");
     expect_error(&["eval", "--episodes", "1", "--samples", "100001"], "--samples");
     expect_error(&["eval", "--table", "--episodes", "1", "--samples", "1000000000"], "--samples");
-    expect_error(
-        &["plan", "examples/uni.json", "-o", &png, "--iters-per-level", "0"],
-        "--iters-per-level",
-    );
-    expect_error(
-        &["plan", "examples/uni.json", "-o", &png, "--iters-per-level", "100000000"],
-        "--iters-per-level: must be in 1..=10000",
-    );
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--iters-per-level", "0"], "--iters-per-level");
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--iters-per-level", "100000000"], "--iters-per-level: must be in 1..=10000");
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--drift-clip", "0"], "--drift-clip");
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--k2", "inf"], "--k2");
     expect_error(&["bench", "--runs", "0"], "--runs");
@@ -236,24 +191,12 @@ fn out_of_range_flags_are_refused_naming_the_flag() {
 
 #[test]
 fn flags_a_mode_does_not_read_are_refused() {
-    expect_error(
-        &["eval", "--table", "--episodes", "1", "--robust"],
-        "--robust: not used with --table",
-    );
+    expect_error(&["eval", "--table", "--episodes", "1", "--robust"], "--robust: not used with --table");
     expect_error(&["eval", "--table", "--episodes", "1", "--bound", "0.5"], "--bound");
     expect_error(&["eval", "--table", "--episodes", "1", "--field", "learned"], "--field");
-    expect_error(
-        &["eval", "examples/uni.json", "--episodes", "3"],
-        "--episodes: not used with scenario files",
-    );
-    expect_error(
-        &["eval", "examples/uni.json", "--seed", "1", "--settings", "uni"],
-        "--seed, --settings: not used",
-    );
-    expect_error(
-        &["eval", "--episodes", "1", "--methods", "bc"],
-        "--methods: not used without --table",
-    );
+    expect_error(&["eval", "examples/uni.json", "--episodes", "3"], "--episodes: not used with scenario files");
+    expect_error(&["eval", "examples/uni.json", "--seed", "1", "--settings", "uni"], "--seed, --settings: not used");
+    expect_error(&["eval", "--episodes", "1", "--methods", "bc"], "--methods: not used without --table");
     expect_error(&["eval", "--episodes", "1", "--picture-episode", "0"], "--picture-episode");
 }
 
@@ -277,16 +220,8 @@ fn a_file_with_a_utf8_bom_loads() {
 fn scenario_errors_name_the_file_and_match_the_library() {
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("utf8.json", b"{\"name\": \"\xFF\"}".to_vec(), "offset 10"),
-        (
-            "shape.json",
-            br#"{"name": "t", "size": 64, "goals": [[1, 2, 3]]}"#.to_vec(),
-            "goals[0]",
-        ),
-        (
-            "key.json",
-            br#"{"name": "t", "size": 64, "goals": [[32, 32]], "a.b[3]": 1}"#.to_vec(),
-            "unknown field \"a.b[3]\"",
-        ),
+        ("shape.json", br#"{"name": "t", "size": 64, "goals": [[1, 2, 3]]}"#.to_vec(), "goals[0]"),
+        ("key.json", br#"{"name": "t", "size": 64, "goals": [[32, 32]], "a.b[3]": 1}"#.to_vec(), "unknown field \"a.b[3]\""),
         (
             "goals.json",
             format!(r#"{{"name": "t", "size": 64, "goals": [{}]}}"#, vec!["[32, 32]"; 17].join(", ")).into_bytes(),
@@ -305,27 +240,16 @@ fn scenario_errors_name_the_file_and_match_the_library() {
             let r = heatplan(&args);
             assert_eq!(r.status.code(), Some(2), "{args:?}");
             let err = String::from_utf8_lossy(&r.stderr);
-            assert!(
-                err.contains(&format!("{path}: {lib}")),
-                "{args:?}: expected '{path}: {lib}' in {err}"
-            );
-            assert!(
-                !err.contains("not JSON") && !err.contains("a.b.a.b") && !err.contains("panicked"),
-                "{err}"
-            );
+            assert!(err.contains(&format!("{path}: {lib}")), "{args:?}: expected '{path}: {lib}' in {err}");
+            assert!(!err.contains("not JSON") && !err.contains("a.b.a.b") && !err.contains("panicked"), "{err}");
         }
     }
 }
 
 #[test]
 fn a_start_rect_over_a_6px_corridor_plans_or_exits_2_within_a_second() {
-    let mask: Vec<String> = (0..64)
-        .map(|y| if (29..35).contains(&y) { ".".repeat(64) } else { "#".repeat(64) })
-        .collect();
-    for (width_name, starts) in [
-        ("corridor-6.json", r#"{"rect": [10, 20, 40, 24]}"#),
-        ("corridor-6-points.json", "[[20, 32], [40, 32]]"),
-    ] {
+    let mask: Vec<String> = (0..64).map(|y| if (29..35).contains(&y) { ".".repeat(64) } else { "#".repeat(64) }).collect();
+    for (width_name, starts) in [("corridor-6.json", r#"{"rect": [10, 20, 40, 24]}"#), ("corridor-6-points.json", "[[20, 32], [40, 32]]")] {
         let json = format!(
             r#"{{"name": "c", "size": 64, "mask": {}, "goals": [[50, 32]], "starts": {starts}}}"#,
             serde_json::to_string(&mask).unwrap()
@@ -334,11 +258,7 @@ fn a_start_rect_over_a_6px_corridor_plans_or_exits_2_within_a_second() {
         let t = std::time::Instant::now();
         let r = heatplan(&["plan", &path, "-o", &tmp("corridor.png"), "--json"]);
         let secs = t.elapsed().as_secs_f64();
-        assert!(
-            matches!(r.status.code(), Some(0) | Some(2)),
-            "{}",
-            String::from_utf8_lossy(&r.stderr)
-        );
+        assert!(matches!(r.status.code(), Some(0) | Some(2)), "{}", String::from_utf8_lossy(&r.stderr));
         assert!(secs < 1.0, "{width_name}: took {secs:.2} s");
         assert!(r.status.success(), "{width_name}: {}", String::from_utf8_lossy(&r.stderr));
     }

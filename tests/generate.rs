@@ -76,10 +76,7 @@ fn unreachable_guarantees() {
             }
         }
     }
-    assert!(
-        rooms > SEEDS / 4 && covers > SEEDS / 4,
-        "both ways of sealing: rooms {rooms}, covers {covers}"
-    );
+    assert!(rooms > SEEDS / 4 && covers > SEEDS / 4, "both ways of sealing: rooms {rooms}, covers {covers}");
 }
 
 #[test]

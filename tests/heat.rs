@@ -81,19 +81,13 @@ fn no_heat_leaks_into_a_sealed_room() {
     let inside = [46.5, 46.5];
     let h = heat::solve(&map, &[outside]);
     for i in 0..LEVELS {
-        let room: f64 = (38..55)
-            .flat_map(|y| (38..55).map(move |x| (x, y)))
-            .map(|(x, y)| h.raw(i)[idx(x, y)] as f64)
-            .sum();
+        let room: f64 = (38..55).flat_map(|y| (38..55).map(move |x| (x, y))).map(|(x, y)| h.raw(i)[idx(x, y)] as f64).sum();
         assert_eq!(room, 0.0, "level {i}");
     }
     // and the heat of a goal inside stays inside, conserved
     let h = heat::solve(&map, &[inside]);
     let last = h.raw(LEVELS - 1);
-    let room: f64 = (38..55)
-        .flat_map(|y| (38..55).map(move |x| (x, y)))
-        .map(|(x, y)| last[idx(x, y)] as f64)
-        .sum();
+    let room: f64 = (38..55).flat_map(|y| (38..55).map(move |x| (x, y))).map(|(x, y)| last[idx(x, y)] as f64).sum();
     assert!((room - 1.0).abs() < 1e-4, "room holds {room}");
 }
 
@@ -112,10 +106,7 @@ fn free_space_kernel_is_the_gaussian_of_std_sqrt_2k() {
             mx += h.raw(i)[c] as f64 * x * x;
             my += h.raw(i)[c] as f64 * y * y;
         }
-        assert!(
-            (mx / var - 1.0).abs() < 2e-3 && (my / var - 1.0).abs() < 2e-3,
-            "level {i}: {mx} {my} vs {var}"
-        );
+        assert!((mx / var - 1.0).abs() < 2e-3 && (my / var - 1.0).abs() < 2e-3, "level {i}: {mx} {my} vs {var}");
         // pointwise: the smoothed heat equals the Gaussian density of variance 2k (+ 1/2 per
         // axis from the [1 2 1]/4 smoothing)
         let v = var + 0.5;
@@ -140,10 +131,7 @@ fn fast_solver_matches_the_plain_explicit_loop() {
         for i in 0..LEVELS {
             let peak = plain[i].iter().cloned().fold(0.0f32, f32::max);
             let err = fast[i].iter().zip(&plain[i]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
-            assert!(
-                err <= 1e-5 * peak.max(1e-3) * 10.0 && err < 2e-6,
-                "seed {seed} level {i}: max error {err}, peak {peak}"
-            );
+            assert!(err <= 1e-5 * peak.max(1e-3) * 10.0 && err < 2e-6, "seed {seed} level {i}: max error {err}, peak {peak}");
         }
         // and the score fields agree where the heat is not vanishingly small
         let a = heat::exact_field(&scene);
@@ -154,10 +142,7 @@ fn fast_solver_matches_the_plain_explicit_loop() {
             for c in 0..CELLS {
                 if h.smoothed(i)[c] / total.max(1e-30) > 1e-6 {
                     let (x, y) = (a.level(i)[c], b.level(i)[c]);
-                    assert!(
-                        (x[0] - y[0]).abs() < 1e-2 && (x[1] - y[1]).abs() < 1e-2,
-                        "seed {seed} level {i} cell {c}: {x:?} vs {y:?}"
-                    );
+                    assert!((x[0] - y[0]).abs() < 1e-2 && (x[1] - y[1]).abs() < 1e-2, "seed {seed} level {i} cell {c}: {x:?} vs {y:?}");
                 }
             }
         }

@@ -75,12 +75,7 @@ fn weights_round_trip_in_f32_and_f16() {
     let want = reference.raw_from_planes(&planes, 1);
     let bytes32 = weights::to_bytes(reference.model(), Precision::F32).unwrap();
     let bytes16 = weights::to_bytes(reference.model(), Precision::F16).unwrap();
-    assert!(
-        bytes16.len() < bytes32.len() * 6 / 10,
-        "f16 {} vs f32 {}",
-        bytes16.len(),
-        bytes32.len()
-    );
+    assert!(bytes16.len() < bytes32.len() * 6 / 10, "f16 {} vs f32 {}", bytes16.len(), bytes32.len());
     let got32 = LearnedField::from_bytes(&bytes32).unwrap().raw_from_planes(&planes, 1);
     assert_eq!(want, got32);
     let got16 = LearnedField::from_bytes(&bytes16).unwrap().raw_from_planes(&planes, 1);
@@ -92,22 +87,9 @@ fn weights_round_trip_in_f32_and_f16() {
 
 #[test]
 fn a_few_training_steps_lower_the_loss() {
-    let config = UNetConfig {
-        width: 8,
-        groups: 4,
-        ..UNetConfig::default()
-    };
+    let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::default() };
     let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
-    let batch = make_batch(
-        1,
-        0,
-        2,
-        train::DataMix {
-            rich_share: 0.5,
-            family_share: 0.0,
-        },
-        train::Target::Heat,
-    );
+    let batch = make_batch(1, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0 }, train::Target::Heat);
     let before = trainer.loss(&batch);
     for _ in 0..25 {
         let l = trainer.step(&batch, 3e-3);
@@ -120,20 +102,7 @@ fn a_few_training_steps_lower_the_loss() {
 #[test]
 fn training_is_reproducible_and_resumable() {
     let base = std::env::temp_dir().join(format!("heatplan-train-test-{}", std::process::id()));
-    let config = TrainConfig {
-        steps: 4,
-        batch: 1,
-        seed: 5,
-        warmup: 1,
-        unet: UNetConfig {
-            width: 8,
-            groups: 4,
-            ..UNetConfig::default()
-        },
-        val_maps: 2,
-        val_every: 2,
-        ..TrainConfig::default()
-    };
+    let config = TrainConfig { seed: 5, val_every: 2, ..tiny_config(4) };
     let opts = |name: &str, resume: bool, max_secs: Option<f64>| RunOptions {
         dir: base.join(name),
         out: base.join(name).join("w.bpk"),
@@ -154,20 +123,13 @@ fn training_is_reproducible_and_resumable() {
     let planes = input_planes(&render::render(&fixed_scenes()[2].0, 2));
     let load =
         |name: &str| weights::load_file(&base.join(name).join("w.bpk"), &config.unet, &device()).map(|m| LearnedField::new(m, device()));
-    assert_eq!(
-        load("a").unwrap().raw_from_planes(&planes, 1),
-        load("b").unwrap().raw_from_planes(&planes, 1)
-    );
+    assert_eq!(load("a").unwrap().raw_from_planes(&planes, 1), load("b").unwrap().raw_from_planes(&planes, 1));
     for f in ["loss.csv", "val.csv", "state.json", "ckpt.bpk", "optim.bin"] {
         assert!(base.join("a").join(f).exists(), "{f} missing");
     }
     let loss_a = std::fs::read_to_string(base.join("a/loss.csv")).unwrap();
     let loss_b = std::fs::read_to_string(base.join("b/loss.csv")).unwrap();
-    let cols = |s: &str| {
-        s.lines()
-            .map(|l| l.split(',').take(3).collect::<Vec<_>>().join(","))
-            .collect::<Vec<_>>()
-    };
+    let cols = |s: &str| s.lines().map(|l| l.split(',').take(3).collect::<Vec<_>>().join(",")).collect::<Vec<_>>();
     assert_eq!(cols(&loss_a), cols(&loss_b));
     let _ = std::fs::remove_dir_all(&base);
 }
@@ -199,11 +161,7 @@ fn tiny_config(steps: usize) -> TrainConfig {
         batch: 1,
         seed: 7,
         warmup: 1,
-        unet: UNetConfig {
-            width: 8,
-            groups: 4,
-            ..UNetConfig::default()
-        },
+        unet: UNetConfig { width: 8, groups: 4, ..UNetConfig::default() },
         val_maps: 2,
         val_every: 0,
         ..TrainConfig::default()
@@ -211,15 +169,7 @@ fn tiny_config(steps: usize) -> TrainConfig {
 }
 
 fn tiny_opts(dir: &std::path::Path, resume: bool) -> RunOptions {
-    RunOptions {
-        dir: dir.to_path_buf(),
-        out: dir.join("w.bpk"),
-        f32_out: true,
-        ckpt_secs: 1e9,
-        max_secs: None,
-        resume,
-        progress: false,
-    }
+    RunOptions { dir: dir.to_path_buf(), out: dir.join("w.bpk"), f32_out: true, ckpt_secs: 1e9, max_secs: None, resume, progress: false }
 }
 
 #[test]
@@ -232,11 +182,7 @@ fn resume_refuses_a_checkpoint_that_is_not_this_run() {
     assert!(e.contains("past --steps 2"), "{e}");
     // An optimiser state of another run (another width).
     let mut other = tiny_config(1);
-    other.unet = UNetConfig {
-        width: 4,
-        groups: 2,
-        ..UNetConfig::default()
-    };
+    other.unet = UNetConfig { width: 4, groups: 2, ..UNetConfig::default() };
     train::train(&other, &tiny_opts(&d, false)).unwrap();
     let own = std::fs::read(c.join("optim.bin")).unwrap();
     std::fs::copy(d.join("optim.bin"), c.join("optim.bin")).unwrap();
@@ -286,11 +232,7 @@ fn sigterm_writes_a_checkpoint_and_the_run_resumes_from_it() {
         assert!(t0.elapsed().as_secs() < 120, "training did not start");
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
-    let st = std::process::Command::new("kill")
-        .arg("-TERM")
-        .arg(child.id().to_string())
-        .status()
-        .unwrap();
+    let st = std::process::Command::new("kill").arg("-TERM").arg(child.id().to_string()).status().unwrap();
     assert!(st.success());
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);

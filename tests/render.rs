@@ -13,10 +13,7 @@ fn scenes() -> Vec<Scene> {
 }
 
 fn near_goal(scene: &Scene, x: usize, y: usize, r: f32) -> bool {
-    scene
-        .goals
-        .iter()
-        .any(|g| (x as f32 + 0.5 - g[0]).abs() <= r && (y as f32 + 0.5 - g[1]).abs() <= r)
+    scene.goals.iter().any(|g| (x as f32 + 0.5 - g[0]).abs() <= r && (y as f32 + 0.5 - g[1]).abs() <= r)
 }
 
 #[test]
@@ -53,10 +50,7 @@ fn obstacles_exactly_black_and_nothing_else_dark() {
 fn background_is_never_dark() {
     for seed in 0..200 {
         let img = background(seed);
-        let min = img
-            .pixels()
-            .map(|p| p.0.iter().map(|&v| v as f32).sum::<f32>())
-            .fold(f32::MAX, f32::min);
+        let min = img.pixels().map(|p| p.0.iter().map(|&v| v as f32).sum::<f32>()).fold(f32::MAX, f32::min);
         assert!(min >= MIN_BACKGROUND_SUM - 1.0, "seed {seed}: darkest background pixel sum {min}");
     }
 }
@@ -165,11 +159,8 @@ fn write_preview() {
 #[ignore]
 fn write_examples_preview() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
-    let mut paths: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "json"))
-        .collect();
+    let mut paths: Vec<_> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "json")).collect();
     paths.sort();
     let scale = 6u32;
     let side = SIZE as u32 * scale + 4;

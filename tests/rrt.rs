@@ -25,12 +25,7 @@ fn assert_valid(map: &Map, start: [f32; 2], goal: [f32; 2], path: &RrtPath) {
     assert_eq!(pts.first(), Some(&start));
     assert_eq!(pts.last(), Some(&goal));
     for w in pts.windows(2) {
-        assert!(
-            !map.segment_hits_obstacle(w[0], w[1]),
-            "segment {:?} -> {:?} hits an obstacle",
-            w[0],
-            w[1]
-        );
+        assert!(!map.segment_hits_obstacle(w[0], w[1]), "segment {:?} -> {:?} hits an obstacle", w[0], w[1]);
     }
     let len: f32 = pts.windows(2).map(|w| dist(w[0], w[1])).sum();
     assert!((path.cost - len).abs() < 1e-3, "cost {} != polyline length {len}", path.cost);
@@ -61,10 +56,7 @@ fn paths_are_collision_free_on_random_maps() {
         }
     }
     println!("random maps: paths to {found} of {reachable} goals in the start's component");
-    assert!(
-        found as f32 >= 0.95 * reachable as f32,
-        "found {found} of {reachable} reachable goals"
-    );
+    assert!(found as f32 >= 0.95 * reachable as f32, "found {found} of {reachable} reachable goals");
 }
 
 /// A wall at x in [30, 34) with a gap at y in [28, 36); start and goal on either side, above it.
@@ -82,10 +74,7 @@ fn wall_with_gap() -> (Map, [f32; 2], [f32; 2], f32) {
 fn cost_falls_with_iterations_towards_the_shortest_path() {
     let (map, start, goal, shortest) = wall_with_gap();
     let mean_cost = |max_iters: usize| {
-        let params = RrtParams {
-            max_iters,
-            ..Default::default()
-        };
+        let params = RrtParams { max_iters, ..Default::default() };
         let costs: Vec<f32> = (0..20u64)
             .map(|seed| {
                 let path = plan(&map, start, goal, &params, &mut StdRng::seed_from_u64(seed)).expect("a path");
@@ -110,32 +99,17 @@ fn failures_and_shortcut() {
     let mut room = Mask::default();
     room.ring(20, 20, 40, 40, 2);
     let room = room.into_map();
-    assert_eq!(
-        plan(&room, [5.5, 5.5], [30.5, 30.5], &params, &mut rng),
-        Err(PlanError::NoPath { iterations: 1500 })
-    );
+    assert_eq!(plan(&room, [5.5, 5.5], [30.5, 30.5], &params, &mut rng), Err(PlanError::NoPath { iterations: 1500 }));
 
     let mut block = Mask::default();
     block.rect([20.0, 20.0, 10.0, 10.0]);
     let block = block.into_map();
     let (inside, outside) = ([25.0, 25.0], [5.0, 5.0]);
-    assert_eq!(
-        plan(&block, outside, inside, &params, &mut rng),
-        Err(PlanError::GoalInObstacle { goal: inside })
-    );
-    assert_eq!(
-        plan(&block, inside, outside, &params, &mut rng),
-        Err(PlanError::StartInObstacle { start: inside })
-    );
+    assert_eq!(plan(&block, outside, inside, &params, &mut rng), Err(PlanError::GoalInObstacle { goal: inside }));
+    assert_eq!(plan(&block, inside, outside, &params, &mut rng), Err(PlanError::StartInObstacle { start: inside }));
     let off = [64.0, 3.0];
-    assert_eq!(
-        plan(&block, off, outside, &params, &mut rng),
-        Err(PlanError::OutOfMap { what: "start", point: off })
-    );
-    assert_eq!(
-        plan(&block, outside, off, &params, &mut rng),
-        Err(PlanError::OutOfMap { what: "goal", point: off })
-    );
+    assert_eq!(plan(&block, off, outside, &params, &mut rng), Err(PlanError::OutOfMap { what: "start", point: off }));
+    assert_eq!(plan(&block, outside, off, &params, &mut rng), Err(PlanError::OutOfMap { what: "goal", point: off }));
 
     let (a, b) = ([5.0, 5.0], [60.0, 12.0]);
     let path = plan(&block, a, b, &params, &mut rng).unwrap();

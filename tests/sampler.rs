@@ -10,10 +10,7 @@ use heatplan::sampler::Sampler;
 use proptest::prelude::*;
 
 fn short(on: OnCollision) -> SamplerParams {
-    SamplerParams {
-        iters_per_level: 20,
-        ..SamplerParams::robust(on)
-    }
+    SamplerParams { iters_per_level: 20, ..SamplerParams::robust(on) }
 }
 
 #[test]
@@ -62,11 +59,7 @@ fn initial_particles_respect_the_start_region_and_the_clearance() {
     }
     let mut full = vec![true; CELLS];
     full[idx(40, 40)] = false;
-    let blocked = Scene {
-        map: Map::new(full),
-        goals: vec![[40.5, 40.5]],
-        starts: Starts::Anywhere,
-    };
+    let blocked = Scene { map: Map::new(full), goals: vec![[40.5, 40.5]], starts: Starts::Anywhere };
     let err = Sampler::new(&blocked, 10, SamplerParams::default(), 1).unwrap_err();
     assert!(err.contains("starts"), "{err}");
 }
@@ -75,48 +68,16 @@ fn initial_particles_respect_the_start_region_and_the_clearance() {
 fn bad_sampler_parameters_are_errors() {
     let scene = generate::episode(1, Setting::Uni);
     for (p, field) in [
-        (
-            SamplerParams {
-                eps: -1.0,
-                ..Default::default()
-            },
-            "eps",
-        ),
-        (
-            SamplerParams {
-                eps: f32::NAN,
-                ..Default::default()
-            },
-            "eps",
-        ),
-        (
-            SamplerParams {
-                iters_per_level: 0,
-                ..Default::default()
-            },
-            "iters_per_level",
-        ),
-        (
-            SamplerParams {
-                drift_clip_px: Some(0.0),
-                ..Default::default()
-            },
-            "drift_clip",
-        ),
-        (
-            SamplerParams {
-                bound: 1.5,
-                ..Default::default()
-            },
-            "bound",
-        ),
+        (SamplerParams { eps: -1.0, ..Default::default() }, "eps"),
+        (SamplerParams { eps: f32::NAN, ..Default::default() }, "eps"),
+        (SamplerParams { iters_per_level: 0, ..Default::default() }, "iters_per_level"),
+        (SamplerParams { drift_clip_px: Some(0.0), ..Default::default() }, "drift_clip"),
+        (SamplerParams { bound: 1.5, ..Default::default() }, "bound"),
     ] {
         let e = Sampler::new(&scene, 10, p, 0).unwrap_err();
         assert!(e.contains(field), "{e}");
     }
-    assert!(Sampler::new(&scene, 0, SamplerParams::default(), 0)
-        .unwrap_err()
-        .contains("particles"));
+    assert!(Sampler::new(&scene, 0, SamplerParams::default(), 0).unwrap_err().contains("particles"));
 }
 
 #[test]
@@ -134,12 +95,7 @@ fn levels_run_from_the_widest_down() {
 
 #[test]
 fn exact_field_plans_reach_the_reachable_goals_on_the_paper_settings() {
-    for suite in [
-        Suite::Paper(Setting::Uni),
-        Suite::Paper(Setting::Multi),
-        Suite::Paper(Setting::Unreachable),
-        Suite::Rich,
-    ] {
+    for suite in [Suite::Paper(Setting::Uni), Suite::Paper(Setting::Multi), Suite::Paper(Setting::Unreachable), Suite::Rich] {
         let mut total = 0.0;
         let n = 6;
         for e in 0..n {
@@ -179,15 +135,9 @@ fn runs_are_bounded() {
     assert!(e.contains("particles") && e.contains("100000"), "{e}");
     let e = Sampler::with_starts(vec![[32.0, 32.0]; MAX_PARTICLES + 1], SamplerParams::default(), 0).unwrap_err();
     assert!(e.contains("particles"), "{e}");
-    let p = SamplerParams {
-        iters_per_level: MAX_ITERS_PER_LEVEL + 1,
-        ..Default::default()
-    };
+    let p = SamplerParams { iters_per_level: MAX_ITERS_PER_LEVEL + 1, ..Default::default() };
     assert!(Sampler::new(&scene, 10, p, 0).unwrap_err().contains("iters_per_level"));
-    let p = SamplerParams {
-        k2: f32::INFINITY,
-        ..Default::default()
-    };
+    let p = SamplerParams { k2: f32::INFINITY, ..Default::default() };
     assert_eq!(heatplan::sampler::check_params(&p).unwrap_err().param, "k2");
 }
 
@@ -204,32 +154,15 @@ fn start_problems_are_the_samplers_errors() {
     let map = Map::new(cells);
     let rect = Starts::Rect([10.0, 20.0, 40.0, 24.0]);
     assert_eq!(start_problem(&map, &rect, 0.99), None);
-    let scene = Scene {
-        map: map.clone(),
-        goals: vec![[50.0, 32.0]],
-        starts: rect,
-    };
+    let scene = Scene { map: map.clone(), goals: vec![[50.0, 32.0]], starts: rect };
     let s = Sampler::new(&scene, 500, SamplerParams::default(), 4).unwrap();
-    assert!(
-        s.starts().iter().all(|&p| map.has_clearance(p) && (p[1] - 32.0).abs() < 0.2),
-        "starts off the centre line"
-    );
+    assert!(s.starts().iter().all(|&p| map.has_clearance(p) && (p[1] - 32.0).abs() < 0.2), "starts off the centre line");
     // A rect that misses the centre line, and a bound that leaves no region: errors naming starts.
-    for (starts, bound) in [
-        (Starts::Rect([10.0, 20.0, 40.0, 11.0]), 0.99),
-        (Starts::Rect([0.0, 0.0, 5.0, 5.0]), 0.5),
-    ] {
+    for (starts, bound) in [(Starts::Rect([10.0, 20.0, 40.0, 11.0]), 0.99), (Starts::Rect([0.0, 0.0, 5.0, 5.0]), 0.5)] {
         let (field, _) = start_problem(&map, &starts, bound).expect("a problem");
         assert_eq!(field, "starts");
-        let scene = Scene {
-            map: map.clone(),
-            goals: vec![[50.0, 32.0]],
-            starts,
-        };
-        let p = SamplerParams {
-            bound,
-            ..Default::default()
-        };
+        let scene = Scene { map: map.clone(), goals: vec![[50.0, 32.0]], starts };
+        let p = SamplerParams { bound, ..Default::default() };
         assert!(Sampler::new(&scene, 10, p, 0).unwrap_err().starts_with("starts: "));
     }
     // Start points: inside an obstacle, outside the bound.

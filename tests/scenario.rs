@@ -49,10 +49,7 @@ fn assert_err(json: &str, needles: &[&str]) {
 fn spec_example_parses_and_validates() {
     let s = parse(FORMAT_EXAMPLE).unwrap();
     assert_eq!(s.name, "two-goals-one-sealed");
-    assert_eq!(
-        s.obstacles,
-        vec![Shape::Rect([20.0, 8.0, 6.0, 40.0]), Shape::Disc([44.0, 44.0, 5.0])]
-    );
+    assert_eq!(s.obstacles, vec![Shape::Rect([20.0, 8.0, 6.0, 40.0]), Shape::Disc([44.0, 44.0, 5.0])]);
     assert_eq!(s.starts, Some(StartsSpec::Rect([40.0, 4.0, 20.0, 20.0])));
     assert_eq!((s.particles(), s.seed()), (100, 7));
     let (scene, _warnings) = s.to_scene().unwrap();
@@ -113,10 +110,7 @@ fn rasterise_rect_by_cell_centres() {
     assert!(s.rasterise().iter().all(|&b| !b), "no centre in [10.6, 11.1)");
     let s = parse(&with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [10.5, 20, 0.5, 1]}]"#)).unwrap();
     let cells = s.rasterise();
-    assert!(
-        cells[idx(10, 20)] && cells.iter().filter(|&&b| b).count() == 1,
-        "half-open includes x"
-    );
+    assert!(cells[idx(10, 20)] && cells.iter().filter(|&&b| b).count() == 1, "half-open includes x");
 }
 
 #[test]
@@ -157,14 +151,8 @@ fn error_unknown_field() {
     let json = "{\n  \"name\": \"t\",\n  \"colour\": \"red\",\n  \"size\": 64, \"goals\": [[32, 32]]\n}";
     let msg = error_of(json);
     assert!(msg.contains("unknown field \"colour\"") && msg.contains("line 3 column"), "{msg}");
-    assert_err(
-        &with(r#""starts": {"rect": [1, 1, 10, 10], "w": 3}"#),
-        &["unknown field", "starts.w"],
-    );
-    assert_err(
-        &with("").replace(r#""obstacles": []"#, r#""obstacles": [{"box": [1, 1, 2, 2]}]"#),
-        &["obstacles[0]", "box"],
-    );
+    assert_err(&with(r#""starts": {"rect": [1, 1, 10, 10], "w": 3}"#), &["unknown field", "starts.w"]);
+    assert_err(&with("").replace(r#""obstacles": []"#, r#""obstacles": [{"box": [1, 1, 2, 2]}]"#), &["obstacles[0]", "box"]);
 }
 
 #[test]
@@ -183,10 +171,7 @@ fn error_missing_fields() {
 #[test]
 fn error_goals() {
     assert_err(&replacing("goals", "[]"), &["goals: at least one goal is required"]);
-    assert_err(
-        &replacing("goals", "[[10, 10], [70, 5]]"),
-        &["goals[1]: x = 70 is outside the map (0..64)"],
-    );
+    assert_err(&replacing("goals", "[[10, 10], [70, 5]]"), &["goals[1]: x = 70 is outside the map (0..64)"]);
     assert_err(&replacing("goals", "[[10, -1]]"), &["goals[0]: y = -1 is outside the map"]);
     assert_err(&replacing("goals", "[[10, 64]]"), &["goals[0]: y = 64 is outside"]);
     assert_err(&replacing("goals", "[[10, 10], [20, \"a\"]]"), &["goals[1]", "invalid type"]);
@@ -197,10 +182,7 @@ fn error_goals() {
 #[test]
 fn error_non_finite() {
     // Beyond f64: serde_json refuses the literal; we still name the field.
-    assert_err(
-        &with("").replace("[[32, 32]]", "[[32, 32], [10, 1e999]]"),
-        &["goals[1]", "non-finite"],
-    );
+    assert_err(&with("").replace("[[32, 32]]", "[[32, 32], [10, 1e999]]"), &["goals[1]", "non-finite"]);
     // Beyond f32 but finite in f64: parses as inf, caught by validation.
     let json = with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [1, 1, 1e39, 2]}]"#);
     assert_err(&json, &["obstacles[0].rect: non-finite number"]);
@@ -212,24 +194,15 @@ fn error_non_finite() {
 #[test]
 fn error_shapes_outside_or_degenerate() {
     let obst = |o: &str| with("").replace(r#""obstacles": []"#, &format!(r#""obstacles": [{o}]"#));
-    assert_err(
-        &obst(r#"{"rect": [-1, 0, 5, 5]}"#),
-        &["obstacles[0].rect: x = -1 is outside the map (0..64)"],
-    );
-    assert_err(
-        &obst(r#"{"rect": [60, 0, 5, 5]}"#),
-        &["obstacles[0].rect: x + w = 65 is outside the map"],
-    );
+    assert_err(&obst(r#"{"rect": [-1, 0, 5, 5]}"#), &["obstacles[0].rect: x = -1 is outside the map (0..64)"]);
+    assert_err(&obst(r#"{"rect": [60, 0, 5, 5]}"#), &["obstacles[0].rect: x + w = 65 is outside the map"]);
     assert_err(&obst(r#"{"rect": [0, 60, 5, 5]}"#), &["obstacles[0].rect: y + h = 65"]);
     assert_err(&obst(r#"{"rect": [0, 0, 0, 5]}"#), &["obstacles[0].rect: w must be positive"]);
     assert_err(&obst(r#"{"rect": [0, 0, 5, -2]}"#), &["obstacles[0].rect: h must be positive"]);
     assert_err(&obst(r#"{"rect": [0, 0, 5]}"#), &["obstacles[0]", "length"]);
     assert_err(&obst(r#"{"disc": [10, 10, 0]}"#), &["obstacles[0].disc: r must be positive"]);
     assert_err(&obst(r#"{"disc": [70, 10, 3]}"#), &["obstacles[0].disc: cx = 70 is outside"]);
-    assert_err(
-        &obst(r#"{"rect": [0, 0, 64, 64]}, {"disc": [0, 0, 1]}"#),
-        &["the map has no free cell"],
-    );
+    assert_err(&obst(r#"{"rect": [0, 0, 64, 64]}, {"disc": [0, 0, 1]}"#), &["the map has no free cell"]);
     // Touching the far edge is fine.
     parse(&obst(r#"{"rect": [54, 0, 10, 5]}"#)).unwrap().validate().unwrap();
 }
@@ -258,10 +231,7 @@ fn error_starts() {
     // The start region lies entirely inside an obstacle.
     let json = with(r#""starts": {"rect": [0, 0, 20, 20]}"#).replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [0, 0, 30, 30]}]"#);
     assert_err(&json, &["starts: no free point at least 3 px from obstacles in the start region"]);
-    assert_err(
-        &with(r#""starts": {"rect": [50, 50, 20, 5]}"#),
-        &["starts.rect: x + w = 70 is outside"],
-    );
+    assert_err(&with(r#""starts": {"rect": [50, 50, 20, 5]}"#), &["starts.rect: x + w = 70 is outside"]);
     assert_err(&with(r#""starts": []"#), &["starts: the list of start points is empty"]);
     assert_err(&with(r#""starts": [[3, 3], [65, 3]]"#), &["starts[1]: x = 65 is outside"]);
     assert_err(&with(r#""starts": 5"#), &["starts"]);
@@ -274,11 +244,7 @@ fn warnings_for_unreachable_goals() {
     let json = replacing("goals", "[[32, 32], [10, 12]]").replace(r#""obstacles":[]"#, r#""obstacles":[{"rect":[5,5,10,10]}]"#);
     let s = parse(&json).unwrap();
     let w = s.validate().unwrap();
-    assert!(
-        w.iter()
-            .any(|m| m.contains("goals[1] at (10.0, 12.0) lies inside an obstacle: it is unreachable")),
-        "{w:?}"
-    );
+    assert!(w.iter().any(|m| m.contains("goals[1] at (10.0, 12.0) lies inside an obstacle: it is unreachable")), "{w:?}");
     // In the dilation rim.
     let json = replacing("goals", "[[32, 32], [15.5, 10]]").replace(r#""obstacles":[]"#, r#""obstacles":[{"rect":[5,5,10,10]}]"#);
     let w = parse(&json).unwrap().validate().unwrap();
@@ -295,10 +261,7 @@ fn warnings_for_unreachable_goals() {
 fn error_type_names_field() {
     assert_err(&replacing("name", "5"), &["name"]);
     assert_err("[1, 2]", &["scenario: expected a JSON object"]);
-    assert_err(
-        r#"["t", 64, [], null, [[32, 32]], null, null, null]"#,
-        &["scenario: expected a JSON object"],
-    );
+    assert_err(r#"["t", 64, [], null, [[32, 32]], null, null, null]"#, &["scenario: expected a JSON object"]);
     assert_err("[1, 2", &["not JSON"]);
     assert_err("5", &["scenario: expected a JSON object"]);
     let e = parse(&replacing("size", "32")).unwrap_err();
@@ -328,10 +291,7 @@ fn every_example_file_parses_and_validates() {
                 // two goals, one sealed in a room: they lie in different free components
                 let comps = scene.goal_components();
                 assert_eq!(scene.goals.len(), 2);
-                assert!(
-                    comps[0].is_some() && comps[1].is_some() && comps[0] != comps[1],
-                    "{name}: {comps:?}"
-                );
+                assert!(comps[0].is_some() && comps[1].is_some() && comps[0] != comps[1], "{name}: {comps:?}");
             }
             "goal-in-obstacle" => {
                 assert_eq!((scene.goals.len(), reachable), (2, 1), "{name}");
@@ -378,49 +338,26 @@ fn invalid_utf8_names_its_byte_offset() {
     bytes.push(0xFF);
     bytes.extend_from_slice(br#"", "size": 64, "goals": [[32, 32]]}"#);
     let e = parse_bytes(&bytes).unwrap_err();
-    assert_eq!(
-        e,
-        ScenarioError::InvalidUtf8 {
-            offset: 10,
-            byte: 0xFF,
-            line: 1
-        }
-    );
+    assert_eq!(e, ScenarioError::InvalidUtf8 { offset: 10, byte: 0xFF, line: 1 });
     assert_eq!(e.to_string(), "not UTF-8: byte 0xFF at offset 10 (line 1) is not valid UTF-8");
     // The offset counts the BOM; the line counts newlines.
     let mut with_bom = b"\xEF\xBB\xBF{\n\n".to_vec();
     with_bom.extend_from_slice(&[b'"', 0xC3, b'"']);
-    assert_eq!(
-        parse_bytes(&with_bom).unwrap_err(),
-        ScenarioError::InvalidUtf8 {
-            offset: 7,
-            byte: 0xC3,
-            line: 3
-        }
-    );
+    assert_eq!(parse_bytes(&with_bom).unwrap_err(), ScenarioError::InvalidUtf8 { offset: 7, byte: 0xC3, line: 3 });
 }
 
 #[test]
 fn json_of_the_wrong_shape_is_not_called_not_json() {
     for (json, field) in [
         (replacing("goals", "[[1, 2, 3]]"), "goals[0]"),
-        (
-            with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [1, 2, 3, 4, 5]}]"#),
-            "obstacles[0].rect",
-        ),
+        (with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [1, 2, 3, 4, 5]}]"#), "obstacles[0].rect"),
         (replacing("obstacles", r#"{"rect": [1, 2, 3, 4]}"#), "obstacles"),
         (format!("{}1{}", "[".repeat(200), "]".repeat(200)), "scenario"),
-        (
-            r#"{"name": "t", "size": 64, "goals": [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]}"#.to_string(),
-            "goals",
-        ),
+        (r#"{"name": "t", "size": 64, "goals": [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]}"#.to_string(), "goals"),
     ] {
         let e = parse(&json).unwrap_err();
         assert!(!matches!(e, ScenarioError::NotJson(_)), "{json}: {e}");
-        assert!(
-            e.field_name().is_some_and(|f| f.starts_with(field)),
-            "{json}: {e} should name {field}"
-        );
+        assert!(e.field_name().is_some_and(|f| f.starts_with(field)), "{json}: {e} should name {field}");
     }
     let e = parse(&replacing("goals", "[[1, 2, 3]]")).unwrap_err().to_string();
     assert!(e.contains("too many values"), "{e}");
@@ -439,12 +376,7 @@ fn an_unknown_key_with_dots_and_brackets_is_named_as_written() {
 
 #[test]
 fn goal_count_limits() {
-    let goals = |n: usize| {
-        format!(
-            "[{}]",
-            (0..n).map(|k| format!("[{}, 32]", 4 + 3 * k)).collect::<Vec<_>>().join(", ")
-        )
-    };
+    let goals = |n: usize| format!("[{}]", (0..n).map(|k| format!("[{}, 32]", 4 + 3 * k)).collect::<Vec<_>>().join(", "));
     let e = parse(&replacing("goals", &goals(MAX_GOALS + 1))).unwrap_err();
     assert_eq!(e.to_string(), "goals: at most 16 goals, got 17");
     let l = load(replacing("goals", &goals(MAX_GOALS)).as_bytes()).unwrap();
@@ -456,12 +388,7 @@ fn goal_count_limits() {
 #[test]
 fn size_limits() {
     let big = vec![b' '; MAX_SCENARIO_BYTES + 1];
-    assert_eq!(
-        parse_bytes(&big).unwrap_err(),
-        ScenarioError::TooLarge {
-            bytes: MAX_SCENARIO_BYTES + 1
-        }
-    );
+    assert_eq!(parse_bytes(&big).unwrap_err(), ScenarioError::TooLarge { bytes: MAX_SCENARIO_BYTES + 1 });
     let shapes = vec![r#"{"disc": [10, 10, 1]}"#; MAX_OBSTACLES + 1].join(", ");
     let e = parse(&replacing("obstacles", &format!("[{shapes}]"))).unwrap_err();
     assert_eq!(e.field_name(), Some("obstacles"), "{e}");
@@ -470,15 +397,7 @@ fn size_limits() {
 
 /// A 64-px wide corridor of `width` px (rows `y0..y0 + width` free), walls above and below.
 fn corridor(width: usize, y0: usize, starts: &str) -> String {
-    let mask: Vec<String> = (0..SIZE)
-        .map(|y| {
-            if (y0..y0 + width).contains(&y) {
-                ".".repeat(64)
-            } else {
-                "#".repeat(64)
-            }
-        })
-        .collect();
+    let mask: Vec<String> = (0..SIZE).map(|y| if (y0..y0 + width).contains(&y) { ".".repeat(64) } else { "#".repeat(64) }).collect();
     format!(
         r#"{{"name": "corridor", "size": 64, "mask": {}, "goals": [[32, {}]], "starts": {starts}}}"#,
         serde_json::to_string(&mask).unwrap(),

@@ -38,8 +38,7 @@ fn err<T: std::fmt::Debug>(r: Result<T, String>) -> String {
 fn reset_on_a_start_rect_over_a_6px_corridor_returns() {
     let mut s = Session::new();
     // The rectangle covers the corridor and both walls: its valid start points form a line.
-    s.set_map(corridor(), vec![[60.0, 32.0]], Starts::Rect([14.0, 20.0, 30.0, 24.0]))
-        .unwrap();
+    s.set_map(corridor(), vec![[60.0, 32.0]], Starts::Rect([14.0, 20.0, 30.0, 24.0])).unwrap();
     s.compute().unwrap();
     let t0 = Instant::now();
     s.reset(5000, 3).unwrap();
@@ -47,10 +46,7 @@ fn reset_on_a_start_rect_over_a_6px_corridor_returns() {
     let sampler = s.sampler().unwrap();
     assert_eq!(sampler.len(), 5000);
     for p in sampler.starts() {
-        assert!(
-            (29.0..35.0).contains(&p[1]) && s.scene().map.has_clearance(*p),
-            "start {p:?} outside the corridor"
-        );
+        assert!((29.0..35.0).contains(&p[1]) && s.scene().map.has_clearance(*p), "start {p:?} outside the corridor");
     }
     assert_adds_up(&s.counts());
     while s.step(100).unwrap() > 0 {
@@ -65,19 +61,10 @@ fn reset_on_a_start_rect_over_a_6px_corridor_returns() {
 #[test]
 fn a_sealed_goal_gets_no_particle() {
     let mut s = Session::new();
-    s.set_map(
-        sealed_room(),
-        vec![[14.0, 14.0], [50.0, 50.0]],
-        Starts::Rect([4.0, 30.0, 30.0, 30.0]),
-    )
-    .unwrap();
+    s.set_map(sealed_room(), vec![[14.0, 14.0], [50.0, 50.0]], Starts::Rect([4.0, 30.0, 30.0, 30.0])).unwrap();
     s.set_rule(OnCollision::Stop);
     s.compute().unwrap();
-    assert_eq!(
-        s.goal_states(),
-        vec![GoalState::Reachable, GoalState::Reachable],
-        "no run yet: nothing is known to be sealed"
-    );
+    assert_eq!(s.goal_states(), vec![GoalState::Reachable, GoalState::Reachable], "no run yet: nothing is known to be sealed");
     s.reset(2000, 11).unwrap();
     assert_eq!(s.goal_states(), vec![GoalState::Reachable, GoalState::Sealed]);
     s.step(usize::MAX).unwrap();
@@ -92,8 +79,7 @@ fn a_sealed_goal_gets_no_particle() {
         assert_eq!(s.reached_goals()[k], st.goal().map_or(-1, |g| g as i8));
     }
     // A goal in an obstacle, and one in the rim next to a wall.
-    s.set_map(sealed_room(), vec![[50.5, 40.5], [50.5, 41.5], [20.0, 20.0]], Starts::Anywhere)
-        .unwrap();
+    s.set_map(sealed_room(), vec![[50.5, 40.5], [50.5, 41.5], [20.0, 20.0]], Starts::Anywhere).unwrap();
     assert_eq!(s.goal_states(), vec![GoalState::InObstacle, GoalState::InRim, GoalState::Reachable]);
 }
 
@@ -156,20 +142,11 @@ fn level_and_iteration_follow_the_sampler() {
 fn limits_and_bad_input_are_refused_with_clear_messages() {
     let mut s = Session::new();
     let free = || vec![false; CELLS];
-    assert_eq!(
-        err(s.set_map(vec![false; 10], vec![], Starts::Anywhere)),
-        "mask: expected 4096 cells (64 x 64), got 10"
-    );
-    assert_eq!(
-        err(s.set_map(free(), vec![[5.0, 5.0]; MAX_GOALS + 1], Starts::Anywhere)),
-        "goals: at most 16 goals, got 17"
-    );
+    assert_eq!(err(s.set_map(vec![false; 10], vec![], Starts::Anywhere)), "mask: expected 4096 cells (64 x 64), got 10");
+    assert_eq!(err(s.set_map(free(), vec![[5.0, 5.0]; MAX_GOALS + 1], Starts::Anywhere)), "goals: at most 16 goals, got 17");
     assert!(err(s.set_map(free(), vec![[5.0, 70.0]], Starts::Anywhere)).starts_with("goals[0]: (5, 70) is outside the map"));
     assert!(err(s.set_map(free(), vec![[f32::NAN, 1.0]], Starts::Anywhere)).starts_with("goals[0]: non-finite"));
-    assert_eq!(
-        err(s.set_map(vec![true; CELLS], vec![[5.0, 5.0]], Starts::Anywhere)),
-        "mask: the map has no free cell"
-    );
+    assert_eq!(err(s.set_map(vec![true; CELLS], vec![[5.0, 5.0]], Starts::Anywhere)), "mask: the map has no free cell");
     assert!(err(session::starts_from("circle", &[])).starts_with("starts: unknown kind 'circle'"));
     assert!(err(session::starts_from("rect", &[1.0, 2.0, 3.0])).starts_with("starts: a rect needs 4 numbers"));
     assert!(err(session::starts_from("rect", &[60.0, 2.0, 10.0, 4.0])).starts_with("starts: the rect must lie on the map"));
@@ -182,14 +159,8 @@ fn limits_and_bad_input_are_refused_with_clear_messages() {
     assert!(err(s.forward_advance_to(3)).starts_with("forward: call forward_reset"));
     s.compute().unwrap();
     assert_eq!(err(s.reset(0, 1)), format!("particles: must be in 1..={MAX_PARTICLES}, got 0"));
-    assert_eq!(
-        err(s.reset(MAX_PARTICLES + 1, 1)),
-        format!("particles: must be in 1..={MAX_PARTICLES}, got {}", MAX_PARTICLES + 1)
-    );
-    assert_eq!(
-        err(s.forward_reset(0, 1, true)),
-        format!("particles: must be in 1..={MAX_PARTICLES}, got 0")
-    );
+    assert_eq!(err(s.reset(MAX_PARTICLES + 1, 1)), format!("particles: must be in 1..={MAX_PARTICLES}, got {}", MAX_PARTICLES + 1));
+    assert_eq!(err(s.forward_reset(0, 1, true)), format!("particles: must be in 1..={MAX_PARTICLES}, got 0"));
     assert_eq!(err(s.score(0)), "level: must be 1..=10, got 0");
     assert!(err(s.import_field(&[0.0; 12])).starts_with("field: expected 81920 floats"));
     s.set_field(FieldKind::LearnedGaussian);
@@ -203,10 +174,7 @@ fn limits_and_bad_input_are_refused_with_clear_messages() {
     assert!(err(session::parse_seed("12x")).starts_with("seed: expected an integer 0..=18446744073709551615"));
     assert!(err(session::parse_seed("18446744073709551616")).starts_with("seed: "));
     let limits = Limits::current();
-    assert_eq!(
-        (limits.max_particles, limits.max_goals, limits.size, limits.levels),
-        (MAX_PARTICLES, MAX_GOALS, SIZE, LEVELS)
-    );
+    assert_eq!((limits.max_particles, limits.max_goals, limits.size, limits.levels), (MAX_PARTICLES, MAX_GOALS, SIZE, LEVELS));
     assert_eq!(limits.level_table.len(), LEVELS);
     assert_eq!(limits.level_table[LEVELS - 1].sigma, 85.0);
 }
@@ -243,15 +211,8 @@ fn particle_state_is_the_one_classification() {
     scene.starts = Starts::Anywhere;
     let reach = scene.reachable_goals([10.0, 10.0]);
     assert_eq!(reach, vec![0]);
-    assert_eq!(
-        ParticleState::classify(&scene, &reach, [15.0, 15.0], false),
-        ParticleState::Reached(0)
-    );
-    assert_eq!(
-        ParticleState::classify(&scene, &reach, [15.0, 15.0], true),
-        ParticleState::Reached(0),
-        "reaching comes first"
-    );
+    assert_eq!(ParticleState::classify(&scene, &reach, [15.0, 15.0], false), ParticleState::Reached(0));
+    assert_eq!(ParticleState::classify(&scene, &reach, [15.0, 15.0], true), ParticleState::Reached(0), "reaching comes first");
     assert_eq!(ParticleState::classify(&scene, &reach, [30.0, 30.0], true), ParticleState::Collided);
     assert_eq!(
         ParticleState::classify(&scene, &reach, [50.0, 50.0], false),
@@ -260,8 +221,5 @@ fn particle_state_is_the_one_classification() {
     );
     assert_eq!(ParticleState::classify(&scene, &[], [14.0, 14.0], false), ParticleState::Stranded);
     assert_eq!(ParticleState::Reached(3).kind(), ParticleKind::Reached);
-    assert_eq!(
-        heatplan::metrics::classify(&scene, [10.0, 10.0], [30.0, 30.0]),
-        heatplan::metrics::Outcome::Failed
-    );
+    assert_eq!(heatplan::metrics::classify(&scene, [10.0, 10.0], [30.0, 30.0]), heatplan::metrics::Outcome::Failed);
 }

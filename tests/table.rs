@@ -22,24 +22,14 @@ fn nets() -> &'static Nets {
     static NETS: OnceLock<Nets> = OnceLock::new();
     NETS.get_or_init(|| {
         let load = |t: Target| LearnedField::pretrained_for(t).unwrap();
-        Nets {
-            heat: load(Target::Heat),
-            gaussian: load(Target::Gaussian),
-            bc: load(Target::Bc),
-        }
+        Nets { heat: load(Target::Heat), gaussian: load(Target::Gaussian), bc: load(Target::Bc) }
     })
 }
 
 /// The library's Table 1 loop on one method and one setting, every path recorded.
 fn runs(method: Method, setting: Setting) -> Vec<MethodRun> {
     let protocol = Protocol::new(PARTICLES, OnCollision::Stop);
-    let spec = TableSpec {
-        settings: vec![setting],
-        methods: vec![method],
-        episodes: EPISODES,
-        seed: SEED,
-        record: Record::All,
-    };
+    let spec = TableSpec { settings: vec![setting], methods: vec![method], episodes: EPISODES, seed: SEED, record: Record::All };
     let mut done = 0;
     let mut table = run_table(&spec, nets(), &protocol, |s, e| {
         assert_eq!((s, e), (setting, done), "progress after each episode, in order");
@@ -84,12 +74,7 @@ fn summary(method: Method, setting: Setting) -> (Cell, Vec<MethodRun>) {
 fn symmetric_two_goals() -> Episode {
     let mut scene = Scene::new(Map::empty(), vec![[16.0, 20.0], [48.0, 20.0]]);
     scene.starts = Starts::Rect([26.0, 44.0, 12.0, 12.0]);
-    Episode {
-        name: "symmetric-two-goals".into(),
-        suite: Suite::Paper(Setting::Multi),
-        scene,
-        seed: 3,
-    }
+    Episode { name: "symmetric-two-goals".into(), suite: Suite::Paper(Setting::Multi), scene, seed: 3 }
 }
 
 #[test]
@@ -105,25 +90,13 @@ fn bc_reaches_a_single_goal_but_not_both_goals() {
     let s = bc.metrics.success_rate.unwrap();
     assert!(s <= 0.1, "BC reached a goal with {s} of the particles");
     let t = bc.trace.unwrap();
-    let between = t
-        .positions
-        .iter()
-        .filter(|p| p[0] > 21.0 && p[0] < 43.0 && (p[1] - 20.0).abs() < 4.0)
-        .count();
-    assert!(
-        between as f64 >= 0.8 * t.positions.len() as f64,
-        "only {between} of {} BC particles between the goals",
-        t.positions.len()
-    );
+    let between = t.positions.iter().filter(|p| p[0] > 21.0 && p[0] < 43.0 && (p[1] - 20.0).abs() < 4.0).count();
+    assert!(between as f64 >= 0.8 * t.positions.len() as f64, "only {between} of {} BC particles between the goals", t.positions.len());
     // The heat kernel, from the same image (learned) or the map (exact), reaches both.
     for method in [Method::HeatLearned, Method::HeatExactRobust] {
         let h = run_method(method, &ep, nets(), &protocol, false).unwrap();
         assert!(h.metrics.success_rate.unwrap() >= 0.9, "{method:?}: {:?}", h.metrics.success_rate);
-        assert!(
-            h.metrics.mode_shares.iter().all(|&m| m >= 0.2),
-            "{method:?} mode shares {:?}",
-            h.metrics.mode_shares
-        );
+        assert!(h.metrics.mode_shares.iter().all(|&m| m >= 0.2), "{method:?} mode shares {:?}", h.metrics.mode_shares);
     }
 }
 
@@ -132,11 +105,7 @@ fn gaussian_diffusion_collides() {
     for setting in [Setting::Uni, Setting::Multi] {
         let (g, _) = summary(Method::Gaussian, setting);
         let (h, _) = summary(Method::HeatLearned, setting);
-        assert!(
-            g.summary.collision_rate >= 0.3,
-            "{setting:?}: Gaussian collision rate {}",
-            g.summary.collision_rate
-        );
+        assert!(g.summary.collision_rate >= 0.3, "{setting:?}: Gaussian collision rate {}", g.summary.collision_rate);
         assert!(
             g.summary.collision_rate > 2.0 * h.summary.collision_rate,
             "{setting:?}: Gaussian {} vs heat {}",
@@ -152,11 +121,7 @@ fn gaussian_plus_rrt_fails_on_the_sealed_goal_where_the_heat_kernel_does_not() {
     let (gr, gr_runs) = summary(Method::GaussianRrt, Setting::Unreachable);
     // It plans well to reachable goals...
     let (gr_uni, _) = summary(Method::GaussianRrt, Setting::Uni);
-    assert!(
-        gr_uni.summary.success_rate.unwrap() >= 0.8,
-        "Gaussian + RRT* on one goal: {:?}",
-        gr_uni.summary.success_rate
-    );
+    assert!(gr_uni.summary.success_rate.unwrap() >= 0.8, "Gaussian + RRT* on one goal: {:?}", gr_uni.summary.success_rate);
     // ...but the Gaussian kernel generates the sealed goal too: RRT* cannot reach it, and the
     // particles stay where they started (or would end at a goal they cannot reach).
     let lost = gr.failed_plan_rate + misdirected(Setting::Unreachable, &gr_runs);
@@ -185,13 +150,8 @@ fn the_heat_kernel_reaches_both_goals() {
 #[test]
 fn run_table_checks_its_spec_before_running() {
     let protocol = Protocol::new(PARTICLES, OnCollision::Stop);
-    let spec = |episodes, record| TableSpec {
-        settings: vec![Setting::Uni],
-        methods: vec![Method::HeatExact],
-        episodes,
-        seed: SEED,
-        record,
-    };
+    let spec =
+        |episodes, record| TableSpec { settings: vec![Setting::Uni], methods: vec![Method::HeatExact], episodes, seed: SEED, record };
     let err = |s: TableSpec| run_table(&s, nets(), &protocol, |_, _| panic!("ran an episode")).err().unwrap();
     assert!(err(spec(0, Record::None)).contains("episodes"));
     assert!(err(spec(2, Record::Episode(2))).contains("episode 2"));

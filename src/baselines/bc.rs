@@ -139,13 +139,7 @@ pub fn expert_displacement(map: &Map, goal: [f32; 2]) -> Vec<[f32; 2]> {
 /// The goals an expert demonstration may head for: those in a component (not sealed in an
 /// insulator).
 pub fn demonstrable_goals(scene: &Scene) -> Vec<usize> {
-    scene
-        .goal_components()
-        .iter()
-        .enumerate()
-        .filter(|(_, c)| c.is_some())
-        .map(|(i, _)| i)
-        .collect()
+    scene.goal_components().iter().enumerate().filter(|(_, c)| c.is_some()).map(|(i, _)| i).collect()
 }
 
 /// One demonstration: in each free component, the expert heads for goal number
@@ -204,11 +198,7 @@ pub fn rollout(
     bound: f32,
     record_paths: bool,
 ) -> Result<Rollout, String> {
-    let params = SamplerParams {
-        on_collision,
-        bound,
-        ..SamplerParams::default()
-    };
+    let params = SamplerParams { on_collision, bound, ..SamplerParams::default() };
     let mut sampler = Sampler::with_starts(starts.to_vec(), params, 0)?;
     if record_paths {
         sampler = sampler.record_paths();

@@ -59,12 +59,6 @@ impl Rollout {
 
     /// The paper's metrics of this rollout on its scene.
     pub fn metrics(&self, scene: &Scene) -> RunMetrics {
-        evaluate_positions(
-            scene,
-            &self.starts,
-            &self.positions,
-            &self.collided,
-            self.refused.iter().map(|&r| r as u64).sum(),
-        )
+        evaluate_positions(scene, &self.starts, &self.positions, &self.collided, self.refused.iter().map(|&r| r as u64).sum())
     }
 }

@@ -26,13 +26,7 @@ pub struct RrtParams {
 
 impl Default for RrtParams {
     fn default() -> Self {
-        RrtParams {
-            max_iters: 1500,
-            step_px: 4.0,
-            goal_bias: 0.1,
-            radius_px: 12.0,
-            goal_tolerance_px: 4.0,
-        }
+        RrtParams { max_iters: 1500, step_px: 4.0, goal_bias: 0.1, radius_px: 12.0, goal_tolerance_px: 4.0 }
     }
 }
 
@@ -82,12 +76,7 @@ pub fn plan(map: &Map, start: [f32; 2], goal: [f32; 2], params: &RrtParams, rng:
         return Err(PlanError::GoalInObstacle { goal });
     }
     if !map.segment_hits_obstacle(start, goal) {
-        return Ok(RrtPath {
-            points: vec![start, goal],
-            cost: dist(start, goal),
-            iterations: 0,
-            nodes: 1,
-        });
+        return Ok(RrtPath { points: vec![start, goal], cost: dist(start, goal), iterations: 0, nodes: 1 });
     }
 
     // gamma_RRT* = 2 (1 + 1/d)^(1/d) (mu(X_free) / zeta_d)^(1/d) with d = 2 (Karaman & Frazzoli).
@@ -100,11 +89,7 @@ pub fn plan(map: &Map, start: [f32; 2], goal: [f32; 2], params: &RrtParams, rng:
     let mut at_goal = Vec::new();
 
     for _ in 0..params.max_iters {
-        let sample = if rng.random::<f32>() < params.goal_bias {
-            goal
-        } else {
-            [rng.random::<f32>() * side, rng.random::<f32>() * side]
-        };
+        let sample = if rng.random::<f32>() < params.goal_bias { goal } else { [rng.random::<f32>() * side, rng.random::<f32>() * side] };
         let nearest = tree.nearest(sample);
         let from = tree.pos[nearest];
         let d = dist(from, sample);
@@ -146,21 +131,14 @@ pub fn plan(map: &Map, start: [f32; 2], goal: [f32; 2], params: &RrtParams, rng:
     let total = |i: &usize| tree.cost[*i] + dist(tree.pos[*i], goal);
     let best = at_goal.iter().min_by(|a, b| total(a).total_cmp(&total(b)));
     let Some(&best) = best else {
-        return Err(PlanError::NoPath {
-            iterations: params.max_iters,
-        });
+        return Err(PlanError::NoPath { iterations: params.max_iters });
     };
     let mut points = tree.path_to(best);
     if points.last() != Some(&goal) {
         points.push(goal);
     }
     let cost = points.windows(2).map(|w| dist(w[0], w[1])).sum();
-    Ok(RrtPath {
-        points,
-        cost,
-        iterations: params.max_iters,
-        nodes: tree.len(),
-    })
+    Ok(RrtPath { points, cost, iterations: params.max_iters, nodes: tree.len() })
 }
 
 /// Side of a bucket of the neighbour grid, px.
@@ -184,14 +162,7 @@ impl Tree {
     fn new(root: [f32; 2]) -> Tree {
         let mut buckets = vec![Vec::new(); BUCKETS * BUCKETS];
         buckets[bucket_index(root)].push(0);
-        Tree {
-            pos: vec![root],
-            parent: vec![0],
-            cost: vec![0.0],
-            children: vec![Vec::new()],
-            buckets,
-            stack: Vec::new(),
-        }
+        Tree { pos: vec![root], parent: vec![0], cost: vec![0.0], children: vec![Vec::new()], buckets, stack: Vec::new() }
     }
 
     fn len(&self) -> usize {

@@ -65,11 +65,7 @@ fn bench_learned(runs: usize, scene: &heatplan::map::Scene) -> Option<LearnedBen
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().ok()?;
     let one_thread_ms = one.install(|| median_ms(runs, || drop(std::hint::black_box(model.fields(&img)))));
     let all_cores_ms = median_ms(runs, || drop(std::hint::black_box(model.fields(&img))));
-    Some(LearnedBench {
-        one_thread_ms,
-        all_cores_ms,
-        threads: rayon::current_num_threads(),
-    })
+    Some(LearnedBench { one_thread_ms, all_cores_ms, threads: rayon::current_num_threads() })
 }
 
 /// Median time of one RRT* plan between free points of the maps whose straight segment
@@ -124,25 +120,12 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     let sampler_step_10k_ms = median_ms(a.runs, || sampler.step(&field, &scenes[0].map));
     let learned = bench_learned(a.runs, &scenes[0]);
     let rrt_plan_ms = bench_rrt(a.runs, &scenes)?;
-    let rep = BenchReport {
-        solver_ms,
-        plain_loop_ms,
-        solver_ratio: plain_loop_ms / solver_ms,
-        sampler_step_10k_ms,
-        learned,
-        rrt_plan_ms,
-    };
+    let rep = BenchReport { solver_ms, plain_loop_ms, solver_ratio: plain_loop_ms / solver_ms, sampler_step_10k_ms, learned, rrt_plan_ms };
     if a.json {
         println!("{}", serde_json::to_string(&rep).map_err(|e| e.to_string())?);
     } else {
-        println!(
-            "heat solver, 10 levels + score fields   {:>9.3} ms (median of {})",
-            rep.solver_ms, a.runs
-        );
-        println!(
-            "plain scalar explicit loop, same work   {:>9.3} ms (median of {plain_runs})",
-            rep.plain_loop_ms
-        );
+        println!("heat solver, 10 levels + score fields   {:>9.3} ms (median of {})", rep.solver_ms, a.runs);
+        println!("plain scalar explicit loop, same work   {:>9.3} ms (median of {plain_runs})", rep.plain_loop_ms);
         println!("ratio                                   {:>9.1} x", rep.solver_ratio);
         println!("sampler, one iteration of 10k particles {:>9.3} ms", rep.sampler_step_10k_ms);
         if let Some(l) = &rep.learned {

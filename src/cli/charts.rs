@@ -108,32 +108,9 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[ChartRow]) -> 
         let m = methods.iter().position(|&m| m == r.method).unwrap_or(0);
         (s, m)
     };
-    let success: Vec<_> = rows
-        .iter()
-        .map(|r| {
-            (
-                place(r),
-                Bar {
-                    value: r.success,
-                    ci: r.success_ci.unwrap_or(0.0),
-                    paper: r.paper_success,
-                },
-            )
-        })
-        .collect();
-    let kl: Vec<_> = rows
-        .iter()
-        .map(|r| {
-            (
-                place(r),
-                Bar {
-                    value: Some(r.kl),
-                    ci: r.kl_ci,
-                    paper: r.paper_kl,
-                },
-            )
-        })
-        .collect();
+    let success: Vec<_> =
+        rows.iter().map(|r| (place(r), Bar { value: r.success, ci: r.success_ci.unwrap_or(0.0), paper: r.paper_success })).collect();
+    let kl: Vec<_> = rows.iter().map(|r| (place(r), Bar { value: Some(r.kl), ci: r.kl_ci, paper: r.paper_kl })).collect();
 
     let top = |bars: &[((usize, usize), Bar)]| {
         bars.iter()
@@ -142,38 +119,14 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, rows: &[ChartRow]) -> 
             .filter(|v| v.is_finite())
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let bottom = kl
-        .iter()
-        .flat_map(|(_, b)| [b.value.map(|v| v - b.ci.abs()), b.paper])
-        .flatten()
-        .filter(|v| v.is_finite())
-        .fold(-7.0, f64::min);
+    let bottom =
+        kl.iter().flat_map(|(_, b)| [b.value.map(|v| v - b.ci.abs()), b.paper]).flatten().filter(|v| v.is_finite()).fold(-7.0, f64::min);
     let s_hi = top(&success).max(100.0) + 6.0;
     let k_hi = top(&kl).max(1.0);
     let k_range = (bottom - 0.5, k_hi + 0.06 * (k_hi - bottom));
 
-    panel(
-        &left,
-        "(a) success rate (%)",
-        "success rate (%)",
-        &settings,
-        methods.len(),
-        (0.0, s_hi),
-        &success,
-        true,
-    )
-    .map_err(err)?;
-    panel(
-        &right,
-        "(b) KL divergence (lower is better)",
-        "signed KL",
-        &settings,
-        methods.len(),
-        k_range,
-        &kl,
-        false,
-    )
-    .map_err(err)?;
+    panel(&left, "(a) success rate (%)", "success rate (%)", &settings, methods.len(), (0.0, s_hi), &success, true).map_err(err)?;
+    panel(&right, "(b) KL divergence (lower is better)", "signed KL", &settings, methods.len(), k_range, &kl, false).map_err(err)?;
     root.present().map_err(err)
 }
 
@@ -191,11 +144,7 @@ fn legend_lines<DB: DrawingBackend>(
     font: &TextStyle,
 ) -> Vec<Vec<(Option<usize>, String, i32)>> {
     let width = area.dim_in_pixel().0 as i32 - 40;
-    let entries = methods
-        .iter()
-        .enumerate()
-        .map(|(i, m)| (Some(i), m.to_string()))
-        .chain([(None, "paper (Table 1)".to_string())]);
+    let entries = methods.iter().enumerate().map(|(i, m)| (Some(i), m.to_string())).chain([(None, "paper (Table 1)".to_string())]);
     let mut lines: Vec<Vec<(Option<usize>, String, i32)>> = vec![Vec::new()];
     let mut used = 0;
     for (i, t) in entries {
@@ -223,10 +172,7 @@ fn draw_legend<DB: DrawingBackend>(
         let y = 22 + l as i32 * LEG_LINE;
         for (i, text, w) in line {
             match i {
-                Some(i) => area.draw(&Rectangle::new(
-                    [(x, y - 7), (x + LEG_SWATCH, y + 7)],
-                    PALETTE[i % PALETTE.len()].filled(),
-                ))?,
+                Some(i) => area.draw(&Rectangle::new([(x, y - 7), (x + LEG_SWATCH, y + 7)], PALETTE[i % PALETTE.len()].filled()))?,
                 None => area.draw(&diamond!((x + LEG_SWATCH / 2, y), 7))?,
             }
             area.draw(&Text::new(text.as_str(), (x + LEG_SWATCH + LEG_GAP, y), font.clone()))?;
@@ -297,10 +243,7 @@ fn panel<DB: DrawingBackend>(
             }
             None if note_missing => {
                 let y = lo + 0.02 * (hi - lo);
-                let style = ("sans-serif", 12)
-                    .into_font()
-                    .color(&RGBColor(110, 110, 110))
-                    .pos(Pos::new(HPos::Center, VPos::Bottom));
+                let style = ("sans-serif", 12).into_font().color(&RGBColor(110, 110, 110)).pos(Pos::new(HPos::Center, VPos::Bottom));
                 chart.draw_series(std::iter::once(Text::new("n/a", (xc, y), style)))?;
             }
             None => {}
@@ -350,11 +293,7 @@ mod tests {
         let mut rows = Vec::new();
         for (g, setting) in ["uni", "multi", "unreachable"].iter().enumerate() {
             for (m, method) in methods.iter().enumerate() {
-                let success = if *setting == "unreachable" && m == 0 {
-                    None
-                } else {
-                    Some(30.0 + 15.0 * m as f64 - 5.0 * g as f64)
-                };
+                let success = if *setting == "unreachable" && m == 0 { None } else { Some(30.0 + 15.0 * m as f64 - 5.0 * g as f64) };
                 let kl = 20.0 - 6.0 * m as f64 - g as f64;
                 let paper = (m != 2).then(|| (success.unwrap_or(0.0) + 3.0, kl + 1.0));
                 rows.push(row(method, setting, success, kl, paper));

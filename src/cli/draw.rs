@@ -12,12 +12,7 @@ pub const SCALE: u32 = 8;
 
 /// Colour of goal k (also used for the paths that reach it).
 pub fn goal_colour(k: usize) -> RGBColor {
-    const P: [RGBColor; 4] = [
-        RGBColor(31, 119, 180),
-        RGBColor(44, 160, 44),
-        RGBColor(148, 103, 189),
-        RGBColor(255, 127, 14),
-    ];
+    const P: [RGBColor; 4] = [RGBColor(31, 119, 180), RGBColor(44, 160, 44), RGBColor(148, 103, 189), RGBColor(255, 127, 14)];
     P[k % P.len()]
 }
 
@@ -27,13 +22,7 @@ fn to_px(p: [f32; 2]) -> (i32, i32) {
 
 /// Draw the plan of a finished sampler (paths if recorded) over the scene's input image.
 pub fn plan_picture(scene: &Scene, seed: u64, sampler: &Sampler) -> Result<image::RgbImage, String> {
-    trace_picture(
-        scene,
-        seed,
-        sampler.starts(),
-        sampler.positions(),
-        sampler.paths().unwrap_or_default(),
-    )
+    trace_picture(scene, seed, sampler.starts(), sampler.positions(), sampler.paths().unwrap_or_default())
 }
 
 /// Draw any planner's particles: starts, paths (may be empty) and final positions.
@@ -70,12 +59,10 @@ pub fn trace_picture(
             // Keep every vertex of short (planner) paths; thin out the long sampler paths.
             let stride = if path.len() > 200 { 2 } else { 1 };
             let pts: Vec<(i32, i32)> = path.iter().step_by(stride).map(|&p| to_px(p)).collect();
-            root.draw(&PathElement::new(pts, colour(o).mix(0.35).stroke_width(1)))
-                .map_err(err)?;
+            root.draw(&PathElement::new(pts, colour(o).mix(0.35).stroke_width(1))).map_err(err)?;
         }
         for (&s, o) in starts.iter().zip(&outcomes) {
-            root.draw(&Circle::new(to_px(s), 3, colour(o).mix(0.8).stroke_width(1)))
-                .map_err(err)?;
+            root.draw(&Circle::new(to_px(s), 3, colour(o).mix(0.8).stroke_width(1))).map_err(err)?;
         }
         for (k, &g) in scene.goals.iter().enumerate() {
             let r = (SUCCESS_RADIUS_PX * SCALE as f32) as i32;

@@ -143,11 +143,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
             ("--export-episodes", a.export_episodes.is_some()),
         ];
         refuse_unused("with scenario files (each file has its own seed)", &random_only)?;
-        let loaded: Vec<_> = a
-            .scenarios
-            .iter()
-            .map(|p| load_scenario(p).map(|l| (p, l)))
-            .collect::<Result<_, _>>()?;
+        let loaded: Vec<_> = a.scenarios.iter().map(|p| load_scenario(p).map(|l| (p, l))).collect::<Result<_, _>>()?;
         let pb = progress(loaded.len() as u64, "scenarios");
         let mut runs = Vec::new();
         for (path, (sc, scene)) in &loaded {
@@ -198,13 +194,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         params,
         samples: a.samples,
         scenarios,
-        settings: groups
-            .iter()
-            .map(|(s, r)| SettingReport {
-                setting: s.clone(),
-                summary: summarise(r),
-            })
-            .collect(),
+        settings: groups.iter().map(|(s, r)| SettingReport { setting: s.clone(), summary: summarise(r) }).collect(),
         summary: summarise(&all),
     };
     if a.json {
@@ -226,12 +216,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         "setting", "episodes", "success%", "+-95%", "worst%", "collide%", "strand", "kl"
     );
     let pct = |x: Option<f64>| x.map_or("n/a".to_string(), |v| format!("{:.2}", 100.0 * v));
-    for s in rep
-        .settings
-        .iter()
-        .map(|s| (&s.setting, &s.summary))
-        .chain(std::iter::once((&"all".to_string(), &rep.summary)))
-    {
+    for s in rep.settings.iter().map(|s| (&s.setting, &s.summary)).chain(std::iter::once((&"all".to_string(), &rep.summary))) {
         let (name, m) = s;
         println!(
             "{:<12} {:>8} {:>10} {:>10} {:>10} {:>9.2} {:>8} {:>8.3}",
@@ -258,9 +243,7 @@ fn episodes(a: &EvalArgs) -> Result<usize, String> {
 
 /// --settings (default the paper's three).
 fn settings(a: &EvalArgs) -> Vec<Suite> {
-    a.settings
-        .clone()
-        .unwrap_or_else(|| heatplan::generate::Setting::ALL.map(Suite::Paper).to_vec())
+    a.settings.clone().unwrap_or_else(|| heatplan::generate::Setting::ALL.map(Suite::Paper).to_vec())
 }
 
 fn run_table(a: &EvalArgs) -> Result<(), String> {
@@ -275,10 +258,7 @@ fn run_table(a: &EvalArgs) -> Result<(), String> {
         ("--families", a.families),
         ("--export-episodes", a.export_episodes.is_some()),
     ]);
-    refuse_unused(
-        "with --table (each method has its own recipe; only --on-collision is shared)",
-        &unused,
-    )?;
+    refuse_unused("with --table (each method has its own recipe; only --on-collision is shared)", &unused)?;
     let episodes = episodes(a)?;
     let settings = settings(a)
         .iter()
@@ -289,15 +269,8 @@ fn run_table(a: &EvalArgs) -> Result<(), String> {
             }
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let methods = if a.methods.is_empty() {
-        heatplan::table::Method::ALL.to_vec()
-    } else {
-        a.methods.clone()
-    };
-    let command = std::iter::once("heatplan".to_string())
-        .chain(std::env::args().skip(1))
-        .collect::<Vec<_>>()
-        .join(" ");
+    let methods = if a.methods.is_empty() { heatplan::table::Method::ALL.to_vec() } else { a.methods.clone() };
+    let command = std::iter::once("heatplan".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     super::table::run(&super::table::TableArgs {
         episodes,
         samples: a.samples.unwrap_or(100),

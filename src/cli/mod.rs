@@ -87,10 +87,7 @@ impl SamplerArgs {
         } else if self.langevin {
             SamplerParams::langevin(self.on_collision)
         } else {
-            SamplerParams {
-                on_collision: self.on_collision,
-                ..SamplerParams::default()
-            }
+            SamplerParams { on_collision: self.on_collision, ..SamplerParams::default() }
         };
         let params = SamplerParams {
             iters_per_level: self.iters_per_level.unwrap_or(base.iters_per_level),
@@ -149,9 +146,7 @@ pub fn load_scenario(path: &str) -> Result<(Scenario, Scene), String> {
     let file = std::fs::File::open(path).map_err(|e| format!("{path}: cannot read: {e}"))?;
     // Read at most one byte past the limit: a huge file (or /dev/zero) is refused, not read.
     let mut bytes = Vec::new();
-    file.take(MAX_SCENARIO_BYTES as u64 + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| format!("{path}: cannot read: {e}"))?;
+    file.take(MAX_SCENARIO_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("{path}: cannot read: {e}"))?;
     let loaded = scenario::load(&bytes).map_err(|e| format!("{path}: {e}"))?;
     for w in &loaded.warnings {
         eprintln!("warning: {path}: {w}");

@@ -43,9 +43,7 @@ pub fn run(a: &PlanArgs) -> Result<(), String> {
     let source = FieldSource::with_weights(a.field, a.weights.as_deref())?;
     let computed = source.fields(&scene, sc.seed());
     let field = heatplan::eval::planning_field(&computed, &scene, &params);
-    let mut sampler = Sampler::new(&scene, n, params, seed)
-        .map_err(|e| format!("{}: {e}", a.scenario))?
-        .record_paths();
+    let mut sampler = Sampler::new(&scene, n, params, seed).map_err(|e| format!("{}: {e}", a.scenario))?.record_paths();
     sampler.run(field.as_ref(), &scene.map);
     let m = evaluate(&scene, &sampler);
     let picture = super::draw::plan_picture(&scene, sc.seed(), &sampler)?;
@@ -54,28 +52,15 @@ pub fn run(a: &PlanArgs) -> Result<(), String> {
         println!("{}", serde_json::to_string_pretty(&m).map_err(|e| e.to_string())?);
     } else {
         println!("scenario      {}", sc.name);
-        println!(
-            "field         {}  on-collision {}  particles {n}",
-            a.field.name(),
-            a.sampler.on_collision.name()
-        );
+        println!("field         {}  on-collision {}  particles {n}", a.field.name(), a.sampler.on_collision.name());
         match m.success_rate {
             Some(s) => println!("success rate  {:.2}%", 100.0 * s),
             None => println!("success rate  n/a (no particle has a reachable goal)"),
         }
-        println!(
-            "collision     {:.2}%  ({} refused moves)",
-            100.0 * m.collision_rate,
-            m.refused_moves
-        );
+        println!("collision     {:.2}%  ({} refused moves)", 100.0 * m.collision_rate, m.refused_moves);
         println!("stranded      {}", m.stranded);
         println!("kl            {:.3}", m.kl);
-        let shares: Vec<String> = m
-            .mode_shares
-            .iter()
-            .enumerate()
-            .map(|(k, s)| format!("goal {}: {:.1}%", k + 1, 100.0 * s))
-            .collect();
+        let shares: Vec<String> = m.mode_shares.iter().enumerate().map(|(k, s)| format!("goal {}: {:.1}%", k + 1, 100.0 * s)).collect();
         println!("mode shares   {}", shares.join(", "));
         for g in &m.unreachable_goals {
             println!("note          goal {} lies inside an obstacle: unreachable", g + 1);

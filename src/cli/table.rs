@@ -49,11 +49,7 @@ pub fn load_nets(dir: Option<&Path>) -> Result<Nets, String> {
             None => LearnedField::pretrained_for(t).map_err(|e| format!("{} weights: {e}", t.name())),
         }
     };
-    Ok(Nets {
-        heat: load(Target::Heat)?,
-        gaussian: load(Target::Gaussian)?,
-        bc: load(Target::Bc)?,
-    })
+    Ok(Nets { heat: load(Target::Heat)?, gaussian: load(Target::Gaussian)?, bc: load(Target::Bc)? })
 }
 
 /// Run the table and write the report.
@@ -62,10 +58,7 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
         return Err("--episodes and --samples must be at least 1".into());
     }
     if a.picture_episode >= a.episodes {
-        return Err(format!(
-            "--picture-episode {} is not among the {} episodes",
-            a.picture_episode, a.episodes
-        ));
+        return Err(format!("--picture-episode {} is not among the {} episodes", a.picture_episode, a.episodes));
     }
     let nets = load_nets(a.weights_dir.as_deref())?;
     let protocol = Protocol::new(a.samples, a.on_collision);
@@ -118,16 +111,12 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
             let big = super::draw::trace_picture(&ep.scene, ep.seed, &t.starts, &t.positions, &t.paths)?;
             let small = image::imageops::resize(&big, 256, 256, image::imageops::FilterType::Triangle);
             let name = format!("{}-{}.png", setting.name(), method.name());
-            small
-                .save(pic_dir.join(&name))
-                .map_err(|e| format!("{}: {e}", pic_dir.join(&name).display()))?;
+            small.save(pic_dir.join(&name)).map_err(|e| format!("{}: {e}", pic_dir.join(&name).display()))?;
             pictures.push((*setting, *method, format!("img/table/{name}")));
         }
     }
     let md_path = a.out.join("results.md");
-    let kept = std::fs::read_to_string(&md_path)
-        .ok()
-        .and_then(|old| old.find(READING_MARKER).map(|i| old[i..].to_string()));
+    let kept = std::fs::read_to_string(&md_path).ok().and_then(|old| old.find(READING_MARKER).map(|i| old[i..].to_string()));
     let md = markdown(a, &protocol, &cells, &pictures, secs, kept.as_deref());
     std::fs::write(&md_path, md).map_err(|e| format!("{}: {e}", md_path.display()))?;
     eprintln!(
@@ -229,14 +218,7 @@ fn markdown(a: &TableArgs, p: &Protocol, cells: &[Cell], pictures: &[(Setting, M
             match find(m, s) {
                 Some(c) => {
                     let su = &c.summary;
-                    let _ = write!(
-                        md,
-                        " {} ± {} | {:.2} ± {:.2} |",
-                        pct(su.success_rate),
-                        pct(su.success_ci95),
-                        su.kl,
-                        su.kl_ci95
-                    );
+                    let _ = write!(md, " {} ± {} | {:.2} ± {:.2} |", pct(su.success_rate), pct(su.success_ci95), su.kl, su.kl_ci95);
                 }
                 None => md.push_str(" | |"),
             }

@@ -101,11 +101,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             p.clone()
         }
     });
-    let dir = args
-        .run_dir
-        .clone()
-        .or(resume_dir.clone())
-        .unwrap_or_else(|| PathBuf::from("runs/heat"));
+    let dir = args.run_dir.clone().or(resume_dir.clone()).unwrap_or_else(|| PathBuf::from("runs/heat"));
     let precision = if args.f32 { Precision::F32 } else { Precision::F16 };
     if args.export {
         train::export(&dir, &args.out, precision)?;
@@ -122,12 +118,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         lr: args.lr,
         warmup: args.warmup,
         rich_share: args.rich_share,
-        unet: UNetConfig {
-            width: args.width,
-            recur_width: args.recur_width,
-            recur_iters: args.recur_iters,
-            ..UNetConfig::default()
-        },
+        unet: UNetConfig { width: args.width, recur_width: args.recur_width, recur_iters: args.recur_iters, ..UNetConfig::default() },
         family_share: args.family_share,
         init: args.init.clone(),
         recur_iters_train: match args.recur_iters_train.as_deref() {
@@ -178,11 +169,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         );
         std::process::exit(130);
     } else {
-        eprintln!(
-            "continue with: heatplan train --resume {} --steps {} ...(same options)",
-            dir.display(),
-            config.steps
-        );
+        eprintln!("continue with: heatplan train --resume {} --steps {} ...(same options)", dir.display(), config.steps);
     }
     Ok(())
 }

@@ -31,11 +31,7 @@ impl LearnedField {
 
     /// Wrap a network trained on `target`.
     pub fn new_for(model: UNet, device: Device, target: Target) -> LearnedField {
-        LearnedField {
-            model: burn::module::Module::valid(&model),
-            device,
-            target,
-        }
+        LearnedField { model: burn::module::Module::valid(&model), device, target }
     }
 
     /// The shipped heat-kernel weights (embedded `pretrained/heat.bpk`) on the default device.
@@ -103,9 +99,6 @@ impl LearnedField {
     pub fn raw_from_planes(&self, planes: &[f32], n: usize) -> Vec<f32> {
         assert_eq!(planes.len(), n * 3 * CELLS, "expected {n} x 3 x 64 x 64 input planes");
         let x = Tensor::<4>::from_data(TensorData::new(planes.to_vec(), [n, 3, SIZE, SIZE]), &self.device);
-        (self.model.forward_normalized(x) * channel_scale(self.target, &self.device))
-            .into_data()
-            .try_to_vec::<f32>()
-            .expect("f32 output")
+        (self.model.forward_normalized(x) * channel_scale(self.target, &self.device)).into_data().try_to_vec::<f32>().expect("f32 output")
     }
 }

@@ -71,30 +71,19 @@ fn recur_iters_default() -> usize {
 
 impl Default for UNetConfig {
     fn default() -> Self {
-        UNetConfig {
-            width: 16,
-            groups: 8,
-            recur_width: 0,
-            recur_iters: RECUR_ITERS,
-        }
+        UNetConfig { width: 16, groups: 8, recur_width: 0, recur_iters: RECUR_ITERS }
     }
 }
 
 impl UNetConfig {
     /// The plain U-net with a recurrent stage of `recur_width` channels.
     pub fn recurrent(recur_width: usize) -> UNetConfig {
-        UNetConfig {
-            recur_width,
-            ..UNetConfig::default()
-        }
+        UNetConfig { recur_width, ..UNetConfig::default() }
     }
 }
 
 fn conv3(c_in: usize, c_out: usize, stride: usize, device: &Device) -> Conv2d {
-    Conv2dConfig::new([c_in, c_out], [3, 3])
-        .with_stride([stride, stride])
-        .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
-        .init(device)
+    Conv2dConfig::new([c_in, c_out], [3, 3]).with_stride([stride, stride]).with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1)).init(device)
 }
 
 fn norm(groups: usize, c: usize, device: &Device) -> GroupNorm {
@@ -158,9 +147,7 @@ impl Recurrent {
             conv1: conv3(r, r, 1, device),
             norm2: norm(groups, r, device),
             conv2: conv3(r, r, 1, device),
-            out: Conv2dConfig::new([r, c_skip], [1, 1])
-                .with_initializer(burn::nn::Initializer::Zeros)
-                .init(device),
+            out: Conv2dConfig::new([r, c_skip], [1, 1]).with_initializer(burn::nn::Initializer::Zeros).init(device),
         }
     }
 
@@ -185,9 +172,7 @@ impl Recurrent {
 /// Nearest-neighbour x2 upsampling.
 fn up2(x: Tensor<4>) -> Tensor<4> {
     let [b, c, h, w] = x.dims();
-    x.reshape([b, c, h, 1, w, 1])
-        .expand([b, c, h, 2, w, 2])
-        .reshape([b, c, 2 * h, 2 * w])
+    x.reshape([b, c, h, 1, w, 1]).expand([b, c, h, 2, w, 2]).reshape([b, c, 2 * h, 2 * w])
 }
 
 /// The score U-net.

@@ -41,15 +41,11 @@ pub enum Precision {
 
 /// Serialise a network's weights to burnpack bytes.
 pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
-    let mut store = BurnpackStore::from_bytes(None)
-        .metadata("model", "heatplan-unet")
-        .metadata("width", model_width(model).to_string());
+    let mut store = BurnpackStore::from_bytes(None).metadata("model", "heatplan-unet").metadata("width", model_width(model).to_string());
     if precision == Precision::F16 {
         store = store.with_to_adapter(HalfPrecisionAdapter::new());
     }
-    model
-        .save_into(&mut store)
-        .map_err(|e| format!("cannot serialise the weights: {e}"))?;
+    model.save_into(&mut store).map_err(|e| format!("cannot serialise the weights: {e}"))?;
     let bytes = store.get_bytes().map_err(|e| format!("cannot serialise the weights: {e}"))?;
     Ok(bytes.to_vec())
 }
@@ -62,11 +58,7 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
     let tensors = store.get_all_tensors().map_err(|e| format!("cannot read the weights: {e}"))?;
     let dim0 = |name: &str| tensors.get(name).map(|t| t.shape[0]);
     let width = dim0("stem.weight").ok_or("not a heatplan U-net: the weights have no stem.weight")?;
-    Ok(UNetConfig {
-        width,
-        recur_width: dim0("recur.inject.weight").unwrap_or(0),
-        ..UNetConfig::default()
-    })
+    Ok(UNetConfig { width, recur_width: dim0("recur.inject.weight").unwrap_or(0), ..UNetConfig::default() })
 }
 
 /// Load a network of the architecture the bytes hold (see [`config_of`]).
@@ -102,11 +94,7 @@ pub fn load_into(model: &mut UNet, bytes: &[u8]) -> Result<(), String> {
 fn load(model: &mut UNet, bytes: &[u8], partial: bool) -> Result<Vec<String>, String> {
     let mut store = BurnpackStore::from_bytes(Some(Bytes::from_bytes_vec(bytes.to_vec()))).allow_partial(partial);
     // The half-precision adapter casts both ways (f32 -> f16 too), so only f16 files get it.
-    let half = store
-        .get_all_tensors()
-        .map_err(|e| format!("cannot read the weights: {e}"))?
-        .values()
-        .any(|t| t.dtype == DType::F16);
+    let half = store.get_all_tensors().map_err(|e| format!("cannot read the weights: {e}"))?.values().any(|t| t.dtype == DType::F16);
     if half {
         store = store.with_from_adapter(HalfPrecisionAdapter::new());
     }
