@@ -5,7 +5,7 @@
 //!
 //! The browser API ([`crate::web`]) only marshals this type; everything it answers is computed
 //! here, so `cargo test` covers it (`tests/session.rs`). Errors are messages that name the
-//! offending input (`"particles: must be 1..=100000, got 0"`), never panics.
+//! offending input (`"particles: must be in 1..=100000, got 0"`), never panics.
 
 use std::collections::HashMap;
 use std::rc::Rc;
