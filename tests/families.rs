@@ -1,0 +1,61 @@
+//! The map families beyond the paper's: every family gives valid, seeded, deterministic scenes
+//! with what its name promises.
+
+use heatplan::eval::{episode, Suite};
+use heatplan::families::{self, Family};
+use heatplan::generate::largest_component;
+
+#[test]
+fn every_family_is_deterministic_and_has_a_reachable_goal() {
+    for f in Family::all() {
+        for seed in 0..20u64 {
+            let a = families::episode(seed, f);
+            assert_eq!(a, families::episode(seed, f), "{} seed {seed} is not deterministic", f.name());
+            assert!((1..=4).contains(&a.goals.len()), "{}: {} goals", f.name(), a.goals.len());
+            let (big, _) = largest_component(&a.map).unwrap();
+            assert!(a.goal_components().contains(&Some(big)), "{} seed {seed}: no goal in the largest free component", f.name());
+            assert!(
+                a.goals.iter().all(|&g| a.map.has_clearance(g) || a.map.goal_component(g).is_none()),
+                "{}: goal too close to a wall",
+                f.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn family_names_round_trip_and_reach_the_eval_suites() {
+    for (f, name) in Family::NAMED {
+        assert_eq!(Family::parse(name), Some(f));
+        assert_eq!(f.name(), name);
+        assert_eq!(name.parse::<Suite>().unwrap(), Suite::Family(f));
+        assert_eq!(episode(Suite::Family(f), 2023, 0).scene, episode(Suite::Family(f), 2023, 0).scene);
+    }
+    assert!("labyrinth".parse::<Suite>().unwrap_err().contains("maze-loops"));
+}
+
+#[test]
+fn a_perfect_maze_is_one_free_component_and_the_sealed_family_seals_a_goal() {
+    for seed in 0..20u64 {
+        let m = families::episode(seed, Family::Maze);
+        // Every corridor cell of a perfect maze is connected to every other: one component.
+        assert_eq!(m.map.n_components(), 1, "maze seed {seed} has {} components", m.map.n_components());
+        let s = families::episode(seed, Family::Sealed);
+        let (big, _) = largest_component(&s.map).unwrap();
+        let comps = s.goal_components();
+        assert!(comps.iter().any(|c| c.is_some() && *c != Some(big)), "sealed seed {seed}: no goal in a closed room");
+        assert!(comps.contains(&Some(big)), "sealed seed {seed}: no reachable goal");
+    }
+}
+
+#[test]
+fn the_exact_field_plans_the_winding_families() {
+    use heatplan::params::{OnCollision, SamplerParams};
+    for f in [Family::Serpentine, Family::Maze, Family::Rooms] {
+        let ep = episode(Suite::Family(f), 7, 1);
+        let field = heatplan::heat::exact_field(&ep.scene);
+        let m = heatplan::eval::run_scene(&ep.scene, &field, 60, SamplerParams::robust(OnCollision::Reject), ep.seed).unwrap();
+        assert!(m.success_rate.unwrap() > 0.8, "{}: exact field success {:?}", f.name(), m.success_rate);
+        assert_eq!(m.collision_rate, 0.0, "{}: reject rule let a particle into a wall", f.name());
+    }
+}
