@@ -246,20 +246,18 @@ impl Grid {
     }
 }
 
-/// A maze: recursive backtracker on a grid of cells, then each remaining inner wall removed
-/// with probability `loops`.
-fn maze(rng: &mut impl Rng, loops: f64) -> Mask {
-    let g = Grid::random(rng, (6, 12), (1, 4));
-    let mut mask = g.walls();
-    let (n, m) = (g.n, g.m);
-    let c = g.p - g.t;
+/// A random spanning tree of the `n` x `m` grid by randomised depth-first search (the recursive
+/// backtracker) from `start`, never entering `blocked`: its edges (parent, child) in the order
+/// the walk takes them. The one walk of the mazes and of the rooms' doors.
+fn spanning_tree(rng: &mut impl Rng, n: i32, m: i32, start: (i32, i32), blocked: Option<(i32, i32)>) -> Vec<((i32, i32), (i32, i32))> {
     let cell = |i: i32, j: i32| (j * n + i) as usize;
     let mut seen = vec![false; (n * m) as usize];
-    // open[k]: (right wall open, lower wall open) of cell k.
-    let mut open = vec![(false, false); (n * m) as usize];
-    let start = (int(rng, 0, n - 1), int(rng, 0, m - 1));
-    let mut stack = vec![start];
+    if let Some((i, j)) = blocked {
+        seen[cell(i, j)] = true;
+    }
     seen[cell(start.0, start.1)] = true;
+    let mut stack = vec![start];
+    let mut edges = Vec::new();
     while let Some(&(i, j)) = stack.last() {
         let mut next: Vec<(i32, i32)> = [(i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)]
             .into_iter()
@@ -270,15 +268,32 @@ fn maze(rng: &mut impl Rng, loops: f64) -> Mask {
             continue;
         }
         shuffle(rng, &mut next);
-        let (a, b) = next[0];
+        let nb = next[0];
+        edges.push(((i, j), nb));
+        seen[cell(nb.0, nb.1)] = true;
+        stack.push(nb);
+    }
+    edges
+}
+
+/// A maze: recursive backtracker on a grid of cells, then each remaining inner wall removed
+/// with probability `loops`.
+fn maze(rng: &mut impl Rng, loops: f64) -> Mask {
+    let g = Grid::random(rng, (6, 12), (1, 4));
+    let mut mask = g.walls();
+    let (n, m) = (g.n, g.m);
+    let c = g.p - g.t;
+    let cell = |i: i32, j: i32| (j * n + i) as usize;
+    // open[k]: (right wall open, lower wall open) of cell k.
+    let mut open = vec![(false, false); (n * m) as usize];
+    let start = (int(rng, 0, n - 1), int(rng, 0, m - 1));
+    for ((i, j), (a, b)) in spanning_tree(rng, n, m, start, None) {
         match (a - i, b - j) {
             (1, 0) => open[cell(i, j)].0 = true,
             (-1, 0) => open[cell(a, b)].0 = true,
             (0, 1) => open[cell(i, j)].1 = true,
             _ => open[cell(a, b)].1 = true,
         }
-        seen[cell(a, b)] = true;
-        stack.push((a, b));
     }
     for j in 0..m {
         for i in 0..n {
@@ -312,30 +327,8 @@ fn rooms(rng: &mut impl Rng, seal: bool) -> (Mask, Option<[f32; 2]>) {
     }
     let sealed = seal.then(|| (int(rng, 0, n - 1), int(rng, 0, m - 1)));
     // Doors: walk a random spanning tree (randomised DFS), then add each other door with p 0.3.
-    let room = |i: i32, j: i32| (j * n + i) as usize;
-    let mut seen = vec![false; (n * m) as usize];
-    let mut doors: Vec<((i32, i32), (i32, i32))> = Vec::new();
     let first = (0..n * m).map(|k| (k % n, k / n)).find(|&r| Some(r) != sealed).unwrap_or((0, 0));
-    let mut stack = vec![first];
-    seen[room(first.0, first.1)] = true;
-    if let Some((i, j)) = sealed {
-        seen[room(i, j)] = true;
-    }
-    while let Some(&(i, j)) = stack.last() {
-        let mut next: Vec<(i32, i32)> = [(i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)]
-            .into_iter()
-            .filter(|&(a, b)| a >= 0 && b >= 0 && a < n && b < m && !seen[room(a, b)])
-            .collect();
-        if next.is_empty() {
-            stack.pop();
-            continue;
-        }
-        shuffle(rng, &mut next);
-        let nb = next[0];
-        doors.push(((i, j), nb));
-        seen[room(nb.0, nb.1)] = true;
-        stack.push(nb);
-    }
+    let mut doors = spanning_tree(rng, n, m, first, sealed);
     for j in 0..m {
         for i in 0..n {
             for nb in [(i + 1, j), (i, j + 1)] {
