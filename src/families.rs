@@ -23,7 +23,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 use crate::generate::{self, draw_stroke, int, largest_component, sample_goal, segment_dist2, shuffle, Mask, Stroke, Where};
-use crate::map::{idx, Scene, Starts};
+use crate::map::{Grid as MapGrid, Scene, Starts};
 use crate::params::SIZE;
 
 /// One family of maps.
@@ -140,7 +140,7 @@ fn fill_box(mask: &mut Mask, x0: i32, y0: i32, x1: i32, y1: i32, v: bool) {
     let s = SIZE as i32;
     for y in y0.max(0)..y1.min(s) {
         for x in x0.max(0)..x1.min(s) {
-            mask.0[idx(x as usize, y as usize)] = v;
+            mask.0[MapGrid::PAPER.idx(x as usize, y as usize)] = v;
         }
     }
 }
@@ -151,7 +151,7 @@ fn carve_capsule(mask: &mut Mask, a: [f32; 2], b: [f32; 2], r: f32) {
         for x in 0..SIZE {
             let p = [x as f32 + 0.5, y as f32 + 0.5];
             if segment_dist2(p, a, b) <= r * r {
-                mask.0[idx(x, y)] = false;
+                mask.0[MapGrid::PAPER.idx(x, y)] = false;
             }
         }
     }
@@ -162,7 +162,7 @@ fn transpose(mask: &Mask) -> Mask {
     let mut t = Mask::default();
     for y in 0..SIZE {
         for x in 0..SIZE {
-            t.0[idx(y, x)] = mask.0[idx(x, y)];
+            t.0[MapGrid::PAPER.idx(y, x)] = mask.0[MapGrid::PAPER.idx(x, y)];
         }
     }
     t
@@ -173,7 +173,7 @@ fn flip_x(mask: &Mask) -> Mask {
     let mut t = Mask::default();
     for y in 0..SIZE {
         for x in 0..SIZE {
-            t.0[idx(SIZE - 1 - x, y)] = mask.0[idx(x, y)];
+            t.0[MapGrid::PAPER.idx(SIZE - 1 - x, y)] = mask.0[MapGrid::PAPER.idx(x, y)];
         }
     }
     t
@@ -193,9 +193,9 @@ fn orient(rng: &mut impl Rng, mut mask: Mask) -> Mask {
     mask
 }
 
-/// A cell grid laid over the map: `n` x `m` cells of pitch `p` px (corridor + one wall), walls
-/// `t` px thick, starting at `o`. Everything outside the grid is obstacle.
-struct Grid {
+/// A lattice of rooms or maze cells laid over the map: `n` x `m` cells of pitch `p` px (corridor
+/// + one wall), walls `t` px thick, starting at `o`. Everything outside it is obstacle.
+struct Lattice {
     n: i32,
     m: i32,
     p: i32,
@@ -204,15 +204,15 @@ struct Grid {
     oy: i32,
 }
 
-impl Grid {
-    fn random(rng: &mut impl Rng, corridor: (i32, i32), wall: (i32, i32)) -> Grid {
+impl Lattice {
+    fn random(rng: &mut impl Rng, corridor: (i32, i32), wall: (i32, i32)) -> Lattice {
         let c = int(rng, corridor.0, corridor.1);
         let t = int(rng, wall.0, wall.1);
         let p = c + t;
         let s = SIZE as i32;
         let (n, m) = ((s - t) / p, (s - t) / p);
         let (ox, oy) = ((s - (n * p + t)) / 2, (s - (m * p + t)) / 2);
-        Grid { n, m, p, t, ox, oy }
+        Lattice { n, m, p, t, ox, oy }
     }
 
     /// Every wall drawn (a closed cell per grid square), outside of the grid filled.
@@ -279,7 +279,7 @@ fn spanning_tree(rng: &mut impl Rng, n: i32, m: i32, start: (i32, i32), blocked:
 /// A maze: recursive backtracker on a grid of cells, then each remaining inner wall removed
 /// with probability `loops`.
 fn maze(rng: &mut impl Rng, loops: f64) -> Mask {
-    let g = Grid::random(rng, (6, 12), (1, 4));
+    let g = Lattice::random(rng, (6, 12), (1, 4));
     let mut mask = g.walls();
     let (n, m) = (g.n, g.m);
     let c = g.p - g.t;

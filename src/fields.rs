@@ -4,8 +4,9 @@
 //! the goals; the learned field reads the rendered image alone (see [`crate::model`]).
 
 use crate::heat;
-use crate::map::Scene;
-use crate::score::ScoreGrid;
+use crate::map::{Grid, Map, Scene};
+use crate::params::{LEVELS, SIZE};
+use crate::score::{bilinear, ScoreGrid};
 
 /// The score fields a planner can use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -48,4 +49,87 @@ pub fn analytic_field(kind: FieldKind, scene: &Scene) -> Option<ScoreGrid> {
         FieldKind::Gaussian => Some(heat::gaussian_field(scene)),
         FieldKind::Learned | FieldKind::LearnedGaussian => None,
     }
+}
+
+/// How a map of another size was shown to the network, which was trained on 64 x 64 images:
+/// the map is pooled to 64 cells on its longer side (a network cell is an obstacle when any map
+/// cell under it is, so thin walls stay; a non-square map is padded with obstacle), rendered,
+/// and the predicted field is interpolated back (`docs/method.md` §11).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Resampling {
+    /// Map cells per network pixel (the longer side / 64).
+    pub factor: f32,
+    /// Share of the map's free cells that lie under obstacle pixels of the network's image:
+    /// corridors the network cannot see.
+    pub free_closed: f32,
+}
+
+/// A learned field on a scene of any size, and the resampling it took (None at 64 x 64).
+#[derive(Clone, Debug)]
+pub struct LearnedOnScene {
+    pub field: ScoreGrid,
+    pub resampling: Option<Resampling>,
+}
+
+/// The learned field of a scene from its rendered image alone (the render seed picks the
+/// clutter background). Maps of other sizes than 64 x 64 go through [`paper_size_scene`].
+pub fn learned(model: &crate::model::LearnedField, scene: &Scene, seed: u64) -> LearnedOnScene {
+    let grid = scene.map.grid();
+    if grid == Grid::PAPER {
+        return LearnedOnScene { field: model.fields(&crate::render::render(scene, seed)), resampling: None };
+    }
+    let (small, resampling) = paper_size_scene(scene);
+    let field = model.fields(&crate::render::render(&small, seed));
+    LearnedOnScene { field: upsample(&field, grid, resampling.factor), resampling: Some(resampling) }
+}
+
+/// The scene pooled to the paper's 64 x 64 grid (any-obstacle pooling, padded with obstacle,
+/// goals scaled; the paper's radius), and how much free space the pooling closed.
+pub fn paper_size_scene(scene: &Scene) -> (Scene, Resampling) {
+    let grid = scene.map.grid();
+    let f = grid.width.max(grid.height) as f32 / SIZE as f32;
+    let obstacles = scene.map.obstacles();
+    let span = |i: usize, len: usize| {
+        let lo = (i as f32 * f).floor() as usize;
+        let hi = (((i + 1) as f32 * f).ceil() as usize).min(len);
+        lo..hi
+    };
+    let small: Vec<bool> = (0..Grid::PAPER.cells())
+        .map(|c| {
+            let (i, j) = Grid::PAPER.xy(c);
+            let (xs, ys) = (span(i, grid.width), span(j, grid.height));
+            xs.is_empty() || ys.is_empty() || ys.clone().any(|y| xs.clone().any(|x| obstacles[grid.idx(x, y)]))
+        })
+        .collect();
+    let (mut free, mut closed) = (0usize, 0usize);
+    for (c, &o) in obstacles.iter().enumerate() {
+        if !o {
+            free += 1;
+            let p = grid.centre(c);
+            let (i, j) = (((p[0] / f) as usize).min(SIZE - 1), ((p[1] / f) as usize).min(SIZE - 1));
+            closed += small[Grid::PAPER.idx(i, j)] as usize;
+        }
+    }
+    let goals = scene.goals.iter().map(|g| [g[0] / f, g[1] / f]).collect();
+    let small = Scene::new(Map::new(small), goals);
+    (small, Resampling { factor: f, free_closed: if free == 0 { 0.0 } else { closed as f32 / free as f32 } })
+}
+
+/// A 64 x 64 field brought to `grid` (`factor` map cells per field cell): bilinear in the field's
+/// pixels, scores divided by the factor (d log u / d px of the larger map).
+pub fn upsample(field: &ScoreGrid, grid: Grid, factor: f32) -> ScoreGrid {
+    let small = field.grid();
+    let levels = (0..LEVELS)
+        .map(|i| {
+            (0..grid.cells())
+                .map(|c| {
+                    let p = grid.centre(c);
+                    let s = bilinear(small, field.level(i), [p[0] / factor, p[1] / factor]);
+                    [s[0] / factor, s[1] / factor]
+                })
+                .collect()
+        })
+        .collect();
+    ScoreGrid::from_levels(grid, levels)
 }

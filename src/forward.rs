@@ -3,8 +3,7 @@
 //! steps estimates the heat of level i (before smoothing). Used by the page to show heat
 //! spreading around the insulators, and tested against the solver.
 
-use crate::map::{cell_of, idx, Map};
-use crate::params::{CELLS, SIZE};
+use crate::map::{Grid, Map};
 
 /// The forward process (the paper's Fig. 1): particles released at the goals take the random
 /// walk of the revised explicit scheme, `u <- u + 1/4 (sum of free neighbours - V u)`: each
@@ -18,6 +17,7 @@ pub struct Forward {
     source: Vec<i8>,
     jitter: Vec<[f32; 2]>,
     insulator: Vec<bool>,
+    grid: Grid,
     steps: usize,
     rng: u64,
 }
@@ -26,16 +26,22 @@ impl Forward {
     /// `insulated = false` walks through obstacles (the plain Gaussian kernel's picture); the
     /// image border still reflects.
     pub fn new(map: &Map, goals: &[[f32; 2]], n: usize, seed: u64, insulated: bool) -> Result<Forward, String> {
+        let grid = map.grid();
         let insulator: Vec<bool> = if insulated {
             map.insulators().to_vec()
         } else {
             // Only a one-cell border, so that a walk never leaves the map.
-            (0..CELLS).map(|c| c % SIZE == 0 || c / SIZE == 0 || c % SIZE == SIZE - 1 || c / SIZE == SIZE - 1).collect()
+            (0..grid.cells())
+                .map(|c| {
+                    let (x, y) = grid.xy(c);
+                    x == 0 || y == 0 || x == grid.width - 1 || y == grid.height - 1
+                })
+                .collect()
         };
         let sources: Vec<(u32, i8)> = goals
             .iter()
             .enumerate()
-            .filter_map(|(k, &g)| cell_of(g).map(|(x, y)| (idx(x, y), k)))
+            .filter_map(|(k, &g)| grid.cell_of(g).map(|(x, y)| (grid.idx(x, y), k)))
             .filter(|&(c, _)| !insulator[c])
             .map(|(c, k)| (c as u32, k as i8))
             .collect();
@@ -50,6 +56,7 @@ impl Forward {
             source: (0..n).map(|k| sources[k % sources.len()].1).collect(),
             jitter: Vec::with_capacity(n),
             insulator,
+            grid,
             steps: 0,
             rng: seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1,
         };
@@ -72,14 +79,15 @@ impl Forward {
 
     /// Advance every particle by `steps` explicit steps.
     pub fn advance(&mut self, steps: usize) {
-        const OFF: [i32; 4] = [-1, 1, -(SIZE as i32), SIZE as i32];
+        let w = self.grid.width as i32;
+        let off: [i32; 4] = [-1, 1, -w, w];
         for _ in 0..steps {
             let mut bits = 0u32;
             for k in 0..self.cell.len() {
                 if k % 16 == 0 {
                     bits = self.next();
                 }
-                let d = OFF[(bits & 3) as usize];
+                let d = off[(bits & 3) as usize];
                 bits >>= 2;
                 // Insulators include the 2-cell frame, so a free cell never walks off the map.
                 let to = (self.cell[k] as i32 + d) as usize;
@@ -95,8 +103,9 @@ impl Forward {
     pub fn positions(&self) -> Vec<f32> {
         let mut out = Vec::with_capacity(2 * self.cell.len());
         for (c, j) in self.cell.iter().zip(&self.jitter) {
-            out.push((*c as usize % SIZE) as f32 + j[0]);
-            out.push((*c as usize / SIZE) as f32 + j[1]);
+            let (x, y) = self.grid.xy(*c as usize);
+            out.push(x as f32 + j[0]);
+            out.push(y as f32 + j[1]);
         }
         out
     }
@@ -113,7 +122,7 @@ impl Forward {
     }
     /// Histogram of the particles over the cells, normalised to sum 1 (the heat estimate).
     pub fn histogram(&self) -> Vec<f32> {
-        let mut h = vec![0.0f32; CELLS];
+        let mut h = vec![0.0f32; self.grid.cells()];
         let w = 1.0 / self.cell.len() as f32;
         for &c in &self.cell {
             h[c as usize] += w;

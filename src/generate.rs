@@ -10,7 +10,7 @@
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-use crate::map::{idx, Map, Scene, Starts};
+use crate::map::{Grid, Map, Scene, Starts};
 use crate::params::{CELLS, SIZE};
 
 /// Goals are drawn uniformly in [6.4, 57.6]^2 px (normalised [-0.8, 0.8]^2).
@@ -86,7 +86,7 @@ impl Mask {
         for y in lo(bbox[1])..hi(bbox[3]) {
             for x in lo(bbox[0])..hi(bbox[2]) {
                 if inside([x as f32 + 0.5, y as f32 + 0.5]) {
-                    self.0[idx(x, y)] = true;
+                    self.0[Grid::PAPER.idx(x, y)] = true;
                 }
             }
         }
@@ -116,7 +116,7 @@ impl Mask {
             for x in x0..=x1 {
                 let edge = (x - x0).min(x1 - x).min(y - y0).min(y1 - y);
                 if edge < t && (0..SIZE as i32).contains(&x) && (0..SIZE as i32).contains(&y) {
-                    self.0[idx(x as usize, y as usize)] = true;
+                    self.0[Grid::PAPER.idx(x as usize, y as usize)] = true;
                 }
             }
         }
@@ -517,7 +517,7 @@ fn wall_with_doors(rng: &mut impl Rng, mask: &mut Mask) {
         for j in at..at + t {
             let (x, y) = if vertical { (j, k) } else { (k, j) };
             if (0..SIZE as i32).contains(&x) && (0..SIZE as i32).contains(&y) {
-                mask.0[idx(x as usize, y as usize)] = true;
+                mask.0[Grid::PAPER.idx(x as usize, y as usize)] = true;
             }
         }
     }

@@ -10,8 +10,8 @@
 //! power to 1e-9. One three-term recurrence serves all ten levels: about 680 sweeps in all.
 //! [`reference`] keeps the plain explicit loop for tests and benchmarks.
 
-use crate::map::{cell_of, idx, Map, Scene};
-use crate::params::{level_steps, sigma_px, CELLS, LEVELS, SIZE};
+use crate::map::{Grid, Map, Scene};
+use crate::params::LEVELS;
 use crate::score::{score_from_heat, ScoreGrid};
 
 /// Chebyshev coefficients below this are dropped (relative to a unit source).
@@ -25,9 +25,9 @@ pub struct HeatLevels {
 }
 
 impl HeatLevels {
-    /// Build from the raw (unsmoothed) levels; smooths each.
-    pub fn from_raw(raw: Vec<Vec<f32>>) -> HeatLevels {
-        let smoothed = raw.iter().map(|u| smooth3(u)).collect();
+    /// Build from the raw (unsmoothed) levels of a map of this grid; smooths each.
+    pub fn from_raw(grid: Grid, raw: Vec<Vec<f32>>) -> HeatLevels {
+        let smoothed = raw.iter().map(|u| smooth3(grid, u)).collect();
         HeatLevels { raw, smoothed }
     }
     /// Heat of level `i` straight from the scheme (zero in insulators).
@@ -42,12 +42,13 @@ impl HeatLevels {
 
 /// The unit source: heat 1/n_goals at each goal cell; a goal in an insulator releases none.
 pub fn source(map: &Map, goals: &[[f32; 2]]) -> Vec<f32> {
-    let mut u0 = vec![0.0f32; CELLS];
+    let grid = map.grid();
+    let mut u0 = vec![0.0f32; grid.cells()];
     let w = 1.0 / goals.len().max(1) as f32;
     for &g in goals {
-        if let Some((x, y)) = cell_of(g) {
-            if !map.insulators()[idx(x, y)] {
-                u0[idx(x, y)] += w;
+        if let Some((x, y)) = grid.cell_of(g) {
+            if !map.insulators()[grid.idx(x, y)] {
+                u0[grid.idx(x, y)] += w;
             }
         }
     }
@@ -57,6 +58,7 @@ pub fn source(map: &Map, goals: &[[f32; 2]]) -> Vec<f32> {
 /// Per-cell weights of one explicit step, branch-free: `(A u)_c = diag_c u_c + sum_d w_d,c u_{c+d}`.
 /// Insulator cells and links to insulators carry weight 0.
 struct Stencil {
+    width: usize,
     diag: Vec<f32>,
     left: Vec<f32>,
     right: Vec<f32>,
@@ -68,21 +70,17 @@ impl Stencil {
     fn new(map: &Map) -> Stencil {
         let ins = map.insulators();
         let free = |c: usize| !ins[c];
-        let mut s = Stencil {
-            diag: vec![0.0; CELLS],
-            left: vec![0.0; CELLS],
-            right: vec![0.0; CELLS],
-            up: vec![0.0; CELLS],
-            down: vec![0.0; CELLS],
-        };
+        let grid = map.grid();
+        let (w, n) = (grid.width, grid.cells());
+        let mut s = Stencil { width: w, diag: vec![0.0; n], left: vec![0.0; n], right: vec![0.0; n], up: vec![0.0; n], down: vec![0.0; n] };
         // The frame guarantees that no free cell lies on the image edge.
-        for y in 1..SIZE - 1 {
-            for x in 1..SIZE - 1 {
-                let c = idx(x, y);
+        for y in 1..grid.height - 1 {
+            for x in 1..w - 1 {
+                let c = grid.idx(x, y);
                 if !free(c) {
                     continue;
                 }
-                let links = [(c - 1, &mut s.left), (c + 1, &mut s.right), (c - SIZE, &mut s.up), (c + SIZE, &mut s.down)];
+                let links = [(c - 1, &mut s.left), (c + 1, &mut s.right), (c - w, &mut s.up), (c + w, &mut s.down)];
                 let mut v = 0.0;
                 for (n, w) in links {
                     if free(n) {
@@ -99,14 +97,14 @@ impl Stencil {
     /// `out = a * (A t) + b * prev` over the interior rows (the edge rows are insulators).
     #[inline(never)]
     fn apply(&self, t: &[f32], prev: &[f32], a: f32, b: f32, out: &mut [f32]) {
-        let lo = SIZE;
-        let hi = CELLS - SIZE;
+        let stride = self.width;
+        let (lo, hi) = (stride, self.diag.len() - stride);
         let (d, l, r, u, w) = (&self.diag[lo..hi], &self.left[lo..hi], &self.right[lo..hi], &self.up[lo..hi], &self.down[lo..hi]);
         let tc = &t[lo..hi];
         let tl = &t[lo - 1..hi - 1];
         let tr = &t[lo + 1..hi + 1];
-        let tu = &t[lo - SIZE..hi - SIZE];
-        let td = &t[lo + SIZE..hi + SIZE];
+        let tu = &t[lo - stride..hi - stride];
+        let td = &t[lo + stride..hi + stride];
         let p = &prev[lo..hi];
         let o = &mut out[lo..hi];
         for i in 0..o.len() {
@@ -142,17 +140,20 @@ pub fn power_coefficients(n: usize) -> Vec<f64> {
 }
 
 /// All ten raw levels of the revised explicit scheme from the source `u0`, by the Chebyshev
-/// expansion of `A^(2 n_i^2)`.
+/// expansion of `A^(2 n_i^2)` (n_i scaled with the map, [`crate::params::Scale`]).
 pub fn levels_chebyshev(map: &Map, u0: &[f32]) -> Vec<Vec<f32>> {
     let st = Stencil::new(map);
-    let coeffs: Vec<Vec<f64>> = (0..LEVELS).map(|i| power_coefficients(level_steps(i))).collect();
+    let scale = map.scale();
+    let cells = map.grid().cells();
+    let w = map.grid().width;
+    let coeffs: Vec<Vec<f64>> = (0..LEVELS).map(|i| power_coefficients(scale.level_steps(i))).collect();
     let max_k = coeffs.iter().map(|c| 2 * (c.len() - 1)).max().unwrap_or(0);
     let mut out: Vec<Vec<f32>> = coeffs.iter().map(|c| u0.iter().map(|&v| c[0] as f32 * v).collect()).collect();
-    let zeros = vec![0.0f32; CELLS];
+    let zeros = vec![0.0f32; cells];
     let mut prev = u0.to_vec(); // T_0 v
-    let mut cur = vec![0.0f32; CELLS]; // T_1 v
+    let mut cur = vec![0.0f32; cells]; // T_1 v
     st.apply(&prev, &zeros, 1.0, 0.0, &mut cur);
-    let mut next = vec![0.0f32; CELLS];
+    let mut next = vec![0.0f32; cells];
     for k in 2..=max_k {
         st.apply(&cur, &prev, 2.0, -1.0, &mut next);
         std::mem::swap(&mut prev, &mut cur);
@@ -163,7 +164,7 @@ pub fn levels_chebyshev(map: &Map, u0: &[f32]) -> Vec<Vec<f32>> {
             for (level, c) in out.iter_mut().zip(&coeffs) {
                 if let Some(&ck) = c.get(m) {
                     let ck = ck as f32;
-                    for (o, &t) in level[SIZE..CELLS - SIZE].iter_mut().zip(&cur[SIZE..CELLS - SIZE]) {
+                    for (o, &t) in level[w..cells - w].iter_mut().zip(&cur[w..cells - w]) {
                         *o += ck * t;
                     }
                 }
@@ -175,12 +176,12 @@ pub fn levels_chebyshev(map: &Map, u0: &[f32]) -> Vec<Vec<f32>> {
 
 /// Heat of all ten levels for a map and its goals (raw and smoothed).
 pub fn solve(map: &Map, goals: &[[f32; 2]]) -> HeatLevels {
-    HeatLevels::from_raw(levels_chebyshev(map, &source(map, goals)))
+    HeatLevels::from_raw(map.grid(), levels_chebyshev(map, &source(map, goals)))
 }
 
 /// Score fields of the exact insulator heat kernel (`docs/method.md` §4), all ten levels.
 pub fn score_fields(map: &Map, heat: &HeatLevels) -> ScoreGrid {
-    ScoreGrid::from_levels((0..LEVELS).map(|i| score_from_heat(heat.smoothed(i), map.insulators())).collect())
+    ScoreGrid::from_levels(map.grid(), (0..LEVELS).map(|i| score_from_heat(map.grid(), heat.smoothed(i), map.insulators())).collect())
 }
 
 /// The exact heat-kernel field of a scene: solve, smooth, take the score.
@@ -192,14 +193,16 @@ pub fn exact_field(scene: &Scene) -> ScoreGrid {
 /// isotropic Gaussians of std sigma_i at the goals, evaluated at cell centres. This is the
 /// baseline kernel of the paper's "Gaussian diffusion".
 pub fn gaussian_field(scene: &Scene) -> ScoreGrid {
-    let mut grid = ScoreGrid::zeros();
+    let g = scene.map.grid();
+    let scale = g.scale();
+    let mut grid = ScoreGrid::zeros(g);
     if scene.goals.is_empty() {
         return grid;
     }
     for i in 0..LEVELS {
-        let s2 = sigma_px(i) * sigma_px(i);
+        let s2 = scale.sigma_px(i) * scale.sigma_px(i);
         for (c, v) in grid.level_mut(i).iter_mut().enumerate() {
-            let p = [(c % SIZE) as f32 + 0.5, (c / SIZE) as f32 + 0.5];
+            let p = g.centre(c);
             // Log-sum-exp weights for stability far from every goal.
             let logw: Vec<f32> = scene.goals.iter().map(|g| -((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2)).collect();
             let m = logw.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
@@ -218,22 +221,23 @@ pub fn gaussian_field(scene: &Scene) -> ScoreGrid {
 
 /// The 3 x 3 Gaussian smoothing ([1 2 1] / 4 in x and in y, zero outside the image). It also
 /// removes the checkerboard of the explicit walk.
-pub fn smooth3(u: &[f32]) -> Vec<f32> {
-    let mut tmp = vec![0.0f32; CELLS];
-    let mut out = vec![0.0f32; CELLS];
-    for y in 0..SIZE {
-        for x in 0..SIZE {
-            let c = idx(x, y);
+pub fn smooth3(grid: Grid, u: &[f32]) -> Vec<f32> {
+    let (w, h) = (grid.width, grid.height);
+    let mut tmp = vec![0.0f32; grid.cells()];
+    let mut out = vec![0.0f32; grid.cells()];
+    for y in 0..h {
+        for x in 0..w {
+            let c = grid.idx(x, y);
             let l = if x > 0 { u[c - 1] } else { 0.0 };
-            let r = if x + 1 < SIZE { u[c + 1] } else { 0.0 };
+            let r = if x + 1 < w { u[c + 1] } else { 0.0 };
             tmp[c] = 0.25 * l + 0.5 * u[c] + 0.25 * r;
         }
     }
-    for y in 0..SIZE {
-        for x in 0..SIZE {
-            let c = idx(x, y);
-            let t = if y > 0 { tmp[c - SIZE] } else { 0.0 };
-            let b = if y + 1 < SIZE { tmp[c + SIZE] } else { 0.0 };
+    for y in 0..h {
+        for x in 0..w {
+            let c = grid.idx(x, y);
+            let t = if y > 0 { tmp[c - w] } else { 0.0 };
+            let b = if y + 1 < h { tmp[c + w] } else { 0.0 };
             out[c] = 0.25 * t + 0.5 * tmp[c] + 0.25 * b;
         }
     }
@@ -249,15 +253,18 @@ pub mod reference {
     /// Raw levels by the plain loop.
     pub fn levels(map: &Map, u0: &[f32]) -> Vec<Vec<f32>> {
         let ins = map.insulators();
+        let grid = map.grid();
+        let scale = map.scale();
+        let (w, h) = (grid.width as i64, grid.height as i64);
         let mut u: Vec<f64> = u0.iter().map(|&v| v as f64).collect();
         let mut next = u.clone();
         let mut out = Vec::with_capacity(LEVELS);
         let mut done = 0;
         for i in 0..LEVELS {
-            while done < level_steps(i) {
-                for y in 0..SIZE {
-                    for x in 0..SIZE {
-                        let c = idx(x, y);
+            while done < scale.level_steps(i) {
+                for y in 0..grid.height {
+                    for x in 0..grid.width {
+                        let c = grid.idx(x, y);
                         if ins[c] {
                             next[c] = 0.0;
                             continue;
@@ -267,10 +274,10 @@ pub mod reference {
                         for (nx, ny) in
                             [(x as i64 - 1, y as i64), (x as i64 + 1, y as i64), (x as i64, y as i64 - 1), (x as i64, y as i64 + 1)]
                         {
-                            if nx < 0 || ny < 0 || nx >= SIZE as i64 || ny >= SIZE as i64 {
+                            if nx < 0 || ny < 0 || nx >= w || ny >= h {
                                 continue;
                             }
-                            let n = idx(nx as usize, ny as usize);
+                            let n = grid.idx(nx as usize, ny as usize);
                             if !ins[n] {
                                 sum += u[n];
                                 v += 1.0;
@@ -289,7 +296,7 @@ pub mod reference {
 
     /// Heat of all ten levels by the plain loop (raw and smoothed).
     pub fn solve(map: &Map, goals: &[[f32; 2]]) -> HeatLevels {
-        HeatLevels::from_raw(levels(map, &source(map, goals)))
+        HeatLevels::from_raw(map.grid(), levels(map, &source(map, goals)))
     }
 
     /// Exact field by the plain loop.

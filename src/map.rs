@@ -1,27 +1,114 @@
 //! The map: obstacle cells, the insulators derived from them, free-space components and goal
 //! reachability (`docs/method.md` §2). Pure data, no I/O.
 
-use crate::params::{CELLS, CLEARANCE_PX, DILATION, FRAME, SIZE};
+use crate::params::{Scale, CLEARANCE_PX, DILATION, FRAME, MAX_RADIUS, MAX_SIDE, MIN_SIDE, SIZE};
 
-/// Index of cell (x, y) in a row-major 64 x 64 grid.
-#[inline]
-pub fn idx(x: usize, y: usize) -> usize {
-    y * SIZE + x
+/// The shape of a map: `width` x `height` cells, row-major, y down. Cell (x, y) covers
+/// [x, x + 1) x [y, y + 1) in pixel coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Grid {
+    pub width: usize,
+    pub height: usize,
 }
 
-/// Cell containing the continuous pixel position `p`, or None off the map.
-#[inline]
-pub fn cell_of(p: [f32; 2]) -> Option<(usize, usize)> {
-    if !(p[0] >= 0.0 && p[1] >= 0.0 && p[0] < SIZE as f32 && p[1] < SIZE as f32) {
-        return None;
+impl Grid {
+    /// The paper's 64 x 64 map.
+    pub const PAPER: Grid = Grid { width: SIZE, height: SIZE };
+
+    /// A grid of `width` x `height` cells, each side in [`MIN_SIDE`]..=[`MAX_SIDE`].
+    pub fn new(width: usize, height: usize) -> Result<Grid, String> {
+        for (name, v) in [("width", width), ("height", height)] {
+            if !(MIN_SIDE..=MAX_SIDE).contains(&v) {
+                return Err(format!("{name} {v} is outside {MIN_SIDE}..={MAX_SIDE} cells"));
+            }
+        }
+        Ok(Grid { width, height })
     }
-    Some((p[0] as usize, p[1] as usize))
+    /// Number of cells.
+    pub fn cells(&self) -> usize {
+        self.width * self.height
+    }
+    /// Index of cell (x, y).
+    #[inline]
+    pub fn idx(&self, x: usize, y: usize) -> usize {
+        y * self.width + x
+    }
+    /// Column and row of cell index `c`.
+    #[inline]
+    pub fn xy(&self, c: usize) -> (usize, usize) {
+        (c % self.width, c / self.width)
+    }
+    /// Centre of cell index `c`, px.
+    #[inline]
+    pub fn centre(&self, c: usize) -> [f32; 2] {
+        let (x, y) = self.xy(c);
+        [x as f32 + 0.5, y as f32 + 0.5]
+    }
+    /// Cell containing the continuous pixel position `p`, or None off the map.
+    #[inline]
+    pub fn cell_of(&self, p: [f32; 2]) -> Option<(usize, usize)> {
+        if !(p[0] >= 0.0 && p[1] >= 0.0 && p[0] < self.width as f32 && p[1] < self.height as f32) {
+            return None;
+        }
+        Some((p[0] as usize, p[1] as usize))
+    }
+    /// 4-neighbours of cell index `c`.
+    pub fn neighbours(&self, c: usize) -> impl Iterator<Item = usize> {
+        let (x, y) = self.xy(c);
+        let w = self.width;
+        let mut out = [usize::MAX; 4];
+        if x > 0 {
+            out[0] = c - 1;
+        }
+        if x + 1 < w {
+            out[1] = c + 1;
+        }
+        if y > 0 {
+            out[2] = c - w;
+        }
+        if y + 1 < self.height {
+            out[3] = c + w;
+        }
+        out.into_iter().filter(|&n| n != usize::MAX)
+    }
+    /// The method's lengths on this grid (`docs/method.md` §2a).
+    pub fn scale(&self) -> Scale {
+        Scale::of(self.width, self.height)
+    }
+    /// Pixel coordinate to normalised units: centred on the map, one unit = 32 s px, so the
+    /// longer side spans [-1, 1] (the paper's `px / 32 - 1` on 64 x 64).
+    pub fn to_unit(&self, p: [f32; 2]) -> [f32; 2] {
+        let k = self.scale().px_per_unit();
+        [(p[0] - 0.5 * self.width as f32) / k, (p[1] - 0.5 * self.height as f32) / k]
+    }
+    /// Normalised units back to pixels.
+    pub fn to_px(&self, u: [f32; 2]) -> [f32; 2] {
+        let k = self.scale().px_per_unit();
+        [u[0] * k + 0.5 * self.width as f32, u[1] * k + 0.5 * self.height as f32]
+    }
 }
 
-/// A 64 x 64 occupancy map with its insulators and free-space components.
+impl std::fmt::Display for Grid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} x {}", self.width, self.height)
+    }
+}
+
+/// An occupancy map of any size with its insulators and free-space components.
+///
+/// The robot radius r (cells; the paper's is 1) sets two masks derived from the obstacles:
+/// the insulators, the obstacles dilated by r plus the frame (heat does not enter them, so
+/// they decide reachability and the field), and the blocked cells a particle's centre may not
+/// enter, the obstacles dilated by r - 1 (the collision check). With r = 1 these are the
+/// paper's: a 3 x 3 insulating rim and collisions with the obstacles themselves. Dilation by r
+/// takes every cell whose centre lies within r + 1/2 of an obstacle cell's centre (a 3 x 3
+/// square for r = 1).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Map {
+    grid: Grid,
+    radius: usize,
     obstacle: Vec<bool>,
+    blocked: Vec<bool>,
     insulator: Vec<bool>,
     /// 0 in insulators, 1..=n for the free-space components (4-connected).
     component: Vec<u32>,
@@ -29,19 +116,51 @@ pub struct Map {
 }
 
 impl Map {
-    /// Build a map from its obstacle cells (row-major, `CELLS` long).
+    /// The paper's map: 64 x 64 obstacle cells (row-major, `CELLS` long), radius 1.
     pub fn new(obstacle: Vec<bool>) -> Map {
-        assert_eq!(obstacle.len(), CELLS, "obstacle mask must have {CELLS} cells");
-        let insulator = insulators(&obstacle);
-        let (component, n_components) = components(&insulator);
-        Map { obstacle, insulator, component, n_components }
+        Map::with_grid(Grid::PAPER, obstacle, DILATION).expect("a 64 x 64 mask with the paper's radius")
+    }
+
+    /// A map of any grid with robot radius `radius` (0..=[`MAX_RADIUS`] cells).
+    pub fn with_grid(grid: Grid, obstacle: Vec<bool>, radius: usize) -> Result<Map, String> {
+        if obstacle.len() != grid.cells() {
+            return Err(format!("the obstacle mask has {} cells; a {grid} map has {}", obstacle.len(), grid.cells()));
+        }
+        if radius > MAX_RADIUS {
+            return Err(format!("radius {radius} is more than {MAX_RADIUS} cells"));
+        }
+        let insulator = insulators(grid, &obstacle, radius);
+        let blocked = if radius <= 1 { obstacle.clone() } else { dilate(grid, &obstacle, radius - 1) };
+        let (component, n_components) = components(grid, &insulator);
+        Ok(Map { grid, radius, obstacle, blocked, insulator, component, n_components })
     }
 
     /// A map with no obstacles (the frame still insulates).
     pub fn empty() -> Map {
-        Map::new(vec![false; CELLS])
+        Map::new(vec![false; Grid::PAPER.cells()])
     }
 
+    /// The same obstacles with another robot radius.
+    pub fn with_radius(&self, radius: usize) -> Result<Map, String> {
+        Map::with_grid(self.grid, self.obstacle.clone(), radius)
+    }
+
+    /// The map's grid.
+    pub fn grid(&self) -> Grid {
+        self.grid
+    }
+    /// The robot radius, cells.
+    pub fn radius(&self) -> usize {
+        self.radius
+    }
+    /// The method's lengths on this map.
+    pub fn scale(&self) -> Scale {
+        self.grid.scale()
+    }
+    /// Cells a particle's centre may not enter: obstacles dilated by radius - 1.
+    pub fn blocked(&self) -> &[bool] {
+        &self.blocked
+    }
     /// Obstacle cells, row-major.
     pub fn obstacles(&self) -> &[bool] {
         &self.obstacle
@@ -63,13 +182,13 @@ impl Map {
         self.insulator.iter().filter(|&&b| !b).count()
     }
 
-    /// Is the continuous position inside an obstacle cell? Off the map counts as not (the
-    /// sampler bounds positions separately).
+    /// Is the continuous position inside a blocked cell (an obstacle, for the paper's radius)?
+    /// Off the map counts as not (the sampler bounds positions separately).
     pub fn is_obstacle_at(&self, p: [f32; 2]) -> bool {
-        cell_of(p).is_some_and(|(x, y)| self.obstacle[idx(x, y)])
+        self.grid.cell_of(p).is_some_and(|(x, y)| self.blocked[self.grid.idx(x, y)])
     }
 
-    /// Does the straight segment a -> b touch an obstacle cell? Sampled at 1/4 px.
+    /// Does the straight segment a -> b touch a blocked cell? Sampled at 1/4 px.
     pub fn segment_hits_obstacle(&self, a: [f32; 2], b: [f32; 2]) -> bool {
         let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
         let n = (len * 4.0).ceil().max(1.0) as usize;
@@ -79,14 +198,15 @@ impl Map {
         })
     }
 
-    /// Euclidean distance in px from `p` to the nearest obstacle cell, capped at `cap`.
+    /// Euclidean distance in px from `p` to the nearest blocked cell, capped at `cap`.
     pub fn obstacle_distance(&self, p: [f32; 2], cap: f32) -> f32 {
         let r = cap.ceil() as i64 + 1;
         let (cx, cy) = (p[0].floor() as i64, p[1].floor() as i64);
+        let (w, h) = (self.grid.width as i64, self.grid.height as i64);
         let mut best = cap;
-        for y in (cy - r).max(0)..=(cy + r).min(SIZE as i64 - 1) {
-            for x in (cx - r).max(0)..=(cx + r).min(SIZE as i64 - 1) {
-                if !self.obstacle[idx(x as usize, y as usize)] {
+        for y in (cy - r).max(0)..=(cy + r).min(h - 1) {
+            for x in (cx - r).max(0)..=(cx + r).min(w - 1) {
+                if !self.blocked[self.grid.idx(x as usize, y as usize)] {
                     continue;
                 }
                 let dx = (x as f32 - p[0]).max(0.0).max(p[0] - (x + 1) as f32);
@@ -97,34 +217,34 @@ impl Map {
         best
     }
 
-    /// Is `p` on the map and at least `CLEARANCE_PX` from every obstacle?
+    /// Is `p` on the map and at least `CLEARANCE_PX` from every blocked cell?
     pub fn has_clearance(&self, p: [f32; 2]) -> bool {
-        cell_of(p).is_some() && self.obstacle_distance(p, CLEARANCE_PX) >= CLEARANCE_PX
+        self.grid.cell_of(p).is_some() && self.obstacle_distance(p, CLEARANCE_PX) >= CLEARANCE_PX
     }
 
     /// The free-space component a position belongs to. A point in a free cell gets that cell's
     /// component; a point in an insulator that is not an obstacle (the dilation rim or the
-    /// frame) gets the component of the nearest free cell reachable without crossing an
-    /// obstacle; a point in an obstacle, or with no such cell, gets None.
+    /// frame) gets the component of the nearest free cell reachable without crossing a
+    /// blocked cell; a point in a blocked cell, or with no such cell, gets None.
     pub fn component_at(&self, p: [f32; 2]) -> Option<u32> {
-        let (x, y) = cell_of(p)?;
-        let i = idx(x, y);
-        if self.obstacle[i] {
+        let (x, y) = self.grid.cell_of(p)?;
+        let i = self.grid.idx(x, y);
+        if self.blocked[i] {
             return None;
         }
         if self.component[i] != 0 {
             return Some(self.component[i]);
         }
         // Breadth-first search through non-obstacle cells to the nearest free cell.
-        let mut seen = vec![false; CELLS];
+        let mut seen = vec![false; self.grid.cells()];
         let mut queue = std::collections::VecDeque::from([i]);
         seen[i] = true;
         while let Some(c) = queue.pop_front() {
             if self.component[c] != 0 {
                 return Some(self.component[c]);
             }
-            for n in neighbours(c) {
-                if !seen[n] && !self.obstacle[n] {
+            for n in self.grid.neighbours(c) {
+                if !seen[n] && !self.blocked[n] {
                     seen[n] = true;
                     queue.push_back(n);
                 }
@@ -136,58 +256,50 @@ impl Map {
     /// The component of a goal: None when the goal lies in an insulator (it releases no heat
     /// and is unreachable by definition) or off the map.
     pub fn goal_component(&self, g: [f32; 2]) -> Option<u32> {
-        let (x, y) = cell_of(g)?;
-        match self.component[idx(x, y)] {
+        let (x, y) = self.grid.cell_of(g)?;
+        match self.component[self.grid.idx(x, y)] {
             0 => None,
             c => Some(c),
         }
     }
 }
 
-/// 4-neighbours of cell index `c` on the map.
-pub fn neighbours(c: usize) -> impl Iterator<Item = usize> {
-    let (x, y) = (c % SIZE, c / SIZE);
-    let mut out = [usize::MAX; 4];
-    if x > 0 {
-        out[0] = c - 1;
+/// Obstacles dilated by `r` cells: every cell whose centre lies within r + 1/2 of an obstacle
+/// cell's centre (dx^2 + dy^2 <= r^2 + r; a 3 x 3 square for r = 1).
+pub fn dilate(grid: Grid, obstacle: &[bool], r: usize) -> Vec<bool> {
+    let r = r as i64;
+    let offsets: Vec<(i64, i64)> =
+        (-r..=r).flat_map(|dy| (-r..=r).map(move |dx| (dx, dy))).filter(|(dx, dy)| dx * dx + dy * dy <= r * r + r).collect();
+    let (w, h) = (grid.width as i64, grid.height as i64);
+    let mut out = obstacle.to_vec();
+    for (c, _) in obstacle.iter().enumerate().filter(|(_, &o)| o) {
+        let (x, y) = grid.xy(c);
+        for &(dx, dy) in &offsets {
+            let (nx, ny) = (x as i64 + dx, y as i64 + dy);
+            if (0..w).contains(&nx) && (0..h).contains(&ny) {
+                out[grid.idx(nx as usize, ny as usize)] = true;
+            }
+        }
     }
-    if x + 1 < SIZE {
-        out[1] = c + 1;
-    }
-    if y > 0 {
-        out[2] = c - SIZE;
-    }
-    if y + 1 < SIZE {
-        out[3] = c + SIZE;
-    }
-    out.into_iter().filter(|&n| n != usize::MAX)
+    out
 }
 
-/// Insulators: obstacles dilated by one cell (3 x 3) plus the 2-cell frame.
-pub fn insulators(obstacle: &[bool]) -> Vec<bool> {
-    let d = DILATION as i64;
-    let mut ins = vec![false; CELLS];
-    for y in 0..SIZE {
-        for x in 0..SIZE {
-            let frame = x < FRAME || y < FRAME || x >= SIZE - FRAME || y >= SIZE - FRAME;
-            let near = (-d..=d).any(|dy| {
-                (-d..=d).any(|dx| {
-                    let (nx, ny) = (x as i64 + dx, y as i64 + dy);
-                    (0..SIZE as i64).contains(&nx) && (0..SIZE as i64).contains(&ny) && obstacle[idx(nx as usize, ny as usize)]
-                })
-            });
-            ins[idx(x, y)] = frame || near;
-        }
+/// Insulators: obstacles dilated by the robot radius plus the 2-cell frame.
+pub fn insulators(grid: Grid, obstacle: &[bool], radius: usize) -> Vec<bool> {
+    let mut ins = dilate(grid, obstacle, radius);
+    for (c, v) in ins.iter_mut().enumerate() {
+        let (x, y) = grid.xy(c);
+        *v |= x < FRAME || y < FRAME || x >= grid.width - FRAME || y >= grid.height - FRAME;
     }
     ins
 }
 
 /// Label the 4-connected components of the non-insulating cells, 1..=n; 0 in insulators.
-pub fn components(insulator: &[bool]) -> (Vec<u32>, u32) {
-    let mut label = vec![0u32; CELLS];
+pub fn components(grid: Grid, insulator: &[bool]) -> (Vec<u32>, u32) {
+    let mut label = vec![0u32; grid.cells()];
     let mut n = 0;
     let mut stack = Vec::new();
-    for start in 0..CELLS {
+    for start in 0..grid.cells() {
         if insulator[start] || label[start] != 0 {
             continue;
         }
@@ -195,7 +307,7 @@ pub fn components(insulator: &[bool]) -> (Vec<u32>, u32) {
         label[start] = n;
         stack.push(start);
         while let Some(c) = stack.pop() {
-            for nb in neighbours(c) {
+            for nb in grid.neighbours(c) {
                 if !insulator[nb] && label[nb] == 0 {
                     label[nb] = n;
                     stack.push(nb);

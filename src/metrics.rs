@@ -3,8 +3,9 @@
 
 use serde::Serialize;
 
+use crate::map::Grid;
 use crate::map::Scene;
-use crate::params::{px_to_unit, KL_STD, SUCCESS_RADIUS_PX};
+use crate::params::KL_STD;
 use crate::sampler::Sampler;
 
 /// What a particle is doing, during a run or at its end: the one classification of the crate,
@@ -12,9 +13,9 @@ use crate::sampler::Sampler;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum ParticleState {
-    /// Not (yet) within 5 px of a goal reachable from its start; at the end of a run, a failure.
+    /// Not (yet) within the success radius (5 px on the paper's map) of a goal reachable from its start; at the end of a run, a failure.
     Moving,
-    /// Within 5 px of goal k, reachable from its start.
+    /// Within the success radius of goal k, reachable from its start and in sight of it.
     Reached(usize),
     /// Frozen by the `stop` rule after it tried to enter an obstacle, away from every goal.
     Collided,
@@ -76,7 +77,7 @@ impl ParticleState {
 /// What became of one particle at the end of a run (the coarse view of [`ParticleState`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub enum Outcome {
-    /// Ended within 5 px of goal k, reachable from its start.
+    /// Ended within the success radius of goal k, reachable from its start.
     Reached(usize),
     /// Its start has no reachable goal (reported, not scored).
     Stranded,
@@ -89,12 +90,16 @@ pub fn classify(scene: &Scene, start: [f32; 2], end: [f32; 2]) -> Outcome {
     ParticleState::classify(scene, &scene.reachable_goals(start), end, false).outcome()
 }
 
-/// The nearest goal among `candidates` within the success radius of `p`, if any.
+/// The nearest goal among `candidates` within the success radius of `p` (5 px on the paper's
+/// map, scaled with the map: [`crate::params::Scale::success_radius_px`]) and in sight of it
+/// (the straight segment to the goal touches no blocked cell, so that a particle behind a wall
+/// near the goal has not reached it), if any.
 pub fn reached_goal(scene: &Scene, candidates: &[usize], p: [f32; 2]) -> Option<usize> {
+    let radius = scene.map.scale().success_radius_px();
     candidates
         .iter()
         .map(|&g| (g, dist(scene.goals[g], p)))
-        .filter(|&(_, d)| d <= SUCCESS_RADIUS_PX)
+        .filter(|&(g, d)| d <= radius && !scene.map.segment_hits_obstacle(p, scene.goals[g]))
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(g, _)| g)
 }
@@ -106,7 +111,7 @@ fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
 /// The paper's KL estimator over final positions (signed):
 /// `mean_i(-ln(N p(x_i) + 1e-10))`, p the sum over goals of 2-D normals of std 0.1563
 /// (normalised units). Floor about -6.48 at N = 100.
-pub fn kl(goals: &[[f32; 2]], positions: &[[f32; 2]]) -> f64 {
+pub fn kl(grid: Grid, goals: &[[f32; 2]], positions: &[[f32; 2]]) -> f64 {
     let n = positions.len() as f64;
     if n == 0.0 {
         return f64::NAN;
@@ -119,8 +124,8 @@ pub fn kl(goals: &[[f32; 2]], positions: &[[f32; 2]]) -> f64 {
             let density: f64 = goals
                 .iter()
                 .map(|g| {
-                    let dx = px_to_unit(p[0]) as f64 - px_to_unit(g[0]) as f64;
-                    let dy = px_to_unit(p[1]) as f64 - px_to_unit(g[1]) as f64;
+                    let (pu, gu) = (grid.to_unit(*p), grid.to_unit(*g));
+                    let (dx, dy) = (pu[0] as f64 - gu[0] as f64, pu[1] as f64 - gu[1] as f64);
                     norm * (-(dx * dx + dy * dy) / (2.0 * s2)).exp()
                 })
                 .sum();
@@ -203,8 +208,8 @@ pub fn evaluate_states(scene: &Scene, states: &[ParticleState], ends: &[[f32; 2]
         collision_rate: collided.iter().filter(|&&c| c).count() as f64 / n.max(1) as f64,
         refused_moves,
         stranded,
-        kl: kl(&scene.goals, &scored_positions),
-        kl_all: kl(&scene.goals, ends),
+        kl: kl(scene.map.grid(), &scene.goals, &scored_positions),
+        kl_all: kl(scene.map.grid(), &scene.goals, ends),
         mode_shares: per_goal.iter().map(|&c| if successes > 0 { c as f64 / successes as f64 } else { 0.0 }).collect(),
         unreachable_goals: scene.unreachable_goals(),
     }

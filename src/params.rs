@@ -4,16 +4,25 @@
 //! cell (i, j) covers [i, i+1) x [j, j+1). Normalised units: 1 unit = 32 px,
 //! centred on the map, so px = 32 * (u + 1).
 
-/// Side of the square map in cells.
+/// Side of the paper's square map in cells: the network's input and the generated maps'
+/// size. Maps of other sizes ([`MIN_SIDE`]..=[`MAX_SIDE`]) use the same method through a
+/// [`Scale`].
 pub const SIZE: usize = 64;
-/// Number of cells of one map.
+/// Number of cells of one paper-size map.
 pub const CELLS: usize = SIZE * SIZE;
-/// Pixels per normalised unit.
+/// Pixels per normalised unit on the paper's map.
 pub const PX_PER_UNIT: f32 = 32.0;
+/// Smallest side of a map, in cells.
+pub const MIN_SIDE: usize = 16;
+/// Largest side of a map, in cells.
+pub const MAX_SIDE: usize = 512;
 /// Width of the insulating frame around the map, in cells.
 pub const FRAME: usize = 2;
-/// Obstacles are dilated by this many cells (a 3 x 3 dilation) to form insulators.
+/// The paper's robot radius in cells: obstacles are dilated by one cell (a 3 x 3 dilation) to
+/// form insulators (`docs/method.md` §2).
 pub const DILATION: usize = 1;
+/// Largest robot radius, in cells.
+pub const MAX_RADIUS: usize = 8;
 /// Minimum distance of a goal or an initial particle from an obstacle, in px.
 pub const CLEARANCE_PX: f32 = 3.0;
 
@@ -26,26 +35,87 @@ pub const SIGMA_CLAMP: f32 = 32.0;
 /// Probability floor before the log (`docs/method.md` §4).
 pub const LOG_FLOOR: f32 = 1e-9;
 
-/// Explicit steps of level `i` (0-based).
-pub const fn level_steps(i: usize) -> usize {
-    2 * LEVEL_N[i] * LEVEL_N[i]
+/// The method's lengths on a map of any size (`docs/method.md` §2a). A map whose longer side
+/// is L cells is read as the paper's 64 x 64 map magnified by s = L / 64: level i's std is
+/// round(s n_i) px (so its heat time grows as s^2 and sigma keeps its ratio to the map), one
+/// normalised unit is 32 s px, and the success radius is 5 s px. The sampler works in normalised
+/// units, so its step sizes scale with the map and a run crosses any map in the same number of
+/// iterations. What does not scale is what is measured in cells: the robot radius, the frame,
+/// the 3 px start clearance and the drift clip.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scale {
+    /// The magnification s = L / 64.
+    pub s: f32,
+    n: [usize; LEVELS],
 }
-/// Heat time k_i = steps / 4.
+
+impl Scale {
+    /// The paper's 64 x 64 map: s = 1.
+    pub const PAPER: Scale = Scale { s: 1.0, n: LEVEL_N };
+
+    /// The scale of a `width` x `height` map.
+    pub fn of(width: usize, height: usize) -> Scale {
+        let longer = width.max(height);
+        if longer == SIZE {
+            return Scale::PAPER;
+        }
+        let s = longer as f32 / SIZE as f32;
+        Scale { s, n: LEVEL_N.map(|n| ((n as f32 * s).round() as usize).max(1)) }
+    }
+    /// Level i's free-space std in whole px, round(s n_i).
+    pub fn level_n(&self, i: usize) -> usize {
+        self.n[i]
+    }
+    /// Explicit steps of level `i` (0-based): 2 n_i^2.
+    pub fn level_steps(&self, i: usize) -> usize {
+        2 * self.n[i] * self.n[i]
+    }
+    /// Heat time k_i = steps / 4.
+    pub fn heat_time(&self, i: usize) -> f32 {
+        self.level_steps(i) as f32 / 4.0
+    }
+    /// Free-space Gaussian std sqrt(2 k_i) = n_i, in px.
+    pub fn sigma_px(&self, i: usize) -> f32 {
+        self.n[i] as f32
+    }
+    /// Clamped weight std sigma'_i = min(sigma_i, 32 s), in px; lambda = sigma'^2.
+    pub fn weight_sigma_px(&self, i: usize) -> f32 {
+        self.sigma_px(i).min(SIGMA_CLAMP * self.s)
+    }
+    /// lambda(t_i) = sigma'_i^2, px^2.
+    pub fn lambda(&self, i: usize) -> f32 {
+        let w = self.weight_sigma_px(i);
+        w * w
+    }
+    /// Pixels per normalised unit, 32 s.
+    pub fn px_per_unit(&self) -> f32 {
+        PX_PER_UNIT * self.s
+    }
+    /// Success radius around a goal, 5 s px.
+    pub fn success_radius_px(&self) -> f32 {
+        SUCCESS_RADIUS_PX * self.s
+    }
+}
+
+/// Explicit steps of level `i` on the paper's map.
+pub fn level_steps(i: usize) -> usize {
+    Scale::PAPER.level_steps(i)
+}
+/// Heat time k_i on the paper's map.
 pub fn heat_time(i: usize) -> f32 {
-    level_steps(i) as f32 / 4.0
+    Scale::PAPER.heat_time(i)
 }
-/// Free-space Gaussian std sqrt(2 k_i) = n_i, in px.
+/// Free-space std of level i on the paper's map, n_i px.
 pub fn sigma_px(i: usize) -> f32 {
-    LEVEL_N[i] as f32
+    Scale::PAPER.sigma_px(i)
 }
-/// Clamped weight std sigma'_i = min(sigma_i, 32), in px; lambda = sigma'^2.
+/// Clamped weight std on the paper's map, min(n_i, 32) px.
 pub fn weight_sigma_px(i: usize) -> f32 {
-    sigma_px(i).min(SIGMA_CLAMP)
+    Scale::PAPER.weight_sigma_px(i)
 }
-/// lambda(t_i) = sigma'_i^2.
+/// lambda(t_i) on the paper's map.
 pub fn lambda(i: usize) -> f32 {
-    let s = weight_sigma_px(i);
-    s * s
+    Scale::PAPER.lambda(i)
 }
 
 // Limits of one run: the same for the CLI, the scenario files and the page (the page reads
@@ -67,11 +137,12 @@ pub const SUCCESS_RADIUS_PX: f32 = 5.0;
 /// Std of the goal normals of the KL estimator, normalised units.
 pub const KL_STD: f32 = 0.1563;
 
-/// Convert a pixel coordinate to normalised units.
+/// Convert a pixel coordinate on the paper's map to normalised units (see
+/// [`crate::map::Grid::to_unit`] for any size).
 pub fn px_to_unit(px: f32) -> f32 {
     px / PX_PER_UNIT - 1.0
 }
-/// Convert a normalised coordinate to pixels.
+/// Convert a normalised coordinate on the paper's map to pixels.
 pub fn unit_to_px(u: f32) -> f32 {
     (u + 1.0) * PX_PER_UNIT
 }
@@ -162,7 +233,8 @@ impl SamplerParams {
     pub fn langevin(on_collision: OnCollision) -> Self {
         SamplerParams { eps: LANGEVIN_EPS, k1: 1.0, k2: 0.0, drift_gain: 0.5, final_denoise: true, on_collision, ..Default::default() }
     }
-    /// Step size of level `i` (0-based): alpha_i = eps * lambda_i / lambda_T.
+    /// Step size of level `i` (0-based): alpha_i = eps * lambda_i / lambda_T, in normalised units
+    /// (the ratio is the same on every map size, [`Scale`]).
     pub fn alpha(&self, i: usize) -> f32 {
         self.eps * lambda(i) / lambda(LEVELS - 1)
     }

@@ -11,11 +11,8 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 
-use crate::map::{Map, Scene, Starts};
-use crate::params::{
-    px_to_unit, sigma_px, unit_to_px, OnCollision, SamplerParams, CLEARANCE_PX, LEVELS, MAX_ITERS_PER_LEVEL, MAX_PARTICLES, PX_PER_UNIT,
-    SIZE,
-};
+use crate::map::{Grid, Map, Scene, Starts};
+use crate::params::{OnCollision, SamplerParams, CLEARANCE_PX, LEVELS, MAX_ITERS_PER_LEVEL, MAX_PARTICLES};
 use crate::score::ScoreField;
 
 /// A particle swarm in the middle of an annealed Langevin run.
@@ -133,6 +130,8 @@ impl Sampler {
         }
         let level = self.level();
         let alpha = self.params.alpha(level);
+        // Normalised units (one unit = 32 s px on a map of scale s) to px.
+        let ppu = map.scale().px_per_unit();
         let drift_scale = self.params.drift_gain * alpha.powf(self.params.k1);
         let noise_scale = alpha.powf(0.5 * (self.params.k1 + self.params.k2));
         for k in 0..self.pos.len() {
@@ -142,18 +141,15 @@ impl Sampler {
             }
             let p = self.pos[k];
             let s = field.score(level, p);
-            let drift = clip_px(
-                [drift_scale * PX_PER_UNIT * s[0] * PX_PER_UNIT, drift_scale * PX_PER_UNIT * s[1] * PX_PER_UNIT],
-                self.params.drift_clip_px,
-            );
-            let q = [p[0] + drift[0] + noise_scale * z[0] * PX_PER_UNIT, p[1] + drift[1] + noise_scale * z[1] * PX_PER_UNIT];
+            let drift = clip_px([drift_scale * ppu * s[0] * ppu, drift_scale * ppu * s[1] * ppu], self.params.drift_clip_px);
+            let q = [p[0] + drift[0] + noise_scale * z[0] * ppu, p[1] + drift[1] + noise_scale * z[1] * ppu];
             self.try_move(k, q, map);
         }
         self.t += 1;
         if self.done() && self.params.final_denoise {
             // Tweedie's estimate of the noise-free point, E[x_0 | x_1] = x_1 + sigma_1^2 s_1(x_1),
             // taken as one more (collision-checked) move.
-            let s2 = sigma_px(0) * sigma_px(0);
+            let s2 = map.scale().sigma_px(0) * map.scale().sigma_px(0);
             for k in 0..self.pos.len() {
                 if !self.stopped[k] {
                     let (p, s) = (self.pos[k], field.score(0, self.pos[k]));
@@ -190,7 +186,7 @@ impl Sampler {
     /// obstacle (a collision: `stop` or `reject`), into the wall margin while closing in.
     fn try_move(&mut self, k: usize, q: [f32; 2], map: &Map) {
         let p = self.pos[k];
-        if !within_bound(q, self.params.bound) {
+        if !within_bound(map.grid(), q, self.params.bound) {
             return; // the reference undoes a step that leaves the box
         }
         if map.segment_hits_obstacle(p, q) {
@@ -293,23 +289,32 @@ fn clip_px(d: [f32; 2], clip: Option<f32>) -> [f32; 2] {
     }
 }
 
-/// Is the pixel position inside the box |x|, |y| <= bound (normalised units)?
-pub fn within_bound(p: [f32; 2], bound: f32) -> bool {
-    px_to_unit(p[0]).abs() <= bound && px_to_unit(p[1]).abs() <= bound
+/// The box of the sampler's bound in px, [x0, y0, x1, y1]: the map shrunk about its centre to
+/// `bound` of each half-side (|x|, |y| <= bound in normalised units on a square map).
+pub fn bound_box(grid: Grid, bound: f32) -> [f32; 4] {
+    let (hw, hh) = (0.5 * grid.width as f32, 0.5 * grid.height as f32);
+    [hw * (1.0 - bound), hh * (1.0 - bound), hw * (1.0 + bound), hh * (1.0 + bound)]
+}
+
+/// Is the pixel position inside the sampler's bound ([`bound_box`])?
+pub fn within_bound(grid: Grid, p: [f32; 2], bound: f32) -> bool {
+    let [x0, y0, x1, y1] = bound_box(grid, bound);
+    (x0..=x1).contains(&p[0]) && (y0..=y1).contains(&p[1])
 }
 
 /// Is `p` a valid initial particle: inside the bound and at least 3 px from every obstacle?
 pub fn valid_start(map: &Map, p: [f32; 2], bound: f32) -> bool {
-    within_bound(p, bound) && map.has_clearance(p)
+    within_bound(map.grid(), p, bound) && map.has_clearance(p)
 }
 
 /// The points of a quarter-px lattice over the region [x0, y0, x1, y1] (a non-finite or
-/// inverted region has none; at most 257 x 257 points for regions on the map).
-fn lattice_points(region: [f32; 4]) -> impl Iterator<Item = [f32; 2]> {
+/// inverted region has none; at most 4 side + 1 points a side for regions on the map).
+fn lattice_points(grid: Grid, region: [f32; 4]) -> impl Iterator<Item = [f32; 2]> {
     let [x0, y0, x1, y1] = region;
-    let steps = |a: f32, b: f32| {
+    let side = grid.width.max(grid.height) as f32;
+    let steps = move |a: f32, b: f32| {
         if a.is_finite() && b.is_finite() {
-            ((b - a) * 4.0).clamp(0.0, 4.0 * SIZE as f32) as usize
+            ((b - a) * 4.0).clamp(0.0, 4.0 * side) as usize
         } else {
             0
         }
@@ -322,16 +327,16 @@ fn lattice_points(region: [f32; 4]) -> impl Iterator<Item = [f32; 2]> {
 
 /// The valid start points of a quarter-px lattice over the region [x0, y0, x1, y1].
 pub fn start_lattice(map: &Map, region: [f32; 4], bound: f32) -> Vec<[f32; 2]> {
-    lattice_points(region).filter(|&p| valid_start(map, p, bound)).collect()
+    lattice_points(map.grid(), region).filter(|&p| valid_start(map, p, bound)).collect()
 }
 
 /// The start region [x0, y0, x1, y1] in px, clipped to the bound (None for start points).
-fn start_region(starts: &Starts, bound: f32) -> Option<[f32; 4]> {
-    let (lo, hi) = (unit_to_px(-bound), unit_to_px(bound));
+fn start_region(grid: Grid, starts: &Starts, bound: f32) -> Option<[f32; 4]> {
+    let [lx, ly, hx, hy] = bound_box(grid, bound);
     match starts {
         Starts::Points(_) => None,
-        Starts::Anywhere => Some([lo, lo, hi, hi]),
-        Starts::Rect([x, y, w, h]) => Some([x.max(lo), y.max(lo), (x + w).min(hi), (y + h).min(hi)]),
+        Starts::Anywhere => Some([lx, ly, hx, hy]),
+        Starts::Rect([x, y, w, h]) => Some([x.max(lx), y.max(ly), (x + w).min(hx), (y + h).min(hy)]),
     }
 }
 
@@ -346,9 +351,9 @@ pub fn start_problem(map: &Map, starts: &Starts, bound: f32) -> Option<(String, 
         for (i, &p) in points.iter().enumerate() {
             let what = if map.is_obstacle_at(p) {
                 "lies inside an obstacle".to_string()
-            } else if !within_bound(p, bound) {
-                let (lo, hi) = (unit_to_px(-bound), unit_to_px(bound));
-                format!("is outside the sampler's bound ({lo:.2}..{hi:.2} px, |x|, |y| <= {bound} normalised)")
+            } else if !within_bound(map.grid(), p, bound) {
+                let [x0, y0, x1, y1] = bound_box(map.grid(), bound);
+                format!("is outside the sampler's bound (x {x0:.2}..{x1:.2}, y {y0:.2}..{y1:.2} px: {bound} of each half-side)")
             } else {
                 continue;
             };
@@ -356,12 +361,12 @@ pub fn start_problem(map: &Map, starts: &Starts, bound: f32) -> Option<(String, 
         }
         return None;
     }
-    let region = start_region(starts, bound)?;
+    let region = start_region(map.grid(), starts, bound)?;
     let [x0, y0, x1, y1] = region;
     if !(x1 > x0 && y1 > y0) {
         return Some(("starts".into(), format!("the start region is empty inside the map's bound (|x|, |y| <= {bound})")));
     }
-    if !lattice_points(region).any(|p| valid_start(map, p, bound)) {
+    if !lattice_points(map.grid(), region).any(|p| valid_start(map, p, bound)) {
         return Some(("starts".into(), format!("no free point at least {CLEARANCE_PX} px from obstacles in the start region")));
     }
     None
@@ -376,7 +381,7 @@ pub fn initial_positions(map: &Map, starts: &Starts, n: usize, bound: f32, rng: 
     if let Starts::Points(points) = starts {
         return Ok((0..n).map(|k| points[k % points.len()]).collect());
     }
-    let region = start_region(starts, bound).expect("a rect or the whole map has a region");
+    let region = start_region(map.grid(), starts, bound).expect("a rect or the whole map has a region");
     let [x0, y0, x1, y1] = region;
     // Bounded placement, never open-ended rejection: first a few rejection draws (exactly
     // uniform when the valid set has area); if they keep failing (a region whose valid points
@@ -405,6 +410,6 @@ pub fn initial_positions(map: &Map, starts: &Starts, n: usize, bound: f32, rng: 
             out.push(if valid_start(map, j, bound) { j } else { q });
         }
     }
-    debug_assert!(out.iter().all(|p| p[0] < SIZE as f32 && p[1] < SIZE as f32));
+    debug_assert!(out.iter().all(|&p| map.grid().cell_of(p).is_some()));
     Ok(out)
 }

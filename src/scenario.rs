@@ -1,5 +1,11 @@
-//! The scenario file, JSON version 1 (`docs/method.md` §10): parsing, validation with messages
-//! that name the offending field, rasterisation into a [`Scene`], and the way back.
+//! The scenario file, JSON versions 1 and 2 (`docs/method.md` §10): parsing, validation with
+//! messages that name the offending field, rasterisation into a [`Scene`], and the way back.
+//!
+//! Version 1 is the paper's 64 x 64 map (`"size": 64`, a mask of 64 strings). Version 2
+//! (`"version": 2`) adds maps of any size (`"size": [W, H]`, 16..=512 a side), the robot radius
+//! (`"radius"`, cells, default 1) and a compact mask, `{"png": "<base64 of a grayscale PNG>"}`
+//! (dark pixels are obstacles), so that a 512 x 512 map stays small in a file and a URL.
+//! Version 1 files load exactly as before.
 //!
 //! One validation path for every front end: [`load`] (bytes in; the scenario, its scene and
 //! its warnings out) is what the CLI calls on a file's bytes and what the page calls on the
@@ -22,14 +28,15 @@ use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
 
-use crate::map::{idx, Map, Scene, Starts};
-use crate::params::{SamplerParams, CELLS, CLEARANCE_PX, SIZE};
+use crate::map::{Grid, Map, Scene, Starts};
+use crate::params::{SamplerParams, CLEARANCE_PX, DILATION, MAX_RADIUS, SIZE};
 use crate::sampler::{start_lattice, start_problem};
 
 /// Default number of particles of an episode (the paper's 100).
 pub const DEFAULT_PARTICLES: usize = 100;
 pub use crate::params::{MAX_GOALS, MAX_PARTICLES, TRAINED_MAX_GOALS};
-/// Largest scenario file in bytes (a file with a full 64 x 64 mask is about 5 KB).
+/// Largest scenario file in bytes (a file with a full 64 x 64 mask is about 5 KB, a 512 x 512
+/// mask as rows about 270 KB).
 pub const MAX_SCENARIO_BYTES: usize = 1 << 20;
 /// Largest number of obstacle shapes (a mask draws anything finer).
 pub const MAX_OBSTACLES: usize = 4096;
@@ -55,18 +62,42 @@ pub enum StartsSpec {
     Points(Vec<[f32; 2]>),
 }
 
-/// A scenario file (version 1). Optional fields are `None` when absent.
+/// The map's size: a side (`64`; any side of a square map in version 2) or `[W, H]` (version 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SizeSpec {
+    Side(usize),
+    Dims([usize; 2]),
+}
+
+/// A mask: rows of characters (`#` = obstacle), or a base64 grayscale PNG (version 2; a pixel
+/// darker than 128 is an obstacle).
+#[derive(Clone, Debug, PartialEq)]
+pub enum MaskSpec {
+    Rows(Vec<String>),
+    Png(String),
+}
+
+/// The newest scenario format version.
+pub const VERSION: u32 = 2;
+
+/// A scenario file. Optional fields are `None` when absent.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
+    /// Absent or 1: the paper's 64 x 64 format; 2: any size, radius, PNG masks.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub version: Option<u32>,
     pub name: String,
-    /// Must be 64.
-    pub size: usize,
+    /// 64 in version 1; a side or `[W, H]` in version 2.
+    pub size: SizeSpec,
+    /// Robot radius in cells (version 2; default 1, the paper's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<usize>,
     #[serde(default)]
     pub obstacles: Vec<Shape>,
-    /// 64 strings of 64 characters, `#` = obstacle; combined with the shapes.
+    /// H strings of W characters, `#` = obstacle, or a PNG; combined with the shapes.
     #[serde(default)]
-    pub mask: Option<Vec<String>>,
+    pub mask: Option<MaskSpec>,
     pub goals: Vec<[f32; 2]>,
     /// Default: all free space.
     #[serde(default)]
@@ -228,7 +259,8 @@ impl Scenario {
     /// Rasterise into a [`Scene`], checking everything; also returns the warnings.
     pub fn to_scene(&self) -> Result<(Scene, Vec<String>), ScenarioError> {
         self.check_fields()?;
-        let map = Map::new(self.rasterise());
+        let grid = self.grid()?;
+        let map = Map::with_grid(grid, self.rasterise()?, self.radius()).map_err(|e| ScenarioError::field("radius", e))?;
         if map.free_cells() == 0 {
             return Err(ScenarioError::NoFreeCell);
         }
@@ -243,18 +275,26 @@ impl Scenario {
         Ok((scene, warnings))
     }
 
-    /// The scenario of a scene; its obstacles are written as a mask.
+    /// The scenario of a scene; its obstacles are written as a mask. A paper-size map with the
+    /// paper's radius is written as version 1 (64 rows); any other as version 2 with a PNG mask.
     pub fn from_scene(name: &str, scene: &Scene, particles: usize, seed: u64) -> Scenario {
-        let obstacles = scene.map.obstacles();
-        let mask = (0..SIZE).map(|y| (0..SIZE).map(|x| if obstacles[idx(x, y)] { '#' } else { '.' }).collect()).collect();
+        let (grid, obstacles) = (scene.map.grid(), scene.map.obstacles());
+        let paper = grid == Grid::PAPER && scene.map.radius() == DILATION;
         let starts = match &scene.starts {
             Starts::Anywhere => None,
             Starts::Rect(r) => Some(StartsSpec::Rect(*r)),
             Starts::Points(p) => Some(StartsSpec::Points(p.clone())),
         };
+        let (version, size, radius, mask) = if paper {
+            (None, SizeSpec::Side(SIZE), None, MaskSpec::Rows(mask_rows(grid, obstacles)))
+        } else {
+            (Some(VERSION), SizeSpec::Dims([grid.width, grid.height]), Some(scene.map.radius()), MaskSpec::Png(mask_png(grid, obstacles)))
+        };
         Scenario {
+            version,
             name: name.to_string(),
-            size: SIZE,
+            size,
+            radius,
             obstacles: Vec::new(),
             mask: Some(mask),
             goals: scene.goals.clone(),
@@ -279,24 +319,70 @@ impl Scenario {
         self.seed.unwrap_or(0)
     }
 
-    /// Obstacle cells of the shapes and the mask, row-major.
-    pub fn rasterise(&self) -> Vec<bool> {
-        let mut cells = vec![false; CELLS];
-        for shape in &self.obstacles {
-            stamp_shape(&mut cells, shape);
+    /// The format version (1 when absent).
+    pub fn version(&self) -> u32 {
+        self.version.unwrap_or(1)
+    }
+
+    /// The robot radius in cells (default 1, the paper's).
+    pub fn radius(&self) -> usize {
+        self.radius.unwrap_or(DILATION)
+    }
+
+    /// The map's grid, checked against the version: 64 x 64 in version 1, 16..=512 a side in
+    /// version 2.
+    pub fn grid(&self) -> Result<Grid, ScenarioError> {
+        match (self.version(), self.size) {
+            (1, SizeSpec::Side(SIZE)) => Ok(Grid::PAPER),
+            (1, SizeSpec::Side(n)) => {
+                Err(ScenarioError::field("size", format!("must be {SIZE} in version 1, got {n} (other sizes need \"version\": 2)")))
+            }
+            (1, SizeSpec::Dims(_)) => Err(ScenarioError::field("size", "[W, H] needs \"version\": 2")),
+            (_, SizeSpec::Side(n)) => Grid::new(n, n).map_err(|e| ScenarioError::field("size", e)),
+            (_, SizeSpec::Dims([w, h])) => Grid::new(w, h).map_err(|e| ScenarioError::field("size", e)),
         }
-        if let Some(rows) = &self.mask {
-            for (y, row) in rows.iter().enumerate().take(SIZE) {
-                for (x, ch) in row.chars().enumerate().take(SIZE) {
-                    cells[idx(x, y)] |= ch == '#';
+    }
+
+    /// Obstacle cells of the shapes and the mask, row-major.
+    pub fn rasterise(&self) -> Result<Vec<bool>, ScenarioError> {
+        let grid = self.grid()?;
+        let mut cells = vec![false; grid.cells()];
+        for shape in &self.obstacles {
+            stamp_shape(grid, &mut cells, shape);
+        }
+        match &self.mask {
+            None => {}
+            Some(MaskSpec::Rows(rows)) => {
+                for (y, row) in rows.iter().enumerate().take(grid.height) {
+                    for (x, ch) in row.chars().enumerate().take(grid.width) {
+                        cells[grid.idx(x, y)] |= ch == '#';
+                    }
+                }
+            }
+            Some(MaskSpec::Png(data)) => {
+                for (c, o) in decode_mask_png(grid, data)?.into_iter().enumerate() {
+                    cells[c] |= o;
                 }
             }
         }
-        cells
+        Ok(cells)
     }
 
-    /// Field checks that need no map: size, shapes, mask shape, goals, starts, particles.
+    /// Field checks that need no map: version, size, radius, shapes, mask shape, goals, starts,
+    /// particles.
     fn check_fields(&self) -> Result<(), ScenarioError> {
+        if !(1..=VERSION).contains(&self.version()) {
+            return Err(ScenarioError::field("version", format!("must be 1 or {VERSION}, got {}", self.version())));
+        }
+        let grid = self.grid()?;
+        if let Some(r) = self.radius {
+            if self.version() < 2 {
+                return Err(ScenarioError::field("radius", "needs \"version\": 2"));
+            }
+            if r > MAX_RADIUS {
+                return Err(ScenarioError::field("radius", format!("must be at most {MAX_RADIUS} cells, got {r}")));
+            }
+        }
         if self.goals.len() > MAX_GOALS {
             return Err(ScenarioError::field("goals", format!("at most {MAX_GOALS} goals, got {}", self.goals.len())));
         }
@@ -311,31 +397,33 @@ impl Scenario {
                 return Err(ScenarioError::field("starts", format!("at most {MAX_START_POINTS} start points, got {}", p.len())));
             }
         }
-        if self.size != SIZE {
-            return Err(ScenarioError::field("size", format!("must be {SIZE}, got {}", self.size)));
-        }
         for (i, shape) in self.obstacles.iter().enumerate() {
             match shape {
-                Shape::Rect(r) => check_rect(&format!("obstacles[{i}].rect"), r)?,
-                Shape::Disc(d) => check_disc(&format!("obstacles[{i}].disc"), d)?,
+                Shape::Rect(r) => check_rect(grid, &format!("obstacles[{i}].rect"), r)?,
+                Shape::Disc(d) => check_disc(grid, &format!("obstacles[{i}].disc"), d)?,
             }
         }
-        if let Some(rows) = &self.mask {
-            check_mask(rows)?;
+        match &self.mask {
+            None => {}
+            Some(MaskSpec::Rows(rows)) => check_mask(grid, rows)?,
+            Some(MaskSpec::Png(_)) if self.version() < 2 => return Err(ScenarioError::field("mask.png", "needs \"version\": 2")),
+            Some(MaskSpec::Png(data)) => {
+                decode_mask_png(grid, data)?;
+            }
         }
         if self.goals.is_empty() {
             return Err(ScenarioError::field("goals", "at least one goal is required"));
         }
         for (i, g) in self.goals.iter().enumerate() {
-            check_point(&format!("goals[{i}]"), g)?;
+            check_point(grid, &format!("goals[{i}]"), g)?;
         }
         match &self.starts {
             None => {}
-            Some(StartsSpec::Rect(r)) => check_rect("starts.rect", r)?,
+            Some(StartsSpec::Rect(r)) => check_rect(grid, "starts.rect", r)?,
             Some(StartsSpec::Points(p)) if p.is_empty() => return Err(ScenarioError::field("starts", "the list of start points is empty")),
             Some(StartsSpec::Points(p)) => {
                 for (i, q) in p.iter().enumerate() {
-                    check_point(&format!("starts[{i}]"), q)?;
+                    check_point(grid, &format!("starts[{i}]"), q)?;
                 }
             }
         }
@@ -353,8 +441,6 @@ impl Scenario {
 // Field checks
 // ---------------------------------------------------------------------------------------------
 
-const M: f32 = SIZE as f32;
-
 fn check_finite(field: &str, values: &[f32]) -> Result<(), ScenarioError> {
     if values.iter().all(|v| v.is_finite()) {
         Ok(())
@@ -363,12 +449,12 @@ fn check_finite(field: &str, values: &[f32]) -> Result<(), ScenarioError> {
     }
 }
 
-/// `name = value` must lie in [0, 64] (closed: shapes may touch the far edge).
-fn check_on_map(field: &str, name: &str, value: f32) -> Result<(), ScenarioError> {
-    if (0.0..=M).contains(&value) {
+/// `name = value` must lie in [0, side] (closed: shapes may touch the far edge).
+fn check_on_map(field: &str, name: &str, value: f32, side: usize) -> Result<(), ScenarioError> {
+    if (0.0..=side as f32).contains(&value) {
         Ok(())
     } else {
-        Err(ScenarioError::field(field, format!("{name} = {value} is outside the map (0..{SIZE})")))
+        Err(ScenarioError::field(field, format!("{name} = {value} is outside the map (0..{side})")))
     }
 }
 
@@ -380,46 +466,81 @@ fn check_positive(field: &str, name: &str, value: f32) -> Result<(), ScenarioErr
     }
 }
 
-fn check_rect(field: &str, r: &[f32; 4]) -> Result<(), ScenarioError> {
+fn check_rect(grid: Grid, field: &str, r: &[f32; 4]) -> Result<(), ScenarioError> {
     check_finite(field, r)?;
     let [x, y, w, h] = *r;
     check_positive(field, "w", w)?;
     check_positive(field, "h", h)?;
-    check_on_map(field, "x", x)?;
-    check_on_map(field, "y", y)?;
-    check_on_map(field, "x + w", x + w)?;
-    check_on_map(field, "y + h", y + h)
+    check_on_map(field, "x", x, grid.width)?;
+    check_on_map(field, "y", y, grid.height)?;
+    check_on_map(field, "x + w", x + w, grid.width)?;
+    check_on_map(field, "y + h", y + h, grid.height)
 }
 
-fn check_disc(field: &str, d: &[f32; 3]) -> Result<(), ScenarioError> {
+fn check_disc(grid: Grid, field: &str, d: &[f32; 3]) -> Result<(), ScenarioError> {
     check_finite(field, d)?;
     check_positive(field, "r", d[2])?;
-    check_on_map(field, "cx", d[0])?;
-    check_on_map(field, "cy", d[1])
+    check_on_map(field, "cx", d[0], grid.width)?;
+    check_on_map(field, "cy", d[1], grid.height)
 }
 
-/// A point (goal or start) must lie on the map: x, y in [0, 64).
-fn check_point(field: &str, p: &[f32; 2]) -> Result<(), ScenarioError> {
+/// A point (goal or start) must lie on the map: x in [0, W), y in [0, H).
+fn check_point(grid: Grid, field: &str, p: &[f32; 2]) -> Result<(), ScenarioError> {
     check_finite(field, p)?;
-    for (name, v) in [("x", p[0]), ("y", p[1])] {
-        if !(0.0..M).contains(&v) {
-            return Err(ScenarioError::field(field, format!("{name} = {v} is outside the map (0..{SIZE})")));
+    for (name, v, side) in [("x", p[0], grid.width), ("y", p[1], grid.height)] {
+        if !(0.0..side as f32).contains(&v) {
+            return Err(ScenarioError::field(field, format!("{name} = {v} is outside the map (0..{side})")));
         }
     }
     Ok(())
 }
 
-fn check_mask(rows: &[String]) -> Result<(), ScenarioError> {
-    if rows.len() != SIZE {
-        return Err(ScenarioError::field("mask", format!("expected {SIZE} rows, got {}", rows.len())));
+fn check_mask(grid: Grid, rows: &[String]) -> Result<(), ScenarioError> {
+    if rows.len() != grid.height {
+        return Err(ScenarioError::field("mask", format!("expected {} rows, got {}", grid.height, rows.len())));
     }
     for (i, row) in rows.iter().enumerate() {
         let n = row.chars().count();
-        if n != SIZE {
-            return Err(ScenarioError::field(format!("mask[{i}]"), format!("expected {SIZE} characters, got {n}")));
+        if n != grid.width {
+            return Err(ScenarioError::field(format!("mask[{i}]"), format!("expected {} characters, got {n}", grid.width)));
         }
     }
     Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Mask encodings
+// ---------------------------------------------------------------------------------------------
+
+/// The mask as rows of `#` (obstacle) and `.`.
+pub fn mask_rows(grid: Grid, obstacles: &[bool]) -> Vec<String> {
+    obstacles.chunks(grid.width).map(|row| row.iter().map(|&o| if o { '#' } else { '.' }).collect()).collect()
+}
+
+/// The mask as a base64 grayscale PNG: black (0) obstacles, white (255) free cells.
+pub fn mask_png(grid: Grid, obstacles: &[bool]) -> String {
+    use base64::Engine;
+    let pixels: Vec<u8> = obstacles.iter().map(|&o| if o { 0 } else { 255 }).collect();
+    let img = image::GrayImage::from_raw(grid.width as u32, grid.height as u32, pixels).expect("one byte per cell");
+    let mut png = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png).expect("PNG encoding to memory");
+    base64::engine::general_purpose::STANDARD.encode(png)
+}
+
+/// Decode a `{"png": ...}` mask: base64, a PNG of exactly the map's size; a pixel darker than 128
+/// (luminance, alpha ignored) is an obstacle.
+pub fn decode_mask_png(grid: Grid, data: &str) -> Result<Vec<bool>, ScenarioError> {
+    use base64::Engine;
+    let bad = |m: String| ScenarioError::field("mask.png", m);
+    let bytes = base64::engine::general_purpose::STANDARD.decode(data.trim()).map_err(|e| bad(format!("not base64: {e}")))?;
+    let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes), image::ImageFormat::Png);
+    reader.limits(image::Limits::default());
+    let (w, h) = reader.into_dimensions().map_err(|e| bad(format!("not a PNG image: {e}")))?;
+    if (w as usize, h as usize) != (grid.width, grid.height) {
+        return Err(bad(format!("the image is {w} x {h}; the map is {grid}")));
+    }
+    let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png).map_err(|e| bad(format!("not a PNG image: {e}")))?;
+    Ok(img.to_luma8().pixels().map(|p| p.0[0] < 128).collect())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -427,13 +548,10 @@ fn check_mask(rows: &[String]) -> Result<(), ScenarioError> {
 // ---------------------------------------------------------------------------------------------
 
 /// Mark the cells whose centre lies in `shape`.
-pub fn stamp_shape(cells: &mut [bool], shape: &Shape) {
-    for y in 0..SIZE {
-        for x in 0..SIZE {
-            let c = [x as f32 + 0.5, y as f32 + 0.5];
-            if shape_contains(shape, c) {
-                cells[idx(x, y)] = true;
-            }
+pub fn stamp_shape(grid: Grid, cells: &mut [bool], shape: &Shape) {
+    for (c, cell) in cells.iter_mut().enumerate() {
+        if shape_contains(shape, grid.centre(c)) {
+            *cell = true;
         }
     }
 }
@@ -459,7 +577,9 @@ fn goal_warnings(scene: &Scene) -> Vec<String> {
         if map.is_obstacle_at(g) {
             out.push(format!("{at} lies inside an obstacle: it is unreachable"));
         } else if map.goal_component(g).is_none() {
-            out.push(format!("{at} lies in an insulator (within one cell of an obstacle, or in the 2-cell frame): it is unreachable"));
+            let r = map.radius();
+            let within = if r == 1 { "one cell".to_string() } else { format!("{r} cells") };
+            out.push(format!("{at} lies in an insulator (within {within} of an obstacle, or in the 2-cell frame): it is unreachable"));
         } else if !map.has_clearance(g) {
             out.push(format!("{at} is closer than {CLEARANCE_PX} px to an obstacle (training goals keep at least {CLEARANCE_PX} px)"));
         }
@@ -695,5 +815,98 @@ impl<'de> Visitor<'de> for StartsVisitor {
             rect = Some(map.next_value::<[f32; 4]>()?);
         }
         rect.map(StartsSpec::Rect).ok_or_else(|| de::Error::missing_field("rect"))
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// serde for SizeSpec (a number or [W, H]) and MaskSpec (rows or {"png": ...})
+// ---------------------------------------------------------------------------------------------
+
+impl Serialize for SizeSpec {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            SizeSpec::Side(n) => n.serialize(s),
+            SizeSpec::Dims(d) => d.serialize(s),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for SizeSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(SizeVisitor)
+    }
+}
+
+struct SizeVisitor;
+
+impl<'de> Visitor<'de> for SizeVisitor {
+    type Value = SizeSpec;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a side in cells (64) or [width, height]")
+    }
+
+    fn visit_u64<E: de::Error>(self, v: u64) -> Result<SizeSpec, E> {
+        Ok(SizeSpec::Side(usize::try_from(v).unwrap_or(usize::MAX)))
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<SizeSpec, A::Error> {
+        let w = seq.next_element::<usize>()?.ok_or_else(|| de::Error::invalid_length(0, &self))?;
+        let h = seq.next_element::<usize>()?.ok_or_else(|| de::Error::invalid_length(1, &self))?;
+        if seq.next_element::<de::IgnoredAny>()?.is_some() {
+            return Err(de::Error::invalid_length(3, &self));
+        }
+        Ok(SizeSpec::Dims([w, h]))
+    }
+}
+
+impl Serialize for MaskSpec {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            MaskSpec::Rows(rows) => rows.serialize(s),
+            MaskSpec::Png(data) => {
+                let mut m = s.serialize_map(Some(1))?;
+                m.serialize_entry("png", data)?;
+                m.end()
+            }
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for MaskSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_any(MaskVisitor)
+    }
+}
+
+struct MaskVisitor;
+
+impl<'de> Visitor<'de> for MaskVisitor {
+    type Value = MaskSpec;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("a list of rows (\"#\" = obstacle) or {\"png\": \"<base64>\"}")
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<MaskSpec, A::Error> {
+        let mut rows = Vec::new();
+        while let Some(r) = seq.next_element::<String>()? {
+            rows.push(r);
+        }
+        Ok(MaskSpec::Rows(rows))
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<MaskSpec, A::Error> {
+        let mut png = None;
+        while let Some(key) = map.next_key::<String>()? {
+            if key != "png" {
+                return Err(de::Error::unknown_field(&key, &["png"]));
+            }
+            if png.is_some() {
+                return Err(de::Error::duplicate_field("png"));
+            }
+            png = Some(map.next_value::<String>()?);
+        }
+        png.map(MaskSpec::Png).ok_or_else(|| de::Error::missing_field("png"))
     }
 }

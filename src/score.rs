@@ -1,73 +1,86 @@
-//! Score fields: grad log u per level, stored on the 64 x 64 grid and looked up bilinearly.
+//! Score fields: grad log u per level, stored on the map's grid and looked up bilinearly.
 //!
 //! Every field source (exact heat kernel, learned U-net, Gaussian baseline) produces a
 //! [`ScoreGrid`]; the sampler only sees the [`ScoreField`] trait. Scores are kept in
 //! "per pixel" units (d log u / d px); the sampler converts to normalised units (x 32) and the
 //! training target is the sigma-scaled field (x sigma_i, `docs/method.md` §4).
 
-use crate::map::Map;
-use crate::params::{sigma_px, CELLS, LEVELS, LOG_FLOOR, SIZE};
+use crate::map::{Grid, Map};
+use crate::params::{LEVELS, LOG_FLOOR};
 
 /// "The score at (level, position)": grad log p in per-pixel units at a pixel position.
 pub trait ScoreField {
     fn score(&self, level: usize, p: [f32; 2]) -> [f32; 2];
 }
 
-/// Ten score fields (one per level), each 64 x 64 x 2, row-major, per-pixel units.
+/// Ten score fields (one per level), each `width x height x 2`, row-major, per-pixel units.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScoreGrid {
+    grid: Grid,
     data: Vec<[f32; 2]>,
 }
 
 impl ScoreGrid {
-    /// All-zero fields.
-    pub fn zeros() -> ScoreGrid {
-        ScoreGrid { data: vec![[0.0; 2]; LEVELS * CELLS] }
+    /// All-zero fields on `grid`.
+    pub fn zeros(grid: Grid) -> ScoreGrid {
+        ScoreGrid { grid, data: vec![[0.0; 2]; LEVELS * grid.cells()] }
     }
 
-    /// From per-level fields (LEVELS x CELLS vectors).
-    pub fn from_levels(levels: Vec<Vec<[f32; 2]>>) -> ScoreGrid {
+    /// From per-level fields (LEVELS vectors of `grid.cells()`).
+    pub fn from_levels(grid: Grid, levels: Vec<Vec<[f32; 2]>>) -> ScoreGrid {
         assert_eq!(levels.len(), LEVELS);
-        let mut data = Vec::with_capacity(LEVELS * CELLS);
+        let mut data = Vec::with_capacity(LEVELS * grid.cells());
         for l in levels {
-            assert_eq!(l.len(), CELLS);
+            assert_eq!(l.len(), grid.cells());
             data.extend(l);
         }
-        ScoreGrid { data }
+        ScoreGrid { grid, data }
+    }
+
+    /// The grid the fields live on.
+    pub fn grid(&self) -> Grid {
+        self.grid
     }
 
     /// The field of level `i` (0-based), row-major.
     pub fn level(&self, i: usize) -> &[[f32; 2]] {
-        &self.data[i * CELLS..(i + 1) * CELLS]
+        let n = self.grid.cells();
+        &self.data[i * n..(i + 1) * n]
     }
 
     /// Mutable field of level `i`.
     pub fn level_mut(&mut self, i: usize) -> &mut [[f32; 2]] {
-        &mut self.data[i * CELLS..(i + 1) * CELLS]
+        let n = self.grid.cells();
+        &mut self.data[i * n..(i + 1) * n]
     }
 
     /// The sigma-scaled target of `docs/method.md` §4 as planar channels: `2 * LEVELS` planes of
-    /// 64 x 64, channel 2i = sigma_i * d/dx, 2i + 1 = sigma_i * d/dy (pixel units).
+    /// the grid, channel 2i = sigma_i * d/dx, 2i + 1 = sigma_i * d/dy (pixel units, sigma of
+    /// the grid's [`crate::params::Scale`]).
     pub fn to_sigma_scaled(&self) -> Vec<f32> {
-        let mut out = vec![0.0; 2 * LEVELS * CELLS];
+        let n = self.grid.cells();
+        let scale = self.grid.scale();
+        let mut out = vec![0.0; 2 * LEVELS * n];
         for i in 0..LEVELS {
-            let s = sigma_px(i);
+            let s = scale.sigma_px(i);
             for (c, v) in self.level(i).iter().enumerate() {
-                out[(2 * i) * CELLS + c] = s * v[0];
-                out[(2 * i + 1) * CELLS + c] = s * v[1];
+                out[(2 * i) * n + c] = s * v[0];
+                out[(2 * i + 1) * n + c] = s * v[1];
             }
         }
         out
     }
 
     /// Inverse of [`ScoreGrid::to_sigma_scaled`].
-    pub fn from_sigma_scaled(planes: &[f32]) -> ScoreGrid {
-        assert_eq!(planes.len(), 2 * LEVELS * CELLS);
-        let mut g = ScoreGrid::zeros();
+    pub fn from_sigma_scaled(grid: Grid, planes: &[f32]) -> ScoreGrid {
+        let n = grid.cells();
+        assert_eq!(planes.len(), 2 * LEVELS * n);
+        let scale = grid.scale();
+        let mut g = ScoreGrid::zeros(grid);
         for i in 0..LEVELS {
-            let s = sigma_px(i);
+            let s = scale.sigma_px(i);
             for (c, v) in g.level_mut(i).iter_mut().enumerate() {
-                *v = [planes[(2 * i) * CELLS + c] / s, planes[(2 * i + 1) * CELLS + c] / s];
+                *v = [planes[(2 * i) * n + c] / s, planes[(2 * i + 1) * n + c] / s];
             }
         }
         g
@@ -107,20 +120,22 @@ impl ScoreGrid {
 /// Unit directions out of the insulating rim, per cell (None outside the rim or where the
 /// neighbours cancel).
 pub fn rim_directions(map: &Map) -> Vec<Option<[f32; 2]>> {
-    let (ins, obs) = (map.insulators(), map.obstacles());
-    (0..CELLS)
+    let (ins, obs) = (map.insulators(), map.blocked());
+    let grid = map.grid();
+    let (w, h) = (grid.width as i64, grid.height as i64);
+    (0..grid.cells())
         .map(|c| {
             if !ins[c] || obs[c] {
                 return None;
             }
-            let (x, y) = ((c % SIZE) as i64, (c / SIZE) as i64);
+            let (x, y) = (grid.xy(c).0 as i64, grid.xy(c).1 as i64);
             let mut v = [0.0f32; 2];
             for (dx, dy) in [(-1i64, 0i64), (1, 0), (0, -1), (0, 1)] {
                 let (nx, ny) = (x + dx, y + dy);
-                if nx < 0 || ny < 0 || nx >= SIZE as i64 || ny >= SIZE as i64 {
+                if nx < 0 || ny < 0 || nx >= w || ny >= h {
                     continue;
                 }
-                let n = ny as usize * SIZE + nx as usize;
+                let n = grid.idx(nx as usize, ny as usize);
                 let sign = if !ins[n] {
                     1.0
                 } else if obs[n] {
@@ -141,19 +156,19 @@ impl ScoreField for ScoreGrid {
     /// Bilinear interpolation between cell centres (cell (i, j) is centred at (i + .5, j + .5)),
     /// clamped at the map edge.
     fn score(&self, level: usize, p: [f32; 2]) -> [f32; 2] {
-        bilinear(self.level(level), p)
+        bilinear(self.grid, self.level(level), p)
     }
 }
 
-/// Bilinear lookup of a row-major 64 x 64 vector field at pixel position `p`.
-pub fn bilinear(field: &[[f32; 2]], p: [f32; 2]) -> [f32; 2] {
-    let max = (SIZE - 1) as f32;
-    let fx = (p[0] - 0.5).clamp(0.0, max);
-    let fy = (p[1] - 0.5).clamp(0.0, max);
+/// Bilinear lookup of a row-major vector field on `grid` at pixel position `p`.
+pub fn bilinear(grid: Grid, field: &[[f32; 2]], p: [f32; 2]) -> [f32; 2] {
+    let (w, h) = (grid.width, grid.height);
+    let fx = (p[0] - 0.5).clamp(0.0, (w - 1) as f32);
+    let fy = (p[1] - 0.5).clamp(0.0, (h - 1) as f32);
     let (x0, y0) = (fx.floor() as usize, fy.floor() as usize);
-    let (x1, y1) = ((x0 + 1).min(SIZE - 1), (y0 + 1).min(SIZE - 1));
+    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
     let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
-    let f = |x: usize, y: usize| field[y * SIZE + x];
+    let f = |x: usize, y: usize| field[y * w + x];
     let (a, b, c, d) = (f(x0, y0), f(x1, y0), f(x0, y1), f(x1, y1));
     let mut out = [0.0; 2];
     for k in 0..2 {
@@ -166,18 +181,19 @@ pub fn bilinear(field: &[[f32; 2]], p: [f32; 2]) -> [f32; 2] {
 
 /// Score of one heat level (`docs/method.md` §4): normalise `u` to a probability, clamp at 1e-9,
 /// take the log and differentiate with central differences; zero inside insulators.
-pub fn score_from_heat(u: &[f32], insulator: &[bool]) -> Vec<[f32; 2]> {
+pub fn score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec<[f32; 2]> {
     let total: f32 = u.iter().sum();
     let inv = if total > 0.0 { 1.0 / total } else { 0.0 };
     let logu: Vec<f32> = u.iter().map(|&v| (v * inv).max(LOG_FLOOR).ln()).collect();
-    let mut out = vec![[0.0; 2]; CELLS];
-    for y in 1..SIZE - 1 {
-        for x in 1..SIZE - 1 {
-            let c = y * SIZE + x;
+    let w = grid.width;
+    let mut out = vec![[0.0; 2]; grid.cells()];
+    for y in 1..grid.height - 1 {
+        for x in 1..w - 1 {
+            let c = grid.idx(x, y);
             if insulator[c] {
                 continue;
             }
-            out[c] = [0.5 * (logu[c + 1] - logu[c - 1]), 0.5 * (logu[c + SIZE] - logu[c - SIZE])];
+            out[c] = [0.5 * (logu[c + 1] - logu[c - 1]), 0.5 * (logu[c + w] - logu[c - w])];
         }
     }
     out

@@ -13,14 +13,14 @@ use std::rc::Rc;
 use serde::Serialize;
 
 use crate::eval::planning_field;
-use crate::fields::FieldKind;
+use crate::fields::{self, FieldKind, Resampling};
 use crate::forward::Forward;
 use crate::heat::{self, HeatLevels};
-use crate::map::{Map, Scene, Starts};
+use crate::map::{Grid, Map, Scene, Starts};
 use crate::metrics::{self, ParticleState, RunMetrics};
 use crate::model::LearnedField;
 use crate::params::{
-    heat_time, level_steps, sigma_px, OnCollision, SamplerParams, CELLS, LEVELS, MAX_GOALS, MAX_PARTICLES, SIZE, TRAINED_MAX_GOALS,
+    OnCollision, SamplerParams, CELLS, LEVELS, MAX_GOALS, MAX_PARTICLES, MAX_RADIUS, MAX_SIDE, MIN_SIDE, SIZE, TRAINED_MAX_GOALS,
 };
 use crate::sampler::{check_particles, Sampler};
 use crate::scenario::{self, Scenario};
@@ -29,7 +29,8 @@ use crate::score::ScoreGrid;
 /// Seed of the clutter background of the network's image: fixed, so that the page shows exactly
 /// what the learned field sees.
 pub const RENDER_SEED: u64 = 0;
-/// Floats of a whole score field: levels x cells x (dx, dy).
+/// Floats of a whole score field of a paper-size map: levels x cells x (dx, dy) (see
+/// [`Geometry::field_len`] for the current map).
 pub const FIELD_LEN: usize = LEVELS * CELLS * 2;
 
 /// The limits and sizes a front end needs, all from [`crate::params`].
@@ -40,16 +41,46 @@ pub struct Limits {
     pub max_goals: usize,
     /// More goals than this only warn with the learned field.
     pub trained_max_goals: usize,
-    /// Map side in cells.
+    /// Side of the paper's map (the default) in cells.
     pub size: usize,
     pub cells: usize,
+    /// Map sides allowed, cells.
+    pub min_side: usize,
+    pub max_side: usize,
+    /// Largest robot radius, cells.
+    pub max_radius: usize,
     pub levels: usize,
     pub iters_per_level: usize,
     pub total_iterations: usize,
+    /// Floats of [`Session::export_field`] on the paper's map.
+    pub field_len: usize,
+    /// Per level on the paper's map, 1-based order (index 0 = level 1): heat time, std and
+    /// explicit steps.
+    pub level_table: Vec<LevelInfo>,
+}
+
+/// The current map's size and what follows from it, for a front end.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Geometry {
+    pub width: usize,
+    pub height: usize,
+    pub cells: usize,
+    /// Robot radius, cells.
+    pub radius: usize,
+    /// The magnification s of [`crate::params::Scale`] (1 at 64 cells).
+    pub scale: f32,
+    /// Success radius around a goal, px.
+    pub success_radius: f32,
     /// Floats of [`Session::export_field`].
     pub field_len: usize,
-    /// Per level, 1-based order (index 0 = level 1): heat time, std and explicit steps.
+    /// Per level, 1-based order: heat time, std and explicit steps on this map.
     pub level_table: Vec<LevelInfo>,
+}
+
+fn level_table(grid: Grid) -> Vec<LevelInfo> {
+    let s = grid.scale();
+    (0..LEVELS).map(|i| LevelInfo { heat_time: s.heat_time(i), sigma: s.sigma_px(i), explicit_steps: s.level_steps(i) }).collect()
 }
 
 /// The numbers of one level.
@@ -74,13 +105,14 @@ impl Limits {
             trained_max_goals: TRAINED_MAX_GOALS,
             size: SIZE,
             cells: CELLS,
+            min_side: MIN_SIDE,
+            max_side: MAX_SIDE,
+            max_radius: MAX_RADIUS,
             levels: LEVELS,
             iters_per_level: p.iters_per_level,
             total_iterations: p.total_iters(),
             field_len: FIELD_LEN,
-            level_table: (0..LEVELS)
-                .map(|i| LevelInfo { heat_time: heat_time(i), sigma: sigma_px(i), explicit_steps: level_steps(i) })
-                .collect(),
+            level_table: level_table(Grid::PAPER),
         }
     }
 }
@@ -95,7 +127,7 @@ pub enum GoalState {
     Sealed,
     /// Covered by an obstacle.
     InObstacle,
-    /// In the insulating rim (within one cell of an obstacle, or in the frame): no heat.
+    /// In the insulating rim (within the robot radius of an obstacle, or in the frame): no heat.
     InRim,
 }
 
@@ -192,6 +224,8 @@ pub struct Session {
     forward: Option<Forward>,
     learned: Option<LearnedField>,
     learned_gaussian: Option<LearnedField>,
+    /// How the current learned field saw a map of another size (None: exact, or 64 x 64).
+    resampling: Option<Resampling>,
 }
 
 impl Default for Session {
@@ -209,8 +243,8 @@ pub fn level_index(level: usize) -> Result<usize, String> {
     }
 }
 
-/// Flat x, y numbers as points on the map; `name` is the input's name in messages.
-pub fn points(name: &str, xy: &[f32]) -> Result<Vec<[f32; 2]>, String> {
+/// Flat x, y numbers as points on a map of `grid`; `name` is the input's name in messages.
+pub fn points(grid: Grid, name: &str, xy: &[f32]) -> Result<Vec<[f32; 2]>, String> {
     if !xy.len().is_multiple_of(2) {
         return Err(format!("{name}: expected x, y pairs, got {} numbers", xy.len()));
     }
@@ -220,8 +254,8 @@ pub fn points(name: &str, xy: &[f32]) -> Result<Vec<[f32; 2]>, String> {
             if !c[0].is_finite() || !c[1].is_finite() {
                 return Err(format!("{name}[{i}]: non-finite number"));
             }
-            if !(0.0..SIZE as f32).contains(&c[0]) || !(0.0..SIZE as f32).contains(&c[1]) {
-                return Err(format!("{name}[{i}]: ({}, {}) is outside the map (0..{SIZE})", c[0], c[1]));
+            if grid.cell_of([c[0], c[1]]).is_none() {
+                return Err(format!("{name}[{i}]: ({}, {}) is outside the map ({grid})", c[0], c[1]));
             }
             Ok([c[0], c[1]])
         })
@@ -230,11 +264,11 @@ pub fn points(name: &str, xy: &[f32]) -> Result<Vec<[f32; 2]>, String> {
 
 /// A start region from its kind ("anywhere", "rect" = [x, y, w, h], "points" = x0 y0 ...) and
 /// numbers.
-pub fn starts_from(kind: &str, v: &[f32]) -> Result<Starts, String> {
+pub fn starts_from(grid: Grid, kind: &str, v: &[f32]) -> Result<Starts, String> {
     match (kind, v.len()) {
         ("anywhere", _) => Ok(Starts::Anywhere),
         ("points", 0) => Err("starts: expected x, y pairs of points, got 0 numbers".into()),
-        ("points", _) => Ok(Starts::Points(points("starts", v)?)),
+        ("points", _) => Ok(Starts::Points(points(grid, "starts", v)?)),
         ("rect", 4) => {
             let r = [v[0], v[1], v[2], v[3]];
             if r.iter().any(|x| !x.is_finite()) {
@@ -243,8 +277,8 @@ pub fn starts_from(kind: &str, v: &[f32]) -> Result<Starts, String> {
             if !(r[2] > 0.0 && r[3] > 0.0) {
                 return Err(format!("starts: w and h must be positive, got {} x {}", r[2], r[3]));
             }
-            if r[0] < 0.0 || r[1] < 0.0 || r[0] + r[2] > SIZE as f32 || r[1] + r[3] > SIZE as f32 {
-                return Err(format!("starts: the rect must lie on the map (0..{SIZE})"));
+            if r[0] < 0.0 || r[1] < 0.0 || r[0] + r[2] > grid.width as f32 || r[1] + r[3] > grid.height as f32 {
+                return Err(format!("starts: the rect must lie on the map ({grid})"));
             }
             Ok(Starts::Rect(r))
         }
@@ -278,6 +312,7 @@ impl Session {
             forward: None,
             learned: None,
             learned_gaussian: None,
+            resampling: None,
         }
     }
 
@@ -288,20 +323,48 @@ impl Session {
         &self.scene
     }
 
-    /// Set the map (`obstacles`: 4096 cells, row-major), the goals and the start region. Drops
-    /// the computed fields; the current run goes on.
+    /// The current map's size, radius and levels.
+    pub fn geometry(&self) -> Geometry {
+        let (grid, scale) = (self.scene.map.grid(), self.scene.map.scale());
+        Geometry {
+            width: grid.width,
+            height: grid.height,
+            cells: grid.cells(),
+            radius: self.scene.map.radius(),
+            scale: scale.s,
+            success_radius: scale.success_radius_px(),
+            field_len: LEVELS * grid.cells() * 2,
+            level_table: level_table(grid),
+        }
+    }
+
+    /// Set the map on the current grid with the current radius (`obstacles`: one per cell,
+    /// row-major), the goals and the start region. Drops the computed fields; the current run
+    /// goes on.
     pub fn set_map(&mut self, obstacles: Vec<bool>, goals: Vec<[f32; 2]>, starts: Starts) -> Result<(), String> {
-        if obstacles.len() != CELLS {
-            return Err(format!("mask: expected {CELLS} cells ({SIZE} x {SIZE}), got {}", obstacles.len()));
+        self.set_map_of(self.scene.map.grid(), self.scene.map.radius(), obstacles, goals, starts)
+    }
+
+    /// [`Session::set_map`] on any grid and robot radius.
+    pub fn set_map_of(
+        &mut self,
+        grid: Grid,
+        radius: usize,
+        obstacles: Vec<bool>,
+        goals: Vec<[f32; 2]>,
+        starts: Starts,
+    ) -> Result<(), String> {
+        if obstacles.len() != grid.cells() {
+            return Err(format!("mask: expected {} cells ({grid}), got {}", grid.cells(), obstacles.len()));
         }
         if goals.len() > MAX_GOALS {
             return Err(format!("goals: at most {MAX_GOALS} goals, got {}", goals.len()));
         }
-        points("goals", &goals.iter().flatten().copied().collect::<Vec<_>>())?;
+        points(grid, "goals", &goals.iter().flatten().copied().collect::<Vec<_>>())?;
         if let Starts::Points(p) = &starts {
-            points("starts", &p.iter().flatten().copied().collect::<Vec<_>>())?;
+            points(grid, "starts", &p.iter().flatten().copied().collect::<Vec<_>>())?;
         }
-        let map = Map::new(obstacles);
+        let map = Map::with_grid(grid, obstacles, radius).map_err(|e| format!("radius: {e}"))?;
         if map.free_cells() == 0 {
             return Err("mask: the map has no free cell".into());
         }
@@ -324,7 +387,24 @@ impl Session {
         Ok(warnings)
     }
 
+    /// The same obstacles, goals and starts with another robot radius (0..=8 cells).
+    pub fn set_radius(&mut self, radius: usize) -> Result<(), String> {
+        if radius == self.scene.map.radius() {
+            return Ok(());
+        }
+        self.scene.map = self.scene.map.with_radius(radius).map_err(|e| format!("radius: {e}"))?;
+        self.drop_fields();
+        Ok(())
+    }
+
+    /// How the current learned field saw a map of another size (None for 64 x 64 maps and for
+    /// the analytic fields).
+    pub fn resampling(&self) -> Option<Resampling> {
+        self.resampling
+    }
+
     fn drop_fields(&mut self) {
+        self.resampling = None;
         self.field = None;
         self.heat = None;
         self.forward = None;
@@ -452,6 +532,7 @@ impl Session {
 
     /// The chosen score field (the exact one reuses the heat of [`Session::compute_heat`]).
     pub fn compute_field(&mut self) -> Result<(), String> {
+        self.resampling = None;
         let grid = match self.kind {
             FieldKind::Exact => {
                 let h = match self.heat.take() {
@@ -468,7 +549,9 @@ impl Session {
                 let model = self.learned_gaussian.as_ref().ok_or(
                     "learned-gaussian: no weights loaded (call load_weights(\"learned-gaussian\", bytes) with pretrained/gaussian.bpk)",
                 )?;
-                model.fields(&crate::render::render(&self.scene, RENDER_SEED))
+                let out = fields::learned(model, &self.scene, RENDER_SEED);
+                self.resampling = out.resampling;
+                out.field
             }
         };
         self.field = Some(Rc::new(grid));
@@ -482,7 +565,9 @@ impl Session {
             self.learned = Some(LearnedField::pretrained().map_err(|e| format!("learned: {e}"))?);
         }
         let model = self.learned.as_ref().ok_or("learned: no model")?;
-        Ok(model.fields(&crate::render::render(&self.scene, RENDER_SEED)))
+        let out = fields::learned(model, &self.scene, RENDER_SEED);
+        self.resampling = out.resampling;
+        Ok(out.field)
     }
 
     /// Has a field been computed (or imported) for the current scene?
@@ -505,14 +590,16 @@ impl Session {
 
     /// Install a field computed elsewhere (a worker), in the layout of [`Session::export_field`].
     pub fn import_field(&mut self, data: &[f32]) -> Result<(), String> {
-        if data.len() != FIELD_LEN {
-            return Err(format!("field: expected {FIELD_LEN} floats ({LEVELS} levels x {SIZE} x {SIZE} x 2), got {}", data.len()));
+        let grid = self.scene.map.grid();
+        let len = LEVELS * grid.cells() * 2;
+        if data.len() != len {
+            return Err(format!("field: expected {len} floats ({LEVELS} levels x {grid} x 2), got {}", data.len()));
         }
         if let Some(i) = data.iter().position(|v| !v.is_finite()) {
             return Err(format!("field: non-finite value at index {i}"));
         }
-        let levels = data.chunks_exact(CELLS * 2).map(|l| l.chunks_exact(2).map(|c| [c[0], c[1]]).collect()).collect();
-        self.field = Some(Rc::new(ScoreGrid::from_levels(levels)));
+        let levels = data.chunks_exact(grid.cells() * 2).map(|l| l.chunks_exact(2).map(|c| [c[0], c[1]]).collect()).collect();
+        self.field = Some(Rc::new(ScoreGrid::from_levels(grid, levels)));
         Ok(())
     }
 
@@ -539,14 +626,15 @@ impl Session {
     /// per level.
     pub fn export_gaussian_heat(&self) -> Vec<f32> {
         let goals = &self.scene.goals;
-        let mut out = vec![0.0f32; LEVELS * CELLS];
+        let (grid, scale) = (self.scene.map.grid(), self.scene.map.scale());
+        let mut out = vec![0.0f32; LEVELS * grid.cells()];
         if goals.is_empty() {
             return out;
         }
-        for (i, level) in out.chunks_exact_mut(CELLS).enumerate() {
-            let s2 = sigma_px(i) * sigma_px(i);
+        for (i, level) in out.chunks_exact_mut(grid.cells()).enumerate() {
+            let s2 = scale.sigma_px(i) * scale.sigma_px(i);
             for (c, v) in level.iter_mut().enumerate() {
-                let p = [(c % SIZE) as f32 + 0.5, (c / SIZE) as f32 + 0.5];
+                let p = grid.centre(c);
                 *v = goals.iter().map(|g| (-((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2)).exp()).sum();
             }
             let total: f32 = level.iter().sum();
@@ -557,9 +645,17 @@ impl Session {
         out
     }
 
-    /// The network's input image as RGBA (exactly what the learned field sees).
+    /// The network's input image as RGBA, 64 x 64 (exactly what the learned field sees: for a
+    /// map of another size, the map pooled to 64, [`fields::paper_size_scene`]).
     pub fn render_image(&self) -> Vec<u8> {
-        crate::render::render(&self.scene, RENDER_SEED).pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect()
+        let small;
+        let scene = if self.scene.map.grid() == Grid::PAPER {
+            &self.scene
+        } else {
+            small = fields::paper_size_scene(&self.scene).0;
+            &small
+        };
+        crate::render::render(scene, RENDER_SEED).pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect()
     }
 
     // -- the run --------------------------------------------------------------------------------
@@ -751,7 +847,8 @@ impl Session {
     /// the widest level's steps per call).
     pub fn forward_advance_to(&mut self, steps: usize) -> Result<(), String> {
         let f = self.forward.as_mut().ok_or("forward: call forward_reset() first")?;
-        f.advance(steps.saturating_sub(f.steps()).min(level_steps(LEVELS - 1) * 2));
+        let widest = self.scene.map.scale().level_steps(LEVELS - 1);
+        f.advance(steps.saturating_sub(f.steps()).min(widest * 2));
         Ok(())
     }
     /// The forward process, if released.

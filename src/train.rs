@@ -31,7 +31,7 @@ use crate::baselines::bc;
 use crate::families::{self, Family};
 use crate::generate;
 use crate::heat;
-use crate::map::Scene;
+use crate::map::{Grid, Scene};
 use crate::model::backend;
 use crate::model::unet::{UNet, UNetConfig, OUT_CHANNELS};
 use crate::model::weights::{self, Precision};
@@ -378,8 +378,8 @@ pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
                     cnt += m;
                 }
             }
-            let learned = ScoreGrid::from_sigma_scaled(out);
-            let exact = ScoreGrid::from_sigma_scaled(&ex.target);
+            let learned = ScoreGrid::from_sigma_scaled(Grid::PAPER, out);
+            let exact = ScoreGrid::from_sigma_scaled(Grid::PAPER, &ex.target);
             let c = field_cosine(&learned, &exact, &reachable_free_cells(scene));
             for l in 0..LEVELS {
                 cos[l] += c[l];

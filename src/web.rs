@@ -9,6 +9,7 @@
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
+use crate::map::Grid;
 use crate::session::{self, Limits, Session};
 
 type R<T> = Result<T, JsError>;
@@ -68,12 +69,42 @@ impl Planner {
         Planner(Session::new())
     }
 
-    /// Set the map: `mask` 4096 bytes (non-zero = obstacle), `goals` x0 y0 ..., `starts_kind`
-    /// "anywhere" | "rect" ([x, y, w, h]) | "points" (x0 y0 ...).
+    /// Set the map on the current grid and radius: `mask` one byte per cell (non-zero =
+    /// obstacle), `goals` x0 y0 ..., `starts_kind` "anywhere" | "rect" ([x, y, w, h]) | "points"
+    /// (x0 y0 ...).
     pub fn set_map(&mut self, mask: &[u8], goals: &[f32], starts_kind: JsValue, starts: &[f32]) -> R<()> {
-        let starts = session::starts_from(&text(&starts_kind, "starts_kind")?, starts).map_err(e)?;
-        let goals = session::points("goals", goals).map_err(e)?;
-        self.0.set_map(mask.iter().map(|&b| b != 0).collect(), goals, starts).map_err(e)
+        let (grid, radius) = (self.0.scene().map.grid(), self.0.scene().map.radius());
+        self.set_map_sized(grid.width, grid.height, radius, mask, goals, starts_kind, starts)
+    }
+    /// [`Planner::set_map`] on a `width` x `height` grid (16..=512 a side) with a robot radius.
+    #[allow(clippy::too_many_arguments)]
+    pub fn set_map_sized(
+        &mut self,
+        width: usize,
+        height: usize,
+        radius: usize,
+        mask: &[u8],
+        goals: &[f32],
+        starts_kind: JsValue,
+        starts: &[f32],
+    ) -> R<()> {
+        let grid = Grid::new(width, height).map_err(|m| e(format!("size: {m}")))?;
+        let starts = session::starts_from(grid, &text(&starts_kind, "starts_kind")?, starts).map_err(e)?;
+        let goals = session::points(grid, "goals", goals).map_err(e)?;
+        self.0.set_map_of(grid, radius, mask.iter().map(|&b| b != 0).collect(), goals, starts).map_err(e)
+    }
+    /// The same map with another robot radius (cells, 0..=`limits().maxRadius`).
+    pub fn set_radius(&mut self, radius: usize) -> R<()> {
+        self.0.set_radius(radius).map_err(e)
+    }
+    /// The current map's size and levels: `{width, height, cells, radius, scale, successRadius,
+    /// fieldLen, levelTable}`.
+    pub fn geometry(&self) -> R<JsValue> {
+        obj(&self.0.geometry())
+    }
+    /// How the learned field saw a map of another size: `{factor, freeClosed}`, or null.
+    pub fn resampling(&self) -> R<JsValue> {
+        obj(&self.0.resampling())
     }
     /// Load a scenario (§10 JSON) from a string or a file's bytes (Uint8Array); warnings back.
     pub fn load_scenario(&mut self, json: JsValue) -> R<Vec<String>> {
@@ -103,6 +134,10 @@ impl Planner {
     /// Insulator cells (dilated obstacles and the frame).
     pub fn insulators(&self) -> Vec<u8> {
         self.0.scene().map.insulators().iter().map(|&b| b as u8).collect()
+    }
+    /// Cells the robot's centre may not enter (obstacles dilated by radius - 1).
+    pub fn blocked(&self) -> Vec<u8> {
+        self.0.scene().map.blocked().iter().map(|&b| b as u8).collect()
     }
     /// Per goal: "reachable", "sealed", "in-obstacle" or "in-rim".
     pub fn goal_states(&self) -> R<JsValue> {

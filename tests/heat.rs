@@ -3,9 +3,11 @@
 
 use heatplan::generate;
 use heatplan::heat::{self, reference};
-use heatplan::map::{idx, Map, Scene};
+use heatplan::map::{Grid, Map, Scene};
 use heatplan::params::{heat_time, CELLS, LEVELS, SIZE};
 use proptest::prelude::*;
+
+const G: Grid = Grid::PAPER;
 
 fn total(u: &[f32]) -> f64 {
     u.iter().map(|&v| v as f64).sum()
@@ -63,12 +65,12 @@ proptest! {
 /// A closed ring of obstacle cells from (x0, y0) to (x1, y1) inclusive.
 fn ring(obstacle: &mut [bool], x0: usize, y0: usize, x1: usize, y1: usize) {
     for x in x0..=x1 {
-        obstacle[idx(x, y0)] = true;
-        obstacle[idx(x, y1)] = true;
+        obstacle[G.idx(x, y0)] = true;
+        obstacle[G.idx(x, y1)] = true;
     }
     for y in y0..=y1 {
-        obstacle[idx(x0, y)] = true;
-        obstacle[idx(x1, y)] = true;
+        obstacle[G.idx(x0, y)] = true;
+        obstacle[G.idx(x1, y)] = true;
     }
 }
 
@@ -81,13 +83,13 @@ fn no_heat_leaks_into_a_sealed_room() {
     let inside = [46.5, 46.5];
     let h = heat::solve(&map, &[outside]);
     for i in 0..LEVELS {
-        let room: f64 = (38..55).flat_map(|y| (38..55).map(move |x| (x, y))).map(|(x, y)| h.raw(i)[idx(x, y)] as f64).sum();
+        let room: f64 = (38..55).flat_map(|y| (38..55).map(move |x| (x, y))).map(|(x, y)| h.raw(i)[G.idx(x, y)] as f64).sum();
         assert_eq!(room, 0.0, "level {i}");
     }
     // and the heat of a goal inside stays inside, conserved
     let h = heat::solve(&map, &[inside]);
     let last = h.raw(LEVELS - 1);
-    let room: f64 = (38..55).flat_map(|y| (38..55).map(move |x| (x, y))).map(|(x, y)| last[idx(x, y)] as f64).sum();
+    let room: f64 = (38..55).flat_map(|y| (38..55).map(move |x| (x, y))).map(|(x, y)| last[G.idx(x, y)] as f64).sum();
     assert!((room - 1.0).abs() < 1e-4, "room holds {room}");
 }
 
@@ -163,7 +165,7 @@ fn a_goal_in_an_insulator_releases_no_heat() {
     let mut obstacle = vec![false; CELLS];
     for y in 20..30 {
         for x in 20..30 {
-            obstacle[idx(x, y)] = true;
+            obstacle[G.idx(x, y)] = true;
         }
     }
     let map = Map::new(obstacle);

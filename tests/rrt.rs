@@ -108,8 +108,11 @@ fn failures_and_shortcut() {
     assert_eq!(plan(&block, outside, inside, &params, &mut rng), Err(PlanError::GoalInObstacle { goal: inside }));
     assert_eq!(plan(&block, inside, outside, &params, &mut rng), Err(PlanError::StartInObstacle { start: inside }));
     let off = [64.0, 3.0];
-    assert_eq!(plan(&block, off, outside, &params, &mut rng), Err(PlanError::OutOfMap { what: "start", point: off }));
-    assert_eq!(plan(&block, outside, off, &params, &mut rng), Err(PlanError::OutOfMap { what: "goal", point: off }));
+    assert_eq!(
+        plan(&block, off, outside, &params, &mut rng),
+        Err(PlanError::OutOfMap { what: "start", point: off, width: 64, height: 64 })
+    );
+    assert_eq!(plan(&block, outside, off, &params, &mut rng), Err(PlanError::OutOfMap { what: "goal", point: off, width: 64, height: 64 }));
 
     let (a, b) = ([5.0, 5.0], [60.0, 12.0]);
     let path = plan(&block, a, b, &params, &mut rng).unwrap();

@@ -4,10 +4,12 @@
 use heatplan::eval::{episode, run_scene, Suite};
 use heatplan::generate::{self, Setting};
 use heatplan::heat;
-use heatplan::map::{idx, Map, Scene, Starts};
+use heatplan::map::{Grid, Map, Scene, Starts};
 use heatplan::params::{OnCollision, SamplerParams, CELLS};
 use heatplan::sampler::Sampler;
 use proptest::prelude::*;
+
+const G: Grid = Grid::PAPER;
 
 fn short(on: OnCollision) -> SamplerParams {
     SamplerParams { iters_per_level: 20, ..SamplerParams::robust(on) }
@@ -58,7 +60,7 @@ fn initial_particles_respect_the_start_region_and_the_clearance() {
         }
     }
     let mut full = vec![true; CELLS];
-    full[idx(40, 40)] = false;
+    full[G.idx(40, 40)] = false;
     let blocked = Scene { map: Map::new(full), goals: vec![[40.5, 40.5]], starts: Starts::Anywhere };
     let err = Sampler::new(&blocked, 10, SamplerParams::default(), 1).unwrap_err();
     assert!(err.contains("starts"), "{err}");
@@ -148,7 +150,7 @@ fn start_problems_are_the_samplers_errors() {
     let mut cells = vec![true; CELLS];
     for y in 29..35 {
         for x in 0..64 {
-            cells[idx(x, y)] = false;
+            cells[G.idx(x, y)] = false;
         }
     }
     let map = Map::new(cells);

@@ -1,7 +1,7 @@
 //! Scenario format v1: parsing, every error naming its field, round trips, rasterisation, and
 //! the example files.
 
-use heatplan::map::{idx, Starts};
+use heatplan::map::{Grid, Starts};
 use heatplan::params::SIZE;
 use heatplan::scenario::{parse, Scenario, ScenarioError, Shape, StartsSpec};
 
@@ -91,7 +91,8 @@ fn round_trip_scene_via_mask() {
     let (scene, _) = s.to_scene().unwrap();
     let back = Scenario::from_scene("copy", &scene, 50, 3);
     assert!(back.obstacles.is_empty());
-    assert_eq!(back.mask.as_ref().unwrap().len(), SIZE);
+    assert!(matches!(back.mask.as_ref().unwrap(), heatplan::scenario::MaskSpec::Rows(rows) if rows.len() == SIZE));
+    assert_eq!(back.version, None, "a paper-size scene is written as version 1");
     let reparsed = parse(&back.to_json()).unwrap();
     let (scene2, _) = reparsed.to_scene().unwrap();
     assert_eq!(scene2, scene);
@@ -101,22 +102,22 @@ fn round_trip_scene_via_mask() {
 #[test]
 fn rasterise_rect_by_cell_centres() {
     let s = parse(&with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [10, 20, 5, 3]}]"#)).unwrap();
-    let cells = s.rasterise();
+    let cells = s.rasterise().unwrap();
     assert_eq!(cells.iter().filter(|&&b| b).count(), 15);
-    assert!(cells[idx(10, 20)] && cells[idx(14, 22)]);
-    assert!(!cells[idx(15, 20)] && !cells[idx(9, 20)] && !cells[idx(10, 23)]);
+    assert!(cells[G.idx(10, 20)] && cells[G.idx(14, 22)]);
+    assert!(!cells[G.idx(15, 20)] && !cells[G.idx(9, 20)] && !cells[G.idx(10, 23)]);
     // Fractional edges: a cell is in when its centre is.
     let s = parse(&with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [10.6, 20, 0.5, 1]}]"#)).unwrap();
-    assert!(s.rasterise().iter().all(|&b| !b), "no centre in [10.6, 11.1)");
+    assert!(s.rasterise().unwrap().iter().all(|&b| !b), "no centre in [10.6, 11.1)");
     let s = parse(&with("").replace(r#""obstacles": []"#, r#""obstacles": [{"rect": [10.5, 20, 0.5, 1]}]"#)).unwrap();
-    let cells = s.rasterise();
-    assert!(cells[idx(10, 20)] && cells.iter().filter(|&&b| b).count() == 1, "half-open includes x");
+    let cells = s.rasterise().unwrap();
+    assert!(cells[G.idx(10, 20)] && cells.iter().filter(|&&b| b).count() == 1, "half-open includes x");
 }
 
 #[test]
 fn rasterise_disc_and_mask() {
     let s = parse(&with("").replace(r#""obstacles": []"#, r#""obstacles": [{"disc": [20, 20, 3]}]"#)).unwrap();
-    let cells = s.rasterise();
+    let cells = s.rasterise().unwrap();
     // Cells whose centre is within 3 of (20, 20).
     let expected = (0..SIZE * SIZE)
         .filter(|&c| {
@@ -125,14 +126,14 @@ fn rasterise_disc_and_mask() {
         })
         .count();
     assert_eq!(cells.iter().filter(|&&b| b).count(), expected);
-    assert!(cells[idx(19, 19)] && cells[idx(20, 20)] && !cells[idx(23, 20)]);
+    assert!(cells[G.idx(19, 19)] && cells[G.idx(20, 20)] && !cells[G.idx(23, 20)]);
 
     let mut rows = vec![".".repeat(64); 64];
     rows[5] = format!("{}{}", "#".repeat(3), ".".repeat(61));
     let mask = serde_json::to_string(&rows).unwrap();
     let s = parse(&with(&format!(r#""mask": {mask}"#))).unwrap();
-    let cells = s.rasterise();
-    assert!(cells[idx(0, 5)] && cells[idx(2, 5)] && !cells[idx(3, 5)]);
+    let cells = s.rasterise().unwrap();
+    assert!(cells[G.idx(0, 5)] && cells[G.idx(2, 5)] && !cells[G.idx(3, 5)]);
     assert_eq!(cells.iter().filter(|&&b| b).count(), 3);
 }
 
@@ -157,7 +158,7 @@ fn error_unknown_field() {
 
 #[test]
 fn error_size() {
-    assert_err(&replacing("size", "32"), &["size: must be 64, got 32"]);
+    assert_err(&replacing("size", "32"), &["size: must be 64 in version 1, got 32"]);
     assert_err(&replacing("size", "64.5"), &["size"]);
 }
 
@@ -319,6 +320,8 @@ fn every_example_file_parses_and_validates() {
 use heatplan::params::SamplerParams;
 use heatplan::sampler::Sampler;
 use heatplan::scenario::{load, parse_bytes, MAX_GOALS, MAX_OBSTACLES, MAX_SCENARIO_BYTES};
+
+const G: Grid = Grid::PAPER;
 
 #[test]
 fn a_utf8_bom_is_skipped() {

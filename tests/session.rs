@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use heatplan::eval::run_scene;
 use heatplan::fields::FieldKind;
 use heatplan::heat;
-use heatplan::map::{Scene, Starts};
+use heatplan::map::{Grid, Scene, Starts};
 use heatplan::metrics::{ParticleKind, ParticleState};
 use heatplan::params::{OnCollision, SamplerParams, CELLS, LEVELS, MAX_GOALS, MAX_PARTICLES, SIZE};
 use heatplan::session::{self, Counts, GoalState, Limits, Session};
@@ -147,10 +147,10 @@ fn limits_and_bad_input_are_refused_with_clear_messages() {
     assert!(err(s.set_map(free(), vec![[5.0, 70.0]], Starts::Anywhere)).starts_with("goals[0]: (5, 70) is outside the map"));
     assert!(err(s.set_map(free(), vec![[f32::NAN, 1.0]], Starts::Anywhere)).starts_with("goals[0]: non-finite"));
     assert_eq!(err(s.set_map(vec![true; CELLS], vec![[5.0, 5.0]], Starts::Anywhere)), "mask: the map has no free cell");
-    assert!(err(session::starts_from("circle", &[])).starts_with("starts: unknown kind 'circle'"));
-    assert!(err(session::starts_from("rect", &[1.0, 2.0, 3.0])).starts_with("starts: a rect needs 4 numbers"));
-    assert!(err(session::starts_from("rect", &[60.0, 2.0, 10.0, 4.0])).starts_with("starts: the rect must lie on the map"));
-    assert!(err(session::points("goals", &[1.0])).starts_with("goals: expected x, y pairs"));
+    assert!(err(session::starts_from(Grid::PAPER, "circle", &[])).starts_with("starts: unknown kind 'circle'"));
+    assert!(err(session::starts_from(Grid::PAPER, "rect", &[1.0, 2.0, 3.0])).starts_with("starts: a rect needs 4 numbers"));
+    assert!(err(session::starts_from(Grid::PAPER, "rect", &[60.0, 2.0, 10.0, 4.0])).starts_with("starts: the rect must lie on the map"));
+    assert!(err(session::points(Grid::PAPER, "goals", &[1.0])).starts_with("goals: expected x, y pairs"));
     // Calls in the wrong order say what is missing.
     s.set_map(free(), vec![[32.0, 32.0]], Starts::Anywhere).unwrap();
     assert!(err(s.reset(10, 1)).starts_with("field: nothing computed yet"));

@@ -34,7 +34,7 @@ fuzz_target!(|ops: Vec<Op>| {
                     (0..heatplan::params::CELLS).map(|i| mask[(i / 8) % mask.len()] >> (i % 8) & 1 == 1).collect()
                 };
                 let kind = ["anywhere", "rect", "points", "bogus"][kind as usize % 4];
-                let (Ok(goals), Ok(starts)) = (session::points("goals", &goals), session::starts_from(kind, &starts)) else { continue };
+                let (Ok(goals), Ok(starts)) = (session::points(heatplan::map::Grid::PAPER, "goals", &goals), session::starts_from(heatplan::map::Grid::PAPER, kind, &starts)) else { continue };
                 let _ = s.set_map(bits, goals, starts);
             }
             Op::LoadScenario(bytes) => {
@@ -57,7 +57,7 @@ fuzz_target!(|ops: Vec<Op>| {
                 let _ = s.scenario_json("fuzz", 100, 1, false);
             }
             Op::Parse { level, seed, xy } => {
-                let _ = (session::level_index(level), session::parse_seed(&seed), session::points("p", &xy));
+                let _ = (session::level_index(level), session::parse_seed(&seed), session::points(heatplan::map::Grid::PAPER, "p", &xy));
                 let _ = s.score(level % 12).map(|v| v.len());
             }
         }

@@ -16,8 +16,8 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use super::Rollout;
-use crate::map::{idx, Map, Scene};
-use crate::params::{OnCollision, SamplerParams, BC_STEPS, BC_STEP_PX, CELLS, LEVELS, SIZE};
+use crate::map::{Grid, Map, Scene};
+use crate::params::{OnCollision, SamplerParams, BC_STEPS, BC_STEP_PX, CELLS, LEVELS};
 use crate::sampler::Sampler;
 use crate::score::bilinear;
 
@@ -26,12 +26,10 @@ use crate::score::bilinear;
 /// (and in insulators).
 pub fn geodesic_distance(map: &Map, goal: [f32; 2]) -> Vec<f32> {
     let ins = map.insulators();
-    let mut dist = vec![f32::INFINITY; CELLS];
-    let (gx, gy) = (goal[0].floor(), goal[1].floor());
-    if !(0.0..SIZE as f32).contains(&gx) || !(0.0..SIZE as f32).contains(&gy) {
-        return dist;
-    }
-    let g = idx(gx as usize, gy as usize);
+    let grid = map.grid();
+    let mut dist = vec![f32::INFINITY; grid.cells()];
+    let Some((gx, gy)) = grid.cell_of(goal) else { return dist };
+    let g = grid.idx(gx, gy);
     if ins[g] {
         return dist;
     }
@@ -54,7 +52,7 @@ pub fn geodesic_distance(map: &Map, goal: [f32; 2]) -> Vec<f32> {
         if d > dist[c] {
             continue;
         }
-        for (n, w) in moves(ins, c) {
+        for (n, w) in moves(grid, ins, c) {
             let nd = d + w;
             if nd < dist[n] {
                 dist[n] = nd;
@@ -70,11 +68,11 @@ pub fn geodesic_distance(map: &Map, goal: [f32; 2]) -> Vec<f32> {
 /// 14 degrees of the straight line and ties between equally short paths are rare). A move needs
 /// the cells it brushes free: both orthogonal cells of a diagonal, both cells beside the middle
 /// of a knight move (no corner cutting).
-fn moves(ins: &[bool], c: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
-    let (x, y) = ((c % SIZE) as i64, (c / SIZE) as i64);
+fn moves(grid: Grid, ins: &[bool], c: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
+    let (x, y) = (grid.xy(c).0 as i64, grid.xy(c).1 as i64);
     let free = move |dx: i64, dy: i64| {
         let (nx, ny) = (x + dx, y + dy);
-        (0..SIZE as i64).contains(&nx) && (0..SIZE as i64).contains(&ny) && !ins[idx(nx as usize, ny as usize)]
+        (0..grid.width as i64).contains(&nx) && (0..grid.height as i64).contains(&ny) && !ins[grid.idx(nx as usize, ny as usize)]
     };
     const MOVES: [(i64, i64); 16] = [
         (-1, 0),
@@ -101,7 +99,7 @@ fn moves(ins: &[bool], c: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
             (2, 1) => free(dx / 2, 0) && free(dx / 2, dy),
             _ => true,
         };
-        (free(dx, dy) && brushed).then(|| (idx((x + dx) as usize, (y + dy) as usize), ((dx * dx + dy * dy) as f32).sqrt()))
+        (free(dx, dy) && brushed).then(|| (grid.idx((x + dx) as usize, (y + dy) as usize), ((dx * dx + dy * dy) as f32).sqrt()))
     })
 }
 
@@ -111,20 +109,21 @@ fn moves(ins: &[bool], c: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
 pub fn expert_displacement(map: &Map, goal: [f32; 2]) -> Vec<[f32; 2]> {
     let dist = geodesic_distance(map, goal);
     let ins = map.insulators();
-    let mut out = vec![[0.0; 2]; CELLS];
-    for c in 0..CELLS {
+    let grid = map.grid();
+    let mut out = vec![[0.0; 2]; grid.cells()];
+    for c in 0..grid.cells() {
         if !dist[c].is_finite() {
             continue;
         }
-        let centre = [(c % SIZE) as f32 + 0.5, (c / SIZE) as f32 + 0.5];
+        let centre = grid.centre(c);
         let target = if dist[c] == 0.0 {
             goal
         } else {
-            let next = moves(ins, c)
+            let next = moves(grid, ins, c)
                 .min_by(|a, b| (dist[a.0] + a.1).total_cmp(&(dist[b.0] + b.1)))
                 .map(|(n, _)| n)
                 .expect("a reachable cell has a move");
-            [(next % SIZE) as f32 + 0.5, (next / SIZE) as f32 + 0.5]
+            grid.centre(next)
         };
         let d = [target[0] - centre[0], target[1] - centre[1]];
         let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
@@ -148,7 +147,7 @@ pub fn demonstrable_goals(scene: &Scene) -> Vec<usize> {
 pub fn demonstration(scene: &Scene, pick: u64) -> Vec<[f32; 2]> {
     let comps = scene.map.components();
     let goal_comps = scene.goal_components();
-    let mut out = vec![[0.0; 2]; CELLS];
+    let mut out = vec![[0.0; 2]; scene.map.grid().cells()];
     let mut seen: Vec<u32> = Vec::new();
     for gc in goal_comps.iter().flatten() {
         if seen.contains(gc) {
@@ -157,7 +156,7 @@ pub fn demonstration(scene: &Scene, pick: u64) -> Vec<[f32; 2]> {
         seen.push(*gc);
         let here: Vec<usize> = (0..scene.goals.len()).filter(|&g| goal_comps[g] == Some(*gc)).collect();
         let field = expert_displacement(&scene.map, scene.goals[here[(pick % here.len() as u64) as usize]]);
-        for c in 0..CELLS {
+        for c in 0..out.len() {
             if comps[c] == *gc {
                 out[c] = field[c];
             }
@@ -204,7 +203,7 @@ pub fn rollout(
         sampler = sampler.record_paths();
     }
     for _ in 0..BC_STEPS {
-        sampler.step_by(|p| bilinear(field, p), map);
+        sampler.step_by(|p| bilinear(map.grid(), field, p), map);
     }
     Ok(Rollout::of_sampler(&sampler))
 }

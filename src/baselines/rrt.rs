@@ -3,8 +3,7 @@
 //! at inference time. Every edge is checked with [`Map::segment_hits_obstacle`], so a returned
 //! path is collision-free against the obstacle cells (not the dilated insulators).
 
-use crate::map::{cell_of, Map};
-use crate::params::SIZE;
+use crate::map::Map;
 use rand::Rng;
 
 /// RRT* parameters (all lengths in px).
@@ -50,8 +49,8 @@ pub enum PlanError {
     StartInObstacle { start: [f32; 2] },
     #[error("the goal {goal:?} lies in an obstacle cell")]
     GoalInObstacle { goal: [f32; 2] },
-    #[error("the {what} {point:?} lies outside the map [0, 64)^2")]
-    OutOfMap { what: &'static str, point: [f32; 2] },
+    #[error("the {what} {point:?} lies outside the map [0, {width}) x [0, {height})")]
+    OutOfMap { what: &'static str, point: [f32; 2], width: usize, height: usize },
     #[error("no path to the goal found in {iterations} iterations")]
     NoPath { iterations: usize },
 }
@@ -64,9 +63,10 @@ pub enum PlanError {
 /// If `params.step_px` is not positive.
 pub fn plan(map: &Map, start: [f32; 2], goal: [f32; 2], params: &RrtParams, rng: &mut impl Rng) -> Result<RrtPath, PlanError> {
     assert!(params.step_px > 0.0, "RRT* step must be positive, got {}", params.step_px);
+    let grid = map.grid();
     for (what, point) in [("start", start), ("goal", goal)] {
-        if cell_of(point).is_none() {
-            return Err(PlanError::OutOfMap { what, point });
+        if grid.cell_of(point).is_none() {
+            return Err(PlanError::OutOfMap { what, point, width: grid.width, height: grid.height });
         }
     }
     if map.is_obstacle_at(start) {
@@ -83,13 +83,13 @@ pub fn plan(map: &Map, start: [f32; 2], goal: [f32; 2], params: &RrtParams, rng:
     let free_area = map.obstacles().iter().filter(|&&o| !o).count() as f32;
     let gamma = 2.0 * (1.5 * free_area / std::f32::consts::PI).sqrt();
     let step = params.step_px;
-    let side = SIZE as f32;
-    let mut tree = Tree::new(start);
+    let (w, h) = (grid.width as f32, grid.height as f32);
+    let mut tree = Tree::new(start, grid.width, grid.height);
     let mut near = Vec::new();
     let mut at_goal = Vec::new();
 
     for _ in 0..params.max_iters {
-        let sample = if rng.random::<f32>() < params.goal_bias { goal } else { [rng.random::<f32>() * side, rng.random::<f32>() * side] };
+        let sample = if rng.random::<f32>() < params.goal_bias { goal } else { [rng.random::<f32>() * w, rng.random::<f32>() * h] };
         let nearest = tree.nearest(sample);
         let from = tree.pos[nearest];
         let d = dist(from, sample);
@@ -97,7 +97,7 @@ pub fn plan(map: &Map, start: [f32; 2], goal: [f32; 2], params: &RrtParams, rng:
             continue;
         }
         let new = if d <= step { sample } else { lerp(from, sample, step / d) };
-        if cell_of(new).is_none() || map.is_obstacle_at(new) || map.segment_hits_obstacle(from, new) {
+        if grid.cell_of(new).is_none() || map.is_obstacle_at(new) || map.segment_hits_obstacle(from, new) {
             continue;
         }
 
@@ -143,8 +143,6 @@ pub fn plan(map: &Map, start: [f32; 2], goal: [f32; 2], params: &RrtParams, rng:
 
 /// Side of a bucket of the neighbour grid, px.
 const BUCKET_PX: f32 = 4.0;
-/// Buckets per side.
-const BUCKETS: usize = SIZE / BUCKET_PX as usize;
 
 /// The search tree: nodes with parents, costs from the root and children, indexed by a uniform
 /// grid of buckets for nearest and near-neighbour queries.
@@ -154,15 +152,22 @@ struct Tree {
     cost: Vec<f32>,
     children: Vec<Vec<usize>>,
     buckets: Vec<Vec<usize>>,
+    /// Buckets per row and per column.
+    nx: usize,
+    ny: usize,
     /// Scratch stack of [`Tree::reparent`].
     stack: Vec<usize>,
 }
 
 impl Tree {
-    fn new(root: [f32; 2]) -> Tree {
-        let mut buckets = vec![Vec::new(); BUCKETS * BUCKETS];
-        buckets[bucket_index(root)].push(0);
-        Tree { pos: vec![root], parent: vec![0], cost: vec![0.0], children: vec![Vec::new()], buckets, stack: Vec::new() }
+    fn new(root: [f32; 2], width: usize, height: usize) -> Tree {
+        let (nx, ny) = (width.div_ceil(BUCKET_PX as usize), height.div_ceil(BUCKET_PX as usize));
+        let buckets = vec![Vec::new(); nx * ny];
+        let mut t =
+            Tree { pos: vec![root], parent: vec![0], cost: vec![0.0], children: vec![Vec::new()], buckets, nx, ny, stack: Vec::new() };
+        let b = t.bucket_index(root);
+        t.buckets[b].push(0);
+        t
     }
 
     fn len(&self) -> usize {
@@ -177,7 +182,8 @@ impl Tree {
         self.cost.push(self.cost[parent] + dist(self.pos[parent], p));
         self.children.push(Vec::new());
         self.children[parent].push(id);
-        self.buckets[bucket_index(p)].push(id);
+        let b = self.bucket_index(p);
+        self.buckets[b].push(id);
         id
     }
 
@@ -200,10 +206,10 @@ impl Tree {
     /// The node nearest to `p`: rings of buckets around p's bucket, until no closer node can
     /// lie further out.
     fn nearest(&self, p: [f32; 2]) -> usize {
-        let (bx, by) = bucket_of(p);
+        let (bx, by) = self.bucket_of(p);
         let (bx, by) = (bx as i64, by as i64);
         let mut best = (f32::INFINITY, 0);
-        for ring in 0..BUCKETS as i64 {
+        for ring in 0..self.nx.max(self.ny) as i64 {
             for d in -ring..=ring {
                 self.scan(bx + d, by - ring, p, &mut best);
                 if ring > 0 {
@@ -225,10 +231,10 @@ impl Tree {
 
     /// Update `best` (squared distance, node) with the nodes of bucket (x, y), if on the grid.
     fn scan(&self, x: i64, y: i64, p: [f32; 2], best: &mut (f32, usize)) {
-        if !(0..BUCKETS as i64).contains(&x) || !(0..BUCKETS as i64).contains(&y) {
+        if !(0..self.nx as i64).contains(&x) || !(0..self.ny as i64).contains(&y) {
             return;
         }
-        for &i in &self.buckets[y as usize * BUCKETS + x as usize] {
+        for &i in &self.buckets[y as usize * self.nx + x as usize] {
             let d2 = dist2(self.pos[i], p);
             if d2 < best.0 {
                 *best = (d2, i);
@@ -239,11 +245,11 @@ impl Tree {
     /// The nodes within `r` of `p`, into `out`.
     fn near(&self, p: [f32; 2], r: f32, out: &mut Vec<usize>) {
         out.clear();
-        let (x0, y0) = bucket_of([p[0] - r, p[1] - r]);
-        let (x1, y1) = bucket_of([p[0] + r, p[1] + r]);
+        let (x0, y0) = self.bucket_of([p[0] - r, p[1] - r]);
+        let (x1, y1) = self.bucket_of([p[0] + r, p[1] + r]);
         for y in y0..=y1 {
             for x in x0..=x1 {
-                out.extend(self.buckets[y * BUCKETS + x].iter().filter(|&&i| dist2(self.pos[i], p) <= r * r));
+                out.extend(self.buckets[y * self.nx + x].iter().filter(|&&i| dist2(self.pos[i], p) <= r * r));
             }
         }
     }
@@ -258,17 +264,17 @@ impl Tree {
         points.reverse();
         points
     }
-}
 
-/// Bucket coordinates of `p`, clamped to the grid.
-fn bucket_of(p: [f32; 2]) -> (usize, usize) {
-    let b = |v: f32| ((v / BUCKET_PX).max(0.0) as usize).min(BUCKETS - 1);
-    (b(p[0]), b(p[1]))
-}
+    /// Bucket coordinates of `p`, clamped to the grid.
+    fn bucket_of(&self, p: [f32; 2]) -> (usize, usize) {
+        let b = |v: f32, n: usize| ((v / BUCKET_PX).max(0.0) as usize).min(n - 1);
+        (b(p[0], self.nx), b(p[1], self.ny))
+    }
 
-fn bucket_index(p: [f32; 2]) -> usize {
-    let (x, y) = bucket_of(p);
-    y * BUCKETS + x
+    fn bucket_index(&self, p: [f32; 2]) -> usize {
+        let (x, y) = self.bucket_of(p);
+        y * self.nx + x
+    }
 }
 
 fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {

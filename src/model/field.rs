@@ -10,6 +10,7 @@ use super::backend;
 use super::target::{channel_scale, Target};
 use super::unet::{UNet, OUT_CHANNELS};
 use super::weights;
+use crate::map::Grid;
 use crate::params::{CELLS, SIZE};
 use crate::render::input_planes;
 use crate::score::ScoreGrid;
@@ -91,7 +92,7 @@ impl LearnedField {
             return Vec::new();
         }
         let out = self.raw_from_planes(planes, n);
-        out.chunks(OUT_CHANNELS * CELLS).map(ScoreGrid::from_sigma_scaled).collect()
+        out.chunks(OUT_CHANNELS * CELLS).map(|planes| ScoreGrid::from_sigma_scaled(Grid::PAPER, planes)).collect()
     }
 
     /// The raw network output (the target's units: sigma-scaled scores, or px displacements for
