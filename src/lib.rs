@@ -9,6 +9,7 @@
 //! - [`scenario`]: the scenario JSON format (`docs/method.md` §10) and its validation;
 //! - [`generate`]: seeded random maps (the paper's distribution and a richer one);
 //! - [`families`]: map families beyond the paper's (mazes, rooms with doors, serpentines, ...);
+//! - [`import`]: real map files (ROS map_server, Moving AI `.map`, images) to occupancy grids;
 //! - [`render`]: the network's visual input image, one renderer for training, CLI and page;
 //! - [`heat`]: the insulator heat-kernel solver (ten levels);
 //! - [`score`]: score fields and their bilinear lookup;
@@ -27,6 +28,7 @@ pub mod fields;
 pub mod forward;
 pub mod generate;
 pub mod heat;
+pub mod import;
 pub mod map;
 pub mod metrics;
 pub mod model;
