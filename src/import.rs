@@ -201,7 +201,9 @@ fn check_dimensions(file: &str, width: u64, height: u64) -> Result<(), ImportErr
 
 /// Parse a Moving AI benchmark `.map` (`name` is used in the messages only).
 pub fn parse_movingai(name: &str, bytes: &[u8]) -> Result<Occupancy, ImportError> {
-    let mut lines = bytes.split(|&b| b == b'\n').map(|l| l.strip_suffix(b"\r").unwrap_or(l)).enumerate().map(|(i, l)| (i + 1, l));
+    // A final line end ends the last line; it does not start an empty one.
+    let body = bytes.strip_suffix(b"\n").unwrap_or(bytes);
+    let mut lines = body.split(|&b| b == b'\n').map(|l| l.strip_suffix(b"\r").unwrap_or(l)).enumerate().map(|(i, l)| (i + 1, l));
     let (mut height, mut width, mut typ) = (None, None, None);
     let mut last = 0;
     loop {
@@ -322,8 +324,23 @@ pub fn image_dimensions(name: &str, bytes: &[u8]) -> Result<(u32, u32), ImportEr
     reader(name, bytes)?.into_dimensions().map_err(|e| ImportError::NotImage { file: name.to_string(), message: e.to_string() })
 }
 
+/// The size in a PNG's IHDR chunk, read by hand: the `png` decoder reads on to the first IDAT
+/// chunk before it tells the size, and a cut file that claims a huge picture should be refused
+/// as huge, not as cut.
+fn png_ihdr_size(bytes: &[u8]) -> Option<(u32, u32)> {
+    let ihdr = bytes.strip_prefix(b"\x89PNG\r\n\x1a\n")?.get(..16)?;
+    if &ihdr[4..8] != b"IHDR" {
+        return None;
+    }
+    let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+    Some((be(&ihdr[8..12]), be(&ihdr[12..16])))
+}
+
 /// Decode an image, refusing one whose header claims more than the limits before decoding.
 fn decode(name: &str, bytes: &[u8], mix: Mix) -> Result<Gray, ImportError> {
+    if let Some((w, h)) = png_ihdr_size(bytes) {
+        check_dimensions(name, w.into(), h.into())?;
+    }
     let (w, h) = image_dimensions(name, bytes)?;
     check_dimensions(name, w.into(), h.into())?;
     let mut reader = reader(name, bytes)?;
