@@ -3,6 +3,8 @@
 #               with the node tests of its API and the browser test)
 #   make demo   build the wasm and serve the page on localhost
 #   make eval   the paper's protocol with the exact field
+#   make pack   the npm package: target/npm/heatplan-<version>.tgz (prints its size)
+#   make site   the page as a self-contained static folder for any host: target/site/
 
 .PHONY: test test-rust test-wasm build eval bench
 
@@ -35,7 +37,7 @@ bench: build
 # Web demo targets (issue 4). Other targets belong to the lead.
 PORT ?= 8080
 
-.PHONY: wasm demo test-browser
+.PHONY: wasm demo test-browser pack site
 
 # Build the page's wasm into www/pkg (installs the rust target and wasm-pack if needed).
 wasm:
@@ -45,7 +47,20 @@ wasm:
 demo: wasm
 	node scripts/serve.mjs www $(PORT)
 
-# Node tests of the wasm API's error paths, then the page in Debian's chromium (playwright-core).
+# The npm package (the <heat-planner> element + the wasm): target/npm/heatplan-<version>.tgz,
+# assembled in target/npm/heatplan/; prints the tarball's size.
+pack: wasm
+	scripts/pack.sh
+
+# A self-contained static folder of the page for any static host: target/site/.
+site: wasm
+	scripts/site.sh
+
+# Node tests of the wasm API's error paths, the page in Debian's chromium (playwright-core), the
+# npm tarball installed into a fresh Vite app, and the static folder of `make site`.
+# (pack and site run after the setup, which installs node and npm on a fresh machine.)
 test-browser: wasm
 	scripts/setup-web.sh --browser
+	scripts/pack.sh
+	scripts/site.sh
 	cd tests/browser && npm test

@@ -46,7 +46,8 @@ if [ "$want_browser" = 1 ]; then
   if ! have node || ! have npm; then
     apt_install nodejs npm || { echo "setup-web: node and npm are needed for the browser test" >&2; exit 1; }
   fi
-  if [ ! -d tests/browser/node_modules/playwright-core ]; then
+  # playwright-core drives chromium; vite builds the npm package's consumer app (the lock pins both).
+  if [ ! -d tests/browser/node_modules/playwright-core ] || [ ! -f tests/browser/node_modules/vite/bin/vite.js ]; then
     (cd tests/browser && npm ci --no-audit --no-fund)
   fi
 fi
