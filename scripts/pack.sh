@@ -51,6 +51,16 @@ node --input-type=module -e '
   }
 ' "$stage"
 
+# The README and the types name every attribute the element reads.
+node --input-type=module -e '
+  import fs from "node:fs";
+  const [el, readme, dts] = process.argv.slice(1).map((f) => fs.readFileSync(f, "utf8"));
+  const attrs = new Set([...el.matchAll(/(?:getAttribute|hasAttribute)\(\s*["\x27]([a-z-]+)["\x27]/g)].map((m) => m[1]));
+  for (const m of el.matchAll(/observedAttributes\(\)\s*\{\s*return\s*\[([^\]]*)\]/g)) for (const a of m[1].matchAll(/[a-z-]+/g)) attrs.add(a[0]);
+  const missing = [...attrs].filter((a) => !readme.includes("| `" + a + "` |") || !new RegExp(`\\b${a}\\?:`).test(dts));
+  if (!attrs.size || missing.length) { console.error(`pack: attributes missing from scripts/npm/README.md or heat-planner.d.ts: ${missing.join(", ") || "(none found)"}`); process.exit(1); }
+' www/heat-planner.js scripts/npm/README.md scripts/npm/heat-planner.d.ts
+
 rm -f "$out"/heatplan-*.tgz
 tgz=$( (cd "$out" && npm pack ./heatplan --pack-destination . --silent) | tail -1)
 tgz="$out/$tgz"
