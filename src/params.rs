@@ -40,8 +40,8 @@ pub const LOG_FLOOR: f32 = 1e-9;
 /// round(s n_i) px (so its heat time grows as s^2 and sigma keeps its ratio to the map), one
 /// normalised unit is 32 s px, and the success radius is 5 s px. The sampler works in normalised
 /// units, so its step sizes scale with the map and a run crosses any map in the same number of
-/// iterations. What does not scale is what is measured in cells: the robot radius, the frame,
-/// the 3 px start clearance and the drift clip.
+/// iterations (the robust recipe's drift clip scales with them). What does not scale is what is
+/// measured in cells: the robot radius, the frame and the 3 px start clearance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Scale {
     /// The magnification s = L / 64.
@@ -176,7 +176,8 @@ pub struct SamplerParams {
     pub drift_gain: f32,
     /// Collision rule.
     pub on_collision: OnCollision,
-    /// Robustness option: clip the drift of one iteration to this length in px (None = paper).
+    /// Robustness option: clip the drift of one iteration to this length in px of the paper's
+    /// map, s times that on a map of scale s ([`Scale`]; None = paper).
     pub drift_clip_px: Option<f32>,
     /// Robustness option: refuse (without counting a collision) a move that would end closer
     /// than this many px to an obstacle, unless it moves away from it (None = paper).

@@ -132,6 +132,8 @@ impl Sampler {
         let alpha = self.params.alpha(level);
         // Normalised units (one unit = 32 s px on a map of scale s) to px.
         let ppu = map.scale().px_per_unit();
+        // The drift clip is a step length of the paper's map: it scales with the map too.
+        let clip = self.params.drift_clip_px.map(|c| c * map.scale().s);
         let drift_scale = self.params.drift_gain * alpha.powf(self.params.k1);
         let noise_scale = alpha.powf(0.5 * (self.params.k1 + self.params.k2));
         for k in 0..self.pos.len() {
@@ -141,7 +143,7 @@ impl Sampler {
             }
             let p = self.pos[k];
             let s = field.score(level, p);
-            let drift = clip_px([drift_scale * ppu * s[0] * ppu, drift_scale * ppu * s[1] * ppu], self.params.drift_clip_px);
+            let drift = clip_px([drift_scale * ppu * s[0] * ppu, drift_scale * ppu * s[1] * ppu], clip);
             let q = [p[0] + drift[0] + noise_scale * z[0] * ppu, p[1] + drift[1] + noise_scale * z[1] * ppu];
             self.try_move(k, q, map);
         }

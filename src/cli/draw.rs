@@ -1,14 +1,20 @@
 //! Plan pictures like the paper's Fig. 3: the map, every particle's path coloured by its
 //! outcome, the starts, the final positions and the success radius around each goal.
 
+use heatplan::map::Grid;
 use heatplan::map::Scene;
 use heatplan::metrics::{classify, Outcome};
-use heatplan::params::{SIZE, SUCCESS_RADIUS_PX};
 use heatplan::sampler::Sampler;
 use plotters::prelude::*;
 
-/// Pixels per map cell in the picture.
+/// Pixels per map cell in the picture of a 64 x 64 map; larger maps get fewer, so that the
+/// picture's longer side stays about 512 px (at least 1 px per cell).
 pub const SCALE: u32 = 8;
+
+/// Pixels per cell for a map of `grid`.
+pub fn scale_for(grid: Grid) -> u32 {
+    (512 / grid.width.max(grid.height) as u32).clamp(1, SCALE)
+}
 
 /// Colour of goal k (also used for the paths that reach it).
 pub fn goal_colour(k: usize) -> RGBColor {
@@ -16,8 +22,8 @@ pub fn goal_colour(k: usize) -> RGBColor {
     P[k % P.len()]
 }
 
-fn to_px(p: [f32; 2]) -> (i32, i32) {
-    ((p[0] * SCALE as f32) as i32, (p[1] * SCALE as f32) as i32)
+fn to_px(p: [f32; 2], scale: u32) -> (i32, i32) {
+    ((p[0] * scale as f32) as i32, (p[1] * scale as f32) as i32)
 }
 
 /// Draw the plan of a finished sampler (paths if recorded) over the scene's input image.
@@ -33,21 +39,24 @@ pub fn trace_picture(
     positions: &[[f32; 2]],
     paths: &[Vec<[f32; 2]>],
 ) -> Result<image::RgbImage, String> {
-    let side = SIZE as u32 * SCALE;
-    let input = heatplan::render::render(scene, seed);
-    let big = image::imageops::resize(&input, side, side, image::imageops::FilterType::Nearest);
-    // Fade the clutter so the paths stand out; keep obstacles black.
-    let mut buf: Vec<u8> = big
-        .pixels()
-        .zip(0..)
-        .flat_map(|(px, i)| {
-            let (x, y) = ((i % side) / SCALE, (i / side) / SCALE);
-            let obstacle = scene.map.obstacles()[(y * SIZE as u32 + x) as usize];
-            px.0.map(|c| if obstacle { 0 } else { ((c as u32 + 2 * 255) / 3) as u8 })
+    let grid = scene.map.grid();
+    let scale = scale_for(grid);
+    let (w, h) = (grid.width as u32 * scale, grid.height as u32 * scale);
+    // The network's image of a paper-size map (its clutter faded so the paths stand out), a
+    // plain background for other sizes; obstacles black.
+    let input = (grid == Grid::PAPER)
+        .then(|| image::imageops::resize(&heatplan::render::render(scene, seed), w, h, image::imageops::FilterType::Nearest));
+    let mut buf: Vec<u8> = (0..w * h)
+        .flat_map(|i| {
+            let (x, y) = ((i % w) / scale, (i / w) / scale);
+            let obstacle = scene.map.obstacles()[grid.idx(x as usize, y as usize)];
+            let px = input.as_ref().map_or([235, 232, 224], |img| img.get_pixel(i % w, i / w).0);
+            px.map(|c| if obstacle { 0 } else { ((c as u32 + 2 * 255) / 3) as u8 })
         })
         .collect();
     {
-        let root = BitMapBackend::with_buffer(&mut buf, (side, side)).into_drawing_area();
+        let to_px = |p: [f32; 2]| to_px(p, scale);
+        let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         let err = |e: DrawingAreaErrorKind<_>| format!("drawing the plan: {e}");
         let outcomes: Vec<Outcome> = starts.iter().zip(positions).map(|(&s, &e)| classify(scene, s, e)).collect();
         let colour = |o: &Outcome| match o {
@@ -65,7 +74,7 @@ pub fn trace_picture(
             root.draw(&Circle::new(to_px(s), 3, colour(o).mix(0.8).stroke_width(1))).map_err(err)?;
         }
         for (k, &g) in scene.goals.iter().enumerate() {
-            let r = (SUCCESS_RADIUS_PX * SCALE as f32) as i32;
+            let r = (scene.map.scale().success_radius_px() * scale as f32) as i32;
             root.draw(&Circle::new(to_px(g), r, goal_colour(k).stroke_width(2))).map_err(err)?;
         }
         for (&p, o) in positions.iter().zip(&outcomes) {
@@ -73,5 +82,5 @@ pub fn trace_picture(
         }
         root.present().map_err(err)?;
     }
-    image::RgbImage::from_raw(side, side, buf).ok_or_else(|| "picture buffer has the wrong size".to_string())
+    image::RgbImage::from_raw(w, h, buf).ok_or_else(|| "picture buffer has the wrong size".to_string())
 }

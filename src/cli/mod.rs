@@ -158,6 +158,8 @@ pub fn load_scenario(path: &str) -> Result<(Scenario, Scene), String> {
 pub struct FieldSource {
     kind: FieldKind,
     learned: Option<heatplan::model::LearnedField>,
+    /// The resampling note was printed.
+    told: std::cell::Cell<bool>,
 }
 
 impl FieldSource {
@@ -173,16 +175,36 @@ impl FieldSource {
                 Some(heatplan::model::LearnedField::from_bytes_for(&bytes, t).map_err(|e| format!("--weights {}: {e}", path.display()))?)
             }
         };
-        Ok(FieldSource { kind, learned })
+        Ok(FieldSource { kind, learned, told: std::cell::Cell::new(false) })
     }
 
-    /// The fields of a scene; the learned field sees only the image rendered with `seed`.
+    /// The fields of a scene; the learned field sees only the image rendered with `seed` (a map
+    /// of another size than 64 x 64 pooled to 64, which is said on stderr once per source).
     pub fn fields(&self, scene: &Scene, seed: u64) -> ScoreGrid {
         match &self.learned {
-            Some(model) => model.fields(&heatplan::render::render(scene, seed)),
+            Some(model) => {
+                let out = heatplan::fields::learned(model, scene, seed);
+                if let Some(r) = out.resampling {
+                    if !self.told.replace(true) {
+                        eprintln!("{}", resampling_note(self.kind, scene, &r));
+                    }
+                }
+                out.field
+            }
             None => analytic_field(self.kind, scene).expect("analytic field"),
         }
     }
+}
+
+/// What the learned field did with a map of another size.
+pub fn resampling_note(kind: FieldKind, scene: &Scene, r: &heatplan::fields::Resampling) -> String {
+    format!(
+        "note: the {} field was trained on 64 x 64 maps: this {} map was pooled to 64 cells on its longer side ({:.2} cells per network pixel); {:.1}% of its free cells lie under obstacle pixels there and are invisible to the network (the exact field uses the map as it is)",
+        kind.name(),
+        scene.map.grid(),
+        r.factor,
+        100.0 * r.free_closed
+    )
 }
 
 /// A progress bar on stderr (indicatif hides it when stderr is not a terminal).

@@ -9,7 +9,8 @@ pub struct RenderArgs {
     /// Output PNG.
     #[arg(short, long, default_value = "input.png")]
     pub output: String,
-    /// Upscale factor for viewing (1 = the network's 64 x 64 input).
+    /// Upscale factor for viewing (1 = the network's 64 x 64 input; a map of another size is shown
+    /// pooled to 64, as the network sees it).
     #[arg(long, default_value_t = 1)]
     pub scale: u32,
 }
@@ -19,7 +20,13 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
     if a.scale == 0 || a.scale > 64 {
         return Err(format!("--scale: must be in 1..=64, got {}", a.scale));
     }
-    let img = heatplan::render::render(&scene, sc.seed());
+    let img = if scene.map.grid() == heatplan::map::Grid::PAPER {
+        heatplan::render::render(&scene, sc.seed())
+    } else {
+        let (small, r) = heatplan::fields::paper_size_scene(&scene);
+        eprintln!("{}", super::resampling_note(heatplan::fields::FieldKind::Learned, &scene, &r));
+        heatplan::render::render(&small, sc.seed())
+    };
     let img = image::imageops::resize(&img, 64 * a.scale, 64 * a.scale, image::imageops::FilterType::Nearest);
     img.save(&a.output).map_err(|e| format!("{}: cannot write: {e}", a.output))?;
     eprintln!("wrote {}", a.output);
