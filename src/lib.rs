@@ -16,6 +16,7 @@
 //! - [`forward`]: the forward process, particles random-walking out of the goals;
 //! - [`sampler`]: the annealed Langevin sampler;
 //! - [`metrics`]: success, collisions, KL, mode shares, the state of a particle;
+//! - [`inspect`]: what the teaching views show (cross-sections, field angle errors, run history);
 //! - [`session`]: one interactive run (scene, field, sampler, particle states), under the page;
 //! - [`baselines`]: behaviour cloning, Gaussian diffusion, Gaussian diffusion + RRT*;
 //! - [`eval`]: the evaluation protocol;
@@ -29,6 +30,7 @@ pub mod forward;
 pub mod generate;
 pub mod heat;
 pub mod import;
+pub mod inspect;
 pub mod map;
 pub mod metrics;
 pub mod model;

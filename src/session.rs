@@ -16,6 +16,7 @@ use crate::eval::planning_field;
 use crate::fields::{self, FieldKind, Resampling};
 use crate::forward::Forward;
 use crate::heat::{self, HeatLevels};
+use crate::inspect::{self, AngleSummary, HistoryPoint, Profile};
 use crate::map::{Grid, Map, Scene, Starts};
 use crate::metrics::{self, ParticleState, RunMetrics};
 use crate::model::LearnedField;
@@ -196,6 +197,10 @@ struct Run {
     /// Flat views of `states` for drawing: the kind byte and the goal (-1 = none).
     kinds: Vec<u8>,
     goals: Vec<i8>,
+    /// Counts after each call of [`Session::step`] (and at the start).
+    history: Vec<HistoryPoint>,
+    /// Positions at the end of each finished level, in run order (the widest level first).
+    snapshots: Vec<Vec<[f32; 2]>>,
 }
 
 impl Run {
@@ -207,6 +212,29 @@ impl Run {
             self.kinds[k] = s.kind() as u8;
             self.goals[k] = s.goal().map_or(-1, |g| g as i8);
         }
+    }
+
+    fn record(&mut self) {
+        let mut p = HistoryPoint {
+            iterations: self.sampler.iterations_done(),
+            reached: 0,
+            moving: 0,
+            collided: 0,
+            stranded: 0,
+            per_goal: vec![0; self.scene.goals.len()],
+        };
+        for s in &self.states {
+            match s {
+                ParticleState::Moving => p.moving += 1,
+                ParticleState::Reached(g) => {
+                    p.reached += 1;
+                    p.per_goal[*g] += 1;
+                }
+                ParticleState::Collided => p.collided += 1,
+                ParticleState::Stranded => p.stranded += 1,
+            }
+        }
+        self.history.push(p);
     }
 }
 
@@ -532,8 +560,16 @@ impl Session {
 
     /// The chosen score field (the exact one reuses the heat of [`Session::compute_heat`]).
     pub fn compute_field(&mut self) -> Result<(), String> {
-        self.resampling = None;
-        let grid = match self.kind {
+        let (grid, resampling) = self.field_for(self.kind)?;
+        self.resampling = resampling;
+        self.field = Some(Rc::new(grid));
+        Ok(())
+    }
+
+    /// A field of the current scene and how a learned one resampled the map (the exact field
+    /// reuses the heat of [`Session::compute_heat`] and keeps it).
+    fn field_for(&mut self, kind: FieldKind) -> Result<(ScoreGrid, Option<Resampling>), String> {
+        Ok(match kind {
             FieldKind::Exact => {
                 let h = match self.heat.take() {
                     Some(h) => h,
@@ -541,29 +577,36 @@ impl Session {
                 };
                 let g = heat::score_fields(&self.scene.map, &h);
                 self.heat = Some(h);
-                g
+                (g, None)
             }
-            FieldKind::Gaussian => heat::gaussian_field(&self.scene),
-            FieldKind::Learned => self.learned_field()?,
+            FieldKind::Gaussian => (heat::gaussian_field(&self.scene), None),
+            FieldKind::Learned => {
+                self.load_learned()?;
+                let model = self.learned.as_ref().ok_or("learned: no model")?;
+                let out = fields::learned(model, &self.scene, RENDER_SEED);
+                (out.field, out.resampling)
+            }
             FieldKind::LearnedGaussian => {
                 let model = self.learned_gaussian.as_ref().ok_or(
                     "learned-gaussian: no weights loaded (call load_weights(\"learned-gaussian\", bytes) with pretrained/gaussian.bpk)",
                 )?;
                 let out = fields::learned(model, &self.scene, RENDER_SEED);
-                self.resampling = out.resampling;
-                out.field
+                (out.field, out.resampling)
             }
-        };
-        self.field = Some(Rc::new(grid));
-        Ok(())
+        })
     }
 
-    /// The learned heat-kernel field of the current scene (loads the embedded U-net once); also
-    /// the warm-up pass of the page.
-    pub fn learned_field(&mut self) -> Result<ScoreGrid, String> {
+    /// Load the embedded learned heat-kernel U-net once (unless other weights were handed over).
+    fn load_learned(&mut self) -> Result<(), String> {
         if self.learned.is_none() {
             self.learned = Some(LearnedField::pretrained().map_err(|e| format!("learned: {e}"))?);
         }
+        Ok(())
+    }
+
+    /// The learned heat-kernel field of the current scene; also the warm-up pass of the page.
+    pub fn learned_field(&mut self) -> Result<ScoreGrid, String> {
+        self.load_learned()?;
         let model = self.learned.as_ref().ok_or("learned: no model")?;
         let out = fields::learned(model, &self.scene, RENDER_SEED);
         self.resampling = out.resampling;
@@ -625,24 +668,8 @@ impl Session {
     /// equal-weight mixture of normals of std sigma_i at the goals, at cell centres, normalised
     /// per level.
     pub fn export_gaussian_heat(&self) -> Vec<f32> {
-        let goals = &self.scene.goals;
         let (grid, scale) = (self.scene.map.grid(), self.scene.map.scale());
-        let mut out = vec![0.0f32; LEVELS * grid.cells()];
-        if goals.is_empty() {
-            return out;
-        }
-        for (i, level) in out.chunks_exact_mut(grid.cells()).enumerate() {
-            let s2 = scale.sigma_px(i) * scale.sigma_px(i);
-            for (c, v) in level.iter_mut().enumerate() {
-                let p = grid.centre(c);
-                *v = goals.iter().map(|g| (-((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2)).exp()).sum();
-            }
-            let total: f32 = level.iter().sum();
-            if total > 0.0 {
-                level.iter_mut().for_each(|v| *v /= total);
-            }
-        }
-        out
+        (0..LEVELS).flat_map(|i| inspect::gaussian_kernel(grid, scale, &self.scene.goals, i)).collect()
     }
 
     /// The network's input image as RGBA, 64 x 64 (exactly what the learned field sees: for a
@@ -709,8 +736,11 @@ impl Session {
             states: vec![ParticleState::Moving; n],
             kinds: vec![0; n],
             goals: vec![-1; n],
+            history: Vec::new(),
+            snapshots: Vec::new(),
         };
         run.classify();
+        run.record();
         self.run = Some(run);
         Ok(())
     }
@@ -728,10 +758,65 @@ impl Session {
     pub fn step(&mut self, iterations: usize) -> Result<usize, String> {
         let run = self.run.as_mut().ok_or("run: no run yet (call reset() first)")?;
         let before = run.sampler.iterations_done();
-        let todo = iterations.min(run.sampler.params().total_iters() - before);
-        run.sampler.steps(todo, run.field.as_ref(), &run.scene.map);
+        let per_level = run.sampler.params().iters_per_level;
+        let mut todo = iterations.min(run.sampler.params().total_iters() - before);
+        // In chunks that end at level boundaries, so the positions at the end of each level
+        // are kept for the level scrubber.
+        while todo > 0 {
+            let chunk = todo.min(per_level - run.sampler.iterations_done() % per_level);
+            run.sampler.steps(chunk, run.field.as_ref(), &run.scene.map);
+            todo -= chunk;
+            if run.sampler.iterations_done().is_multiple_of(per_level) {
+                run.snapshots.push(run.sampler.positions().to_vec());
+            }
+        }
         run.classify();
+        if run.sampler.iterations_done() > before {
+            run.record();
+        }
         Ok(run.sampler.iterations_done() - before)
+    }
+
+    /// The counts after each [`Session::step`] of the run, from its start (empty without a run).
+    pub fn history(&self) -> &[HistoryPoint] {
+        self.run.as_ref().map_or(&[], |r| &r.history)
+    }
+
+    /// The particles' positions at the end of `level` (1-based; level 10 runs first), if the
+    /// run got that far.
+    pub fn snapshot(&self, level: usize) -> Result<Option<&[[f32; 2]]>, String> {
+        let i = level_index(level)?;
+        Ok(self.run.as_ref().and_then(|r| r.snapshots.get(LEVELS - 1 - i)).map(Vec::as_slice))
+    }
+
+    /// The heat of `level` (1-based) along the line a -> b, for the insulator kernel (needs
+    /// [`Session::compute_heat`]) and the plain Gaussian kernel, `samples` points.
+    pub fn cross_section(&self, level: usize, a: [f32; 2], b: [f32; 2], samples: usize) -> Result<Profile, String> {
+        let i = level_index(level)?;
+        if !(2..=4096).contains(&samples) {
+            return Err(format!("samples: must be in 2..=4096, got {samples}"));
+        }
+        for (name, p) in [("a", a), ("b", b)] {
+            if !p[0].is_finite() || !p[1].is_finite() {
+                return Err(format!("{name}: non-finite number"));
+            }
+        }
+        let map = &self.scene.map;
+        let insulator = normalised(self.heat_ref()?.smoothed(i));
+        let gaussian = inspect::gaussian_kernel(map.grid(), map.scale(), &self.scene.goals, i);
+        Ok(inspect::profile(map, &insulator, &gaussian, a, b, samples))
+    }
+
+    /// The angle between the score fields `a` and `b` of `level` (1-based) in every free cell
+    /// (degrees; NaN in insulators and where either field is zero), and its summary. Computes
+    /// both fields for the current scene (learned ones need their weights).
+    pub fn compare(&mut self, a: FieldKind, b: FieldKind, level: usize) -> Result<(Vec<f32>, AngleSummary), String> {
+        let i = level_index(level)?;
+        let fa = self.field_for(a)?.0;
+        let fb = self.field_for(b)?.0;
+        let err = inspect::angle_error(&fa, &fb, i, self.scene.map.insulators());
+        let summary = inspect::summarise_angles(&err);
+        Ok((err, summary))
     }
 
     /// The run's sampler (positions, starts, collision flags...).

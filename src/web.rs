@@ -256,6 +256,33 @@ impl Planner {
     pub fn progress(&self) -> R<JsValue> {
         obj(&self.0.progress())
     }
+    /// The counts after each `step` of the run: `[{iterations, reached, moving, collided,
+    /// stranded, perGoal}]` (the live plots).
+    pub fn history(&self) -> R<JsValue> {
+        obj(&self.0.history())
+    }
+    /// Positions x0 y0 ... at the end of `level` (1-based), or undefined if the run has not
+    /// got there (the level scrubber).
+    pub fn snapshot(&self, level: usize) -> R<Option<Vec<f32>>> {
+        Ok(self.0.snapshot(level).map_err(e)?.map(|p| p.iter().flatten().copied().collect()))
+    }
+    /// The heat of `level` along the line (ax, ay) -> (bx, by): `{distance, insulator,
+    /// gaussian, obstacle}` at `samples` points (the cross-section view; needs compute()).
+    pub fn cross_section(&self, level: usize, ax: f32, ay: f32, bx: f32, by: f32, samples: usize) -> R<JsValue> {
+        obj(&self.0.cross_section(level, [ax, ay], [bx, by], samples).map_err(e)?)
+    }
+    /// The angle between fields `a` and `b` of `level` per cell (degrees, null where not
+    /// compared) and its summary `{cells, mean, median, within30}`: `{error, summary}`.
+    pub fn compare(&mut self, a: JsValue, b: JsValue, level: usize) -> R<JsValue> {
+        let (fa, fb) = (named(&a, "a")?, named(&b, "b")?);
+        let (error, summary) = self.0.compare(fa, fb, level).map_err(e)?;
+        #[derive(Serialize)]
+        struct Compared {
+            error: Vec<f32>,
+            summary: crate::inspect::AngleSummary,
+        }
+        obj(&Compared { error, summary })
+    }
     /// Has the run finished?
     pub fn done(&self) -> bool {
         self.0.done()

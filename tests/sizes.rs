@@ -36,9 +36,9 @@ fn magnify(scene: &Scene, k: usize) -> Scene {
 fn the_levels_scale_with_the_longer_side() {
     assert_eq!(Scale::of(64, 64), Scale::PAPER);
     let s = Scale::of(128, 96);
-    for i in 0..LEVELS {
-        assert_eq!(s.level_n(i), 2 * LEVEL_N[i]);
-        assert_eq!(s.level_steps(i), 2 * (2 * LEVEL_N[i]).pow(2), "heat time grows as s^2");
+    for (i, n) in LEVEL_N.iter().enumerate() {
+        assert_eq!(s.level_n(i), 2 * n);
+        assert_eq!(s.level_steps(i), 2 * (2 * n).pow(2), "heat time grows as s^2");
     }
     assert_eq!(s.px_per_unit(), 64.0);
     assert_eq!(s.success_radius_px(), 10.0);
@@ -78,7 +78,7 @@ fn version_2_round_trips_any_size_radius_and_png_mask() {
 
     // A 512 x 512 maze-like mask stays well under the file limit.
     let grid = Grid::new(512, 512).unwrap();
-    let maze: Vec<bool> = (0..grid.cells()).map(|c| grid.xy(c).0 % 8 == 0 && grid.xy(c).1 % 64 != 5).collect();
+    let maze: Vec<bool> = (0..grid.cells()).map(|c| grid.xy(c).0.is_multiple_of(8) && grid.xy(c).1 % 64 != 5).collect();
     let big = Scene { map: Map::with_grid(grid, maze, 1).unwrap(), goals: vec![[4.5, 4.5]], starts: Starts::Anywhere };
     let json = Scenario::from_scene("maze", &big, 100, 0).to_json();
     assert!(json.len() < 20_000, "{} bytes", json.len());
@@ -99,9 +99,9 @@ fn version_2_fields_are_checked_with_their_names() {
     let png16 = heatplan::scenario::mask_png(Grid::new(16, 16).unwrap(), &[false; 256]);
     assert!(err(&format!(r#"{{"version": 2, {base}, "size": 64, "mask": {{"png": "{png16}"}}}}"#))
         .contains("the image is 16 x 16; the map is 64 x 64"));
-    assert!(err(&format!(r#"{{"version": 2, "name": "t", "goals": [[100, 20]], "size": [96, 64]}}"#))
+    assert!(err(r#"{"version": 2, "name": "t", "goals": [[100, 20]], "size": [96, 64]}"#)
         .contains("goals[0]: x = 100 is outside the map (0..96)"));
-    scenario::load(format!(r#"{{"version": 2, "name": "t", "goals": [[90, 20]], "size": [96, 64]}}"#).as_bytes()).unwrap();
+    scenario::load(br#"{"version": 2, "name": "t", "goals": [[90, 20]], "size": [96, 64]}"#).unwrap();
 }
 
 #[test]
@@ -146,7 +146,7 @@ fn the_network_sees_a_magnified_map_exactly_as_the_original() {
     assert_eq!(r.free_closed, 0.0);
     // A 1-cell corridor of a 128 map is closed at 64 and the report says so.
     let grid = Grid::new(128, 128).unwrap();
-    let obstacles: Vec<bool> = (0..grid.cells()).map(|c| grid.xy(c).0 % 2 == 0).collect();
+    let obstacles: Vec<bool> = (0..grid.cells()).map(|c| grid.xy(c).0.is_multiple_of(2)).collect();
     let s = Scene::new(Map::with_grid(grid, obstacles, 0).unwrap(), vec![[1.5, 64.5]]);
     assert_eq!(paper_size_scene(&s).1.free_closed, 1.0);
 }
