@@ -7,6 +7,7 @@ import { View } from './view.js';
 import { Tools } from './tools.js';
 import { PRESETS, DEFAULT_PRESET, presetById } from './presets.js';
 import { statusText, mapDescription, levelText, sealedGoals, compareText } from './words.js';
+import { Teach } from './teach.js'; // the teaching views (issue 12)
 
 const $ = (id) => document.getElementById(id);
 const STORE_KEY = 'heatplan.user-scenario';
@@ -25,6 +26,7 @@ const controller = new Controller();
 let view; // the canvases' views, made once the wasm (and so the map size) is there
 let cmpView;
 let tools;
+let teach = null; // the teaching views (js/teach.js)
 let bgImage = null;
 let bgVersion = -1;
 let userTouched = false; // the user changed the map since the page opened
@@ -49,6 +51,8 @@ function show(msg, isError = false, kind = 'info') {
 }
 
 function currentLevel() {
+  const pinned = teach && teach.pinnedLevel(); // the level scrubber's
+  if (pinned) return pinned;
   if (eng.mode === 'forward') return eng.forwardLevel();
   return eng.state().level;
 }
@@ -72,7 +76,7 @@ function layersFor(which) {
   const heat = heatAll ? heatAll.subarray(i * cells, (i + 1) * cells) : null;
   const scoreAll = f ? (gaussian ? f.gfield : f.field) : null;
   const score = scoreAll && $('quiver').checked ? scoreAll.subarray(i * cells * 2, (i + 1) * cells * 2) : null;
-  return {
+  const L = {
     mask: eng.mask,
     insulators: eng.info ? eng.info.insulators : null,
     background: useBg ? bgImage : null,
@@ -86,11 +90,12 @@ function layersFor(which) {
     goalStates: eng.info ? eng.info.goalStates : [],
     sealed: sealedGoals(eng),
   };
+  return teach ? teach.layers(which, L, level) : L;
 }
 
 let layersKey = '';
 function refreshLayers(force = false) {
-  const key = [eng.mapVersion, eng.fieldVersion, currentLevel(), $('bg').checked, $('heat').checked, $('quiver').checked, eng.compare, view.cell].join(':');
+  const key = [eng.mapVersion, eng.fieldVersion, currentLevel(), $('bg').checked, $('heat').checked, $('quiver').checked, eng.compare, view.cell, teach && teach.layersKey()].join(':');
   if (!force && key === layersKey) return;
   layersKey = key;
   view.setLayers(layersFor('main'));
@@ -101,7 +106,8 @@ function fitCanvases() {
   const wrap = $('canvases');
   const avail = wrap.clientWidth;
   const maxH = Math.max(240, window.innerHeight - 250);
-  const size = eng.compare ? Math.min((avail - 12) / 2, maxH) : Math.min(avail, maxH, 760);
+  const teachSize = teach && teach.fit(avail, maxH);
+  const size = teachSize ?? (eng.compare ? Math.min((avail - 12) / 2, maxH) : Math.min(avail, maxH, 760));
   view.resize(size);
   cmpView.resize(size);
   refreshLayers(true);
@@ -143,11 +149,13 @@ function updatePerf() {
 function frame(now) {
   const t0 = performance.now();
   eng.tick(now);
+  if (teach) teach.tick(now);
   const t1 = performance.now();
   refreshLayers();
   eng.ensureFrame();
-  view.draw(eng.frame, preview);
+  view.draw(teach ? teach.frameFor(eng.frame) : eng.frame, teach ? teach.preview(preview) : preview);
   if (eng.compare && eng.cmpFrame) cmpView.draw(eng.cmpFrame, null);
+  if (teach) teach.draw(now, preview);
   const t2 = performance.now();
   updateTexts(now);
   const work = performance.now() - t0;
@@ -440,6 +448,7 @@ function wire() {
     const t = e.target;
     const typing = t && (t.tagName === 'TEXTAREA' || (t.tagName === 'INPUT' && !['checkbox', 'radio', 'range', 'file'].includes(t.type)) || t.tagName === 'SELECT');
     if (typing) return;
+    if (teach && teach.key(e)) return; // the teaching views' keys (arrows, PageUp / PageDown, 1-6)
     const k = e.key;
     const map = { b: 'brush', e: 'eraser', x: 'rect', g: 'goal', a: 'start' };
     if (k === ' ') {
@@ -537,6 +546,32 @@ async function main() {
   syncControls();
   if (!autoplay) eng.userPaused = true;
   controller.follow(eng);
+  // The teaching views (issue 12): what the page lends them.
+  teach = new Teach(eng, {
+    $, layersFor, setParam, loadPreset,
+    get view() {
+      return view;
+    },
+    checked: (id) => $(id).checked,
+    setToggle: (id, on) => {
+      if ($(id).checked !== on) toggle(id);
+    },
+    setField: (kind) => {
+      $('field').value = kind;
+      $('field').dispatchEvent(new Event('change'));
+    },
+    presetValue: () => $('preset').value,
+    refresh: () => refreshLayers(true),
+    fit: fitCanvases,
+  });
+  if (q.has('view')) {
+    try {
+      teach.setView(q.get('view'));
+      if (q.has('step') && teach.view === 'present') teach.present.go(Number(q.get('step')) - 1);
+    } catch (e) {
+      show(e.message, true);
+    }
+  }
   fitCanvases();
   updateTexts(performance.now(), true);
   requestAnimationFrame(frame);
@@ -546,7 +581,7 @@ async function main() {
 function pageState() {
   const base = { phase: controller.phase, ready: window.heatplan.ready, error: controller.error };
   if (!eng.main || controller.phase === 'loading') return { ...base, planVersion: 0, running: false, done: false };
-  return { ...eng.state(), ...base, error: eng.error ?? controller.error };
+  return { ...eng.state(), ...base, error: eng.error ?? controller.error, view: teach ? teach.view : 'map', teach: teach ? teach.state() : null };
 }
 
 // The test hook and a small console API (a stub in index.html answers before this module runs).
@@ -565,6 +600,7 @@ window.heatplan = {
   load: (json) => importText(typeof json === 'string' ? json : JSON.stringify(json), 'scenario'),
   setSeed: (seed) => eng.setSeed(seed),
   statusText: () => $('status').textContent,
+  teach: () => teach,
   ready: false,
 };
 

@@ -64,7 +64,7 @@ export function nextSeed(seed) {
 }
 
 /** Zero-copy views of a planner's particles (fresh each frame: memory may grow). */
-function particleViews(p) {
+export function particleViews(p) {
   const n = p.particle_count();
   if (!n || !memory) return { pos: new Float32Array(0), status: new Uint8Array(0), goal: new Int8Array(0) };
   const buf = memory.buffer;
@@ -434,7 +434,7 @@ export class Engine extends EventTarget {
 
   forwardReset() {
     try {
-      this.main.forward_reset(this.particles, this.seed, true);
+      this.main.forward_reset(this.particles, this.seed, this.forwardInsulated !== false); // false: the presentation's walk through walls
       if (this.compare) {
         this.cmp.forward_reset(this.particles, this.seed, false);
         this.cmpSources = this.cmp.forward_sources();

@@ -68,6 +68,19 @@ export const PRESETS = [
       particles: 3000, seed: 6,
     },
   },
+  {
+    // The presentation's map (js/present.js): a wall between the start region and the goal,
+    // with a door near the bottom, far from the straight line to the goal.
+    id: 'present-door',
+    label: 'Wall with a side door',
+    scenario: {
+      name: 'present-door', size: 64,
+      obstacles: [{ rect: [30, 0, 4, 46] }, { rect: [30, 53, 4, 11] }],
+      goals: [[50, 16]],
+      starts: { rect: [4, 4, 20, 56] },
+      particles: 3000, seed: 7,
+    },
+  },
 ];
 
 export const DEFAULT_PRESET = 'sealed-room';
