@@ -22,7 +22,10 @@ const page = context.pages()[0] || (await context.newPage());
 page.on('pageerror', (e) => console.log('pageerror', e.message));
 const result = { userAgent: await page.evaluate(() => navigator.userAgent) };
 try {
-  await page.goto(`${base}?scenario=${encodeURIComponent(JSON.stringify(SCENARIO))}&speed=4`);
+  // VIEW=plots (or another teaching view of js/teach.js) measures the page with that view on.
+  const view = process.env.VIEW ? `&view=${encodeURIComponent(process.env.VIEW)}` : '';
+  result.view = process.env.VIEW || 'map';
+  await page.goto(`${base}?scenario=${encodeURIComponent(JSON.stringify(SCENARIO))}&speed=4${view}`);
   await page.waitForFunction(() => window.heatplan?.ready && window.heatplan.state().planVersion >= 1 && window.heatplan.state().particles === 10000);
   await page.evaluate(() => {
     window.heatplan.engine.autoRestart = true; // keep running for the measurement

@@ -133,7 +133,7 @@ export class Section {
 
   draw() {
     const ctx = fitCanvas(this.canvas, this.width, Math.round(this.width * 0.66));
-    const f = frame(ctx, { left: 52, bottom: 34 });
+    const f = frame(ctx, { left: 52, bottom: 34, top: 22 });
     axes(ctx, f);
     const p = this.profile;
     if (!p || !p.distance.length) {
@@ -169,12 +169,12 @@ export class Section {
         text(ctx, v.toExponential(0), f.x0 - 4 * f.dpr, Y(v), 'right', 'middle');
       }
     } else {
-      text(ctx, max.toExponential(1), f.x0 - 4 * f.dpr, Y(max), 'right', 'middle');
+      text(ctx, (max * 1.05).toExponential(1), f.x0 - 4 * f.dpr, f.y0, 'right', 'middle');
       text(ctx, '0', f.x0 - 4 * f.dpr, f.y1, 'right', 'middle');
     }
     text(ctx, '0', f.x0, f.y1 + 4 * f.dpr, 'left', 'top');
     text(ctx, `${dmax.toFixed(0)} cells along the line`, f.x1, f.y1 + 4 * f.dpr, 'right', 'top');
-    text(ctx, `heat, level ${this.level}`, f.x0 + 6 * f.dpr, f.y0 + 2 * f.dpr, 'left', 'top', PLOT.ink);
+    text(ctx, `heat along the line, level ${this.level}${log ? ' (log scale)' : ''}`, f.x0, f.y0 - 6 * f.dpr, 'left', 'bottom', PLOT.ink);
     const xs = p.distance.map(X);
     polyline(ctx, xs, p.gaussian.map(Y), SECTION.gaussian, 2.5 * f.dpr, [6 * f.dpr, 4 * f.dpr]);
     polyline(ctx, xs, p.insulator.map(Y), SECTION.insulator, 3 * f.dpr);

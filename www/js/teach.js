@@ -20,7 +20,7 @@ const HINTS = {
   map: '',
   levels: 'Drag the slider or press ← → to look at one level: its heat, its score and the particles at its end.',
   'cross-section': 'Drag a line across a wall on the map: the plot shows the heat along it.',
-  compare: 'Field A is the page’s field; choose field B. Both runs start from the same particles.',
+  compare: 'Field A is the page’s field; choose field B. Both runs start from the same particles; the slider picks the level of the angle map.',
   plots: 'The plots follow the run: the share of particles in each state, and at each goal.',
   present: 'Full screen, five steps: → or PageDown for the next, ← or PageUp to go back, Esc to leave.',
 };
@@ -101,7 +101,7 @@ export class Teach {
     const r = document.querySelector(`input[name=view][value="${v}"]`);
     if (r) r.checked = true;
     if (this.hint) this.hint.textContent = HINTS[v];
-    this.levels.show(v === 'levels' || v === 'cross-section');
+    this.levels.show(v === 'levels' || v === 'cross-section' || v === 'compare');
     this.section.show(v === 'cross-section');
     this.plots.show(v === 'plots');
     if (v === 'compare' && this.eng.compare) this.app.setToggle('compare', false);
