@@ -150,3 +150,23 @@ fn the_network_sees_a_magnified_map_exactly_as_the_original() {
     let s = Scene::new(Map::with_grid(grid, obstacles, 0).unwrap(), vec![[1.5, 64.5]]);
     assert_eq!(paper_size_scene(&s).1.free_closed, 1.0);
 }
+
+#[test]
+fn radius_0_to_3_all_plan_the_magnified_maze() {
+    let loaded = scenario::load(&std::fs::read("examples/maze.json").unwrap()).unwrap();
+    let big = magnify(&loaded.scene, 2);
+    for r in 0..=3 {
+        let mut scene = big.clone();
+        scene.map = scene.map.with_radius(r).unwrap();
+        assert!(scene.unreachable_goals().is_empty(), "radius {r}");
+        let m = run_scene(&scene, &heat::exact_field(&scene), 100, SamplerParams::robust(OnCollision::Reject), 9).unwrap();
+        assert!(m.success_rate.unwrap() >= 0.95, "radius {r}: {m:?}");
+    }
+    // A larger robot keeps its centre further from the walls: the blocked cells (the collision
+    // check) are the obstacles for r <= 1 and grow from r = 2; the insulators grow with every r.
+    let count = |v: &[bool]| v.iter().filter(|&&b| b).count();
+    let maps: Vec<_> = (0..=3).map(|r| big.map.with_radius(r).unwrap()).collect();
+    assert_eq!(count(maps[0].blocked()), count(maps[1].blocked()));
+    assert!(count(maps[1].blocked()) < count(maps[2].blocked()) && count(maps[2].blocked()) < count(maps[3].blocked()));
+    assert!(maps.windows(2).all(|w| count(w[0].insulators()) < count(w[1].insulators())));
+}
