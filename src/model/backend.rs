@@ -11,9 +11,10 @@
 //! - `cuda` feature: burn's CUDA backend on the default CUDA device (needs the CUDA driver at
 //!   run time). It wins over `wgpu`, which wins over the CPU backends.
 //!
-//! The CPU backends stay the default and the reference (`tests/backend.rs`); the test suite
-//! only proves that the GPU builds compile (`cargo check --features wgpu` / `cuda`), since this
-//! machine has no GPU.
+//! The CPU backends stay the default and the reference (`tests/backend.rs`). This machine has
+//! no GPU: the test suite proves that the wgpu build compiles (`cargo check --features wgpu`).
+//! The cuda build is not checked here: burn's CUDA stack runs a build script that downloads an
+//! LLVM bundle (`tracel-llvm-bundler`), which this machine's network refuses.
 //!
 //! Training wraps the same device in autodiff ([`train_device`], native only).
 //! Threads: the Flex backend uses rayon natively; set `RAYON_NUM_THREADS=1` before the first
