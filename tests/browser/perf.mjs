@@ -22,15 +22,15 @@ const page = context.pages()[0] || (await context.newPage());
 page.on('pageerror', (e) => console.log('pageerror', e.message));
 const result = { userAgent: await page.evaluate(() => navigator.userAgent) };
 try {
-  // VIEW=plots (or another teaching view of js/teach.js) measures the page with that view on.
-  const view = process.env.VIEW ? `&view=${encodeURIComponent(process.env.VIEW)}` : '';
-  result.view = process.env.VIEW || 'map';
-  await page.goto(`${base}?scenario=${encodeURIComponent(JSON.stringify(SCENARIO))}&speed=4${view}`);
+  await page.goto(`${base}?scenario=${encodeURIComponent(JSON.stringify(SCENARIO))}&speed=4`);
   await page.waitForFunction(() => window.heatplan?.ready && window.heatplan.state().planVersion >= 1 && window.heatplan.state().particles === 10000);
   await page.evaluate(() => {
     window.heatplan.engine.autoRestart = true; // keep running for the measurement
     window.heatplan.engine.holdMs = 0;
   });
+  // VIEW=plots (or another teaching view of js/teach.js) measures the page with that view on.
+  result.view = process.env.VIEW || 'map';
+  if (process.env.VIEW) await page.evaluate((v) => window.heatplan.teach().setView(v), process.env.VIEW);
   // Let the U-net warm-up (its own worker, at idle) finish before timing frames.
   await page.waitForFunction(() => !window.heatplan.engine.hasLearned || (window.heatplan.engine.svc.warm && typeof window.heatplan.engine.svc.warm === 'object'), null, { timeout: 60000 });
   result.learnedWarmUp = await page.evaluate(() => window.heatplan.engine.svc.warm);

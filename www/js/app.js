@@ -5,9 +5,9 @@ import { Engine, LIMITS, CELLS, MAX_PARTICLES, clampParticles } from './engine.j
 import { Controller } from './controller.js';
 import { View } from './view.js';
 import { Tools } from './tools.js';
+import { Teach } from './teach.js'; // the teaching views (issue 12)
 import { PRESETS, DEFAULT_PRESET, presetById } from './presets.js';
 import { statusText, mapDescription, levelText, sealedGoals, compareText } from './words.js';
-import { Teach } from './teach.js'; // the teaching views (issue 12)
 
 const $ = (id) => document.getElementById(id);
 const STORE_KEY = 'heatplan.user-scenario';
@@ -76,7 +76,7 @@ function layersFor(which) {
   const heat = heatAll ? heatAll.subarray(i * cells, (i + 1) * cells) : null;
   const scoreAll = f ? (gaussian ? f.gfield : f.field) : null;
   const score = scoreAll && $('quiver').checked ? scoreAll.subarray(i * cells * 2, (i + 1) * cells * 2) : null;
-  const L = {
+  return {
     mask: eng.mask,
     insulators: eng.info ? eng.info.insulators : null,
     background: useBg ? bgImage : null,
@@ -90,15 +90,14 @@ function layersFor(which) {
     goalStates: eng.info ? eng.info.goalStates : [],
     sealed: sealedGoals(eng),
   };
-  return teach ? teach.layers(which, L, level) : L;
 }
 
 let layersKey = '';
 function refreshLayers(force = false) {
-  const key = [eng.mapVersion, eng.fieldVersion, currentLevel(), $('bg').checked, $('heat').checked, $('quiver').checked, eng.compare, view.cell, teach && teach.layersKey()].join(':');
+  const key = [eng.mapVersion, eng.fieldVersion, currentLevel(), $('bg').checked, $('heat').checked, $('quiver').checked, eng.compare, view.cell].join(':');
   if (!force && key === layersKey) return;
   layersKey = key;
-  view.setLayers(layersFor('main'));
+  view.setLayers(teach ? teach.layers('main', layersFor('main'), currentLevel()) : layersFor('main'));
   if (eng.compare) cmpView.setLayers(layersFor('cmp'));
 }
 
@@ -106,11 +105,15 @@ function fitCanvases() {
   const wrap = $('canvases');
   const avail = wrap.clientWidth;
   const maxH = Math.max(240, window.innerHeight - 250);
-  const teachSize = teach && teach.fit(avail, maxH);
-  const size = teachSize ?? (eng.compare ? Math.min((avail - 12) / 2, maxH) : Math.min(avail, maxH, 760));
+  const size = eng.compare ? Math.min((avail - 12) / 2, maxH) : Math.min(avail, maxH, 760);
   view.resize(size);
   cmpView.resize(size);
   refreshLayers(true);
+  const teachSize = teach && teach.fit(avail, maxH); // a teaching view's own size of the map
+  if (teachSize) {
+    view.resize(teachSize);
+    refreshLayers(true);
+  }
 }
 
 // -- status, level line, description ------------------------------------------------------------
@@ -546,6 +549,8 @@ async function main() {
   syncControls();
   if (!autoplay) eng.userPaused = true;
   controller.follow(eng);
+  fitCanvases();
+  updateTexts(performance.now(), true);
   // The teaching views (issue 12): what the page lends them.
   teach = new Teach(eng, {
     $, layersFor, setParam, loadPreset,
@@ -572,8 +577,6 @@ async function main() {
       show(e.message, true);
     }
   }
-  fitCanvases();
-  updateTexts(performance.now(), true);
   requestAnimationFrame(frame);
 }
 
@@ -581,12 +584,13 @@ async function main() {
 function pageState() {
   const base = { phase: controller.phase, ready: window.heatplan.ready, error: controller.error };
   if (!eng.main || controller.phase === 'loading') return { ...base, planVersion: 0, running: false, done: false };
-  return { ...eng.state(), ...base, error: eng.error ?? controller.error, view: teach ? teach.view : 'map', teach: teach ? teach.state() : null };
+  return { ...eng.state(), ...base, error: eng.error ?? controller.error };
 }
 
 // The test hook and a small console API (a stub in index.html answers before this module runs).
 window.heatplan = {
-  state: pageState,
+  // With what the teaching views show (js/teach.js): view, teach.
+  state: () => ({ ...pageState(), view: teach ? teach.view : 'map', teach: teach ? teach.state() : null }),
   engine: eng,
   controller,
   limits: () => LIMITS,

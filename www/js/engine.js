@@ -434,11 +434,13 @@ export class Engine extends EventTarget {
 
   forwardReset() {
     try {
-      this.main.forward_reset(this.particles, this.seed, this.forwardInsulated !== false); // false: the presentation's walk through walls
+      this.main.forward_reset(this.particles, this.seed, true);
       if (this.compare) {
         this.cmp.forward_reset(this.particles, this.seed, false);
         this.cmpSources = this.cmp.forward_sources();
       }
+      // The presentation's walk through walls (js/present.js): no insulators.
+      if (this.forwardInsulated === false) this.main.forward_reset(this.particles, this.seed, false);
       this.forwardFrame = 0;
       this.fwdSources = this.main.forward_sources();
       this.fwdError = null;

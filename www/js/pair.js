@@ -135,7 +135,11 @@ export class Pair {
       if (!this.view) {
         this.view = new View(this.canvas);
         this.planner = new this.eng.w.Planner();
+        // B defaults to the field the page does not run: the learned U-net against the exact
+        // kernel, the exact kernel against any other.
+        this.kind = this.eng.fieldKind === 'exact' ? (this.eng.hasLearned ? 'learned' : 'gaussian') : 'exact';
       }
+      for (const sel of [this.selA, this.selB]) sel.querySelector('option[value=learned]').disabled = !this.eng.hasLearned;
       if (this.selB.value !== this.kind) this.selB.value = this.kind;
       this.request();
     }
@@ -368,7 +372,7 @@ export class Pair {
     };
     const ta = `A, ${FIELD_WORDS[a]}: ${countsText(eng.counts)}`;
     if (this.countsA.textContent !== ta) this.countsA.textContent = ta;
-    const tb = this.error ? `B: ${this.error}` : this.installed ? `B, ${FIELD_WORDS[this.kind]}: ${countsText(this.counts)}` : 'Computing field B…';
+    const tb = this.error ? `B: ${this.error}` : this.installed ? `B, ${FIELD_WORDS[this.kind]}: ${countsText(this.counts)}` : eng.goals.length ? 'Computing field B…' : 'Add a goal to plan.';
     if (this.countsB.textContent !== tb) this.countsB.textContent = tb;
     const e = this.errors[level];
     const ts = e
