@@ -21,6 +21,8 @@ use std::io::{Cursor, Read as _};
 use std::path::Path;
 
 use image::{DynamicImage, ImageFormat, ImageReader};
+
+use crate::scenario::Scenario;
 use yaml_rust2::{Yaml, YamlLoader};
 
 /// Largest side, in px or characters, of a file that is imported at all.
@@ -171,6 +173,10 @@ pub enum ImportError {
     Line { file: String, line: usize, message: String },
     #[error("{option}: {message}")]
     Option { option: &'static str, message: String },
+    /// The map does not make a scenario (no free space under the radius...); the file is
+    /// named once it is known.
+    #[error("{message}")]
+    Map { message: String },
 }
 
 fn field(file: &str, field: &'static str, message: impl Into<String>) -> ImportError {
@@ -568,6 +574,8 @@ pub struct Imported {
     pub unknown: usize,
     /// ROS maps: the YAML's origin.
     pub origin: Option<[f64; 3]>,
+    /// ROS maps: the name of the image file read (as given).
+    pub image: Option<String>,
 }
 
 /// The occupancy of a ROS map from its YAML fields and the bytes of its image (`image_name` is
@@ -589,7 +597,7 @@ pub fn ros_occupancy(yaml: &RosYaml, image_name: &str, image_bytes: &[u8], unkno
         })
         .collect();
     let occupancy = Occupancy { width: g.width, height: g.height, obstacle, cell_m: Some(yaml.resolution as f32) };
-    Ok(Imported { occupancy, format: Format::Ros, unknown: n_unknown, origin: Some(yaml.origin) })
+    Ok(Imported { occupancy, format: Format::Ros, unknown: n_unknown, origin: Some(yaml.origin), image: None })
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -652,8 +660,8 @@ fn read_capped(path: &Path, cap: u64) -> Result<Vec<u8>, ImportError> {
     Ok(bytes)
 }
 
-/// Read a map file: the parsers above behind file reading (a ROS YAML's `image` is relative to
-/// the YAML's folder).
+/// Read a map file: the bytes of the file (and, for a ROS YAML, of the image it names,
+/// relative to the YAML's folder) through [`read_map`], the path of the page's dropped files.
 pub fn load_path(path: &Path, opts: &ImportOptions) -> Result<Imported, ImportError> {
     let name = path.display().to_string();
     let format = match opts.format {
@@ -667,20 +675,79 @@ pub fn load_path(path: &Path, opts: &ImportOptions) -> Result<Imported, ImportEr
         }
         f => f,
     };
-    let plain = |occupancy| Imported { occupancy, format, unknown: 0, origin: None };
+    let opts = ImportOptions { format, ..*opts };
+    if format != Format::Ros {
+        return read_map(&[(name, read_capped(path, MAX_FILE_BYTES)?)], &opts);
+    }
+    let yaml_bytes = read_capped(path, MAX_YAML_BYTES)?;
+    let yaml = parse_ros_yaml(&name, &yaml_bytes)?;
+    let image_path = path.parent().unwrap_or(Path::new("")).join(&yaml.image);
+    if !image_path.is_file() {
+        let what = if image_path.exists() { "which is not a file" } else { "which does not exist" };
+        return Err(field(&name, "image", format!("points to \"{}\", {what}", yaml.image)));
+    }
+    let image_bytes = read_capped(&image_path, MAX_FILE_BYTES)?;
+    read_map(&[(name, yaml_bytes), (image_path.display().to_string(), image_bytes)], &opts)
+}
+
+/// The last part of a file name or path (`maps/a.pgm` and `C:\maps\a.pgm` are both `a.pgm`).
+pub fn base_name(name: &str) -> &str {
+    name.rsplit(['/', '\\']).next().unwrap_or(name)
+}
+
+/// The file of a set that holds the map: a ROS YAML if one is among them (its image is looked
+/// up among the others), else the only file.
+fn main_file<N: AsRef<str>, B: AsRef<[u8]>>(files: &[(N, B)], format: Format) -> Result<(usize, Format), ImportError> {
+    let names = || files.iter().map(|(n, _)| format!("\"{}\"", n.as_ref())).collect::<Vec<_>>().join(", ");
+    match files {
+        [] => return Err(option("files", "no file given (a map file, or a ROS YAML with its image)")),
+        [(n, b)] => {
+            let f = if format == Format::Auto { detect_format(n.as_ref(), b.as_ref())? } else { format };
+            return Ok((0, f));
+        }
+        _ => {}
+    }
+    if matches!(format, Format::Auto | Format::Ros) {
+        let is_yaml = |(n, b): &(N, B)| detect_format(n.as_ref(), b.as_ref()).is_ok_and(|f| f == Format::Ros);
+        if let Some(i) = files.iter().position(is_yaml) {
+            return Ok((i, Format::Ros));
+        }
+    }
+    Err(option(
+        "files",
+        format!("{} files given ({}) and none is a ROS map YAML; give one map file, or a ROS YAML with its image", files.len(), names()),
+    ))
+}
+
+/// Read a map from the bytes of its files, `(name, bytes)`: one map file, or a ROS YAML and
+/// the image its `image:` names, looked up among the files by base name (the page's dropped
+/// files; [`load_path`] reads the files from disk and comes here too). Files beyond those are
+/// ignored ([`import_files`] warns about them).
+pub fn read_map<N: AsRef<str>, B: AsRef<[u8]>>(files: &[(N, B)], opts: &ImportOptions) -> Result<Imported, ImportError> {
+    let (main, format) = main_file(files, opts.format)?;
+    let (name, bytes) = (files[main].0.as_ref(), files[main].1.as_ref());
+    let plain = |occupancy| Imported { occupancy, format, unknown: 0, origin: None, image: None };
     match format {
         Format::Ros => {
-            let yaml = parse_ros_yaml(&name, &read_capped(path, MAX_YAML_BYTES)?)?;
-            let image_path = path.parent().unwrap_or(Path::new("")).join(&yaml.image);
-            if !image_path.is_file() {
-                let what = if image_path.exists() { "which is not a file" } else { "which does not exist" };
-                return Err(field(&name, "image", format!("points to \"{}\", {what}", yaml.image)));
-            }
-            let bytes = read_capped(&image_path, MAX_FILE_BYTES)?;
-            ros_occupancy(&yaml, &image_path.display().to_string(), &bytes, opts.unknown)
+            let yaml = parse_ros_yaml(name, bytes)?;
+            let wanted = base_name(&yaml.image);
+            let Some((image_name, image_bytes)) =
+                files.iter().enumerate().find(|(i, (n, _))| *i != main && base_name(n.as_ref()) == wanted).map(|(_, f)| f)
+            else {
+                let others: Vec<&str> = files.iter().enumerate().filter(|(i, _)| *i != main).map(|(_, (n, _))| n.as_ref()).collect();
+                let given = if others.is_empty() { "no other file".to_string() } else { format!("only {}", others.join(", ")) };
+                return Err(field(
+                    name,
+                    "image",
+                    format!("points to \"{}\", which is not among the files given ({given}); give the image with the YAML", yaml.image),
+                ));
+            };
+            let mut imported = ros_occupancy(&yaml, image_name.as_ref(), image_bytes.as_ref(), opts.unknown)?;
+            imported.image = Some(image_name.as_ref().to_string());
+            Ok(imported)
         }
-        Format::MovingAi => Ok(plain(parse_movingai(&name, &read_capped(path, MAX_FILE_BYTES)?)?)),
-        Format::Image | Format::Auto => Ok(plain(parse_image(&name, &read_capped(path, MAX_FILE_BYTES)?, opts.threshold, opts.negate)?)),
+        Format::MovingAi => Ok(plain(parse_movingai(name, bytes)?)),
+        Format::Image | Format::Auto => Ok(plain(parse_image(name, bytes, opts.threshold, opts.negate)?)),
     }
 }
 
@@ -814,4 +881,512 @@ pub fn fraction_closed(src: &Occupancy, out: &Occupancy) -> Closed {
     }
     let fraction = if source_free == 0 { 0.0 } else { closed as f64 / source_free as f64 };
     Closed { source_free, closed, fraction }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scenarios
+
+/// Most start points an imported scenario gets (the particles are dealt to them in turn).
+pub const IMPORT_STARTS: usize = 64;
+
+impl Pool {
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Pool::Any => "any",
+            Pool::Majority => "majority",
+            Pool::Nearest => "nearest",
+        }
+    }
+}
+
+/// Everything an import does, from the file to the scenario: how to read the file, what part
+/// of it to keep and at what size, the robot and the planning problem. `Default` is what
+/// `heatplan import FILE --out OUT.json` does without options.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioOptions {
+    /// The scenario's name (default: the file's base name without its extension, or
+    /// `imported` for a grid that has no file).
+    pub name: Option<String>,
+    /// The file's kind (default: told by the content).
+    pub format: Format,
+    /// ROS maps: what unknown pixels become (default obstacle; ignored with a warning for
+    /// other maps, which have no unknown pixels).
+    pub unknown: Option<Unknown>,
+    /// Plain images: obstacle below this luminance (default 0.5; refused for ROS maps and
+    /// `.map` files, whose files say what is blocked).
+    pub threshold: Option<f32>,
+    /// Plain images: dark is free (refused for ROS maps and `.map` files).
+    pub negate: Option<bool>,
+    /// The part of the source kept, `[x, y, w, h]` in source pixels (default: all).
+    pub crop: Option<[usize; 4]>,
+    /// The output size (default [`default_target`]).
+    pub size: Option<Target>,
+    /// How an output cell is decided from the source pixels under it.
+    pub pool: Pool,
+    /// Robot radius, cells (default 1, the paper's).
+    pub radius: usize,
+    /// Goals in output cells (px of the output map); none: one is chosen ([`to_scenario`]).
+    pub goals: Vec<[f32; 2]>,
+    /// Particles of the scenario (default 100).
+    pub particles: usize,
+    /// The scenario's seed, which also picks the automatic goal and the starts (default 0).
+    pub seed: u64,
+}
+
+impl Default for ScenarioOptions {
+    fn default() -> ScenarioOptions {
+        ScenarioOptions {
+            name: None,
+            format: Format::Auto,
+            unknown: None,
+            threshold: None,
+            negate: None,
+            crop: None,
+            size: None,
+            pool: Pool::Any,
+            radius: crate::params::DILATION,
+            goals: Vec::new(),
+            particles: crate::scenario::DEFAULT_PARTICLES,
+            seed: 0,
+        }
+    }
+}
+
+impl ScenarioOptions {
+    /// The reading part of the options.
+    pub fn import_options(&self) -> ImportOptions {
+        let d = ImportOptions::default();
+        ImportOptions {
+            format: self.format,
+            unknown: self.unknown.unwrap_or(d.unknown),
+            threshold: self.threshold.unwrap_or(d.threshold),
+            negate: self.negate.unwrap_or(d.negate),
+        }
+    }
+
+    /// Refuse the options that do not apply to a file of `format`; warnings for those that are
+    /// merely ignored.
+    fn check_for(&self, file: &str, format: Format) -> Result<Vec<String>, ImportError> {
+        let kind = match format {
+            Format::Ros => Some("a ROS map, whose YAML sets occupied_thresh, free_thresh and negate"),
+            Format::MovingAi => Some("a Moving AI .map, whose characters say what is blocked"),
+            Format::Image | Format::Auto => None,
+        };
+        if let Some(kind) = kind {
+            for (flag, given) in [("--threshold", self.threshold.is_some()), ("--negate", self.negate.is_some())] {
+                if given {
+                    return Err(option(flag, format!("applies to plain images only; {file} is {kind}")));
+                }
+            }
+        }
+        let mut notes = Vec::new();
+        if format != Format::Ros && self.unknown.is_some() {
+            notes.push(format!("--unknown: ignored, {file} is not a ROS map (only ROS maps have unknown pixels)"));
+        }
+        Ok(notes)
+    }
+}
+
+/// The output size when none is asked for: the source's own if each side is in
+/// [`OUT_SIDES`], else the longer side 256 cells for a larger map (the size whose exact field
+/// a page computes in seconds) or 64 cells for a smaller one, the aspect ratio kept.
+pub fn default_target(occ: &Occupancy) -> Target {
+    if OUT_SIDES.contains(&occ.width) && OUT_SIDES.contains(&occ.height) {
+        Target::Cells(occ.width, occ.height)
+    } else if occ.width.max(occ.height) > *OUT_SIDES.end() {
+        Target::Longest(256)
+    } else {
+        Target::Longest(64)
+    }
+}
+
+/// One goal of an imported scenario.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct GoalReport {
+    /// Position in output cells (px of the output map).
+    pub at: [f32; 2],
+    /// Chosen by the import (no goal was given).
+    pub automatic: bool,
+    /// Its free-space component under the radius (None: in an obstacle or an insulator).
+    pub component: Option<u32>,
+    /// Can the particles reach it: is it in the starts' component?
+    pub reachable: bool,
+}
+
+/// What an import did.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Report {
+    /// The scenario's name.
+    pub name: String,
+    /// The map file (a ROS map's YAML), as given.
+    pub file: Option<String>,
+    /// The format it was read as: ros, movingai or image.
+    pub format: Option<&'static str>,
+    /// ROS maps: the image file read.
+    pub image: Option<String>,
+    /// The source's size, W x H px (before the crop).
+    pub source_size: [usize; 2],
+    /// The part kept, [x, y, w, h] px.
+    pub crop: Option<[usize; 4]>,
+    /// The scenario's map, W x H cells.
+    pub output_size: [usize; 2],
+    /// The pooling rule of the resampling.
+    pub pool: &'static str,
+    /// Metres per source pixel, when the file says (ROS maps).
+    pub source_cell_m: Option<f32>,
+    /// Metres per output cell, when known.
+    pub cell_m: Option<f32>,
+    /// Share of the output cells that are obstacles.
+    pub obstacle_fraction: f64,
+    /// Share of the source's free pixels that the resampling turned into obstacle cells.
+    pub free_closed: f64,
+    /// ROS maps: pixels between the thresholds (unknown space).
+    pub unknown_pixels: Option<usize>,
+    /// Robot radius, cells.
+    pub radius: usize,
+    /// Free-space components under the radius (4-connected cells outside the insulators).
+    pub components: u32,
+    /// Cells of the largest component.
+    pub largest_component: usize,
+    /// The component the starts (and the automatic goal) are in, and its cells.
+    pub start_component: u32,
+    pub start_component_cells: usize,
+    pub goals: Vec<GoalReport>,
+    /// Number of start points.
+    pub starts: usize,
+    /// The least distance, px, from the automatic goal or a start to an obstacle cell the robot
+    /// may not enter (capped at 3, the clearance asked for).
+    pub clearance: f32,
+    pub particles: usize,
+    /// The seed as a decimal string (exact beyond 2^53 in JavaScript).
+    pub seed: String,
+    /// What the user should know: unreachable goals, narrow passages, ignored options.
+    pub warnings: Vec<String>,
+}
+
+impl std::fmt::Display for Report {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let [sw, sh] = self.source_size;
+        let [w, h] = self.output_size;
+        if let Some(file) = &self.file {
+            let image = self.image.as_ref().map_or(String::new(), |i| format!(", image {i}"));
+            writeln!(f, "file          {file} ({}{image})", self.format.unwrap_or("grid"))?;
+        }
+        let metres = |c: Option<f32>| c.map_or(String::new(), |c| format!(", {c:.3} m per cell"));
+        writeln!(f, "source        {sw} x {sh} px{}", metres(self.source_cell_m))?;
+        if let Some([x, y, cw, ch]) = self.crop {
+            writeln!(f, "crop          {cw} x {ch} px at ({x}, {y})")?;
+        }
+        writeln!(f, "output        {w} x {h} cells, pool {}{}", self.pool, metres(self.cell_m))?;
+        writeln!(f, "obstacles     {:.1}% of the cells", 100.0 * self.obstacle_fraction)?;
+        writeln!(f, "closed        {:.2}% of the free space by resampling", 100.0 * self.free_closed)?;
+        if let Some(u) = self.unknown_pixels {
+            writeln!(f, "unknown       {u} px")?;
+        }
+        writeln!(
+            f,
+            "components    {} under radius {}; the largest {} cells, the starts' {} cells",
+            self.components, self.radius, self.largest_component, self.start_component_cells
+        )?;
+        for (i, g) in self.goals.iter().enumerate() {
+            let how = if g.automatic { "automatic" } else { "given" };
+            let reach = if g.reachable { "reachable" } else { "NOT reachable from the starts" };
+            writeln!(f, "goal {:<8} ({:.1}, {:.1}), {how}, {reach}", i + 1, g.at[0], g.at[1])?;
+        }
+        writeln!(f, "starts        {} points, clearance {:.1} px", self.starts, self.clearance)?;
+        writeln!(f, "particles     {}  seed {}", self.particles, self.seed)?;
+        for w in &self.warnings {
+            writeln!(f, "warning       {w}")?;
+        }
+        Ok(())
+    }
+}
+
+/// Build a version-2 scenario from an imported grid: crop, resample to the output size with
+/// the pooling rule, the robot radius, goals, starts.
+///
+/// - The starts are in the free-space component (under the radius) with the most cells among
+///   those that have a point at least [`crate::params::CLEARANCE_PX`] (3) px from every
+///   obstacle cell the robot may not enter: up to [`IMPORT_STARTS`] cell centres with that
+///   clearance, drawn without replacement with the seed. If no component has such a point (a
+///   map of corridors narrower than 6 px), the largest component's points of greatest
+///   clearance are used instead, with a warning.
+/// - No goal given: one goal is chosen in that component, at a cell centre with the same
+///   clearance near its geodesic centre (where the longest shortest route to the goal is
+///   shortest, so that no start is needlessly far away). The centre is estimated with two
+///   sweeps of [`crate::baselines::bc::geodesic_distance`]: b the cell farthest from some
+///   cell, c the cell farthest from b; the eccentricity of x is taken as max(d(x, b), d(x, c)),
+///   and the goal is drawn with the seed among the clear cells whose eccentricity is within
+///   1 px + 5% of d(b, c) of the least one. So every particle can reach it.
+/// - Goals given (output cells): used as they are; the report says which ones the starts can
+///   reach (a goal sealed off from the largest free component is not reachable).
+pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario, Report), ImportError> {
+    use crate::map::{Grid, Map};
+    use crate::params::{SamplerParams, CLEARANCE_PX, MAX_GOALS, MAX_PARTICLES, MAX_RADIUS};
+    use crate::sampler::within_bound;
+    use crate::scenario::{mask_png, MaskSpec, SizeSpec, StartsSpec, MAX_SCENARIO_BYTES, VERSION};
+    use rand::{Rng, SeedableRng};
+
+    if opts.radius > MAX_RADIUS {
+        return Err(option("--radius", format!("must be at most {MAX_RADIUS} cells, got {}", opts.radius)));
+    }
+    if !(1..=MAX_PARTICLES).contains(&opts.particles) {
+        return Err(option("--particles", format!("must be in 1..={MAX_PARTICLES}, got {}", opts.particles)));
+    }
+    if opts.goals.len() > MAX_GOALS {
+        return Err(option("--goal", format!("at most {MAX_GOALS} goals, got {}", opts.goals.len())));
+    }
+    if !occ.is_consistent() {
+        return Err(ImportError::Map {
+            message: format!("the mask has {} cells; a {} x {} map has {}", occ.obstacle.len(), occ.width, occ.height, occ.width * occ.height),
+        });
+    }
+    let cropped;
+    let src = match opts.crop {
+        Some([x, y, w, h]) => {
+            cropped = crop(occ, x, y, w, h)?;
+            &cropped
+        }
+        None => occ,
+    };
+    let (w, h) = target_size(src, opts.size.unwrap_or_else(|| default_target(src)))?;
+    let out = resample(src, w, h, opts.pool);
+    let closed = fraction_closed(src, &out);
+    let grid = Grid::new(w, h).map_err(|m| option("--size", m))?;
+    for g in &opts.goals {
+        if !(g[0].is_finite() && g[1].is_finite()) || grid.cell_of(*g).is_none() {
+            return Err(option("--goal", format!("{},{} is outside the map, which is {grid} cells (goals are in output cells)", g[0], g[1])));
+        }
+    }
+    let map = Map::with_grid(grid, out.obstacle.clone(), opts.radius).map_err(|m| option("--radius", m))?;
+    let at = format!("at {grid} cells with radius {}", opts.radius);
+    let hint = "import at a larger --size or with a smaller --radius";
+    let n = map.n_components() as usize;
+    if n == 0 {
+        return Err(ImportError::Map {
+            message: format!("{at} the map has no free cell (the obstacles dilated by the radius and the 2-cell frame cover it); {hint}"),
+        });
+    }
+    let comp = map.components();
+    let mut sizes = vec![0usize; n + 1];
+    for &c in comp {
+        sizes[c as usize] += 1;
+    }
+    let bound = SamplerParams::default().bound;
+    // Clearance of each cell centre of free space inside the sampler's bound (-1 elsewhere).
+    let clearance: Vec<f32> = (0..grid.cells())
+        .map(|c| {
+            let p = grid.centre(c);
+            if comp[c] == 0 || !within_bound(grid, p, bound) {
+                -1.0
+            } else {
+                map.obstacle_distance(p, CLEARANCE_PX)
+            }
+        })
+        .collect();
+    let mut clear = vec![0usize; n + 1];
+    for c in 0..grid.cells() {
+        if clearance[c] >= CLEARANCE_PX {
+            clear[comp[c] as usize] += 1;
+        }
+    }
+    let largest = (1..=n).max_by_key(|&k| (sizes[k], std::cmp::Reverse(k))).unwrap_or(1);
+    let best = (1..=n).max_by_key(|&k| (clear[k] > 0, sizes[k], std::cmp::Reverse(k))).unwrap_or(1);
+    let mut warnings = Vec::new();
+    let need = if clear[best] > 0 {
+        CLEARANCE_PX
+    } else {
+        (0..grid.cells()).filter(|&c| comp[c] as usize == best).map(|c| clearance[c]).fold(-1.0f32, f32::max)
+    };
+    let candidates: Vec<usize> = (0..grid.cells()).filter(|&c| comp[c] as usize == best && clearance[c] >= need && need > 0.0).collect();
+    if candidates.is_empty() {
+        return Err(ImportError::Map { message: format!("{at} the largest free component has no cell inside the sampler's bound; {hint}") });
+    }
+    if need < CLEARANCE_PX {
+        warnings.push(format!(
+            "{at} no free point is {CLEARANCE_PX} px from the obstacles (every passage is narrower than {} px); the starts{} keep {need:.1} px; {hint}",
+            2.0 * CLEARANCE_PX,
+            if opts.goals.is_empty() { " and the goal" } else { "" }
+        ));
+    }
+    if best != largest {
+        warnings.push(format!(
+            "the largest free component ({} cells) has no point {CLEARANCE_PX} px from the obstacles; the starts are in one of {} cells",
+            sizes[largest], sizes[best]
+        ));
+    }
+    let mut rng = rand::rngs::StdRng::seed_from_u64(crate::seed::mix_seed(opts.seed, 0x1_3907));
+    let automatic = opts.goals.is_empty();
+    let goals = if automatic { vec![grid.centre(central_cell(&map, best as u32, &candidates, &mut rng))] } else { opts.goals.clone() };
+    let mut picks = candidates.clone();
+    let k = picks.len().min(IMPORT_STARTS);
+    for i in 0..k {
+        let j = rng.random_range(i..picks.len());
+        picks.swap(i, j);
+    }
+    picks.truncate(k);
+    picks.sort_unstable();
+    let starts: Vec<[f32; 2]> = picks.iter().map(|&c| grid.centre(c)).collect();
+    let goal_reports: Vec<GoalReport> = goals
+        .iter()
+        .map(|&g| {
+            let component = map.goal_component(g);
+            GoalReport { at: g, automatic, component, reachable: component == Some(best as u32) }
+        })
+        .collect();
+    let name = opts.name.clone().unwrap_or_else(|| "imported".to_string());
+    let scenario = Scenario {
+        version: Some(VERSION),
+        name: name.clone(),
+        size: SizeSpec::Dims([w, h]),
+        radius: Some(opts.radius),
+        obstacles: Vec::new(),
+        mask: Some(MaskSpec::Png(mask_png(grid, map.obstacles()))),
+        goals,
+        starts: Some(StartsSpec::Points(starts)),
+        particles: Some(opts.particles),
+        seed: Some(opts.seed),
+    };
+    let (_, scene_warnings) =
+        scenario.to_scene().map_err(|e| ImportError::Map { message: format!("{at} the scenario built does not validate: {e}") })?;
+    // One line for the starts that reach no goal or are close to walls, not one per start.
+    let about_starts = |w: &String, end: &str| w.starts_with("starts[") && w.ends_with(end);
+    let stranded = scene_warnings.iter().filter(|w| about_starts(w, "cannot reach any goal")).count();
+    let near_walls = scene_warnings.iter().filter(|w| about_starts(w, "px to an obstacle")).count();
+    warnings.extend(scene_warnings.into_iter().filter(|w| !about_starts(w, "cannot reach any goal") && !about_starts(w, "px to an obstacle")));
+    if near_walls > 0 {
+        warnings.push(format!("starts: {near_walls} of the {k} starts are closer than {CLEARANCE_PX} px to an obstacle"));
+    }
+    if stranded > 0 {
+        warnings.push(format!(
+            "starts: {stranded} of the {k} starts (in the component of {} cells) cannot reach any goal: their particles will be stranded",
+            sizes[best]
+        ));
+    }
+    let free = map.free_cells();
+    if 4 * sizes[best] < free {
+        warnings.push(format!(
+            "the free space falls apart: the starts' component has {} of the {free} free cells ({:.1}%), in {n} components; \
+             the resampling ({:.1}% of the free space closed) or the radius closed the passages between them; \
+             import at a larger --size, with --pool nearest or with a smaller --radius",
+            sizes[best],
+            100.0 * sizes[best] as f64 / free as f64,
+            100.0 * closed.fraction
+        ));
+    }
+    let bytes = scenario.to_json().len();
+    if bytes > MAX_SCENARIO_BYTES {
+        return Err(ImportError::Map {
+            message: format!("{at} the scenario would have {bytes} bytes, more than a scenario file may ({MAX_SCENARIO_BYTES}); use a smaller --size"),
+        });
+    }
+    let chosen_clearance = picks
+        .iter()
+        .copied()
+        .chain(automatic.then(|| grid.cell_of(scenario.goals[0]).map(|(x, y)| grid.idx(x, y))).flatten())
+        .map(|c| clearance[c])
+        .fold(CLEARANCE_PX, f32::min);
+    let report = Report {
+        name,
+        file: None,
+        format: None,
+        image: None,
+        source_size: [occ.width, occ.height],
+        crop: opts.crop,
+        output_size: [w, h],
+        pool: opts.pool.name(),
+        source_cell_m: occ.cell_m,
+        cell_m: out.cell_m,
+        obstacle_fraction: out.obstacle_fraction(),
+        free_closed: closed.fraction,
+        unknown_pixels: None,
+        radius: opts.radius,
+        components: n as u32,
+        largest_component: sizes[largest],
+        start_component: best as u32,
+        start_component_cells: sizes[best],
+        goals: goal_reports,
+        starts: k,
+        clearance: chosen_clearance,
+        particles: opts.particles,
+        seed: opts.seed.to_string(),
+        warnings,
+    };
+    Ok((scenario, report))
+}
+
+/// A clear cell near the geodesic centre of component `label` (see [`to_scenario`]).
+fn central_cell(map: &crate::map::Map, label: u32, candidates: &[usize], rng: &mut impl rand::Rng) -> usize {
+    use crate::baselines::bc::geodesic_distance;
+    let (grid, comp) = (map.grid(), map.components());
+    let farthest = |d: &[f32]| {
+        (0..grid.cells())
+            .filter(|&c| comp[c] == label && d[c].is_finite())
+            .max_by(|&a, &b| d[a].total_cmp(&d[b]).then(b.cmp(&a)))
+            .unwrap_or(candidates[0])
+    };
+    let d0 = geodesic_distance(map, grid.centre(candidates[0]));
+    let b = farthest(&d0);
+    let db = geodesic_distance(map, grid.centre(b));
+    let c = farthest(&db);
+    let dc = geodesic_distance(map, grid.centre(c));
+    let ecc = |x: usize| db[x].max(dc[x]);
+    let least = candidates.iter().map(|&x| ecc(x)).fold(f32::INFINITY, f32::min);
+    let slack = 1.0 + 0.05 * db[c];
+    let near: Vec<usize> = candidates.iter().copied().filter(|&x| ecc(x) <= least + slack).collect();
+    near[rng.random_range(0..near.len())]
+}
+
+/// The base name of a file without its extension (`maps/den101d.map` is `den101d`).
+fn stem(file: &str) -> String {
+    let base = base_name(file);
+    match base.rsplit_once('.') {
+        Some((s, _)) if !s.is_empty() => s.to_string(),
+        _ => base.to_string(),
+    }
+}
+
+/// The last steps of an import from a file: the options checked against the format, the
+/// scenario, the report's file fields.
+fn finish(file: &str, imported: Imported, opts: &ScenarioOptions, mut notes: Vec<String>) -> Result<(Scenario, Report), ImportError> {
+    notes.extend(opts.check_for(file, imported.format)?);
+    let named = ScenarioOptions { name: Some(opts.name.clone().unwrap_or_else(|| stem(file))), ..opts.clone() };
+    let (scenario, mut report) = to_scenario(&imported.occupancy, &named).map_err(|e| match e {
+        ImportError::Map { message } => ImportError::File { file: file.to_string(), message },
+        e => e,
+    })?;
+    report.file = Some(file.to_string());
+    report.format = Some(imported.format.name());
+    report.image = imported.image;
+    report.unknown_pixels = (imported.format == Format::Ros).then_some(imported.unknown);
+    notes.append(&mut report.warnings);
+    report.warnings = notes;
+    Ok((scenario, report))
+}
+
+/// Import a map from the bytes of its files (the page's dropped files: one map file, or a ROS
+/// YAML and its image, looked up by base name; [`read_map`]) and build its scenario
+/// ([`to_scenario`]). Files that are not used are named in a warning.
+pub fn import_files<N: AsRef<str>, B: AsRef<[u8]>>(files: &[(N, B)], opts: &ScenarioOptions) -> Result<(Scenario, Report), ImportError> {
+    let (main, format) = main_file(files, opts.format)?;
+    let file = files[main].0.as_ref();
+    opts.check_for(file, format)?;
+    let imported = read_map(files, &opts.import_options())?;
+    let notes = files
+        .iter()
+        .enumerate()
+        .filter(|(i, (n, _))| *i != main && imported.image.as_deref() != Some(n.as_ref()))
+        .map(|(_, (n, _))| format!("{}: not used (the map is {file})", n.as_ref()))
+        .collect();
+    finish(file, imported, opts, notes)
+}
+
+/// Import a map file from disk ([`load_path`]) and build its scenario ([`to_scenario`]): what
+/// `heatplan import` does.
+pub fn import_path(path: &Path, opts: &ScenarioOptions) -> Result<(Scenario, Report), ImportError> {
+    let imported = load_path(path, &opts.import_options())?;
+    finish(&path.display().to_string(), imported, opts, Vec::new())
 }

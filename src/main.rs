@@ -1,4 +1,4 @@
-//! The `heatplan` command line: plan, render, eval, train, bench.
+//! The `heatplan` command line: plan, render, eval, train, bench, import.
 //!
 //! A thin layer over the library: argument parsing, file I/O, progress bars and pictures.
 //! Bad input prints a message naming the problem and exits with status 2.
@@ -24,6 +24,8 @@ enum Command {
     Eval(cli::eval::EvalArgs),
     /// Train the U-net score model on random maps.
     Train(cli::train::TrainArgs),
+    /// Import a real map (ROS map_server, Moving AI .map, image) as a scenario file.
+    Import(cli::import::ImportArgs),
     /// Time the solver and the other stages, with the plain explicit loop for comparison.
     Bench(cli::bench::BenchArgs),
 }
@@ -36,6 +38,7 @@ fn main() {
         Command::Eval(a) => cli::eval::run(a),
         Command::Train(a) => cli::train::run(a),
         Command::Bench(a) => cli::bench::run(a),
+        Command::Import(a) => cli::import::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e}");

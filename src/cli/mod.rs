@@ -4,6 +4,7 @@ pub mod bench;
 pub mod charts;
 pub mod draw;
 pub mod eval;
+pub mod import;
 pub mod plan;
 pub mod render;
 pub mod table;
