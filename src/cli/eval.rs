@@ -5,7 +5,7 @@ use heatplan::fields::FieldKind;
 use heatplan::metrics::RunMetrics;
 use serde::Serialize;
 
-use super::{check_count, load_scenario, progress, refuse_unused, FieldSource, SamplerArgs};
+use super::{check_count, load_scenario_with, progress, refuse_unused, FieldSource, SamplerArgs};
 
 #[derive(clap::Args)]
 pub struct EvalArgs {
@@ -41,6 +41,10 @@ pub struct EvalArgs {
     /// page or plan with `heatplan plan`).
     #[arg(long, value_name = "DIR")]
     pub export_episodes: Option<std::path::PathBuf>,
+    /// With scenario files: the robot radius in cells, instead of each file's (0..=8; 1 is
+    /// the paper's).
+    #[arg(long, value_name = "R")]
+    pub radius: Option<usize>,
     /// Print one JSON object to stdout.
     #[arg(long)]
     pub json: bool,
@@ -143,7 +147,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
             ("--export-episodes", a.export_episodes.is_some()),
         ];
         refuse_unused("with scenario files (each file has its own seed)", &random_only)?;
-        let loaded: Vec<_> = a.scenarios.iter().map(|p| load_scenario(p).map(|l| (p, l))).collect::<Result<_, _>>()?;
+        let loaded: Vec<_> = a.scenarios.iter().map(|p| load_scenario_with(p, a.radius).map(|l| (p, l))).collect::<Result<_, _>>()?;
         let pb = progress(loaded.len() as u64, "scenarios");
         let mut runs = Vec::new();
         for (path, (sc, scene)) in &loaded {
@@ -156,6 +160,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         pb.finish_and_clear();
         groups.push(("file".into(), runs));
     } else {
+        refuse_unused("without scenario files (the random episodes have the paper's radius)", &[("--radius", a.radius.is_some())])?;
         let episodes = episodes(a)?;
         let seed = a.seed.unwrap_or(SEED);
         let samples = a.samples.unwrap_or(100);
@@ -257,6 +262,7 @@ fn run_table(a: &EvalArgs) -> Result<(), String> {
         ("--weights", a.weights.is_some()),
         ("--families", a.families),
         ("--export-episodes", a.export_episodes.is_some()),
+        ("--radius", a.radius.is_some()),
     ]);
     refuse_unused("with --table (each method has its own recipe; only --on-collision is shared)", &unused)?;
     let episodes = episodes(a)?;

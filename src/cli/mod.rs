@@ -143,16 +143,43 @@ pub fn refuse_unused(mode: &str, given: &[(&str, bool)]) -> Result<(), String> {
 /// Read and validate a scenario file through the library's one validation path
 /// ([`scenario::load`]); every error starts with the file name, warnings go to stderr.
 pub fn load_scenario(path: &str) -> Result<(Scenario, Scene), String> {
+    load_scenario_with(path, None)
+}
+
+/// [`load_scenario`] with the robot radius of `--radius` instead of the file's: the file is
+/// validated with that radius (a version 1 file becomes version 2, which it is a subset of).
+pub fn load_scenario_with(path: &str, radius: Option<usize>) -> Result<(Scenario, Scene), String> {
     use std::io::Read as _;
+    if let Some(r) = radius {
+        check_radius(r)?;
+    }
     let file = std::fs::File::open(path).map_err(|e| format!("{path}: cannot read: {e}"))?;
     // Read at most one byte past the limit: a huge file (or /dev/zero) is refused, not read.
     let mut bytes = Vec::new();
     file.take(MAX_SCENARIO_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("{path}: cannot read: {e}"))?;
-    let loaded = scenario::load(&bytes).map_err(|e| format!("{path}: {e}"))?;
+    let loaded = match radius {
+        None => scenario::load(&bytes),
+        Some(r) => scenario::parse_bytes(&bytes).and_then(|mut sc| {
+            sc.version = Some(sc.version().max(2));
+            sc.radius = Some(r);
+            let (scene, warnings) = sc.to_scene()?;
+            Ok(scenario::Loaded { scenario: sc, scene, warnings })
+        }),
+    }
+    .map_err(|e| format!("{path}: {e}"))?;
     for w in &loaded.warnings {
         eprintln!("warning: {path}: {w}");
     }
     Ok((loaded.scenario, loaded.scene))
+}
+
+/// `--radius` must be in 0..=MAX_RADIUS cells.
+pub fn check_radius(r: usize) -> Result<usize, String> {
+    if r <= heatplan::params::MAX_RADIUS {
+        Ok(r)
+    } else {
+        Err(format!("--radius: must be at most {} cells, got {r}", heatplan::params::MAX_RADIUS))
+    }
 }
 
 /// Computes the score fields of scenes for one field kind (the learned model is loaded once).

@@ -4,7 +4,7 @@ use heatplan::fields::FieldKind;
 use heatplan::metrics::evaluate;
 use heatplan::sampler::Sampler;
 
-use super::{check_count, load_scenario, FieldSource, SamplerArgs};
+use super::{check_count, load_scenario_with, FieldSource, SamplerArgs};
 
 #[derive(clap::Args)]
 pub struct PlanArgs {
@@ -25,6 +25,9 @@ pub struct PlanArgs {
     /// Sampler seed (default: the scenario's, or 0).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Robot radius in cells, instead of the scenario's (0..=8; 1 is the paper's).
+    #[arg(long, value_name = "R")]
+    pub radius: Option<usize>,
     /// Print the metrics as JSON.
     #[arg(long)]
     pub json: bool,
@@ -37,7 +40,7 @@ pub fn run(a: &PlanArgs) -> Result<(), String> {
     if let Some(n) = a.particles {
         check_count("--particles", n)?;
     }
-    let (sc, scene) = load_scenario(&a.scenario)?;
+    let (sc, scene) = load_scenario_with(&a.scenario, a.radius)?;
     let n = a.particles.unwrap_or(sc.particles());
     let seed = a.seed.unwrap_or(sc.seed());
     let source = FieldSource::with_weights(a.field, a.weights.as_deref())?;
