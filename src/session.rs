@@ -387,6 +387,22 @@ impl Session {
         Ok(warnings)
     }
 
+    /// Import a real map from the bytes of its files, `(name, bytes)` (one map file, or a ROS
+    /// YAML and the image it names, found by base name), build its scenario
+    /// ([`crate::import::import_files`]) and load it through [`Session::load_scenario`]: on error
+    /// the current map is kept. `options` is a JSON object of [`import_options`]. Returns the
+    /// import's report; its `warnings` hold the load's warnings too.
+    pub fn import_files(&mut self, files: &[(String, Vec<u8>)], options: &str) -> Result<crate::import::Report, String> {
+        let opts = import_options(options)?;
+        let (sc, mut report) = crate::import::import_files(files, &opts).map_err(|e| e.to_string())?;
+        for w in self.load_scenario(sc.to_json().as_bytes())? {
+            if !report.warnings.contains(&w) {
+                report.warnings.push(w);
+            }
+        }
+        Ok(report)
+    }
+
     /// The same obstacles, goals and starts with another robot radius (0..=8 cells).
     pub fn set_radius(&mut self, radius: usize) -> Result<(), String> {
         if radius == self.scene.map.radius() {
@@ -860,4 +876,88 @@ impl Session {
 /// A seed from its decimal digits (the exact u64; JS numbers lose digits beyond 2^53).
 pub fn parse_seed(s: &str) -> Result<u64, String> {
     s.trim().parse().map_err(|_| format!("seed: expected an integer 0..={}, got '{s}'", u64::MAX))
+}
+
+/// The import options of a front end, a JSON object (every field optional; `null` is absent):
+/// `size` (N, the longer side, or [W, H]), `cellM`, `pool` ("any" | "majority" | "nearest"),
+/// `unknown` ("obstacle" | "free"), `threshold`, `negate`, `radius`, `crop` ([x, y, w, h]),
+/// `seed` (decimal string or safe integer), and also `format` ("auto" | "ros" | "movingai" |
+/// "image"), `goals` ([[x, y], ...] in output cells), `particles` and `name`. An unknown or
+/// ill-typed field is an error naming it (`options.size: ...`).
+pub fn import_options(json: &str) -> Result<crate::import::ScenarioOptions, String> {
+    use crate::import::{ScenarioOptions, Target};
+    use serde_json::Value;
+    let text = if json.trim().is_empty() { "{}" } else { json };
+    let value: Value = serde_json::from_str(text).map_err(|e| format!("options: not JSON: {e}"))?;
+    let obj = match value {
+        Value::Object(o) => o,
+        Value::Null => Default::default(),
+        other => return Err(format!("options: expected an object {{size, pool, radius, ...}}, got {other}")),
+    };
+    const KNOWN: [&str; 13] =
+        ["size", "cellM", "pool", "unknown", "threshold", "negate", "radius", "crop", "seed", "format", "goals", "particles", "name"];
+    if let Some(k) = obj.keys().find(|k| !KNOWN.contains(&k.as_str())) {
+        return Err(format!("options.{k}: unknown option (expected one of {})", KNOWN.join(", ")));
+    }
+    let get = |k: &str| obj.get(k).filter(|v| !v.is_null());
+    let bad = |k: &str, what: &str, v: &Value| format!("options.{k}: expected {what}, got {v}");
+    let whole = |k: &str, v: &Value| v.as_u64().map(|n| n as usize).ok_or_else(|| bad(k, "a whole number", v));
+    let number = |k: &str, v: &Value| v.as_f64().map(|n| n as f32).ok_or_else(|| bad(k, "a number", v));
+    let name = |k: &str, v: &Value| v.as_str().map(str::to_string).ok_or_else(|| bad(k, "a string", v));
+    let mut o = ScenarioOptions::default();
+    let size = match get("size") {
+        None => None,
+        Some(v) if v.is_u64() => Some(Target::Longest(whole("size", v)?)),
+        Some(Value::Array(a)) if a.len() == 2 => Some(Target::Cells(whole("size", &a[0])?, whole("size", &a[1])?)),
+        Some(v) => return Err(bad("size", "a number of cells or [width, height]", v)),
+    };
+    let cell_m = get("cellM").map(|v| number("cellM", v)).transpose()?;
+    o.size = match (size, cell_m) {
+        (Some(_), Some(_)) => return Err("options.cellM: give size or cellM, not both".into()),
+        (Some(t), None) => Some(t),
+        (None, Some(m)) => Some(Target::CellM(m)),
+        (None, None) => None,
+    };
+    if let Some(v) = get("pool") {
+        o.pool = name("pool", v)?.parse().map_err(|m| format!("options.pool: {m}"))?;
+    }
+    if let Some(v) = get("unknown") {
+        o.unknown = Some(name("unknown", v)?.parse().map_err(|m| format!("options.unknown: {m}"))?);
+    }
+    if let Some(v) = get("format") {
+        o.format = name("format", v)?.parse().map_err(|m| format!("options.format: {m}"))?;
+    }
+    o.threshold = get("threshold").map(|v| number("threshold", v)).transpose()?;
+    o.negate = get("negate").map(|v| v.as_bool().ok_or_else(|| bad("negate", "true or false", v))).transpose()?;
+    if let Some(v) = get("radius") {
+        o.radius = whole("radius", v)?;
+    }
+    if let Some(v) = get("particles") {
+        o.particles = whole("particles", v)?;
+    }
+    o.crop = match get("crop") {
+        None => None,
+        Some(Value::Array(a)) if a.len() == 4 => {
+            let c: Vec<usize> = a.iter().map(|x| whole("crop", x)).collect::<Result<_, _>>()?;
+            Some([c[0], c[1], c[2], c[3]])
+        }
+        Some(v) => return Err(bad("crop", "[x, y, w, h]", v)),
+    };
+    if let Some(v) = get("goals") {
+        let list = v.as_array().ok_or_else(|| bad("goals", "a list of [x, y]", v))?;
+        o.goals = list
+            .iter()
+            .map(|g| match g.as_array().map(Vec::as_slice) {
+                Some([x, y]) => Ok([number("goals", x)?, number("goals", y)?]),
+                _ => Err(bad("goals", "[x, y]", g)),
+            })
+            .collect::<Result<_, _>>()?;
+    }
+    o.seed = match get("seed") {
+        None => 0,
+        Some(Value::String(s)) => parse_seed(s).map_err(|m| format!("options.{m}"))?,
+        Some(v) => v.as_u64().filter(|&n| n <= 9_007_199_254_740_991).ok_or_else(|| bad("seed", "a decimal string or a safe integer", v))?,
+    };
+    o.name = get("name").map(|v| name("name", v)).transpose()?;
+    Ok(o)
 }

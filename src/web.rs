@@ -114,6 +114,39 @@ impl Planner {
         };
         self.0.load_scenario(&bytes).map_err(e)
     }
+    /// Import a real map and load it like `load_scenario` (on error the current map is kept).
+    /// `files`: an array of `{name: string, bytes: Uint8Array}` (one map file, or a ROS YAML and
+    /// the image its `image:` names, matched by base name); `options`: `{size?: number | [w, h],
+    /// cellM?, pool?: "any" | "majority" | "nearest", unknown?: "obstacle" | "free", threshold?,
+    /// negate?, radius?, crop?: [x, y, w, h], seed?: string}` (also `format?`, `goals?: [[x, y]]`,
+    /// `particles?`, `name?`). Returns the report: `{name, file, format, sourceSize, outputSize,
+    /// cellM, freeClosed, components, goals: [{at, automatic, component, reachable}], starts,
+    /// warnings, ...}`.
+    pub fn import_map(&mut self, files: js_sys::Array, options: JsValue) -> R<JsValue> {
+        let mut list = Vec::with_capacity(files.length() as usize);
+        for (i, item) in files.iter().enumerate() {
+            let field = |k: &str| js_sys::Reflect::get(&item, &JsValue::from_str(k)).unwrap_or(JsValue::UNDEFINED);
+            let name = field("name").as_string().ok_or_else(|| e(format!("files[{i}].name: expected a string")))?;
+            let bytes = field("bytes");
+            let bytes = if let Some(a) = bytes.dyn_ref::<js_sys::Uint8Array>() {
+                a.to_vec()
+            } else if let Some(b) = bytes.dyn_ref::<js_sys::ArrayBuffer>() {
+                js_sys::Uint8Array::new(b).to_vec()
+            } else {
+                return Err(e(format!("files[{i}].bytes: expected a Uint8Array")));
+            };
+            list.push((name, bytes));
+        }
+        let options = if options.is_undefined() || options.is_null() {
+            String::new()
+        } else {
+            js_sys::JSON::stringify(&options)
+                .ok()
+                .and_then(|s| s.as_string())
+                .ok_or_else(|| e("options: not a plain object (pass the seed as a string, not a BigInt)"))?
+        };
+        obj(&self.0.import_files(&list, &options).map_err(e)?)
+    }
     /// The current map as scenario JSON (`pretty`: indented for export).
     pub fn scenario_json(&self, name: JsValue, particles: usize, seed_: JsValue, pretty: bool) -> R<String> {
         self.0.scenario_json(&text(&name, "name")?, particles, seed(&seed_)?, pretty).map_err(e)
