@@ -1141,7 +1141,13 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
     }
     if !occ.is_consistent() {
         return Err(ImportError::Map {
-            message: format!("the mask has {} cells; a {} x {} map has {}", occ.obstacle.len(), occ.width, occ.height, occ.width * occ.height),
+            message: format!(
+                "the mask has {} cells; a {} x {} map has {}",
+                occ.obstacle.len(),
+                occ.width,
+                occ.height,
+                occ.width * occ.height
+            ),
         });
     }
     let cropped;
@@ -1158,7 +1164,10 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
     let grid = Grid::new(w, h).map_err(|m| option("--size", m))?;
     for g in &opts.goals {
         if !(g[0].is_finite() && g[1].is_finite()) || grid.cell_of(*g).is_none() {
-            return Err(option("--goal", format!("{},{} is outside the map, which is {grid} cells (goals are in output cells)", g[0], g[1])));
+            return Err(option(
+                "--goal",
+                format!("{},{} is outside the map, which is {grid} cells (goals are in output cells)", g[0], g[1]),
+            ));
         }
     }
     let map = Map::with_grid(grid, out.obstacle.clone(), opts.radius).map_err(|m| option("--radius", m))?;
@@ -1203,7 +1212,9 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
     };
     let candidates: Vec<usize> = (0..grid.cells()).filter(|&c| comp[c] as usize == best && clearance[c] >= need && need > 0.0).collect();
     if candidates.is_empty() {
-        return Err(ImportError::Map { message: format!("{at} the largest free component has no cell inside the sampler's bound; {hint}") });
+        return Err(ImportError::Map {
+            message: format!("{at} the largest free component has no cell inside the sampler's bound; {hint}"),
+        });
     }
     if need < CLEARANCE_PX {
         warnings.push(format!(
@@ -1256,7 +1267,8 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
     let about_starts = |w: &String, end: &str| w.starts_with("starts[") && w.ends_with(end);
     let stranded = scene_warnings.iter().filter(|w| about_starts(w, "cannot reach any goal")).count();
     let near_walls = scene_warnings.iter().filter(|w| about_starts(w, "px to an obstacle")).count();
-    warnings.extend(scene_warnings.into_iter().filter(|w| !about_starts(w, "cannot reach any goal") && !about_starts(w, "px to an obstacle")));
+    warnings
+        .extend(scene_warnings.into_iter().filter(|w| !about_starts(w, "cannot reach any goal") && !about_starts(w, "px to an obstacle")));
     if near_walls > 0 {
         warnings.push(format!("starts: {near_walls} of the {k} starts are closer than {CLEARANCE_PX} px to an obstacle"));
     }
@@ -1280,7 +1292,9 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
     let bytes = scenario.to_json().len();
     if bytes > MAX_SCENARIO_BYTES {
         return Err(ImportError::Map {
-            message: format!("{at} the scenario would have {bytes} bytes, more than a scenario file may ({MAX_SCENARIO_BYTES}); use a smaller --size"),
+            message: format!(
+                "{at} the scenario would have {bytes} bytes, more than a scenario file may ({MAX_SCENARIO_BYTES}); use a smaller --size"
+            ),
         });
     }
     let chosen_clearance = picks

@@ -956,7 +956,9 @@ pub fn import_options(json: &str) -> Result<crate::import::ScenarioOptions, Stri
     o.seed = match get("seed") {
         None => 0,
         Some(Value::String(s)) => parse_seed(s).map_err(|m| format!("options.{m}"))?,
-        Some(v) => v.as_u64().filter(|&n| n <= 9_007_199_254_740_991).ok_or_else(|| bad("seed", "a decimal string or a safe integer", v))?,
+        Some(v) => {
+            v.as_u64().filter(|&n| n <= 9_007_199_254_740_991).ok_or_else(|| bad("seed", "a decimal string or a safe integer", v))?
+        }
     };
     o.name = get("name").map(|v| name("name", v)).transpose()?;
     Ok(o)

@@ -146,7 +146,11 @@ fn import_prints_its_report_and_writes_a_version_2_scenario() {
     // The text report names what was done.
     let r = heatplan(&["import", s(&ros), "--size", "128", "--out", s(&out)]);
     let text = String::from_utf8_lossy(&r.stdout);
-    for want in ["source        1536 x 1504 px, 0.020 m per cell", "output        128 x 125 cells, pool any, 0.240 m per cell", "automatic, reachable"] {
+    for want in [
+        "source        1536 x 1504 px, 0.020 m per cell",
+        "output        128 x 125 cells, pool any, 0.240 m per cell",
+        "automatic, reachable",
+    ] {
         assert!(text.contains(want), "{text}");
     }
     // Given goals are kept as they are; the same seed gives the same file.
@@ -193,7 +197,11 @@ fn plan(scene: &Scene, particles: usize, seed: u64) -> Planned {
         .zip(sampler.positions())
         .filter(|(&st, &p)| {
             let reach = scene.reachable_goals(st);
-            scene.goals.iter().enumerate().any(|(g, q)| !reach.contains(&g) && ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt() <= radius)
+            scene
+                .goals
+                .iter()
+                .enumerate()
+                .any(|(g, q)| !reach.contains(&g) && ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt() <= radius)
         })
         .count();
     Planned { success: m.success_rate, stranded: m.stranded, at_unreachable, solve }
