@@ -11,11 +11,14 @@ fn maps() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/maps")
 }
 
-fn file(rel: &str, name: &str) -> (String, Vec<u8>) {
+/// A dropped file: its name and bytes.
+type Dropped = (String, Vec<u8>);
+
+fn file(rel: &str, name: &str) -> Dropped {
     (name.to_string(), std::fs::read(maps().join(rel)).unwrap())
 }
 
-fn warehouse() -> Vec<(String, Vec<u8>)> {
+fn warehouse() -> Vec<Dropped> {
     // As a page gets them: base names only, the image first.
     vec![file("ros-small-warehouse/map.pgm", "map.pgm"), file("ros-small-warehouse/map.yaml", "map.yaml")]
 }
@@ -57,7 +60,7 @@ fn an_import_error_keeps_the_current_map() {
     s.import_files(&[file("den101d.map", "den101d.map")], "{}").unwrap();
     let before = (s.geometry(), s.scenario_info());
     assert_eq!((before.0.width, before.0.height), (73, 41));
-    let cases: Vec<(Vec<(String, Vec<u8>)>, &str, &str)> = vec![
+    let cases: Vec<(Vec<Dropped>, &str, &str)> = vec![
         (warehouse(), r#"{"threshold": 0.3}"#, "--threshold: applies to plain images only; map.yaml is a ROS map"),
         (warehouse(), r#"{"negate": true}"#, "--negate: applies to plain images only"),
         (
