@@ -5,7 +5,8 @@
 //
 // Attributes:
 //   scenario  a preset id (paper-one-goal, paper-two-goals, paper-unreachable, maze, narrow-door,
-//             sealed-room), a scenario JSON (docs/method.md §10), or the URL of a scenario file
+//             sealed-room), a scenario JSON (docs/method.md §10; version 2 for maps of any size,
+//             16..512 cells a side), or the URL of a scenario file
 //   particles 100 .. the library's MAX_PARTICLES (default: the scenario's)
 //   field     exact | gaussian | learned | learned-gaussian (default exact)
 //   rule      reject | stop (default reject)
@@ -14,7 +15,7 @@
 //
 // All paths are relative to this file, so the folder works from any static host, offline.
 
-import { Engine, CELLS } from './js/engine.js';
+import { Engine } from './js/engine.js';
 import { Controller } from './js/controller.js';
 import { View } from './js/view.js';
 import { Tools } from './js/tools.js';
@@ -177,10 +178,16 @@ class HeatPlanner extends HTMLElement {
       if (key !== this.layersKey) {
         this.layersKey = key;
         const i = level - 1;
+        const g = eng.geom;
+        const cells = g.cells;
+        const heat = eng.fields && eng.fields.cells === cells && eng.fields.heat;
         this.view.setLayers({
+          width: g.width,
+          height: g.height,
+          scale: g.scale,
           mask: eng.mask,
           insulators: eng.info ? eng.info.insulators : null,
-          heat: eng.fields && eng.fields.heat ? eng.fields.heat.subarray(i * CELLS, (i + 1) * CELLS) : null,
+          heat: heat ? heat.subarray(i * cells, (i + 1) * cells) : null,
           starts: eng.starts,
           goals: eng.goals,
           goalStates: eng.info ? eng.info.goalStates : [],
@@ -205,7 +212,8 @@ class HeatPlanner extends HTMLElement {
   fit() {
     const w = this.clientWidth || 480;
     const h = this.hasAttribute('fill') ? Math.max(160, window.innerHeight - 90) : Infinity;
-    this.view.resize(Math.min(w, h));
+    // A square box for a square map; a wide map gets the width and its own height.
+    this.view.resize(Math.min(w, h), Math.min(w, h));
     this.layersKey = '';
   }
 

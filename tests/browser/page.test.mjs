@@ -233,7 +233,7 @@ async function main() {
       assert.equal(await particlesInObstacles(page), 0, 'no particle inside the new wall either');
       assert.equal(after.reachedPerGoal[1], 0);
       assert.ok(after.reachedPerGoal[0] >= 0.9 * after.particles, `reached A after the stroke: ${after.reachedPerGoal[0]}`);
-      assert.match(page.url(), /[?&]scenario=/, 'the edited map is in the URL');
+      assert.match(page.url(), /[?&#]scenario=/, 'the edited map is in the URL');
     });
     await page.screenshot({ path: `${OUT}after-stroke.png` });
 

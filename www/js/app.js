@@ -1,15 +1,24 @@
 // The full demo page: controls, keyboard, status line, URL and local storage, import / export,
 // PNG, and the test hook window.heatplan.
 
-import { Engine, LIMITS, CELLS, MAX_PARTICLES, clampParticles } from './engine.js';
+import { Engine, LIMITS, MAX_PARTICLES, MAX_RADIUS, MIN_SIDE, MAX_SIDE, clampParticles } from './engine.js';
 import { Controller } from './controller.js';
 import { View } from './view.js';
 import { Tools } from './tools.js';
 import { PRESETS, DEFAULT_PRESET, presetById } from './presets.js';
-import { statusText, mapDescription, levelText, sealedGoals, compareText } from './words.js';
+import { statusText, mapDescription, levelText, sealedGoals, compareText, resamplingText, importText as importReportText, sizeText } from './words.js';
 
 const $ = (id) => document.getElementById(id);
 const STORE_KEY = 'heatplan.user-scenario';
+// The longest address the page writes (characters). A choice of the page, not of the method:
+// browsers take about 2 MB (Chrome), but long links break in mail and chat. A map whose link
+// would be longer stays in this browser's storage (the address says #map=local) and the page
+// says so; Export JSON shares it. A 512 x 512 map as a v2 scenario (PNG mask) takes 15-95 KB.
+const URL_LIMIT = 256 * 1024;
+// Sizes offered for a new empty map and for imports (within the library's limits).
+const SIZE_CHOICES = [64, 128, 256, 512];
+// The import's longest side unless the user picks another (the brief's default for the page).
+const DEFAULT_IMPORT_SIDE = 256;
 const reducedMotion = window.matchMedia?.('(prefers-reduced-motion: reduce)').matches ?? false;
 
 const TOOL_HINTS = {
@@ -54,10 +63,12 @@ function currentLevel() {
 }
 
 function layersFor(which) {
-  const f = eng.fields;
+  const geom = eng.geom;
+  const cells = geom.cells;
+  // Fields of another map size (a new map is being planned) are not drawn.
+  const f = eng.fields && eng.fields.cells === cells ? eng.fields : null;
   const level = currentLevel();
   const i = level - 1;
-  const cells = CELLS;
   const useBg = $('bg').checked;
   if (useBg && bgVersion !== eng.mapVersion) {
     try {
@@ -73,6 +84,9 @@ function layersFor(which) {
   const scoreAll = f ? (gaussian ? f.gfield : f.field) : null;
   const score = scoreAll && $('quiver').checked ? scoreAll.subarray(i * cells * 2, (i + 1) * cells * 2) : null;
   return {
+    width: geom.width,
+    height: geom.height,
+    scale: geom.scale,
     mask: eng.mask,
     insulators: eng.info ? eng.info.insulators : null,
     background: useBg ? bgImage : null,
@@ -80,7 +94,7 @@ function layersFor(which) {
     gaussian,
     score,
     quiver: !!score,
-    sigma: LIMITS.levelTable[level - 1].sigma,
+    sigma: eng.levelTable()[level - 1].sigma,
     starts: eng.starts,
     goals: eng.goals,
     goalStates: eng.info ? eng.info.goalStates : [],
@@ -90,7 +104,7 @@ function layersFor(which) {
 
 let layersKey = '';
 function refreshLayers(force = false) {
-  const key = [eng.mapVersion, eng.fieldVersion, currentLevel(), $('bg').checked, $('heat').checked, $('quiver').checked, eng.compare, view.cell].join(':');
+  const key = [eng.mapVersion, eng.fieldVersion, currentLevel(), $('bg').checked, $('heat').checked, $('quiver').checked, eng.compare, view.cell, eng.geom.width, eng.geom.height].join(':');
   if (!force && key === layersKey) return;
   layersKey = key;
   view.setLayers(layersFor('main'));
@@ -101,9 +115,10 @@ function fitCanvases() {
   const wrap = $('canvases');
   const avail = wrap.clientWidth;
   const maxH = Math.max(240, window.innerHeight - 250);
-  const size = eng.compare ? Math.min((avail - 12) / 2, maxH) : Math.min(avail, maxH, 760);
-  view.resize(size);
-  cmpView.resize(size);
+  const w = eng.compare ? (avail - 12) / 2 : Math.min(avail, 760);
+  const h = eng.compare ? maxH : Math.min(maxH, 760);
+  view.resize(w, h);
+  cmpView.resize(w, h);
   refreshLayers(true);
 }
 
@@ -126,6 +141,8 @@ function updateTexts(now, force = false) {
     // Validation notes the status line does not already give (goals near walls, many goals).
     const notes = (eng.info ? eng.info.warnings : []).filter((w) => !/unreachable|stranded/.test(w));
     $('notes').textContent = notes.length ? `Note: ${notes.join('; ')}.` : '';
+    $('resampled').textContent = resamplingText(eng);
+    $('size-info').textContent = `${sizeText(eng.geom)} · robot radius ${eng.radius}`;
     if (eng.compare) $('cmp-status').textContent = compareText(eng);
   }
   $('play').textContent = eng.running ? 'Pause' : 'Play';
@@ -171,26 +188,78 @@ function frame(now) {
 }
 
 // -- URL and storage ------------------------------------------------------------------------------
+// The map lives in the address's fragment, #scenario=<URL-encoded scenario JSON> (version 2 for
+// maps other than the paper's: a PNG mask), which browsers never send to the server, so a long
+// map cannot make a static server refuse the request. ?scenario= (older links, the embed) is
+// read too. A map whose address would pass URL_LIMIT is kept in local storage (#map=local).
 let saveTimer = 0;
+let lastSavedJSON = null;
+const keep = { where: 'url', urlLength: 0 }; // where the map is kept: 'url', 'local' or 'page'
 function scheduleSave() {
   clearTimeout(saveTimer);
   saveTimer = setTimeout(saveNow, 250);
 }
+
+/** The fragment's keys (#a=1&b=2), decoded. */
+function hashParams(hash = location.hash) {
+  const out = new Map();
+  for (const part of hash.replace(/^#/, '').split('&')) {
+    if (!part) continue;
+    const i = part.indexOf('=');
+    try {
+      out.set(decodeURIComponent(i < 0 ? part : part.slice(0, i)), i < 0 ? '' : decodeURIComponent(part.slice(i + 1)));
+    } catch (_) {
+      /* a malformed key is ignored */
+    }
+  }
+  return out;
+}
+function hashString(params) {
+  return [...params].map(([k, v]) => `${encodeURIComponent(k)}=${encodeURIComponent(v)}`).join('&');
+}
+
 function saveNow() {
+  clearTimeout(saveTimer);
   let json;
   try {
     json = eng.scenarioJSON(false);
   } catch (e) {
     return;
   }
+  lastSavedJSON = json;
   const url = new URL(location.href);
   url.searchParams.delete('preset');
-  url.searchParams.set('scenario', json);
-  history.replaceState(null, '', url);
+  url.searchParams.delete('scenario');
+  const h = hashParams(url.hash);
+  h.delete('map');
+  h.set('scenario', json);
+  url.hash = hashString(h);
+  const length = url.href.length;
+  let stored = true;
   try {
     localStorage.setItem(STORE_KEY, json);
   } catch (_) {
-    /* storage may be disabled */
+    stored = false; // storage may be disabled or full
+  }
+  if (length > URL_LIMIT) {
+    h.delete('scenario');
+    if (stored) h.set('map', 'local');
+    url.hash = hashString(h);
+  }
+  history.replaceState(null, '', url);
+  const where = length <= URL_LIMIT ? 'url' : stored ? 'local' : 'page';
+  Object.assign(keep, { where, urlLength: length });
+  const fmt = (n) => n.toLocaleString('en-US');
+  $('keep').textContent = where === 'url' ? '' : where === 'local'
+    ? `This map is too large for a link (its address would have ${fmt(length)} characters; the page writes at most ${fmt(URL_LIMIT)}), so it is kept in this browser instead: a reload keeps it. Use Export JSON to share it.`
+    : `This map is too large for a link (${fmt(length)} characters) and this browser's storage refused it: it is kept in this page only. Use Export JSON to keep it.`;
+}
+
+function storedScenario() {
+  try {
+    return localStorage.getItem(STORE_KEY);
+  } catch (_) {
+    return null;
   }
 }
 
@@ -203,17 +272,25 @@ function setParam(key, value) {
 }
 
 function pushUndo() {
-  undoStack.push({ mask: eng.mask.slice(), goals: eng.goals.map((g) => g.slice()), starts: eng.starts ? JSON.parse(JSON.stringify(eng.starts)) : null });
-  if (undoStack.length > 100) undoStack.shift();
+  undoStack.push({
+    mask: eng.mask.slice(), geom: eng.geom, radius: eng.radius,
+    goals: eng.goals.map((g) => g.slice()), starts: eng.starts ? JSON.parse(JSON.stringify(eng.starts)) : null,
+  });
+  // Large maps take more memory per snapshot: keep about 64 MB of them.
+  const limit = Math.max(8, Math.min(100, Math.floor((64 << 20) / eng.mask.length)));
+  while (undoStack.length > limit) undoStack.shift();
 }
 
 function undo() {
   const u = undoStack.pop();
   if (!u) return;
   eng.mask = u.mask;
+  eng.geom = u.geom;
+  eng.radius = u.radius;
   eng.goals = u.goals;
   eng.starts = u.starts;
   eng.mapChanged('undo');
+  syncControls();
 }
 
 function loadPreset(id, { autoplay = true, loop = false } = {}) {
@@ -227,14 +304,11 @@ function loadPreset(id, { autoplay = true, loop = false } = {}) {
   const url = new URL(location.href);
   url.searchParams.delete('scenario');
   url.searchParams.set('preset', p.id);
+  url.hash = '';
   history.replaceState(null, '', url);
-  let saved = null;
-  try {
-    saved = localStorage.getItem(STORE_KEY);
-  } catch (_) {
-    /* no storage */
-  }
-  $('restore').hidden = !saved;
+  Object.assign(keep, { where: 'url', urlLength: url.href.length });
+  $('keep').textContent = '';
+  $('restore').hidden = !storedScenario();
 }
 
 function syncControls() {
@@ -243,6 +317,14 @@ function syncControls() {
   $('field').value = eng.fieldKind;
   $('rule').value = eng.rule;
   $('speed').value = String(eng.speed);
+  $('radius').value = String(eng.radius);
+  $('radius-out').textContent = String(eng.radius);
+  syncBrush();
+}
+
+function syncBrush() {
+  const cells = tools ? tools.brushCells() : Number($('size').value);
+  $('size-out').textContent = cells === Number($('size').value) ? `${cells}` : `${$('size').value} (${cells} cells)`;
 }
 
 function download(name, blob) {
@@ -368,12 +450,54 @@ function wire() {
   document.querySelectorAll('input[name=tool]').forEach((r) => r.addEventListener('change', () => setTool(r.value)));
   $('size').addEventListener('input', () => {
     tools.size = Number($('size').value);
-    $('size-out').textContent = $('size').value;
+    syncBrush();
   });
   $('clear').addEventListener('click', () => {
     pushUndo();
-    eng.mask = new Uint8Array(CELLS);
+    eng.mask = new Uint8Array(eng.geom.cells);
     eng.mapChanged('clear');
+  });
+  // Robot radius: the library checks it (0..limits().maxRadius) and recomputes the insulators.
+  $('radius').max = String(MAX_RADIUS);
+  $('radius').addEventListener('input', () => ($('radius-out').textContent = $('radius').value));
+  $('radius').addEventListener('change', () => {
+    const r = Number($('radius').value);
+    pushUndo();
+    try {
+      eng.setRadius(r);
+      show(null);
+    } catch (e) {
+      undoStack.pop();
+      show(`Cannot use that radius: ${e.message}`, true);
+    }
+    syncControls();
+  });
+  // New empty maps of a chosen size.
+  for (const n of SIZE_CHOICES.filter((n) => n >= MIN_SIDE && n <= MAX_SIDE)) {
+    for (const id of ['new-size', 'import-size']) {
+      const o = document.createElement('option');
+      o.value = String(n);
+      o.textContent = `${n} × ${n}`;
+      $(id).appendChild(o);
+    }
+  }
+  $('new-size').value = String(eng.geom.width);
+  $('import-size').value = String(DEFAULT_IMPORT_SIDE);
+  $('new-map').addEventListener('click', () => {
+    const n = Number($('new-size').value);
+    pushUndo();
+    try {
+      eng.autoRestart = false;
+      eng.autoplayNext = true;
+      eng.newMap(n, n, [[Math.round(n * 0.75) + 0.5, Math.round(n * 0.5) + 0.5]]);
+      $('preset').value = '';
+      syncControls();
+      saveNow();
+      show(`New empty map of ${sizeText(eng.geom)}: draw walls, move the goal.`);
+    } catch (e) {
+      undoStack.pop();
+      show(`Cannot make that map: ${e.message}`, true);
+    }
   });
   $('undo').addEventListener('click', undo);
   for (const id of ['bg', 'heat', 'quiver']) $(id).addEventListener('change', () => {
@@ -420,16 +544,36 @@ function wire() {
     download(`${(eng.name || 'scenario').replace(/[^\w.-]+/g, '-')}.json`, new Blob([json], { type: 'application/json' }));
   });
   $('import').addEventListener('change', async () => {
-    const file = $('import').files[0];
+    const files = [...$('import').files];
     $('import').value = '';
-    if (file) importText(await file.text(), file.name);
+    if (files.length) await openFiles(files);
   });
-  // Drop a JSON file on the map to import it.
-  $('map').addEventListener('dragover', (e) => e.preventDefault());
-  $('map').addEventListener('drop', async (e) => {
+  // Drop scenario or map files anywhere on the page to open them.
+  const hasFiles = (e) => e.dataTransfer && [...(e.dataTransfer.types || [])].includes('Files');
+  let dragDepth = 0;
+  document.addEventListener('dragenter', (e) => {
+    if (!hasFiles(e)) return;
+    dragDepth++;
+    document.body.classList.add('dropping');
+  });
+  document.addEventListener('dragleave', () => {
+    if (--dragDepth <= 0) {
+      dragDepth = 0;
+      document.body.classList.remove('dropping');
+    }
+  });
+  document.addEventListener('dragover', (e) => {
+    if (!hasFiles(e)) return;
     e.preventDefault();
-    const file = e.dataTransfer.files[0];
-    if (file) importText(await file.text(), file.name);
+    e.dataTransfer.dropEffect = 'copy';
+  });
+  document.addEventListener('drop', async (e) => {
+    dragDepth = 0;
+    document.body.classList.remove('dropping');
+    const files = e.dataTransfer ? [...e.dataTransfer.files] : [];
+    if (!files.length) return;
+    e.preventDefault();
+    await openFiles(files);
   });
   $('png').addEventListener('click', () => {
     $('map').toBlob((b) => b && download(`${(eng.name || 'heatplan').replace(/[^\w.-]+/g, '-')}.png`, b), 'image/png');
@@ -453,7 +597,7 @@ function wire() {
       const v = Math.max(1, Math.min(12, tools.size + (k === ']' ? 1 : -1)));
       tools.size = v;
       $('size').value = v;
-      $('size-out').textContent = v;
+      syncBrush();
     } else if (k === 'z') undo();
     else if (k === 'h') toggle('heat');
     else if (k === 'v') toggle('quiver');
@@ -469,6 +613,59 @@ function wire() {
   matchMedia(`(resolution: ${window.devicePixelRatio}dppx)`).addEventListener?.('change', fitCanvases);
 }
 
+/** The import options the user chose: the library's names. */
+function importOptions() {
+  return { size: Number($('import-size').value), pool: $('import-pool').value, unknown: $('import-unknown').value, radius: eng.radius };
+}
+
+const isScenarioFile = (f) => /\.json$/i.test(f.name) || (() => {
+  for (const b of f.bytes.subarray(0, 64)) {
+    if (b === 0x7b) return true; // '{'
+    if (![0x20, 0x09, 0x0a, 0x0d, 0xef, 0xbb, 0xbf].includes(b)) return false;
+  }
+  return false;
+})();
+
+/**
+ * Open dropped or picked files: one scenario JSON (load_scenario), or the files of one map
+ * (Moving AI .map; ROS .yaml with its .pgm/.png; a PNG/JPEG/PGM picture) through the library's
+ * importer. A bad file shows the library's message and keeps the current map.
+ */
+async function openFiles(list) {
+  const names = list.map((f) => f.name).join(', ');
+  let files;
+  try {
+    files = await Promise.all(list.map(async (f) => ({ name: f.name, bytes: new Uint8Array(await f.arrayBuffer()) })));
+  } catch (e) {
+    show(`Could not read ${names}: ${e.message}. Your current map is unchanged.`, true);
+    return false;
+  }
+  const scenarios = files.filter(isScenarioFile);
+  if (scenarios.length && files.length > 1) {
+    show(`Could not open ${names}: open one scenario JSON at a time, or the files of one map. Your current map is unchanged.`, true);
+    return false;
+  }
+  if (scenarios.length) return importText(scenarios[0].bytes, scenarios[0].name);
+  pushUndo();
+  const label = files.map((f) => f.name).join(' + ');
+  try {
+    $('status').textContent = `Importing ${label}…`;
+    eng.autoRestart = false;
+    eng.autoplayNext = true;
+    const report = eng.importMap(files, importOptions());
+    $('preset').value = '';
+    syncControls();
+    saveNow();
+    show(importReportText(report, label));
+    return true;
+  } catch (e) {
+    undoStack.pop();
+    show(`Could not import ${label}: ${e.message}. Your current map is unchanged.`, true);
+    updateTexts(performance.now(), true);
+    return false;
+  }
+}
+
 function importText(text, from = 'file') {
   try {
     const warnings = eng.loadScenario(text);
@@ -478,9 +675,11 @@ function importText(text, from = 'file') {
     eng.autoplayNext = true;
     saveNow();
     show(warnings.length ? `Imported ${from}. Note: ${warnings.join('; ')}.` : `Imported ${from}.`);
+    return true;
   } catch (e) {
     // The current map stays as it is.
     show(`Could not import ${from}: ${e.message}. Your current map is unchanged.`, true);
+    return false;
   }
 }
 
@@ -519,14 +718,30 @@ async function main() {
   if (q.has('speed')) eng.speed = Math.max(1, Math.min(64, Number(q.get('speed')) || 4));
   const autoplay = q.has('autoplay') ? q.get('autoplay') !== '0' : !reducedMotion;
   let loaded = false;
-  if (q.has('scenario')) {
+  const h = hashParams();
+  const fromAddress = h.has('scenario') ? h.get('scenario') : q.has('scenario') ? q.get('scenario') : null;
+  if (fromAddress !== null) {
     try {
       eng.autoplayNext = autoplay;
-      eng.loadScenario(q.get('scenario'));
+      eng.loadScenario(fromAddress);
       $('preset').value = '';
       loaded = true;
+      lastSavedJSON = fromAddress;
     } catch (e) {
       show(`The scenario in the address is not valid: ${e.message}. Showing a preset instead.`, true);
+    }
+  } else if (h.get('map') === 'local') {
+    // A map too large for its link, kept in this browser by saveNow().
+    const saved = storedScenario();
+    try {
+      if (!saved) throw new Error('this browser has no map stored');
+      eng.autoplayNext = autoplay;
+      eng.loadScenario(saved);
+      $('preset').value = '';
+      loaded = true;
+      saveNow();
+    } catch (e) {
+      show(`The address points to a map kept in this browser, but it cannot be loaded: ${e.message}. Showing a preset instead.`, true);
     }
   }
   if (!loaded) {
@@ -537,6 +752,11 @@ async function main() {
   syncControls();
   if (!autoplay) eng.userPaused = true;
   controller.follow(eng);
+  // A fragment edited by hand (or a pasted link in the same tab) loads its scenario.
+  window.addEventListener('hashchange', () => {
+    const sc = hashParams().get('scenario');
+    if (sc && sc !== lastSavedJSON) importText(sc, 'the address');
+  });
   fitCanvases();
   updateTexts(performance.now(), true);
   requestAnimationFrame(frame);
@@ -546,7 +766,7 @@ async function main() {
 function pageState() {
   const base = { phase: controller.phase, ready: window.heatplan.ready, error: controller.error };
   if (!eng.main || controller.phase === 'loading') return { ...base, planVersion: 0, running: false, done: false };
-  return { ...eng.state(), ...base, error: eng.error ?? controller.error };
+  return { ...eng.state(), ...base, error: eng.error ?? controller.error, kept: keep.where };
 }
 
 // The test hook and a small console API (a stub in index.html answers before this module runs).
@@ -563,6 +783,10 @@ window.heatplan = {
   perf: () => ({ fps: perf.fps, workAvg: perf.workAvg, work: perf.work.slice(), step: perf.step.slice(), draw: perf.draw.slice() }),
   scenario: () => eng.scenarioJSON(true),
   load: (json) => importText(typeof json === 'string' ? json : JSON.stringify(json), 'scenario'),
+  /** Open files as the file picker does: [{name, bytes (Uint8Array or Array)}]. */
+  open: (files) => openFiles(files.map((f) => new File([f.bytes instanceof Uint8Array ? f.bytes : Uint8Array.from(f.bytes)], f.name))),
+  keep: () => ({ ...keep, limit: URL_LIMIT }),
+  geometry: () => eng.geom,
   setSeed: (seed) => eng.setSeed(seed),
   statusText: () => $('status').textContent,
   ready: false,

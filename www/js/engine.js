@@ -35,6 +35,9 @@ export let ITERS_PER_LEVEL = 0;
 export let MAX_GOALS = 0;
 export let TRAINED_MAX_GOALS = 0;
 export let MAX_PARTICLES = 0;
+export let MAX_RADIUS = 0;
+export let MIN_SIDE = 0;
+export let MAX_SIDE = 0;
 /** Particle state bytes (the library's ParticleKind). */
 export let STATUS = null;
 
@@ -44,7 +47,7 @@ export function loadWasm() {
     wasmReady = init({ module_or_path: WASM_URL }).then((exports) => {
       memory = exports.memory;
       LIMITS = wasm.limits();
-      ({ size: SIZE, cells: CELLS, levels: LEVELS, itersPerLevel: ITERS_PER_LEVEL, maxGoals: MAX_GOALS, trainedMaxGoals: TRAINED_MAX_GOALS, maxParticles: MAX_PARTICLES } = LIMITS);
+      ({ size: SIZE, cells: CELLS, levels: LEVELS, itersPerLevel: ITERS_PER_LEVEL, maxGoals: MAX_GOALS, trainedMaxGoals: TRAINED_MAX_GOALS, maxParticles: MAX_PARTICLES, maxRadius: MAX_RADIUS, minSide: MIN_SIDE, maxSide: MAX_SIDE } = LIMITS);
       const K = wasm.ParticleKind;
       STATUS = { MOVING: K.Moving, REACHED: K.Reached, COLLIDED: K.Collided, STRANDED: K.Stranded };
       return wasm;
@@ -145,6 +148,7 @@ class FieldService {
     if (worker) {
       const msg = (phase) => ({
         id: job.id, field: job.field, startsKind: job.startsKind, phase, weights: job.weights,
+        width: job.width, height: job.height, radius: job.radius, compare: job.compare,
         mask: job.mask.slice(), goals: job.goals.slice(), starts: job.starts.slice(),
       });
       if (worker !== this.workers.fast) {
@@ -203,7 +207,11 @@ export class Engine extends EventTarget {
     this.speed = opts.speed ?? 4; // Langevin iterations per frame
     this.seed = '1'; // u64 as a decimal string
     this.name = 'untitled';
-    this.mask = null; // set by init(), once the size is known
+    this.mask = null; // set by init(), once the size is known: one byte per cell, row-major
+    this.geom = null; // the library's geometry() of the map: {width, height, cells, radius, scale, successRadius, fieldLen, levelTable}
+    this.radius = null; // robot radius in cells (null until init: the library's default)
+    this.resampling = null; // {factor, freeClosed} of the installed learned field on a map of another size
+    this.importReport = null; // the report of the last map file import
     this.goals = []; // [[x, y], ...] px
     this.starts = null; // null = anywhere, {rect:[x,y,w,h]} or {points:[[x,y],...]}
     this.running = false;
@@ -235,7 +243,10 @@ export class Engine extends EventTarget {
     this.main = new this.w.Planner();
     this.cmp = new this.w.Planner();
     this.probe = new this.w.Planner();
-    this.mask = new Uint8Array(CELLS);
+    this.geom = this.probe.geometry(); // the library's default map (its size and radius)
+    this.radius = this.geom.radius;
+    this.defaultRadius = this.geom.radius; // the paper's robot (the library's default)
+    this.mask = new Uint8Array(this.geom.cells);
     this.particles = clampParticles(this.particles);
     this.hasLearned = this.main.has_learned();
     this.svc = new FieldService((job, res) => this.install(job, res), (job, res) => this.installHeat(job, res));
@@ -253,18 +264,71 @@ export class Engine extends EventTarget {
    * leaves the current map untouched when it is invalid.
    */
   loadScenario(json, { keepParticles = false } = {}) {
-    const text = typeof json === 'string' ? json : JSON.stringify(json);
+    // A string or a file's bytes go to the library as they are (it reports BOMs, UTF-8 and JSON).
+    const text = typeof json === 'string' || json instanceof Uint8Array ? json : JSON.stringify(json);
     const warnings = this.probe.load_scenario(text); // throws with the message
+    this.adoptProbe({ keepParticles });
+    this.importReport = null;
+    this.warnings = Array.from(warnings);
+    this.mapChanged('load');
+    return this.warnings;
+  }
+
+  /** Take the probe's scene (just loaded or imported) as the page's map. */
+  adoptProbe({ keepParticles = false, keepSettings = false } = {}) {
+    this.geom = this.probe.geometry();
+    this.radius = this.geom.radius;
     this.mask = this.probe.obstacles();
     const info = this.probe.scenario(); // {name, particles, seed (string), goals, starts}
     this.goals = info.goals;
     this.starts = info.starts === 'anywhere' ? null : info.starts;
+    if (keepSettings) return;
     this.name = info.name;
     if (!keepParticles) this.particles = clampParticles(info.particles);
     this.seed = info.seed;
-    this.warnings = Array.from(warnings);
+  }
+
+  /**
+   * Import map files (Moving AI .map, ROS .yaml + .pgm/.png, PNG/JPEG/PGM pictures) through the
+   * library's importer: `files` [{name, bytes: Uint8Array}], `options` {size, pool, unknown,
+   * radius, ...} as the library takes them. Returns the library's report; throws its message
+   * and keeps the current map on a bad file.
+   */
+  importMap(files, options = {}) {
+    if (typeof this.probe.import_map !== 'function') throw new Error('this build of the library cannot import map files (no import_map)');
+    const report = this.probe.import_map(files, options); // throws with the message
+    this.adoptProbe({ keepSettings: true });
+    const base = files.length ? files[0].name.replace(/^.*[\\/]/, '').replace(/\.[^.]*$/, '') : 'imported';
+    this.name = base || 'imported';
+    this.importReport = report;
+    this.importName = files.map((f) => f.name).join(' + ');
+    this.warnings = [];
     this.mapChanged('load');
-    return this.warnings;
+    this.importVersion = this.mapVersion;
+    return report;
+  }
+
+  /** An empty `width` x `height` map (the library checks the size; throws and keeps the map). */
+  newMap(width, height, goals = []) {
+    const mask = new Uint8Array(width * height);
+    this.probe.set_map_sized(width, height, this.radius, mask, Float32Array.from(goals.flat()), 'anywhere', new Float32Array(0));
+    this.geom = this.probe.geometry();
+    this.mask = mask;
+    this.goals = goals;
+    this.starts = null;
+    this.name = `empty-${width}x${height}`;
+    this.importReport = null;
+    this.mapChanged('new');
+  }
+
+  /** The robot radius in cells (the library checks it: throws and keeps the radius). */
+  setRadius(r) {
+    r = Number(r);
+    if (r === this.radius) return;
+    const [kind, starts] = this.startsArgs();
+    this.probe.set_map_sized(this.geom.width, this.geom.height, r, this.mask, this.goalsArray(), kind, starts);
+    this.radius = r;
+    this.mapChanged('radius');
   }
 
   /** The current map as scenario JSON (compact for the URL, pretty for export). */
@@ -285,7 +349,9 @@ export class Engine extends EventTarget {
 
   syncProbe() {
     const [kind, starts] = this.startsArgs();
-    this.probe.set_map(this.mask, this.goalsArray(), kind, starts);
+    const g = this.geom;
+    this.probe.set_map_sized(g.width, g.height, this.radius, this.mask, this.goalsArray(), kind, starts);
+    this.geom = this.probe.geometry();
   }
 
   /** Insulators and goal states of the current (edited) map, from the library. */
@@ -321,6 +387,7 @@ export class Engine extends EventTarget {
     if (this.pendingSince === null) this.pendingSince = t0;
     const job = {
       id: ++this.reqId, t0, field: this.fieldKind, startsKind, starts,
+      width: this.geom.width, height: this.geom.height, radius: this.radius, compare: this.compare,
       mask: this.mask.slice(), goals: this.goalsArray(), mapVersion: this.mapVersion,
     };
     this.emit('planning');
@@ -346,12 +413,13 @@ export class Engine extends EventTarget {
       return;
     }
     try {
-      this.main.set_map(job.mask, job.goals, job.startsKind, job.starts);
+      this.main.set_map_sized(job.width, job.height, job.radius, job.mask, job.goals, job.startsKind, job.starts);
       this.main.set_field(job.field);
       this.main.import_field(res.field);
-      this.cmp.set_map(job.mask, job.goals, job.startsKind, job.starts);
+      this.cmp.set_map_sized(job.width, job.height, job.radius, job.mask, job.goals, job.startsKind, job.starts);
       this.cmp.set_field('gaussian');
-      this.cmp.import_field(res.gfield);
+      if (res.gfield) this.cmp.import_field(res.gfield);
+      else this.cmp.clear_run();
       this.main.set_rule(this.rule);
       this.cmp.set_rule(this.rule);
     } catch (e) {
@@ -360,10 +428,14 @@ export class Engine extends EventTarget {
       return;
     }
     this.installedId = res.id;
+    this.resampling = res.resampling ?? null;
+    this.planned = { width: job.width, height: job.height, cells: job.width * job.height, compare: !!res.gfield };
     // Until this map's heat arrives (learned and Gaussian fields), the overlay keeps the last one.
     const old = this.fields;
     this.fields = {
-      heat: res.heat || (old && old.heat), gheat: res.gheat || (old && old.gheat),
+      heat: res.heat || (old && old.heatFor && old.cells === job.width * job.height ? old.heat : null),
+      gheat: res.gheat || (old && old.heatFor && old.cells === job.width * job.height ? old.gheat : null),
+      cells: job.width * job.height,
       field: res.field, gfield: res.gfield, kind: job.field, heatFor: res.heat ? res.id : old && old.heatFor,
     };
     this.fieldVersion++;
@@ -391,7 +463,7 @@ export class Engine extends EventTarget {
   installHeat(job, res) {
     if (!this.fields || res.id !== this.installedId) return;
     this.fields.heat = res.heat;
-    this.fields.gheat = res.gheat;
+    this.fields.gheat = res.gheat || null;
     this.fields.heatFor = res.id;
     this.fieldVersion++;
     this.emit('heat');
@@ -414,10 +486,10 @@ export class Engine extends EventTarget {
     try {
       this.main.set_rule(this.rule);
       this.main.reset(this.particles, this.seed);
-      if (this.compare) {
+      if (this.compare && this.planned && this.planned.compare) {
         this.cmp.set_rule(this.rule);
         this.cmp.reset(this.particles, this.seed);
-      }
+      } else this.cmp.clear_run();
     } catch (e) {
       this.error = errorMessage(e);
       this.running = false;
@@ -435,7 +507,7 @@ export class Engine extends EventTarget {
   forwardReset() {
     try {
       this.main.forward_reset(this.particles, this.seed, true);
-      if (this.compare) {
+      if (this.compare && this.planned && this.planned.compare) {
         this.cmp.forward_reset(this.particles, this.seed, false);
         this.cmpSources = this.cmp.forward_sources();
       }
@@ -511,15 +583,21 @@ export class Engine extends EventTarget {
 
   /** Forward process: heat time grows so that sigma grows linearly over FORWARD_FRAMES. */
   forwardStepsAt(frame) {
-    const sigma = LIMITS.levelTable[LEVELS - 1].sigma * Math.min(1, frame / FORWARD_FRAMES);
+    const sigma = this.levelTable()[LEVELS - 1].sigma * Math.min(1, frame / FORWARD_FRAMES);
     return Math.round(2 * sigma * sigma);
   }
 
   forwardLevel() {
     const steps = this.main.forward_steps();
     let lv = 1;
-    for (let l = 1; l <= LEVELS; l++) if (steps >= LIMITS.levelTable[l - 1].explicitSteps) lv = l;
+    const table = this.levelTable();
+    for (let l = 1; l <= LEVELS; l++) if (steps >= table[l - 1].explicitSteps) lv = l;
     return lv;
+  }
+
+  /** Heat time, sigma and explicit steps per level of the current map (the library's). */
+  levelTable() {
+    return (this.geom || LIMITS).levelTable;
   }
 
   advance(iters) {
@@ -528,7 +606,7 @@ export class Engine extends EventTarget {
       const steps = this.forwardStepsAt(this.forwardFrame);
       try {
         this.main.forward_advance_to(steps);
-        if (this.compare) this.cmp.forward_advance_to(steps);
+        if (this.compare && this.planned && this.planned.compare) this.cmp.forward_advance_to(steps);
       } catch (e) {
         this.fwdError = errorMessage(e);
       }
@@ -598,7 +676,9 @@ export class Engine extends EventTarget {
 
   setCompare(on) {
     this.compare = on;
-    this.resetRun();
+    // The Gaussian side's field is computed only for the side-by-side view: ask for it.
+    if (on && this.fields && !(this.planned && this.planned.compare)) this.requestPlan();
+    else this.resetRun();
   }
 
   /** Counts and level of the run, by name (the test hook `window.heatplan.state()`). */
@@ -629,6 +709,16 @@ export class Engine extends EventTarget {
       rule: this.rule,
       seed: this.seed,
       goals: this.goals.length,
+      width: this.geom.width,
+      height: this.geom.height,
+      cells: this.geom.cells,
+      radius: this.radius,
+      scale: this.geom.scale,
+      successRadius: this.geom.successRadius,
+      fieldLen: this.geom.fieldLen,
+      goalStates: this.info ? Array.from(this.info.goalStates) : [],
+      resampling: this.resampling,
+      importReport: this.importReport,
       mapVersion: this.mapVersion,
       planVersion: this.planVersion,
       fieldVersion: this.fieldVersion,

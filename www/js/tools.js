@@ -1,8 +1,11 @@
 // Editing tools on a map canvas, with pointer events (mouse, pen and touch alike): brush and
 // eraser with a size, rectangle, goal (click to add, drag to move, click to remove) and start
-// region. Edits change the engine's mask / goals / starts and ask it to re-plan.
+// region. Edits change the engine's mask / goals / starts and ask it to re-plan. Maps of any
+// size: positions are in the map's cells (its geometry's width x height), and the brush size
+// and the goal pick distance are in paper cells (times the map's scale s), so a stroke looks
+// the same on a 64 x 64 map and a 256 x 256 one.
 
-import { SIZE, MAX_GOALS, TRAINED_MAX_GOALS } from './engine.js';
+import { MAX_GOALS, TRAINED_MAX_GOALS } from './engine.js';
 
 export const TOOLS = ['brush', 'eraser', 'rect', 'goal', 'start'];
 
@@ -11,7 +14,7 @@ export class Tools {
     this.engine = engine;
     this.canvas = canvas;
     this.tool = 'brush';
-    this.size = 4; // brush diameter in cells
+    this.size = 4; // brush diameter in paper cells (x the map's scale: brushCells())
     this.onPreview = onPreview || (() => {});
     this.onMessage = onMessage || (() => {});
     this.drag = null;
@@ -27,11 +30,23 @@ export class Tools {
     });
   }
 
+  /** The map's size in cells and its scale. */
+  grid() {
+    const g = this.engine.geom;
+    return { w: g.width, h: g.height, s: g.scale || 1 };
+  }
+
+  /** The brush diameter in the map's cells. */
+  brushCells() {
+    return Math.max(1, Math.round(this.size * this.grid().s));
+  }
+
   at(e) {
+    const { w, h } = this.grid();
     const r = this.canvas.getBoundingClientRect();
-    const x = ((e.clientX - r.left) / r.width) * SIZE;
-    const y = ((e.clientY - r.top) / r.height) * SIZE;
-    return [Math.min(SIZE - 0.01, Math.max(0, x)), Math.min(SIZE - 0.01, Math.max(0, y))];
+    const x = ((e.clientX - r.left) / r.width) * w;
+    const y = ((e.clientY - r.top) / r.height) * h;
+    return [Math.min(w - 0.01, Math.max(0, x)), Math.min(h - 0.01, Math.max(0, y))];
   }
 
   setPreview(p) {
@@ -71,19 +86,20 @@ export class Tools {
     const p = this.at(e);
     if (!this.drag || this.drag.id !== e.pointerId) {
       if (this.tool === 'brush' || this.tool === 'eraser') {
-        this.setPreview({ brush: [p[0], p[1], this.size / 2], erase: this.tool === 'eraser' });
+        this.setPreview({ brush: [p[0], p[1], this.brushCells() / 2], erase: this.tool === 'eraser' });
       }
       return;
     }
     e.preventDefault();
     const d = this.drag;
-    if (Math.hypot(p[0] - d.start[0], p[1] - d.start[1]) > 0.6) d.moved = true;
+    if (Math.hypot(p[0] - d.start[0], p[1] - d.start[1]) > 0.6 * this.grid().s) d.moved = true;
     const eng = this.engine;
     if (this.tool === 'brush' || this.tool === 'eraser') {
       if (this.paintLine(d.last, p)) eng.mapChanged('stroke');
-      this.setPreview({ brush: [p[0], p[1], this.size / 2], erase: this.tool === 'eraser' });
+      this.setPreview({ brush: [p[0], p[1], this.brushCells() / 2], erase: this.tool === 'eraser' });
     } else if (this.tool === 'rect' || this.tool === 'start') {
-      this.setPreview({ rect: rectOf(d.start, p), kind: this.tool });
+      const { w, h } = this.grid();
+      this.setPreview({ rect: rectOf(d.start, p, w, h), kind: this.tool });
     } else if (this.tool === 'goal' && d.goal >= 0 && d.moved) {
       const g = [round1(p[0]), round1(p[1])];
       const cur = eng.goals[d.goal];
@@ -102,15 +118,16 @@ export class Tools {
     this.drag = null;
     const p = this.at(e);
     const eng = this.engine;
+    const { w, h } = this.grid();
     if (this.tool === 'rect') {
-      const r = rectOf(d.start, p);
+      const r = rectOf(d.start, p, w, h);
       if (r[2] >= 1 && r[3] >= 1) {
-        fillRect(eng.mask, r, 1);
+        fillRect(eng.mask, r, 1, w);
         eng.mapChanged('rect');
       }
       this.setPreview(null);
     } else if (this.tool === 'start') {
-      const r = rectOf(d.start, p);
+      const r = rectOf(d.start, p, w, h);
       if (d.moved && r[2] >= 2 && r[3] >= 2) eng.starts = { rect: r };
       else {
         eng.starts = null;
@@ -133,7 +150,7 @@ export class Tools {
 
   nearestGoal(p) {
     let best = -1;
-    let bd = 3.2;
+    let bd = 3.2 * this.grid().s;
     this.engine.goals.forEach((g, k) => {
       const d = Math.hypot(g[0] - p[0], g[1] - p[1]);
       if (d < bd) {
@@ -147,25 +164,26 @@ export class Tools {
   /** Stamp discs of the brush along a -> b. Returns whether any cell changed. */
   paintLine(a, b) {
     const mask = this.engine.mask;
+    const { w, h } = this.grid();
     const v = this.tool === 'eraser' ? 0 : 1;
-    const r = this.size / 2;
+    const r = this.brushCells() / 2;
     const len = Math.hypot(b[0] - a[0], b[1] - a[1]);
-    const n = Math.max(1, Math.ceil(len / 0.5));
+    const n = Math.max(1, Math.ceil(len / Math.max(0.5, r / 2)));
     let changed = false;
     for (let k = 0; k <= n; k++) {
       const t = k / n;
       const cx = a[0] + t * (b[0] - a[0]);
       const cy = a[1] + t * (b[1] - a[1]);
       const x0 = Math.max(0, Math.floor(cx - r));
-      const x1 = Math.min(SIZE - 1, Math.ceil(cx + r));
+      const x1 = Math.min(w - 1, Math.ceil(cx + r));
       const y0 = Math.max(0, Math.floor(cy - r));
-      const y1 = Math.min(SIZE - 1, Math.ceil(cy + r));
+      const y1 = Math.min(h - 1, Math.ceil(cy + r));
       for (let y = y0; y <= y1; y++) {
         for (let x = x0; x <= x1; x++) {
           const dx = x + 0.5 - cx;
           const dy = y + 0.5 - cy;
           if (dx * dx + dy * dy <= Math.max(r * r, 0.5)) {
-            const i = y * SIZE + x;
+            const i = y * w + x;
             if (mask[i] !== v) {
               mask[i] = v;
               changed = true;
@@ -182,15 +200,16 @@ function round1(v) {
   return Math.round(v * 10) / 10;
 }
 
-/** Whole-cell rect [x, y, w, h] spanned by two points. */
-export function rectOf(a, b) {
+/** Whole-cell rect [x, y, w, h] spanned by two points on a `cols` x `rows` map. */
+export function rectOf(a, b, cols, rows) {
   const x0 = Math.floor(Math.min(a[0], b[0]));
   const y0 = Math.floor(Math.min(a[1], b[1]));
-  const x1 = Math.min(SIZE, Math.ceil(Math.max(a[0], b[0])));
-  const y1 = Math.min(SIZE, Math.ceil(Math.max(a[1], b[1])));
+  const x1 = Math.min(cols, Math.ceil(Math.max(a[0], b[0])));
+  const y1 = Math.min(rows, Math.ceil(Math.max(a[1], b[1])));
   return [x0, y0, Math.max(0, x1 - x0), Math.max(0, y1 - y0)];
 }
 
-export function fillRect(mask, [x, y, w, h], v) {
-  for (let j = y; j < y + h; j++) for (let i = x; i < x + w; i++) mask[j * SIZE + i] = v;
+/** Set the cells of a rect of a map `cols` cells wide. */
+export function fillRect(mask, [x, y, w, h], v, cols) {
+  for (let j = y; j < y + h; j++) for (let i = x; i < x + w; i++) mask[j * cols + i] = v;
 }

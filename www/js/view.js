@@ -1,8 +1,10 @@
-// Drawing of one map canvas: crisp 64 x 64 cells at any size (the backing store is a whole
-// multiple of 64 device pixels), the clutter background, insulators, obstacles, the heat kernel
-// as a colour map, score arrows, the start region, goals, particles and trails.
+// Drawing of one map canvas: crisp cells for a map of any size, W x H (the backing store is a
+// whole number of device pixels per cell), the clutter background, insulators, obstacles, the
+// heat kernel as a colour map, score arrows, the start region, goals, particles and trails.
+// Marks (goal rings, arrows, dashes) are sized in "paper cells": the map's scale s (from the
+// library's geometry) times the cell, so they look the same on a 64 x 64 map and a 512 x 512 one.
 
-import { SIZE, CELLS, STATUS, goalLetter } from './engine.js';
+import { STATUS, goalLetter } from './engine.js';
 
 export const GOAL_COLOURS = ['#1f9d55', '#d97706', '#7c3aed', '#0e7490', '#be185d', '#4d7c0f', '#9333ea', '#0369a1'];
 // Forward particles: darker shades of the goal colours, readable on the heat colour map.
@@ -51,37 +53,71 @@ export class View {
     this.canvas = canvas;
     this.ctx = canvas.getContext('2d', { alpha: false });
     this.cell = 8;
+    this.cols = 0; // map size in cells (setGrid)
+    this.rows = 0;
+    this.scale = 1; // the map's scale s: cells per paper cell
+    this.cssBox = [512, 512];
     this.base = small(1, 1); // cached map layer
     this.trail = small(1, 1);
-    this.heatSmall = small(SIZE, SIZE);
-    this.maskSmall = small(SIZE, SIZE);
-    this.bgSmall = small(SIZE, SIZE);
+    this.bgSmall = small(1, 1);
+    this.setGrid(64, 64, 1);
     this.layers = null;
     this.baseDirty = true;
     this.trails = false;
     this.trailsDirty = true;
   }
 
-  /** Fit the canvas into `cssSize` CSS pixels, keeping each cell a whole number of device pixels. */
-  resize(cssSize) {
+  /** The map's size in cells and its scale s (cells per paper cell). */
+  setGrid(cols, rows, scale = 1) {
+    if (cols === this.cols && rows === this.rows && scale === this.scale) return false;
+    this.cols = cols;
+    this.rows = rows;
+    this.scale = scale || 1;
+    this.heatSmall = small(cols, rows);
+    this.maskSmall = small(cols, rows);
+    this.base32 = null;
+    this.resize(...this.cssBox);
+    return true;
+  }
+
+  /**
+   * Fit the canvas into `cssW` x `cssH` CSS pixels (`cssH` defaults to `cssW`), keeping each
+   * cell a whole number of device pixels (one at least: a 512-cell map in a smaller box is
+   * scaled down by the browser).
+   */
+  resize(cssW, cssH = cssW) {
+    this.cssBox = [cssW, cssH];
     const dpr = window.devicePixelRatio || 1;
-    const cell = Math.max(2, Math.floor((cssSize * dpr) / SIZE));
-    const px = cell * SIZE;
-    if (this.canvas.width !== px) {
-      this.canvas.width = px;
-      this.canvas.height = px;
-      this.base = small(px, px);
-      this.trail = small(px, px);
+    const cell = Math.max(1, Math.floor(Math.min((cssW * dpr) / this.cols, (cssH * dpr) / this.rows)));
+    const pw = cell * this.cols;
+    const ph = cell * this.rows;
+    if (this.canvas.width !== pw || this.canvas.height !== ph) {
+      this.canvas.width = pw;
+      this.canvas.height = ph;
+      this.base = small(pw, ph);
+      this.trail = small(pw, ph);
+      this.base32 = null;
       this.baseDirty = true;
       this.trailsDirty = true;
     }
-    this.canvas.style.width = `${px / dpr}px`;
-    this.canvas.style.height = `${px / dpr}px`;
+    // Shown at whole device pixels per cell, or shrunk to the box if even one is too many.
+    const shrink = Math.min(1, (cssW * dpr) / pw, (cssH * dpr) / ph);
+    this.canvas.style.width = `${(pw * shrink) / dpr}px`;
+    this.canvas.style.height = `${(ph * shrink) / dpr}px`;
     this.cell = cell;
   }
 
-  /** Map-side layers: {mask, insulators, background (RGBA 64x64 or null), heat, score, sigma, starts, goals, goalStates, quiver}. */
+  /** Device pixels of one paper cell (the unit of the marks). */
+  get mark() {
+    return this.cell * this.scale;
+  }
+
+  /**
+   * Map-side layers: {width, height, scale, mask, insulators, background (the network's RGBA
+   * image, square, or null), heat, score, sigma, starts, goals, goalStates, quiver}.
+   */
   setLayers(layers) {
+    if (layers.width && layers.height) this.setGrid(layers.width, layers.height, layers.scale);
     this.layers = layers;
     this.baseDirty = true;
   }
@@ -92,27 +128,36 @@ export class View {
 
   drawBase() {
     const L = this.layers;
-    const px = this.canvas.width;
+    const pw = this.canvas.width;
+    const ph = this.canvas.height;
+    const cols = this.cols;
+    const rows = this.rows;
+    const cells = cols * rows;
     const cell = this.cell;
+    const mark = this.mark;
     const ctx = this.base.getContext('2d');
     ctx.imageSmoothingEnabled = false;
     ctx.globalAlpha = 1;
     ctx.fillStyle = COLOURS.paper;
-    ctx.fillRect(0, 0, px, px);
+    ctx.fillRect(0, 0, pw, ph);
     if (!L) return;
     if (L.background) {
-      const bctx = this.bgSmall.getContext('2d');
-      bctx.putImageData(new ImageData(new Uint8ClampedArray(L.background), SIZE, SIZE), 0, 0);
-      ctx.drawImage(this.bgSmall, 0, 0, px, px);
+      // The network's square image of the map pooled to its side: the map covers its top-left
+      // part, cols / f x rows / f pixels with f = (longer side) / (image side).
+      const side = Math.round(Math.sqrt(L.background.length / 4));
+      if (this.bgSmall.width !== side) this.bgSmall = small(side, side);
+      this.bgSmall.getContext('2d').putImageData(new ImageData(new Uint8ClampedArray(L.background), side, side), 0, 0);
+      const f = Math.max(cols, rows) / side;
+      ctx.drawImage(this.bgSmall, 0, 0, cols / f, rows / f, 0, 0, pw, ph);
     }
     // Heat kernel (log scale over four decades below the maximum).
-    if (L.heat) {
-      const img = new ImageData(SIZE, SIZE);
+    if (L.heat && L.heat.length === cells) {
+      const img = new ImageData(cols, rows);
       let max = 0;
-      for (let i = 0; i < CELLS; i++) if (L.heat[i] > max) max = L.heat[i];
+      for (let i = 0; i < cells; i++) if (L.heat[i] > max) max = L.heat[i];
       const lmax = Math.log(max || 1e-30);
       const decades = Math.log(1e4);
-      for (let i = 0; i < CELLS; i++) {
+      for (let i = 0; i < cells; i++) {
         const v = L.heat[i];
         if (!(v > 0) || (L.insulators && L.insulators[i] && !L.gaussian)) continue;
         const t = 1 + (Math.log(v) - lmax) / decades;
@@ -126,60 +171,67 @@ export class View {
       this.heatSmall.getContext('2d').putImageData(img, 0, 0);
       ctx.imageSmoothingEnabled = true;
       ctx.imageSmoothingQuality = 'high';
-      ctx.drawImage(this.heatSmall, 0, 0, px, px);
+      ctx.drawImage(this.heatSmall, 0, 0, pw, ph);
       ctx.imageSmoothingEnabled = false;
     }
     // Insulating rim (dilation and frame), then obstacles, cell-exact.
-    const m = new ImageData(SIZE, SIZE);
-    for (let i = 0; i < CELLS; i++) {
+    const m = new ImageData(cols, rows);
+    const ins = L.insulators && L.insulators.length === cells ? L.insulators : null;
+    for (let i = 0; i < cells; i++) {
       if (L.mask[i]) {
         m.data[i * 4] = 23; m.data[i * 4 + 1] = 24; m.data[i * 4 + 2] = 28; m.data[i * 4 + 3] = 255;
-      } else if (L.insulators && L.insulators[i] && L.showRim !== false) {
+      } else if (ins && ins[i] && L.showRim !== false) {
         m.data[i * 4] = 120; m.data[i * 4 + 1] = 113; m.data[i * 4 + 2] = 108; m.data[i * 4 + 3] = L.background ? 110 : 60;
       }
     }
     this.maskSmall.getContext('2d').putImageData(m, 0, 0);
-    ctx.drawImage(this.maskSmall, 0, 0, px, px);
+    ctx.drawImage(this.maskSmall, 0, 0, pw, ph);
     // Start region.
     if (L.starts && L.starts.rect) {
       const [x, y, w, h] = L.starts.rect;
       ctx.fillStyle = 'rgba(29, 78, 216, 0.07)';
       ctx.fillRect(x * cell, y * cell, w * cell, h * cell);
       ctx.strokeStyle = 'rgba(29, 78, 216, 0.75)';
-      ctx.lineWidth = Math.max(1, cell / 4);
-      ctx.setLineDash([cell, cell * 0.6]);
+      ctx.lineWidth = Math.max(1, mark / 4);
+      ctx.setLineDash([mark, mark * 0.6]);
       ctx.strokeRect(x * cell, y * cell, w * cell, h * cell);
       ctx.setLineDash([]);
     } else if (L.starts && L.starts.points) {
       ctx.fillStyle = 'rgba(29, 78, 216, 0.8)';
+      const r = Math.max(1, Math.min(mark * 0.6, cell * 2));
       for (const [x, y] of L.starts.points) {
         ctx.beginPath();
-        ctx.arc(x * cell, y * cell, cell * 0.6, 0, Math.PI * 2);
+        ctx.arc(x * cell, y * cell, r, 0, Math.PI * 2);
         ctx.fill();
       }
     }
-    if (L.score && L.quiver) this.drawQuiver(ctx, L.score, L.sigma || 1, L.insulators);
+    if (L.score && L.quiver && L.score.length === 2 * cells) this.drawQuiver(ctx, L.score, L.sigma || 1, ins);
   }
 
   drawQuiver(ctx, score, sigma, ins) {
     const cell = this.cell;
-    const stepCells = 4;
+    const cols = this.cols;
+    const rows = this.rows;
+    // One arrow every 4 paper cells, as long as 3.2 paper cells at most.
+    const stepCells = Math.max(1, Math.round(4 * this.scale));
+    const unit = this.mark;
+    const first = Math.floor(stepCells / 2);
     const segs = [];
-    for (let cy = 2; cy < SIZE; cy += stepCells) {
-      for (let cx = 2; cx < SIZE; cx += stepCells) {
-        const i = cy * SIZE + cx;
+    for (let cy = first; cy < rows; cy += stepCells) {
+      for (let cx = first; cx < cols; cx += stepCells) {
+        const i = cy * cols + cx;
         if (ins && ins[i]) continue;
         const dx = score[2 * i];
         const dy = score[2 * i + 1];
         const mag = Math.hypot(dx, dy);
         if (!(mag > 1e-6)) continue;
         // Length grows with the sigma-scaled magnitude, saturating at 3.2 cells.
-        const len = (0.45 + 0.55 * Math.min(1, (mag * sigma) / 2)) * 3.2 * cell;
+        const len = (0.45 + 0.55 * Math.min(1, (mag * sigma) / 2)) * 3.2 * unit;
         const ux = dx / mag;
         const uy = dy / mag;
         const x0 = (cx + 0.5) * cell - (ux * len) / 2;
         const y0 = (cy + 0.5) * cell - (uy * len) / 2;
-        segs.push([x0, y0, x0 + ux * len, y0 + uy * len, ux, uy, Math.min(0.9 * cell, len * 0.38)]);
+        segs.push([x0, y0, x0 + ux * len, y0 + uy * len, ux, uy, Math.min(0.9 * unit, len * 0.38)]);
       }
     }
     const path = new Path2D();
@@ -193,10 +245,10 @@ export class View {
     ctx.lineCap = 'round';
     ctx.lineJoin = 'round';
     ctx.strokeStyle = 'rgba(255,255,255,0.85)';
-    ctx.lineWidth = Math.max(2, cell * 0.45);
+    ctx.lineWidth = Math.max(2, unit * 0.45);
     ctx.stroke(path);
     ctx.strokeStyle = 'rgba(17, 24, 39, 0.9)';
-    ctx.lineWidth = Math.max(1, cell * 0.2);
+    ctx.lineWidth = Math.max(1, unit * 0.2);
     ctx.stroke(path);
   }
 
@@ -204,8 +256,10 @@ export class View {
     const L = this.layers;
     if (!L || !L.goals) return;
     const cell = this.cell;
-    const r = cell * 1.7;
-    const fs = Math.max(10, Math.round(cell * 1.9));
+    const mark = this.mark;
+    const dpr = window.devicePixelRatio || 1;
+    const r = Math.max(mark * 1.7, 6 * dpr);
+    const fs = Math.max(Math.round(10 * dpr), Math.round(mark * 1.9));
     ctx.font = `700 ${fs}px system-ui, sans-serif`;
     ctx.textAlign = 'center';
     ctx.textBaseline = 'middle';
@@ -218,12 +272,12 @@ export class View {
       // Ring with a white halo, so it reads on any background and leaves the particles visible.
       ctx.beginPath();
       ctx.arc(cx, cy, r, 0, Math.PI * 2);
-      ctx.lineWidth = Math.max(3, cell * 0.75);
+      ctx.lineWidth = Math.max(3, mark * 0.75);
       ctx.strokeStyle = 'rgba(255,255,255,0.9)';
       ctx.stroke();
-      ctx.lineWidth = Math.max(1.5, cell * 0.35);
+      ctx.lineWidth = Math.max(1.5, mark * 0.35);
       ctx.strokeStyle = col;
-      if (bad) ctx.setLineDash([cell * 0.6, cell * 0.45]);
+      if (bad) ctx.setLineDash([Math.max(3, mark * 0.6), Math.max(2, mark * 0.45)]);
       ctx.stroke();
       ctx.setLineDash([]);
       // Label tag up and to the right (inside the map).
@@ -232,6 +286,18 @@ export class View {
       let ty = cy - r - fs * 0.2;
       if (tx + tw / 2 > this.canvas.width) tx = cx - r - tw * 0.35;
       if (ty - fs / 2 < 0) ty = cy + r + fs * 0.2;
+      if (bad) {
+        // A cross over the goal: no particle will come (in an obstacle, in the rim, sealed off).
+        const k2 = r * 0.55;
+        ctx.beginPath();
+        ctx.moveTo(cx - k2, cy - k2);
+        ctx.lineTo(cx + k2, cy + k2);
+        ctx.moveTo(cx + k2, cy - k2);
+        ctx.lineTo(cx - k2, cy + k2);
+        ctx.lineWidth = Math.max(1.5, mark * 0.3);
+        ctx.strokeStyle = col;
+        ctx.stroke();
+      }
       ctx.fillStyle = col;
       roundRect(ctx, tx - tw / 2, ty - fs * 0.62, tw, fs * 1.24, fs * 0.3);
       ctx.fill();
@@ -244,7 +310,7 @@ export class View {
     const { pos, status, goal } = frame;
     const n = pos.length / 2;
     const cell = this.cell;
-    const s = Math.max(1.5, cell * 0.34);
+    const s = Math.max(1.5, Math.min(cell * 0.34 * this.scale, cell * 1.5));
     const h = s / 2;
     const groups = new Map();
     const add = (key, i) => {
@@ -273,10 +339,11 @@ export class View {
    */
   splat(frame) {
     const px = this.canvas.width;
-    if (!this.base32 || this.frameData.width !== px) {
-      const data = this.base.getContext('2d').getImageData(0, 0, px, px);
+    const py = this.canvas.height;
+    if (!this.base32 || this.frameData.width !== px || this.frameData.height !== py) {
+      const data = this.base.getContext('2d').getImageData(0, 0, px, py);
       this.base32 = new Uint32Array(data.data.buffer);
-      this.frameData = new ImageData(px, px);
+      this.frameData = new ImageData(px, py);
       this.frame32 = new Uint32Array(this.frameData.data.buffer);
     }
     const out = this.frame32;
@@ -284,7 +351,8 @@ export class View {
     const { pos, status, goal } = frame;
     const n = pos.length / 2;
     const cell = this.cell;
-    const size = Math.max(2, Math.round(cell * 0.34));
+    // A third of a paper cell, two device pixels at least and never more than 1.5 cells.
+    const size = Math.max(2, Math.round(Math.min(cell * 0.34 * this.scale, cell * 1.5)));
     const half = size / 2;
     const goalCols = GOAL_COLOURS.map(rgba32);
     const fwdCols = FORWARD_COLOURS.map(rgba32);
@@ -306,7 +374,7 @@ export class View {
       if (x0 < 0) x0 = 0;
       if (y0 < 0) y0 = 0;
       if (x1 > px) x1 = px;
-      if (y1 > px) y1 = px;
+      if (y1 > py) y1 = py;
       for (let y = y0; y < y1; y++) out.fill(c, y * px + x0, y * px + x1);
     }
     this.ctx.putImageData(this.frameData, 0, 0);
@@ -350,8 +418,8 @@ export class View {
     const cell = this.cell;
     if (p.rect) {
       const [x, y, w, h] = p.rect;
-      ctx.lineWidth = Math.max(1, cell / 4);
-      ctx.setLineDash([cell * 0.8, cell * 0.5]);
+      ctx.lineWidth = Math.max(1, this.mark / 4);
+      ctx.setLineDash([this.mark * 0.8, this.mark * 0.5]);
       ctx.strokeStyle = p.kind === 'start' ? '#1d4ed8' : '#111827';
       ctx.fillStyle = p.kind === 'start' ? 'rgba(29,78,216,0.12)' : 'rgba(17,24,39,0.35)';
       ctx.fillRect(x * cell, y * cell, w * cell, h * cell);
@@ -362,7 +430,7 @@ export class View {
       const [x, y, r] = p.brush;
       ctx.beginPath();
       ctx.arc(x * cell, y * cell, r * cell, 0, Math.PI * 2);
-      ctx.lineWidth = Math.max(1, cell / 5);
+      ctx.lineWidth = Math.max(1, this.mark / 5);
       ctx.strokeStyle = p.erase ? '#dc2626' : '#111827';
       ctx.stroke();
     }

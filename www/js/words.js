@@ -1,9 +1,14 @@
 // The run and the map in words: the status line and the canvas's text alternative.
 
-import { goalLetter, LEVELS, ITERS_PER_LEVEL, LIMITS, SIZE } from './engine.js';
+import { goalLetter, LEVELS, ITERS_PER_LEVEL, LIMITS } from './engine.js';
 
 const fmt = (n) => Number(n).toLocaleString('en-US');
 const goalName = (k) => `goal ${goalLetter(k)}`;
+const cellsWord = (n) => `${fmt(n)} ${n === 1 ? 'cell' : 'cells'}`;
+/** "the robot (radius 2 cells)": the radius matters for reachability when it is not the paper's. */
+function robotWord(eng) {
+  return `a robot of radius ${cellsWord(eng.radius)}`;
+}
 
 function list(items) {
   if (items.length <= 1) return items.join('');
@@ -15,11 +20,16 @@ export function goalProblems(eng) {
   const out = [];
   const states = eng.info ? eng.info.goalStates : [];
   const reach = eng.reachable || [];
+  const wide = eng.radius !== eng.defaultRadius;
   eng.goals.forEach((_, k) => {
     const st = states[k];
     if (st === 'in-obstacle') out.push(`${goalName(k)} is covered by an obstacle`);
-    else if (st === 'in-rim') out.push(`${goalName(k)} sits in the insulating rim next to a wall, so it releases no heat`);
-    else if (reach.length > k && reach[k] === 0 && eng.fields) out.push(`${goalName(k)} is sealed off: no path leads to it from the start region`);
+    else if (st === 'in-rim') out.push(`${goalName(k)} sits in the insulating rim next to a wall (closer to it than ${robotWord(eng)} can come), so it releases no heat`);
+    else if (st === 'sealed' || (reach.length > k && reach[k] === 0 && eng.fields)) {
+      out.push(wide
+        ? `${goalName(k)} is sealed off: no path wide enough for ${robotWord(eng)} leads to it from the start region`
+        : `${goalName(k)} is sealed off: no path leads to it from the start region`);
+    }
   });
   return out;
 }
@@ -33,10 +43,16 @@ export function sealedGoals(eng) {
 /** The status line: who reached which goal, collisions, strandings, unreachable goals and why. */
 export function statusText(eng) {
   if (eng.error) return `Cannot plan: ${eng.error}`;
-  if (!eng.goals.length) return 'No goal yet: choose the goal tool (g) and click on the map to add one.';
+  if (!eng.goals.length) {
+    const imported = eng.importReport && eng.importVersion === eng.mapVersion ? `${importText(eng.importReport, eng.importName)} ` : '';
+    return `${imported}No goal yet: choose the goal tool (g) and click on the map to add one.`;
+  }
   const s = eng.state();
   const problems = goalProblems(eng);
-  const tail = problems.length ? ` ${capitalise(list(problems))}.` : '';
+  let tail = problems.length ? ` ${capitalise(list(problems))}.` : '';
+  const resampled = resamplingText(eng);
+  if (resampled) tail += ` ${resampled}`;
+  if (eng.importReport && eng.importVersion === eng.mapVersion) tail += ` ${importText(eng.importReport, eng.importName)}`;
   if (eng.mode === 'forward') {
     return `Forward process: ${fmt(s.particles || eng.particles)} particles released at the goals spread out by the heat equation; walls reflect them, so they flow around obstacles and never leak into sealed rooms.${tail}`;
   }
@@ -61,6 +77,7 @@ export function mapDescription(eng) {
   let obstacles = 0;
   for (const v of eng.mask) obstacles += v ? 1 : 0;
   const pct = Math.round((100 * obstacles) / eng.mask.length);
+  const g = eng.geom;
   const goals = eng.goals.map(([x, y], k) => `${goalLetter(k)} at (${Math.round(x)}, ${Math.round(y)})`);
   const starts = !eng.starts
     ? 'particles start anywhere in free space'
@@ -68,7 +85,7 @@ export function mapDescription(eng) {
       ? `particles start in the rectangle from (${eng.starts.rect[0]}, ${eng.starts.rect[1]}), ${eng.starts.rect[2]} by ${eng.starts.rect[3]} cells`
       : `particles start at ${eng.starts.points.length} given points`;
   const problems = goalProblems(eng);
-  return `Map of ${SIZE} by ${SIZE} cells, ${pct}% obstacles (${fmt(obstacles)} cells). ` +
+  return `Map of ${g.width} by ${g.height} cells, ${pct}% obstacles (${fmt(obstacles)} cells), ${robotWord(eng)}. ` +
     `${goals.length ? `Goals: ${list(goals)}.` : 'No goals.'} ${capitalise(starts)}.` +
     `${problems.length ? ` ${capitalise(list(problems))}.` : ''} ${statusText(eng)}`;
 }
@@ -82,8 +99,9 @@ export function levelText(eng) {
   }
   const s = eng.state();
   const level = s.level;
-  const k = LIMITS.levelTable[level - 1].heatTime;
-  const sigma = LIMITS.levelTable[level - 1].sigma;
+  const table = eng.levelTable();
+  const k = table[level - 1].heatTime;
+  const sigma = table[level - 1].sigma;
   const planning = s.planning ? ` · re-planning with the ${s.field} field…` : '';
   return `Level ${level} of ${LEVELS} (counting down) · iteration ${s.iteration} / ${ITERS_PER_LEVEL} · heat time k = ${k} · σ = ${sigma} px${planning}`;
 }
@@ -105,4 +123,42 @@ export function compareText(eng) {
   if (reached.length) parts.push(list(reached));
   if (away) parts.push(`${fmt(away)} elsewhere (${fmt(c.touched)} ran into walls)`);
   return `Gaussian: ${parts.join('; ')}.`;
+}
+
+/** The size of a map in words: "256 x 144 cells". */
+export function sizeText(geom) {
+  return `${geom.width} × ${geom.height} cells`;
+}
+
+/**
+ * The learned field on a map of another size saw it pooled to the network's side: say so, and
+ * how much free space the pooling closed (the library's resampling()). '' when not resampled.
+ */
+export function resamplingText(eng) {
+  const r = eng.resampling;
+  if (!r || !eng.fields || !/learned/.test(eng.fields.kind)) return '';
+  const side = LIMITS.size;
+  const pct = (100 * r.freeClosed).toFixed(r.freeClosed < 0.01 ? 2 : 1);
+  return `The learned field saw this ${sizeText(eng.geom)} map resampled to ${side} × ${side} ` +
+    `(${fmt(Math.round(r.factor * 100) / 100)} cells per network pixel, any obstacle under a pixel makes it one): ` +
+    `that closed ${pct}% of the free space, so passages narrower than a network pixel are walls to it.`;
+}
+
+/** The report of a map file import, in words (the library's numbers). */
+export function importText(report, name) {
+  if (!report) return '';
+  const parts = [];
+  const g = report;
+  const w = g.width ?? g.size?.[0];
+  const h = g.height ?? g.size?.[1];
+  const sw = g.sourceWidth ?? g.source?.[0];
+  const sh = g.sourceHeight ?? g.source?.[1];
+  if (w && h) parts.push(sw && sh ? `${sw} × ${sh} → ${w} × ${h} cells` : `${w} × ${h} cells`);
+  const cellM = g.cellM ?? g.cell_m;
+  if (cellM) parts.push(`cell ${fmt(Math.round(cellM * 1000) / 1000)} m`);
+  const per = g.sourcePerCell ?? g.factor;
+  if (per) parts.push(`${fmt(Math.round(per * 100) / 100)} source pixels per cell`);
+  const closed = g.freeClosed ?? g.closed?.fraction;
+  if (closed !== undefined && closed !== null) parts.push(`${(100 * closed).toFixed(closed < 0.01 ? 2 : 1)}% of the free space closed by the resampling`);
+  return `Imported ${name}${g.format ? ` (${g.format})` : ''}: ${parts.join(', ')}.`;
 }
