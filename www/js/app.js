@@ -787,6 +787,7 @@ window.heatplan = {
   open: (files) => openFiles(files.map((f) => new File([f.bytes instanceof Uint8Array ? f.bytes : Uint8Array.from(f.bytes)], f.name))),
   keep: () => ({ ...keep, limit: URL_LIMIT }),
   geometry: () => eng.geom,
+  views: () => ({ view, cmpView, tools }),
   setSeed: (seed) => eng.setSeed(seed),
   statusText: () => $('status').textContent,
   ready: false,

@@ -91,7 +91,7 @@ export class View {
     const cell = Math.max(1, Math.floor(Math.min((cssW * dpr) / this.cols, (cssH * dpr) / this.rows)));
     const pw = cell * this.cols;
     const ph = cell * this.rows;
-    if (this.canvas.width !== pw || this.canvas.height !== ph) {
+    if (this.canvas.width !== pw || this.canvas.height !== ph || this.base.width !== pw || this.base.height !== ph) {
       this.canvas.width = pw;
       this.canvas.height = ph;
       this.base = small(pw, ph);
