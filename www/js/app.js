@@ -481,6 +481,10 @@ function wire() {
       $(id).appendChild(o);
     }
   }
+  const own = document.createElement('option');
+  own.value = '';
+  own.textContent = `the file's own (if ${MIN_SIDE}-${MAX_SIDE})`;
+  $('import-size').appendChild(own);
   $('new-size').value = String(eng.geom.width);
   $('import-size').value = String(DEFAULT_IMPORT_SIDE);
   $('new-map').addEventListener('click', () => {
@@ -614,8 +618,12 @@ function wire() {
 }
 
 /** The import options the user chose: the library's names. */
-function importOptions() {
-  return { size: Number($('import-size').value), pool: $('import-pool').value, unknown: $('import-unknown').value, radius: eng.radius };
+function importOptions(files) {
+  const opts = { pool: $('import-pool').value, radius: eng.radius };
+  // Only ROS maps have unknown space (the library notes the option as ignored for others).
+  if (files.some((f) => /\.ya?ml$/i.test(f.name))) opts.unknown = $('import-unknown').value;
+  if ($('import-size').value) opts.size = Number($('import-size').value); // none: the file's own size when it fits
+  return opts;
 }
 
 const isScenarioFile = (f) => /\.json$/i.test(f.name) || (() => {
@@ -652,7 +660,7 @@ async function openFiles(list) {
     $('status').textContent = `Importing ${label}…`;
     eng.autoRestart = false;
     eng.autoplayNext = true;
-    const report = eng.importMap(files, importOptions());
+    const report = eng.importMap(files, importOptions(files));
     $('preset').value = '';
     syncControls();
     saveNow();

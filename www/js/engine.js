@@ -299,7 +299,7 @@ export class Engine extends EventTarget {
     const report = this.probe.import_map(files, options); // throws with the message
     this.adoptProbe({ keepSettings: true });
     const base = files.length ? files[0].name.replace(/^.*[\\/]/, '').replace(/\.[^.]*$/, '') : 'imported';
-    this.name = base || 'imported';
+    this.name = (report && report.name) || base || 'imported';
     this.importReport = report;
     this.importName = files.map((f) => f.name).join(' + ');
     this.warnings = [];

@@ -15,22 +15,30 @@ function list(items) {
   return `${items.slice(0, -1).join(', ')} and ${items[items.length - 1]}`;
 }
 
-/** Why each goal cannot be reached, in words ([] when all can). */
+/** Why each goal cannot be reached, in words ([] when all can); goals with the same reason share a sentence. */
 export function goalProblems(eng) {
-  const out = [];
   const states = eng.info ? eng.info.goalStates : [];
   const reach = eng.reachable || [];
   const wide = eng.radius !== eng.defaultRadius;
+  const by = { 'in-obstacle': [], 'in-rim': [], sealed: [] };
   eng.goals.forEach((_, k) => {
     const st = states[k];
-    if (st === 'in-obstacle') out.push(`${goalName(k)} is covered by an obstacle`);
-    else if (st === 'in-rim') out.push(`${goalName(k)} sits in the insulating rim next to a wall (closer to it than ${robotWord(eng)} can come), so it releases no heat`);
-    else if (st === 'sealed' || (reach.length > k && reach[k] === 0 && eng.fields)) {
-      out.push(wide
-        ? `${goalName(k)} is sealed off: no path wide enough for ${robotWord(eng)} leads to it from the start region`
-        : `${goalName(k)} is sealed off: no path leads to it from the start region`);
-    }
+    if (st === 'in-obstacle' || st === 'in-rim') by[st].push(k);
+    else if (st === 'sealed' || (reach.length > k && reach[k] === 0 && eng.fields)) by.sealed.push(k);
   });
+  const names = (ks) => (ks.length === 1 ? goalName(ks[0]) : `goals ${list(ks.map(goalLetter))}`);
+  const verb = (ks, one, many) => (ks.length === 1 ? one : many);
+  const out = [];
+  const o = by['in-obstacle'];
+  if (o.length) out.push(`${names(o)} ${verb(o, 'is', 'are')} covered by an obstacle`);
+  const r = by['in-rim'];
+  if (r.length) out.push(`${names(r)} ${verb(r, 'sits', 'sit')} in the insulating rim next to a wall (closer to it than ${robotWord(eng)} can come), so ${verb(r, 'it releases', 'they release')} no heat`);
+  const sl = by.sealed;
+  if (sl.length) {
+    out.push(wide
+      ? `${names(sl)} ${verb(sl, 'is', 'are')} sealed off: no path wide enough for ${robotWord(eng)} leads to ${verb(sl, 'it', 'them')} from the start region`
+      : `${names(sl)} ${verb(sl, 'is', 'are')} sealed off: no path leads to ${verb(sl, 'it', 'them')} from the start region`);
+  }
   return out;
 }
 
@@ -139,26 +147,28 @@ export function resamplingText(eng) {
   if (!r || !eng.fields || !/learned/.test(eng.fields.kind)) return '';
   const side = LIMITS.size;
   const pct = (100 * r.freeClosed).toFixed(r.freeClosed < 0.01 ? 2 : 1);
-  return `The learned field saw this ${sizeText(eng.geom)} map resampled to ${side} × ${side} ` +
+  return `The learned field saw this ${eng.geom.width} × ${eng.geom.height} map resampled to ${side} × ${side} ` +
     `(${fmt(Math.round(r.factor * 100) / 100)} cells per network pixel, any obstacle under a pixel makes it one): ` +
     `that closed ${pct}% of the free space, so passages narrower than a network pixel are walls to it.`;
 }
 
-/** The report of a map file import, in words (the library's numbers). */
+/**
+ * The report of a map file import, in words: the library's numbers (source and output sizes,
+ * cell size, the free space the resampling closed, the automatic goal, warnings).
+ */
 export function importText(report, name) {
   if (!report) return '';
+  const r = report;
   const parts = [];
-  const g = report;
-  const w = g.width ?? g.size?.[0];
-  const h = g.height ?? g.size?.[1];
-  const sw = g.sourceWidth ?? g.source?.[0];
-  const sh = g.sourceHeight ?? g.source?.[1];
-  if (w && h) parts.push(sw && sh ? `${sw} × ${sh} → ${w} × ${h} cells` : `${w} × ${h} cells`);
-  const cellM = g.cellM ?? g.cell_m;
-  if (cellM) parts.push(`cell ${fmt(Math.round(cellM * 1000) / 1000)} m`);
-  const per = g.sourcePerCell ?? g.factor;
-  if (per) parts.push(`${fmt(Math.round(per * 100) / 100)} source pixels per cell`);
-  const closed = g.freeClosed ?? g.closed?.fraction;
-  if (closed !== undefined && closed !== null) parts.push(`${(100 * closed).toFixed(closed < 0.01 ? 2 : 1)}% of the free space closed by the resampling`);
-  return `Imported ${name}${g.format ? ` (${g.format})` : ''}: ${parts.join(', ')}.`;
+  const [sw, sh] = r.sourceSize || [];
+  const [w, h] = r.outputSize || [];
+  if (w && h) parts.push(sw && sh && (sw !== w || sh !== h) ? `${sw} × ${sh} px resampled to ${w} × ${h} cells (pooling: ${r.pool})` : `${w} × ${h} cells`);
+  if (r.cellM) parts.push(`a cell is ${fmt(Math.round(r.cellM * 1000) / 1000)} m`);
+  else if (sw && w) parts.push(`a cell is ${fmt(Math.round((sw / w) * 100) / 100)} source pixels wide`);
+  if (typeof r.freeClosed === 'number') parts.push(`the resampling closed ${(100 * r.freeClosed).toFixed(r.freeClosed && r.freeClosed < 0.01 ? 2 : 1)}% of the free space`);
+  if (typeof r.unknownPixels === 'number' && r.unknownPixels) parts.push(`${fmt(r.unknownPixels)} unknown pixels`);
+  const auto = (r.goals || []).filter((g) => g.automatic).length;
+  if (auto) parts.push(`goal placed automatically in the largest open area`);
+  const warn = (r.warnings || []).length ? ` Note: ${r.warnings.join('; ')}.` : '';
+  return `Imported ${name}${r.format ? ` (${r.format})` : ''}: ${parts.join(', ')}.${warn}`;
 }
