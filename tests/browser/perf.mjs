@@ -1,6 +1,8 @@
 // Measure the page in headless chromium: frame rate with 10,000 particles, and re-plan latency
 // (pointer edit -> new field installed and the run restarted, performance.now in the page) for
-// the exact, Gaussian and learned fields. Writes out/perf.json. Run: node perf.mjs
+// the exact, Gaussian and learned fields. Writes out/perf.json (out/perf-SIDE.json for SIDE != 64).
+// Run: node perf.mjs; SIDE=256 node perf.mjs measures the same narrow-door map magnified to
+// 256 x 256 (a version 2 scenario); FIELDS=exact limits the re-plan fields.
 import fs from 'node:fs';
 import { fileURLToPath } from 'node:url';
 import { launch } from './browser.mjs';
@@ -9,10 +11,14 @@ import { serve } from '../../scripts/serve.mjs';
 const OUT = fileURLToPath(new URL('./out/', import.meta.url));
 fs.mkdirSync(OUT, { recursive: true });
 const WWW = fileURLToPath(new URL('../../www/', import.meta.url));
+const SIDE = Number(process.env.SIDE || 64);
+const K = SIDE / 64; // the paper map's coordinates, magnified
+const FIELDS = (process.env.FIELDS || 'exact,gaussian,learned').split(',');
 const SCENARIO = {
-  name: 'perf-narrow-door', size: 64,
-  obstacles: [{ rect: [30, 0, 4, 28] }, { rect: [30, 35, 4, 29] }],
-  goals: [[52, 32]], starts: { rect: [4, 4, 20, 56] }, particles: 10000, seed: 5,
+  ...(SIDE === 64 ? { size: 64 } : { version: 2, size: [SIDE, SIDE] }),
+  name: `perf-narrow-door-${SIDE}`,
+  obstacles: [{ rect: [30, 0, 4, 28].map((v) => v * K) }, { rect: [30, 35, 4, 29].map((v) => v * K) }],
+  goals: [[52 * K, 32 * K]], starts: { rect: [4, 4, 20, 56].map((v) => v * K) }, particles: 10000, seed: 5,
 };
 
 const server = await serve(WWW, 0);
@@ -20,16 +26,17 @@ const base = `http://127.0.0.1:${server.address().port}/`;
 const { context, close } = await launch();
 const page = context.pages()[0] || (await context.newPage());
 page.on('pageerror', (e) => console.log('pageerror', e.message));
-const result = { userAgent: await page.evaluate(() => navigator.userAgent) };
+const result = { userAgent: await page.evaluate(() => navigator.userAgent), side: SIDE };
 try {
   await page.goto(`${base}?scenario=${encodeURIComponent(JSON.stringify(SCENARIO))}&speed=4`);
-  await page.waitForFunction(() => window.heatplan?.ready && window.heatplan.state().planVersion >= 1 && window.heatplan.state().particles === 10000);
+  await page.waitForFunction(() => window.heatplan?.ready && window.heatplan.state().planVersion >= 1 && window.heatplan.state().particles === 10000, null, { timeout: 180000 });
+  result.firstPlan = await page.evaluate(() => window.heatplan.replans()[0]);
   await page.evaluate(() => {
     window.heatplan.engine.autoRestart = true; // keep running for the measurement
     window.heatplan.engine.holdMs = 0;
   });
   // Let the U-net warm-up (its own worker, at idle) finish before timing frames.
-  await page.waitForFunction(() => !window.heatplan.engine.hasLearned || (window.heatplan.engine.svc.warm && typeof window.heatplan.engine.svc.warm === 'object'), null, { timeout: 60000 });
+  await page.waitForFunction(() => !window.heatplan.engine.hasLearned || (window.heatplan.engine.svc.warm && typeof window.heatplan.engine.svc.warm === 'object'), null, { timeout: 180000 });
   result.learnedWarmUp = await page.evaluate(() => window.heatplan.engine.svc.warm);
   result.loadAverage = (await import('node:os')).loadavg();
   // Frame rate over 5 s of running (the run loops), at 4 and at 2 iterations per frame.
@@ -69,9 +76,9 @@ try {
 
   // Re-plan latency: goal moves with the goal tool, one at a time, for each field.
   const box = await page.locator('#map').boundingBox();
-  const at = (x, y) => [box.x + (x / 64) * box.width, box.y + (y / 64) * box.height];
+  const at = (x, y) => [box.x + ((x * K) / SIDE) * box.width, box.y + ((y * K) / SIDE) * box.height];
   result.replan = {};
-  for (const field of ['exact', 'gaussian', 'learned']) {
+  for (const field of FIELDS) {
     const v0 = await page.evaluate(() => window.heatplan.state().planVersion);
     const ok = await page.evaluate(async (field) => {
       if (window.heatplan.engine.fieldKind === field) return 'same';
@@ -86,7 +93,7 @@ try {
       result.replan[field] = { error: ok };
       continue;
     }
-    if (ok === true) await page.waitForFunction((v0) => window.heatplan.state().planVersion > v0 || window.heatplan.state().error, v0, { timeout: 60000 });
+    if (ok === true) await page.waitForFunction((v0) => window.heatplan.state().planVersion > v0 || window.heatplan.state().error, v0, { timeout: 180000 });
     const err = await page.evaluate(() => window.heatplan.state().error);
     if (err) {
       result.replan[field] = { error: err };
@@ -105,7 +112,7 @@ try {
       await page.mouse.move(x1, y1, { steps: 2 });
       await page.mouse.up();
       goal = next;
-      await page.waitForFunction((n0) => window.heatplan.replans().length > n0 && !window.heatplan.state().planning, n0, { timeout: 60000 });
+      await page.waitForFunction((n0) => window.heatplan.replans().length > n0 && !window.heatplan.state().planning, n0, { timeout: 180000 });
       const r = await page.evaluate(() => window.heatplan.replans().slice(-1)[0]);
       samples.push(r);
     }
@@ -118,7 +125,7 @@ try {
     await page.mouse.down();
     await page.mouse.move(ex, ey, { steps: 6 });
     await page.mouse.up();
-    await page.waitForFunction((n0) => window.heatplan.replans().length > n0 && !window.heatplan.state().planning, n0, { timeout: 60000 });
+    await page.waitForFunction((n0) => window.heatplan.replans().length > n0 && !window.heatplan.state().planning, n0, { timeout: 180000 });
     const stroke = await page.evaluate((n0) => window.heatplan.replans().slice(n0), n0);
     await page.keyboard.press('z');
     const ms = samples.map((s) => s.ms).sort((a, b) => a - b);
@@ -135,5 +142,6 @@ try {
   await close();
   server.close();
 }
-fs.writeFileSync(`${OUT}perf.json`, JSON.stringify(result, null, 2));
-console.log(`wrote ${OUT}perf.json`);
+const outFile = `${OUT}perf${SIDE === 64 ? '' : `-${SIDE}`}.json`;
+fs.writeFileSync(outFile, JSON.stringify(result, null, 2));
+console.log(`wrote ${outFile}`);

@@ -146,7 +146,8 @@ async function main() {
       assert.equal(s.inObstacle, 0);
       assert.equal(await particlesInObstacles(page), 0);
       const canvas = await page.evaluate(() => [document.getElementById('map').width, document.getElementById('map').height]);
-      assert.equal(canvas[0] % 256, 0, `the canvas is a whole number of pixels per cell: ${canvas}`);
+      assert.equal(canvas[0], canvas[1], `a square map on a square canvas: ${canvas}`);
+      assert.ok(canvas[0] >= 400, `the map fills its box: ${canvas}`);
       assert.match(await page.textContent('#map-desc'), /Map of 256 by 256 cells/);
       await page.screenshot({ path: `${OUT}sizes-256.png` });
     });

@@ -409,6 +409,7 @@ function wire() {
     updateTexts(performance.now(), true);
   });
   eng.addEventListener('done', () => updateTexts(performance.now(), true));
+  eng.addEventListener('notes', () => updateTexts(performance.now(), true));
   eng.addEventListener('error', (e) => {
     show(`Cannot plan: ${e.detail}`, true, 'plan');
     updateTexts(performance.now(), true);

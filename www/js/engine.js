@@ -90,13 +90,16 @@ function errorMessage(e) {
  * keeps drawing while the heat kernel or the U-net runs), on the main thread otherwise.
  */
 class FieldService {
-  constructor(onPlan, onHeat) {
+  constructor(onPlan, onHeat, onNotes = () => {}) {
     this.onPlan = onPlan;
     this.onHeat = onHeat;
+    this.onNotes = onNotes;
+    this.notesBusy = null; // validation notes of a large map, in their own worker (coalesced too)
+    this.notesQueued = null;
     this.busy = null; // job in flight
     this.queued = null; // latest job waiting (older waiting jobs are dropped: coalescing)
     this.inline = null;
-    this.workers = {}; // 'fast' (exact, Gaussian) and 'learned'
+    this.workers = {}; // 'fast' (exact, Gaussian), 'learned' and 'notes' (validation of large maps)
     this.mode = 'inline';
     this.warm = null; // learned warm-up: null, 'running', {ms} or {error}
     if (this.spawn('fast')) this.mode = 'worker';
@@ -108,7 +111,7 @@ class FieldService {
     if (this.mode === 'inline' && name !== 'fast') return false;
     try {
       const w = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
-      w.onmessage = (e) => (e.data.warm ? (this.warm = e.data) : this.message(e.data));
+      w.onmessage = (e) => (e.data.warm ? (this.warm = e.data) : e.data.notesFor ? this.notesDone(e.data) : this.message(e.data));
       w.onerror = (e) => {
         // A module worker that fails to start: fall back to the main thread.
         e.preventDefault?.();
@@ -164,6 +167,45 @@ class FieldService {
         if (!plan.error && !plan.heat) setTimeout(() => this.message(this.inlineCall(computeHeat, job)), 0);
       }, 0);
     }
+  }
+
+  /**
+   * The library's warnings about a map (goals near walls, unreachable goals, the start region):
+   * on a large map they take a large part of a second, so they are computed in a worker of
+   * their own and come back later (`onNotes`), never in the way of a stroke or a re-plan.
+   */
+  notes(job) {
+    if (this.notesBusy) {
+      this.notesQueued = job;
+      return;
+    }
+    this.notesBusy = job;
+    const msg = {
+      notes: true, id: job.id, width: job.width, height: job.height, radius: job.radius, startsKind: job.startsKind,
+      mask: job.mask.slice(), goals: job.goals.slice(), starts: job.starts.slice(),
+    };
+    if (this.mode === 'worker' && this.spawn('notes')) this.workers.notes.postMessage(msg);
+    else {
+      setTimeout(() => {
+        let res;
+        try {
+          if (!this.inline) this.inline = new wasm.Planner();
+          this.inline.set_map_sized(msg.width, msg.height, msg.radius, msg.mask, msg.goals, msg.startsKind, msg.starts);
+          res = { notesFor: msg.id, warnings: Array.from(this.inline.warnings()) };
+        } catch (e) {
+          res = { notesFor: msg.id, warnings: [errorMessage(e)] };
+        }
+        this.notesDone(res);
+      }, 0);
+    }
+  }
+
+  notesDone(res) {
+    this.notesBusy = null;
+    this.onNotes(res);
+    const next = this.notesQueued;
+    this.notesQueued = null;
+    if (next) this.notes(next);
   }
 
   inlineCall(fn, job) {
@@ -249,7 +291,7 @@ export class Engine extends EventTarget {
     this.mask = new Uint8Array(this.geom.cells);
     this.particles = clampParticles(this.particles);
     this.hasLearned = this.main.has_learned();
-    this.svc = new FieldService((job, res) => this.install(job, res), (job, res) => this.installHeat(job, res));
+    this.svc = new FieldService((job, res) => this.install(job, res), (job, res) => this.installHeat(job, res), (res) => this.installNotes(res));
     return this;
   }
 
@@ -354,16 +396,34 @@ export class Engine extends EventTarget {
     this.geom = this.probe.geometry();
   }
 
-  /** Insulators and goal states of the current (edited) map, from the library. */
+  /**
+   * Insulators and goal states of the current (edited) map, from the library; its warnings at
+   * once on a map of the paper's size or smaller, from the notes worker on a larger one (the
+   * last ones are kept until they arrive).
+   */
   mapInfo() {
     this.syncProbe();
-    let warnings = [];
-    try {
-      warnings = Array.from(this.probe.warnings());
-    } catch (e) {
-      warnings = [errorMessage(e)];
+    let warnings = this.info ? this.info.warnings : [];
+    if (this.geom.cells <= LIMITS.cells) {
+      try {
+        warnings = Array.from(this.probe.warnings());
+      } catch (e) {
+        warnings = [errorMessage(e)];
+      }
+    } else {
+      const [startsKind, starts] = this.startsArgs();
+      this.svc.notes({
+        id: this.mapVersion, width: this.geom.width, height: this.geom.height, radius: this.radius,
+        startsKind, starts, mask: this.mask, goals: this.goalsArray(),
+      });
     }
     return { insulators: this.probe.insulators(), goalStates: this.probe.goal_states(), warnings };
+  }
+
+  installNotes(res) {
+    if (!this.info || res.notesFor !== this.mapVersion) return; // a newer edit asks again
+    this.info.warnings = res.warnings;
+    this.emit('notes');
   }
 
   /** Call after any edit of mask / goals / starts: re-plans (coalesced). */

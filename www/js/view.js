@@ -81,16 +81,17 @@ export class View {
   }
 
   /**
-   * Fit the canvas into `cssW` x `cssH` CSS pixels (`cssH` defaults to `cssW`), keeping each
-   * cell a whole number of device pixels (one at least: a 512-cell map in a smaller box is
-   * scaled down by the browser).
+   * Fit the canvas into `cssW` x `cssH` CSS pixels (`cssH` defaults to `cssW`). With 4 device
+   * pixels a cell or more, each cell is a whole number of them (crisp cells); a finer map (256
+   * or 512 cells in a small box) gets a fractional cell instead, so that it still fills the box.
    */
   resize(cssW, cssH = cssW) {
     this.cssBox = [cssW, cssH];
     const dpr = window.devicePixelRatio || 1;
-    const cell = Math.max(1, Math.floor(Math.min((cssW * dpr) / this.cols, (cssH * dpr) / this.rows)));
-    const pw = cell * this.cols;
-    const ph = cell * this.rows;
+    const fit = Math.min((cssW * dpr) / this.cols, (cssH * dpr) / this.rows);
+    const cell = fit >= 4 ? Math.floor(fit) : Math.max(0.05, fit);
+    const pw = Math.max(1, Math.round(cell * this.cols));
+    const ph = Math.max(1, Math.round(cell * this.rows));
     if (this.canvas.width !== pw || this.canvas.height !== ph || this.base.width !== pw || this.base.height !== ph) {
       this.canvas.width = pw;
       this.canvas.height = ph;
@@ -100,10 +101,8 @@ export class View {
       this.baseDirty = true;
       this.trailsDirty = true;
     }
-    // Shown at whole device pixels per cell, or shrunk to the box if even one is too many.
-    const shrink = Math.min(1, (cssW * dpr) / pw, (cssH * dpr) / ph);
-    this.canvas.style.width = `${(pw * shrink) / dpr}px`;
-    this.canvas.style.height = `${(ph * shrink) / dpr}px`;
+    this.canvas.style.width = `${pw / dpr}px`;
+    this.canvas.style.height = `${ph / dpr}px`;
     this.cell = cell;
   }
 

@@ -1,6 +1,7 @@
 // Field worker: computes the score fields and the heat kernel off the main thread, so the page
-// keeps drawing while a stroke or a goal move re-plans. The page runs two: one for the exact and
-// Gaussian fields, one for the learned U-net (warmed up while the page is idle).
+// keeps drawing while a stroke or a goal move re-plans. The page runs up to three: one for the
+// exact and Gaussian fields, one for the learned U-net (warmed up while the page is idle), one
+// for the library's warnings about maps larger than the paper's (slow there).
 import init, { Planner } from '../pkg/heatplan.js';
 import { computePlan, computeHeat, transfers } from './fields.js';
 
@@ -12,6 +13,18 @@ self.onmessage = async (e) => {
   try {
     await ready;
     if (!planner) planner = new Planner();
+    if (job.notes) {
+      // The library's warnings about a large map (the page's notes line).
+      planner.set_map_sized(job.width, job.height, job.radius, job.mask, job.goals, job.startsKind, job.starts);
+      let warnings;
+      try {
+        warnings = Array.from(planner.warnings());
+      } catch (err) {
+        warnings = [String(err && err.message ? err.message : err)];
+      }
+      self.postMessage({ notesFor: job.id, warnings });
+      return;
+    }
     if (job.warm) {
       const ms = planner.warm_up(job.warm);
       self.postMessage({ warm: true, ms });
@@ -30,7 +43,8 @@ self.onmessage = async (e) => {
       self.postMessage(heat, transfers(heat));
     }
   } catch (err) {
-    if (job.warm) self.postMessage({ warm: true, error: String(err && err.message ? err.message : err) });
+    if (job.notes) self.postMessage({ notesFor: job.id, warnings: [String(err && err.message ? err.message : err)] });
+    else if (job.warm) self.postMessage({ warm: true, error: String(err && err.message ? err.message : err) });
     else self.postMessage({ id: job.id, error: String(err && err.message ? err.message : err) });
   }
 };
