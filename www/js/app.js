@@ -537,6 +537,10 @@ function wire() {
   });
   $('copy').addEventListener('click', async () => {
     saveNow();
+    if (keep.where !== 'url') {
+      show(`This map is too large for a link (${keep.urlLength.toLocaleString('en-US')} characters): use Export JSON to share it.`, true);
+      return;
+    }
     try {
       await navigator.clipboard.writeText(location.href);
       show('Link copied: it holds the whole scenario.');
