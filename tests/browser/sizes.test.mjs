@@ -368,6 +368,7 @@ async function main() {
       });
 
       await check('a 512 x 512 imported map survives a reload from the URL', async () => {
+        await page.click('.import-options summary'); // the options are folded away
         await page.selectOption('#import-size', '512');
         await page.setInputFiles('#import', { name: '16room_000.map', mimeType: 'application/octet-stream', buffer: fs.readFileSync(`${MAPS}16room_000.map`) });
         await page.waitForFunction(() => window.heatplan.state().width === 512, null, { timeout: 60000 });
@@ -380,7 +381,8 @@ async function main() {
         await page.reload();
         await page.waitForFunction(() => window.heatplan && window.heatplan.ready && window.heatplan.state().width === 512, null, { timeout: 120000 });
         assert.equal(await obstacleString(page), before);
-        await page.selectOption('#import-size', '256');
+        const s = await page.evaluate(() => window.heatplan.state());
+        assert.equal(s.height, 512);
       });
     }
 

@@ -164,7 +164,8 @@ export function importText(report, name) {
   const [w, h] = r.outputSize || [];
   if (w && h) parts.push(sw && sh && (sw !== w || sh !== h) ? `${sw} × ${sh} px resampled to ${w} × ${h} cells (pooling: ${r.pool})` : `${w} × ${h} cells`);
   if (r.cellM) parts.push(`a cell is ${fmt(Math.round(r.cellM * 1000) / 1000)} m`);
-  else if (sw && w) parts.push(`a cell is ${fmt(Math.round((sw / w) * 100) / 100)} source pixels wide`);
+  else if (sw && w && sw > w) parts.push(`a cell is ${fmt(Math.round((sw / w) * 100) / 100)} source pixels wide`);
+  else if (sw && w && sw < w) parts.push(`a source pixel is ${fmt(Math.round((w / sw) * 100) / 100)} cells wide`);
   if (typeof r.freeClosed === 'number') parts.push(`the resampling closed ${(100 * r.freeClosed).toFixed(r.freeClosed && r.freeClosed < 0.01 ? 2 : 1)}% of the free space`);
   if (typeof r.unknownPixels === 'number' && r.unknownPixels) parts.push(`${fmt(r.unknownPixels)} unknown pixels`);
   const auto = (r.goals || []).filter((g) => g.automatic).length;
