@@ -303,10 +303,10 @@ async function main() {
         log('import report', JSON.stringify(s.importReport), 'size', s.width, s.height);
         assert.equal(Math.max(s.width, s.height), 256, 'the longest side is the default 256');
         assert.ok(Math.abs(s.width / s.height - 73 / 41) < 0.05, `the aspect ratio is kept: ${s.width} x ${s.height}`);
-        const msg = await page.textContent('#message');
-        log('message:', msg);
-        assert.match(msg, /Imported den101d\.map/);
-        assert.match(await page.evaluate(() => window.heatplan.statusText()), /Imported den101d\.map/);
+        const status = await page.evaluate(() => window.heatplan.statusText());
+        log('status:', status);
+        assert.match(status, /Imported den101d\.map \(movingai\): 73 × 41 px resampled to 256 × 144 cells/);
+        assert.match(status, /closed \d+(\.\d+)?% of the free space/);
         denObstacles = await obstacleString(page);
         // The import chose a goal (the report says where) and start points; the page plans on it.
         const d = await waitDone(page, v + 1);
@@ -333,7 +333,7 @@ async function main() {
         await page.dispatchEvent('#map', 'drop', { dataTransfer: dt });
         await page.waitForFunction(() => window.heatplan.state().importReport && window.heatplan.state().width !== 64, null, { timeout: 30000 });
         assert.equal(await obstacleString(page), denObstacles);
-        assert.match(await page.textContent('#message'), /Imported den101d\.map/);
+        assert.match(await page.evaluate(() => window.heatplan.statusText()), /Imported den101d\.map/);
       });
 
       await check('a ROS map (.yaml + .pgm, picked together) imports', async () => {
@@ -342,10 +342,11 @@ async function main() {
           { name: 'map.yaml', mimeType: 'text/yaml', buffer: fs.readFileSync(`${dir}map.yaml`) },
           { name: 'map.pgm', mimeType: 'image/x-portable-graymap', buffer: fs.readFileSync(`${dir}map.pgm`) },
         ]);
-        await page.waitForFunction(() => /Imported map/.test(document.getElementById('message').textContent) || document.getElementById('message').classList.contains('error'), null, { timeout: 60000 });
-        const msg = await page.textContent('#message');
-        log('ROS message:', msg);
-        assert.match(msg, /Imported map\.yaml/);
+        await page.waitForFunction(() => /Imported map/.test(window.heatplan.statusText()) || document.getElementById('message').classList.contains('error'), null, { timeout: 60000 });
+        const msg = await page.evaluate(() => window.heatplan.statusText());
+        log('ROS status:', msg);
+        assert.match(msg, /Imported map\.yaml \+ map\.pgm \(ros\): 1536 × 1504 px/);
+        assert.match(msg, /a cell is [\d.]+ m/);
         const s = await page.evaluate(() => window.heatplan.state());
         assert.equal(Math.max(s.width, s.height), 256);
       });

@@ -6,7 +6,7 @@ import { Controller } from './controller.js';
 import { View } from './view.js';
 import { Tools } from './tools.js';
 import { PRESETS, DEFAULT_PRESET, presetById } from './presets.js';
-import { statusText, mapDescription, levelText, sealedGoals, compareText, resamplingText, importText as importReportText, sizeText } from './words.js';
+import { statusText, mapDescription, levelText, sealedGoals, compareText, resamplingText, sizeText } from './words.js';
 
 const $ = (id) => document.getElementById(id);
 const STORE_KEY = 'heatplan.user-scenario';
@@ -669,8 +669,9 @@ async function openFiles(list) {
     $('preset').value = '';
     syncControls();
     saveNow();
-    show(importReportText(report, label));
-    return true;
+    show(null); // the import report is in the status line (words.js statusText)
+    updateTexts(performance.now(), true);
+    return report;
   } catch (e) {
     undoStack.pop();
     show(`Could not import ${label}: ${e.message}. Your current map is unchanged.`, true);

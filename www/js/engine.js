@@ -398,18 +398,22 @@ export class Engine extends EventTarget {
 
   /**
    * Insulators and goal states of the current (edited) map, from the library; its warnings at
-   * once on a map of the paper's size or smaller, from the notes worker on a larger one (the
-   * last ones are kept until they arrive).
+   * once on a map of the paper's size or smaller, from the notes worker on a larger one or when
+   * they were slow to check (the last ones are kept until they arrive).
    */
   mapInfo() {
     this.syncProbe();
     let warnings = this.info ? this.info.warnings : [];
-    if (this.geom.cells <= LIMITS.cells) {
+    if (this.geom.cells <= LIMITS.cells && !this.notesSlow) {
+      const t0 = performance.now();
       try {
         warnings = Array.from(this.probe.warnings());
       } catch (e) {
         warnings = [errorMessage(e)];
       }
+      // A start region over a long thin corridor makes the check slow even on a small map:
+      // from then on this map's notes come from the worker too.
+      if (performance.now() - t0 > 20) this.notesSlow = true;
     } else {
       const [startsKind, starts] = this.startsArgs();
       this.svc.notes({
@@ -429,6 +433,15 @@ export class Engine extends EventTarget {
   /** Call after any edit of mask / goals / starts: re-plans (coalesced). */
   mapChanged(reason = 'edit') {
     this.mapVersion++;
+    // A new map (loaded, imported, another size): the last run's particles belong to the old
+    // one, so they go until the new plan is in (the status line says the fields are computed).
+    const resized = this.planned && (this.planned.width !== this.geom.width || this.planned.height !== this.geom.height);
+    if (reason === 'load' || reason === 'new') this.notesSlow = false;
+    if (this.main && (reason === 'load' || reason === 'new' || resized)) {
+      this.main.clear_run();
+      this.cmp.clear_run();
+      this.readFrame();
+    }
     try {
       this.info = this.mapInfo();
       this.error = null;

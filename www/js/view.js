@@ -196,13 +196,16 @@ export class View {
       ctx.strokeRect(x * cell, y * cell, w * cell, h * cell);
       ctx.setLineDash([]);
     } else if (L.starts && L.starts.points) {
-      ctx.fillStyle = 'rgba(29, 78, 216, 0.8)';
-      const r = Math.max(1, Math.min(mark * 0.6, cell * 2));
+      // Small rings, so that start points do not read as (moving) particles.
+      const r = Math.max(2, Math.min(mark * 0.5, 6 * (window.devicePixelRatio || 1)));
+      const path = new Path2D();
       for (const [x, y] of L.starts.points) {
-        ctx.beginPath();
-        ctx.arc(x * cell, y * cell, r, 0, Math.PI * 2);
-        ctx.fill();
+        path.moveTo(x * cell + r, y * cell);
+        path.arc(x * cell, y * cell, r, 0, Math.PI * 2);
       }
+      ctx.lineWidth = Math.max(1, r / 3);
+      ctx.strokeStyle = 'rgba(29, 78, 216, 0.75)';
+      ctx.stroke(path);
     }
     if (L.score && L.quiver && L.score.length === 2 * cells) this.drawQuiver(ctx, L.score, L.sigma || 1, ins);
   }
