@@ -279,9 +279,12 @@ async function main() {
       await page.keyboard.press(' ');
       assert.equal(await page.evaluate(() => window.heatplan.state().running), true);
       await page.waitForFunction(() => window.heatplan.state().iterationsDone > 20);
+      const before = await page.evaluate(() => window.heatplan.state().iterationsDone);
       await page.keyboard.press('r');
-      // The reset may take a frame or two to land on a loaded machine.
-      await page.waitForFunction(() => window.heatplan.state().iterationsDone < 20, null, { timeout: 10000 });
+      // The reset may take a frame or two to land on a loaded machine, and the run goes on at
+      // 8 iterations a frame: the count drops below where it was (a bound of 20 iterations
+      // missed the reset when the check reached the page a few frames late).
+      await page.waitForFunction((b) => window.heatplan.state().iterationsDone < b, before, { timeout: 10000 });
     });
 
     await check('the landing preset plays by itself, but not with reduced motion', async () => {
