@@ -478,7 +478,7 @@ function wire() {
     for (const id of ['new-size', 'import-size']) {
       const o = document.createElement('option');
       o.value = String(n);
-      o.textContent = `${n} × ${n}`;
+      o.textContent = id === 'new-size' ? `${n} × ${n}` : `${n} cells`;
       $(id).appendChild(o);
     }
   }
