@@ -41,6 +41,15 @@ const WALLED = {
   particles: 1000, seed: 3,
 };
 
+// Not square and not the paper's size (version 2): a wall seals the right part.
+const WIDE = {
+  version: 2, name: 'teach-wide', size: [160, 96],
+  obstacles: [{ rect: [80, 0, 8, 96] }],
+  goals: [[40, 48]],
+  starts: { rect: [8, 8, 60, 80] },
+  particles: 1000, seed: 5,
+};
+
 // Colours the views draw (js/view.js, js/plots.js, js/section.js, js/pair.js).
 const MOVING = [29, 78, 216];
 const GOAL_A = [31, 157, 85];
@@ -90,8 +99,8 @@ async function countColour(page, selector, rgb, tol = 24) {
 /** Client coordinates of map point (x, y) in cells. */
 async function mapPoint(page, x, y) {
   const r = await page.locator('#map').boundingBox();
-  const w = await page.evaluate(() => window.heatplan.engine.mask.length ** 0.5);
-  return [r.x + (x / w) * r.width, r.y + (y / w) * r.height];
+  const g = await page.evaluate(() => window.heatplan.engine.geom);
+  return [r.x + (x / g.width) * r.width, r.y + (y / g.height) * r.height];
 }
 
 async function mouseDrag(page, a, b, steps = 10) {
@@ -116,12 +125,12 @@ async function particlesInObstacles(page) {
   return page.evaluate(() => {
     const pos = window.heatplan.positions();
     const mask = window.heatplan.obstacles();
-    const w = Math.round(mask.length ** 0.5);
+    const { width: w, height: h } = window.heatplan.engine.geom;
     let n = 0;
     for (let i = 0; i < pos.length; i += 2) {
       const x = Math.floor(pos[i]);
       const y = Math.floor(pos[i + 1]);
-      if (x >= 0 && y >= 0 && x < w && y < w && mask[y * w + x]) n++;
+      if (x >= 0 && y >= 0 && x < w && y < h && mask[y * w + x]) n++;
     }
     return n;
   });
@@ -402,6 +411,40 @@ async function desktop(base, context) {
     assert.notEqual(await page.evaluate(() => getComputedStyle(document.querySelector('.panel')).display), 'none');
   });
 
+  await check('the views on a 160 x 96 map: cross-section, scrubber, two fields, plots', async () => {
+    await page.goto(url(base, WIDE, '&speed=16&view=cross-section'));
+    const done = await waitDone(page);
+    assert.deepEqual([done.width, done.height], [160, 96]);
+    await page.keyboard.press('Home');
+    await mouseDrag(page, await mapPoint(page, 10.5, 48.5), await mapPoint(page, 150.5, 48.5), 12);
+    await page.waitForFunction(() => {
+      const c = window.heatplan.state().teach.crossSection;
+      return c.samples > 0 && c.line[2] > 148;
+    }, null, { timeout: 20000 });
+    let t = await teach(page);
+    log('wide cross-section', JSON.stringify(t.crossSection));
+    assert.equal(t.crossSection.samples, Math.round(140 * 4) + 1);
+    assert.equal(t.crossSection.insulatorZeroBehindWall, true);
+    assert.equal(t.crossSection.gaussianPositiveBehindWall, true);
+    assert.equal(t.scrubber.snapshot, true);
+    await page.locator('input[name=view][value=compare]').check();
+    await page.selectOption('.teach-bsel', 'gaussian');
+    await page.waitForFunction(() => {
+      const c = window.heatplan.state().teach.compare;
+      return c.b === 'gaussian' && c.ready && c.summary && c.drawnLevel === c.level && c.iterationsB === window.heatplan.state().totalIterations;
+    }, null, { timeout: 60000, polling: 100 });
+    t = await teach(page);
+    log('wide compare', JSON.stringify(t.compare.summary));
+    assert.ok(t.compare.summary.cells > 2000, 'the angles over the 160 x 96 map');
+    const box = await page.locator('.teach-errmap').boundingBox();
+    assert.ok(Math.abs(box.width / box.height - 160 / 96) < 0.05, `the angle map is ${box.width} x ${box.height}`);
+    await page.locator('input[name=view][value=plots]').check();
+    await page.waitForFunction(() => window.heatplan.state().teach.plots.historyLength > 0, null, { timeout: 20000 });
+    t = await teach(page);
+    assert.equal(t.plots.last.iterations, done.totalIterations);
+    await page.screenshot({ path: `${OUT}teach-wide.png` });
+  });
+
   await check('no uncaught errors on the page', async () => {
     assert.deepEqual(errors, []);
   });
@@ -450,7 +493,8 @@ async function phone(base) {
         window.__pointerTypes = [];
         document.getElementById('map').addEventListener('pointerdown', (e) => window.__pointerTypes.push(e.pointerType), { capture: true });
       });
-      await page.locator('#map').scrollIntoViewIfNeeded();
+      await page.evaluate(() => document.getElementById('map').scrollIntoView({ block: 'center' }));
+      await page.waitForTimeout(100);
       const before = await obstacleCount(page);
       const v = (await state(page)).planVersion;
       await touchDrag(cdp, await mapPoint(page, 2, 28), await mapPoint(page, 24, 28));
@@ -460,12 +504,20 @@ async function phone(base) {
       assert.ok(after > before + 20, 'the touch stroke painted a wall');
       assert.ok((await page.evaluate(() => window.__pointerTypes)).includes('touch'), 'touch pointers');
       await page.locator('input[name=view][value="cross-section"]').tap();
-      await page.locator('#map').scrollIntoViewIfNeeded();
+      await page.waitForFunction(() => window.heatplan.state().view === 'cross-section');
+      await page.waitForTimeout(300); // the view's layout
+      await page.evaluate(() => document.getElementById('map').scrollIntoView({ block: 'center' }));
+      await page.waitForTimeout(100);
       await touchDrag(cdp, await mapPoint(page, 6, 50), await mapPoint(page, 58, 50));
-      await page.waitForFunction(() => {
-        const c = window.heatplan.state().teach.crossSection;
-        return c.line && c.line[2] > 55 && c.samples > 0;
-      }, null, { timeout: 20000 });
+      try {
+        await page.waitForFunction(() => {
+          const c = window.heatplan.state().teach.crossSection;
+          return c.line && c.line[2] > 55 && c.samples > 0;
+        }, null, { timeout: 20000 });
+      } catch (e) {
+        log('DEBUG', JSON.stringify(await page.evaluate(() => ({ types: window.__pointerTypes, c: window.heatplan.state().teach.crossSection, map: document.getElementById('map').getBoundingClientRect(), sy: window.scrollY, vh: window.innerHeight }))));
+        throw e;
+      }
       const c = (await teach(page)).crossSection;
       log('touch cross-section', JSON.stringify(c));
       assert.ok(Math.abs(c.line[0] - 6) < 1 && Math.abs(c.line[1] - 50) < 1 && Math.abs(c.line[3] - 50) < 1, `line ${c.line}`);
@@ -488,13 +540,14 @@ async function main() {
   const server = await serve(WWW, 0);
   const base = `http://127.0.0.1:${server.address().port}/`;
   const { context, close } = await launch();
+  // ONLY=desktop or ONLY=phone runs one half.
   try {
-    await desktop(base, context);
+    if (process.env.ONLY !== 'phone') await desktop(base, context);
   } finally {
     await close();
   }
   try {
-    await phone(base);
+    if (process.env.ONLY !== 'desktop') await phone(base);
   } finally {
     server.close();
   }

@@ -299,10 +299,11 @@ export class Pair {
     const i = level - 1;
     const gaussian = this.kind === 'gaussian' || this.kind === 'learned-gaussian';
     const f = this.eng.fields;
-    const heatAll = f && this.t.app.checked('heat') ? (gaussian ? f.gheat : f.heat) : null;
-    L.heat = heatAll ? heatAll.subarray(i * g.cells, (i + 1) * g.cells) : null;
+    const fresh = f && (f.cells === undefined || f.cells === g.cells);
+    const heatAll = fresh && this.t.app.checked('heat') ? (gaussian ? this.t.gaussianHeat() : f.heat) : null;
+    L.heat = heatAll && heatAll.length >= (i + 1) * g.cells ? heatAll.subarray(i * g.cells, (i + 1) * g.cells) : null;
     L.gaussian = gaussian;
-    const field = this.installed && this.installed.field;
+    const field = this.installed && this.installed.map.cells === g.cells && this.installed.field;
     L.score = field && this.t.app.checked('quiver') ? field.subarray(i * g.cells * 2, (i + 1) * g.cells * 2) : null;
     L.quiver = !!L.score;
     return L;

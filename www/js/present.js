@@ -155,10 +155,10 @@ export class Present {
   /** The main map's heat in step (a) is the plain Gaussian kernel's. */
   layers(L, level) {
     if (!this.active || this.overlay !== 'gaussian' || !L.heat) return L;
-    const f = this.eng.fields;
     const cells = this.t.geometry().cells;
-    if (f && f.gheat) {
-      L.heat = f.gheat.subarray((level - 1) * cells, level * cells);
+    const g = this.t.gaussianHeat();
+    if (g && g.length === cells * this.t.levelCount()) {
+      L.heat = g.subarray((level - 1) * cells, level * cells);
       L.gaussian = true;
     }
     return L;

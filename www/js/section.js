@@ -38,8 +38,6 @@ export class Section {
     this.drag = null;
     this.profile = null;
     this.summary = null;
-    this.planner = null;
-    this.plannerFor = -1;
     this.key = '';
     this.width = 320;
     this.error = null;
@@ -109,16 +107,11 @@ export class Section {
     const key = `${eng.mapVersion}:${level}:${this.line.join(',')}:${this.logBox.checked}:${this.width}`;
     if (key === this.key) return;
     try {
-      if (!this.planner) this.planner = new eng.w.Planner();
-      if (this.plannerFor !== eng.mapVersion) {
-        this.t.syncPlanner(this.planner);
-        this.planner.compute_heat();
-        this.plannerFor = eng.mapVersion;
-      }
+      const planner = this.t.inspectorWithHeat();
       const [ax, ay, bx, by] = this.line;
       const len = Math.hypot(bx - ax, by - ay);
       const samples = Math.max(2, Math.min(4096, Math.round(len * SAMPLES_PER_CELL) + 1));
-      this.profile = this.planner.cross_section(level, ax, ay, bx, by, samples);
+      this.profile = planner.cross_section(level, ax, ay, bx, by, samples);
       this.profile.requested = samples;
       this.level = level;
       this.error = null;

@@ -9,6 +9,7 @@
 // draws, fit() when it sizes the canvases, key() first in its key handler, state() in the test
 // hook. Everything the views show comes from the wasm API; the levels and sizes from geometry().
 
+import { LEVELS } from './engine.js';
 import { Levels } from './levels.js';
 import { Section } from './section.js';
 import { Pair } from './pair.js';
@@ -72,6 +73,44 @@ export class Teach {
     if (eng.geom && eng.geom.levelTable) return eng.geom;
     if (this.geomCache.v !== eng.mapVersion) this.geomCache = { v: eng.mapVersion, g: eng.probe.geometry() };
     return this.geomCache.g;
+  }
+
+  /**
+   * A planner of the views' own on the page's edited map (set once per map version): the
+   * cross-section's heat, the plain Gaussian kernel of the presentation's first step.
+   */
+  inspector() {
+    const eng = this.eng;
+    if (!this.insp) this.insp = { planner: new eng.w.Planner(), v: -1, heat: -1, gheat: null };
+    const s = this.insp;
+    if (s.v !== eng.mapVersion) {
+      this.syncPlanner(s.planner);
+      s.v = eng.mapVersion;
+      s.gheat = null;
+    }
+    return s.planner;
+  }
+
+  /** The number of levels (the library's). */
+  levelCount() {
+    return LEVELS;
+  }
+
+  /** The exact heat kernel on the inspector (solved once per map version). */
+  inspectorWithHeat() {
+    const p = this.inspector();
+    if (this.insp.heat !== this.eng.mapVersion) {
+      p.compute_heat();
+      this.insp.heat = this.eng.mapVersion;
+    }
+    return p;
+  }
+
+  /** The plain Gaussian kernel of all levels of the edited map (the library's, level-major). */
+  gaussianHeat() {
+    const p = this.inspector();
+    if (!this.insp.gheat) this.insp.gheat = p.export_gaussian_heat();
+    return this.insp.gheat;
   }
 
   /** Put the page's edited map on `planner`. */
