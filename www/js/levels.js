@@ -189,7 +189,11 @@ export class Levels {
       else text = `Level ${lv} of ${LEVELS} (σ = ${sigma} px): its heat kernel and score. The run has not finished this level yet, so the particles are shown where they are now.`;
       this.shown = { level: lv, snapshot: has, particles: has ? this.cache[`main${this.t.runId}:${lv}`].pos.length / 2 : eng.frame.pos.length / 2 };
     }
-    if (text !== this.label.textContent) this.label.textContent = text;
+    if (text !== this.label.textContent) {
+      this.label.textContent = text;
+      const lv = this.shown.level;
+      this.slider.setAttribute('aria-valuetext', fwd ? `heat time ${this.shown.heatTime.toFixed(1)}, past level ${lv}` : `level ${lv} of ${LEVELS}`);
+    }
   }
 
   cacheHas(level) {

@@ -84,6 +84,7 @@ export class Present {
       // the window.
       const el = document.documentElement;
       if (!document.fullscreenElement && el.requestFullscreen) el.requestFullscreen().catch(() => {});
+      this.before = { field: this.eng.fieldKind };
       this.go(step);
     } else {
       if (document.fullscreenElement && document.exitFullscreen) document.exitFullscreen().catch(() => {});
@@ -98,6 +99,8 @@ export class Present {
       app.setToggle('trails', false);
       app.setToggle('quiver', false);
       app.setToggle('heat', true);
+      // The page's field as it was before the story.
+      if (this.before && this.eng.fieldKind !== this.before.field) app.setField(this.before.field);
       this.t.changed();
     }
   }

@@ -245,7 +245,8 @@ export class Teach {
   key(e) {
     if (this.present.key(e)) return true;
     const t = e.target;
-    if (t && (t.tagName === 'SELECT' || (t.tagName === 'INPUT' && t.type === 'radio'))) return false;
+    // Other controls keep their own arrow keys (radio groups, selects, the other sliders).
+    if (t && (t.tagName === 'SELECT' || (t.tagName === 'INPUT' && (t.type === 'radio' || (t.type === 'range' && t !== this.levels.slider))))) return false;
     if (this.levels.active && t !== this.levels.slider) {
       const k = e.key;
       if (k === 'ArrowRight' || k === 'ArrowDown') this.levels.step(1);
