@@ -226,7 +226,7 @@ async function desktop(base, context) {
     await mouseDrag(page, a, b, 12);
     await page.waitForFunction(() => {
       const c = window.heatplan.state().teach.crossSection;
-      return c.samples > 0 && c.line[2] > 58;
+      return c.upToDate && c.samples > 0 && c.line[2] > 58;
     }, null, { timeout: 20000 });
     await page.waitForTimeout(200);
     const c = (await teach(page)).crossSection;
@@ -256,7 +256,7 @@ async function desktop(base, context) {
     // The level follows the scrubber (shown with the cross-section); zero behind the wall at
     // every level.
     for (let k = 0; k < 9; k++) await page.keyboard.press('ArrowRight');
-    await page.waitForFunction(() => window.heatplan.state().teach.crossSection.level === 1, null, { timeout: 10000 });
+    await page.waitForFunction(() => window.heatplan.state().teach.crossSection.level === 1 && window.heatplan.state().teach.crossSection.upToDate, null, { timeout: 10000 });
     const c1 = (await teach(page)).crossSection;
     assert.equal(c1.insulatorZeroBehindWall, true);
     assert.equal(c1.gaussianPositiveBehindWall, true);
@@ -419,7 +419,7 @@ async function desktop(base, context) {
     await mouseDrag(page, await mapPoint(page, 10.5, 48.5), await mapPoint(page, 150.5, 48.5), 12);
     await page.waitForFunction(() => {
       const c = window.heatplan.state().teach.crossSection;
-      return c.samples > 0 && c.line[2] > 148;
+      return c.upToDate && c.samples > 0 && c.line[2] > 148;
     }, null, { timeout: 20000 });
     let t = await teach(page);
     log('wide cross-section', JSON.stringify(t.crossSection));
@@ -443,6 +443,30 @@ async function desktop(base, context) {
     t = await teach(page);
     assert.equal(t.plots.last.iterations, done.totalIterations);
     await page.screenshot({ path: `${OUT}teach-wide.png` });
+  });
+
+  await check('a 512 x 512 map: the cross-section\'s heat is solved off the main thread', async () => {
+    const huge = { ...WIDE, name: 'teach-512', size: [512, 512], obstacles: [{ rect: [256, 0, 24, 512] }], goals: [[128, 256]], starts: { rect: [32, 32, 160, 448] }, particles: 500 };
+    await page.goto(url(base, huge, '&speed=16&view=cross-section&autoplay=0'));
+    await ready(page);
+    const gaps = await page.evaluate(() => new Promise((resolve) => {
+      // The default line (through the goal) was asked for at once; watch the frames until it is in.
+      const t0 = performance.now();
+      let last = t0;
+      let max = 0;
+      const tick = (t) => {
+        max = Math.max(max, t - last);
+        last = t;
+        const c = window.heatplan.state().teach.crossSection;
+        if ((c.upToDate && c.samples > 0) || t - t0 > 60000) resolve({ max, waited: t - t0, c });
+        else requestAnimationFrame(tick);
+      };
+      requestAnimationFrame(tick);
+    }));
+    log('512 x 512 cross-section', JSON.stringify({ max: gaps.max, waited: gaps.waited, samples: gaps.c.samples, zero: gaps.c.insulatorZeroBehindWall }));
+    assert.ok(gaps.c.upToDate && gaps.c.samples > 2000, 'the profile came');
+    assert.equal(gaps.c.insulatorZeroBehindWall, true);
+    assert.ok(gaps.max < 400, `the page kept drawing: longest frame ${gaps.max.toFixed(0)} ms while the heat was solved (${gaps.waited.toFixed(0)} ms)`);
   });
 
   await check('no uncaught errors on the page', async () => {
@@ -512,7 +536,7 @@ async function phone(base) {
       try {
         await page.waitForFunction(() => {
           const c = window.heatplan.state().teach.crossSection;
-          return c.line && c.line[2] > 55 && c.samples > 0;
+          return c.upToDate && c.line && c.line[2] > 55 && c.samples > 0;
         }, null, { timeout: 20000 });
       } catch (e) {
         log('DEBUG', JSON.stringify(await page.evaluate(() => ({ types: window.__pointerTypes, c: window.heatplan.state().teach.crossSection, map: document.getElementById('map').getBoundingClientRect(), sy: window.scrollY, vh: window.innerHeight }))));

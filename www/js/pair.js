@@ -231,7 +231,7 @@ export class Pair {
         p.set_map_sized(g.width, g.height, g.radius, g.mask, g.goals, g.startsKind, g.starts);
         p.set_field(job.b);
         p.import_field(m.field);
-        this.installed = { ...job, field: m.field };
+        this.installed = { ...job, field: m.field, gheat: m.gheat || null };
         this.reset();
       } catch (e) {
         this.error = String(e.message || e);
@@ -300,7 +300,7 @@ export class Pair {
     const gaussian = this.kind === 'gaussian' || this.kind === 'learned-gaussian';
     const f = this.eng.fields;
     const fresh = f && (f.cells === undefined || f.cells === g.cells);
-    const heatAll = fresh && this.t.app.checked('heat') ? (gaussian ? this.t.gaussianHeat() : f.heat) : null;
+    const heatAll = fresh && this.t.app.checked('heat') ? (gaussian ? this.installed && this.installed.gheat : f.heat) : null;
     L.heat = heatAll && heatAll.length >= (i + 1) * g.cells ? heatAll.subarray(i * g.cells, (i + 1) * g.cells) : null;
     L.gaussian = gaussian;
     const field = this.installed && this.installed.map.cells === g.cells && this.installed.field;

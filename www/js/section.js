@@ -1,7 +1,8 @@
 // The cross-section (issue 12): the user drags a line on the map; a plot beside it shows the heat
 // of the current level along that line for the insulator heat kernel and for the plain Gaussian
-// kernel (the library's cross_section()), on a linear or a log scale, with the samples inside
-// walls shaded. Where a wall cuts the line the insulator curve drops and the Gaussian does not.
+// kernel (the library's cross_section(), in a worker that keeps the map's heat kernel), on a
+// linear or a log scale, with the samples inside walls shaded. Where a wall cuts the line the
+// insulator curve drops and the Gaussian does not.
 
 import { fitCanvas, frame, axes, text, polyline, PLOT } from './plots.js';
 
@@ -33,19 +34,23 @@ export class Section {
     this.canvas = this.fig.querySelector('canvas');
     this.logBox = this.fig.querySelector('.teach-log');
     this.readout = this.fig.querySelector('.teach-readout');
-    this.logBox.addEventListener('change', () => (this.key = ''));
+    this.logBox.addEventListener('change', () => this.redraw());
     this.line = null; // [ax, ay, bx, by] in cells
     this.drag = null;
     this.profile = null;
     this.summary = null;
-    this.key = '';
+    this.jobId = 0;
+    this.busy = null; // the request in flight
+    this.asked = ''; // the last request's key (map version, level, line)
+    this.wanted = ''; // the key of what the view should show now
+    this.sent = -1; // the map version the worker has
     this.width = 320;
     this.error = null;
   }
 
   show(on) {
     this.fig.hidden = !on;
-    this.key = '';
+    this.asked = '';
     if (on && !this.line) this.defaultLine();
   }
 
@@ -55,7 +60,7 @@ export class Section {
 
   resize(cssW) {
     this.width = Math.max(200, Math.floor(cssW));
-    this.key = '';
+    this.redraw();
   }
 
   /** Across the map through the first goal (or the middle). */
@@ -63,12 +68,10 @@ export class Section {
     const g = this.t.geometry();
     const y = this.eng.goals.length ? this.eng.goals[0][1] : g.height / 2;
     this.line = [0.5, y, g.width - 0.5, y];
-    this.key = '';
   }
 
   setLine(ax, ay, bx, by) {
     this.line = [ax, ay, bx, by].map((v) => Math.round(v * 100) / 100);
-    this.key = '';
   }
 
   // -- pointer: the map canvas's events while the view is on (the drawing tools get none)
@@ -95,33 +98,100 @@ export class Section {
     e.preventDefault();
   }
 
-  /** Heat of the edited map: a planner of its own, solved once per map version (wasm calls). */
+  /**
+   * Ask for the heat along the line when the map, the level or the line changed: in a worker
+   * (the heat kernel of a large map takes seconds; the worker keeps it between requests), one
+   * request at a time, the latest waiting; on the main thread if no worker starts.
+   */
   tick(level) {
     if (!this.active || !this.line) return;
     const eng = this.eng;
     if (!eng.goals.length) {
-      this.profile = null;
-      this.error = 'Add a goal to see its heat.';
+      if (this.profile || !this.error) {
+        this.profile = null;
+        this.summary = null;
+        this.error = 'Add a goal to see its heat.';
+        this.asked = '';
+        this.draw();
+      }
       return;
     }
-    const key = `${eng.mapVersion}:${level}:${this.line.join(',')}:${this.logBox.checked}:${this.width}`;
-    if (key === this.key) return;
-    try {
-      const planner = this.t.inspectorWithHeat();
-      const [ax, ay, bx, by] = this.line;
-      const len = Math.hypot(bx - ax, by - ay);
-      const samples = Math.max(2, Math.min(4096, Math.round(len * SAMPLES_PER_CELL) + 1));
-      this.profile = planner.cross_section(level, ax, ay, bx, by, samples);
-      this.profile.requested = samples;
-      this.level = level;
-      this.error = null;
-    } catch (e) {
-      this.profile = null;
-      this.error = String(e.message || e);
+    const [ax, ay, bx, by] = this.line;
+    const len = Math.hypot(bx - ax, by - ay);
+    const samples = Math.max(2, Math.min(4096, Math.round(len * SAMPLES_PER_CELL) + 1));
+    const key = `${eng.mapVersion}:${level}:${this.line.join(',')}`;
+    this.wanted = key;
+    if (key === this.asked || this.busy) return;
+    this.asked = key;
+    const job = { id: ++this.jobId, kind: 'section', key, mapVersion: eng.mapVersion, level, line: this.line.slice(), samples };
+    if (this.sent !== eng.mapVersion) {
+      job.map = this.t.editedMap();
+      this.sent = eng.mapVersion;
     }
-    this.key = key;
+    this.busy = job;
+    this.post(job);
+  }
+
+  post(job) {
+    if (this.worker === undefined) {
+      try {
+        this.worker = new Worker(new URL('./teach-worker.js', import.meta.url), { type: 'module' });
+        this.worker.onmessage = (e) => this.answer(e.data);
+        this.worker.onerror = (e) => {
+          e.preventDefault?.();
+          this.worker = null;
+          this.sent = -1;
+          if (this.busy) this.post({ ...this.busy, map: this.t.editedMap() });
+        };
+      } catch (_) {
+        this.worker = null;
+      }
+    }
+    if (this.worker) {
+      this.worker.postMessage(job);
+      return;
+    }
+    // The main thread: the views' own planner on the edited map.
+    setTimeout(() => {
+      if (job.map) {
+        this.inlineMemo = { version: -1 };
+        this.t.inspectorWithHeat();
+        this.inlineMemo.version = job.mapVersion;
+      }
+      const out = { id: job.id, kind: 'section', key: job.key };
+      try {
+        if (this.inlineMemo.version !== job.mapVersion || this.t.insp.v !== job.mapVersion) throw new Error('cross-section: the map changed');
+        const [ax, ay, bx, by] = job.line;
+        out.profile = this.t.inspectorWithHeat().cross_section(job.level, ax, ay, bx, by, job.samples);
+      } catch (e) {
+        out.error = String(e.message || e);
+      }
+      this.answer(out);
+    }, 0);
+  }
+
+  answer(m) {
+    const job = this.busy;
+    if (!job || m.id !== job.id) return;
+    this.busy = null;
+    if (m.error) {
+      this.profile = null;
+      this.error = m.error;
+      this.sent = -1; // hand the map over again next time
+    } else {
+      this.profile = m.profile;
+      this.error = null;
+      this.level = job.level;
+      this.profileKey = job.key;
+      this.profileLine = job.line;
+    }
     this.summary = summarise(this.profile);
     this.draw();
+  }
+
+  /** Redraw at the plot's new size or scale. */
+  redraw() {
+    if (this.active) this.draw();
   }
 
   draw() {
@@ -208,6 +278,9 @@ export class Section {
     return {
       active: this.active,
       line: this.line ? this.line.slice() : null,
+      profileLine: p ? this.profileLine.slice() : null,
+      upToDate: !!p && this.profileKey === this.wanted,
+      pending: !!this.busy,
       level: p ? this.level : null,
       samples: p ? p.distance.length : 0,
       log: this.logBox.checked,

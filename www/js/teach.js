@@ -113,6 +113,14 @@ export class Teach {
     return this.insp.gheat;
   }
 
+  /** The page's edited map, for a planner in a worker. */
+  editedMap() {
+    const eng = this.eng;
+    const g = this.geometry();
+    const [startsKind, starts] = eng.startsArgs();
+    return { width: g.width, height: g.height, radius: eng.radius ?? g.radius, mask: eng.mask.slice(), goals: eng.goalsArray(), startsKind, starts };
+  }
+
   /** Put the page's edited map on `planner`. */
   syncPlanner(planner) {
     const eng = this.eng;
