@@ -40,8 +40,10 @@ pub const LOG_FLOOR: f32 = 1e-9;
 /// round(s n_i) px (so its heat time grows as s^2 and sigma keeps its ratio to the map), one
 /// normalised unit is 32 s px, and the success radius is 5 s px. The sampler works in normalised
 /// units, so its step sizes scale with the map and a run crosses any map in the same number of
-/// iterations (the robust recipe's drift clip scales with them). What does not scale is what is
-/// measured in cells: the robot radius, the frame and the 3 px start clearance.
+/// iterations, except that the robust recipe's drift clip is a length in cells, so a map of
+/// scale s > 1 runs s times as many iterations per level ([`SamplerParams::for_scale`]). What
+/// does not scale is what is measured in cells: the robot radius, the frame, the 3 px start
+/// clearance and the drift clip.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Scale {
     /// The magnification s = L / 64.
@@ -162,7 +164,8 @@ crate::named_enum!(OnCollision, "collision rule", { Stop => "stop", Reject => "r
 /// Annealed Langevin sampler parameters (`docs/method.md` §7). `Default` is the paper's recipe.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SamplerParams {
-    /// Iterations per level (100 in the paper).
+    /// Iterations per level (100 in the paper) on a map of the paper's size; a map of scale
+    /// s > 1 runs s times as many ([`SamplerParams::for_scale`]).
     pub iters_per_level: usize,
     /// Step size eps (0.0008).
     pub eps: f32,
@@ -176,8 +179,8 @@ pub struct SamplerParams {
     pub drift_gain: f32,
     /// Collision rule.
     pub on_collision: OnCollision,
-    /// Robustness option: clip the drift of one iteration to this length in px of the paper's
-    /// map, s times that on a map of scale s ([`Scale`]; None = paper).
+    /// Robustness option: clip the drift of one iteration to this length in px (cells; the
+    /// same on every map size; None = paper).
     pub drift_clip_px: Option<f32>,
     /// Robustness option: refuse (without counting a collision) a move that would end closer
     /// than this many px to an obstacle, unless it moves away from it (None = paper).
@@ -238,6 +241,14 @@ impl SamplerParams {
     /// (the ratio is the same on every map size, [`Scale`]).
     pub fn alpha(&self, i: usize) -> f32 {
         self.eps * lambda(i) / lambda(LEVELS - 1)
+    }
+    /// The parameters of a run on a map of scale `scale` ([`Scale`], `docs/method.md` §2a):
+    /// `iters_per_level` times max(1, s), rounded. Steps are in normalised units, but the drift
+    /// clip is a length in cells, so on a larger map the particles need more iterations to
+    /// cover the same route.
+    pub fn for_scale(&self, scale: Scale) -> SamplerParams {
+        let k = scale.s.max(1.0);
+        SamplerParams { iters_per_level: (self.iters_per_level as f32 * k).round() as usize, ..*self }
     }
     /// Total iterations of a run.
     pub fn total_iters(&self) -> usize {

@@ -35,9 +35,11 @@ pub struct Sampler {
 
 impl Sampler {
     /// `n` particles drawn from the scene's start region, seeded.
+    /// The iterations per level follow the map's scale ([`SamplerParams::for_scale`]).
     pub fn new(scene: &Scene, n: usize, params: SamplerParams, seed: u64) -> Result<Sampler, String> {
         check_particles(n)?;
         check_params(&params).map_err(|e| e.to_string())?;
+        let params = params.for_scale(scene.map.scale());
         let mut rng = StdRng::seed_from_u64(seed);
         let start = initial_positions(&scene.map, &scene.starts, n, params.bound, &mut rng)?;
         Ok(Sampler::from_starts(start, params, rng))
@@ -132,8 +134,7 @@ impl Sampler {
         let alpha = self.params.alpha(level);
         // Normalised units (one unit = 32 s px on a map of scale s) to px.
         let ppu = map.scale().px_per_unit();
-        // The drift clip is a step length of the paper's map: it scales with the map too.
-        let clip = self.params.drift_clip_px.map(|c| c * map.scale().s);
+        let clip = self.params.drift_clip_px;
         let drift_scale = self.params.drift_gain * alpha.powf(self.params.k1);
         let noise_scale = alpha.powf(0.5 * (self.params.k1 + self.params.k2));
         for k in 0..self.pos.len() {

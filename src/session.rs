@@ -75,6 +75,9 @@ pub struct Geometry {
     pub success_radius: f32,
     /// Floats of [`Session::export_field`].
     pub field_len: usize,
+    /// Iterations per level and in all of a run on this map ([`SamplerParams::for_scale`]).
+    pub iters_per_level: usize,
+    pub total_iterations: usize,
     /// Per level, 1-based order: heat time, std and explicit steps on this map.
     pub level_table: Vec<LevelInfo>,
 }
@@ -362,6 +365,8 @@ impl Session {
             scale: scale.s,
             success_radius: scale.success_radius_px(),
             field_len: LEVELS * grid.cells() * 2,
+            iters_per_level: self.params().for_scale(scale).iters_per_level,
+            total_iterations: self.params().for_scale(scale).total_iters(),
             level_table: level_table(grid),
         }
     }
@@ -916,9 +921,9 @@ impl Session {
     pub fn iterations_done(&self) -> usize {
         self.sampler().map_or(0, |s| s.iterations_done())
     }
-    /// Iterations of a whole run.
+    /// Iterations of a whole run (of the current run, or of one on the current map).
     pub fn total_iterations(&self) -> usize {
-        self.params().total_iters()
+        self.sampler().map_or_else(|| self.params().for_scale(self.scene.map.scale()).total_iters(), |s| s.params().total_iters())
     }
     /// Has the run finished?
     pub fn done(&self) -> bool {
