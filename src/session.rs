@@ -217,7 +217,8 @@ impl Run {
         }
     }
 
-    fn record(&mut self) {
+    /// How many particles are in each state, and at each goal.
+    fn tally(&self) -> HistoryPoint {
         let mut p = HistoryPoint {
             iterations: self.sampler.iterations_done(),
             reached: 0,
@@ -237,6 +238,11 @@ impl Run {
                 ParticleState::Stranded => p.stranded += 1,
             }
         }
+        p
+    }
+
+    fn record(&mut self) {
+        let p = self.tally();
         self.history.push(p);
     }
 }
@@ -864,23 +870,17 @@ impl Session {
     /// The counts of the run (all zero without a run).
     pub fn counts(&self) -> Counts {
         let Some(r) = &self.run else { return Counts::default() };
+        let t = r.tally();
         let mut c = Counts {
             particles: r.states.len(),
-            reached_per_goal: vec![0; r.scene.goals.len()],
+            moving: t.moving,
+            reached: t.reached,
+            collided: t.collided,
+            stranded: t.stranded,
+            reached_per_goal: t.per_goal,
             reachable_per_goal: self.reachable_counts(),
             ..Counts::default()
         };
-        for s in &r.states {
-            match s {
-                ParticleState::Moving => c.moving += 1,
-                ParticleState::Reached(g) => {
-                    c.reached += 1;
-                    c.reached_per_goal[*g] += 1;
-                }
-                ParticleState::Collided => c.collided += 1,
-                ParticleState::Stranded => c.stranded += 1,
-            }
-        }
         c.in_obstacle = r.sampler.positions().iter().filter(|&&p| r.scene.map.is_obstacle_at(p)).count();
         c.touched = r.sampler.collided().iter().filter(|&&b| b).count();
         c.refused_moves = r.sampler.refused().iter().map(|&x| x as u64).sum();

@@ -12,6 +12,9 @@ use heatplan::map::Scene;
 use heatplan::params::{OnCollision, SamplerParams, LEVELS};
 use heatplan::sampler::Sampler;
 
+mod common;
+use common::png_header;
+
 fn heatplan(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_heatplan")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("run heatplan")
 }
@@ -47,29 +50,6 @@ fn refused(args: &[&str], out: &Path, want: &str) {
     assert!(!out.exists(), "{all:?} wrote {}", out.display());
 }
 
-/// The bytes of a PNG signature and an IHDR chunk claiming `w` x `h` (8-bit gray), no pixels.
-fn png_header(w: u32, h: u32) -> Vec<u8> {
-    fn crc32(bytes: &[u8]) -> u32 {
-        let mut c = 0xFFFF_FFFFu32;
-        for &b in bytes {
-            c ^= b as u32;
-            for _ in 0..8 {
-                c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
-            }
-        }
-        !c
-    }
-    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
-    let mut body = b"IHDR".to_vec();
-    body.extend_from_slice(&w.to_be_bytes());
-    body.extend_from_slice(&h.to_be_bytes());
-    body.extend_from_slice(&[8, 0, 0, 0, 0]);
-    png.extend_from_slice(&13u32.to_be_bytes());
-    png.extend_from_slice(&body);
-    png.extend_from_slice(&crc32(&body).to_be_bytes());
-    png
-}
-
 #[test]
 fn bad_files_exit_2_with_their_message_and_write_nothing() {
     let dir = scratch("bad-files");
@@ -80,7 +60,7 @@ fn bad_files_exit_2_with_their_message_and_write_nothing() {
     let nowhere = maps().join("ros-small-warehouse/map_rotated.yaml");
     refused(&[s(&nowhere)], &out, &format!("{}: field \"image\": points to \"map_rotated.png\", which does not exist", nowhere.display()));
     let huge = dir.join("huge.png");
-    std::fs::write(&huge, png_header(10_000, 10_000)).unwrap();
+    std::fs::write(&huge, png_header(10_000, 10_000, false)).unwrap();
     refused(&[s(&huge)], &out, &format!("{}: 10000 x 10000 px is too large to import", huge.display()));
     let short = dir.join("short.map");
     let mut text = String::from("type octile\nheight 4\nwidth 64\nmap\n");
