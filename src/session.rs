@@ -75,6 +75,9 @@ pub struct Geometry {
     pub success_radius: f32,
     /// Floats of [`Session::export_field`].
     pub field_len: usize,
+    /// Iterations per level and in all of a run on this map ([`SamplerParams::for_scale`]).
+    pub iters_per_level: usize,
+    pub total_iterations: usize,
     /// Per level, 1-based order: heat time, std and explicit steps on this map.
     pub level_table: Vec<LevelInfo>,
 }
@@ -214,7 +217,8 @@ impl Run {
         }
     }
 
-    fn record(&mut self) {
+    /// How many particles are in each state, and at each goal.
+    fn tally(&self) -> HistoryPoint {
         let mut p = HistoryPoint {
             iterations: self.sampler.iterations_done(),
             reached: 0,
@@ -234,6 +238,11 @@ impl Run {
                 ParticleState::Stranded => p.stranded += 1,
             }
         }
+        p
+    }
+
+    fn record(&mut self) {
+        let p = self.tally();
         self.history.push(p);
     }
 }
@@ -362,6 +371,8 @@ impl Session {
             scale: scale.s,
             success_radius: scale.success_radius_px(),
             field_len: LEVELS * grid.cells() * 2,
+            iters_per_level: self.params().for_scale(scale).iters_per_level,
+            total_iterations: self.params().for_scale(scale).total_iters(),
             level_table: level_table(grid),
         }
     }
@@ -859,23 +870,17 @@ impl Session {
     /// The counts of the run (all zero without a run).
     pub fn counts(&self) -> Counts {
         let Some(r) = &self.run else { return Counts::default() };
+        let t = r.tally();
         let mut c = Counts {
             particles: r.states.len(),
-            reached_per_goal: vec![0; r.scene.goals.len()],
+            moving: t.moving,
+            reached: t.reached,
+            collided: t.collided,
+            stranded: t.stranded,
+            reached_per_goal: t.per_goal,
             reachable_per_goal: self.reachable_counts(),
             ..Counts::default()
         };
-        for s in &r.states {
-            match s {
-                ParticleState::Moving => c.moving += 1,
-                ParticleState::Reached(g) => {
-                    c.reached += 1;
-                    c.reached_per_goal[*g] += 1;
-                }
-                ParticleState::Collided => c.collided += 1,
-                ParticleState::Stranded => c.stranded += 1,
-            }
-        }
         c.in_obstacle = r.sampler.positions().iter().filter(|&&p| r.scene.map.is_obstacle_at(p)).count();
         c.touched = r.sampler.collided().iter().filter(|&&b| b).count();
         c.refused_moves = r.sampler.refused().iter().map(|&x| x as u64).sum();
@@ -916,9 +921,9 @@ impl Session {
     pub fn iterations_done(&self) -> usize {
         self.sampler().map_or(0, |s| s.iterations_done())
     }
-    /// Iterations of a whole run.
+    /// Iterations of a whole run (of the current run, or of one on the current map).
     pub fn total_iterations(&self) -> usize {
-        self.params().total_iters()
+        self.sampler().map_or_else(|| self.params().for_scale(self.scene.map.scale()).total_iters(), |s| s.params().total_iters())
     }
     /// Has the run finished?
     pub fn done(&self) -> bool {
