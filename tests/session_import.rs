@@ -44,7 +44,7 @@ fn a_ros_yaml_and_its_image_import_into_the_session() {
     // And it plans like any loaded scenario.
     s.compute().unwrap();
     s.reset(200, 7).unwrap();
-    s.step(1000).unwrap();
+    s.step(s.total_iterations()).unwrap();
     let m = s.metrics().unwrap();
     assert!(m.success_rate.unwrap() >= 0.995 && m.stranded == 0, "{m:?}");
     // The same report as JSON, in the page's names.
