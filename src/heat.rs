@@ -14,9 +14,6 @@ use crate::map::{Grid, Map, Scene};
 use crate::params::LEVELS;
 use crate::score::{score_from_heat, ScoreGrid};
 
-/// Chebyshev coefficients below this are dropped (relative to a unit source).
-const CHEB_TOL: f64 = 1e-10;
-
 /// The heat of all ten levels, before and after the 3 x 3 smoothing.
 #[derive(Clone, Debug)]
 pub struct HeatLevels {
@@ -55,83 +52,77 @@ pub fn source(map: &Map, goals: &[[f32; 2]]) -> Vec<f32> {
     u0
 }
 
-/// Per-cell weights of one explicit step, branch-free: `(A u)_c = diag_c u_c + sum_d w_d,c u_{c+d}`.
-/// Insulator cells and links to insulators carry weight 0.
-struct Stencil {
-    width: usize,
-    diag: Vec<f32>,
-    left: Vec<f32>,
-    right: Vec<f32>,
-    up: Vec<f32>,
-    down: Vec<f32>,
+/// Chebyshev coefficients below this fraction of a level's largest are dropped (levels narrower
+/// than half the map: their heat has tails down to the log floor, and 1e-8 already moves the
+/// score there by a percent).
+pub const CHEB_TOL: f64 = 1e-10;
+/// The same for the levels whose std is at least half the map's longer side. Their heat fills
+/// its component, far above the log floor, and the f32 rounding of the recurrence (about 2e-5 of
+/// the peak) is larger than what 1e-6 drops; it saves a fifth of the sweeps.
+pub const CHEB_TOL_WIDE: f64 = 1e-6;
+
+/// How [`levels_with`] runs (the defaults are [`SolverOptions::default`]); the other settings
+/// exist for the measurements of `heatplan bench --ablation` and the tests.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolverOptions {
+    /// Relative tolerance of the Chebyshev coefficients ([`power_coefficients_tol`]) of the
+    /// levels narrower than half the map.
+    pub tol: f64,
+    /// The same for the levels whose std is at least half the longer side.
+    pub wide_tol: f64,
+    /// Sweeps per pass over the rows (temporal blocking: a wavefront of `block` sweeps runs
+    /// down the map, so the rows it touches stay in cache); 1 = one sweep per pass.
+    pub block: usize,
+    /// Add two even terms per accumulation (T_{k-2} and T_k, every fourth sweep) instead of one
+    /// every second sweep.
+    pub pair: bool,
+    /// Skip the rows the heat cannot have reached yet (T_k u0 is zero beyond k rows of a goal).
+    pub band: bool,
+    /// Use the widest SIMD the CPU has (AVX-512 or AVX2 on x86_64, chosen at run time);
+    /// false = the target's baseline (SSE2 on x86_64, simd128 on wasm when built with it).
+    pub simd: Simd,
+    /// Rows per chunk of the wavefront (0 = about 2048 cells).
+    pub chunk: usize,
 }
 
-impl Stencil {
-    fn new(map: &Map) -> Stencil {
-        let ins = map.insulators();
-        let free = |c: usize| !ins[c];
-        let grid = map.grid();
-        let (w, n) = (grid.width, grid.cells());
-        let mut s = Stencil { width: w, diag: vec![0.0; n], left: vec![0.0; n], right: vec![0.0; n], up: vec![0.0; n], down: vec![0.0; n] };
-        // The frame guarantees that no free cell lies on the image edge.
-        for y in 1..grid.height - 1 {
-            for x in 1..w - 1 {
-                let c = grid.idx(x, y);
-                if !free(c) {
-                    continue;
-                }
-                let links = [(c - 1, &mut s.left), (c + 1, &mut s.right), (c - w, &mut s.up), (c + w, &mut s.down)];
-                let mut v = 0.0;
-                for (n, w) in links {
-                    if free(n) {
-                        w[c] = 0.25;
-                        v += 1.0;
-                    }
-                }
-                s.diag[c] = 1.0 - 0.25 * v;
-            }
-        }
-        s
-    }
+/// The instruction set of the stencil loops (x86_64 only; other targets use their baseline).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Simd {
+    /// The widest the CPU has.
+    Best,
+    /// AVX2 + FMA if the CPU has them.
+    Avx2,
+    /// The compile target's baseline.
+    Baseline,
+}
 
-    /// `out = a * (A t) + b * prev` over the interior rows (the edge rows are insulators).
-    #[inline(never)]
-    fn apply(&self, t: &[f32], prev: &[f32], a: f32, b: f32, out: &mut [f32]) {
-        let stride = self.width;
-        let (lo, hi) = (stride, self.diag.len() - stride);
-        let (d, l, r, u, w) = (&self.diag[lo..hi], &self.left[lo..hi], &self.right[lo..hi], &self.up[lo..hi], &self.down[lo..hi]);
-        let tc = &t[lo..hi];
-        let tl = &t[lo - 1..hi - 1];
-        let tr = &t[lo + 1..hi + 1];
-        let tu = &t[lo - stride..hi - stride];
-        let td = &t[lo + stride..hi + stride];
-        let p = &prev[lo..hi];
-        let o = &mut out[lo..hi];
-        for i in 0..o.len() {
-            let at = d[i] * tc[i] + l[i] * tl[i] + r[i] * tr[i] + u[i] * tu[i] + w[i] * td[i];
-            o[i] = a * at + b * p[i];
-        }
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions { tol: CHEB_TOL, wide_tol: CHEB_TOL_WIDE, block: 16, pair: true, band: true, simd: Simd::Best, chunk: 0 }
     }
 }
 
-/// Chebyshev coefficients of x^n for even n: entry m is the coefficient of T_{2m}, truncated
-/// where they fall below [`CHEB_TOL`].
+/// Chebyshev coefficients of x^n for even n: entry j is the coefficient of T_{2j}, truncated
+/// where they fall below [`CHEB_TOL`] of the largest.
 pub fn power_coefficients(n: usize) -> Vec<f64> {
+    power_coefficients_tol(n, CHEB_TOL)
+}
+
+/// Chebyshev coefficients of x^n for even n, `x^n = sum_j c_j T_{2j}(x)` with
+/// `c_0 = binom(n, n/2) / 2^n` and `c_j = 2 binom(n, n/2 - j) / 2^n`, truncated where they
+/// fall below `tol` times the largest.
+pub fn power_coefficients_tol(n: usize, tol: f64) -> Vec<f64> {
     assert!(n.is_multiple_of(2), "only even powers are used");
     let half = n / 2;
-    // ln(binom(n, n/2) / 2^n)
-    let mut ln_b = -(n as f64) * std::f64::consts::LN_2;
-    for i in 1..=half {
-        ln_b += ((half + i) as f64 / i as f64).ln();
-    }
-    let mut b = ln_b.exp();
+    let mut b = (ln_factorial(n) - 2.0 * ln_factorial(half) - n as f64 * std::f64::consts::LN_2).exp();
     let mut coeffs = vec![b];
+    let largest = 2.0 * b;
     // j = (n - k) / 2 runs down from n/2; binom(n, j-1) = binom(n, j) * j / (n - j + 1).
     let mut j = half;
     while j > 0 {
         b *= j as f64 / (n - j + 1) as f64;
         j -= 1;
-        if 2.0 * b < CHEB_TOL {
+        if 2.0 * b < tol * largest {
             break;
         }
         coeffs.push(2.0 * b);
@@ -139,39 +130,433 @@ pub fn power_coefficients(n: usize) -> Vec<f64> {
     coeffs
 }
 
+/// ln(n!): a plain sum up to 16, Stirling's series beyond (error below 1e-14).
+fn ln_factorial(n: usize) -> f64 {
+    if n <= 16 {
+        return (2..=n).map(|i| (i as f64).ln()).sum();
+    }
+    let x = n as f64;
+    let (x2, pi2) = (x * x, 2.0 * std::f64::consts::PI);
+    x * x.ln() - x + 0.5 * (pi2 * x).ln() + (1.0 / 12.0 - (1.0 / 360.0 - (1.0 / 1260.0 - 1.0 / (1680.0 * x2)) / x2) / x2) / x
+}
+
+/// One explicit step in the form the sweeps use: `2 (A u)_c = d_c u_c + 1/2 (sum of the four
+/// neighbours)` on a free cell with `d_c = 2 - V_c / 2` (V_c free neighbours), because insulators
+/// hold no heat; `d_c = -1` marks an insulator, whose value stays 0. One coefficient stream
+/// instead of five weights.
+struct Plan {
+    w: usize,
+    h: usize,
+    d: Vec<f32>,
+}
+
+impl Plan {
+    fn new(map: &Map) -> Plan {
+        let ins = map.insulators();
+        let grid = map.grid();
+        let (w, h) = (grid.width, grid.height);
+        let mut d = vec![-1.0f32; grid.cells()];
+        // The frame guarantees that no free cell lies on the image edge.
+        for y in 1..h - 1 {
+            for x in 1..w - 1 {
+                let c = grid.idx(x, y);
+                if !ins[c] {
+                    let v = [c - 1, c + 1, c - w, c + w].iter().filter(|&&n| !ins[n]).count();
+                    d[c] = 2.0 - 0.5 * v as f32;
+                }
+            }
+        }
+        Plan { w, h, d }
+    }
+}
+
+/// `a * b + c`, fused where the instruction set has it (the x86_64 AVX2 / AVX-512 paths) and
+/// plain elsewhere (a fused multiply-add without the instruction is a slow library call).
+trait Arith {
+    fn madd(a: f32, b: f32, c: f32) -> f32;
+}
+
+struct Fused;
+impl Arith for Fused {
+    #[inline(always)]
+    fn madd(a: f32, b: f32, c: f32) -> f32 {
+        a.mul_add(b, c)
+    }
+}
+
+struct Plain;
+impl Arith for Plain {
+    #[inline(always)]
+    fn madd(a: f32, b: f32, c: f32) -> f32 {
+        a * b + c
+    }
+}
+
+/// One cell of the recurrence: `2 (A t)_c - p` on a free cell (d >= 0), 0 in an insulator.
+#[inline(always)]
+fn cell<F: Arith>(d: f32, c: f32, l: f32, r: f32, u: f32, dn: f32, p: f32) -> f32 {
+    let x = F::madd(d, c, 0.5 * ((l + r) + (u + dn))) - p;
+    if d >= 0.0 {
+        x
+    } else {
+        0.0
+    }
+}
+
+/// Cells per block of the fused loop: a whole number of vectors of every instruction set.
+const LANES: usize = 16;
+
+/// `o = 2 A t - o` over the cells `a..b` of the flat grid (whole rows, not the first or last):
+/// `o` holds T_{k-1} on entry and T_{k+1} on exit, `t` is T_k. The first and last cell of a
+/// row are insulators (the frame), so the flat neighbours that wrap around are harmless. With
+/// `N > 0` accumulators it also adds `ca_l T_{k-1} + cb_l T_{k+1}` to level l's sum in the same
+/// pass (`accs[l]` covers the cells `a..b`). The pair is summed before it is added: two
+/// neighbouring coefficients are nearly equal and T_{k-1}, T_{k+1} nearly cancel, so this keeps
+/// the rounding of the sums small.
+#[inline(always)]
+fn sweep<F: Arith, const N: usize>(d: &[f32], t: &[f32], o: &mut [f32], w: usize, (a, b): (usize, usize), accs: [&mut [f32]; N], ca: [f32; N], cb: [f32; N]) {
+    let (d, c, l, r, u, dn) = (&d[a..b], &t[a..b], &t[a - 1..b - 1], &t[a + 1..b + 1], &t[a - w..b - w], &t[a + w..b + w]);
+    let o = &mut o[a..b];
+    let n = o.len();
+    if N == 0 {
+        for i in 0..n {
+            o[i] = cell::<F>(d[i], c[i], l[i], r[i], u[i], dn[i], o[i]);
+        }
+        return;
+    }
+    let mut base = 0;
+    while base + LANES <= n {
+        let s = base..base + LANES;
+        let fixed = |v: &[f32]| -> [f32; LANES] { v.try_into().unwrap() };
+        let (dd, cc, ll, rr, uu, nn) = (fixed(&d[s.clone()]), fixed(&c[s.clone()]), fixed(&l[s.clone()]), fixed(&r[s.clone()]), fixed(&u[s.clone()]), fixed(&dn[s.clone()]));
+        let p = fixed(&o[s.clone()]);
+        let mut x = [0.0f32; LANES];
+        for i in 0..LANES {
+            x[i] = cell::<F>(dd[i], cc[i], ll[i], rr[i], uu[i], nn[i], p[i]);
+        }
+        o[s.clone()].copy_from_slice(&x);
+        for k in 0..N {
+            let acc: &mut [f32; LANES] = (&mut accs[k][s.clone()]).try_into().unwrap();
+            for i in 0..LANES {
+                acc[i] += F::madd(ca[k], p[i], cb[k] * x[i]);
+            }
+        }
+        base += LANES;
+    }
+    for i in base..n {
+        let p = o[i];
+        let x = cell::<F>(d[i], c[i], l[i], r[i], u[i], dn[i], p);
+        o[i] = x;
+        for k in 0..N {
+            accs[k][i] += F::madd(ca[k], p, cb[k] * x);
+        }
+    }
+}
+
+/// [`sweep`] with the levels of `out` named in `terms` (level, ca, cb; in increasing order of
+/// level) as accumulators: a run-time count, 0..=10.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn sweep_levels<F: Arith>(d: &[f32], t: &[f32], o: &mut [f32], w: usize, cells: (usize, usize), out: &mut [Vec<f32>], terms: &[(usize, f32, f32)]) {
+    macro_rules! go {
+        ($n:literal) => {{
+            let mut it = out.iter_mut().enumerate();
+            let accs: [&mut [f32]; $n] = std::array::from_fn(|i| loop {
+                let (level, acc) = it.next().expect("levels in increasing order");
+                if level == terms[i].0 {
+                    break &mut acc[cells.0..cells.1];
+                }
+            });
+            let ca: [f32; $n] = std::array::from_fn(|i| terms[i].1);
+            let cb: [f32; $n] = std::array::from_fn(|i| terms[i].2);
+            sweep::<F, $n>(d, t, o, w, cells, accs, ca, cb)
+        }};
+    }
+    match terms.len() {
+        0 => sweep::<F, 0>(d, t, o, w, cells, [], [], []),
+        1 => go!(1),
+        2 => go!(2),
+        3 => go!(3),
+        4 => go!(4),
+        5 => go!(5),
+        6 => go!(6),
+        7 => go!(7),
+        8 => go!(8),
+        9 => go!(9),
+        _ => go!(10),
+    }
+}
+
+/// T_1 = A T_0 over the cells `a..b`.
+#[inline(always)]
+fn first_sweep(d: &[f32], t: &[f32], o: &mut [f32], w: usize, a: usize, b: usize) {
+    let (d, c, l, r, u, dn) = (&d[a..b], &t[a..b], &t[a - 1..b - 1], &t[a + 1..b + 1], &t[a - w..b - w], &t[a + w..b + w]);
+    let o = &mut o[a..b];
+    for i in 0..o.len() {
+        o[i] = 0.5 * cell::<Plain>(d[i], c[i], l[i], r[i], u[i], dn[i], 0.0);
+    }
+}
+
+/// Rows per chunk of the wavefront: about 2048 cells, whole rows.
+fn chunk_rows(w: usize, opts: &SolverOptions) -> usize {
+    if opts.chunk > 0 {
+        opts.chunk
+    } else {
+        (2048 / w).max(1)
+    }
+}
+
+/// The Chebyshev recurrence `T_k = 2 A T_{k-1} - T_{k-2}` for all levels at once, T_k written
+/// over T_{k-2} (two buffers), in chunks of whole rows and a wavefront of `block` sweeps: at
+/// front f, sweep k0 + 1 + j updates chunk f - j, which needs sweep k0 + j on chunks
+/// f - j - 1 ..= f - j + 1 (done) and sweep k0 + j - 1 on chunk f - j (still in the buffer it
+/// overwrites). `coeffs[l][j]` is level l's coefficient of T_{2j}; with `pair` each level's list
+/// has odd length.
+#[inline(always)]
+fn recurrence<F: Arith>(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions) -> Vec<Vec<f32>> {
+    let (w, h) = (plan.w, plan.h);
+    let mut out: Vec<Vec<f32>> = coeffs.iter().map(|_| vec![0.0f32; w * h]).collect();
+    for (c, &v) in u0.iter().enumerate().filter(|(_, &v)| v != 0.0) {
+        for (level, cl) in out.iter_mut().zip(coeffs) {
+            level[c] = cl[0] * v;
+        }
+    }
+    let rows_of = |c: usize| c / w;
+    let (Some(g_lo), Some(g_hi)) = (u0.iter().position(|&v| v != 0.0).map(rows_of), u0.iter().rposition(|&v| v != 0.0).map(rows_of))
+    else {
+        return out;
+    };
+    let k_end = coeffs.iter().map(|c| 2 * (c.len() - 1)).max().unwrap_or(0);
+    if k_end == 0 {
+        return out;
+    }
+    // Rows that may hold heat at sweep k (the interior rows are 1..h-1).
+    let band = |k: usize| {
+        if opts.band {
+            (g_lo.saturating_sub(k).max(1), (g_hi + k + 1).min(h - 1))
+        } else {
+            (1, h - 1)
+        }
+    };
+    let d = &plan.d;
+    let mut even = u0.to_vec();
+    let mut odd = vec![0.0f32; w * h];
+    let (lo, hi) = band(1);
+    first_sweep(d, &even, &mut odd, w, lo * w, hi * w);
+    let rows = chunk_rows(w, opts);
+    let chunks = (h - 2).div_ceil(rows);
+    let block = opts.block.max(1);
+    let mut terms: Vec<(usize, f32, f32)> = Vec::with_capacity(coeffs.len());
+    let mut done = 1;
+    while done < k_end {
+        let s = block.min(k_end - done);
+        for f in 0..chunks + s - 1 {
+            for j in 0..s.min(f + 1) {
+                let ch = f - j;
+                if ch >= chunks {
+                    continue;
+                }
+                let k = done + 1 + j;
+                let (lo, hi) = band(k);
+                let (ra, rb) = ((1 + ch * rows).max(lo), (1 + (ch + 1) * rows).min(hi));
+                if ra >= rb {
+                    continue;
+                }
+                // With `pair`, every fourth sweep adds terms k/2 - 1 (T_{k-2}) and k/2 (T_k);
+                // without, every second sweep adds term k/2.
+                terms.clear();
+                let q = k / 2;
+                if (opts.pair && k % 4 == 0) || (!opts.pair && k % 2 == 0) {
+                    for (level, c) in coeffs.iter().enumerate().filter(|(_, c)| q < c.len()) {
+                        terms.push(if opts.pair { (level, c[q - 1], c[q]) } else { (level, 0.0, c[q]) });
+                    }
+                }
+                let (cur, prev) = if k % 2 == 0 { (&odd, &mut even) } else { (&even, &mut odd) };
+                sweep_levels::<F>(d, cur, prev, w, (ra * w, rb * w), &mut out, &terms);
+            }
+        }
+        done += s;
+    }
+    out
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+fn recurrence_avx512(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions) -> Vec<Vec<f32>> {
+    recurrence::<Fused>(plan, u0, coeffs, opts)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn recurrence_avx2(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions) -> Vec<Vec<f32>> {
+    recurrence::<Fused>(plan, u0, coeffs, opts)
+}
+
+/// The level coefficients of a map, as the recurrence uses them (f32; with `pair`, padded with
+/// a zero to odd length so that terms come in pairs).
+fn level_coefficients(map: &Map, opts: &SolverOptions) -> Vec<Vec<f32>> {
+    let scale = map.scale();
+    let longer = map.grid().width.max(map.grid().height);
+    (0..LEVELS)
+        .map(|i| {
+            let tol = if 2 * scale.level_n(i) >= longer { opts.wide_tol } else { opts.tol };
+            let mut c: Vec<f32> = power_coefficients_tol(scale.level_steps(i), tol).iter().map(|&c| c as f32).collect();
+            if opts.pair && c.len().is_multiple_of(2) {
+                c.push(0.0);
+            }
+            c
+        })
+        .collect()
+}
+
 /// All ten raw levels of the revised explicit scheme from the source `u0`, by the Chebyshev
 /// expansion of `A^(2 n_i^2)` (n_i scaled with the map, [`crate::params::Scale`]).
 pub fn levels_chebyshev(map: &Map, u0: &[f32]) -> Vec<Vec<f32>> {
-    let st = Stencil::new(map);
-    let scale = map.scale();
-    let cells = map.grid().cells();
-    let w = map.grid().width;
-    let coeffs: Vec<Vec<f64>> = (0..LEVELS).map(|i| power_coefficients(scale.level_steps(i))).collect();
-    let max_k = coeffs.iter().map(|c| 2 * (c.len() - 1)).max().unwrap_or(0);
-    let mut out: Vec<Vec<f32>> = coeffs.iter().map(|c| u0.iter().map(|&v| c[0] as f32 * v).collect()).collect();
-    let zeros = vec![0.0f32; cells];
-    let mut prev = u0.to_vec(); // T_0 v
-    let mut cur = vec![0.0f32; cells]; // T_1 v
-    st.apply(&prev, &zeros, 1.0, 0.0, &mut cur);
-    let mut next = vec![0.0f32; cells];
-    for k in 2..=max_k {
-        st.apply(&cur, &prev, 2.0, -1.0, &mut next);
-        std::mem::swap(&mut prev, &mut cur);
-        std::mem::swap(&mut cur, &mut next);
-        // `cur` now holds T_k v.
-        if k % 2 == 0 {
-            let m = k / 2;
-            for (level, c) in out.iter_mut().zip(&coeffs) {
-                if let Some(&ck) = c.get(m) {
-                    let ck = ck as f32;
-                    for (o, &t) in level[w..cells - w].iter_mut().zip(&cur[w..cells - w]) {
-                        *o += ck * t;
+    levels_with(map, u0, &SolverOptions::default())
+}
+
+/// [`levels_chebyshev`] with the given options.
+pub fn levels_with(map: &Map, u0: &[f32], opts: &SolverOptions) -> Vec<Vec<f32>> {
+    let plan = Plan::new(map);
+    let coeffs = level_coefficients(map, opts);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if opts.simd == Simd::Best && std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512vl") {
+            // SAFETY: the CPU has the features the function is compiled for.
+            return unsafe { recurrence_avx512(&plan, u0, &coeffs, opts) };
+        }
+        if opts.simd != Simd::Baseline && std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: as above.
+            return unsafe { recurrence_avx2(&plan, u0, &coeffs, opts) };
+        }
+    }
+    recurrence::<Plain>(&plan, u0, &coeffs, opts)
+}
+
+
+/// The solver before issue 11 (five weight arrays, one sweep per pass), for comparisons.
+#[doc(hidden)]
+pub mod v0 {
+    use super::*;
+    const CHEB_TOL_V0: f64 = 1e-10;
+    /// Per-cell weights of one explicit step, branch-free: `(A u)_c = diag_c u_c + sum_d w_d,c u_{c+d}`.
+    /// Insulator cells and links to insulators carry weight 0.
+    struct Stencil {
+        width: usize,
+        diag: Vec<f32>,
+        left: Vec<f32>,
+        right: Vec<f32>,
+        up: Vec<f32>,
+        down: Vec<f32>,
+    }
+    
+    impl Stencil {
+        fn new(map: &Map) -> Stencil {
+            let ins = map.insulators();
+            let free = |c: usize| !ins[c];
+            let grid = map.grid();
+            let (w, n) = (grid.width, grid.cells());
+            let mut s = Stencil { width: w, diag: vec![0.0; n], left: vec![0.0; n], right: vec![0.0; n], up: vec![0.0; n], down: vec![0.0; n] };
+            // The frame guarantees that no free cell lies on the image edge.
+            for y in 1..grid.height - 1 {
+                for x in 1..w - 1 {
+                    let c = grid.idx(x, y);
+                    if !free(c) {
+                        continue;
+                    }
+                    let links = [(c - 1, &mut s.left), (c + 1, &mut s.right), (c - w, &mut s.up), (c + w, &mut s.down)];
+                    let mut v = 0.0;
+                    for (n, w) in links {
+                        if free(n) {
+                            w[c] = 0.25;
+                            v += 1.0;
+                        }
+                    }
+                    s.diag[c] = 1.0 - 0.25 * v;
+                }
+            }
+            s
+        }
+    
+        /// `out = a * (A t) + b * prev` over the interior rows (the edge rows are insulators).
+        #[inline(never)]
+        fn apply(&self, t: &[f32], prev: &[f32], a: f32, b: f32, out: &mut [f32]) {
+            let stride = self.width;
+            let (lo, hi) = (stride, self.diag.len() - stride);
+            let (d, l, r, u, w) = (&self.diag[lo..hi], &self.left[lo..hi], &self.right[lo..hi], &self.up[lo..hi], &self.down[lo..hi]);
+            let tc = &t[lo..hi];
+            let tl = &t[lo - 1..hi - 1];
+            let tr = &t[lo + 1..hi + 1];
+            let tu = &t[lo - stride..hi - stride];
+            let td = &t[lo + stride..hi + stride];
+            let p = &prev[lo..hi];
+            let o = &mut out[lo..hi];
+            for i in 0..o.len() {
+                let at = d[i] * tc[i] + l[i] * tl[i] + r[i] * tr[i] + u[i] * tu[i] + w[i] * td[i];
+                o[i] = a * at + b * p[i];
+            }
+        }
+    }
+    
+    /// Chebyshev coefficients of x^n for even n: entry m is the coefficient of T_{2m}, truncated
+    /// where they fall below [`CHEB_TOL_V0`].
+    pub fn power_coefficients_v0(n: usize) -> Vec<f64> {
+        assert!(n.is_multiple_of(2), "only even powers are used");
+        let half = n / 2;
+        // ln(binom(n, n/2) / 2^n)
+        let mut ln_b = -(n as f64) * std::f64::consts::LN_2;
+        for i in 1..=half {
+            ln_b += ((half + i) as f64 / i as f64).ln();
+        }
+        let mut b = ln_b.exp();
+        let mut coeffs = vec![b];
+        // j = (n - k) / 2 runs down from n/2; binom(n, j-1) = binom(n, j) * j / (n - j + 1).
+        let mut j = half;
+        while j > 0 {
+            b *= j as f64 / (n - j + 1) as f64;
+            j -= 1;
+            if 2.0 * b < CHEB_TOL_V0 {
+                break;
+            }
+            coeffs.push(2.0 * b);
+        }
+        coeffs
+    }
+    
+    /// All ten raw levels of the revised explicit scheme from the source `u0`, by the Chebyshev
+    /// expansion of `A^(2 n_i^2)` (n_i scaled with the map, [`crate::params::Scale`]).
+    pub fn levels_chebyshev_v0(map: &Map, u0: &[f32]) -> Vec<Vec<f32>> {
+        let st = Stencil::new(map);
+        let scale = map.scale();
+        let cells = map.grid().cells();
+        let w = map.grid().width;
+        let coeffs: Vec<Vec<f64>> = (0..LEVELS).map(|i| power_coefficients_v0(scale.level_steps(i))).collect();
+        let max_k = coeffs.iter().map(|c| 2 * (c.len() - 1)).max().unwrap_or(0);
+        let mut out: Vec<Vec<f32>> = coeffs.iter().map(|c| u0.iter().map(|&v| c[0] as f32 * v).collect()).collect();
+        let zeros = vec![0.0f32; cells];
+        let mut prev = u0.to_vec(); // T_0 v
+        let mut cur = vec![0.0f32; cells]; // T_1 v
+        st.apply(&prev, &zeros, 1.0, 0.0, &mut cur);
+        let mut next = vec![0.0f32; cells];
+        for k in 2..=max_k {
+            st.apply(&cur, &prev, 2.0, -1.0, &mut next);
+            std::mem::swap(&mut prev, &mut cur);
+            std::mem::swap(&mut cur, &mut next);
+            // `cur` now holds T_k v.
+            if k % 2 == 0 {
+                let m = k / 2;
+                for (level, c) in out.iter_mut().zip(&coeffs) {
+                    if let Some(&ck) = c.get(m) {
+                        let ck = ck as f32;
+                        for (o, &t) in level[w..cells - w].iter_mut().zip(&cur[w..cells - w]) {
+                            *o += ck * t;
+                        }
                     }
                 }
             }
         }
+        out
     }
-    out
 }
 
 /// Heat of all ten levels for a map and its goals (raw and smoothed).
@@ -303,4 +688,33 @@ pub mod reference {
     pub fn exact_field(scene: &Scene) -> ScoreGrid {
         score_fields(&scene.map, &solve(&scene.map, &scene.goals))
     }
+}
+
+/// The benchmark's map of `side` x `side` cells (16..=512, a multiple of 64 is tiled exactly):
+/// rich 64 x 64 maps (`generate::rich_episode`, one seed per tile) tiled up at their own
+/// resolution, so a larger map has more walls, not thicker ones; the goals are the central
+/// tile's (heat has to travel around the walls of every other tile). Deterministic.
+pub fn bench_scene(side: usize) -> Scene {
+    use crate::params::SIZE;
+    let grid = Grid::new(side, side).expect("a side in 16..=512");
+    let tiles = side.div_ceil(SIZE);
+    let centre = (side / 2) / SIZE;
+    let mut obstacle = vec![false; grid.cells()];
+    let mut goals = Vec::new();
+    for ty in 0..tiles {
+        for tx in 0..tiles {
+            let tile = crate::generate::rich_episode(1000 + (ty * tiles + tx) as u64);
+            let (ox, oy) = (tx * SIZE, ty * SIZE);
+            for y in 0..SIZE.min(side - oy) {
+                for x in 0..SIZE.min(side - ox) {
+                    obstacle[grid.idx(ox + x, oy + y)] = tile.map.obstacles()[y * SIZE + x];
+                }
+            }
+            if (tx, ty) == (centre, centre) {
+                goals = tile.goals.iter().map(|g| [g[0] + ox as f32, g[1] + oy as f32]).collect();
+            }
+        }
+    }
+    let map = Map::with_grid(grid, obstacle, crate::params::DILATION).expect("a valid mask");
+    Scene::new(map, goals)
 }
