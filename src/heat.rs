@@ -12,7 +12,7 @@
 
 use crate::map::{Grid, Map, Scene};
 use crate::params::LEVELS;
-use crate::score::{score_from_heat, ScoreGrid};
+use crate::score::ScoreGrid;
 
 /// The heat of all ten levels, before and after the 3 x 3 smoothing.
 #[derive(Clone, Debug)]
@@ -81,8 +81,10 @@ pub struct SolverOptions {
     /// Use the widest SIMD the CPU has (AVX-512 or AVX2 on x86_64, chosen at run time);
     /// false = the target's baseline (SSE2 on x86_64, simd128 on wasm when built with it).
     pub simd: Simd,
-    /// Rows per chunk of the wavefront (0 = about 2048 cells).
+    /// Cells per chunk of the wavefront (0 = about 2048).
     pub chunk: usize,
+    /// Runs of at least this many insulator cells are not swept (0 = sweep every cell).
+    pub gap: usize,
 }
 
 /// The instruction set of the stencil loops (x86_64 only; other targets use their baseline).
@@ -98,7 +100,7 @@ pub enum Simd {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        SolverOptions { tol: CHEB_TOL, wide_tol: CHEB_TOL_WIDE, block: 16, pair: true, band: true, simd: Simd::Best, chunk: 0 }
+        SolverOptions { tol: CHEB_TOL, wide_tol: CHEB_TOL_WIDE, block: 16, pair: true, band: true, simd: Simd::Best, chunk: 0, gap: 32 }
     }
 }
 
@@ -144,18 +146,24 @@ fn ln_factorial(n: usize) -> f64 {
 /// neighbours)` on a free cell with `d_c = 2 - V_c / 2` (V_c free neighbours), because insulators
 /// hold no heat; `d_c = -1` marks an insulator, whose value stays 0. One coefficient stream
 /// instead of five weights.
+///
+/// `spans` are the stretches of the flat grid the sweeps visit, aligned to [`LANES`] cells:
+/// every free cell is in one, and a run of at least `gap` insulator cells (walls, obstacles)
+/// between two free cells is left out; those cells stay 0 without being swept.
 struct Plan {
     w: usize,
     h: usize,
     d: Vec<f32>,
+    spans: Vec<(usize, usize)>,
 }
 
 impl Plan {
-    fn new(map: &Map) -> Plan {
+    fn new(map: &Map, gap: usize) -> Plan {
         let ins = map.insulators();
         let grid = map.grid();
         let (w, h) = (grid.width, grid.height);
-        let mut d = vec![-1.0f32; grid.cells()];
+        let n = grid.cells();
+        let mut d = vec![-1.0f32; n];
         // The frame guarantees that no free cell lies on the image edge.
         for y in 1..h - 1 {
             for x in 1..w - 1 {
@@ -166,7 +174,33 @@ impl Plan {
                 }
             }
         }
-        Plan { w, h, d }
+        let gap = if gap == 0 { usize::MAX } else { gap };
+        let mut runs: Vec<(usize, usize)> = Vec::new();
+        for c in (0..n).filter(|&c| d[c] >= 0.0) {
+            match runs.last_mut() {
+                Some(last) if c - last.1 < gap => last.1 = c + 1,
+                _ => runs.push((c, c + 1)),
+            }
+        }
+        // Aligned outward, merged where they meet. The frame (two insulating rows and columns)
+        // keeps them inside rows 1..h-1, where every neighbour exists.
+        let mut spans: Vec<(usize, usize)> = Vec::new();
+        for (a, b) in runs {
+            let (a, b) = (a / LANES * LANES, b.div_ceil(LANES) * LANES);
+            match spans.last_mut() {
+                Some(last) if last.1 >= a => last.1 = b,
+                _ => spans.push((a, b)),
+            }
+        }
+        debug_assert!(spans.iter().all(|&(a, b)| a >= w && b <= n - w));
+        Plan { w, h, d, spans }
+    }
+
+    /// The spans' parts inside the cells `a..b` (multiples of [`LANES`]), appended to `out`.
+    fn pieces(&self, a: usize, b: usize, out: &mut Vec<(usize, usize)>) {
+        out.clear();
+        let first = self.spans.partition_point(|s| s.1 <= a);
+        out.extend(self.spans[first..].iter().take_while(|s| s.0 < b).map(|s| (s.0.max(a), s.1.min(b))));
     }
 }
 
@@ -203,77 +237,97 @@ fn cell<F: Arith>(d: f32, c: f32, l: f32, r: f32, u: f32, dn: f32, p: f32) -> f3
     }
 }
 
-/// Cells per block of the fused loop: a whole number of vectors of every instruction set.
+/// Cells per block of the sweeps: a whole number of vectors of every instruction set.
 const LANES: usize = 16;
 
-/// `o = 2 A t - o` over the cells `a..b` of the flat grid (whole rows, not the first or last):
-/// `o` holds T_{k-1} on entry and T_{k+1} on exit, `t` is T_k. The first and last cell of a
-/// row are insulators (the frame), so the flat neighbours that wrap around are harmless. With
-/// `N > 0` accumulators it also adds `ca_l T_{k-1} + cb_l T_{k+1}` to level l's sum in the same
-/// pass (`accs[l]` covers the cells `a..b`). The pair is summed before it is added: two
-/// neighbouring coefficients are nearly equal and T_{k-1}, T_{k+1} nearly cancel, so this keeps
-/// the rounding of the sums small.
+/// `o = 2 A t - o` over the `pieces` of the flat grid (multiples of [`LANES`], inside rows
+/// 1..h-1): `o` holds T_{k-1} on entry and T_{k+1} on exit, `t` is T_k. The first and last cell
+/// of a row are insulators (the frame), so the flat neighbours that wrap around are harmless.
+/// With `N > 0` accumulators (whole levels) it also adds `ca_l T_{k-1} + cb_l T_{k+1}` to level
+/// l in the same pass. The pair is summed before it is added: two neighbouring coefficients are
+/// nearly equal and T_{k-1}, T_{k+1} nearly cancel, so this keeps the rounding of the sums small.
 #[inline(always)]
-fn sweep<F: Arith, const N: usize>(d: &[f32], t: &[f32], o: &mut [f32], w: usize, (a, b): (usize, usize), accs: [&mut [f32]; N], ca: [f32; N], cb: [f32; N]) {
-    let (d, c, l, r, u, dn) = (&d[a..b], &t[a..b], &t[a - 1..b - 1], &t[a + 1..b + 1], &t[a - w..b - w], &t[a + w..b + w]);
-    let o = &mut o[a..b];
-    let n = o.len();
-    if N == 0 {
-        for i in 0..n {
-            o[i] = cell::<F>(d[i], c[i], l[i], r[i], u[i], dn[i], o[i]);
-        }
-        return;
-    }
-    let mut base = 0;
-    while base + LANES <= n {
-        let s = base..base + LANES;
-        let fixed = |v: &[f32]| -> [f32; LANES] { v.try_into().unwrap() };
-        let (dd, cc, ll, rr, uu, nn) = (fixed(&d[s.clone()]), fixed(&c[s.clone()]), fixed(&l[s.clone()]), fixed(&r[s.clone()]), fixed(&u[s.clone()]), fixed(&dn[s.clone()]));
-        let p = fixed(&o[s.clone()]);
-        let mut x = [0.0f32; LANES];
-        for i in 0..LANES {
-            x[i] = cell::<F>(dd[i], cc[i], ll[i], rr[i], uu[i], nn[i], p[i]);
-        }
-        o[s.clone()].copy_from_slice(&x);
-        for k in 0..N {
-            let acc: &mut [f32; LANES] = (&mut accs[k][s.clone()]).try_into().unwrap();
-            for i in 0..LANES {
-                acc[i] += F::madd(ca[k], p[i], cb[k] * x[i]);
+fn sweep<F: Arith, const N: usize>(d: &[f32], t: &[f32], o: &mut [f32], w: usize, pieces: &[(usize, usize)], accs: [&mut [f32]; N], ca: [f32; N], cb: [f32; N]) {
+    let n = t.len();
+    assert!(d.len() == n && o.len() == n && accs.iter().all(|a| a.len() == n));
+    let accs = accs;
+    for &(a, b) in pieces {
+        assert!(a >= w && b + w <= n && (b - a) % LANES == 0, "a piece inside rows 1..h-1, whole blocks");
+        for i in (a..b).step_by(LANES) {
+            // SAFETY: i - w >= 0 and i + w + LANES <= n (the assertion above), so every block
+            // below lies inside its buffer; `o` and the accumulators are other buffers than
+            // `d` and `t`.
+            let (p, x) = unsafe {
+                block::<F>(lanes_mut(o, i), lanes(d, i), lanes(t, i), lanes(t, i - 1), lanes(t, i + 1), lanes(t, i - w), lanes(t, i + w))
+            };
+            for k in 0..N {
+                // SAFETY: as above (the accumulators have n cells).
+                add_pair::<F>(unsafe { lanes_mut(accs[k], i) }, ca[k], &p, cb[k], &x);
             }
         }
-        base += LANES;
     }
-    for i in base..n {
-        let p = o[i];
-        let x = cell::<F>(d[i], c[i], l[i], r[i], u[i], dn[i], p);
-        o[i] = x;
-        for k in 0..N {
-            accs[k][i] += F::madd(ca[k], p, cb[k] * x);
-        }
+}
+
+/// The block of [`LANES`] cells at `i`, unchecked.
+///
+/// # Safety
+/// `i + LANES <= v.len()`.
+#[inline(always)]
+unsafe fn lanes(v: &[f32], i: usize) -> &[f32; LANES] {
+    debug_assert!(i + LANES <= v.len());
+    unsafe { &*(v.as_ptr().add(i) as *const [f32; LANES]) }
+}
+
+/// The block of [`LANES`] cells at `i`, unchecked and mutable.
+///
+/// # Safety
+/// `i + LANES <= v.len()`.
+#[inline(always)]
+unsafe fn lanes_mut(v: &mut [f32], i: usize) -> &mut [f32; LANES] {
+    debug_assert!(i + LANES <= v.len());
+    unsafe { &mut *(v.as_mut_ptr().add(i) as *mut [f32; LANES]) }
+}
+
+/// [`cell`] over one block, in place; returns the old and the new values. (Separate arguments
+/// tell the compiler that the block does not alias its inputs, so the loop vectorises.)
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn block<F: Arith>(o: &mut [f32; LANES], d: &[f32; LANES], c: &[f32; LANES], l: &[f32; LANES], r: &[f32; LANES], u: &[f32; LANES], dn: &[f32; LANES]) -> ([f32; LANES], [f32; LANES]) {
+    let p = *o;
+    for i in 0..LANES {
+        o[i] = cell::<F>(d[i], c[i], l[i], r[i], u[i], dn[i], p[i]);
+    }
+    (p, *o)
+}
+
+/// `acc += a p + b x` over one block.
+#[inline(always)]
+fn add_pair<F: Arith>(acc: &mut [f32; LANES], a: f32, p: &[f32; LANES], b: f32, x: &[f32; LANES]) {
+    for i in 0..LANES {
+        acc[i] += F::madd(a, p[i], b * x[i]);
     }
 }
 
 /// [`sweep`] with the levels of `out` named in `terms` (level, ca, cb; in increasing order of
 /// level) as accumulators: a run-time count, 0..=10.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn sweep_levels<F: Arith>(d: &[f32], t: &[f32], o: &mut [f32], w: usize, cells: (usize, usize), out: &mut [Vec<f32>], terms: &[(usize, f32, f32)]) {
+fn sweep_levels<F: Arith>(d: &[f32], t: &[f32], o: &mut [f32], w: usize, pieces: &[(usize, usize)], out: &mut [Vec<f32>], terms: &[(usize, f32, f32)]) {
     macro_rules! go {
         ($n:literal) => {{
             let mut it = out.iter_mut().enumerate();
             let accs: [&mut [f32]; $n] = std::array::from_fn(|i| loop {
                 let (level, acc) = it.next().expect("levels in increasing order");
                 if level == terms[i].0 {
-                    break &mut acc[cells.0..cells.1];
+                    break &mut acc[..];
                 }
             });
             let ca: [f32; $n] = std::array::from_fn(|i| terms[i].1);
             let cb: [f32; $n] = std::array::from_fn(|i| terms[i].2);
-            sweep::<F, $n>(d, t, o, w, cells, accs, ca, cb)
+            sweep::<F, $n>(d, t, o, w, pieces, accs, ca, cb)
         }};
     }
     match terms.len() {
-        0 => sweep::<F, 0>(d, t, o, w, cells, [], [], []),
+        0 => sweep::<F, 0>(d, t, o, w, pieces, [], [], []),
         1 => go!(1),
         2 => go!(2),
         3 => go!(3),
@@ -287,35 +341,34 @@ fn sweep_levels<F: Arith>(d: &[f32], t: &[f32], o: &mut [f32], w: usize, cells: 
     }
 }
 
-/// T_1 = A T_0 over the cells `a..b`.
+/// T_1 = A T_0 over the `pieces`.
 #[inline(always)]
-fn first_sweep(d: &[f32], t: &[f32], o: &mut [f32], w: usize, a: usize, b: usize) {
-    let (d, c, l, r, u, dn) = (&d[a..b], &t[a..b], &t[a - 1..b - 1], &t[a + 1..b + 1], &t[a - w..b - w], &t[a + w..b + w]);
-    let o = &mut o[a..b];
-    for i in 0..o.len() {
-        o[i] = 0.5 * cell::<Plain>(d[i], c[i], l[i], r[i], u[i], dn[i], 0.0);
+fn first_sweep(d: &[f32], t: &[f32], o: &mut [f32], w: usize, pieces: &[(usize, usize)]) {
+    for &(a, b) in pieces {
+        for i in a..b {
+            o[i] = 0.5 * cell::<Plain>(d[i], t[i], t[i - 1], t[i + 1], t[i - w], t[i + w], 0.0);
+        }
     }
 }
 
-/// Rows per chunk of the wavefront: about 2048 cells, whole rows.
-fn chunk_rows(w: usize, opts: &SolverOptions) -> usize {
-    if opts.chunk > 0 {
-        opts.chunk
-    } else {
-        (2048 / w).max(1)
-    }
+/// Cells per chunk of the wavefront: about 2048 (`opts.chunk` if set), a multiple of
+/// [`LANES`], and more than a row.
+fn chunk_cells(w: usize, opts: &SolverOptions) -> usize {
+    let c = if opts.chunk > 0 { opts.chunk } else { 2048 };
+    c.max(w + 1).div_ceil(LANES) * LANES
 }
 
 /// The Chebyshev recurrence `T_k = 2 A T_{k-1} - T_{k-2}` for all levels at once, T_k written
-/// over T_{k-2} (two buffers), in chunks of whole rows and a wavefront of `block` sweeps: at
+/// over T_{k-2} (two buffers), in chunks of C > w cells and a wavefront of `block` sweeps: at
 /// front f, sweep k0 + 1 + j updates chunk f - j, which needs sweep k0 + j on chunks
 /// f - j - 1 ..= f - j + 1 (done) and sweep k0 + j - 1 on chunk f - j (still in the buffer it
-/// overwrites). `coeffs[l][j]` is level l's coefficient of T_{2j}; with `pair` each level's list
-/// has odd length.
+/// overwrites), so the chunks in flight stay in cache. `coeffs[l][j]` is level l's coefficient
+/// of T_{2j}; with `pair` each level's list has odd length.
 #[inline(always)]
 fn recurrence<F: Arith>(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions) -> Vec<Vec<f32>> {
     let (w, h) = (plan.w, plan.h);
-    let mut out: Vec<Vec<f32>> = coeffs.iter().map(|_| vec![0.0f32; w * h]).collect();
+    let n = w * h;
+    let mut out: Vec<Vec<f32>> = coeffs.iter().map(|_| vec![0.0f32; n]).collect();
     for (c, &v) in u0.iter().enumerate().filter(|(_, &v)| v != 0.0) {
         for (level, cl) in out.iter_mut().zip(coeffs) {
             level[c] = cl[0] * v;
@@ -330,21 +383,23 @@ fn recurrence<F: Arith>(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &Sol
     if k_end == 0 {
         return out;
     }
-    // Rows that may hold heat at sweep k (the interior rows are 1..h-1).
+    // Cells that may hold heat at sweep k: T_k u0 is zero more than k rows from a goal.
     let band = |k: usize| {
         if opts.band {
-            (g_lo.saturating_sub(k).max(1), (g_hi + k + 1).min(h - 1))
+            (g_lo.saturating_sub(k) * w / LANES * LANES, ((g_hi + k + 1).min(h) * w).div_ceil(LANES) * LANES)
         } else {
-            (1, h - 1)
+            (0, n)
         }
     };
     let d = &plan.d;
     let mut even = u0.to_vec();
-    let mut odd = vec![0.0f32; w * h];
+    let mut odd = vec![0.0f32; n];
+    let mut pieces = Vec::new();
     let (lo, hi) = band(1);
-    first_sweep(d, &even, &mut odd, w, lo * w, hi * w);
-    let rows = chunk_rows(w, opts);
-    let chunks = (h - 2).div_ceil(rows);
+    plan.pieces(lo, hi, &mut pieces);
+    first_sweep(d, &even, &mut odd, w, &pieces);
+    let size = chunk_cells(w, opts);
+    let chunks = n.div_ceil(size);
     let block = opts.block.max(1);
     let mut terms: Vec<(usize, f32, f32)> = Vec::with_capacity(coeffs.len());
     let mut done = 1;
@@ -358,10 +413,11 @@ fn recurrence<F: Arith>(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &Sol
                 }
                 let k = done + 1 + j;
                 let (lo, hi) = band(k);
-                let (ra, rb) = ((1 + ch * rows).max(lo), (1 + (ch + 1) * rows).min(hi));
-                if ra >= rb {
+                let (a, b) = ((ch * size).max(lo), ((ch + 1) * size).min(hi));
+                if a >= b {
                     continue;
                 }
+                plan.pieces(a, b, &mut pieces);
                 // With `pair`, every fourth sweep adds terms k/2 - 1 (T_{k-2}) and k/2 (T_k);
                 // without, every second sweep adds term k/2.
                 terms.clear();
@@ -372,7 +428,7 @@ fn recurrence<F: Arith>(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &Sol
                     }
                 }
                 let (cur, prev) = if k % 2 == 0 { (&odd, &mut even) } else { (&even, &mut odd) };
-                sweep_levels::<F>(d, cur, prev, w, (ra * w, rb * w), &mut out, &terms);
+                sweep_levels::<F>(d, cur, prev, w, &pieces, &mut out, &terms);
             }
         }
         done += s;
@@ -417,7 +473,7 @@ pub fn levels_chebyshev(map: &Map, u0: &[f32]) -> Vec<Vec<f32>> {
 
 /// [`levels_chebyshev`] with the given options.
 pub fn levels_with(map: &Map, u0: &[f32], opts: &SolverOptions) -> Vec<Vec<f32>> {
-    let plan = Plan::new(map);
+    let plan = Plan::new(map, opts.gap);
     let coeffs = level_coefficients(map, opts);
     #[cfg(target_arch = "x86_64")]
     {
@@ -566,7 +622,13 @@ pub fn solve(map: &Map, goals: &[[f32; 2]]) -> HeatLevels {
 
 /// Score fields of the exact insulator heat kernel (`docs/method.md` §4), all ten levels.
 pub fn score_fields(map: &Map, heat: &HeatLevels) -> ScoreGrid {
-    ScoreGrid::from_levels(map.grid(), (0..LEVELS).map(|i| score_from_heat(map.grid(), heat.smoothed(i), map.insulators())).collect())
+    let grid = map.grid();
+    let mut out = ScoreGrid::zeros(grid);
+    let mut logu = vec![0.0f32; grid.cells()];
+    for i in 0..LEVELS {
+        score_of_level(grid, heat.smoothed(i), map.insulators(), &mut logu, out.level_mut(i));
+    }
+    out
 }
 
 /// The exact heat-kernel field of a scene: solve, smooth, take the score.
@@ -605,28 +667,75 @@ pub fn gaussian_field(scene: &Scene) -> ScoreGrid {
 }
 
 /// The 3 x 3 Gaussian smoothing ([1 2 1] / 4 in x and in y, zero outside the image). It also
-/// removes the checkerboard of the explicit walk.
+/// removes the checkerboard of the explicit walk. Branch-free over the interior (it
+/// vectorises); the edge columns and rows are done apart.
 pub fn smooth3(grid: Grid, u: &[f32]) -> Vec<f32> {
     let (w, h) = (grid.width, grid.height);
-    let mut tmp = vec![0.0f32; grid.cells()];
-    let mut out = vec![0.0f32; grid.cells()];
+    let n = grid.cells();
+    let mut tmp = vec![0.0f32; n];
+    let mut out = vec![0.0f32; n];
     for y in 0..h {
-        for x in 0..w {
-            let c = grid.idx(x, y);
-            let l = if x > 0 { u[c - 1] } else { 0.0 };
-            let r = if x + 1 < w { u[c + 1] } else { 0.0 };
-            tmp[c] = 0.25 * l + 0.5 * u[c] + 0.25 * r;
+        let (row, t) = (&u[y * w..(y + 1) * w], &mut tmp[y * w..(y + 1) * w]);
+        let (l, c, r) = (&row[..w - 2], &row[1..w - 1], &row[2..]);
+        let ti = &mut t[1..w - 1];
+        for i in 0..w - 2 {
+            ti[i] = 0.25 * l[i] + 0.5 * c[i] + 0.25 * r[i];
+        }
+        t[0] = 0.5 * row[0] + 0.25 * row[1];
+        t[w - 1] = 0.25 * row[w - 2] + 0.5 * row[w - 1];
+    }
+    {
+        let (t, c, b) = (&tmp[..n - 2 * w], &tmp[w..n - w], &tmp[2 * w..]);
+        let o = &mut out[w..n - w];
+        for i in 0..n - 2 * w {
+            o[i] = 0.25 * t[i] + 0.5 * c[i] + 0.25 * b[i];
         }
     }
-    for y in 0..h {
-        for x in 0..w {
-            let c = grid.idx(x, y);
-            let t = if y > 0 { tmp[c - w] } else { 0.0 };
-            let b = if y + 1 < h { tmp[c + w] } else { 0.0 };
-            out[c] = 0.25 * t + 0.5 * tmp[c] + 0.25 * b;
-        }
+    for x in 0..w {
+        out[x] = 0.5 * tmp[x] + 0.25 * tmp[w + x];
+        out[n - w + x] = 0.25 * tmp[n - 2 * w + x] + 0.5 * tmp[n - w + x];
     }
     out
+}
+
+/// ln x for positive normal f32 (Cephes' logf: the exponent, and a degree-9 polynomial of the
+/// mantissa in [sqrt(1/2), sqrt(2)); within 2 ulp of `f32::ln`). Branch-free, so a loop of it
+/// vectorises, unlike the library call.
+#[inline(always)]
+fn ln_fast(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let mut e = ((bits >> 23) & 0xff) as i32 - 126;
+    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f00_0000); // in [0.5, 1)
+    let small = m < std::f32::consts::FRAC_1_SQRT_2;
+    e -= small as i32;
+    m = if small { m + m - 1.0 } else { m - 1.0 };
+    let z = m * m;
+    let mut y = 7.037_683_6e-2f32;
+    for c in [-1.151_461e-1f32, 1.167_699_9e-1, -1.242_014_1e-1, 1.424_932_3e-1, -1.666_805_8e-1, 2.000_071_4e-1, -2.499_999_4e-1, 3.333_333e-1] {
+        y = y * m + c;
+    }
+    let ef = e as f32;
+    y = y * m * z + ef * -2.121_944_4e-4 - 0.5 * z;
+    m + y + ef * 0.693_359_4
+}
+
+/// Score of one smoothed level into `out`, as [`crate::score::score_from_heat`] (normalise,
+/// floor at 1e-9, log, central differences, zero in insulators) with a vectorising logarithm;
+/// `logu` is scratch space of the grid's size.
+fn score_of_level(grid: Grid, u: &[f32], insulator: &[bool], logu: &mut [f32], out: &mut [[f32; 2]]) {
+    let n = grid.cells();
+    let w = grid.width;
+    let total: f32 = u.iter().sum();
+    let inv = if total > 0.0 { 1.0 / total } else { 0.0 };
+    for (l, &v) in logu.iter_mut().zip(u) {
+        *l = ln_fast((v * inv).max(crate::params::LOG_FLOOR));
+    }
+    // The first and last column of each row are insulators (the frame): the flat loop's
+    // neighbours that wrap around are never used.
+    let (l, r, t, b, ins) = (&logu[w - 1..n - w - 1], &logu[w + 1..n - w + 1], &logu[..n - 2 * w], &logu[2 * w..], &insulator[w..n - w]);
+    for (i, o) in out[w..n - w].iter_mut().enumerate() {
+        *o = if ins[i] { [0.0, 0.0] } else { [0.5 * (r[i] - l[i]), 0.5 * (b[i] - t[i])] };
+    }
 }
 
 /// The plain scalar explicit loop, literally the revised scheme of the paper's appendix, in
