@@ -24,7 +24,14 @@ pub struct HeatLevels {
 impl HeatLevels {
     /// Build from the raw (unsmoothed) levels of a map of this grid; smooths each.
     pub fn from_raw(grid: Grid, raw: Vec<Vec<f32>>) -> HeatLevels {
-        let smoothed = raw.iter().map(|u| smooth3(grid, u)).collect();
+        let smoothed = match Isa::detect(Simd::Best) {
+            // SAFETY: `detect` saw the features these functions are compiled for.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { smooth_avx512(grid, &raw) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { smooth_avx2(grid, &raw) },
+            Isa::Baseline => raw.iter().map(|u| smooth3(grid, u)).collect(),
+        };
         HeatLevels { raw, smoothed }
     }
     /// Heat of level `i` straight from the scheme (zero in insulators).
@@ -85,6 +92,9 @@ pub struct SolverOptions {
     pub chunk: usize,
     /// Runs of at least this many insulator cells are not swept (0 = sweep every cell).
     pub gap: usize,
+    /// Workers (bands of the map with overlapping halos, one thread each): 0 = the machine's
+    /// parallelism for maps of at least [`THREADED_CELLS`] cells, 1 below; 1 on wasm.
+    pub threads: usize,
 }
 
 /// The instruction set of the stencil loops (x86_64 only; other targets use their baseline).
@@ -100,7 +110,17 @@ pub enum Simd {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        SolverOptions { tol: CHEB_TOL, wide_tol: CHEB_TOL_WIDE, block: 16, pair: true, band: true, simd: Simd::Best, chunk: 0, gap: 32 }
+        SolverOptions {
+            tol: CHEB_TOL,
+            wide_tol: CHEB_TOL_WIDE,
+            block: 16,
+            pair: true,
+            band: true,
+            simd: Simd::Best,
+            chunk: 0,
+            gap: 16,
+            threads: 0,
+        }
     }
 }
 
@@ -247,12 +267,24 @@ const LANES: usize = 16;
 /// l in the same pass. The pair is summed before it is added: two neighbouring coefficients are
 /// nearly equal and T_{k-1}, T_{k+1} nearly cancel, so this keeps the rounding of the sums small.
 #[inline(always)]
-fn sweep<F: Arith, const N: usize>(d: &[f32], t: &[f32], o: &mut [f32], w: usize, pieces: &[(usize, usize)], accs: [&mut [f32]; N], ca: [f32; N], cb: [f32; N]) {
+#[allow(clippy::too_many_arguments)]
+fn sweep<F: Arith, const N: usize>(
+    d: &[f32],
+    t: &[f32],
+    o: &mut [f32],
+    w: usize,
+    pieces: &[(usize, usize)],
+    accs: [&mut [f32]; N],
+    off: usize,
+    ca: [f32; N],
+    cb: [f32; N],
+) {
     let n = t.len();
-    assert!(d.len() == n && o.len() == n && accs.iter().all(|a| a.len() == n));
+    assert!(d.len() == n && o.len() == n);
     let accs = accs;
     for &(a, b) in pieces {
         assert!(a >= w && b + w <= n && (b - a) % LANES == 0, "a piece inside rows 1..h-1, whole blocks");
+        assert!(N == 0 || (a >= off && accs.iter().all(|acc| b - off <= acc.len())), "accumulators cover the piece");
         for i in (a..b).step_by(LANES) {
             // SAFETY: i - w >= 0 and i + w + LANES <= n (the assertion above), so every block
             // below lies inside its buffer; `o` and the accumulators are other buffers than
@@ -261,8 +293,8 @@ fn sweep<F: Arith, const N: usize>(d: &[f32], t: &[f32], o: &mut [f32], w: usize
                 block::<F>(lanes_mut(o, i), lanes(d, i), lanes(t, i), lanes(t, i - 1), lanes(t, i + 1), lanes(t, i - w), lanes(t, i + w))
             };
             for k in 0..N {
-                // SAFETY: as above (the accumulators have n cells).
-                add_pair::<F>(unsafe { lanes_mut(accs[k], i) }, ca[k], &p, cb[k], &x);
+                // SAFETY: i - off + LANES <= b - off <= the accumulator's length (asserted).
+                add_pair::<F>(unsafe { lanes_mut(accs[k], i - off) }, ca[k], &p, cb[k], &x);
             }
         }
     }
@@ -292,7 +324,15 @@ unsafe fn lanes_mut(v: &mut [f32], i: usize) -> &mut [f32; LANES] {
 /// tell the compiler that the block does not alias its inputs, so the loop vectorises.)
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn block<F: Arith>(o: &mut [f32; LANES], d: &[f32; LANES], c: &[f32; LANES], l: &[f32; LANES], r: &[f32; LANES], u: &[f32; LANES], dn: &[f32; LANES]) -> ([f32; LANES], [f32; LANES]) {
+fn block<F: Arith>(
+    o: &mut [f32; LANES],
+    d: &[f32; LANES],
+    c: &[f32; LANES],
+    l: &[f32; LANES],
+    r: &[f32; LANES],
+    u: &[f32; LANES],
+    dn: &[f32; LANES],
+) -> ([f32; LANES], [f32; LANES]) {
     let p = *o;
     for i in 0..LANES {
         o[i] = cell::<F>(d[i], c[i], l[i], r[i], u[i], dn[i], p[i]);
@@ -309,9 +349,19 @@ fn add_pair<F: Arith>(acc: &mut [f32; LANES], a: f32, p: &[f32; LANES], b: f32, 
 }
 
 /// [`sweep`] with the levels of `out` named in `terms` (level, ca, cb; in increasing order of
-/// level) as accumulators: a run-time count, 0..=10.
+/// level) as accumulators (each covering the cells from `off`): a run-time count, 0..=10.
 #[inline(always)]
-fn sweep_levels<F: Arith>(d: &[f32], t: &[f32], o: &mut [f32], w: usize, pieces: &[(usize, usize)], out: &mut [Vec<f32>], terms: &[(usize, f32, f32)]) {
+#[allow(clippy::too_many_arguments)]
+fn sweep_levels<F: Arith>(
+    d: &[f32],
+    t: &[f32],
+    o: &mut [f32],
+    w: usize,
+    pieces: &[(usize, usize)],
+    out: &mut [&mut [f32]],
+    off: usize,
+    terms: &[(usize, f32, f32)],
+) {
     macro_rules! go {
         ($n:literal) => {{
             let mut it = out.iter_mut().enumerate();
@@ -323,11 +373,11 @@ fn sweep_levels<F: Arith>(d: &[f32], t: &[f32], o: &mut [f32], w: usize, pieces:
             });
             let ca: [f32; $n] = std::array::from_fn(|i| terms[i].1);
             let cb: [f32; $n] = std::array::from_fn(|i| terms[i].2);
-            sweep::<F, $n>(d, t, o, w, pieces, accs, ca, cb)
+            sweep::<F, $n>(d, t, o, w, pieces, accs, off, ca, cb)
         }};
     }
     match terms.len() {
-        0 => sweep::<F, 0>(d, t, o, w, pieces, [], [], []),
+        0 => sweep::<F, 0>(d, t, o, w, pieces, [], off, [], []),
         1 => go!(1),
         2 => go!(2),
         3 => go!(3),
@@ -358,14 +408,271 @@ fn chunk_cells(w: usize, opts: &SolverOptions) -> usize {
     c.max(w + 1).div_ceil(LANES) * LANES
 }
 
+/// One worker's share of the recurrence: it owns the cells `own` (a multiple of [`LANES`] at
+/// both ends) and keeps private copies of T_k and T_{k-1} for the whole map, valid on its own
+/// cells plus a halo of `(block + 1) (w + LANES)` cells on each side that has a neighbour. A
+/// block of sweeps shrinks the valid part by `w + LANES` cells per sweep (a stencil reaches `w`
+/// cells in the flat grid, and the ends are rounded to whole blocks), so after a block its own
+/// cells are still exact; then it swaps halos with its neighbours ([`Exchange`]).
+struct Job<'a> {
+    plan: &'a Plan,
+    coeffs: &'a [Vec<f32>],
+    opts: &'a SolverOptions,
+    u0: &'a [f32],
+    /// Rows of the first and last goal.
+    goal_rows: (usize, usize),
+    k_end: usize,
+    own: (usize, usize),
+    /// The own cells of each level, from `own.0`.
+    accs: Vec<&'a mut [f32]>,
+    /// This worker's number, and the exchange (None: one worker).
+    part: usize,
+    exchange: Option<&'a Exchange>,
+}
+
+/// The halos between neighbouring workers: after block b, worker t writes the first and last
+/// halo's worth of its own cells (both buffers) into slot `b % 2` of its edges, everyone meets
+/// at the barrier, and each copies its neighbours' edges into its halos. Two slots, because a
+/// fast worker may write block b + 1's edges while a slow one still reads block b's.
+#[cfg(not(target_arch = "wasm32"))]
+struct Exchange {
+    barrier: SpinBarrier,
+    /// `edges[t][slot]`: (first cells of T_k, T_{k-1}; last cells of T_k, T_{k-1}).
+    edges: Vec<[std::sync::Mutex<[Vec<f32>; 4]>; 2]>,
+}
+
+#[cfg(target_arch = "wasm32")]
+struct Exchange;
+
+impl Job<'_> {
+    /// Heat may be nonzero at sweep k only in these cells (more than k rows from every goal,
+    /// T_k u0 is zero), rounded out to whole blocks.
+    fn band(&self, k: usize) -> (usize, usize) {
+        let (w, h) = (self.plan.w, self.plan.h);
+        if !self.opts.band {
+            return (0, w * h);
+        }
+        let (g_lo, g_hi) = self.goal_rows;
+        (g_lo.saturating_sub(k) * w / LANES * LANES, ((g_hi + k + 1).min(h) * w).div_ceil(LANES) * LANES)
+    }
+
+    fn halo(&self) -> usize {
+        (self.opts.block.max(1) + 1) * (self.plan.w + LANES)
+    }
+
+    #[inline(always)]
+    fn run<F: Arith>(&mut self) {
+        let plan = self.plan;
+        let (w, h) = (plan.w, plan.h);
+        let n = w * h;
+        let d = &plan.d;
+        let block = self.opts.block.max(1);
+        let (halo, step) = (self.halo(), w + LANES);
+        let (left, right) = (self.own.0 > 0, self.own.1 < n);
+        let mut even = self.u0.to_vec();
+        let mut odd = vec![0.0f32; n];
+        let mut pieces = Vec::new();
+        let mut own_pieces = Vec::new();
+        let (lo, hi) = self.band(1);
+        plan.pieces(lo, hi, &mut pieces);
+        first_sweep(d, &even, &mut odd, w, &pieces);
+        let size = chunk_cells(w, self.opts);
+        let mut terms: Vec<(usize, f32, f32)> = Vec::with_capacity(self.coeffs.len());
+        let mut done = 1;
+        let mut block_no = 0;
+        while done < self.k_end {
+            let s = block.min(self.k_end - done);
+            // The valid cells at the start of the block, and the chunks of the wavefront.
+            let v0 = if left { self.own.0 - halo } else { 0 };
+            let v1 = if right { self.own.1 + halo } else { n };
+            let chunks = (v1 - v0).div_ceil(size);
+            for f in 0..chunks + s - 1 {
+                for j in 0..s.min(f + 1) {
+                    let ch = f - j;
+                    if ch >= chunks {
+                        continue;
+                    }
+                    let k = done + 1 + j;
+                    let (blo, bhi) = self.band(k);
+                    // Sweep j may update the valid cells shrunk by j + 1 steps.
+                    let lo = if left { (v0 + (j + 1) * step).div_ceil(LANES) * LANES } else { 0 };
+                    let hi = if right { (v1 - (j + 1) * step) / LANES * LANES } else { n };
+                    let a = (v0 + ch * size).max(blo).max(lo);
+                    let b = (v0 + (ch + 1) * size).min(bhi).min(hi);
+                    if a >= b {
+                        continue;
+                    }
+                    // With `pair`, every fourth sweep adds terms k/2 - 1 (T_{k-2}) and k/2
+                    // (T_k); without, every second sweep adds term k/2. Only in own cells.
+                    terms.clear();
+                    let q = k / 2;
+                    if (self.opts.pair && k % 4 == 0) || (!self.opts.pair && k % 2 == 0) {
+                        for (level, c) in self.coeffs.iter().enumerate().filter(|(_, c)| q < c.len()) {
+                            terms.push(if self.opts.pair { (level, c[q - 1], c[q]) } else { (level, 0.0, c[q]) });
+                        }
+                    }
+                    let (cur, prev) = if k % 2 == 0 { (&odd, &mut even) } else { (&even, &mut odd) };
+                    let (oa, ob) = (a.max(self.own.0), b.min(self.own.1));
+                    for (x, y) in [(a, b.min(oa)), (ob.max(a), b)] {
+                        if x < y {
+                            plan.pieces(x, y, &mut pieces);
+                            sweep_levels::<F>(d, cur, prev, w, &pieces, &mut [], 0, &[]);
+                        }
+                    }
+                    if oa < ob {
+                        plan.pieces(oa, ob, &mut own_pieces);
+                        sweep_levels::<F>(d, cur, prev, w, &own_pieces, &mut self.accs, self.own.0, &terms);
+                    }
+                }
+            }
+            done += s;
+            if done < self.k_end {
+                if let Some(ex) = self.exchange {
+                    ex.swap(self.part, block_no % 2, self.own, halo, [&mut even, &mut odd]);
+                }
+            }
+            block_no += 1;
+        }
+    }
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+impl Exchange {
+    fn new(parts: usize) -> Exchange {
+        let slot = || std::sync::Mutex::new([Vec::new(), Vec::new(), Vec::new(), Vec::new()]);
+        Exchange { barrier: SpinBarrier::new(parts), edges: (0..parts).map(|_| [slot(), slot()]).collect() }
+    }
+
+    /// Publish this worker's edges, wait for everyone, fetch the neighbours' edges.
+    fn swap(&self, part: usize, slot: usize, own: (usize, usize), halo: usize, bufs: [&mut Vec<f32>; 2]) {
+        let parts = self.edges.len();
+        {
+            let mut e = self.edges[part][slot].lock().unwrap_or_else(|p| p.into_inner());
+            for (i, buf) in bufs.iter().enumerate() {
+                e[i].clear();
+                e[i].extend_from_slice(&buf[own.0..own.0 + halo]);
+                e[2 + i].clear();
+                e[2 + i].extend_from_slice(&buf[own.1 - halo..own.1]);
+            }
+        }
+        self.barrier.wait();
+        let [even, odd] = bufs;
+        if part > 0 {
+            let e = self.edges[part - 1][slot].lock().unwrap_or_else(|p| p.into_inner());
+            even[own.0 - halo..own.0].copy_from_slice(&e[2]);
+            odd[own.0 - halo..own.0].copy_from_slice(&e[3]);
+        }
+        if part + 1 < parts {
+            let e = self.edges[part + 1][slot].lock().unwrap_or_else(|p| p.into_inner());
+            even[own.1..own.1 + halo].copy_from_slice(&e[0]);
+            odd[own.1..own.1 + halo].copy_from_slice(&e[1]);
+        }
+    }
+}
+
+/// A barrier that spins for a few microseconds before it sleeps: the workers meet every few
+/// dozen sweeps, and when both have a core the other one is usually almost there; when they
+/// share a core (a busy machine), sleeping hands it over.
+#[cfg(not(target_arch = "wasm32"))]
+struct SpinBarrier {
+    parts: usize,
+    arrived: std::sync::atomic::AtomicUsize,
+    generation: std::sync::atomic::AtomicUsize,
+    lock: std::sync::Mutex<()>,
+    wake: std::sync::Condvar,
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+impl SpinBarrier {
+    fn new(parts: usize) -> SpinBarrier {
+        SpinBarrier { parts, arrived: 0.into(), generation: 0.into(), lock: std::sync::Mutex::new(()), wake: std::sync::Condvar::new() }
+    }
+
+    fn wait(&self) {
+        use std::sync::atomic::Ordering::{AcqRel, Acquire, Release};
+        let generation = self.generation.load(Acquire);
+        if self.arrived.fetch_add(1, AcqRel) + 1 == self.parts {
+            self.arrived.store(0, Release);
+            let _guard = self.lock.lock().unwrap_or_else(|p| p.into_inner());
+            self.generation.fetch_add(1, Release);
+            self.wake.notify_all();
+            return;
+        }
+        for _ in 0..2_000 {
+            if self.generation.load(Acquire) != generation {
+                return;
+            }
+            std::hint::spin_loop();
+        }
+        let mut guard = self.lock.lock().unwrap_or_else(|p| p.into_inner());
+        while self.generation.load(Acquire) == generation {
+            guard = self.wake.wait(guard).unwrap_or_else(|p| p.into_inner());
+        }
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+impl Exchange {
+    fn swap(&self, _: usize, _: usize, _: (usize, usize), _: usize, _: [&mut Vec<f32>; 2]) {}
+}
+
+/// The instruction set the sweeps run with.
+#[derive(Clone, Copy)]
+enum Isa {
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    Baseline,
+}
+
+impl Isa {
+    fn detect(simd: Simd) -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if simd == Simd::Best && std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512vl") {
+                return Isa::Avx512;
+            }
+            if simd != Simd::Baseline && std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                return Isa::Avx2;
+            }
+        }
+        let _ = simd;
+        Isa::Baseline
+    }
+
+    fn run(self, job: &mut Job) {
+        match self {
+            // SAFETY: `detect` saw the features these functions are compiled for.
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { run_avx512(job) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { run_avx2(job) },
+            Isa::Baseline => job.run::<Plain>(),
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+fn run_avx512(job: &mut Job) {
+    job.run::<Fused>()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn run_avx2(job: &mut Job) {
+    job.run::<Fused>()
+}
+
 /// The Chebyshev recurrence `T_k = 2 A T_{k-1} - T_{k-2}` for all levels at once, T_k written
 /// over T_{k-2} (two buffers), in chunks of C > w cells and a wavefront of `block` sweeps: at
 /// front f, sweep k0 + 1 + j updates chunk f - j, which needs sweep k0 + j on chunks
 /// f - j - 1 ..= f - j + 1 (done) and sweep k0 + j - 1 on chunk f - j (still in the buffer it
 /// overwrites), so the chunks in flight stay in cache. `coeffs[l][j]` is level l's coefficient
-/// of T_{2j}; with `pair` each level's list has odd length.
-#[inline(always)]
-fn recurrence<F: Arith>(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions) -> Vec<Vec<f32>> {
+/// of T_{2j}; with `pair` each level's list has odd length. With `threads` > 1 the map is cut
+/// into bands of cells, one worker each ([`Job`]).
+fn recurrence(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions) -> Vec<Vec<f32>> {
     let (w, h) = (plan.w, plan.h);
     let n = w * h;
     let mut out: Vec<Vec<f32>> = coeffs.iter().map(|_| vec![0.0f32; n]).collect();
@@ -375,77 +682,86 @@ fn recurrence<F: Arith>(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &Sol
         }
     }
     let rows_of = |c: usize| c / w;
-    let (Some(g_lo), Some(g_hi)) = (u0.iter().position(|&v| v != 0.0).map(rows_of), u0.iter().rposition(|&v| v != 0.0).map(rows_of))
-    else {
+    let (Some(g_lo), Some(g_hi)) = (u0.iter().position(|&v| v != 0.0).map(rows_of), u0.iter().rposition(|&v| v != 0.0).map(rows_of)) else {
         return out;
     };
     let k_end = coeffs.iter().map(|c| 2 * (c.len() - 1)).max().unwrap_or(0);
     if k_end == 0 {
         return out;
     }
-    // Cells that may hold heat at sweep k: T_k u0 is zero more than k rows from a goal.
-    let band = |k: usize| {
-        if opts.band {
-            (g_lo.saturating_sub(k) * w / LANES * LANES, ((g_hi + k + 1).min(h) * w).div_ceil(LANES) * LANES)
-        } else {
-            (0, n)
-        }
+    let isa = Isa::detect(opts.simd);
+    let parts = parts(opts, w, h);
+    let bounds: Vec<usize> = (0..=parts).map(|t| if t == parts { n } else { t * n / parts / LANES * LANES }).collect();
+    let job = |part: usize, accs: Vec<&mut [f32]>, exchange: Option<&Exchange>| {
+        let mut job =
+            Job { plan, coeffs, opts, u0, goal_rows: (g_lo, g_hi), k_end, own: (bounds[part], bounds[part + 1]), accs, part, exchange };
+        isa.run(&mut job);
     };
-    let d = &plan.d;
-    let mut even = u0.to_vec();
-    let mut odd = vec![0.0f32; n];
-    let mut pieces = Vec::new();
-    let (lo, hi) = band(1);
-    plan.pieces(lo, hi, &mut pieces);
-    first_sweep(d, &even, &mut odd, w, &pieces);
-    let size = chunk_cells(w, opts);
-    let chunks = n.div_ceil(size);
-    let block = opts.block.max(1);
-    let mut terms: Vec<(usize, f32, f32)> = Vec::with_capacity(coeffs.len());
-    let mut done = 1;
-    while done < k_end {
-        let s = block.min(k_end - done);
-        for f in 0..chunks + s - 1 {
-            for j in 0..s.min(f + 1) {
-                let ch = f - j;
-                if ch >= chunks {
-                    continue;
-                }
-                let k = done + 1 + j;
-                let (lo, hi) = band(k);
-                let (a, b) = ((ch * size).max(lo), ((ch + 1) * size).min(hi));
-                if a >= b {
-                    continue;
-                }
-                plan.pieces(a, b, &mut pieces);
-                // With `pair`, every fourth sweep adds terms k/2 - 1 (T_{k-2}) and k/2 (T_k);
-                // without, every second sweep adds term k/2.
-                terms.clear();
-                let q = k / 2;
-                if (opts.pair && k % 4 == 0) || (!opts.pair && k % 2 == 0) {
-                    for (level, c) in coeffs.iter().enumerate().filter(|(_, c)| q < c.len()) {
-                        terms.push(if opts.pair { (level, c[q - 1], c[q]) } else { (level, 0.0, c[q]) });
-                    }
-                }
-                let (cur, prev) = if k % 2 == 0 { (&odd, &mut even) } else { (&even, &mut odd) };
-                sweep_levels::<F>(d, cur, prev, w, &pieces, &mut out, &terms);
+    if parts == 1 {
+        job(0, out.iter_mut().map(|l| &mut l[..]).collect(), None);
+        return out;
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        // Each level cut into the workers' own cells.
+        let mut shares: Vec<Vec<&mut [f32]>> = (0..parts).map(|_| Vec::new()).collect();
+        for level in out.iter_mut() {
+            let mut rest = &mut level[..];
+            for (t, share) in shares.iter_mut().enumerate() {
+                let (mine, tail) = rest.split_at_mut(bounds[t + 1] - bounds[t]);
+                share.push(mine);
+                rest = tail;
             }
         }
-        done += s;
+        let exchange = Exchange::new(parts);
+        let job = &job;
+        std::thread::scope(|scope| {
+            let mut shares = shares.into_iter().enumerate();
+            let (_, first) = shares.next().expect("two parts or more");
+            for (t, share) in shares {
+                let exchange = &exchange;
+                scope.spawn(move || job(t, share, Some(exchange)));
+            }
+            job(0, first, Some(&exchange));
+        });
     }
     out
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
-fn recurrence_avx512(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions) -> Vec<Vec<f32>> {
-    recurrence::<Fused>(plan, u0, coeffs, opts)
+/// Workers of a `w` x `h` map: [`threads`], with bands of at least two halos (so that a halo
+/// comes from the next band only) and 64 rows.
+fn parts(opts: &SolverOptions, w: usize, h: usize) -> usize {
+    let halo = (opts.block.max(1) + 1) * (w + LANES);
+    threads(opts, w * h).min(w * h / (2 * halo).max(64 * w)).max(1)
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn recurrence_avx2(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions) -> Vec<Vec<f32>> {
-    recurrence::<Fused>(plan, u0, coeffs, opts)
+/// Workers (threads) the solver uses on a map of this grid with these options.
+pub fn workers(opts: &SolverOptions, grid: Grid) -> usize {
+    parts(opts, grid.width, grid.height)
+}
+
+/// Sweeps of the Chebyshev recurrence on this map with these options (the plain loop takes
+/// `2 n_10^2` steps).
+pub fn sweeps(map: &Map, opts: &SolverOptions) -> usize {
+    level_coefficients(map, opts).iter().map(|c| 2 * (c.len() - 1)).max().unwrap_or(0)
+}
+
+/// Maps of at least this many cells are solved by several workers when
+/// [`SolverOptions::threads`] is 0 (smaller ones: the halos and the meetings cost more than the
+/// second core brings).
+pub const THREADED_CELLS: usize = 128 * 128;
+
+/// Workers of the recurrence for a map of `cells` cells: `opts.threads`, or (0) the machine's
+/// parallelism on large maps; 1 on wasm.
+fn threads(opts: &SolverOptions, cells: usize) -> usize {
+    if cfg!(target_arch = "wasm32") {
+        return 1;
+    }
+    match opts.threads {
+        0 if cells >= THREADED_CELLS => std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+        0 => 1,
+        t => t,
+    }
 }
 
 /// The level coefficients of a map, as the recurrence uses them (f32; with `pair`, padded with
@@ -475,20 +791,8 @@ pub fn levels_chebyshev(map: &Map, u0: &[f32]) -> Vec<Vec<f32>> {
 pub fn levels_with(map: &Map, u0: &[f32], opts: &SolverOptions) -> Vec<Vec<f32>> {
     let plan = Plan::new(map, opts.gap);
     let coeffs = level_coefficients(map, opts);
-    #[cfg(target_arch = "x86_64")]
-    {
-        if opts.simd == Simd::Best && std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512vl") {
-            // SAFETY: the CPU has the features the function is compiled for.
-            return unsafe { recurrence_avx512(&plan, u0, &coeffs, opts) };
-        }
-        if opts.simd != Simd::Baseline && std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: as above.
-            return unsafe { recurrence_avx2(&plan, u0, &coeffs, opts) };
-        }
-    }
-    recurrence::<Plain>(&plan, u0, &coeffs, opts)
+    recurrence(&plan, u0, &coeffs, opts)
 }
-
 
 /// The solver before issue 11 (five weight arrays, one sweep per pass), for comparisons.
 #[doc(hidden)]
@@ -505,14 +809,15 @@ pub mod v0 {
         up: Vec<f32>,
         down: Vec<f32>,
     }
-    
+
     impl Stencil {
         fn new(map: &Map) -> Stencil {
             let ins = map.insulators();
             let free = |c: usize| !ins[c];
             let grid = map.grid();
             let (w, n) = (grid.width, grid.cells());
-            let mut s = Stencil { width: w, diag: vec![0.0; n], left: vec![0.0; n], right: vec![0.0; n], up: vec![0.0; n], down: vec![0.0; n] };
+            let mut s =
+                Stencil { width: w, diag: vec![0.0; n], left: vec![0.0; n], right: vec![0.0; n], up: vec![0.0; n], down: vec![0.0; n] };
             // The frame guarantees that no free cell lies on the image edge.
             for y in 1..grid.height - 1 {
                 for x in 1..w - 1 {
@@ -533,7 +838,7 @@ pub mod v0 {
             }
             s
         }
-    
+
         /// `out = a * (A t) + b * prev` over the interior rows (the edge rows are insulators).
         #[inline(never)]
         fn apply(&self, t: &[f32], prev: &[f32], a: f32, b: f32, out: &mut [f32]) {
@@ -553,7 +858,7 @@ pub mod v0 {
             }
         }
     }
-    
+
     /// Chebyshev coefficients of x^n for even n: entry m is the coefficient of T_{2m}, truncated
     /// where they fall below [`CHEB_TOL_V0`].
     pub fn power_coefficients_v0(n: usize) -> Vec<f64> {
@@ -578,7 +883,7 @@ pub mod v0 {
         }
         coeffs
     }
-    
+
     /// All ten raw levels of the revised explicit scheme from the source `u0`, by the Chebyshev
     /// expansion of `A^(2 n_i^2)` (n_i scaled with the map, [`crate::params::Scale`]).
     pub fn levels_chebyshev_v0(map: &Map, u0: &[f32]) -> Vec<Vec<f32>> {
@@ -613,6 +918,47 @@ pub mod v0 {
         }
         out
     }
+    /// The smoothing before issue 11 (a branch per cell).
+    pub fn smooth3_v0(grid: Grid, u: &[f32]) -> Vec<f32> {
+        let (w, h) = (grid.width, grid.height);
+        let mut tmp = vec![0.0f32; grid.cells()];
+        let mut out = vec![0.0f32; grid.cells()];
+        for y in 0..h {
+            for x in 0..w {
+                let c = grid.idx(x, y);
+                let l = if x > 0 { u[c - 1] } else { 0.0 };
+                let r = if x + 1 < w { u[c + 1] } else { 0.0 };
+                tmp[c] = 0.25 * l + 0.5 * u[c] + 0.25 * r;
+            }
+        }
+        for y in 0..h {
+            for x in 0..w {
+                let c = grid.idx(x, y);
+                let t = if y > 0 { tmp[c - w] } else { 0.0 };
+                let b = if y + 1 < h { tmp[c + w] } else { 0.0 };
+                out[c] = 0.25 * t + 0.5 * tmp[c] + 0.25 * b;
+            }
+        }
+        out
+    }
+
+    /// The exact field as computed before issue 11: levels, smoothing and score.
+    pub fn exact_field_v0(scene: &Scene) -> ScoreGrid {
+        let (map, g) = (&scene.map, scene.map.grid());
+        let raw = levels_chebyshev_v0(map, &source(map, &scene.goals));
+        let smoothed: Vec<Vec<f32>> = raw.iter().map(|u| smooth3_v0(g, u)).collect();
+        ScoreGrid::from_levels(g, smoothed.iter().map(|u| crate::score::score_from_heat(g, u, map.insulators())).collect())
+    }
+}
+
+/// [`solve`] with the given solver options.
+pub fn solve_with(map: &Map, goals: &[[f32; 2]], opts: &SolverOptions) -> HeatLevels {
+    HeatLevels::from_raw(map.grid(), levels_with(map, &source(map, goals), opts))
+}
+
+/// [`exact_field`] with the given solver options.
+pub fn exact_field_with(scene: &Scene, opts: &SolverOptions) -> ScoreGrid {
+    score_fields(&scene.map, &solve_with(&scene.map, &scene.goals, opts))
 }
 
 /// Heat of all ten levels for a map and its goals (raw and smoothed).
@@ -624,11 +970,50 @@ pub fn solve(map: &Map, goals: &[[f32; 2]]) -> HeatLevels {
 pub fn score_fields(map: &Map, heat: &HeatLevels) -> ScoreGrid {
     let grid = map.grid();
     let mut out = ScoreGrid::zeros(grid);
-    let mut logu = vec![0.0f32; grid.cells()];
-    for i in 0..LEVELS {
-        score_of_level(grid, heat.smoothed(i), map.insulators(), &mut logu, out.level_mut(i));
+    let args = (grid, heat, map.insulators(), &mut out);
+    match Isa::detect(Simd::Best) {
+        // SAFETY: `detect` saw the features these functions are compiled for.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { score_avx512(args) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { score_avx2(args) },
+        Isa::Baseline => score_all(args),
     }
     out
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+fn smooth_avx512(grid: Grid, raw: &[Vec<f32>]) -> Vec<Vec<f32>> {
+    raw.iter().map(|u| smooth3_inline(grid, u)).collect()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn smooth_avx2(grid: Grid, raw: &[Vec<f32>]) -> Vec<Vec<f32>> {
+    raw.iter().map(|u| smooth3_inline(grid, u)).collect()
+}
+
+type ScoreArgs<'a> = (Grid, &'a HeatLevels, &'a [bool], &'a mut ScoreGrid);
+
+#[inline(always)]
+fn score_all((grid, heat, insulators, out): ScoreArgs) {
+    let mut logu = vec![0.0f32; grid.cells()];
+    for i in 0..LEVELS {
+        score_of_level(grid, heat.smoothed(i), insulators, &mut logu, out.level_mut(i));
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+fn score_avx512(args: ScoreArgs) {
+    score_all(args)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn score_avx2(args: ScoreArgs) {
+    score_all(args)
 }
 
 /// The exact heat-kernel field of a scene: solve, smooth, take the score.
@@ -670,6 +1055,11 @@ pub fn gaussian_field(scene: &Scene) -> ScoreGrid {
 /// removes the checkerboard of the explicit walk. Branch-free over the interior (it
 /// vectorises); the edge columns and rows are done apart.
 pub fn smooth3(grid: Grid, u: &[f32]) -> Vec<f32> {
+    smooth3_inline(grid, u)
+}
+
+#[inline(always)]
+fn smooth3_inline(grid: Grid, u: &[f32]) -> Vec<f32> {
     let (w, h) = (grid.width, grid.height);
     let n = grid.cells();
     let mut tmp = vec![0.0f32; n];
@@ -711,7 +1101,9 @@ fn ln_fast(x: f32) -> f32 {
     m = if small { m + m - 1.0 } else { m - 1.0 };
     let z = m * m;
     let mut y = 7.037_683_6e-2f32;
-    for c in [-1.151_461e-1f32, 1.167_699_9e-1, -1.242_014_1e-1, 1.424_932_3e-1, -1.666_805_8e-1, 2.000_071_4e-1, -2.499_999_4e-1, 3.333_333e-1] {
+    for c in
+        [-1.151_461e-1f32, 1.167_699_9e-1, -1.242_014_1e-1, 1.424_932_3e-1, -1.666_805_8e-1, 2.000_071_4e-1, -2.499_999_4e-1, 3.333_333e-1]
+    {
         y = y * m + c;
     }
     let ef = e as f32;
@@ -722,6 +1114,7 @@ fn ln_fast(x: f32) -> f32 {
 /// Score of one smoothed level into `out`, as [`crate::score::score_from_heat`] (normalise,
 /// floor at 1e-9, log, central differences, zero in insulators) with a vectorising logarithm;
 /// `logu` is scratch space of the grid's size.
+#[inline(always)]
 fn score_of_level(grid: Grid, u: &[f32], insulator: &[bool], logu: &mut [f32], out: &mut [[f32; 2]]) {
     let n = grid.cells();
     let w = grid.width;
@@ -799,31 +1192,49 @@ pub mod reference {
     }
 }
 
-/// The benchmark's map of `side` x `side` cells (16..=512, a multiple of 64 is tiled exactly):
-/// rich 64 x 64 maps (`generate::rich_episode`, one seed per tile) tiled up at their own
-/// resolution, so a larger map has more walls, not thicker ones; the goals are the central
-/// tile's (heat has to travel around the walls of every other tile). Deterministic.
+/// The benchmark's map of `side` x `side` cells: [`tiled_scene`] with seed 1000.
 pub fn bench_scene(side: usize) -> Scene {
+    tiled_scene(side, side, 1000)
+}
+
+/// A `width` x `height` map (16..=512 a side) of rich 64 x 64 maps (`generate::rich_episode`,
+/// seeds `seed`, `seed + 1`, ... one per tile) tiled up at their own resolution and cut to size,
+/// so a larger map has more walls, not thicker ones. The goals are those of the central tile
+/// that fall inside the map (heat has to travel around the walls of every other tile), else
+/// those of the first tile, else the first free cell. Deterministic.
+pub fn tiled_scene(width: usize, height: usize, seed: u64) -> Scene {
     use crate::params::SIZE;
-    let grid = Grid::new(side, side).expect("a side in 16..=512");
-    let tiles = side.div_ceil(SIZE);
-    let centre = (side / 2) / SIZE;
+    let grid = Grid::new(width, height).expect("sides in 16..=512");
+    let (tx_n, ty_n) = (width.div_ceil(SIZE), height.div_ceil(SIZE));
+    let centre = ((width / 2) / SIZE, (height / 2) / SIZE);
     let mut obstacle = vec![false; grid.cells()];
-    let mut goals = Vec::new();
-    for ty in 0..tiles {
-        for tx in 0..tiles {
-            let tile = crate::generate::rich_episode(1000 + (ty * tiles + tx) as u64);
+    let (mut goals, mut first) = (Vec::new(), Vec::new());
+    let inside = |g: &[f32; 2]| g[0] < width as f32 && g[1] < height as f32;
+    for ty in 0..ty_n {
+        for tx in 0..tx_n {
+            let tile = crate::generate::rich_episode(seed + (ty * tx_n + tx) as u64);
             let (ox, oy) = (tx * SIZE, ty * SIZE);
-            for y in 0..SIZE.min(side - oy) {
-                for x in 0..SIZE.min(side - ox) {
+            for y in 0..SIZE.min(height - oy) {
+                for x in 0..SIZE.min(width - ox) {
                     obstacle[grid.idx(ox + x, oy + y)] = tile.map.obstacles()[y * SIZE + x];
                 }
             }
-            if (tx, ty) == (centre, centre) {
-                goals = tile.goals.iter().map(|g| [g[0] + ox as f32, g[1] + oy as f32]).collect();
+            let shifted: Vec<[f32; 2]> = tile.goals.iter().map(|g| [g[0] + ox as f32, g[1] + oy as f32]).filter(inside).collect();
+            if (tx, ty) == centre {
+                goals = shifted;
+            } else if (tx, ty) == (0, 0) {
+                first = shifted;
             }
         }
     }
     let map = Map::with_grid(grid, obstacle, crate::params::DILATION).expect("a valid mask");
+    if goals.is_empty() {
+        goals = first;
+    }
+    if goals.is_empty() {
+        if let Some(c) = map.insulators().iter().position(|&i| !i) {
+            goals.push(grid.centre(c));
+        }
+    }
     Scene::new(map, goals)
 }

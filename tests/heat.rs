@@ -2,7 +2,7 @@
 //! Gaussian, and agreement of the fast Chebyshev solver with the plain explicit loop.
 
 use heatplan::generate;
-use heatplan::heat::{self, reference};
+use heatplan::heat::{self, reference, SolverOptions};
 use heatplan::map::{Grid, Map, Scene};
 use heatplan::params::{heat_time, CELLS, LEVELS, SIZE};
 use proptest::prelude::*;
@@ -173,4 +173,173 @@ fn a_goal_in_an_insulator_releases_no_heat() {
     assert_eq!(total(h.raw(LEVELS - 1)), 0.0);
     let f = heat::exact_field(&Scene::new(map, vec![[25.5, 25.5]]));
     assert!(f.level(0).iter().all(|v| *v == [0.0, 0.0]));
+}
+
+// ---------------------------------------------------------------------------------------------
+// The same physics on maps of other sizes (issue 11): a non-square 96 x 48 map and 128 x 128.
+
+/// Conservation, no heat in insulators or in components without a goal, a finite score that is
+/// zero in insulators, on one scene of any size.
+fn check_physics(scene: &Scene) {
+    let grid = scene.map.grid();
+    let h = heat::solve(&scene.map, &scene.goals);
+    let heated: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
+    for i in 0..LEVELS {
+        assert!((total(h.raw(i)) - released(scene)).abs() < 1e-4, "{grid} level {i}: raw {}", total(h.raw(i)));
+        assert!((total(h.smoothed(i)) - released(scene)).abs() < 1e-4, "{grid} level {i}: smoothed {}", total(h.smoothed(i)));
+        for c in 0..grid.cells() {
+            let comp = scene.map.components()[c];
+            if comp == 0 || !heated.contains(&comp) {
+                assert!(h.raw(i)[c] == 0.0, "{grid} level {i}, cell {c}: {} (component {comp})", h.raw(i)[c]);
+            }
+        }
+    }
+    let f = heat::score_fields(&scene.map, &h);
+    for i in 0..LEVELS {
+        for (c, v) in f.level(i).iter().enumerate() {
+            assert!(v[0].is_finite() && v[1].is_finite());
+            if scene.map.insulators()[c] {
+                assert_eq!(*v, [0.0, 0.0]);
+            }
+        }
+    }
+}
+
+#[test]
+fn heat_physics_on_a_non_square_and_a_128_map() {
+    for seed in [1u64, 7, 40] {
+        check_physics(&heat::tiled_scene(96, 48, seed));
+    }
+    check_physics(&heat::tiled_scene(128, 128, 3));
+}
+
+/// A map of the grid with a closed ring of obstacle cells from (x0, y0) to (x1, y1).
+fn ring_map(grid: Grid, x0: usize, y0: usize, x1: usize, y1: usize) -> Map {
+    let mut obstacle = vec![false; grid.cells()];
+    for x in x0..=x1 {
+        obstacle[grid.idx(x, y0)] = true;
+        obstacle[grid.idx(x, y1)] = true;
+    }
+    for y in y0..=y1 {
+        obstacle[grid.idx(x0, y)] = true;
+        obstacle[grid.idx(x1, y)] = true;
+    }
+    Map::with_grid(grid, obstacle, 1).unwrap()
+}
+
+#[test]
+fn no_heat_leaks_into_a_sealed_room_of_a_non_square_and_a_128_map() {
+    for (grid, room, outside, inside) in [
+        (Grid::new(96, 48).unwrap(), (60, 10, 90, 40), [20.5, 20.5], [75.5, 25.5]),
+        (Grid::new(128, 128).unwrap(), (72, 72, 112, 112), [24.5, 24.5], [92.5, 92.5]),
+    ] {
+        let map = ring_map(grid, room.0, room.1, room.2, room.3);
+        let in_room = |u: &[f32]| -> f64 {
+            ((room.1 + 2)..(room.3 - 1))
+                .flat_map(|y| ((room.0 + 2)..(room.2 - 1)).map(move |x| (x, y)))
+                .map(|(x, y)| u[grid.idx(x, y)] as f64)
+                .sum()
+        };
+        let h = heat::solve(&map, &[outside]);
+        for i in 0..LEVELS {
+            assert_eq!(in_room(h.raw(i)), 0.0, "{grid} level {i}");
+        }
+        let h = heat::solve(&map, &[inside]);
+        let held = in_room(h.raw(LEVELS - 1));
+        assert!((held - 1.0).abs() < 1e-4, "{grid}: the room holds {held}");
+    }
+}
+
+#[test]
+fn free_space_kernel_is_the_gaussian_of_std_n_on_a_128_map() {
+    let grid = Grid::new(128, 128).unwrap();
+    let map = Map::with_grid(grid, vec![false; grid.cells()], 1).unwrap();
+    let h = heat::solve(&map, &[[64.5, 64.5]]);
+    let scale = map.scale();
+    // levels 1 and 2 (std 10 and 16 px): the frame is 62 px away, beyond 3.8 std
+    for i in 0..2 {
+        let var = (scale.level_n(i) * scale.level_n(i)) as f64;
+        assert_eq!(var, 2.0 * scale.heat_time(i) as f64);
+        let (mut mx, mut my) = (0.0, 0.0);
+        for c in 0..grid.cells() {
+            let (x, y) = ((c % 128) as f64 - 64.0, (c / 128) as f64 - 64.0);
+            mx += h.raw(i)[c] as f64 * x * x;
+            my += h.raw(i)[c] as f64 * y * y;
+        }
+        assert!((mx / var - 1.0).abs() < 2e-3 && (my / var - 1.0).abs() < 2e-3, "level {i}: {mx} {my} vs {var}");
+        let v = var + 0.5;
+        let peak = 1.0 / (2.0 * std::f64::consts::PI * v);
+        let mut worst: f64 = 0.0;
+        for c in 0..grid.cells() {
+            let (x, y) = ((c % 128) as f64 - 64.0, (c / 128) as f64 - 64.0);
+            worst = worst.max((h.smoothed(i)[c] as f64 - peak * (-(x * x + y * y) / (2.0 * v)).exp()).abs());
+        }
+        assert!(worst < 0.02 * peak, "level {i}: worst error {worst} against peak {peak}");
+    }
+}
+
+/// Largest error of each level relative to its peak, fast solver against the plain loop.
+fn level_errors(scene: &Scene) -> Vec<f32> {
+    let u0 = heat::source(&scene.map, &scene.goals);
+    let fast = heat::levels_chebyshev(&scene.map, &u0);
+    let plain = reference::levels(&scene.map, &u0);
+    (0..LEVELS)
+        .map(|i| {
+            let peak = plain[i].iter().cloned().fold(0.0f32, f32::max);
+            fast[i].iter().zip(&plain[i]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max) / peak
+        })
+        .collect()
+}
+
+#[test]
+fn fast_solver_matches_the_plain_loop_on_a_non_square_map() {
+    // Measured: 2.1e-5 and 2.5e-5 of the peak (f32 rounding of the recurrence, largest at the
+    // widest level); the paper's maps give 1e-5 to 3e-5.
+    for seed in [2u64, 11] {
+        let scene = heat::tiled_scene(96, 48, seed);
+        for (i, e) in level_errors(&scene).into_iter().enumerate() {
+            assert!(e < 1e-4, "seed {seed} level {i}: error {e} of the peak");
+        }
+    }
+}
+
+#[test]
+fn solver_options_that_only_skip_work_change_nothing() {
+    // Spans, the band of reached rows, the wavefront and the workers decide where and in which
+    // order cells are swept, never how: the levels are equal bit for bit.
+    for scene in [heat::tiled_scene(96, 48, 5), heat::tiled_scene(128, 128, 9), heat::tiled_scene(256, 192, 4)] {
+        let u0 = heat::source(&scene.map, &scene.goals);
+        let base = heat::levels_with(&scene.map, &u0, &SolverOptions { threads: 1, ..SolverOptions::default() });
+        let mut variants = vec![
+            SolverOptions { gap: 0, ..SolverOptions::default() },
+            SolverOptions { band: false, ..SolverOptions::default() },
+            SolverOptions { block: 1, ..SolverOptions::default() },
+            SolverOptions { block: 5, chunk: 700, ..SolverOptions::default() },
+        ];
+        let two = SolverOptions { threads: 2, ..SolverOptions::default() };
+        if heat::workers(&two, scene.map.grid()) == 2 {
+            variants.push(two);
+            variants.push(SolverOptions { block: 7, ..two });
+        }
+        for o in variants {
+            assert!(heat::levels_with(&scene.map, &u0, &o) == base, "{}: {o:?}", scene.map.grid());
+        }
+    }
+    assert_eq!(heat::workers(&SolverOptions { threads: 2, ..SolverOptions::default() }, Grid::new(128, 128).unwrap()), 2);
+}
+
+#[test]
+fn fast_score_matches_the_library_score() {
+    // heat::score_fields takes its own vectorised logarithm; it must agree with
+    // score::score_from_heat (f32::ln) to rounding.
+    for scene in [generate::rich_episode(4), heat::tiled_scene(96, 48, 3)] {
+        let h = heat::solve(&scene.map, &scene.goals);
+        let f = heat::score_fields(&scene.map, &h);
+        for i in 0..LEVELS {
+            let lib = heatplan::score::score_from_heat(scene.map.grid(), h.smoothed(i), scene.map.insulators());
+            for (a, b) in f.level(i).iter().zip(&lib) {
+                assert!((a[0] - b[0]).abs() < 1e-5 && (a[1] - b[1]).abs() < 1e-5, "level {i}: {a:?} vs {b:?}");
+            }
+        }
+    }
 }

@@ -1,23 +1,36 @@
 //! `heatplan bench`: in-process timings of each stage (medians over repeated runs), with the
-//! plain scalar explicit loop measured in the same run for the solver ratio.
+//! plain scalar explicit loop measured in the same run for the solver ratio, and the exact field
+//! on maps of 64 to 512 cells a side ([`heat::bench_scene`]).
 
 use std::time::Instant;
 
 use heatplan::eval::episode;
 use heatplan::eval::Suite;
-use heatplan::heat;
+use heatplan::heat::{self, Simd, SolverOptions};
 use heatplan::params::SamplerParams;
 use heatplan::sampler::Sampler;
 use serde::Serialize;
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
-    /// Runs of each fast stage (the plain loop runs a fifth as often, at least 3 times).
+    /// Runs of each fast stage at 64 x 64 (larger maps run 64^2 / side^2 as often, at least 3
+    /// times; the plain loop runs a fifth as often, at least 3 times at 64 x 64 and once above).
     #[arg(long, default_value_t = 30)]
     pub runs: usize,
     /// Print one JSON object to stdout.
     #[arg(long)]
     pub json: bool,
+    /// Sides of the square maps of the exact-field table (16..=512).
+    #[arg(long, value_delimiter = ',', default_values_t = [64usize, 128, 256, 512])]
+    pub sizes: Vec<usize>,
+    /// Time the plain loop up to this side (it grows as side^4: about 0.25 s at 64, 4 s at 128,
+    /// 60 s at 256).
+    #[arg(long, default_value_t = 128)]
+    pub plain_up_to: usize,
+    /// Also time the exact field with each idea of the solver switched off, and the solver
+    /// before issue 11, at every size (same run, interleaved).
+    #[arg(long)]
+    pub ablation: bool,
 }
 
 /// Median wall time of `f` over `runs` runs, in milliseconds.
@@ -33,6 +46,25 @@ pub fn median_ms(runs: usize, mut f: impl FnMut()) -> f64 {
     t[t.len() / 2]
 }
 
+/// Wall times (ms) of each of `fs`, `runs` rounds, one run of each per round (so that the load
+/// of the machine falls on all alike); the median and the fastest of each.
+fn interleaved(runs: usize, fs: &mut [&mut dyn FnMut()]) -> Vec<(f64, f64)> {
+    let mut t: Vec<Vec<f64>> = vec![Vec::new(); fs.len()];
+    for _ in 0..runs.max(1) {
+        for (f, t) in fs.iter_mut().zip(&mut t) {
+            let s = Instant::now();
+            f();
+            t.push(s.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    t.into_iter()
+        .map(|mut t| {
+            t.sort_by(f64::total_cmp);
+            (t[t.len() / 2], t[0])
+        })
+        .collect()
+}
+
 #[derive(Serialize)]
 struct BenchReport {
     /// All ten levels plus score fields, fast solver.
@@ -41,6 +73,10 @@ struct BenchReport {
     plain_loop_ms: f64,
     /// plain_loop_ms / solver_ms.
     solver_ratio: f64,
+    /// The exact field (ten levels + score fields) on square maps of each size.
+    sizes: Vec<SizeBench>,
+    /// With `--ablation`: the exact field with one idea of the solver switched off.
+    ablation: Vec<AblationRow>,
     /// One sampler iteration of 10 000 particles on the exact field.
     sampler_step_10k_ms: f64,
     /// Learned fields (all ten levels) for one map, one thread and all cores.
@@ -48,6 +84,34 @@ struct BenchReport {
     /// One RRT* plan (Gaussian + RRT* baseline, default parameters) between points whose
     /// straight segment is blocked, so that the tree grows.
     rrt_plan_ms: f64,
+}
+
+#[derive(Serialize)]
+struct SizeBench {
+    side: usize,
+    runs: usize,
+    /// Median (and fastest) time of the exact field with the default solver.
+    exact_ms: f64,
+    exact_min_ms: f64,
+    /// Workers the default solver uses at this size (bands of the map, one thread each).
+    workers: usize,
+    /// The same with one worker, when the default uses more.
+    one_worker_ms: Option<f64>,
+    /// Sweeps of the Chebyshev recurrence (the plain loop takes 2 n_10^2 steps).
+    sweeps: usize,
+    plain_steps: usize,
+    /// The plain loop, up to `--plain-up-to`.
+    plain_loop_ms: Option<f64>,
+    ratio: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct AblationRow {
+    side: usize,
+    variant: &'static str,
+    ms: f64,
+    /// ms / the default solver's ms in the same rounds.
+    vs_default: f64,
 }
 
 #[derive(Serialize)]
@@ -97,9 +161,92 @@ fn bench_rrt(runs: usize, scenes: &[heatplan::map::Scene]) -> Result<f64, String
     }))
 }
 
+/// Runs at a side: `runs` at 64 x 64, fewer in proportion to the cells, at least `min`.
+fn runs_at(runs: usize, side: usize, min: usize) -> usize {
+    (runs * 64 * 64 / (side * side)).max(min)
+}
+
+/// The exact field on a `side` x `side` map: default solver, one worker, the plain loop.
+fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
+    let scene = heat::bench_scene(side);
+    let runs = runs_at(a.runs, side, 3);
+    let default = SolverOptions::default();
+    let workers = heat::workers(&default, scene.map.grid());
+    let one = SolverOptions { threads: 1, ..default };
+    let (exact, one_worker) = if workers > 1 {
+        let t = interleaved(
+            runs,
+            &mut [&mut || drop(std::hint::black_box(heat::exact_field(&scene))), &mut || {
+                drop(std::hint::black_box(heat::exact_field_with(&scene, &one)))
+            }],
+        );
+        (t[0], Some(t[1].0))
+    } else {
+        (interleaved(runs, &mut [&mut || drop(std::hint::black_box(heat::exact_field(&scene)))])[0], None)
+    };
+    let scale = scene.map.scale();
+    let plain_steps = scale.level_steps(heatplan::params::LEVELS - 1);
+    let plain_loop_ms = (side <= a.plain_up_to).then(|| {
+        let plain_runs = runs_at((a.runs / 5).max(3), side, 1);
+        let pb = super::progress(plain_runs as u64, &format!("plain {side}"));
+        let t = median_ms(plain_runs, || {
+            std::hint::black_box(heat::reference::exact_field(&scene));
+            pb.inc(1);
+        });
+        pb.finish_and_clear();
+        t
+    });
+    SizeBench {
+        side,
+        runs,
+        exact_ms: exact.0,
+        exact_min_ms: exact.1,
+        workers,
+        one_worker_ms: one_worker,
+        sweeps: heat::sweeps(&scene.map, &default),
+        plain_steps,
+        plain_loop_ms,
+        ratio: plain_loop_ms.map(|p| p / exact.0),
+    }
+}
+
+/// The exact field with each idea switched off, interleaved with the default, at one size.
+fn bench_ablation(a: &BenchArgs, side: usize) -> Vec<AblationRow> {
+    let scene = heat::bench_scene(side);
+    let d = SolverOptions::default();
+    let variants: [(&'static str, Option<SolverOptions>); 10] = [
+        ("default", Some(d)),
+        ("solver before issue 11", None),
+        ("SSE2 only (no AVX dispatch)", Some(SolverOptions { simd: Simd::Baseline, ..d })),
+        ("AVX2 instead of AVX-512", Some(SolverOptions { simd: Simd::Avx2, ..d })),
+        ("one even term per accumulation", Some(SolverOptions { pair: false, ..d })),
+        ("tolerance 1e-10 for the wide levels", Some(SolverOptions { wide_tol: heat::CHEB_TOL, ..d })),
+        ("every cell swept (no spans)", Some(SolverOptions { gap: 0, ..d })),
+        ("no band of reached rows", Some(SolverOptions { band: false, ..d })),
+        ("no wavefront (one sweep per pass)", Some(SolverOptions { block: 1, ..d })),
+        ("one worker", Some(SolverOptions { threads: 1, ..d })),
+    ];
+    let scene = &scene;
+    let mut fs: Vec<Box<dyn FnMut()>> = variants
+        .iter()
+        .map(|(_, o)| -> Box<dyn FnMut()> {
+            match *o {
+                Some(o) => Box::new(move || drop(std::hint::black_box(heat::exact_field_with(scene, &o)))),
+                None => Box::new(move || drop(std::hint::black_box(heat::v0::exact_field_v0(scene)))),
+            }
+        })
+        .collect();
+    let mut refs: Vec<&mut dyn FnMut()> = fs.iter_mut().map(|f| &mut **f as &mut dyn FnMut()).collect();
+    let t = interleaved(runs_at(a.runs, side, 3), &mut refs);
+    variants.iter().zip(&t).map(|((name, _), &(ms, _))| AblationRow { side, variant: name, ms, vs_default: ms / t[0].0 }).collect()
+}
+
 pub fn run(a: &BenchArgs) -> Result<(), String> {
     if !(1..=10_000).contains(&a.runs) {
         return Err(format!("--runs: must be in 1..=10000, got {}", a.runs));
+    }
+    if let Some(s) = a.sizes.iter().find(|s| !(heatplan::params::MIN_SIDE..=heatplan::params::MAX_SIDE).contains(s)) {
+        return Err(format!("--sizes: {s} is outside {}..={}", heatplan::params::MIN_SIDE, heatplan::params::MAX_SIDE));
     }
     let scenes: Vec<_> = (0..4).map(|e| episode(Suite::Rich, 99, e).scene).collect();
     let mut k = 0;
@@ -115,24 +262,55 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
         pb.inc(1);
     });
     pb.finish_and_clear();
+    let sizes: Vec<SizeBench> = a.sizes.iter().map(|&s| bench_size(a, s)).collect();
+    let ablation: Vec<AblationRow> = if a.ablation { a.sizes.iter().flat_map(|&s| bench_ablation(a, s)).collect() } else { Vec::new() };
     let field = heat::exact_field(&scenes[0]);
     let mut sampler = Sampler::new(&scenes[0], 10_000, SamplerParams::robust(heatplan::params::OnCollision::Reject), 1)?;
     let sampler_step_10k_ms = median_ms(a.runs, || sampler.step(&field, &scenes[0].map));
     let learned = bench_learned(a.runs, &scenes[0]);
     let rrt_plan_ms = bench_rrt(a.runs, &scenes)?;
-    let rep = BenchReport { solver_ms, plain_loop_ms, solver_ratio: plain_loop_ms / solver_ms, sampler_step_10k_ms, learned, rrt_plan_ms };
+    let rep = BenchReport {
+        solver_ms,
+        plain_loop_ms,
+        solver_ratio: plain_loop_ms / solver_ms,
+        sizes,
+        ablation,
+        sampler_step_10k_ms,
+        learned,
+        rrt_plan_ms,
+    };
     if a.json {
         println!("{}", serde_json::to_string(&rep).map_err(|e| e.to_string())?);
-    } else {
-        println!("heat solver, 10 levels + score fields   {:>9.3} ms (median of {})", rep.solver_ms, a.runs);
-        println!("plain scalar explicit loop, same work   {:>9.3} ms (median of {plain_runs})", rep.plain_loop_ms);
-        println!("ratio                                   {:>9.1} x", rep.solver_ratio);
-        println!("sampler, one iteration of 10k particles {:>9.3} ms", rep.sampler_step_10k_ms);
-        if let Some(l) = &rep.learned {
-            println!("learned fields, one map, 1 thread       {:>9.3} ms", l.one_thread_ms);
-            println!("learned fields, one map, all cores      {:>9.3} ms", l.all_cores_ms);
-        }
-        println!("RRT* plan, 1500 samples, blocked line   {:>9.3} ms", rep.rrt_plan_ms);
+        return Ok(());
     }
+    println!("heat solver, 10 levels + score fields   {:>9.3} ms (median of {})", rep.solver_ms, a.runs);
+    println!("plain scalar explicit loop, same work   {:>9.3} ms (median of {plain_runs})", rep.plain_loop_ms);
+    println!("ratio                                   {:>9.1} x", rep.solver_ratio);
+    println!();
+    println!("exact field (10 levels + score) on the benchmark maps (rich 64 x 64 maps tiled up):");
+    println!("   side   sweeps  plain steps   median ms      min ms  workers  1 worker ms   plain loop ms    ratio");
+    for s in &rep.sizes {
+        let one = s.one_worker_ms.map_or("-".to_string(), |v| format!("{v:.3}"));
+        let plain = s.plain_loop_ms.map_or("-".to_string(), |v| format!("{v:.1}"));
+        let ratio = s.ratio.map_or("-".to_string(), |v| format!("{v:.1} x"));
+        println!(
+            "{:>7} {:>8} {:>12} {:>11.3} {:>11.3} {:>8} {:>12} {:>15} {:>8}",
+            s.side, s.sweeps, s.plain_steps, s.exact_ms, s.exact_min_ms, s.workers, one, plain, ratio
+        );
+    }
+    if !rep.ablation.is_empty() {
+        println!();
+        println!("ablation: the exact field with one idea switched off (medians, interleaved with the default):");
+        for r in &rep.ablation {
+            println!("{:>7}  {:<38} {:>11.3} ms  {:>6.2} x the default", r.side, r.variant, r.ms, r.vs_default);
+        }
+    }
+    println!();
+    println!("sampler, one iteration of 10k particles {:>9.3} ms", rep.sampler_step_10k_ms);
+    if let Some(l) = &rep.learned {
+        println!("learned fields, one map, 1 thread       {:>9.3} ms", l.one_thread_ms);
+        println!("learned fields, one map, all cores      {:>9.3} ms", l.all_cores_ms);
+    }
+    println!("RRT* plan, 1500 samples, blocked line   {:>9.3} ms", rep.rrt_plan_ms);
     Ok(())
 }
