@@ -1,9 +1,11 @@
-//! Criterion benchmark of the heat solver: all ten levels plus score fields for one 64 x 64
-//! map, the fast Chebyshev solver against the plain explicit loop.
+//! Criterion benchmark of the heat solver: all ten levels plus score fields, the fast Chebyshev
+//! solver against the plain explicit loop on one 64 x 64 map, then the fast solver on the
+//! benchmark maps of 64 to 512 cells a side (`heat::bench_scene`, rich maps tiled up), with one
+//! worker and with the machine's parallelism.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use heatplan::eval::{episode, Suite};
-use heatplan::heat;
+use heatplan::heat::{self, SolverOptions};
 
 fn solver(c: &mut Criterion) {
     let scene = episode(Suite::Rich, 99, 0).scene;
@@ -14,5 +16,21 @@ fn solver(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, solver);
+fn sizes(c: &mut Criterion) {
+    let mut g = c.benchmark_group("exact field by map side");
+    g.sample_size(10);
+    for side in [64usize, 128, 256, 512] {
+        let scene = heat::bench_scene(side);
+        g.bench_with_input(BenchmarkId::new("one worker", side), &scene, |b, s| b.iter(|| heat::exact_field(std::hint::black_box(s))));
+        let auto = SolverOptions { threads: 0, ..SolverOptions::default() };
+        if heat::workers(&auto, scene.map.grid()) > 1 {
+            g.bench_with_input(BenchmarkId::new("all workers", side), &scene, |b, s| {
+                b.iter(|| heat::exact_field_with(std::hint::black_box(s), &auto))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, solver, sizes);
 criterion_main!(benches);

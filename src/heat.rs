@@ -88,12 +88,14 @@ pub struct SolverOptions {
     /// Use the widest SIMD the CPU has (AVX-512 or AVX2 on x86_64, chosen at run time);
     /// false = the target's baseline (SSE2 on x86_64, simd128 on wasm when built with it).
     pub simd: Simd,
-    /// Cells per chunk of the wavefront (0 = about 2048).
+    /// Cells per chunk of the wavefront (0 = about 2048, or the whole of a small map).
     pub chunk: usize,
     /// Runs of at least this many insulator cells are not swept (0 = sweep every cell).
     pub gap: usize,
-    /// Workers (bands of the map with overlapping halos, one thread each): 0 = the machine's
-    /// parallelism for maps of at least [`THREADED_CELLS`] cells, 1 below; 1 on wasm.
+    /// Workers (bands of the map with overlapping halos, one thread each): 1 (the default),
+    /// n, or 0 = the machine's parallelism for maps of at least [`THREADED_CELLS`] cells. Always
+    /// 1 on wasm. One is the default because on the 2-core machine this was measured on, with
+    /// a training run beside it, two workers never got two cores and were 10-50% slower.
     pub threads: usize,
 }
 
@@ -184,14 +186,13 @@ impl Plan {
         let (w, h) = (grid.width, grid.height);
         let n = grid.cells();
         let mut d = vec![-1.0f32; n];
-        // The frame guarantees that no free cell lies on the image edge.
-        for y in 1..h - 1 {
-            for x in 1..w - 1 {
-                let c = grid.idx(x, y);
-                if !ins[c] {
-                    let v = [c - 1, c + 1, c - w, c + w].iter().filter(|&&n| !ins[n]).count();
-                    d[c] = 2.0 - 0.5 * v as f32;
-                }
+        // The frame guarantees that no free cell lies on the image edge (so the flat
+        // neighbours of a free cell are its neighbours).
+        let free: Vec<u8> = ins.iter().map(|&i| u8::from(!i)).collect();
+        for c in w..n - w {
+            if free[c] == 1 {
+                let v = free[c - 1] + free[c + 1] + free[c - w] + free[c + w];
+                d[c] = 2.0 - 0.5 * f32::from(v);
             }
         }
         let gap = if gap == 0 { usize::MAX } else { gap };
@@ -230,7 +231,9 @@ trait Arith {
     fn madd(a: f32, b: f32, c: f32) -> f32;
 }
 
+#[cfg(target_arch = "x86_64")]
 struct Fused;
+#[cfg(target_arch = "x86_64")]
 impl Arith for Fused {
     #[inline(always)]
     fn madd(a: f32, b: f32, c: f32) -> f32 {
@@ -281,7 +284,6 @@ fn sweep<F: Arith, const N: usize>(
 ) {
     let n = t.len();
     assert!(d.len() == n && o.len() == n);
-    let accs = accs;
     for &(a, b) in pieces {
         assert!(a >= w && b + w <= n && (b - a) % LANES == 0, "a piece inside rows 1..h-1, whole blocks");
         assert!(N == 0 || (a >= off && accs.iter().all(|acc| b - off <= acc.len())), "accumulators cover the piece");
@@ -401,10 +403,15 @@ fn first_sweep(d: &[f32], t: &[f32], o: &mut [f32], w: usize, pieces: &[(usize, 
     }
 }
 
-/// Cells per chunk of the wavefront: about 2048 (`opts.chunk` if set), a multiple of
-/// [`LANES`], and more than a row.
-fn chunk_cells(w: usize, opts: &SolverOptions) -> usize {
-    let c = if opts.chunk > 0 { opts.chunk } else { 2048 };
+/// Cells per chunk of the wavefront: `opts.chunk` if set, else about 2048, or the whole map
+/// when it has at most 8192 cells (its buffers and sums then stay in cache anyway); a multiple
+/// of [`LANES`], and more than a row.
+fn chunk_cells(w: usize, n: usize, opts: &SolverOptions) -> usize {
+    let c = match opts.chunk {
+        0 if n <= 8192 => n,
+        0 => 2048,
+        c => c,
+    };
     c.max(w + 1).div_ceil(LANES) * LANES
 }
 
@@ -476,7 +483,7 @@ impl Job<'_> {
         let (lo, hi) = self.band(1);
         plan.pieces(lo, hi, &mut pieces);
         first_sweep(d, &even, &mut odd, w, &pieces);
-        let size = chunk_cells(w, self.opts);
+        let size = chunk_cells(w, n, self.opts);
         let mut terms: Vec<(usize, f32, f32)> = Vec::with_capacity(self.coeffs.len());
         let mut done = 1;
         let mut block_no = 0;
