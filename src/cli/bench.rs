@@ -13,7 +13,7 @@ use serde::Serialize;
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
-    /// Runs of each fast stage at 64 x 64 (larger maps run 64^2 / side^2 as often, at least 3
+    /// Runs of each fast stage at 64 x 64 (larger maps run 64^2 / side^2 as often, at least 5
     /// times; the plain loop runs a fifth as often, at least 3 times at 64 x 64 and once above).
     #[arg(long, default_value_t = 30)]
     pub runs: usize,
@@ -169,7 +169,7 @@ fn runs_at(runs: usize, side: usize, min: usize) -> usize {
 /// The exact field on a `side` x `side` map: default solver, one worker, the plain loop.
 fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
     let scene = heat::bench_scene(side);
-    let runs = runs_at(a.runs, side, 3);
+    let runs = runs_at(a.runs, side, 5);
     let default = SolverOptions::default();
     let auto = SolverOptions { threads: 0, ..default };
     let workers = heat::workers(&auto, scene.map.grid());
@@ -237,7 +237,7 @@ fn bench_ablation(a: &BenchArgs, side: usize) -> Vec<AblationRow> {
         })
         .collect();
     let mut refs: Vec<&mut dyn FnMut()> = fs.iter_mut().map(|f| &mut **f as &mut dyn FnMut()).collect();
-    let t = interleaved(runs_at(a.runs, side, 3), &mut refs);
+    let t = interleaved(runs_at(a.runs, side, 5), &mut refs);
     variants.iter().zip(&t).map(|((name, _), &(ms, _))| AblationRow { side, variant: name, ms, vs_default: ms / t[0].0 }).collect()
 }
 
