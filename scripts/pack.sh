@@ -8,6 +8,7 @@
 # modules resolves in the package as it does on the page, and bundlers copy the assets):
 #   heat-planner.js, heat-planner.d.ts   the element (package entry ".")
 #   js/*.js                              its modules and the field worker (not the page's app.js)
+#   css/teach.css                        the teaching views' styles (the view attribute)
 #   pkg/heatplan.js, .d.ts, _bg.wasm     wasm-pack's output (entry "./wasm"); the learned U-net's
 #                                        weights are embedded in the wasm
 #   pkg/gaussian.bpk                     the Gaussian-diffusion baseline's weights, fetched by
@@ -25,7 +26,8 @@ for f in heatplan.js heatplan.d.ts heatplan_bg.wasm heatplan_bg.wasm.d.ts gaussi
 done
 
 rm -rf "$stage"
-mkdir -p "$stage/js" "$stage/pkg"
+mkdir -p "$stage/js" "$stage/pkg" "$stage/css"
+cp www/css/teach.css "$stage/css/"
 cp www/heat-planner.js scripts/npm/heat-planner.d.ts scripts/npm/README.md "$stage/"
 for f in www/js/*.js; do
   [ "$(basename "$f")" = app.js ] || cp "$f" "$stage/js/"

@@ -12,6 +12,11 @@
 //   rule      reject | stop (default reject)
 //   autoplay  present = play on load (ignored when the user prefers reduced motion)
 //   controls  none | minimal (play, reset, field; default) | tools (minimal plus drawing tools)
+//   view      a teaching view of the page (js/teach.js) inside the element: levels (the level
+//             scrubber) | cross-section (drag a line on the map: the heat along it) | compare (a
+//             second field beside the map, the angle map) | plots (live plots of the run) |
+//             present (the five-step story); absent or map = the plain element. Can be switched
+//             live; state().view and state().teach say what the view shows
 //
 // All paths are relative to this file, so the folder works from any static host, offline.
 
@@ -21,9 +26,18 @@ import { View } from './js/view.js';
 import { Tools } from './js/tools.js';
 import { presetById, DEFAULT_PRESET } from './js/presets.js';
 import { statusText, mapDescription, levelText, sealedGoals } from './js/words.js';
+import { Teach, VIEWS } from './js/teach.js';
 
 const CSS = `
-:host { display: block; font: 14px/1.4 system-ui, sans-serif; color: #1f2933; max-width: 100%; }
+:host { display: block; font: 14px/1.4 system-ui, sans-serif; color: #1f2933; max-width: 100%;
+  --muted: #52606d; --panel: #ffffff; --line: #d9d4c7; --radius: 8px; }
+[hidden] { display: none !important; }
+.canvases { display: flex; gap: 12px; justify-content: center; }
+.map-figure { margin: 0; display: flex; flex-direction: column; align-items: center; gap: 4px; }
+.sr-only { position: absolute; width: 1px; height: 1px; overflow: hidden; clip: rect(0 0 0 0); white-space: nowrap; }
+.wrap.teach-present-mode { background: #000; color: #fff; padding: 8px; }
+.wrap.teach-present-mode .teach-below, .wrap.teach-present-mode .teach-side, .wrap.teach-present-mode .bar { display: none !important; }
+.teach-present-nav button { font-size: 15px; background: #000; color: #fff; border-color: #fff; }
 .wrap { display: flex; flex-direction: column; gap: 6px; }
 .box { width: 100%; display: flex; justify-content: center; }
 canvas { display: block; border-radius: 4px; box-shadow: 0 0 0 1px rgba(0,0,0,.12); touch-action: none; image-rendering: pixelated; background: #f6f3ec; }
@@ -40,16 +54,16 @@ button[aria-pressed=true].tool { background: #1e3a8a; color: #fff; }
 
 class HeatPlanner extends HTMLElement {
   static get observedAttributes() {
-    return ['scenario', 'particles', 'field', 'rule', 'controls'];
+    return ['scenario', 'particles', 'field', 'rule', 'controls', 'view'];
   }
 
   constructor() {
     super();
     this.controller = new Controller(); // loading until the wasm is there
     const root = this.attachShadow({ mode: 'open' });
-    root.innerHTML = `<style>${CSS}</style>
-      <div class="wrap">
-        <div class="box"><canvas role="img" tabindex="0" part="canvas"></canvas></div>
+    root.innerHTML = `<link rel="stylesheet" href="${new URL('./css/teach.css', import.meta.url)}"><style>${CSS}</style>
+      <div class="wrap stage">
+        <div class="box canvases" id="canvases"><figure class="map-figure"><canvas role="img" tabindex="0" part="canvas"></canvas></figure></div>
         <p class="sr" id="desc"></p>
         <div class="bar" part="controls">
           <button class="primary" id="play" type="button" aria-pressed="false">Play</button>
@@ -73,6 +87,8 @@ class HeatPlanner extends HTMLElement {
     this.canvas = root.querySelector('canvas');
     this.canvas.setAttribute('aria-describedby', 'desc');
     this.started = false;
+    this.toggles = { heat: true, quiver: false, trails: false, forward: false, compare: false, bg: false };
+    this.teach = null;
   }
 
   connectedCallback() {
@@ -94,6 +110,102 @@ class HeatPlanner extends HTMLElement {
     else if (name === 'field') this.setField(this.getAttribute('field'));
     else if (name === 'rule') this.eng.setRule(this.getAttribute('rule') || 'reject');
     else if (name === 'controls') this.applyControls();
+    else if (name === 'view') this.applyView();
+  }
+
+  /** The view attribute: a teaching view (js/teach.js) or the plain element (absent, map). */
+  applyView() {
+    const v = (this.getAttribute('view') || 'map').trim() || 'map';
+    if (!VIEWS.includes(v)) {
+      this.$('status').textContent = `view: expected one of ${VIEWS.join(', ')}, got ${v}`;
+      return;
+    }
+    if (v === 'map' && !this.teach) return;
+    if (!this.teach) this.teach = this.makeTeach();
+    if (this.teach.view !== v) this.teach.setView(v);
+  }
+
+  /** The teaching views on the element's engine and view: the element's side of their callbacks. */
+  makeTeach() {
+    const el = this;
+    const root = this.shadowRoot;
+    const toggles = this.toggles;
+    return new Teach(this.eng, {
+      $: (id) => root.getElementById(id),
+      root,
+      row: root.getElementById('canvases'),
+      stage: root.querySelector('.stage'),
+      mapBox: root.querySelector('.map-figure'),
+      modeHost: root.querySelector('.wrap'),
+      fullscreen: this,
+      get view() {
+        return el.view;
+      },
+      layersFor: () => this.layersFor(),
+      checked: (id) => !!toggles[id],
+      setToggle: (id, on) => this.setToggle(id, on),
+      setField: (kind) => this.setField(kind),
+      loadPreset: (id, { autoplay = true } = {}) => {
+        const p = presetById(id) || presetById(DEFAULT_PRESET);
+        this.presetId = p.id;
+        this.eng.autoplayNext = autoplay;
+        this.eng.running = false;
+        this.eng.loadScenario(p.scenario);
+      },
+      presetValue: () => this.presetId || '',
+      setParam: (name, value) => {
+        // The view the keys chose (1-6, p, Esc): the attribute follows it.
+        if (name !== 'view') return;
+        if (value === null) this.removeAttribute('view');
+        else this.setAttribute('view', value);
+      },
+      refresh: () => (this.layersKey = ''),
+      fit: () => this.fit(),
+    });
+  }
+
+  /** The page's toggles the views set (heat, quiver, trails, forward; compare and bg are the page's). */
+  setToggle(id, on) {
+    if (!!this.toggles[id] === on) return;
+    this.toggles[id] = on;
+    if (id === 'forward') {
+      this.eng.setMode(on ? 'forward' : 'plan');
+      if (on) this.eng.running = true;
+    } else if (id === 'trails') this.view.trails = on;
+    this.layersKey = '';
+  }
+
+  /** The level on screen: a teaching view's (the level scrubber's) or the run's. */
+  currentLevel() {
+    if (this.teach) return this.teach.level();
+    return this.eng.mode === 'forward' ? this.eng.forwardLevel() : this.eng.state().level;
+  }
+
+  /** The map's layers at the level on screen (the page's layersFor('main')). */
+  layersFor() {
+    const eng = this.eng;
+    const level = this.currentLevel();
+    const i = level - 1;
+    const g = eng.geom;
+    const cells = g.cells;
+    const f = eng.fields && eng.fields.cells === cells ? eng.fields : null;
+    const heat = f && this.toggles.heat && f.heat;
+    const score = f && this.toggles.quiver && f.field;
+    return {
+      width: g.width,
+      height: g.height,
+      scale: g.scale,
+      mask: eng.mask,
+      insulators: eng.info ? eng.info.insulators : null,
+      heat: heat ? heat.subarray(i * cells, (i + 1) * cells) : null,
+      score: score ? score.subarray(i * cells * 2, (i + 1) * cells * 2) : null,
+      quiver: !!score,
+      sigma: eng.levelTable()[i].sigma,
+      starts: eng.starts,
+      goals: eng.goals,
+      goalStates: eng.info ? eng.info.goalStates : [],
+      sealed: sealedGoals(eng),
+    };
   }
 
   setField(kind) {
@@ -154,7 +266,9 @@ class HeatPlanner extends HTMLElement {
         this.shadowRoot.querySelectorAll('.tool').forEach((o) => o.setAttribute('aria-pressed', String(o === b)));
       }),
     );
-    this.canvas.addEventListener('keydown', (e) => {
+    this.shadowRoot.addEventListener('keydown', (e) => {
+      if (this.teach && this.teach.key(e)) return; // the teaching views' keys
+      if (e.target !== this.canvas) return;
       if (e.key === ' ') {
         e.preventDefault();
         eng.toggle();
@@ -168,34 +282,26 @@ class HeatPlanner extends HTMLElement {
       this.$('status').textContent = e.message;
     }
     this.controller.follow(eng);
+    if (this.hasAttribute('view')) this.applyView();
     new ResizeObserver(() => this.fit()).observe(this);
     this.fit();
     const frame = (now) => {
       if (this.stopped) return;
       eng.tick(now);
-      const level = eng.mode === 'forward' ? eng.forwardLevel() : eng.state().level;
-      const key = `${eng.mapVersion}:${eng.fieldVersion}:${level}:${this.view.cell}`;
+      const teach = this.teach;
+      if (teach) teach.tick(now);
+      const level = this.currentLevel();
+      const t = this.toggles;
+      const key = `${eng.mapVersion}:${eng.fieldVersion}:${level}:${this.view.cell}:${t.heat}:${t.quiver}:${teach ? teach.layersKey() : ''}`;
       if (key !== this.layersKey) {
         this.layersKey = key;
-        const i = level - 1;
-        const g = eng.geom;
-        const cells = g.cells;
-        const heat = eng.fields && eng.fields.cells === cells && eng.fields.heat;
-        this.view.setLayers({
-          width: g.width,
-          height: g.height,
-          scale: g.scale,
-          mask: eng.mask,
-          insulators: eng.info ? eng.info.insulators : null,
-          heat: heat ? heat.subarray(i * cells, (i + 1) * cells) : null,
-          starts: eng.starts,
-          goals: eng.goals,
-          goalStates: eng.info ? eng.info.goalStates : [],
-          sealed: sealedGoals(eng),
-        });
+        const L = this.layersFor();
+        this.view.setLayers(teach ? teach.layers('main', L, level) : L);
       }
       eng.ensureFrame();
-      this.view.draw(eng.frame, this.tools.preview);
+      const preview = this.tools.preview;
+      this.view.draw(teach ? teach.frameFor(eng.frame) : eng.frame, teach ? teach.preview(preview) : preview);
+      if (teach) teach.draw(now, preview);
       if (!this.lastText || now - this.lastText > 400) {
         this.lastText = now;
         this.$('status').textContent = statusText(eng);
@@ -215,13 +321,17 @@ class HeatPlanner extends HTMLElement {
     // A square box for a square map; a wide map gets the width and its own height.
     this.view.resize(Math.min(w, h), Math.min(w, h));
     this.layersKey = '';
+    // A teaching view's own size of the map (and of its figures).
+    const size = this.teach && this.teach.fit(w, Math.min(h, 760));
+    if (size) this.view.resize(size);
   }
 
   /** Counts of the run (same as the page's window.heatplan.state()). */
   state() {
     const base = { phase: this.controller.phase, error: this.controller.error };
     if (!this.eng || !this.eng.main || base.phase === 'loading') return { ...base, planVersion: 0, running: false, done: false };
-    return { ...this.eng.state(), ...base, error: this.eng.error ?? base.error };
+    // With what a teaching view shows (the page's state().view and state().teach).
+    return { ...this.eng.state(), ...base, error: this.eng.error ?? base.error, view: this.teach ? this.teach.view : 'map', teach: this.teach ? this.teach.state() : null };
   }
 }
 

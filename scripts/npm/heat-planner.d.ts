@@ -24,6 +24,9 @@ export type HeatPlannerRule = 'reject' | 'stop';
 /** Which controls the element shows. */
 export type HeatPlannerControls = 'none' | 'minimal' | 'tools';
 
+/** The teaching views the element can show (`map`: none, the plain element). */
+export type HeatPlannerView = 'map' | 'levels' | 'cross-section' | 'compare' | 'plots' | 'present';
+
 /** The element's phases (www/js/controller.js). */
 export type HeatPlannerPhase = 'loading' | 'idle' | 'planning' | 'running' | 'done' | 'error';
 
@@ -38,6 +41,8 @@ export type HeatPlannerPhase = 'loading' | 'idle' | 'planning' | 'running' | 'do
  * - `autoplay`: present = play on load (ignored when the user prefers reduced motion)
  * - `controls`: none | minimal (default: play, reset, field) | tools (minimal plus drawing tools)
  * - `fill`: present = size the map to the window's height as well as the element's width
+ * - `view`: a teaching view inside the element: levels | cross-section | compare | plots |
+ *   present; absent or map = the plain element (can be switched live)
  */
 export interface HeatPlannerAttributes {
   scenario?: HeatPlannerPreset | string;
@@ -47,6 +52,7 @@ export interface HeatPlannerAttributes {
   autoplay?: boolean | '';
   controls?: HeatPlannerControls;
   fill?: boolean | '';
+  view?: HeatPlannerView;
 }
 
 /**
@@ -92,6 +98,22 @@ export interface HeatPlannerState {
   computeMs?: number | null;
   /** Fields computed in a module worker (false: on the main thread, e.g. a cross-origin embed). */
   worker?: boolean;
+  /** The teaching view shown (the `view` attribute; 'map' without one). */
+  view?: HeatPlannerView;
+  /**
+   * What the teaching view shows (null without a view), as the demo page's
+   * `window.heatplan.state().teach`: scrubber, crossSection (line, samples, wallSamples, ...),
+   * compare (a, b, ready, summary {cells, mean, median, within30}, ...), plots (historyLength,
+   * last, perGoal, ...), present (step, steps, id, title, ...).
+   */
+  teach?: {
+    view: HeatPlannerView;
+    scrubber: Record<string, unknown>;
+    crossSection: Record<string, unknown>;
+    compare: Record<string, unknown>;
+    plots: Record<string, unknown>;
+    present: Record<string, unknown>;
+  } | null;
 }
 
 /** `detail` of the controller's `phase` event. */
@@ -164,7 +186,7 @@ export interface HeatPlannerEngine extends EventTarget {
 /**
  * `<heat-planner>`: plans particles on a map with the insulator heat kernel (or the other
  * fields), draws them, and reports the run. Observed attributes: scenario, particles, field,
- * rule, controls. Shadow parts: `canvas`, `controls`.
+ * rule, controls, view. Shadow parts: `canvas`, `controls`.
  */
 export declare class HeatPlanner extends HTMLElement {
   static readonly observedAttributes: string[];

@@ -172,7 +172,7 @@ export class Levels {
     let text;
     if (fwd) {
       const f = Math.min(eng.forwardFrame, FORWARD_FRAMES);
-      if (document.activeElement !== this.slider) this.slider.value = String(f);
+      if (this.slider.getRootNode().activeElement !== this.slider) this.slider.value = String(f); // the page or a shadow root
       const steps = eng.main.forward_steps();
       const lv = eng.forwardLevel();
       const k = (steps * t[0].heatTime) / t[0].explicitSteps;

@@ -86,7 +86,7 @@ export class Pair {
     this.countsA = document.createElement('p');
     this.countsA.className = 'teach-counts teach-a-counts';
     this.countsA.hidden = true;
-    document.getElementById('map').parentElement.appendChild(this.countsA);
+    (teach.app.mapBox || document.getElementById('map').parentElement).appendChild(this.countsA);
 
     // The angle map, its scale, the summary and the choice of the two fields.
     this.errFig = document.createElement('figure');

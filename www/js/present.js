@@ -78,11 +78,11 @@ export class Present {
     }
     this.activeFlag = on;
     this.bar.hidden = !on;
-    document.body.classList.toggle('teach-present-mode', on);
+    (this.t.app.modeHost || document.body).classList.toggle('teach-present-mode', on);
     if (on) {
       // Full screen needs a user gesture (a click or a key); without one the page still fills
       // the window.
-      const el = document.documentElement;
+      const el = this.t.app.fullscreen || document.documentElement;
       if (!document.fullscreenElement && el.requestFullscreen) el.requestFullscreen().catch(() => {});
       this.before = { field: this.eng.fieldKind };
       this.go(step);

@@ -30,7 +30,11 @@ export class Teach {
   /**
    * `app`: what the page lends the views: {$, view (the map's View), layersFor(which),
    * checked(id), setToggle(id, on), setField(kind), loadPreset(id, opts), presetValue(),
-   * refresh() (the map's layers), fit() (the canvases)}.
+   * refresh() (the map's layers), fit() (the canvases)}; and where the views go, each optional
+   * (the page's elements by default; the <heat-planner> element passes its shadow DOM's): `root`
+   * (where the view radios are, document), `row` (the map's row, #canvases), `stage` (.stage),
+   * `mapBox` (the map canvas's figure), `modeHost` (gets the class teach-present-mode, body),
+   * `fullscreen` (the element the presentation puts full screen, the document's).
    */
   constructor(eng, app) {
     this.eng = eng;
@@ -39,7 +43,8 @@ export class Teach {
     this.runId = 0;
     this.geomCache = { v: -1, g: null };
     const $ = app.$;
-    const row = $('canvases');
+    const row = (this.row = app.row || $('canvases'));
+    this.doc = app.root || document;
     this.side = document.createElement('div');
     this.side.className = 'teach-side';
     row.appendChild(this.side);
@@ -50,7 +55,7 @@ export class Teach {
     this.section = new Section(this, this.side);
     this.plots = new Plots(this, this.side);
     this.pair = new Pair(this, row, this.below);
-    this.present = new Present(this, document.querySelector('.stage'));
+    this.present = new Present(this, app.stage || document.querySelector('.stage'));
     this.hint = $('view-hint');
     eng.addEventListener('reset', () => {
       this.runId++;
@@ -59,7 +64,7 @@ export class Teach {
     eng.addEventListener('plan', () => {
       if (this.pair.active) this.pair.request();
     });
-    document.querySelectorAll('input[name=view]').forEach((r) => r.addEventListener('change', () => r.checked && this.setView(r.value)));
+    this.doc.querySelectorAll('input[name=view]').forEach((r) => r.addEventListener('change', () => r.checked && this.setView(r.value)));
     // The cross-section takes the map's pointer events (before the drawing tools see them).
     row.addEventListener('pointerdown', (e) => this.mapPointer(e), { capture: true });
     row.addEventListener('pointermove', (e) => this.mapPointer(e), { capture: true });
@@ -145,7 +150,7 @@ export class Teach {
     if (!VIEWS.includes(v)) throw new Error(`view: expected one of ${VIEWS.join(', ')}, got ${v}`);
     const prev = this.view;
     this.view = v;
-    const r = document.querySelector(`input[name=view][value="${v}"]`);
+    const r = this.doc.querySelector(`input[name=view][value="${v}"]`);
     if (r) r.checked = true;
     if (this.hint) this.hint.textContent = HINTS[v];
     this.levels.show(v === 'levels' || v === 'cross-section' || v === 'compare');
@@ -159,7 +164,7 @@ export class Teach {
       this.app.setToggle('quiver', true);
     }
     this.present.show(v === 'present');
-    document.getElementById('canvases').classList.toggle('teach-has-side', v === 'cross-section' || v === 'plots');
+    this.row.classList.toggle('teach-has-side', v === 'cross-section' || v === 'plots');
     this.app.setParam('view', v === 'map' ? null : v);
     if (prev !== v) this.changed(true);
   }
@@ -245,7 +250,7 @@ export class Teach {
     }
     if (v !== 'cross-section' && v !== 'plots') this.side.style.width = '';
     // A phone: the map, then the view's figures, each the width of the page.
-    document.getElementById('canvases').classList.toggle('teach-stack', narrow && ['compare', 'cross-section', 'plots'].includes(v));
+    this.row.classList.toggle('teach-stack', narrow && ['compare', 'cross-section', 'plots'].includes(v));
     return size;
   }
 
