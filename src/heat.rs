@@ -96,6 +96,8 @@ pub struct SolverOptions {
     /// n, or 0 = the machine's parallelism for maps of at least [`THREADED_CELLS`] cells. Always
     /// 1 on wasm. One is the default because on the 2-core machine this was measured on, with
     /// a training run beside it, two workers never got two cores and were 10-50% slower.
+    /// Known bug, so keep it opt-in: with two workers the solve of some imported non-square
+    /// maps (128 x 125, from the ROS warehouse) waits forever at a halo exchange.
     pub threads: usize,
 }
 
@@ -121,7 +123,7 @@ impl Default for SolverOptions {
             simd: Simd::Best,
             chunk: 0,
             gap: 16,
-            threads: 0,
+            threads: 1,
         }
     }
 }
