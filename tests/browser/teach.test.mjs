@@ -527,7 +527,18 @@ async function phone(base) {
       log(`touch brush: obstacles ${before} -> ${after}`);
       assert.ok(after > before + 20, 'the touch stroke painted a wall');
       assert.ok((await page.evaluate(() => window.__pointerTypes)).includes('touch'), 'touch pointers');
-      await page.locator('input[name=view][value="cross-section"]').tap();
+      // The first tap after the CDP touch drag is sometimes not turned into a click by headless
+      // Chromium (the radio is on top at its centre and unchecked, the view stays "map"): tap
+      // again, as a user would, and say so.
+      const radio = page.locator('input[name=view][value="cross-section"]');
+      for (let tap = 1; tap <= 3; tap++) {
+        await radio.tap();
+        const switched = await page
+          .waitForFunction(() => window.heatplan.state().view === 'cross-section', null, { timeout: 3000 })
+          .then(() => true, () => false);
+        if (switched) break;
+        log(`tap ${tap} on the cross-section radio did not switch the view; tapping again`);
+      }
       await page.waitForFunction(() => window.heatplan.state().view === 'cross-section');
       await page.waitForTimeout(300); // the view's layout
       await page.evaluate(() => document.getElementById('map').scrollIntoView({ block: 'center' }));
