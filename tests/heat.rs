@@ -62,22 +62,22 @@ proptest! {
     }
 }
 
-/// A closed ring of obstacle cells from (x0, y0) to (x1, y1) inclusive.
-fn ring(obstacle: &mut [bool], x0: usize, y0: usize, x1: usize, y1: usize) {
+/// A closed ring of obstacle cells of `grid` from (x0, y0) to (x1, y1) inclusive.
+fn ring(grid: Grid, obstacle: &mut [bool], x0: usize, y0: usize, x1: usize, y1: usize) {
     for x in x0..=x1 {
-        obstacle[G.idx(x, y0)] = true;
-        obstacle[G.idx(x, y1)] = true;
+        obstacle[grid.idx(x, y0)] = true;
+        obstacle[grid.idx(x, y1)] = true;
     }
     for y in y0..=y1 {
-        obstacle[G.idx(x0, y)] = true;
-        obstacle[G.idx(x1, y)] = true;
+        obstacle[grid.idx(x0, y)] = true;
+        obstacle[grid.idx(x1, y)] = true;
     }
 }
 
 #[test]
 fn no_heat_leaks_into_a_sealed_room() {
     let mut obstacle = vec![false; CELLS];
-    ring(&mut obstacle, 36, 36, 56, 56);
+    ring(G, &mut obstacle, 36, 36, 56, 56);
     let map = Map::new(obstacle);
     let outside = [12.5, 12.5];
     let inside = [46.5, 46.5];
@@ -216,14 +216,7 @@ fn heat_physics_on_a_non_square_and_a_128_map() {
 /// A map of the grid with a closed ring of obstacle cells from (x0, y0) to (x1, y1).
 fn ring_map(grid: Grid, x0: usize, y0: usize, x1: usize, y1: usize) -> Map {
     let mut obstacle = vec![false; grid.cells()];
-    for x in x0..=x1 {
-        obstacle[grid.idx(x, y0)] = true;
-        obstacle[grid.idx(x, y1)] = true;
-    }
-    for y in y0..=y1 {
-        obstacle[grid.idx(x0, y)] = true;
-        obstacle[grid.idx(x1, y)] = true;
-    }
+    ring(grid, &mut obstacle, x0, y0, x1, y1);
     Map::with_grid(grid, obstacle, 1).unwrap()
 }
 

@@ -201,24 +201,11 @@ fn sigterm_writes_a_checkpoint_and_the_run_resumes_from_it() {
     let dir = std::env::temp_dir().join(format!("heatplan-sigterm-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let bin = env!("CARGO_BIN_EXE_heatplan");
-    let args = [
-        "train",
-        "--steps",
-        "100000",
-        "--batch",
-        "1",
-        "--width",
-        "8",
-        "--val-every",
-        "0",
-        "--val-maps",
-        "2",
-        "--quiet",
-        "--ckpt-minutes",
-        "1000",
-    ];
+    // The run's configuration, the same for the launch and the resume.
+    let config = ["--batch", "1", "--width", "8", "--val-every", "0", "--val-maps", "2", "--quiet"];
     let child = std::process::Command::new(bin)
-        .args(args)
+        .args(["train", "--steps", "100000", "--ckpt-minutes", "1000"])
+        .args(config)
         .arg("--run-dir")
         .arg(&dir)
         .arg("--out")
@@ -244,20 +231,8 @@ fn sigterm_writes_a_checkpoint_and_the_run_resumes_from_it() {
     assert!(step >= 3 && step == logged, "checkpoint at step {step}, {logged} steps logged");
     // The checkpoint resumes (here shortened to step + 1 so the test ends).
     let out = std::process::Command::new(bin)
-        .args([
-            "train",
-            "--steps",
-            &(step + 1).to_string(),
-            "--batch",
-            "1",
-            "--width",
-            "8",
-            "--val-every",
-            "0",
-            "--val-maps",
-            "2",
-            "--quiet",
-        ])
+        .args(["train", "--steps", &(step + 1).to_string()])
+        .args(config)
         .arg("--resume")
         .arg(&dir)
         .arg("--out")

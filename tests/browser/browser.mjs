@@ -27,3 +27,29 @@ export async function launch(options = {}) {
   };
   return { context, close };
 }
+
+/**
+ * The named checks of one test file: `check(name, fn)` runs `fn`, logs `ok` or `FAIL` with the
+ * error and counts the failures; `finish()` logs the summary and exits 1 if any check failed.
+ */
+export function checks(tag) {
+  const log = (...a) => console.log(`[${tag}]`, ...a);
+  let failures = 0;
+  const check = async (name, fn) => {
+    try {
+      await fn();
+      log(`ok   ${name}`);
+    } catch (e) {
+      failures++;
+      log(`FAIL ${name}\n${e.stack || e}`);
+    }
+  };
+  const finish = () => {
+    if (failures) {
+      log(`${failures} check(s) failed`);
+      process.exit(1);
+    }
+    log('all checks passed');
+  };
+  return { log, check, finish };
+}

@@ -10,7 +10,7 @@
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import { fileURLToPath } from 'node:url';
-import { launch } from './browser.mjs';
+import { launch, checks } from './browser.mjs';
 import { serve } from '../../scripts/serve.mjs';
 
 // page.test.mjs's map: two goals, B sealed in a room whose walls run x 36..39 and y 34..37.
@@ -28,17 +28,7 @@ const OUT = fileURLToPath(new URL('./out/', import.meta.url));
 fs.mkdirSync(OUT, { recursive: true });
 const WWW = fileURLToPath(new URL('../../www/', import.meta.url));
 
-const log = (...a) => console.log('[element-views]', ...a);
-let failures = 0;
-async function check(name, fn) {
-  try {
-    await fn();
-    log(`ok   ${name}`);
-  } catch (e) {
-    failures++;
-    log(`FAIL ${name}\n${e.stack || e}`);
-  }
-}
+const { log, check, finish } = checks('element-views');
 
 const scenario = JSON.stringify({ ...SEALED, particles: 800 }).replace(/'/g, '&#39;');
 const HTML = `<!doctype html><html lang="en"><head><meta charset="utf-8"><link rel="icon" href="data:,">
@@ -189,11 +179,7 @@ async function main() {
     await close();
     server.close();
   }
-  if (failures) {
-    log(`${failures} check(s) failed`);
-    process.exit(1);
-  }
-  log('all checks passed');
+  finish();
 }
 
 await main();

@@ -12,7 +12,7 @@
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import { fileURLToPath } from 'node:url';
-import { launch } from './browser.mjs';
+import { launch, checks } from './browser.mjs';
 import { serve } from '../../scripts/serve.mjs';
 
 const OUT = fileURLToPath(new URL('./out/', import.meta.url));
@@ -29,17 +29,7 @@ export const SEALED = {
   seed: 11,
 };
 
-const log = (...a) => console.log('[page]', ...a);
-let failures = 0;
-async function check(name, fn) {
-  try {
-    await fn();
-    log(`ok   ${name}`);
-  } catch (e) {
-    failures++;
-    log(`FAIL ${name}\n${e.stack || e}`);
-  }
-}
+const { log, check, finish } = checks('page');
 
 /** Independent check in the page: how many particles sit on an obstacle cell. */
 async function particlesInObstacles(page) {
@@ -366,11 +356,7 @@ async function main() {
     await close();
     server.close();
   }
-  if (failures) {
-    log(`${failures} check(s) failed`);
-    process.exit(1);
-  }
-  log('all checks passed');
+  finish();
 }
 
 await main();

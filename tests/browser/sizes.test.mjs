@@ -17,7 +17,7 @@
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import { fileURLToPath } from 'node:url';
-import { launch } from './browser.mjs';
+import { launch, checks } from './browser.mjs';
 import { serve } from '../../scripts/serve.mjs';
 
 const OUT = fileURLToPath(new URL('./out/', import.meta.url));
@@ -49,17 +49,7 @@ const DOOR = {
   seed: 3,
 };
 
-const log = (...a) => console.log('[sizes]', ...a);
-let failures = 0;
-async function check(name, fn) {
-  try {
-    await fn();
-    log(`ok   ${name}`);
-  } catch (e) {
-    failures++;
-    log(`FAIL ${name}\n${e.stack || e}`);
-  }
-}
+const { log, check, finish } = checks('sizes');
 
 async function waitReady(page, timeout = 120000) {
   await page.waitForFunction(() => window.heatplan && window.heatplan.ready && window.heatplan.state().planVersion >= 1, null, { timeout, polling: 100 });
@@ -411,11 +401,7 @@ async function main() {
     await close();
     server.close();
   }
-  if (failures) {
-    log(`${failures} check(s) failed`);
-    process.exit(1);
-  }
-  log('all checks passed');
+  finish();
 }
 
 await main();

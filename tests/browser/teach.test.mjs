@@ -18,7 +18,7 @@
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import { fileURLToPath } from 'node:url';
-import { launch } from './browser.mjs';
+import { launch, checks } from './browser.mjs';
 import { serve } from '../../scripts/serve.mjs';
 
 const OUT = fileURLToPath(new URL('./out/', import.meta.url));
@@ -58,17 +58,7 @@ const GAUSSIAN = [29, 78, 216];
 const WALL_SHADE = [205, 205, 205]; // rgba(23, 24, 28, 0.22) over white
 const AGREE = [44, 123, 182]; // 0 degrees on the angle scale
 
-const log = (...a) => console.log('[teach]', ...a);
-let failures = 0;
-async function check(name, fn) {
-  try {
-    await fn();
-    log(`ok   ${name}`);
-  } catch (e) {
-    failures++;
-    log(`FAIL ${name}\n${e.stack || e}`);
-  }
-}
+const { log, check, finish } = checks('teach');
 
 const url = (base, scenario, q = '') => `${base}?scenario=${encodeURIComponent(JSON.stringify(scenario))}${q}`;
 const state = (page) => page.evaluate(() => window.heatplan.state());
@@ -586,11 +576,7 @@ async function main() {
   } finally {
     server.close();
   }
-  if (failures) {
-    log(`${failures} check(s) failed`);
-    process.exit(1);
-  }
-  log('all checks passed');
+  finish();
 }
 
 await main();
