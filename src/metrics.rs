@@ -118,13 +118,14 @@ pub fn kl(grid: Grid, goals: &[[f32; 2]], positions: &[[f32; 2]]) -> f64 {
     }
     let s2 = (KL_STD as f64).powi(2);
     let norm = 1.0 / (2.0 * std::f64::consts::PI * s2);
+    let goals: Vec<[f32; 2]> = goals.iter().map(|&g| grid.to_unit(g)).collect();
     let total: f64 = positions
         .iter()
-        .map(|p| {
+        .map(|&p| {
+            let pu = grid.to_unit(p);
             let density: f64 = goals
                 .iter()
-                .map(|g| {
-                    let (pu, gu) = (grid.to_unit(*p), grid.to_unit(*g));
+                .map(|gu| {
                     let (dx, dy) = (pu[0] as f64 - gu[0] as f64, pu[1] as f64 - gu[1] as f64);
                     norm * (-(dx * dx + dy * dy) / (2.0 * s2)).exp()
                 })
