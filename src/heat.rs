@@ -967,7 +967,22 @@ pub fn solve_with(map: &Map, goals: &[[f32; 2]], opts: &SolverOptions) -> HeatLe
 
 /// [`exact_field`] with the given solver options.
 pub fn exact_field_with(scene: &Scene, opts: &SolverOptions) -> ScoreGrid {
-    score_fields(&scene.map, &solve_with(&scene.map, &scene.goals, opts))
+    field_of(&scene.map, &scene.goals, &solve_with(&scene.map, &scene.goals, opts))
+}
+
+/// The exact field of solved heat: the score of each level ([`score_fields`]), completed by the
+/// heat kernel's far-field limit where the heat is below the solver's resolution
+/// ([`crate::geodesic`], `docs/method.md` §4a).
+pub fn field_of(map: &Map, goals: &[[f32; 2]], heat: &HeatLevels) -> ScoreGrid {
+    let mut field = score_fields(map, heat);
+    crate::geodesic::complete(map, goals, heat, &mut field);
+    field
+}
+
+/// The score of the solved heat alone, without the far field: the training target of the
+/// shipped weights (`pretrained/MODEL_CARD.md`), kept so that their training reproduces.
+pub fn solved_field(scene: &Scene) -> ScoreGrid {
+    score_fields(&scene.map, &solve(&scene.map, &scene.goals))
 }
 
 /// Heat of all ten levels for a map and its goals (raw and smoothed).
@@ -1025,9 +1040,10 @@ fn score_avx2(args: ScoreArgs) {
     score_all(args)
 }
 
-/// The exact heat-kernel field of a scene: solve, smooth, take the score.
+/// The exact heat-kernel field of a scene: solve, smooth, take the score, complete the far
+/// field ([`field_of`]).
 pub fn exact_field(scene: &Scene) -> ScoreGrid {
-    score_fields(&scene.map, &solve(&scene.map, &scene.goals))
+    exact_field_with(scene, &SolverOptions::default())
 }
 
 /// The plain Gaussian field (no insulators): the analytic score of an equal-weight mixture of

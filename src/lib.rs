@@ -28,6 +28,7 @@ pub mod families;
 pub mod fields;
 pub mod forward;
 pub mod generate;
+pub mod geodesic;
 pub mod heat;
 pub mod import;
 pub mod inspect;

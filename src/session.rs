@@ -602,7 +602,7 @@ impl Session {
                     Some(h) => h,
                     None => heat::solve(&self.scene.map, &self.scene.goals),
                 };
-                let g = heat::score_fields(&self.scene.map, &h);
+                let g = heat::field_of(&self.scene.map, &self.scene.goals, &h);
                 self.heat = Some(h);
                 (g, None)
             }

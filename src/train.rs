@@ -4,7 +4,7 @@
 //!   [`generate::rich_random`] (rectangles, discs, strokes, L/U shapes, walls with gaps, sealed
 //!   rooms, 1-4 goals), half from the paper's distribution ([`generate::paper`], a share of them
 //!   with a sealed second goal) — rendered with [`render::render`], targets from the fast
-//!   solver [`heat::exact_field`] (sigma-scaled, 20 planes).
+//!   solver [`heat::solved_field`] (the score of the solved heat, without the far field; sigma-scaled, 20 planes).
 //! - Loss: dense MSE over free (non-insulator) cells. The insulator mask is known at training
 //!   time only for the loss; the network sees only the image.
 //! - Adam, linear warm-up then cosine decay of the learning rate.
@@ -221,7 +221,7 @@ pub fn example(scene: &Scene, render_seed: u64, kind: Target) -> Example {
     let img = render::render(scene, render_seed);
     let input = render::input_planes(&img);
     let target = match kind {
-        Target::Heat => heat::exact_field(scene).to_sigma_scaled(),
+        Target::Heat => heat::solved_field(scene).to_sigma_scaled(),
         Target::Gaussian => heat::gaussian_field(scene).to_sigma_scaled(),
         Target::Bc => bc::expert_target(scene, mix(render_seed, 0xbc)),
     };

@@ -135,8 +135,9 @@ fn fast_solver_matches_the_plain_explicit_loop() {
             let err = fast[i].iter().zip(&plain[i]).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
             assert!(err <= 1e-5 * peak.max(1e-3) * 10.0 && err < 2e-6, "seed {seed} level {i}: max error {err}, peak {peak}");
         }
-        // and the score fields agree where the heat is not vanishingly small
-        let a = heat::exact_field(&scene);
+        // and the score fields agree where the heat is not vanishingly small (the solver's
+        // score, before the far field completes it where the heat is unresolved)
+        let a = heat::solved_field(&scene);
         let b = reference::exact_field(&scene);
         let h = reference::solve(&scene.map, &scene.goals);
         for i in 0..LEVELS {

@@ -27,7 +27,7 @@ fn mean_cosine(field: &LearnedField, scenes: &[(heatplan::map::Scene, u64)]) -> 
     let mut per = [0.0; LEVELS];
     for (scene, seed) in scenes {
         let learned = field.fields(&render::render(scene, *seed));
-        let exact = heat::exact_field(scene);
+        let exact = heat::solved_field(scene);
         let c = train::field_cosine(&learned, &exact, &train::reachable_free_cells(scene));
         for l in 0..LEVELS {
             per[l] += c[l] / scenes.len() as f64;

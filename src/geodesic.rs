@@ -1,0 +1,171 @@
+//! The far field: where a level's heat is below what the solver resolves, the score of the heat
+//! kernel's own far-field limit, taken along the geodesic distance to the goals.
+//!
+//! The solver's f32 heat carries rounding of about 2e-5 of a level's peak, and the score takes
+//! the log of the heat floored at [`crate::params::LOG_FLOOR`] of its mass. Along a route a few
+//! sigma longer than a level's std (a maze at 256 x 256 and larger, `docs/method.md` §4a) the heat
+//! is rounding noise and the floor: its log-gradient is zero or points anywhere, and particles
+//! there wander. The heat kernel itself still has a direction there: by Varadhan's formula its log
+//! tends to `-d^2 / (2 sigma^2)` far from the source, `d` the geodesic distance through the free
+//! space, so its score tends to `-(d / sigma^2) grad d`, along the shortest route to the nearest
+//! goal. [`far_field`] puts that limit in the cells where the heat is unresolved and leaves the
+//! solved score everywhere else.
+
+use crate::map::{Grid, Map};
+use crate::params::{LEVELS, LOG_FLOOR};
+
+/// A cell's heat is resolved when it is at least this fraction of its level's peak (five times
+/// the solver's rounding) and above the score's log floor.
+pub const RESOLVED: f32 = 1e-4;
+
+/// Geodesic distance (px) from the goals to every free cell, through the non-insulating cells:
+/// the 8-neighbour grid with chamfer weights 5 and 7 (steps of 1 px and 1.4 px; in open space
+/// within 8% of the Euclidean length, and what the far field needs, the direction along a
+/// route, is exact in a corridor), diagonal steps only between two free orthogonal neighbours,
+/// so never across an insulator's corner. Dial's bucket queue makes it linear in
+/// the cells. `f32::INFINITY` where no goal is reached and in insulators; a goal in an
+/// insulator is not a source.
+pub fn distance(map: &Map, goals: &[[f32; 2]]) -> Vec<f32> {
+    let grid = map.grid();
+    let ins = map.insulators();
+    let (w, n) = (grid.width, grid.cells());
+    const UNSEEN: u32 = u32::MAX;
+    let mut d = vec![UNSEEN; n];
+    // Dial's algorithm: bucket b % 8 holds the cells at distance b (steps are at most 7).
+    let mut buckets: [Vec<u32>; 8] = Default::default();
+    for &g in goals {
+        if let Some((x, y)) = grid.cell_of(g) {
+            let c = grid.idx(x, y);
+            if !ins[c] && d[c] != 0 {
+                d[c] = 0;
+                buckets[0].push(c as u32);
+            }
+        }
+    }
+    let mut pending = buckets[0].len();
+    let mut b = 0u32;
+    while pending > 0 {
+        let slot = (b % 8) as usize;
+        while let Some(c) = buckets[slot].pop() {
+            pending -= 1;
+            let c = c as usize;
+            if d[c] != b {
+                continue; // a stale entry: reached sooner by another route
+            }
+            // The frame is two insulator cells wide, so a free cell's eight neighbours exist.
+            let free = |k: usize| !ins[k];
+            let steps = [
+                (c + 1, 5, c, c),
+                (c - 1, 5, c, c),
+                (c + w, 5, c, c),
+                (c - w, 5, c, c),
+                (c + w + 1, 7, c + 1, c + w),
+                (c + w - 1, 7, c - 1, c + w),
+                (c - w + 1, 7, c + 1, c - w),
+                (c - w - 1, 7, c - 1, c - w),
+            ];
+            for (k, step, a, e) in steps {
+                if !free(k) || !free(a) || !free(e) {
+                    continue;
+                }
+                let nd = b + step;
+                if nd < d[k] {
+                    d[k] = nd;
+                    buckets[(nd % 8) as usize].push(k as u32);
+                    pending += 1;
+                }
+            }
+        }
+        b += 1;
+    }
+    d.iter().map(|&v| if v == UNSEEN { f32::INFINITY } else { v as f32 / 5.0 }).collect()
+}
+
+const NEIGHBOURS: [(isize, isize); 8] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)];
+
+/// The unit direction of steepest descent of `d` at a free cell: central differences where both
+/// neighbours along an axis are reached, one-sided where one is, and, where the differences
+/// cancel (a ridge between two routes), the step to the nearest of the eight neighbours.
+pub fn descent(grid: Grid, d: &[f32], c: usize) -> [f32; 2] {
+    let w = grid.width;
+    let (x, y) = grid.xy(c);
+    let at = |x: usize, y: usize| d[grid.idx(x, y)];
+    let axis = |lo: f32, hi: f32, mid: f32| match (lo.is_finite(), hi.is_finite()) {
+        (true, true) => 0.5 * (hi - lo),
+        (true, false) => mid - lo,
+        (false, true) => hi - mid,
+        (false, false) => 0.0,
+    };
+    let inside = x > 0 && y > 0 && x + 1 < w && y + 1 < grid.height;
+    if !inside {
+        return [0.0, 0.0];
+    }
+    let g = [axis(at(x - 1, y), at(x + 1, y), d[c]), axis(at(x, y - 1), at(x, y + 1), d[c])];
+    let len = (g[0] * g[0] + g[1] * g[1]).sqrt();
+    if len > 1e-3 {
+        return [-g[0] / len, -g[1] / len];
+    }
+    let mut best = (d[c], [0.0, 0.0]);
+    for (dx, dy) in NEIGHBOURS {
+        let v = at((x as isize + dx) as usize, (y as isize + dy) as usize);
+        if v < best.0 {
+            let l = ((dx * dx + dy * dy) as f32).sqrt();
+            best = (v, [dx as f32 / l, dy as f32 / l]);
+        }
+    }
+    best.1
+}
+
+/// Replace the score of level `level` by the far-field limit `(d / sigma^2)` times the descent
+/// direction wherever that level's (smoothed) heat `u` is unresolved ([`RESOLVED`] of its peak,
+/// or under ten times the log floor of its mass) and a goal is reached. `reach` is `d` times the
+/// descent direction, per cell, and `reached` says where `d` is finite ([`complete`]).
+/// Returns how many cells it set.
+pub fn far_field(map: &Map, reach: &[[f32; 2]], reached: &[bool], level: usize, u: &[f32], score: &mut [[f32; 2]]) -> usize {
+    let sigma = map.scale().sigma_px(level);
+    let (peak, total) = peak_and_total(u);
+    let floor = (RESOLVED * peak).max(10.0 * LOG_FLOOR * total);
+    let inv = 1.0 / (sigma * sigma);
+    let mut set = 0;
+    for (((s, &r), &v), &ok) in score.iter_mut().zip(reach).zip(u).zip(reached) {
+        if ok && v < floor {
+            *s = [inv * r[0], inv * r[1]];
+            set += 1;
+        }
+    }
+    set
+}
+
+/// The largest value and the sum (eight lanes, so that the loop vectorises).
+fn peak_and_total(u: &[f32]) -> (f32, f32) {
+    let (mut p, mut t) = ([0.0f32; 8], [0.0f32; 8]);
+    let chunks = u.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            p[k] = p[k].max(c[k]);
+            t[k] += c[k];
+        }
+    }
+    let peak = rest.iter().fold(p.iter().fold(0.0f32, |a, &b| a.max(b)), |a, &b| a.max(b));
+    (peak, t.iter().sum::<f32>() + rest.iter().sum::<f32>())
+}
+
+/// [`far_field`] on every level of a score grid, for the scene's goals.
+pub fn complete(map: &Map, goals: &[[f32; 2]], heat: &crate::heat::HeatLevels, fields: &mut crate::score::ScoreGrid) {
+    let grid = map.grid();
+    let d = distance(map, goals);
+    let reached: Vec<bool> = d.iter().map(|v| v.is_finite()).collect();
+    let reach: Vec<[f32; 2]> = (0..grid.cells())
+        .map(|c| {
+            if !reached[c] {
+                return [0.0, 0.0];
+            }
+            let g = descent(grid, &d, c);
+            [d[c] * g[0], d[c] * g[1]]
+        })
+        .collect();
+    for i in 0..LEVELS {
+        far_field(map, &reach, &reached, i, heat.smoothed(i), fields.level_mut(i));
+    }
+}
