@@ -94,10 +94,10 @@ pub struct SolverOptions {
     pub gap: usize,
     /// Workers (bands of the map with overlapping halos, one thread each): 1 (the default),
     /// n, or 0 = the machine's parallelism for maps of at least [`THREADED_CELLS`] cells. Always
-    /// 1 on wasm. One is the default because on the 2-core machine this was measured on, with
-    /// a training run beside it, two workers never got two cores and were 10-50% slower.
-    /// Known bug, so keep it opt-in: with two workers the solve of some imported non-square
-    /// maps (128 x 125, from the ROS warehouse) waits forever at a halo exchange.
+    /// 1 on wasm. Any grid works with any count, and gives the one-worker levels bit for bit; a
+    /// map too small for n bands of at least two halos and 64 rows each gets fewer workers
+    /// ([`workers`] says how many). One is the default because on the 2-core machine this was
+    /// measured on, with other builds beside it, two workers did not pay (README, "Speed").
     pub threads: usize,
 }
 
@@ -419,7 +419,8 @@ fn chunk_cells(w: usize, n: usize, opts: &SolverOptions) -> usize {
 
 /// One worker's share of the recurrence: it owns the cells `own` (a multiple of [`LANES`] at
 /// both ends) and keeps private copies of T_k and T_{k-1} for the whole map, valid on its own
-/// cells plus a halo of `(block + 1) (w + LANES)` cells on each side that has a neighbour. A
+/// cells plus a halo of `(block + 1) (w + LANES)` cells, rounded up to whole blocks
+/// ([`halo_cells`]), on each side that has a neighbour. A
 /// block of sweeps shrinks the valid part by `w + LANES` cells per sweep (a stencil reaches `w`
 /// cells in the flat grid, and the ends are rounded to whole blocks), so after a block its own
 /// cells are still exact; then it swaps halos with its neighbours ([`Exchange`]).
@@ -466,7 +467,7 @@ impl Job<'_> {
     }
 
     fn halo(&self) -> usize {
-        (self.opts.block.max(1) + 1) * (self.plan.w + LANES)
+        halo_cells(self.opts.block, self.plan.w)
     }
 
     #[inline(always)]
@@ -582,11 +583,16 @@ impl Exchange {
 /// A barrier that spins for a few microseconds before it sleeps: the workers meet every few
 /// dozen sweeps, and when both have a core the other one is usually almost there; when they
 /// share a core (a busy machine), sleeping hands it over.
+///
+/// A worker that panics breaks it ([`SpinBarrier::abort`], from [`AbortOnPanic`]): the others
+/// then panic at their next wait instead of waiting forever for it, and the panic reaches the
+/// caller of the solve.
 #[cfg(not(target_arch = "wasm32"))]
 struct SpinBarrier {
     parts: usize,
     arrived: std::sync::atomic::AtomicUsize,
     generation: std::sync::atomic::AtomicUsize,
+    broken: std::sync::atomic::AtomicBool,
     lock: std::sync::Mutex<()>,
     wake: std::sync::Condvar,
 }
@@ -594,12 +600,22 @@ struct SpinBarrier {
 #[cfg(not(target_arch = "wasm32"))]
 impl SpinBarrier {
     fn new(parts: usize) -> SpinBarrier {
-        SpinBarrier { parts, arrived: 0.into(), generation: 0.into(), lock: std::sync::Mutex::new(()), wake: std::sync::Condvar::new() }
+        SpinBarrier {
+            parts,
+            arrived: 0.into(),
+            generation: 0.into(),
+            broken: false.into(),
+            lock: std::sync::Mutex::new(()),
+            wake: std::sync::Condvar::new(),
+        }
     }
 
+    /// Wait until all `parts` have arrived; panics if the barrier is (or gets) broken.
     fn wait(&self) {
         use std::sync::atomic::Ordering::{AcqRel, Acquire, Release};
+        const BROKEN: &str = "another worker of the heat solver panicked";
         let generation = self.generation.load(Acquire);
+        assert!(!self.broken.load(Acquire), "{BROKEN}");
         if self.arrived.fetch_add(1, AcqRel) + 1 == self.parts {
             self.arrived.store(0, Release);
             let _guard = self.lock.lock().unwrap_or_else(|p| p.into_inner());
@@ -615,7 +631,31 @@ impl SpinBarrier {
         }
         let mut guard = self.lock.lock().unwrap_or_else(|p| p.into_inner());
         while self.generation.load(Acquire) == generation {
+            if self.broken.load(Acquire) {
+                drop(guard);
+                panic!("{BROKEN}");
+            }
             guard = self.wake.wait(guard).unwrap_or_else(|p| p.into_inner());
+        }
+    }
+
+    /// Break the barrier: wake everyone who waits, and make every later wait panic.
+    fn abort(&self) {
+        self.broken.store(true, std::sync::atomic::Ordering::Release);
+        let _guard = self.lock.lock().unwrap_or_else(|p| p.into_inner());
+        self.wake.notify_all();
+    }
+}
+
+/// Breaks the barrier of the exchange if the worker holding it unwinds (a panic).
+#[cfg(not(target_arch = "wasm32"))]
+struct AbortOnPanic<'a>(&'a Exchange);
+
+#[cfg(not(target_arch = "wasm32"))]
+impl Drop for AbortOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.barrier.abort();
         }
     }
 }
@@ -702,6 +742,8 @@ fn recurrence(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions
     let parts = parts(opts, w, h);
     let bounds: Vec<usize> = (0..=parts).map(|t| if t == parts { n } else { t * n / parts / LANES * LANES }).collect();
     let job = |part: usize, accs: Vec<&mut [f32]>, exchange: Option<&Exchange>| {
+        #[cfg(not(target_arch = "wasm32"))]
+        let _abort = exchange.map(AbortOnPanic);
         let mut job =
             Job { plan, coeffs, opts, u0, goal_rows: (g_lo, g_hi), k_end, own: (bounds[part], bounds[part + 1]), accs, part, exchange };
         isa.run(&mut job);
@@ -737,14 +779,30 @@ fn recurrence(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions
     out
 }
 
-/// Workers of a `w` x `h` map: [`threads`], with bands of at least two halos (so that a halo
-/// comes from the next band only) and 64 rows.
+/// The halo of a worker on a map `w` cells wide ([`Job`]): `(block + 1) (w + LANES)` cells,
+/// rounded up to whole blocks of [`LANES`]. The rounding matters when `w` is not a multiple of
+/// [`LANES`]: the valid cells of a worker start `halo` cells before its own (a multiple of
+/// [`LANES`]), and the chunks of its wavefront start there, so an unaligned halo cut the sweeps
+/// between blocks (a worker panicked on the sweep's assertion and the others waited for it at
+/// the barrier: the deadlock of two workers on a 125 x 128 map).
+fn halo_cells(block: usize, w: usize) -> usize {
+    ((block.max(1) + 1) * (w + LANES)).div_ceil(LANES) * LANES
+}
+
+/// Workers of a `w` x `h` map: [`threads`], but no more than leave each band at least two
+/// halos ([`halo_cells`]; so that a halo comes from the next band only, also after the bands'
+/// ends are rounded down to whole blocks) and 64 rows. This is the rule by which small or short
+/// maps fall back to fewer workers, down to one; any grid works with any thread count, and the
+/// levels are the one-worker levels bit for bit.
 fn parts(opts: &SolverOptions, w: usize, h: usize) -> usize {
-    let halo = (opts.block.max(1) + 1) * (w + LANES);
+    let halo = halo_cells(opts.block, w);
     threads(opts, w * h).min(w * h / (2 * halo).max(64 * w)).max(1)
 }
 
-/// Workers (threads) the solver uses on a map of this grid with these options.
+/// Workers (threads) the solver uses on a map of this grid with these options: the thread
+/// count of the options (or the machine's, [`SolverOptions::threads`]), but no more than leave
+/// each band of the map at least two halos (`2 (block + 1) (width + 16)` cells, rounded up to
+/// a multiple of 16) and 64 rows; at least one.
 pub fn workers(opts: &SolverOptions, grid: Grid) -> usize {
     parts(opts, grid.width, grid.height)
 }
@@ -1246,4 +1304,68 @@ pub fn tiled_scene(width: usize, height: usize, seed: u64) -> Scene {
         }
     }
     Scene::new(map, goals)
+}
+
+#[cfg(all(test, not(target_arch = "wasm32")))]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::{mpsc, Arc};
+    use std::time::Duration;
+
+    #[test]
+    fn the_barrier_holds_every_worker_until_all_arrive() {
+        // Three workers, many rounds: at each crossing every worker has finished the round.
+        let (parts, rounds) = (3usize, 2_000usize);
+        let ex = Arc::new(Exchange::new(parts));
+        let count = Arc::new(AtomicUsize::new(0));
+        let (tx, rx) = mpsc::channel();
+        for _ in 0..parts {
+            let (ex, count, tx) = (ex.clone(), count.clone(), tx.clone());
+            std::thread::spawn(move || {
+                let mut ok = true;
+                for r in 0..rounds {
+                    count.fetch_add(1, Ordering::SeqCst);
+                    ex.barrier.wait();
+                    ok &= count.load(Ordering::SeqCst) >= (r + 1) * parts;
+                    ex.barrier.wait();
+                }
+                let _ = tx.send(ok);
+            });
+        }
+        for _ in 0..parts {
+            assert_eq!(rx.recv_timeout(Duration::from_secs(60)), Ok(true));
+        }
+    }
+
+    #[test]
+    fn a_worker_that_panics_breaks_the_barrier_instead_of_leaving_the_others_waiting() {
+        for waits_first in [true, false] {
+            let ex = Arc::new(Exchange::new(2));
+            let (tx, rx) = mpsc::channel();
+            let waiter = {
+                let ex = ex.clone();
+                move || {
+                    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| ex.barrier.wait()));
+                    let _ = tx.send(r.is_err());
+                }
+            };
+            let panicker = {
+                let ex = ex.clone();
+                move || {
+                    let _abort = AbortOnPanic(&ex);
+                    panic!("a worker's bug");
+                }
+            };
+            if waits_first {
+                std::thread::spawn(waiter);
+                std::thread::sleep(Duration::from_millis(50));
+                assert!(std::thread::spawn(panicker).join().is_err());
+            } else {
+                assert!(std::thread::spawn(panicker).join().is_err());
+                std::thread::spawn(waiter);
+            }
+            assert_eq!(rx.recv_timeout(Duration::from_secs(60)), Ok(true), "waits first: {waits_first}");
+        }
+    }
 }

@@ -300,7 +300,9 @@ fn fast_solver_matches_the_plain_loop_on_a_non_square_map() {
 fn solver_options_that_only_skip_work_change_nothing() {
     // Spans, the band of reached rows, the wavefront and the workers decide where and in which
     // order cells are swept, never how: the levels are equal bit for bit.
-    for scene in [heat::tiled_scene(96, 48, 5), heat::tiled_scene(128, 128, 9), heat::tiled_scene(256, 192, 4)] {
+    for scene in
+        [heat::tiled_scene(96, 48, 5), heat::tiled_scene(128, 128, 9), heat::tiled_scene(256, 192, 4), heat::tiled_scene(141, 259, 6)]
+    {
         let u0 = heat::source(&scene.map, &scene.goals);
         let base = heat::levels_with(&scene.map, &u0, &SolverOptions { threads: 1, ..SolverOptions::default() });
         let mut variants = vec![
@@ -335,4 +337,88 @@ fn fast_score_matches_the_library_score() {
             }
         }
     }
+}
+
+/// The levels of `scene` with `opts`, computed on another thread; `None` if they take longer
+/// than `secs` seconds (a deadlock of the workers fails the test instead of hanging the suite;
+/// the stuck thread is left behind). A worker's panic is passed on.
+fn levels_within(scene: &Scene, opts: SolverOptions, secs: u64) -> Option<Vec<Vec<f32>>> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    let map = scene.map.clone();
+    let u0 = heat::source(&scene.map, &scene.goals);
+    let worker = std::thread::spawn(move || {
+        let _ = tx.send(heat::levels_with(&map, &u0, &opts));
+    });
+    match rx.recv_timeout(std::time::Duration::from_secs(secs)) {
+        Ok(levels) => Some(levels),
+        Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => match worker.join() {
+            Err(panic) => std::panic::resume_unwind(panic),
+            Ok(()) => unreachable!("the thread sends before it ends"),
+        },
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => None,
+    }
+}
+
+#[test]
+fn workers_give_the_one_worker_levels_on_non_square_maps() {
+    // Widths and heights that are not multiples of the 16 lanes, odd band sizes, short bands
+    // (the halo arithmetic; 125 x 128 deadlocked with two workers: one panicked on an unaligned
+    // sweep, the other waited for it at the barrier), and maps too short to be split.
+    let sizes = [
+        (125, 128),
+        (128, 125),
+        (125, 125),
+        (100, 130),
+        (129, 64),
+        (200, 77),
+        (17, 300),
+        (300, 17),
+        (250, 250),
+        (16, 512),
+        (141, 259),
+        (511, 133),
+    ];
+    let mut split = 0;
+    for (i, &(w, h)) in sizes.iter().enumerate() {
+        let scene = heat::tiled_scene(w, h, 20 + i as u64);
+        let grid = scene.map.grid();
+        let base = levels_within(&scene, SolverOptions::default(), 60).expect("one worker finishes");
+        for threads in [2usize, 3, 4] {
+            for opts in [
+                SolverOptions { threads, ..SolverOptions::default() },
+                SolverOptions { threads, block: 3, chunk: 500, ..SolverOptions::default() },
+            ] {
+                split += usize::from(heat::workers(&opts, grid) > 1);
+                let levels = levels_within(&scene, opts, 60).unwrap_or_else(|| panic!("{grid}: {opts:?} did not finish in 60 s"));
+                assert!(levels == base, "{grid}: {opts:?} differs from one worker");
+            }
+        }
+    }
+    assert!(split >= 40, "only {split} of the cases were split into bands");
+}
+
+#[test]
+fn workers_give_the_one_worker_levels_on_the_imported_sample_maps() {
+    // The sample maps imported as `heatplan import --size 128` and `--size 256` do: non-square
+    // grids such as 113 x 128 (AR0204SR) and 128 x 125 (the ROS warehouse).
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/maps");
+    let files = ["16room_000.map", "AR0204SR.map", "AR0307SR.map", "den101d.map", "ros-small-warehouse/map.yaml"];
+    let mut split = 0;
+    for file in files {
+        for side in [128usize, 256] {
+            let opts = heatplan::import::ScenarioOptions { size: Some(heatplan::import::Target::Longest(side)), ..Default::default() };
+            let (scenario, _) = heatplan::import::import_path(&dir.join(file), &opts).expect("a sample map");
+            let (scene, _) = scenario.to_scene().expect("a valid scenario");
+            let grid = scene.map.grid();
+            let base = levels_within(&scene, SolverOptions::default(), 60).expect("one worker finishes");
+            for threads in [2usize, 3] {
+                let opts = SolverOptions { threads, ..SolverOptions::default() };
+                split += usize::from(heat::workers(&opts, grid) > 1);
+                let levels =
+                    levels_within(&scene, opts, 60).unwrap_or_else(|| panic!("{file} at {grid}: {threads} workers did not finish"));
+                assert!(levels == base, "{file} at {grid}: {threads} workers differ from one");
+            }
+        }
+    }
+    assert!(split >= 10, "only {split} of the cases were split into bands");
 }
