@@ -177,7 +177,7 @@ fn ln_factorial(n: usize) -> f64 {
 struct Plan {
     w: usize,
     h: usize,
-    d: Vec<f32>,
+    d: Aligned,
     spans: Vec<(usize, usize)>,
 }
 
@@ -216,7 +216,7 @@ impl Plan {
             }
         }
         debug_assert!(spans.iter().all(|&(a, b)| a >= w && b <= n - w));
-        Plan { w, h, d, spans }
+        Plan { w, h, d: Aligned::from_slice(&d), spans }
     }
 
     /// The spans' parts inside the cells `a..b` (multiples of [`LANES`]), appended to `out`.
@@ -264,6 +264,55 @@ fn cell<F: Arith>(d: f32, c: f32, l: f32, r: f32, u: f32, dn: f32, p: f32) -> f3
 
 /// Cells per block of the sweeps: a whole number of vectors of every instruction set.
 const LANES: usize = 16;
+
+/// Bytes of a cache line, and of an AVX-512 vector.
+const LINE: usize = 64;
+
+/// Cells whose first one starts a cache line ([`LINE`]): a `Vec` with one block's slack, used
+/// from its first aligned element. The sweeps' blocks of [`LANES`] cells then fill whole cache
+/// lines (a large `Vec<f32>` from the system allocator starts 16 bytes into a line, so every
+/// 64-byte load and store of a block straddled two lines).
+struct Aligned {
+    raw: Vec<f32>,
+    off: usize,
+    len: usize,
+}
+
+impl Aligned {
+    fn zeros(len: usize) -> Aligned {
+        let raw = vec![0.0f32; len + LINE / 4];
+        // An f32 is 4-byte aligned, so this is 0..=15 elements.
+        let off = (LINE - raw.as_ptr() as usize % LINE) % LINE / 4;
+        Aligned { raw, off, len }
+    }
+
+    /// The cells as a plain `Vec` (moved to the front of the allocation, no copy elsewhere).
+    fn into_vec(self) -> Vec<f32> {
+        let Aligned { mut raw, off, len } = self;
+        raw.copy_within(off..off + len, 0);
+        raw.truncate(len);
+        raw
+    }
+
+    fn from_slice(v: &[f32]) -> Aligned {
+        let mut a = Aligned::zeros(v.len());
+        a.copy_from_slice(v);
+        a
+    }
+}
+
+impl std::ops::Deref for Aligned {
+    type Target = [f32];
+    fn deref(&self) -> &[f32] {
+        &self.raw[self.off..self.off + self.len]
+    }
+}
+
+impl std::ops::DerefMut for Aligned {
+    fn deref_mut(&mut self) -> &mut [f32] {
+        &mut self.raw[self.off..self.off + self.len]
+    }
+}
 
 /// `o = 2 A t - o` over the `pieces` of the flat grid (multiples of [`LANES`], inside rows
 /// 1..h-1): `o` holds T_{k-1} on entry and T_{k+1} on exit, `t` is T_k. The first and last cell
@@ -479,8 +528,8 @@ impl Job<'_> {
         let block = self.opts.block.max(1);
         let (halo, step) = (self.halo(), w + LANES);
         let (left, right) = (self.own.0 > 0, self.own.1 < n);
-        let mut even = self.u0.to_vec();
-        let mut odd = vec![0.0f32; n];
+        let mut even = Aligned::from_slice(self.u0);
+        let mut odd = Aligned::zeros(n);
         let mut pieces = Vec::new();
         let mut own_pieces = Vec::new();
         let (lo, hi) = self.band(1);
@@ -538,7 +587,7 @@ impl Job<'_> {
             done += s;
             if done < self.k_end {
                 if let Some(ex) = self.exchange {
-                    ex.swap(self.part, block_no % 2, self.own, halo, [&mut even, &mut odd]);
+                    ex.swap(self.part, block_no % 2, self.own, halo, [&mut even[..], &mut odd[..]]);
                 }
             }
             block_no += 1;
@@ -554,7 +603,7 @@ impl Exchange {
     }
 
     /// Publish this worker's edges, wait for everyone, fetch the neighbours' edges.
-    fn swap(&self, part: usize, slot: usize, own: (usize, usize), halo: usize, bufs: [&mut Vec<f32>; 2]) {
+    fn swap(&self, part: usize, slot: usize, own: (usize, usize), halo: usize, bufs: [&mut [f32]; 2]) {
         let parts = self.edges.len();
         {
             let mut e = self.edges[part][slot].lock().unwrap_or_else(|p| p.into_inner());
@@ -662,7 +711,7 @@ impl Drop for AbortOnPanic<'_> {
 
 #[cfg(target_arch = "wasm32")]
 impl Exchange {
-    fn swap(&self, _: usize, _: usize, _: (usize, usize), _: usize, _: [&mut Vec<f32>; 2]) {}
+    fn swap(&self, _: usize, _: usize, _: (usize, usize), _: usize, _: [&mut [f32]; 2]) {}
 }
 
 /// The instruction set the sweeps run with.
@@ -722,9 +771,15 @@ fn run_avx2(job: &mut Job) {
 /// of T_{2j}; with `pair` each level's list has odd length. With `threads` > 1 the map is cut
 /// into bands of cells, one worker each ([`Job`]).
 fn recurrence(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions) -> Vec<Vec<f32>> {
+    let mut out: Vec<Aligned> = coeffs.iter().map(|_| Aligned::zeros(plan.w * plan.h)).collect();
+    recurrence_into(plan, u0, coeffs, opts, &mut out);
+    out.into_iter().map(Aligned::into_vec).collect()
+}
+
+/// [`recurrence`] into `out` (one zeroed buffer per level).
+fn recurrence_into(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions, out: &mut [Aligned]) {
     let (w, h) = (plan.w, plan.h);
     let n = w * h;
-    let mut out: Vec<Vec<f32>> = coeffs.iter().map(|_| vec![0.0f32; n]).collect();
     for (c, &v) in u0.iter().enumerate().filter(|(_, &v)| v != 0.0) {
         for (level, cl) in out.iter_mut().zip(coeffs) {
             level[c] = cl[0] * v;
@@ -732,11 +787,11 @@ fn recurrence(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions
     }
     let rows_of = |c: usize| c / w;
     let (Some(g_lo), Some(g_hi)) = (u0.iter().position(|&v| v != 0.0).map(rows_of), u0.iter().rposition(|&v| v != 0.0).map(rows_of)) else {
-        return out;
+        return;
     };
     let k_end = coeffs.iter().map(|c| 2 * (c.len() - 1)).max().unwrap_or(0);
     if k_end == 0 {
-        return out;
+        return;
     }
     let isa = Isa::detect(opts.simd);
     let parts = parts(opts, w, h);
@@ -750,7 +805,7 @@ fn recurrence(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions
     };
     if parts == 1 {
         job(0, out.iter_mut().map(|l| &mut l[..]).collect(), None);
-        return out;
+        return;
     }
     #[cfg(not(target_arch = "wasm32"))]
     {
@@ -776,7 +831,6 @@ fn recurrence(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOptions
             job(0, first, Some(&exchange));
         });
     }
-    out
 }
 
 /// The halo of a worker on a map `w` cells wide ([`Job`]): `(block + 1) (w + LANES)` cells,
