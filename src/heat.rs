@@ -270,8 +270,8 @@ const LINE: usize = 64;
 
 /// Cells whose first one starts a cache line ([`LINE`]): a `Vec` with one block's slack, used
 /// from its first aligned element. The sweeps' blocks of [`LANES`] cells then fill whole cache
-/// lines (a large `Vec<f32>` from the system allocator starts 16 bytes into a line, so every
-/// 64-byte load and store of a block straddled two lines).
+/// lines (a large `Vec<f32>` from glibc's allocator starts 16 bytes into a line, or wherever
+/// its heap puts it, so every 64-byte load and store of a block could straddle two lines).
 struct Aligned {
     raw: Vec<f32>,
     off: usize,
