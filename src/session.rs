@@ -655,7 +655,11 @@ impl Session {
     /// The score field, all levels: level-major, row-major cells, (dx, dy) in d log u / d px.
     pub fn export_field(&self) -> Result<Vec<f32>, String> {
         let f = self.field_ref()?;
-        Ok((0..LEVELS).flat_map(|i| f.level(i).iter().flat_map(|v| [v[0], v[1]])).collect())
+        let mut out = Vec::with_capacity(LEVELS * 2 * f.grid().cells());
+        for i in 0..LEVELS {
+            out.extend_from_slice(f.level(i).as_flattened());
+        }
+        Ok(out)
     }
 
     /// Install a field computed elsewhere (a worker), in the layout of [`Session::export_field`].
@@ -668,8 +672,11 @@ impl Session {
         if let Some(i) = data.iter().position(|v| !v.is_finite()) {
             return Err(format!("field: non-finite value at index {i}"));
         }
-        let levels = data.chunks_exact(grid.cells() * 2).map(|l| l.chunks_exact(2).map(|c| [c[0], c[1]]).collect()).collect();
-        self.field = Some(Rc::new(ScoreGrid::from_levels(grid, levels)));
+        let mut field = ScoreGrid::zeros(grid);
+        for (i, level) in data.chunks_exact(grid.cells() * 2).enumerate() {
+            field.level_mut(i).as_flattened_mut().copy_from_slice(level);
+        }
+        self.field = Some(Rc::new(field));
         Ok(())
     }
 
@@ -688,7 +695,11 @@ impl Session {
     /// All levels of [`Session::heat`], level-major.
     pub fn export_heat(&self) -> Result<Vec<f32>, String> {
         let h = self.heat_ref()?;
-        Ok((0..LEVELS).flat_map(|i| normalised(h.smoothed(i))).collect())
+        let mut out = Vec::with_capacity(LEVELS * self.scene.map.grid().cells());
+        for i in 0..LEVELS {
+            out.extend(normalised(h.smoothed(i)));
+        }
+        Ok(out)
     }
 
     /// The plain Gaussian kernel (no insulators) of all levels for the side-by-side view: the

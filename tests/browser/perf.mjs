@@ -10,7 +10,9 @@ import { serve } from '../../scripts/serve.mjs';
 
 const OUT = fileURLToPath(new URL('./out/', import.meta.url));
 fs.mkdirSync(OUT, { recursive: true });
-const WWW = fileURLToPath(new URL('../../www/', import.meta.url));
+// WWW=dir measures another copy of the page (e.g. a build of an earlier commit, for a before
+// and after in one sitting).
+const WWW = process.env.WWW || fileURLToPath(new URL('../../www/', import.meta.url));
 const SIDE = Number(process.env.SIDE || 64);
 const K = SIDE / 64; // the paper map's coordinates, magnified
 const FIELDS = (process.env.FIELDS || 'exact,gaussian,learned').split(',');
@@ -20,6 +22,16 @@ const SCENARIO = {
   obstacles: [{ rect: [30, 0, 4, 28].map((v) => v * K) }, { rect: [30, 35, 4, 29].map((v) => v * K) }],
   goals: [[52 * K, 32 * K]], starts: { rect: [4, 4, 20, 56].map((v) => v * K) }, particles: 10000, seed: 5,
 };
+
+/** Per key, the median of the values of a list of objects. */
+function medians(list) {
+  const out = {};
+  for (const k of new Set(list.flatMap((o) => Object.keys(o)))) {
+    const v = list.map((o) => o[k]).filter((x) => x !== undefined).sort((a, b) => a - b);
+    out[k] = v[v.length >> 1];
+  }
+  return out;
+}
 
 const server = await serve(WWW, 0);
 const base = `http://127.0.0.1:${server.address().port}/`;
@@ -138,6 +150,11 @@ try {
       strokeMs: stroke.map((s) => +s.ms.toFixed(1)),
       strokeSinceFirstEditMs: stroke.map((s) => +s.sinceFirstEdit.toFixed(1)),
       mode: samples[0].mode,
+      superseded: await page.evaluate(() => window.heatplan.engine.svc.superseded),
+      // Where the time of a goal move's re-plan goes (the engine's timeline, ms): the median
+      // of each phase, and every sample's.
+      phasesMedian: medians(samples.map((s) => s.phases || {})),
+      phases: samples.map((s) => s.phases),
     };
     console.log('re-plan', field, JSON.stringify(result.replan[field]));
   }

@@ -3,7 +3,7 @@
 // reports the state. No part of the method is computed here: JavaScript only moves data.
 
 import init, * as wasm from '../pkg/heatplan.js';
-import { computePlan, computeHeat } from './fields.js';
+import { computePlan, computeHeat, clock } from './fields.js';
 
 const WASM_URL = new URL('../pkg/heatplan_bg.wasm', import.meta.url);
 // The Gaussian-diffusion baseline's U-net is not embedded in the wasm (it would add 1 MB for
@@ -24,6 +24,21 @@ export function loadGaussianWeights() {
 }
 let wasmReady = null;
 let memory = null;
+let wasmModule = null; // the compiled module, handed to the field workers
+
+/** Compile the module (streaming when the server sends it as application/wasm). */
+async function compileWasm(url) {
+  if (typeof WebAssembly.compileStreaming === 'function') {
+    try {
+      return await WebAssembly.compileStreaming(fetch(url));
+    } catch (_) {
+      // Another MIME type (or no streaming): compile the bytes.
+    }
+  }
+  const res = await fetch(url);
+  if (!res.ok) throw new Error(`failed to fetch Wasm: ${res.status} ${res.statusText} fetching '${res.url}'`);
+  return WebAssembly.compile(await res.arrayBuffer());
+}
 
 // Limits and sizes, read from the wasm library when it loads (live bindings: importers see the
 // values once loadWasm() has resolved; nothing here restates a number of the library).
@@ -44,7 +59,10 @@ export let STATUS = null;
 /** Load the wasm module once per page (idempotent). */
 export function loadWasm() {
   if (!wasmReady) {
-    wasmReady = init({ module_or_path: WASM_URL }).then((exports) => {
+    wasmReady = compileWasm(WASM_URL).then((module) => {
+      wasmModule = module;
+      return init({ module_or_path: module });
+    }).then((exports) => {
       memory = exports.memory;
       LIMITS = wasm.limits();
       ({ size: SIZE, cells: CELLS, levels: LEVELS, itersPerLevel: ITERS_PER_LEVEL, maxGoals: MAX_GOALS, trainedMaxGoals: TRAINED_MAX_GOALS, maxParticles: MAX_PARTICLES, maxRadius: MAX_RADIUS, minSide: MIN_SIDE, maxSide: MAX_SIDE } = LIMITS);
@@ -96,36 +114,99 @@ class FieldService {
     this.onNotes = onNotes;
     this.notesBusy = null; // validation notes of a large map, in their own worker (coalesced too)
     this.notesQueued = null;
-    this.busy = null; // job in flight
+    this.busy = null; // job whose plan is being computed
+    this.heating = null; // job whose plan is in and whose heat (for the overlay) is still coming
     this.queued = null; // latest job waiting (older waiting jobs are dropped: coalescing)
     this.inline = null;
     this.workers = {}; // 'fast' (exact, Gaussian), 'learned' and 'notes' (validation of large maps)
+    this.spare = null; // {worker, ready}: a second 'fast' worker, started when the page is idle
+    this.spareAsked = false;
+    this.superseded = 0; // plans dropped midway for a newer edit's (their worker ended)
     this.mode = 'inline';
     this.warm = null; // learned warm-up: null, 'running', {ms} or {error}
     if (this.spawn('fast')) this.mode = 'worker';
   }
 
-  /** Start a worker; false when the browser refuses (e.g. a cross-origin embed). */
-  spawn(name) {
-    if (this.workers[name]) return true;
-    if (this.mode === 'inline' && name !== 'fast') return false;
+  /** A field worker, or null when the browser refuses (e.g. a cross-origin embed). */
+  newWorker() {
     try {
       const w = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
-      w.onmessage = (e) => (e.data.warm ? (this.warm = e.data) : e.data.notesFor ? this.notesDone(e.data) : this.message(e.data));
+      try {
+        if (wasmModule) w.postMessage({ module: wasmModule });
+      } catch (_) {
+        // A browser that cannot send a compiled module: the worker loads the wasm itself.
+      }
+      w.onmessage = (e) => {
+        const d = e.data;
+        if (d.warm) this.warm = d;
+        else if (d.ready) {
+          if (this.spare && this.spare.worker === w) this.spare.ready = true;
+        } else if (d.notesFor) this.notesDone(d);
+        else this.message(d);
+      };
       w.onerror = (e) => {
         // A module worker that fails to start: fall back to the main thread.
         e.preventDefault?.();
+        for (const other of [...Object.values(this.workers), this.spare && this.spare.worker]) if (other && other !== w) other.terminate();
         this.workers = {};
+        this.spare = null;
         this.mode = 'inline';
         const job = this.busy;
         this.busy = null;
         if (job) this.request(job);
       };
-      this.workers[name] = w;
-      return true;
+      return w;
     } catch (_) {
-      return false;
+      return null;
     }
+  }
+
+  /** Start a worker; false when the browser refuses. */
+  spawn(name) {
+    if (this.workers[name]) return true;
+    if (this.mode === 'inline' && name !== 'fast') return false;
+    const w = this.newWorker();
+    if (!w) return false;
+    this.workers[name] = w;
+    return true;
+  }
+
+  /**
+   * Start the spare 'fast' worker when the page is idle (once a plan is in). The wasm cannot be
+   * stopped midway, so a newer edit that comes while an exact or Gaussian plan is computed
+   * hands its job to the spare and ends the worker of the plan nobody wants any more, instead
+   * of waiting for it (on a 256 x 256 map, most of a re-plan); the next spare starts at the
+   * next idle time, so a long drag still gets its plans one after the other.
+   */
+  askSpare() {
+    if (this.spare || this.spareAsked || this.mode !== 'worker') return;
+    this.spareAsked = true;
+    const start = () => {
+      this.spareAsked = false;
+      if (this.spare || this.mode !== 'worker') return;
+      const w = this.newWorker();
+      if (!w) return;
+      this.spare = { worker: w, ready: false };
+      w.postMessage({ ping: true });
+    };
+    if (typeof requestIdleCallback === 'function') requestIdleCallback(start, { timeout: 2000 });
+    else setTimeout(start, 500);
+  }
+
+  /** Hand `job` to the ready spare and end the worker computing the plan in flight (see askSpare). */
+  supersede(job) {
+    const old = this.busy;
+    const fast = this.workers.fast;
+    if (!this.spare || !this.spare.ready || this.workerFor(old.field) !== fast || this.workerFor(job.field) !== fast) return false;
+    fast.terminate();
+    this.workers.fast = this.spare.worker;
+    this.spare = null;
+    this.busy = null;
+    this.queued = null;
+    this.heating = null; // its heat came from the ended worker too: the overlay keeps the last one
+    this.superseded++;
+    this.request(job);
+    return true;
   }
 
   /** Load the U-net and let the engine optimise it, in its own worker, before it is needed. */
@@ -143,22 +224,28 @@ class FieldService {
 
   request(job) {
     if (this.busy) {
+      if (!this.busy.planned && this.supersede(job)) return;
       this.queued = job;
       return;
     }
     this.busy = job;
+    job.marks.posted = clock();
     const worker = this.workerFor(job.field);
     if (worker) {
-      const msg = (phase) => ({
-        id: job.id, field: job.field, startsKind: job.startsKind, phase, weights: job.weights,
-        width: job.width, height: job.height, radius: job.radius, compare: job.compare,
-        mask: job.mask.slice(), goals: job.goals.slice(), starts: job.starts.slice(),
-      });
+      // Each message gets its own copies of the arrays and hands them over (no second copy).
+      const post = (w, phase) => {
+        const m = {
+          id: job.id, field: job.field, startsKind: job.startsKind, phase, weights: job.weights,
+          width: job.width, height: job.height, radius: job.radius, compare: job.compare,
+          mask: job.mask.slice(), goals: job.goals.slice(), starts: job.starts.slice(),
+        };
+        w.postMessage(m, [m.mask.buffer, m.goals.buffer, m.starts.buffer]);
+      };
       if (worker !== this.workers.fast) {
         // Learned: the U-net in its worker, the heat kernel (overlay) in the other, in parallel.
-        worker.postMessage(msg('plan'));
-        this.workers.fast.postMessage(msg('heat'));
-      } else worker.postMessage(msg('both'));
+        post(worker, 'plan');
+        post(this.workers.fast, 'heat');
+      } else post(worker, 'both');
     } else {
       // Let the current frame finish first; the heat follows in a later task.
       setTimeout(() => {
@@ -169,16 +256,27 @@ class FieldService {
     }
   }
 
+  /** Is a plan being computed or waiting? (The notes wait for it: they would share the cores.) */
+  planning() {
+    return this.busy !== null || this.queued !== null;
+  }
+
   /**
    * The library's warnings about a map (goals near walls, unreachable goals, the start region):
    * on a large map they take a large part of a second, so they are computed in a worker of
    * their own and come back later (`onNotes`), never in the way of a stroke or a re-plan.
    */
   notes(job) {
-    if (this.notesBusy) {
-      this.notesQueued = job;
-      return;
-    }
+    this.notesQueued = job;
+    // After the plan this edit asks for (requested right after the notes): the notes are not
+    // needed to start the run, and their worker would take a core from the field's.
+    queueMicrotask(() => this.flushNotes());
+  }
+
+  flushNotes() {
+    if (this.notesBusy || !this.notesQueued || this.planning()) return;
+    const job = this.notesQueued;
+    this.notesQueued = null;
     this.notesBusy = job;
     const msg = {
       notes: true, id: job.id, width: job.width, height: job.height, radius: job.radius, startsKind: job.startsKind,
@@ -203,9 +301,7 @@ class FieldService {
   notesDone(res) {
     this.notesBusy = null;
     this.onNotes(res);
-    const next = this.notesQueued;
-    this.notesQueued = null;
-    if (next) this.notes(next);
+    this.flushNotes();
   }
 
   inlineCall(fn, job) {
@@ -217,26 +313,37 @@ class FieldService {
     }
   }
 
+  /**
+   * A worker's answer: a job's plan, or its heat (for the overlay), which may come before the
+   * plan (learned fields: parallel workers) or after it. Once the plan is in, the next job
+   * waiting is sent at once (before this plan is installed: the workers compute it meanwhile);
+   * a worker answers its messages in order, so the heat still comes.
+   */
   message(res) {
+    if (res.marks) res.marks.got = clock();
+    if (res.heatOnly) {
+      const job = [this.busy, this.heating].find((j) => j && j.id === res.id);
+      if (!job) return;
+      job.heated = res;
+      if (job.planned) {
+        this.heating = null;
+        this.onHeat(job, res);
+      }
+      return;
+    }
     const job = this.busy;
     if (!job || res.id !== job.id) return;
-    if (res.heatOnly) {
-      job.heated = res;
-      // The heat may come before the plan (parallel workers): keep it until the plan is in.
-      if (job.planned) this.onHeat(job, res);
-    } else {
-      job.planned = true;
-      this.onPlan(job, res);
-      if (res.heat) job.heated = res;
-      else if (job.heated) this.onHeat(job, job.heated);
-    }
-    // The job is over once both its plan and its heat are there (or on an error).
-    if (res.error || (job.planned && job.heated)) {
-      this.busy = null;
-      const next = this.queued;
-      this.queued = null;
-      if (next) this.request(next);
-    }
+    job.planned = true;
+    this.busy = null;
+    if (res.heat) job.heated = res;
+    this.heating = res.error || job.heated ? null : job;
+    const next = this.queued;
+    this.queued = null;
+    if (next) this.request(next);
+    this.onPlan(job, res);
+    if (!res.heat && job.heated) this.onHeat(job, job.heated);
+    this.flushNotes();
+    if (!res.error) this.askSpare();
   }
 }
 
@@ -432,6 +539,7 @@ export class Engine extends EventTarget {
 
   /** Call after any edit of mask / goals / starts: re-plans (coalesced). */
   mapChanged(reason = 'edit') {
+    this.editedAt = clock();
     this.mapVersion++;
     // A new map (loaded, imported, another size): the last run's particles belong to the old
     // one, so they go until the new plan is in (the status line says the fields are computed).
@@ -450,8 +558,9 @@ export class Engine extends EventTarget {
       this.emit('error', this.error);
       return;
     }
-    this.emit('map', { reason });
+    // The plan first: the worker computes it while the page redraws the edited map.
     this.requestPlan();
+    this.emit('map', { reason });
   }
 
   requestPlan() {
@@ -459,10 +568,11 @@ export class Engine extends EventTarget {
     const t0 = performance.now();
     if (this.pendingSince === null) this.pendingSince = t0;
     const job = {
-      id: ++this.reqId, t0, field: this.fieldKind, startsKind, starts,
+      id: ++this.reqId, t0, marks: { edit: this.editedAt ?? clock(), request: clock() }, field: this.fieldKind, startsKind, starts,
       width: this.geom.width, height: this.geom.height, radius: this.radius, compare: this.compare,
       mask: this.mask.slice(), goals: this.goalsArray(), mapVersion: this.mapVersion,
     };
+    this.editedAt = null;
     this.emit('planning');
     if (job.field !== 'learned-gaussian') return this.svc.request(job);
     // The baseline's weights travel with the job (the worker loads them once).
@@ -485,16 +595,20 @@ export class Engine extends EventTarget {
       this.emit('error', res.error);
       return;
     }
+    const marks = { ...job.marks, ...res.marks, install: clock() };
     try {
       this.main.set_map_sized(job.width, job.height, job.radius, job.mask, job.goals, job.startsKind, job.starts);
+      marks.mainMap = clock();
       this.main.set_field(job.field);
       this.main.import_field(res.field);
+      marks.mainImport = clock();
       this.cmp.set_map_sized(job.width, job.height, job.radius, job.mask, job.goals, job.startsKind, job.starts);
       this.cmp.set_field('gaussian');
       if (res.gfield) this.cmp.import_field(res.gfield);
       else this.cmp.clear_run();
       this.main.set_rule(this.rule);
       this.cmp.set_rule(this.rule);
+      marks.cmp = clock();
     } catch (e) {
       this.error = errorMessage(e);
       this.emit('error', this.error);
@@ -527,7 +641,10 @@ export class Engine extends EventTarget {
     const play = this.autoplayNext || (this.planVersion === 0 ? this.running : !this.userPaused);
     if (this.autoplayNext) this.userPaused = false;
     this.autoplayNext = false;
+    marks.reset = clock();
     this.resetRun();
+    marks.end = clock();
+    this.replans[this.replans.length - 1].phases = phases(marks);
     this.running = play && !this.error;
     this.planVersion++;
     this.emit('plan', { latency, computeMs: res.ms });
@@ -803,6 +920,25 @@ export class Engine extends EventTarget {
       error: this.error,
     };
   }
+}
+
+/**
+ * A re-plan's timeline as durations (ms) between its marks (`clock()` in the page and the
+ * worker): the edit's own work before the request (the map's insulators and goal states, the
+ * notes of a small map), waiting behind another job, to the worker, its map, heat, field and export, back to
+ * the page, then the install (map and field of the main planner, the side-by-side planner) and
+ * the particle reset. Absent marks give no entry.
+ */
+function phases(m) {
+  const steps = [
+    ['edit', 'edit', 'request'], ['queued', 'request', 'posted'], ['toWorker', 'posted', 'received'], ['wait', 'received', 'start'], ['map', 'start', 'map'],
+    ['heat', 'map', 'heat'], ['field', m.heat ? 'heat' : 'map', 'field'], ['export', 'field', 'done'], ['post', 'done', 'sent'],
+    ['back', 'sent', 'got'], ['toInstall', 'got', 'install'], ['mainMap', 'install', 'mainMap'], ['mainImport', 'mainMap', 'mainImport'],
+    ['cmp', 'mainImport', 'cmp'], ['prep', 'cmp', 'reset'], ['reset', 'reset', 'end'], ['total', 'request', 'end'],
+  ];
+  const out = {};
+  for (const [name, a, b] of steps) if (m[a] !== undefined && m[b] !== undefined) out[name] = +(m[b] - m[a]).toFixed(1);
+  return out;
 }
 
 export const FORWARD_FRAMES = 420;

@@ -3,16 +3,30 @@
 // exact and Gaussian fields, one for the learned U-net (warmed up while the page is idle), one
 // for the library's warnings about maps larger than the paper's (slow there).
 import init, { Planner } from '../pkg/heatplan.js';
-import { computePlan, computeHeat, transfers } from './fields.js';
+import { computePlan, computeHeat, exportHeat, transfers, clock } from './fields.js';
 
-const ready = init({ module_or_path: new URL('../pkg/heatplan_bg.wasm', import.meta.url) });
+// The page hands over its compiled module first ({module}): one compilation for the page and its
+// workers, and code the engine has optimised in one of them serves all (a worker started to
+// take over a job computes at full speed at once). Without it, the worker loads the wasm itself.
+let ready = null;
+const boot = (module) => (ready ??= init({ module_or_path: module ?? new URL('../pkg/heatplan_bg.wasm', import.meta.url) }));
 let planner = null;
 
 self.onmessage = async (e) => {
   const job = e.data;
+  const received = clock();
+  if (job.module) {
+    boot(job.module);
+    return;
+  }
   try {
-    await ready;
+    await boot();
     if (!planner) planner = new Planner();
+    if (job.ping) {
+      // A spare worker: loaded and ready for a job.
+      self.postMessage({ ready: true });
+      return;
+    }
     if (job.notes) {
       // The library's warnings about a large map (the page's notes line).
       planner.set_map_sized(job.width, job.height, job.radius, job.mask, job.goals, job.startsKind, job.starts);
@@ -36,10 +50,14 @@ self.onmessage = async (e) => {
       self.postMessage(heat, transfers(heat));
       return;
     }
-    const plan = computePlan(planner, job);
+    // The plan first (the page installs it and starts the run), then the heat for the overlay:
+    // the exact field's, computed with the plan, is only exported here.
+    const plan = computePlan(planner, job, false);
+    plan.marks.received = received;
+    plan.marks.sent = clock();
     self.postMessage(plan, transfers(plan));
-    if (!plan.heat && job.phase !== 'plan') {
-      const heat = computeHeat(planner, job);
+    if (job.phase !== 'plan') {
+      const heat = job.field === 'exact' ? exportHeat(planner, job) : computeHeat(planner, job);
       self.postMessage(heat, transfers(heat));
     }
   } catch (err) {
