@@ -623,8 +623,9 @@ impl Session {
         })
     }
 
-    /// Load the embedded learned heat-kernel U-net once (unless other weights were handed over).
-    fn load_learned(&mut self) -> Result<(), String> {
+    /// Load the embedded learned heat-kernel U-net once (unless other weights were handed over):
+    /// a front end may load it ahead of the first learned field (the page's spare worker).
+    pub fn load_learned(&mut self) -> Result<(), String> {
         if self.learned.is_none() {
             self.learned = Some(LearnedField::pretrained().map_err(|e| format!("learned: {e}"))?);
         }

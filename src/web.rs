@@ -203,6 +203,10 @@ impl Planner {
     pub fn compute_field(&mut self) -> R<()> {
         self.0.compute_field().map_err(e)
     }
+    /// Load the embedded U-net now, without running it (a worker kept ready for learned fields).
+    pub fn load_learned(&mut self) -> R<()> {
+        self.0.load_learned().map_err(e)
+    }
     /// Run the U-net `passes` times (load and tier-up); returns the last pass in ms.
     pub fn warm_up(&mut self, passes: usize) -> R<f64> {
         let mut last = 0.0;

@@ -223,3 +223,61 @@ fn particle_state_is_the_one_classification() {
     assert_eq!(ParticleState::Reached(3).kind(), ParticleKind::Reached);
     assert_eq!(heatplan::metrics::classify(&scene, [10.0, 10.0], [30.0, 30.0]), heatplan::metrics::Outcome::Failed);
 }
+
+/// The page computes a field in a worker's session and installs it in another one (export_field,
+/// import_field): the levels come across exactly, the run on them is the same, and the heat
+/// export is level-major with each level normalised.
+#[test]
+fn a_field_exported_and_imported_gives_the_same_levels_and_run() {
+    let grid = Grid::new(96, 80).unwrap();
+    let mask: Vec<bool> = (0..grid.cells()).map(|c| (40..46).contains(&(c % 96)) && !(36..44).contains(&(c / 96))).collect();
+    let goals = vec![[80.0, 40.0], [12.0, 70.0]];
+    let starts = Starts::Rect([4.0, 4.0, 30.0, 30.0]);
+    let mut worker = Session::new();
+    worker.set_map_of(grid, 1, mask.clone(), goals.clone(), starts.clone()).unwrap();
+    worker.compute().unwrap();
+    let data = worker.export_field().unwrap();
+    assert_eq!(data.len(), worker.geometry().field_len);
+    let heat = worker.export_heat().unwrap();
+    assert_eq!(heat.len(), LEVELS * grid.cells());
+    for i in 0..LEVELS {
+        let level = &heat[i * grid.cells()..(i + 1) * grid.cells()];
+        assert!((level.iter().map(|&v| v as f64).sum::<f64>() - 1.0).abs() < 1e-4, "level {} sums to 1", i + 1);
+        assert_eq!(level, worker.heat(i + 1).unwrap().as_slice());
+    }
+    let mut page = Session::new();
+    page.set_map_of(grid, 1, mask, goals, starts).unwrap();
+    page.import_field(&data).unwrap();
+    for level in 1..=LEVELS {
+        assert_eq!(page.score(level).unwrap(), worker.score(level).unwrap(), "level {level}");
+    }
+    let mut bad = data.clone();
+    bad[7] = f32::NAN;
+    assert_eq!(err(page.import_field(&bad)), "field: non-finite value at index 7");
+    worker.reset(500, 9).unwrap();
+    page.reset(500, 9).unwrap();
+    while worker.step(50).unwrap() > 0 {
+        page.step(50).unwrap();
+        assert_eq!(page.sampler().unwrap().positions(), worker.sampler().unwrap().positions());
+    }
+    assert_eq!(page.counts(), worker.counts());
+}
+
+/// A spare worker loads the U-net ahead of its first job (load_learned): the field it then
+/// computes is the one a fresh session computes.
+#[test]
+fn loading_the_learned_field_ahead_gives_the_same_field() {
+    if !Session::has_learned() {
+        return;
+    }
+    let mut ahead = Session::new();
+    ahead.load_learned().unwrap();
+    ahead.set_map(corridor(), vec![[60.0, 32.0]], Starts::Anywhere).unwrap();
+    ahead.set_field(FieldKind::Learned);
+    ahead.compute_field().unwrap();
+    let mut fresh = Session::new();
+    fresh.set_map(corridor(), vec![[60.0, 32.0]], Starts::Anywhere).unwrap();
+    fresh.set_field(FieldKind::Learned);
+    fresh.compute_field().unwrap();
+    assert_eq!(ahead.export_field().unwrap(), fresh.export_field().unwrap());
+}

@@ -147,6 +147,12 @@ try {
     result.replan[field] = {
       goalMoveMs: { median: ms[ms.length >> 1], max: ms[ms.length - 1], all: ms.map((v) => +v.toFixed(1)) },
       computeMs: samples.map((s) => +s.computeMs.toFixed(1)),
+      // What the page adds to the worker's compute (waits, messages, installing): less
+      // sensitive to the load of the machine than the re-plan itself.
+      overheadMs: (() => {
+        const o = samples.map((s) => s.ms - s.computeMs).sort((a, b) => a - b);
+        return { median: +o[o.length >> 1].toFixed(1), all: o.map((v) => +v.toFixed(1)) };
+      })(),
       strokeMs: stroke.map((s) => +s.ms.toFixed(1)),
       strokeSinceFirstEditMs: stroke.map((s) => +s.sinceFirstEdit.toFixed(1)),
       mode: samples[0].mode,

@@ -107,13 +107,20 @@ function layersFor(which) {
 }
 
 let layersKey = '';
-function refreshLayers(force = false) {
+/** `marksOnly`: only goals changed (see View.setLayers). */
+function refreshLayers(force = false, marksOnly = false) {
   const key = [eng.mapVersion, eng.fieldVersion, currentLevel(), $('bg').checked, $('heat').checked, $('quiver').checked, eng.compare, view.cell, eng.geom.width, eng.geom.height].join(':');
   if (!force && key === layersKey) return;
   layersKey = key;
-  view.setLayers(teach ? teach.layers('main', layersFor('main'), currentLevel()) : layersFor('main'));
-  if (eng.compare) cmpView.setLayers(layersFor('cmp'));
+  const opts = { marksOnly };
+  view.setLayers(teach ? teach.layers('main', layersFor('main'), currentLevel()) : layersFor('main'), opts);
+  if (eng.compare) cmpView.setLayers(layersFor('cmp'), opts);
 }
+
+// Edits that move, add or remove goals only: the map layer (obstacles, insulators, the heat and
+// arrows of the plan in place) stays until the new plan is in, unless it shows the network's
+// image, which draws the goals.
+const GOAL_EDITS = new Set(['goal', 'goal-move', 'goal-remove']);
 
 function fitCanvases() {
   const wrap = $('canvases');
@@ -208,7 +215,8 @@ let lastSavedJSON = null;
 const keep = { where: 'url', urlLength: 0 }; // where the map is kept: 'url', 'local' or 'page'
 function scheduleSave() {
   clearTimeout(saveTimer);
-  saveTimer = setTimeout(saveNow, 250);
+  // Not while a plan is computed: the page would take the worker's answer that much later.
+  saveTimer = setTimeout(() => (eng.svc.planning() ? scheduleSave() : saveNow()), 250);
 }
 
 /** The fragment's keys (#a=1&b=2), decoded. */
@@ -403,7 +411,7 @@ function wire() {
       scheduleSave();
     }
     view.clearTrails();
-    refreshLayers(true);
+    refreshLayers(true, GOAL_EDITS.has(e.detail.reason) && !$('bg').checked);
   });
   eng.addEventListener('plan', () => {
     if (messageKind === 'plan' && !eng.error) show(null);

@@ -119,8 +119,7 @@ class FieldService {
     this.queued = null; // latest job waiting (older waiting jobs are dropped: coalescing)
     this.inline = null;
     this.workers = {}; // 'fast' (exact, Gaussian), 'learned' and 'notes' (validation of large maps)
-    this.spare = null; // {worker, ready}: a second 'fast' worker, started when the page is idle
-    this.spareAsked = false;
+    this.spares = {}; // per worker kind ('fast', 'learned'): {worker, ready} (see askSpare)
     this.superseded = 0; // plans dropped midway for a newer edit's (their worker ended)
     this.mode = 'inline';
     this.warm = null; // learned warm-up: null, 'running', {ms} or {error}
@@ -138,18 +137,19 @@ class FieldService {
       }
       w.onmessage = (e) => {
         const d = e.data;
-        if (d.warm) this.warm = d;
-        else if (d.ready) {
-          if (this.spare && this.spare.worker === w) this.spare.ready = true;
-        } else if (d.notesFor) this.notesDone(d);
+        if (d.ready) {
+          const spare = Object.values(this.spares).find((sp) => sp.worker === w);
+          if (spare) spare.ready = true;
+        } else if (d.warm) this.warm = d;
+        else if (d.notesFor) this.notesDone(d);
         else this.message(d);
       };
       w.onerror = (e) => {
         // A module worker that fails to start: fall back to the main thread.
         e.preventDefault?.();
-        for (const other of [...Object.values(this.workers), this.spare && this.spare.worker]) if (other && other !== w) other.terminate();
+        for (const other of [...Object.values(this.workers), ...Object.values(this.spares).map((sp) => sp.worker)]) if (other !== w) other.terminate();
         this.workers = {};
-        this.spare = null;
+        this.spares = {};
         this.mode = 'inline';
         const job = this.busy;
         this.busy = null;
@@ -171,39 +171,41 @@ class FieldService {
     return true;
   }
 
+  /** The worker kind of a field's plan. */
+  static kindOf(field) {
+    return field === 'learned' || field === 'learned-gaussian' ? 'learned' : 'fast';
+  }
+
   /**
-   * Start the spare 'fast' worker when the page is idle (once a plan is in). The wasm cannot be
-   * stopped midway, so a newer edit that comes while an exact or Gaussian plan is computed
-   * hands its job to the spare and ends the worker of the plan nobody wants any more, instead
-   * of waiting for it (on a 256 x 256 map, most of a re-plan); the next spare starts at the
-   * next idle time, so a long drag still gets its plans one after the other.
+   * Start a spare worker of `kind` ('fast': exact and Gaussian fields, 'learned': the U-nets,
+   * with the embedded one loaded) once a plan of that kind is in. The wasm cannot be stopped
+   * midway, so a newer edit that comes while a plan is computed hands its job to the spare and
+   * ends the worker of the plan nobody wants any more, instead of waiting for it (half a plan
+   * on average: on a 256 x 256 map, 50-150 ms). The spare loads in its own thread with the
+   * page's compiled module (a few ms of work); the next one starts when the next plan is in, so
+   * a long drag still gets its plans one after the other.
    */
-  askSpare() {
-    if (this.spare || this.spareAsked || this.mode !== 'worker') return;
-    this.spareAsked = true;
-    const start = () => {
-      this.spareAsked = false;
-      if (this.spare || this.mode !== 'worker') return;
-      const w = this.newWorker();
-      if (!w) return;
-      this.spare = { worker: w, ready: false };
-      w.postMessage({ ping: true });
-    };
-    if (typeof requestIdleCallback === 'function') requestIdleCallback(start, { timeout: 2000 });
-    else setTimeout(start, 500);
+  askSpare(kind) {
+    if (this.spares[kind] || this.mode !== 'worker' || !this.workers[kind]) return;
+    const w = this.newWorker();
+    if (!w) return;
+    this.spares[kind] = { worker: w, ready: false };
+    w.postMessage({ ping: true, learned: kind === 'learned' });
   }
 
   /** Hand `job` to the ready spare and end the worker computing the plan in flight (see askSpare). */
   supersede(job) {
-    const old = this.busy;
-    const fast = this.workers.fast;
-    if (!this.spare || !this.spare.ready || this.workerFor(old.field) !== fast || this.workerFor(job.field) !== fast) return false;
-    fast.terminate();
-    this.workers.fast = this.spare.worker;
-    this.spare = null;
+    const kind = FieldService.kindOf(this.busy.field);
+    const spare = this.spares[kind];
+    if (!spare || !spare.ready || FieldService.kindOf(job.field) !== kind || this.workerFor(job.field) !== this.workers[kind]) return false;
+    this.workers[kind].terminate();
+    this.workers[kind] = spare.worker;
+    delete this.spares[kind];
     this.busy = null;
     this.queued = null;
-    this.heating = null; // its heat came from the ended worker too: the overlay keeps the last one
+    // An exact or Gaussian plan's heat came from the ended worker too: the overlay keeps the
+    // last one. (A learned plan's heat comes from the 'fast' worker: it is dropped on arrival.)
+    if (kind === 'fast') this.heating = null;
     this.superseded++;
     this.request(job);
     return true;
@@ -343,7 +345,7 @@ class FieldService {
     this.onPlan(job, res);
     if (!res.heat && job.heated) this.onHeat(job, job.heated);
     this.flushNotes();
-    if (!res.error) this.askSpare();
+    if (!res.error) this.askSpare(FieldService.kindOf(job.field));
   }
 }
 
@@ -504,12 +506,11 @@ export class Engine extends EventTarget {
   }
 
   /**
-   * Insulators and goal states of the current (edited) map, from the library; its warnings at
+   * Insulators and goal states of the current (edited) map (after syncProbe), from the library; its warnings at
    * once on a map of the paper's size or smaller, from the notes worker on a larger one or when
    * they were slow to check (the last ones are kept until they arrive).
    */
   mapInfo() {
-    this.syncProbe();
     let warnings = this.info ? this.info.warnings : [];
     if (this.geom.cells <= LIMITS.cells && !this.notesSlow) {
       const t0 = performance.now();
@@ -551,16 +552,25 @@ export class Engine extends EventTarget {
       this.readFrame();
     }
     try {
-      this.info = this.mapInfo();
+      this.syncProbe(); // the library's check of the edited map (throws with its message)
       this.error = null;
     } catch (e) {
       this.error = errorMessage(e);
       this.emit('error', this.error);
       return;
     }
-    // The plan first: the worker computes it while the page redraws the edited map.
+    // The plan first: the worker computes it while the page looks at the map (its insulators,
+    // goal states and notes) and redraws it.
     this.requestPlan();
+    try {
+      this.info = this.mapInfo();
+    } catch (e) {
+      this.error = errorMessage(e);
+      this.emit('error', this.error);
+      return;
+    }
     this.emit('map', { reason });
+    this.lastJob.marks.redrawn = clock();
   }
 
   requestPlan() {
@@ -573,18 +583,21 @@ export class Engine extends EventTarget {
       mask: this.mask.slice(), goals: this.goalsArray(), mapVersion: this.mapVersion,
     };
     this.editedAt = null;
+    this.lastJob = job;
+    if (job.field !== 'learned-gaussian') this.svc.request(job);
+    else {
+      // The baseline's weights travel with the job (the worker loads them once).
+      loadGaussianWeights().then((w) => {
+        if (job.id !== this.reqId) return; // a newer request took over
+        job.weights = w;
+        this.svc.request(job);
+      }, (e) => {
+        this.error = `learned-gaussian: ${errorMessage(e)}`;
+        this.pendingSince = null;
+        this.emit('error', this.error);
+      });
+    }
     this.emit('planning');
-    if (job.field !== 'learned-gaussian') return this.svc.request(job);
-    // The baseline's weights travel with the job (the worker loads them once).
-    loadGaussianWeights().then((w) => {
-      if (job.id !== this.reqId) return; // a newer request took over
-      job.weights = w;
-      this.svc.request(job);
-    }, (e) => {
-      this.error = `learned-gaussian: ${errorMessage(e)}`;
-      this.pendingSince = null;
-      this.emit('error', this.error);
-    });
   }
 
   install(job, res) {
@@ -935,6 +948,8 @@ function phases(m) {
     ['heat', 'map', 'heat'], ['field', m.heat ? 'heat' : 'map', 'field'], ['export', 'field', 'done'], ['post', 'done', 'sent'],
     ['back', 'sent', 'got'], ['toInstall', 'got', 'install'], ['mainMap', 'install', 'mainMap'], ['mainImport', 'mainMap', 'mainImport'],
     ['cmp', 'mainImport', 'cmp'], ['prep', 'cmp', 'reset'], ['reset', 'reset', 'end'], ['total', 'request', 'end'],
+    // On the page while the worker computes: the 'planning' and 'map' events (the edited map redrawn).
+    ['redraw', 'request', 'redrawn'],
   ];
   const out = {};
   for (const [name, a, b] of steps) if (m[a] !== undefined && m[b] !== undefined) out[name] = +(m[b] - m[a]).toFixed(1);

@@ -41,6 +41,10 @@ const HEAT_LUT = (() => {
   return lut;
 })();
 
+// The cached map layer is read back (getImageData) each time it changes, for the particles'
+// pixels: kept in memory, so that the read is a copy and not a wait for the GPU.
+const BASE_CONTEXT = { willReadFrequently: true };
+
 function small(w, h) {
   const c = document.createElement('canvas');
   c.width = w;
@@ -114,8 +118,15 @@ export class View {
   /**
    * Map-side layers: {width, height, scale, mask, insulators, background (the network's RGBA
    * image, square, or null), heat, score, sigma, starts, goals, goalStates, quiver}.
+   * `marksOnly`: only the goals and their states changed, which are drawn over the cached map
+   * layer each frame: that layer is kept (on a goal move it is redrawn once, with the new heat).
    */
-  setLayers(layers) {
+  setLayers(layers, { marksOnly = false } = {}) {
+    const L = this.layers;
+    if (marksOnly && L && L.width === layers.width && L.height === layers.height && L.scale === layers.scale) {
+      this.layers = layers;
+      return;
+    }
     if (layers.width && layers.height) this.setGrid(layers.width, layers.height, layers.scale);
     this.layers = layers;
     this.baseDirty = true;
@@ -134,7 +145,7 @@ export class View {
     const cells = cols * rows;
     const cell = this.cell;
     const mark = this.mark;
-    const ctx = this.base.getContext('2d');
+    const ctx = this.base.getContext('2d', BASE_CONTEXT);
     ctx.imageSmoothingEnabled = false;
     ctx.globalAlpha = 1;
     ctx.fillStyle = COLOURS.paper;
@@ -343,7 +354,7 @@ export class View {
     const px = this.canvas.width;
     const py = this.canvas.height;
     if (!this.base32 || this.frameData.width !== px || this.frameData.height !== py) {
-      const data = this.base.getContext('2d').getImageData(0, 0, px, py);
+      const data = this.base.getContext('2d', BASE_CONTEXT).getImageData(0, 0, px, py);
       this.base32 = new Uint32Array(data.data.buffer);
       this.frameData = new ImageData(px, py);
       this.frame32 = new Uint32Array(this.frameData.data.buffer);

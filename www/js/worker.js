@@ -23,7 +23,9 @@ self.onmessage = async (e) => {
     await boot();
     if (!planner) planner = new Planner();
     if (job.ping) {
-      // A spare worker: loaded and ready for a job.
+      // A spare worker: loaded (a learned one with its U-net; the code the engine optimised
+      // comes with the page's module) and ready for a job.
+      if (job.learned) planner.load_learned();
       self.postMessage({ ready: true });
       return;
     }
@@ -61,6 +63,7 @@ self.onmessage = async (e) => {
       self.postMessage(heat, transfers(heat));
     }
   } catch (err) {
+    if (job.ping) return; // a spare that cannot load stays unused
     if (job.notes) self.postMessage({ notesFor: job.id, warnings: [String(err && err.message ? err.message : err)] });
     else if (job.warm) self.postMessage({ warm: true, error: String(err && err.message ? err.message : err) });
     else self.postMessage({ id: job.id, error: String(err && err.message ? err.message : err) });
