@@ -269,6 +269,13 @@ class FieldService {
    * their own and come back later (`onNotes`), never in the way of a stroke or a re-plan.
    */
   notes(job) {
+    // Notes in flight are of a map that has changed since: their worker ends (it would share
+    // the cores with the new plan), and a new one starts after the plan.
+    if (this.notesBusy && this.workers.notes) {
+      this.workers.notes.terminate();
+      delete this.workers.notes;
+      this.notesBusy = null;
+    }
     this.notesQueued = job;
     // After the plan this edit asks for (requested right after the notes): the notes are not
     // needed to start the run, and their worker would take a core from the field's.
