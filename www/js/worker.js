@@ -1,7 +1,8 @@
 // Field worker: computes the score fields and the heat kernel off the main thread, so the page
-// keeps drawing while a stroke or a goal move re-plans. The page runs up to three: one for the
-// exact and Gaussian fields, one for the learned U-net (warmed up while the page is idle), one
-// for the library's warnings about maps larger than the paper's (slow there).
+// keeps drawing while a stroke or a goal move re-plans. The page runs one for the exact and
+// Gaussian fields, one for the learned U-net (warmed up while the page is idle), one for the
+// library's warnings about maps larger than the paper's (slow there), and a spare of each of
+// the first two that takes over from a plan a newer edit made stale (js/engine.js, askSpare).
 import init, { Planner } from '../pkg/heatplan.js';
 import { computePlan, computeHeat, exportHeat, transfers, clock } from './fields.js';
 
