@@ -115,6 +115,7 @@ try {
       continue;
     }
     await page.keyboard.press('g');
+    const superseded0 = await page.evaluate(() => window.heatplan.engine.svc.superseded ?? 0);
     const samples = [];
     let goal = [52, 32];
     for (let k = 0; k < 6; k++) {
@@ -131,6 +132,8 @@ try {
       const r = await page.evaluate(() => window.heatplan.replans().slice(-1)[0]);
       samples.push(r);
     }
+    // Plans of the goal moves' intermediate positions dropped midway for the next one's.
+    const superseded = (await page.evaluate(() => window.heatplan.engine.svc.superseded ?? 0)) - superseded0;
     // A brush stroke, too.
     await page.keyboard.press('b');
     const n0 = await page.evaluate(() => window.heatplan.replans().length);
@@ -156,7 +159,7 @@ try {
       strokeMs: stroke.map((s) => +s.ms.toFixed(1)),
       strokeSinceFirstEditMs: stroke.map((s) => +s.sinceFirstEdit.toFixed(1)),
       mode: samples[0].mode,
-      superseded: await page.evaluate(() => window.heatplan.engine.svc.superseded),
+      superseded,
       // Where the time of a goal move's re-plan goes (the engine's timeline, ms): the median
       // of each phase, and every sample's.
       phasesMedian: medians(samples.map((s) => s.phases || {})),
