@@ -3,7 +3,7 @@
 // reports the state. No part of the method is computed here: JavaScript only moves data.
 
 import init, * as wasm from '../pkg/heatplan.js';
-import { computePlan, computeHeat } from './fields.js';
+import { computePlan, computeHeat, clock } from './fields.js';
 
 const WASM_URL = new URL('../pkg/heatplan_bg.wasm', import.meta.url);
 // The Gaussian-diffusion baseline's U-net is not embedded in the wasm (it would add 1 MB for
@@ -24,6 +24,21 @@ export function loadGaussianWeights() {
 }
 let wasmReady = null;
 let memory = null;
+let wasmModule = null; // the compiled module, handed to the field workers
+
+/** Compile the module (streaming when the server sends it as application/wasm). */
+async function compileWasm(url) {
+  if (typeof WebAssembly.compileStreaming === 'function') {
+    try {
+      return await WebAssembly.compileStreaming(fetch(url));
+    } catch (_) {
+      // Another MIME type (or no streaming): compile the bytes.
+    }
+  }
+  const res = await fetch(url);
+  if (!res.ok) throw new Error(`failed to fetch Wasm: ${res.status} ${res.statusText} fetching '${res.url}'`);
+  return WebAssembly.compile(await res.arrayBuffer());
+}
 
 // Limits and sizes, read from the wasm library when it loads (live bindings: importers see the
 // values once loadWasm() has resolved; nothing here restates a number of the library).
@@ -44,7 +59,10 @@ export let STATUS = null;
 /** Load the wasm module once per page (idempotent). */
 export function loadWasm() {
   if (!wasmReady) {
-    wasmReady = init({ module_or_path: WASM_URL }).then((exports) => {
+    wasmReady = compileWasm(WASM_URL).then((module) => {
+      wasmModule = module;
+      return init({ module_or_path: module });
+    }).then((exports) => {
       memory = exports.memory;
       LIMITS = wasm.limits();
       ({ size: SIZE, cells: CELLS, levels: LEVELS, itersPerLevel: ITERS_PER_LEVEL, maxGoals: MAX_GOALS, trainedMaxGoals: TRAINED_MAX_GOALS, maxParticles: MAX_PARTICLES, maxRadius: MAX_RADIUS, minSide: MIN_SIDE, maxSide: MAX_SIDE } = LIMITS);
@@ -96,36 +114,101 @@ class FieldService {
     this.onNotes = onNotes;
     this.notesBusy = null; // validation notes of a large map, in their own worker (coalesced too)
     this.notesQueued = null;
-    this.busy = null; // job in flight
+    this.busy = null; // job whose plan is being computed
+    this.heating = null; // job whose plan is in and whose heat (for the overlay) is still coming
     this.queued = null; // latest job waiting (older waiting jobs are dropped: coalescing)
     this.inline = null;
     this.workers = {}; // 'fast' (exact, Gaussian), 'learned' and 'notes' (validation of large maps)
+    this.spares = {}; // per worker kind ('fast', 'learned'): {worker, ready} (see askSpare)
+    this.superseded = 0; // plans dropped midway for a newer edit's (their worker ended)
     this.mode = 'inline';
     this.warm = null; // learned warm-up: null, 'running', {ms} or {error}
     if (this.spawn('fast')) this.mode = 'worker';
   }
 
-  /** Start a worker; false when the browser refuses (e.g. a cross-origin embed). */
-  spawn(name) {
-    if (this.workers[name]) return true;
-    if (this.mode === 'inline' && name !== 'fast') return false;
+  /** A field worker, or null when the browser refuses (e.g. a cross-origin embed). */
+  newWorker() {
     try {
       const w = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
-      w.onmessage = (e) => (e.data.warm ? (this.warm = e.data) : e.data.notesFor ? this.notesDone(e.data) : this.message(e.data));
+      try {
+        if (wasmModule) w.postMessage({ module: wasmModule });
+      } catch (_) {
+        // A browser that cannot send a compiled module: the worker loads the wasm itself.
+      }
+      w.onmessage = (e) => {
+        const d = e.data;
+        if (d.ready) {
+          const spare = Object.values(this.spares).find((sp) => sp.worker === w);
+          if (spare) spare.ready = true;
+        } else if (d.warm) this.warm = d;
+        else if (d.notesFor) this.notesDone(d);
+        else this.message(d);
+      };
       w.onerror = (e) => {
         // A module worker that fails to start: fall back to the main thread.
         e.preventDefault?.();
+        for (const other of [...Object.values(this.workers), ...Object.values(this.spares).map((sp) => sp.worker)]) if (other !== w) other.terminate();
         this.workers = {};
+        this.spares = {};
         this.mode = 'inline';
         const job = this.busy;
         this.busy = null;
         if (job) this.request(job);
       };
-      this.workers[name] = w;
-      return true;
+      return w;
     } catch (_) {
-      return false;
+      return null;
     }
+  }
+
+  /** Start a worker; false when the browser refuses. */
+  spawn(name) {
+    if (this.workers[name]) return true;
+    if (this.mode === 'inline' && name !== 'fast') return false;
+    const w = this.newWorker();
+    if (!w) return false;
+    this.workers[name] = w;
+    return true;
+  }
+
+  /** The worker kind of a field's plan. */
+  static kindOf(field) {
+    return field === 'learned' || field === 'learned-gaussian' ? 'learned' : 'fast';
+  }
+
+  /**
+   * Start a spare worker of `kind` ('fast': exact and Gaussian fields, 'learned': the U-nets,
+   * with the embedded one loaded) once a plan of that kind is in. The wasm cannot be stopped
+   * midway, so a newer edit that comes while a plan is computed hands its job to the spare and
+   * ends the worker of the plan nobody wants any more, instead of waiting for it (half a plan
+   * on average: on a 256 x 256 map, 50-150 ms). The spare loads in its own thread with the
+   * page's compiled module (a few ms of work); the next one starts when the next plan is in, so
+   * a long drag still gets its plans one after the other.
+   */
+  askSpare(kind) {
+    if (this.spares[kind] || this.mode !== 'worker' || !this.workers[kind]) return;
+    const w = this.newWorker();
+    if (!w) return;
+    this.spares[kind] = { worker: w, ready: false };
+    w.postMessage({ ping: true, learned: kind === 'learned' });
+  }
+
+  /** Hand `job` to the ready spare and end the worker computing the plan in flight (see askSpare). */
+  supersede(job) {
+    const kind = FieldService.kindOf(this.busy.field);
+    const spare = this.spares[kind];
+    if (!spare || !spare.ready || FieldService.kindOf(job.field) !== kind || this.workerFor(job.field) !== this.workers[kind]) return false;
+    this.workers[kind].terminate();
+    this.workers[kind] = spare.worker;
+    delete this.spares[kind];
+    this.busy = null;
+    this.queued = null;
+    // An exact or Gaussian plan's heat came from the ended worker too: the overlay keeps the
+    // last one. (A learned plan's heat comes from the 'fast' worker: it is dropped on arrival.)
+    if (kind === 'fast') this.heating = null;
+    this.superseded++;
+    this.request(job);
+    return true;
   }
 
   /** Load the U-net and let the engine optimise it, in its own worker, before it is needed. */
@@ -143,22 +226,28 @@ class FieldService {
 
   request(job) {
     if (this.busy) {
+      if (!this.busy.planned && this.supersede(job)) return;
       this.queued = job;
       return;
     }
     this.busy = job;
+    job.marks.posted = clock();
     const worker = this.workerFor(job.field);
     if (worker) {
-      const msg = (phase) => ({
-        id: job.id, field: job.field, startsKind: job.startsKind, phase, weights: job.weights,
-        width: job.width, height: job.height, radius: job.radius, compare: job.compare,
-        mask: job.mask.slice(), goals: job.goals.slice(), starts: job.starts.slice(),
-      });
+      // Each message gets its own copies of the arrays and hands them over (no second copy).
+      const post = (w, phase) => {
+        const m = {
+          id: job.id, field: job.field, startsKind: job.startsKind, phase, weights: job.weights,
+          width: job.width, height: job.height, radius: job.radius, compare: job.compare,
+          mask: job.mask.slice(), goals: job.goals.slice(), starts: job.starts.slice(),
+        };
+        w.postMessage(m, [m.mask.buffer, m.goals.buffer, m.starts.buffer]);
+      };
       if (worker !== this.workers.fast) {
         // Learned: the U-net in its worker, the heat kernel (overlay) in the other, in parallel.
-        worker.postMessage(msg('plan'));
-        this.workers.fast.postMessage(msg('heat'));
-      } else worker.postMessage(msg('both'));
+        post(worker, 'plan');
+        post(this.workers.fast, 'heat');
+      } else post(worker, 'both');
     } else {
       // Let the current frame finish first; the heat follows in a later task.
       setTimeout(() => {
@@ -169,16 +258,34 @@ class FieldService {
     }
   }
 
+  /** Is a plan being computed or waiting? (The notes wait for it: they would share the cores.) */
+  planning() {
+    return this.busy !== null || this.queued !== null;
+  }
+
   /**
    * The library's warnings about a map (goals near walls, unreachable goals, the start region):
    * on a large map they take a large part of a second, so they are computed in a worker of
    * their own and come back later (`onNotes`), never in the way of a stroke or a re-plan.
    */
   notes(job) {
-    if (this.notesBusy) {
-      this.notesQueued = job;
-      return;
+    // Notes in flight are of a map that has changed since: their worker ends (it would share
+    // the cores with the new plan), and a new one starts after the plan.
+    if (this.notesBusy && this.workers.notes) {
+      this.workers.notes.terminate();
+      delete this.workers.notes;
+      this.notesBusy = null;
     }
+    this.notesQueued = job;
+    // After the plan this edit asks for (requested right after the notes): the notes are not
+    // needed to start the run, and their worker would take a core from the field's.
+    queueMicrotask(() => this.flushNotes());
+  }
+
+  flushNotes() {
+    if (this.notesBusy || !this.notesQueued || this.planning()) return;
+    const job = this.notesQueued;
+    this.notesQueued = null;
     this.notesBusy = job;
     const msg = {
       notes: true, id: job.id, width: job.width, height: job.height, radius: job.radius, startsKind: job.startsKind,
@@ -203,9 +310,7 @@ class FieldService {
   notesDone(res) {
     this.notesBusy = null;
     this.onNotes(res);
-    const next = this.notesQueued;
-    this.notesQueued = null;
-    if (next) this.notes(next);
+    this.flushNotes();
   }
 
   inlineCall(fn, job) {
@@ -217,26 +322,37 @@ class FieldService {
     }
   }
 
+  /**
+   * A worker's answer: a job's plan, or its heat (for the overlay), which may come before the
+   * plan (learned fields: parallel workers) or after it. Once the plan is in, the next job
+   * waiting is sent at once (before this plan is installed: the workers compute it meanwhile);
+   * a worker answers its messages in order, so the heat still comes.
+   */
   message(res) {
+    if (res.marks) res.marks.got = clock();
+    if (res.heatOnly) {
+      const job = [this.busy, this.heating].find((j) => j && j.id === res.id);
+      if (!job) return;
+      job.heated = res;
+      if (job.planned) {
+        this.heating = null;
+        this.onHeat(job, res);
+      }
+      return;
+    }
     const job = this.busy;
     if (!job || res.id !== job.id) return;
-    if (res.heatOnly) {
-      job.heated = res;
-      // The heat may come before the plan (parallel workers): keep it until the plan is in.
-      if (job.planned) this.onHeat(job, res);
-    } else {
-      job.planned = true;
-      this.onPlan(job, res);
-      if (res.heat) job.heated = res;
-      else if (job.heated) this.onHeat(job, job.heated);
-    }
-    // The job is over once both its plan and its heat are there (or on an error).
-    if (res.error || (job.planned && job.heated)) {
-      this.busy = null;
-      const next = this.queued;
-      this.queued = null;
-      if (next) this.request(next);
-    }
+    job.planned = true;
+    this.busy = null;
+    if (res.heat) job.heated = res;
+    this.heating = res.error || job.heated ? null : job;
+    const next = this.queued;
+    this.queued = null;
+    if (next) this.request(next);
+    this.onPlan(job, res);
+    if (!res.heat && job.heated) this.onHeat(job, job.heated);
+    this.flushNotes();
+    if (!res.error) this.askSpare(FieldService.kindOf(job.field));
   }
 }
 
@@ -397,12 +513,11 @@ export class Engine extends EventTarget {
   }
 
   /**
-   * Insulators and goal states of the current (edited) map, from the library; its warnings at
+   * Insulators and goal states of the current (edited) map (after syncProbe), from the library; its warnings at
    * once on a map of the paper's size or smaller, from the notes worker on a larger one or when
    * they were slow to check (the last ones are kept until they arrive).
    */
   mapInfo() {
-    this.syncProbe();
     let warnings = this.info ? this.info.warnings : [];
     if (this.geom.cells <= LIMITS.cells && !this.notesSlow) {
       const t0 = performance.now();
@@ -432,6 +547,7 @@ export class Engine extends EventTarget {
 
   /** Call after any edit of mask / goals / starts: re-plans (coalesced). */
   mapChanged(reason = 'edit') {
+    this.editedAt = clock();
     this.mapVersion++;
     // A new map (loaded, imported, another size): the last run's particles belong to the old
     // one, so they go until the new plan is in (the status line says the fields are computed).
@@ -443,15 +559,25 @@ export class Engine extends EventTarget {
       this.readFrame();
     }
     try {
-      this.info = this.mapInfo();
+      this.syncProbe(); // the library's check of the edited map (throws with its message)
       this.error = null;
     } catch (e) {
       this.error = errorMessage(e);
       this.emit('error', this.error);
       return;
     }
-    this.emit('map', { reason });
+    // The plan first: the worker computes it while the page looks at the map (its insulators,
+    // goal states and notes) and redraws it.
     this.requestPlan();
+    try {
+      this.info = this.mapInfo();
+    } catch (e) {
+      this.error = errorMessage(e);
+      this.emit('error', this.error);
+      return;
+    }
+    this.emit('map', { reason });
+    this.lastJob.marks.redrawn = clock();
   }
 
   requestPlan() {
@@ -459,22 +585,26 @@ export class Engine extends EventTarget {
     const t0 = performance.now();
     if (this.pendingSince === null) this.pendingSince = t0;
     const job = {
-      id: ++this.reqId, t0, field: this.fieldKind, startsKind, starts,
+      id: ++this.reqId, t0, marks: { edit: this.editedAt ?? clock(), request: clock() }, field: this.fieldKind, startsKind, starts,
       width: this.geom.width, height: this.geom.height, radius: this.radius, compare: this.compare,
       mask: this.mask.slice(), goals: this.goalsArray(), mapVersion: this.mapVersion,
     };
+    this.editedAt = null;
+    this.lastJob = job;
+    if (job.field !== 'learned-gaussian') this.svc.request(job);
+    else {
+      // The baseline's weights travel with the job (the worker loads them once).
+      loadGaussianWeights().then((w) => {
+        if (job.id !== this.reqId) return; // a newer request took over
+        job.weights = w;
+        this.svc.request(job);
+      }, (e) => {
+        this.error = `learned-gaussian: ${errorMessage(e)}`;
+        this.pendingSince = null;
+        this.emit('error', this.error);
+      });
+    }
     this.emit('planning');
-    if (job.field !== 'learned-gaussian') return this.svc.request(job);
-    // The baseline's weights travel with the job (the worker loads them once).
-    loadGaussianWeights().then((w) => {
-      if (job.id !== this.reqId) return; // a newer request took over
-      job.weights = w;
-      this.svc.request(job);
-    }, (e) => {
-      this.error = `learned-gaussian: ${errorMessage(e)}`;
-      this.pendingSince = null;
-      this.emit('error', this.error);
-    });
   }
 
   install(job, res) {
@@ -485,16 +615,20 @@ export class Engine extends EventTarget {
       this.emit('error', res.error);
       return;
     }
+    const marks = { ...job.marks, ...res.marks, install: clock() };
     try {
       this.main.set_map_sized(job.width, job.height, job.radius, job.mask, job.goals, job.startsKind, job.starts);
+      marks.mainMap = clock();
       this.main.set_field(job.field);
       this.main.import_field(res.field);
+      marks.mainImport = clock();
       this.cmp.set_map_sized(job.width, job.height, job.radius, job.mask, job.goals, job.startsKind, job.starts);
       this.cmp.set_field('gaussian');
       if (res.gfield) this.cmp.import_field(res.gfield);
       else this.cmp.clear_run();
       this.main.set_rule(this.rule);
       this.cmp.set_rule(this.rule);
+      marks.cmp = clock();
     } catch (e) {
       this.error = errorMessage(e);
       this.emit('error', this.error);
@@ -527,7 +661,10 @@ export class Engine extends EventTarget {
     const play = this.autoplayNext || (this.planVersion === 0 ? this.running : !this.userPaused);
     if (this.autoplayNext) this.userPaused = false;
     this.autoplayNext = false;
+    marks.reset = clock();
     this.resetRun();
+    marks.end = clock();
+    this.replans[this.replans.length - 1].phases = phases(marks);
     this.running = play && !this.error;
     this.planVersion++;
     this.emit('plan', { latency, computeMs: res.ms });
@@ -803,6 +940,27 @@ export class Engine extends EventTarget {
       error: this.error,
     };
   }
+}
+
+/**
+ * A re-plan's timeline as durations (ms) between its marks (`clock()` in the page and the
+ * worker): the edit's own work before the request (the map's insulators and goal states, the
+ * notes of a small map), waiting behind another job, to the worker, its map, heat, field and export, back to
+ * the page, then the install (map and field of the main planner, the side-by-side planner) and
+ * the particle reset. Absent marks give no entry.
+ */
+function phases(m) {
+  const steps = [
+    ['edit', 'edit', 'request'], ['queued', 'request', 'posted'], ['toWorker', 'posted', 'received'], ['wait', 'received', 'start'], ['map', 'start', 'map'],
+    ['heat', 'map', 'heat'], ['field', m.heat ? 'heat' : 'map', 'field'], ['export', 'field', 'done'], ['post', 'done', 'sent'],
+    ['back', 'sent', 'got'], ['toInstall', 'got', 'install'], ['mainMap', 'install', 'mainMap'], ['mainImport', 'mainMap', 'mainImport'],
+    ['cmp', 'mainImport', 'cmp'], ['prep', 'cmp', 'reset'], ['reset', 'reset', 'end'], ['total', 'request', 'end'],
+    // On the page while the worker computes: the 'planning' and 'map' events (the edited map redrawn).
+    ['redraw', 'request', 'redrawn'],
+  ];
+  const out = {};
+  for (const [name, a, b] of steps) if (m[a] !== undefined && m[b] !== undefined) out[name] = +(m[b] - m[a]).toFixed(1);
+  return out;
 }
 
 export const FORWARD_FRAMES = 420;
