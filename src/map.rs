@@ -99,8 +99,10 @@ impl std::fmt::Display for Grid {
 /// The robot radius r (cells; the paper's is 1) sets two masks derived from the obstacles:
 /// the insulators, the obstacles dilated by r plus the frame (heat does not enter them, so
 /// they decide reachability and the field), and the blocked cells a particle's centre may not
-/// enter, the obstacles dilated by r - 1 (the collision check). With r = 1 these are the
-/// paper's: a 3 x 3 insulating rim and collisions with the obstacles themselves. Dilation by r
+/// enter, the obstacles dilated by r - 1 (the collision check) plus the rim cells through which
+/// a centre could pass from one component to another ([`close_rim_passages`]). With r = 1 these
+/// are the paper's: a 3 x 3 insulating rim and collisions with the obstacles themselves (and with
+/// the doors and cracks of one or two cells that the rim closes). Dilation by r
 /// takes every cell whose centre lies within r + 1/2 of an obstacle cell's centre (a 3 x 3
 /// square for r = 1).
 #[derive(Clone, Debug, PartialEq)]
@@ -130,8 +132,9 @@ impl Map {
             return Err(format!("radius {radius} is more than {MAX_RADIUS} cells"));
         }
         let insulator = insulators(grid, &obstacle, radius);
-        let blocked = if radius <= 1 { obstacle.clone() } else { dilate(grid, &obstacle, radius - 1) };
         let (component, n_components) = components(grid, &insulator);
+        let mut blocked = if radius <= 1 { obstacle.clone() } else { dilate(grid, &obstacle, radius - 1) };
+        close_rim_passages(grid, &insulator, &component, &mut blocked);
         Ok(Map { grid, radius, obstacle, blocked, insulator, component, n_components })
     }
 
@@ -282,6 +285,37 @@ pub fn dilate(grid: Grid, obstacle: &[bool], r: usize) -> Vec<bool> {
         }
     }
     out
+}
+
+/// Block the rim cells that would let a particle's centre pass where the heat does not: a rim
+/// cell (insulating, not blocked, not in the frame) whose 8 neighbours touch free cells of two
+/// components (a door the dilation closed) or of none (a crack between obstacles, one cell wide).
+/// What stays enterable is the rim along the walls of one component, so a particle can never
+/// move from one component to another, and sealed means sealed for the particles too.
+pub fn close_rim_passages(grid: Grid, insulator: &[bool], component: &[u32], blocked: &mut [bool]) {
+    let (w, h) = (grid.width, grid.height);
+    let closed: Vec<usize> = (0..grid.cells())
+        .filter(|&c| {
+            let (x, y) = grid.xy(c);
+            if !insulator[c] || blocked[c] || x < FRAME || y < FRAME || x >= w - FRAME || y >= h - FRAME {
+                return false;
+            }
+            let mut seen = 0u32;
+            for (dx, dy) in [(-1i64, -1i64), (0, -1), (1, -1), (-1, 0), (1, 0), (-1, 1), (0, 1), (1, 1)] {
+                let k = grid.idx((x as i64 + dx) as usize, (y as i64 + dy) as usize);
+                match (component[k], seen) {
+                    (0, _) => {}
+                    (n, 0) => seen = n,
+                    (n, s) if n != s => return true,
+                    _ => {}
+                }
+            }
+            seen == 0
+        })
+        .collect();
+    for c in closed {
+        blocked[c] = true;
+    }
 }
 
 /// Insulators: obstacles dilated by the robot radius plus the 2-cell frame.

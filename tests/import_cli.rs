@@ -217,12 +217,18 @@ const SAMPLES: [&str; 8] = [
 /// The samples whose free space survives the resampling to 128 and 256 cells under radius 1.
 const PLANNABLE: [&str; 4] = ["den101d.map", "AR0204SR.map", "AR0307SR.map", "ros-small-warehouse/map.yaml"];
 
-/// Of those, the (map, size) that meet the bar with seed 0 today. The others import, every
-/// particle can reach the goal, but the robust recipe (its drift clip of s px per iteration)
-/// leaves more than 0.5% of the particles away from it: AR0204SR at 128 (86%) and 256 (91%),
-/// AR0307SR at 256 (95%), the warehouse at 256 (85%); see the README's import section.
-const MEET_THE_BAR: [(&str, usize); 4] =
-    [("den101d.map", 128), ("den101d.map", 256), ("AR0307SR.map", 128), ("ros-small-warehouse/map.yaml", 128)];
+/// Of those, the (map, size) that meet the bar with seed 0: all of them since the rim passages
+/// that join components are blocked (session 5; AR0204SR and AR0307SR at 256 had 99%).
+const MEET_THE_BAR: [(&str, usize); 8] = [
+    ("den101d.map", 128),
+    ("den101d.map", 256),
+    ("AR0204SR.map", 128),
+    ("AR0204SR.map", 256),
+    ("AR0307SR.map", 128),
+    ("AR0307SR.map", 256),
+    ("ros-small-warehouse/map.yaml", 128),
+    ("ros-small-warehouse/map.yaml", 256),
+];
 
 fn meets_the_bar(p: &Planned) -> bool {
     p.success.is_some_and(|s| s >= 0.995) && p.stranded == 0 && p.at_unreachable == 0

@@ -173,3 +173,32 @@ fn start_problems_are_the_samplers_errors() {
     let (field, msg) = start_problem(&map, &Starts::Points(vec![[0.1, 32.0]]), 0.99).unwrap();
     assert_eq!((field.as_str(), msg.contains("bound")), ("starts[0]", true));
 }
+
+#[test]
+fn a_door_the_rim_closes_is_closed_for_the_particles_too() {
+    // A wall across the map with a 2-cell door: under radius 1 the door is all rim (the heat
+    // does not pass), and a particle's centre could once squeeze through it. The other side
+    // has its own goal, so the particles would reach a goal their start cannot reach.
+    let mut obstacle = vec![false; CELLS];
+    for x in 0..64 {
+        if !(30..32).contains(&x) {
+            obstacle[G.idx(x, 32)] = true;
+        }
+    }
+    let map = Map::new(obstacle);
+    for x in 30..32 {
+        assert!(map.insulators()[G.idx(x, 32)] && map.blocked()[G.idx(x, 32)], "door cell ({x}, 32) is open");
+    }
+    // The rim along one side's wall stays open to the particles.
+    assert!(map.insulators()[G.idx(10, 31)] && !map.blocked()[G.idx(10, 31)]);
+    let mut scene = Scene::new(map, vec![[31.0, 10.5], [31.0, 54.5]]);
+    scene.starts = Starts::Rect([26.0, 24.0, 12.0, 6.0]); // just above the door
+    let field = heat::exact_field(&scene);
+    let params = SamplerParams::robust(OnCollision::Reject);
+    let pushed = heatplan::eval::planning_field(&field, &scene, &params).into_owned();
+    let mut s = Sampler::new(&scene, 300, params, 4).unwrap();
+    s.run(&pushed, &scene.map);
+    assert!(s.positions().iter().all(|p| p[1] < 32.0), "a particle crossed the closed door");
+    let m = heatplan::metrics::evaluate(&scene, &s);
+    assert!(m.success_rate.unwrap() >= 0.95, "{:?}", m.success_rate);
+}
