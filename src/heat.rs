@@ -92,12 +92,14 @@ pub struct SolverOptions {
     pub chunk: usize,
     /// Runs of at least this many insulator cells are not swept (0 = sweep every cell).
     pub gap: usize,
-    /// Workers (bands of the map with overlapping halos, one thread each): 1 (the default),
-    /// n, or 0 = the machine's parallelism for maps of at least [`THREADED_CELLS`] cells. Always
-    /// 1 on wasm. Any grid works with any count, and gives the one-worker levels bit for bit; a
-    /// map too small for n bands of at least two halos and 64 rows each gets fewer workers
-    /// ([`workers`] says how many). One is the default because on the 2-core machine this was
-    /// measured on, with other builds beside it, two workers did not pay (README, "Speed").
+    /// Workers (bands of the map with overlapping halos, one thread each): n, or 0 (the
+    /// default) = the machine's parallelism for maps of at least [`THREADED_CELLS`] cells, one
+    /// below. Always 1 on wasm. Any grid works with any count, and gives the one-worker levels
+    /// bit for bit; a map too small for n bands of at least two halos and 64 rows each gets fewer
+    /// workers ([`workers`] says how many). On the quiet 2-core machine two workers took 256 x 256
+    /// from 49.9 to 33.3 ms and 512 x 512 from 442 to 286 ms, and 128 x 128 from 6.2 to 7.1 ms
+    /// (`heatplan bench`, one run); with builds beside them they won one round of three (README,
+    /// "Speed").
     pub threads: usize,
 }
 
@@ -123,7 +125,7 @@ impl Default for SolverOptions {
             simd: Simd::Best,
             chunk: 0,
             gap: 16,
-            threads: 1,
+            threads: 0,
         }
     }
 }
@@ -869,8 +871,8 @@ pub fn sweeps(map: &Map, opts: &SolverOptions) -> usize {
 
 /// Maps of at least this many cells are solved by several workers when
 /// [`SolverOptions::threads`] is 0 (smaller ones: the halos and the meetings cost more than the
-/// second core brings).
-pub const THREADED_CELLS: usize = 128 * 128;
+/// second core brings; 128 x 128 was slower with two).
+pub const THREADED_CELLS: usize = 192 * 192;
 
 /// Workers of the recurrence for a map of `cells` cells: `opts.threads`, or (0) the machine's
 /// parallelism on large maps; 1 on wasm.

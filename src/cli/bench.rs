@@ -90,13 +90,14 @@ struct BenchReport {
 struct SizeBench {
     side: usize,
     runs: usize,
-    /// Median (and fastest) time of the exact field with the default solver (one worker).
+    /// Median (and fastest) time of the exact field with the default solver (its workers:
+    /// the machine's parallelism on large maps, one below).
     exact_ms: f64,
     exact_min_ms: f64,
-    /// Workers of `threads = 0` at this size (the machine's parallelism on large maps; bands of
-    /// the map, one thread each), and their median time when more than one.
+    /// Workers of the default solver at this size (bands of the map, one thread each), and,
+    /// when more than one, the median time of one worker alone.
     workers: usize,
-    workers_ms: Option<f64>,
+    one_worker_ms: Option<f64>,
     /// Sweeps of the Chebyshev recurrence (the plain loop takes 2 n_10^2 steps).
     sweeps: usize,
     plain_steps: usize,
@@ -171,13 +172,13 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
     let scene = heat::bench_scene(side);
     let runs = runs_at(a.runs, side, 5);
     let default = SolverOptions::default();
-    let auto = SolverOptions { threads: 0, ..default };
-    let workers = heat::workers(&auto, scene.map.grid());
-    let (exact, workers_ms) = if workers > 1 {
+    let one = SolverOptions { threads: 1, ..default };
+    let workers = heat::workers(&default, scene.map.grid());
+    let (exact, one_worker_ms) = if workers > 1 {
         let t = interleaved(
             runs,
             &mut [&mut || drop(std::hint::black_box(heat::exact_field(&scene))), &mut || {
-                drop(std::hint::black_box(heat::exact_field_with(&scene, &auto)))
+                drop(std::hint::black_box(heat::exact_field_with(&scene, &one)))
             }],
         );
         (t[0], Some(t[1].0))
@@ -202,7 +203,7 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
         exact_ms: exact.0,
         exact_min_ms: exact.1,
         workers,
-        workers_ms,
+        one_worker_ms,
         sweeps: heat::sweeps(&scene.map, &default),
         plain_steps,
         plain_loop_ms,
@@ -224,7 +225,7 @@ fn bench_ablation(a: &BenchArgs, side: usize) -> Vec<AblationRow> {
         ("every cell swept (no spans)", Some(SolverOptions { gap: 0, ..d })),
         ("no band of reached rows", Some(SolverOptions { band: false, ..d })),
         ("no wavefront (one sweep per pass)", Some(SolverOptions { block: 1, ..d })),
-        ("workers: the machine's parallelism", Some(SolverOptions { threads: 0, ..d })),
+        ("one worker (no bands)", Some(SolverOptions { threads: 1, ..d })),
     ];
     let scene = &scene;
     let mut fs: Vec<Box<dyn FnMut()>> = variants
@@ -293,14 +294,14 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     println!("ratio                                   {:>9.1} x", rep.solver_ratio);
     println!();
     println!("exact field (10 levels + score) on the benchmark maps (rich 64 x 64 maps tiled up):");
-    println!("   side   sweeps  plain steps   median ms      min ms   n workers ms   plain loop ms    ratio");
+    println!("   side   sweeps  plain steps   median ms      min ms  workers  1 worker ms   plain loop ms    ratio");
     for s in &rep.sizes {
-        let one = s.workers_ms.map_or("-".to_string(), |v| format!("{}: {v:.3}", s.workers));
+        let one = s.one_worker_ms.map_or("-".to_string(), |v| format!("{v:.3}"));
         let plain = s.plain_loop_ms.map_or("-".to_string(), |v| format!("{v:.1}"));
         let ratio = s.ratio.map_or("-".to_string(), |v| format!("{v:.1} x"));
         println!(
-            "{:>7} {:>8} {:>12} {:>11.3} {:>11.3} {:>14} {:>15} {:>8}",
-            s.side, s.sweeps, s.plain_steps, s.exact_ms, s.exact_min_ms, one, plain, ratio
+            "{:>7} {:>8} {:>12} {:>11.3} {:>11.3} {:>8} {:>12} {:>15} {:>8}",
+            s.side, s.sweeps, s.plain_steps, s.exact_ms, s.exact_min_ms, s.workers, one, plain, ratio
         );
     }
     if !rep.ablation.is_empty() {
