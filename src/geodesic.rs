@@ -1,5 +1,11 @@
-//! The far field: where a level's heat is below what the solver resolves, the score of the heat
-//! kernel's own far-field limit, taken along the geodesic distance to the goals.
+//! Geodesic distances through the free space, and the far field: where a level's heat is below
+//! what the solver resolves, the score of the heat kernel's own far-field limit, taken along the
+//! geodesic distance to the goals.
+//!
+//! Two distances: [`shortest_paths`] (Dijkstra with 16 move directions, one goal: the
+//! behaviour-cloning expert's paths, whose directions must be good to 14 degrees) and
+//! [`distance`] (8 directions with Dial's bucket queue, any number of goals, linear time: the far
+//! field, which every exact field and every re-plan of the page computes).
 //!
 //! The solver's f32 heat carries rounding of about 2e-5 of a level's peak, and the score takes
 //! the log of the heat floored at [`crate::params::LOG_FLOOR`] of its mass. Along a route a few
@@ -11,12 +17,98 @@
 //! goal. [`far_field`] puts that limit in the cells where the heat is unresolved and leaves the
 //! solved score everywhere else.
 
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
 use crate::map::{Grid, Map};
 use crate::params::{LEVELS, LOG_FLOOR};
 
 /// A cell's heat is resolved when it is at least this fraction of its level's peak (five times
 /// the solver's rounding) and above the score's log floor.
 pub const RESOLVED: f32 = 1e-4;
+
+/// Shortest-path lengths (px) from every non-insulating cell to one `goal` over the 16-direction
+/// moves of [`moves`], without corner cutting (the behaviour-cloning expert's paths and the
+/// import's goal placement; slower than [`distance`], within 2.8% of the Euclidean length);
+/// `f32::INFINITY` where the goal cannot be reached (and in insulators).
+pub fn shortest_paths(map: &Map, goal: [f32; 2]) -> Vec<f32> {
+    let ins = map.insulators();
+    let grid = map.grid();
+    let mut dist = vec![f32::INFINITY; grid.cells()];
+    let Some((gx, gy)) = grid.cell_of(goal) else { return dist };
+    let g = grid.idx(gx, gy);
+    if ins[g] {
+        return dist;
+    }
+    #[derive(PartialEq)]
+    struct Item(f32, usize);
+    impl Eq for Item {}
+    impl PartialOrd for Item {
+        fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for Item {
+        fn cmp(&self, o: &Self) -> Ordering {
+            o.0.total_cmp(&self.0) // min-heap
+        }
+    }
+    dist[g] = 0.0;
+    let mut heap = BinaryHeap::from([Item(0.0, g)]);
+    while let Some(Item(d, c)) = heap.pop() {
+        if d > dist[c] {
+            continue;
+        }
+        for (n, w) in moves(grid, ins, c) {
+            let nd = d + w;
+            if nd < dist[n] {
+                dist[n] = nd;
+                heap.push(Item(nd, n));
+            }
+        }
+    }
+    dist
+}
+
+/// The moves out of cell `c` between non-insulating cells, with their lengths: the 8
+/// neighbours and the 8 knight moves (16 directions, so that shortest paths leave a cell within
+/// 14 degrees of the straight line and ties between equally short paths are rare). A move needs
+/// the cells it brushes free: both orthogonal cells of a diagonal, both cells beside the middle
+/// of a knight move (no corner cutting).
+pub fn moves(grid: Grid, ins: &[bool], c: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
+    let (x, y) = (grid.xy(c).0 as i64, grid.xy(c).1 as i64);
+    let free = move |dx: i64, dy: i64| {
+        let (nx, ny) = (x + dx, y + dy);
+        (0..grid.width as i64).contains(&nx) && (0..grid.height as i64).contains(&ny) && !ins[grid.idx(nx as usize, ny as usize)]
+    };
+    const MOVES: [(i64, i64); 16] = [
+        (-1, 0),
+        (1, 0),
+        (0, -1),
+        (0, 1),
+        (-1, -1),
+        (1, -1),
+        (-1, 1),
+        (1, 1),
+        (1, 2),
+        (2, 1),
+        (-1, 2),
+        (-2, 1),
+        (1, -2),
+        (2, -1),
+        (-1, -2),
+        (-2, -1),
+    ];
+    MOVES.into_iter().filter_map(move |(dx, dy)| {
+        let brushed = match (dx.abs(), dy.abs()) {
+            (1, 1) => free(dx, 0) && free(0, dy),
+            (1, 2) => free(0, dy / 2) && free(dx, dy / 2),
+            (2, 1) => free(dx / 2, 0) && free(dx / 2, dy),
+            _ => true,
+        };
+        (free(dx, dy) && brushed).then(|| (grid.idx((x + dx) as usize, (y + dy) as usize), ((dx * dx + dy * dy) as f32).sqrt()))
+    })
+}
 
 /// Geodesic distance (px) from the goals to every free cell, through the non-insulating cells:
 /// the 8-neighbour grid with chamfer weights 5 and 7 (steps of 1 px and 1.4 px; in open space

@@ -1117,7 +1117,7 @@ impl std::fmt::Display for Report {
 /// - No goal given: one goal is chosen in that component, at a cell centre with the same
 ///   clearance near its geodesic centre (where the longest shortest route to the goal is
 ///   shortest, so that no start is needlessly far away). The centre is estimated with two
-///   sweeps of [`crate::baselines::bc::geodesic_distance`]: b the cell farthest from some
+///   sweeps of [`crate::geodesic::shortest_paths`]: b the cell farthest from some
 ///   cell, c the cell farthest from b; the eccentricity of x is taken as max(d(x, b), d(x, c)),
 ///   and the goal is drawn with the seed among the clear cells whose eccentricity is within
 ///   1 px + 5% of d(b, c) of the least one. So every particle can reach it.
@@ -1334,7 +1334,7 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
 
 /// A clear cell near the geodesic centre of component `label` (see [`to_scenario`]).
 fn central_cell(map: &crate::map::Map, label: u32, candidates: &[usize], rng: &mut impl rand::Rng) -> usize {
-    use crate::baselines::bc::geodesic_distance;
+    use crate::geodesic::shortest_paths;
     let (grid, comp) = (map.grid(), map.components());
     let farthest = |d: &[f32]| {
         (0..grid.cells())
@@ -1342,11 +1342,11 @@ fn central_cell(map: &crate::map::Map, label: u32, candidates: &[usize], rng: &m
             .max_by(|&a, &b| d[a].total_cmp(&d[b]).then(b.cmp(&a)))
             .unwrap_or(candidates[0])
     };
-    let d0 = geodesic_distance(map, grid.centre(candidates[0]));
+    let d0 = shortest_paths(map, grid.centre(candidates[0]));
     let b = farthest(&d0);
-    let db = geodesic_distance(map, grid.centre(b));
+    let db = shortest_paths(map, grid.centre(b));
     let c = farthest(&db);
-    let dc = geodesic_distance(map, grid.centre(c));
+    let dc = shortest_paths(map, grid.centre(c));
     let ecc = |x: usize| db[x].max(dc[x]);
     let least = candidates.iter().map(|&x| ecc(x)).fold(f32::INFINITY, f32::min);
     let slack = 1.0 + 0.05 * db[c];

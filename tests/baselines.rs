@@ -20,7 +20,7 @@ fn centre(c: usize) -> [f32; 2] {
 fn geodesic_distance_is_euclidean_in_free_space_up_to_the_16_direction_metric() {
     let map = Map::empty();
     let goal = [20.5, 31.5];
-    let d = bc::geodesic_distance(&map, goal);
+    let d = heatplan::geodesic::shortest_paths(&map, goal);
     for (c, &dc) in d.iter().enumerate().take(CELLS) {
         if map.insulators()[c] {
             assert!(dc.is_infinite());

@@ -12,102 +12,18 @@
 //! - The rollout: `x <- x + BC(y, x)` for [`BC_STEPS`] steps, no noise, with the same collision
 //!   rules and box bound as the diffusion sampler.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
-
 use super::Rollout;
-use crate::map::{Grid, Map, Scene};
+use crate::geodesic::{moves, shortest_paths};
+use crate::map::{Map, Scene};
 use crate::params::{OnCollision, SamplerParams, BC_STEPS, BC_STEP_PX, CELLS, LEVELS};
 use crate::sampler::Sampler;
 use crate::score::bilinear;
-
-/// Shortest-path lengths (px) from every non-insulating cell to `goal` over the 16-direction
-/// moves of [`moves`], without corner cutting; `f32::INFINITY` where the goal cannot be reached
-/// (and in insulators).
-pub fn geodesic_distance(map: &Map, goal: [f32; 2]) -> Vec<f32> {
-    let ins = map.insulators();
-    let grid = map.grid();
-    let mut dist = vec![f32::INFINITY; grid.cells()];
-    let Some((gx, gy)) = grid.cell_of(goal) else { return dist };
-    let g = grid.idx(gx, gy);
-    if ins[g] {
-        return dist;
-    }
-    #[derive(PartialEq)]
-    struct Item(f32, usize);
-    impl Eq for Item {}
-    impl PartialOrd for Item {
-        fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-            Some(self.cmp(o))
-        }
-    }
-    impl Ord for Item {
-        fn cmp(&self, o: &Self) -> Ordering {
-            o.0.total_cmp(&self.0) // min-heap
-        }
-    }
-    dist[g] = 0.0;
-    let mut heap = BinaryHeap::from([Item(0.0, g)]);
-    while let Some(Item(d, c)) = heap.pop() {
-        if d > dist[c] {
-            continue;
-        }
-        for (n, w) in moves(grid, ins, c) {
-            let nd = d + w;
-            if nd < dist[n] {
-                dist[n] = nd;
-                heap.push(Item(nd, n));
-            }
-        }
-    }
-    dist
-}
-
-/// The moves out of cell `c` between non-insulating cells, with their lengths: the 8
-/// neighbours and the 8 knight moves (16 directions, so that shortest paths leave a cell within
-/// 14 degrees of the straight line and ties between equally short paths are rare). A move needs
-/// the cells it brushes free: both orthogonal cells of a diagonal, both cells beside the middle
-/// of a knight move (no corner cutting).
-fn moves(grid: Grid, ins: &[bool], c: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
-    let (x, y) = (grid.xy(c).0 as i64, grid.xy(c).1 as i64);
-    let free = move |dx: i64, dy: i64| {
-        let (nx, ny) = (x + dx, y + dy);
-        (0..grid.width as i64).contains(&nx) && (0..grid.height as i64).contains(&ny) && !ins[grid.idx(nx as usize, ny as usize)]
-    };
-    const MOVES: [(i64, i64); 16] = [
-        (-1, 0),
-        (1, 0),
-        (0, -1),
-        (0, 1),
-        (-1, -1),
-        (1, -1),
-        (-1, 1),
-        (1, 1),
-        (1, 2),
-        (2, 1),
-        (-1, 2),
-        (-2, 1),
-        (1, -2),
-        (2, -1),
-        (-1, -2),
-        (-2, -1),
-    ];
-    MOVES.into_iter().filter_map(move |(dx, dy)| {
-        let brushed = match (dx.abs(), dy.abs()) {
-            (1, 1) => free(dx, 0) && free(0, dy),
-            (1, 2) => free(0, dy / 2) && free(dx, dy / 2),
-            (2, 1) => free(dx / 2, 0) && free(dx / 2, dy),
-            _ => true,
-        };
-        (free(dx, dy) && brushed).then(|| (grid.idx((x + dx) as usize, (y + dy) as usize), ((dx * dx + dy * dy) as f32).sqrt()))
-    })
-}
 
 /// The expert's displacement (px) from every cell toward `goal`: [`BC_STEP_PX`] toward the next
 /// cell of its shortest path, the rest of the way inside the goal's cell, zero where the goal
 /// cannot be reached.
 pub fn expert_displacement(map: &Map, goal: [f32; 2]) -> Vec<[f32; 2]> {
-    let dist = geodesic_distance(map, goal);
+    let dist = shortest_paths(map, goal);
     let ins = map.insulators();
     let grid = map.grid();
     let mut out = vec![[0.0; 2]; grid.cells()];
