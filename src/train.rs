@@ -31,7 +31,7 @@ use crate::baselines::bc;
 use crate::families::{self, Family};
 use crate::generate;
 use crate::heat;
-use crate::map::{Grid, Scene};
+use crate::map::{Grid, Map, Scene};
 use crate::model::backend;
 use crate::model::unet::{UNet, UNetConfig, OUT_CHANNELS};
 use crate::model::weights::{self, Precision};
@@ -71,6 +71,11 @@ pub struct TrainConfig {
     /// ...); the rest split by `rich_share` as before. 0 = the first model's data.
     #[serde(default)]
     pub family_share: f64,
+    /// Share of the training maps mirrored left to right (obstacles and goals, before the
+    /// rendering and the solve), so that the network cannot prefer one side. 0 = no extra
+    /// random number, the earlier runs' data.
+    #[serde(default)]
+    pub mirror_share: f64,
     /// Warm start: initial weights from this file (a plain U-net's weights load into a
     /// recurrent one, whose stage starts as the identity); None = random initialisation.
     #[serde(default)]
@@ -98,6 +103,7 @@ impl Default for TrainConfig {
             val_every: 250,
             target: Target::Heat,
             family_share: 0.0,
+            mirror_share: 0.0,
             init: None,
             recur_iters_train: None,
         }
@@ -242,7 +248,10 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
         mask: Vec::with_capacity(n * CELLS),
     };
     for _ in 0..n {
-        let scene = random_scene(&mut rng, mix_.rich_share, mix_.family_share);
+        let mut scene = random_scene(&mut rng, mix_.rich_share, mix_.family_share);
+        if mix_.mirror_share > 0.0 && rng.random_bool(mix_.mirror_share) {
+            scene = mirrored(&scene);
+        }
         let ex = example(&scene, rng.random(), kind);
         b.input.extend(ex.input);
         b.target.extend(ex.target);
@@ -251,17 +260,35 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
     b
 }
 
+/// The scene mirrored left to right: obstacles, radius and goals (the starts do not matter for
+/// training; a goal exactly on a cell edge, x an integer, lands in the cell on the other side of
+/// that edge, since cells are half-open).
+pub fn mirrored(scene: &Scene) -> Scene {
+    let grid = scene.map.grid();
+    let obstacles = scene.map.obstacles();
+    let flipped = (0..grid.cells())
+        .map(|c| {
+            let (x, y) = grid.xy(c);
+            obstacles[grid.idx(grid.width - 1 - x, y)]
+        })
+        .collect();
+    let map = Map::with_grid(grid, flipped, scene.map.radius()).expect("the mirror of a valid map");
+    let goals = scene.goals.iter().map(|g| [grid.width as f32 - g[0], g[1]]).collect();
+    Scene::new(map, goals)
+}
+
 /// The shares of the training distributions.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DataMix {
     pub rich_share: f64,
     pub family_share: f64,
+    pub mirror_share: f64,
 }
 
 impl DataMix {
     /// The mix of a run's configuration.
     pub fn of(config: &TrainConfig) -> DataMix {
-        DataMix { rich_share: config.rich_share, family_share: config.family_share }
+        DataMix { rich_share: config.rich_share, family_share: config.family_share, mirror_share: config.mirror_share }
     }
 }
 

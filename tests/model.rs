@@ -89,7 +89,7 @@ fn weights_round_trip_in_f32_and_f16() {
 fn a_few_training_steps_lower_the_loss() {
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::default() };
     let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
-    let batch = make_batch(1, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0 }, train::Target::Heat);
+    let batch = make_batch(1, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0 }, train::Target::Heat);
     let before = trainer.loss(&batch);
     for _ in 0..25 {
         let l = trainer.step(&batch, 3e-3);
@@ -260,4 +260,35 @@ fn a_recurrent_stage_warm_started_from_plain_weights_changes_nothing_until_train
     let bytes = weights::to_bytes(rec.model(), Precision::F16).unwrap();
     let cfg = weights::config_of(&bytes).unwrap();
     assert_eq!((cfg.width, cfg.recur_width), (16, 16));
+}
+
+#[test]
+fn a_mirrored_training_map_has_the_mirrored_image_and_target() {
+    let scene = generate::rich_episode(930_123);
+    let m = train::mirrored(&scene);
+    assert_eq!(train::mirrored(&m), scene);
+    let (a, b) = (train::example(&scene, 5, train::Target::Heat), train::example(&m, 5, train::Target::Heat));
+    // The target's x components change sign, the y components do not; the cells swap sides.
+    // (The image's clutter background is drawn from the seed, not mirrored, so only the target
+    // and the mask are compared.)
+    let side = heatplan::params::SIZE;
+    for ch in 0..2 * LEVELS {
+        let sign = if ch % 2 == 0 { -1.0 } else { 1.0 };
+        for y in 2..side - 2 {
+            for x in 2..side - 2 {
+                let (p, q) = (ch * CELLS + y * side + x, ch * CELLS + y * side + side - 1 - x);
+                assert!(
+                    (a.target[p] - sign * b.target[q]).abs() <= 1e-3 * (1.0 + a.target[p].abs()),
+                    "channel {ch} ({x}, {y}): {} vs {}",
+                    a.target[p],
+                    b.target[q]
+                );
+            }
+        }
+    }
+    for y in 0..side {
+        for x in 0..side {
+            assert_eq!(a.mask[y * side + x], b.mask[y * side + side - 1 - x]);
+        }
+    }
 }

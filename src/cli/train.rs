@@ -65,6 +65,10 @@ pub struct TrainArgs {
     /// strokes, clutter, sealed rooms); the rest split by --rich-share.
     #[arg(long, default_value_t = 0.0)]
     pub family_share: f64,
+    /// Share of the training maps mirrored left to right (obstacles and goals), so that the
+    /// network cannot prefer one side.
+    #[arg(long, default_value_t = 0.0)]
+    pub mirror_share: f64,
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
@@ -111,6 +115,11 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if args.batch == 0 || args.steps == 0 {
         return Err("--steps and --batch must be positive".into());
     }
+    for (flag, v) in [("--rich-share", args.rich_share), ("--family-share", args.family_share), ("--mirror-share", args.mirror_share)] {
+        if !(0.0..=1.0).contains(&v) {
+            return Err(format!("{flag} {v}: a share is between 0 and 1"));
+        }
+    }
     let config = TrainConfig {
         steps: args.steps,
         batch: args.batch,
@@ -120,6 +129,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         rich_share: args.rich_share,
         unet: UNetConfig { width: args.width, recur_width: args.recur_width, recur_iters: args.recur_iters, ..UNetConfig::default() },
         family_share: args.family_share,
+        mirror_share: args.mirror_share,
         init: args.init.clone(),
         recur_iters_train: match args.recur_iters_train.as_deref() {
             None => None,
