@@ -97,9 +97,8 @@ pub struct SolverOptions {
     /// below. Always 1 on wasm. Any grid works with any count, and gives the one-worker levels
     /// bit for bit; a map too small for n bands of at least two halos and 64 rows each gets fewer
     /// workers ([`workers`] says how many). On the quiet 2-core machine two workers took 256 x 256
-    /// from 49.9 to 33.3 ms and 512 x 512 from 442 to 286 ms, and 128 x 128 from 6.2 to 7.1 ms
-    /// (`heatplan bench`, one run); with builds beside them they won one round of three (README,
-    /// "Speed").
+    /// from 53.1 to 39.8 ms and 512 x 512 from 472 to 328 ms, and 128 x 128 from 6.2 to 7.1 ms
+    /// (`heatplan bench`); with builds beside them they won one round of three (README, "Speed").
     pub threads: usize,
 }
 
