@@ -4,7 +4,7 @@
 use heatplan::generate;
 use heatplan::heat::{self, reference, SolverOptions};
 use heatplan::map::{Grid, Map, Scene};
-use heatplan::params::{heat_time, CELLS, LEVELS, SIZE};
+use heatplan::params::{CELLS, LEVELS};
 use proptest::prelude::*;
 
 const G: Grid = Grid::PAPER;
@@ -93,34 +93,39 @@ fn no_heat_leaks_into_a_sealed_room() {
     assert!((room - 1.0).abs() < 1e-4, "room holds {room}");
 }
 
-#[test]
-fn free_space_kernel_is_the_gaussian_of_std_sqrt_2k() {
-    let map = Map::empty();
-    let g = [32.5, 32.5];
-    let h = heat::solve(&map, &[g]);
-    // levels 1 and 2 (std 5 and 8 px): the frame is 30 px away, beyond 3.7 std
+/// The free-space kernel of levels 0 and 1 on an empty map, heat released at the centre cell
+/// `(cx, cx)`: the raw walk's second moment per axis is exactly 2k, and the smoothed heat is the
+/// Gaussian density of variance 2k (+ 1/2 per axis from the [1 2 1]/4 smoothing), pointwise.
+fn check_free_space_kernel(map: &Map, cx: usize) {
+    let grid = map.grid();
+    let h = heat::solve(map, &[[cx as f32 + 0.5, cx as f32 + 0.5]]);
+    let scale = map.scale();
     for i in 0..2 {
-        let var = 2.0 * heat_time(i) as f64;
-        // second moment of the raw walk, per axis: exactly 2k on the open grid
+        let var = (scale.level_n(i) * scale.level_n(i)) as f64;
+        assert_eq!(var, 2.0 * scale.heat_time(i) as f64);
+        let offset = |c: usize| (grid.xy(c).0 as f64 - cx as f64, grid.xy(c).1 as f64 - cx as f64);
         let (mut mx, mut my) = (0.0, 0.0);
-        for c in 0..CELLS {
-            let (x, y) = ((c % SIZE) as f64 - 32.0, (c / SIZE) as f64 - 32.0);
+        for c in 0..grid.cells() {
+            let (x, y) = offset(c);
             mx += h.raw(i)[c] as f64 * x * x;
             my += h.raw(i)[c] as f64 * y * y;
         }
         assert!((mx / var - 1.0).abs() < 2e-3 && (my / var - 1.0).abs() < 2e-3, "level {i}: {mx} {my} vs {var}");
-        // pointwise: the smoothed heat equals the Gaussian density of variance 2k (+ 1/2 per
-        // axis from the [1 2 1]/4 smoothing)
         let v = var + 0.5;
         let peak = 1.0 / (2.0 * std::f64::consts::PI * v);
         let mut worst: f64 = 0.0;
-        for c in 0..CELLS {
-            let (x, y) = ((c % SIZE) as f64 - 32.0, (c / SIZE) as f64 - 32.0);
-            let gauss = peak * (-(x * x + y * y) / (2.0 * v)).exp();
-            worst = worst.max((h.smoothed(i)[c] as f64 - gauss).abs());
+        for c in 0..grid.cells() {
+            let (x, y) = offset(c);
+            worst = worst.max((h.smoothed(i)[c] as f64 - peak * (-(x * x + y * y) / (2.0 * v)).exp()).abs());
         }
         assert!(worst < 0.02 * peak, "level {i}: worst error {worst} against peak {peak}");
     }
+}
+
+#[test]
+fn free_space_kernel_is_the_gaussian_of_std_sqrt_2k() {
+    // levels 1 and 2 (std 5 and 8 px): the frame is 30 px away, beyond 3.7 std
+    check_free_space_kernel(&Map::empty(), 32);
 }
 
 #[test]
@@ -246,30 +251,9 @@ fn no_heat_leaks_into_a_sealed_room_of_a_non_square_and_a_128_map() {
 
 #[test]
 fn free_space_kernel_is_the_gaussian_of_std_n_on_a_128_map() {
-    let grid = Grid::new(128, 128).unwrap();
-    let map = Map::with_grid(grid, vec![false; grid.cells()], 1).unwrap();
-    let h = heat::solve(&map, &[[64.5, 64.5]]);
-    let scale = map.scale();
     // levels 1 and 2 (std 10 and 16 px): the frame is 62 px away, beyond 3.8 std
-    for i in 0..2 {
-        let var = (scale.level_n(i) * scale.level_n(i)) as f64;
-        assert_eq!(var, 2.0 * scale.heat_time(i) as f64);
-        let (mut mx, mut my) = (0.0, 0.0);
-        for c in 0..grid.cells() {
-            let (x, y) = ((c % 128) as f64 - 64.0, (c / 128) as f64 - 64.0);
-            mx += h.raw(i)[c] as f64 * x * x;
-            my += h.raw(i)[c] as f64 * y * y;
-        }
-        assert!((mx / var - 1.0).abs() < 2e-3 && (my / var - 1.0).abs() < 2e-3, "level {i}: {mx} {my} vs {var}");
-        let v = var + 0.5;
-        let peak = 1.0 / (2.0 * std::f64::consts::PI * v);
-        let mut worst: f64 = 0.0;
-        for c in 0..grid.cells() {
-            let (x, y) = ((c % 128) as f64 - 64.0, (c / 128) as f64 - 64.0);
-            worst = worst.max((h.smoothed(i)[c] as f64 - peak * (-(x * x + y * y) / (2.0 * v)).exp()).abs());
-        }
-        assert!(worst < 0.02 * peak, "level {i}: worst error {worst} against peak {peak}");
-    }
+    let grid = Grid::new(128, 128).unwrap();
+    check_free_space_kernel(&Map::with_grid(grid, vec![false; grid.cells()], 1).unwrap(), 64);
 }
 
 /// Largest error of each level relative to its peak, fast solver against the plain loop.
