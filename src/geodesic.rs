@@ -215,8 +215,7 @@ pub fn descent(grid: Grid, d: &[f32], c: usize) -> [f32; 2] {
 /// Returns how many cells it set.
 pub fn far_field(map: &Map, reach: &[[f32; 2]], reached: &[bool], level: usize, u: &[f32], score: &mut [[f32; 2]]) -> usize {
     let sigma = map.scale().sigma_px(level);
-    let (peak, total) = peak_and_total(u);
-    let floor = (RESOLVED * peak).max(10.0 * LOG_FLOOR * total);
+    let floor = unresolved_below(u);
     let inv = 1.0 / (sigma * sigma);
     let mut set = 0;
     for (((s, &r), &v), &ok) in score.iter_mut().zip(reach).zip(u).zip(reached) {
@@ -226,6 +225,13 @@ pub fn far_field(map: &Map, reach: &[[f32; 2]], reached: &[bool], level: usize, 
         }
     }
     set
+}
+
+/// The heat below which a level's cells are unresolved: [`RESOLVED`] of its peak, or ten times
+/// the log floor of its mass, whichever is larger.
+pub fn unresolved_below(u: &[f32]) -> f32 {
+    let (peak, total) = peak_and_total(u);
+    (RESOLVED * peak).max(10.0 * LOG_FLOOR * total)
 }
 
 /// The largest value and the sum (eight lanes, so that the loop vectorises).

@@ -5,7 +5,7 @@
 #![allow(clippy::needless_range_loop)] // cells are addressed by index across several grids
 
 use heatplan::eval::planning_field;
-use heatplan::geodesic::{self, RESOLVED};
+use heatplan::geodesic;
 use heatplan::heat;
 use heatplan::map::{Grid, Map, Scene};
 use heatplan::params::{OnCollision, SamplerParams, LEVELS};
@@ -70,9 +70,8 @@ fn distance_goes_around_walls_and_never_into_a_sealed_room() {
 
 /// The cells of level `i` where the smoothed heat is unresolved and a goal is reached.
 fn unresolved(map: &Map, d: &[f32], h: &heat::HeatLevels, i: usize) -> Vec<usize> {
-    let u = h.smoothed(i);
-    let peak = u.iter().cloned().fold(0.0f32, f32::max);
-    (0..u.len()).filter(|&c| d[c].is_finite() && !map.insulators()[c] && u[c] < RESOLVED * peak).collect()
+    let (u, floor) = (h.smoothed(i), geodesic::unresolved_below(h.smoothed(i)));
+    (0..u.len()).filter(|&c| d[c].is_finite() && !map.insulators()[c] && u[c] < floor).collect()
 }
 
 #[test]
@@ -112,11 +111,9 @@ fn the_far_field_leads_along_a_serpentine_where_the_heat_is_unresolved() {
             cells.len()
         );
         // Where the heat is resolved the field is the solved score, unchanged.
-        let u = h.smoothed(i);
-        let peak = u.iter().cloned().fold(0.0f32, f32::max);
-        let total: f32 = u.iter().sum();
+        let (u, floor) = (h.smoothed(i), geodesic::unresolved_below(h.smoothed(i)));
         for c in 0..grid.cells() {
-            if u[c] >= (RESOLVED * peak).max(10.0 * heatplan::params::LOG_FLOOR * total) {
+            if u[c] >= floor {
                 assert_eq!(field.level(i)[c], solved.level(i)[c]);
             }
         }
