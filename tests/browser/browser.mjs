@@ -28,6 +28,16 @@ export async function launch(options = {}) {
   return { context, close };
 }
 
+/** The page's uncaught errors and console errors (but a missing favicon), collected as they come. */
+export function pageErrors(page) {
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(e.message));
+  page.on('console', (m) => {
+    if (m.type() === 'error' && !/favicon/.test(m.text())) errors.push(m.text());
+  });
+  return errors;
+}
+
 /**
  * The named checks of one test file: `check(name, fn)` runs `fn`, logs `ok` or `FAIL` with the
  * error and counts the failures; `finish()` logs the summary and exits 1 if any check failed.

@@ -17,7 +17,7 @@
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import { fileURLToPath } from 'node:url';
-import { launch, checks } from './browser.mjs';
+import { launch, checks, pageErrors } from './browser.mjs';
 import { serve } from '../../scripts/serve.mjs';
 
 const OUT = fileURLToPath(new URL('./out/', import.meta.url));
@@ -112,11 +112,7 @@ async function main() {
   const base = `http://127.0.0.1:${server.address().port}/`;
   const { context, close } = await launch();
   const page = context.pages()[0] || (await context.newPage());
-  const errors = [];
-  page.on('pageerror', (e) => errors.push(e.message));
-  page.on('console', (m) => {
-    if (m.type() === 'error' && !/favicon/.test(m.text())) errors.push(m.text());
-  });
+  const errors = pageErrors(page);
 
   try {
     await page.goto(`${base}?scenario=${encodeURIComponent(JSON.stringify(BIG))}&speed=16`);

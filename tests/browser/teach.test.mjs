@@ -18,7 +18,7 @@
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import { fileURLToPath } from 'node:url';
-import { launch, checks } from './browser.mjs';
+import { launch, checks, pageErrors } from './browser.mjs';
 import { serve } from '../../scripts/serve.mjs';
 
 const OUT = fileURLToPath(new URL('./out/', import.meta.url));
@@ -128,11 +128,7 @@ async function particlesInObstacles(page) {
 
 async function desktop(base, context) {
   const page = context.pages()[0] || (await context.newPage());
-  const errors = [];
-  page.on('pageerror', (e) => errors.push(e.message));
-  page.on('console', (m) => {
-    if (m.type() === 'error' && !/favicon/.test(m.text())) errors.push(m.text());
-  });
+  const errors = pageErrors(page);
 
   await check('1. level scrubber: a level of a finished run again, its heat, score and snapshot, without restarting it; arrow keys; the forward heat time', async () => {
     await page.goto(url(base, SEALED, '&speed=16&view=levels'));
