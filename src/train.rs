@@ -86,6 +86,10 @@ pub struct TrainConfig {
     /// `unet.recur_iters`.
     #[serde(default)]
     pub recur_iters_train: Option<[usize; 2]>,
+    /// Keep the weights mirror-equivariant ([`crate::model::mirror`]): projected at the
+    /// initialisation and after every optimiser step (needs `unet.down_kernel` 4).
+    #[serde(default)]
+    pub mirror_equivariant: bool,
 }
 
 impl Default for TrainConfig {
@@ -106,6 +110,7 @@ impl Default for TrainConfig {
             mirror_share: 0.0,
             init: None,
             recur_iters_train: None,
+            mirror_equivariant: false,
         }
     }
 }
@@ -478,6 +483,8 @@ pub struct Trainer {
     pub optim: burn::optim::ModuleOptimizer,
     /// What it learns.
     pub target: Target,
+    /// Project the weights after every step ([`TrainConfig::mirror_equivariant`]).
+    pub mirror: bool,
     device: backend::Device,
 }
 
@@ -486,7 +493,17 @@ impl Trainer {
     pub fn new(config: &UNetConfig, seed: u64, target: Target) -> Trainer {
         let device = backend::train_device();
         device.seed(seed);
-        Trainer { model: UNet::new(config, &device), optim: AdamConfig::new().init(), target, device }
+        Trainer { model: UNet::new(config, &device), optim: AdamConfig::new().init(), target, mirror: false, device }
+    }
+
+    /// Keep the weights mirror-equivariant from now on (projects them at once).
+    pub fn mirror_equivariant(mut self) -> Result<Trainer, String> {
+        if let Some(why) = crate::model::mirror::unsupported(&self.model.config()) {
+            return Err(format!("--mirror-equivariant: {why}"));
+        }
+        self.model = crate::model::mirror::project(self.model);
+        self.mirror = true;
+        Ok(self)
     }
 
     /// One Adam step on `batch` at learning rate `lr`; returns the batch loss before the step.
@@ -496,6 +513,9 @@ impl Trainer {
         let loss_v = loss.clone().into_scalar::<f32>();
         let grads = GradientsParams::from_grads(loss.backward(), &self.model);
         self.model = self.optim.step(lr, self.model.clone(), grads);
+        if self.mirror {
+            self.model = crate::model::mirror::project(self.model.clone());
+        }
         loss_v
     }
 
@@ -553,7 +573,10 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
         let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
         eprintln!("warm start from {} ({} tensors kept their initialisation)", init.display(), fresh.len());
     }
-    let trainer = Trainer { model, optim: AdamConfig::new().init(), target: config.target, device: device.clone() };
+    let mut trainer = Trainer { model, optim: AdamConfig::new().init(), target: config.target, mirror: false, device: device.clone() };
+    if config.mirror_equivariant {
+        trainer = trainer.mirror_equivariant()?;
+    }
     Ok((trainer, TrainState { step: 0, elapsed_secs: 0.0, config: config.clone(), optim_fnv: None }))
 }
 
@@ -605,7 +628,9 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
         AdamConfig::new().init().from_bytes(burn::tensor::Bytes::from_bytes_vec(ob)).map_err(|e| at(&files.optim, &format!("{e:?}")))?;
     truncate_log(&files.loss, state.step)?;
     truncate_log(&files.val, state.step)?;
-    let trainer = Trainer { model, optim, target: config.target, device: device.clone() };
+    // A resumed equivariant run's weights are equivariant already (projecting them again
+    // changes nothing but rounding); they are projected after every step as before.
+    let trainer = Trainer { model, optim, target: config.target, mirror: config.mirror_equivariant, device: device.clone() };
     Ok((trainer, TrainState { config: config.clone(), ..state }))
 }
 

@@ -292,3 +292,61 @@ fn a_mirrored_training_map_has_the_mirrored_image_and_target() {
         }
     }
 }
+
+/// RGB planes of rendered training maps, as a batch tensor.
+fn rendered_batch(n: u64) -> burn::tensor::Tensor<4> {
+    let mut planes = Vec::new();
+    for s in 0..n {
+        planes.extend(input_planes(&render::render(&generate::rich_episode(940_000 + s), s)));
+    }
+    burn::tensor::Tensor::from_data(burn::tensor::TensorData::new(planes, [n as usize, 3, 64, 64]), &device())
+}
+
+#[test]
+fn projected_weights_are_mirror_equivariant() {
+    use heatplan::model::mirror;
+    let dev = device();
+    dev.seed(3);
+    // The shipped width (the weight files do not record the GroupNorm groups: 8 on load).
+    let raw = UNet::new(&UNetConfig::mirror(), &dev);
+    let x = rendered_batch(2);
+    let before = mirror::equivariance_error(&raw, x.clone());
+    let net = mirror::project(raw);
+    let after = mirror::equivariance_error(&net, x.clone());
+    println!("equivariance error: random {before}, projected {after}");
+    // Measured: 1.49 before (a random network), 3.3e-6 after (f32 rounding); 1.01 with 3 x 3
+    // down-sampling.
+    assert!(before > 0.1, "a random network is far from equivariant: {before}");
+    assert!(after < 1e-5, "projected: {after}");
+    // The projection is idempotent and the weights survive a save and a load.
+    let again = mirror::project(net.clone());
+    let (a, b) = (net.forward_normalized(x.clone()), again.forward_normalized(x.clone()));
+    assert!((a.clone() - b).abs().max().into_scalar::<f32>() < 1e-5);
+    let loaded = weights::from_bytes_any(&weights::to_bytes(&net, Precision::F32).unwrap(), &dev).unwrap();
+    assert_eq!(loaded.config(), net.config());
+    assert!(mirror::equivariance_error(&loaded, x.clone()) < 1e-5);
+    // 3 x 3 stride-2 windows do not map onto windows: the same projection leaves an error.
+    assert!(mirror::unsupported(&UNetConfig::default()).is_some());
+    let odd = mirror::project_unchecked(UNet::new(&UNetConfig { width: 8, groups: 4, ..UNetConfig::default() }, &dev));
+    let odd_error = mirror::equivariance_error(&odd, x);
+    println!("3 x 3 down-sampling, projected: {odd_error}");
+    assert!(odd_error > 1e-3);
+}
+
+#[test]
+fn equivariant_training_stays_equivariant() {
+    use heatplan::model::mirror;
+    let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::mirror() };
+    let mut trainer = Trainer::new(&config, 2, train::Target::Heat).mirror_equivariant().unwrap();
+    let batch = make_batch(2, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0 }, train::Target::Heat);
+    let before = trainer.loss(&batch);
+    for _ in 0..10 {
+        trainer.step(&batch, 3e-3);
+    }
+    assert!(trainer.loss(&batch) < before, "the constrained network still learns");
+    let net = trainer.field().model().clone();
+    assert!(mirror::equivariance_error(&net, rendered_batch(2)) < 1e-5);
+    // A configuration that cannot be equivariant is refused with the reason.
+    let err = Trainer::new(&UNetConfig { width: 8, groups: 4, ..UNetConfig::default() }, 2, train::Target::Heat).mirror_equivariant().err().unwrap();
+    assert!(err.contains("4 x 4"), "{err}");
+}

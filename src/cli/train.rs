@@ -69,6 +69,11 @@ pub struct TrainArgs {
     /// network cannot prefer one side.
     #[arg(long, default_value_t = 0.0)]
     pub mirror_share: f64,
+    /// Mirror-equivariant weights: 4 x 4 down-sampling, weights projected after every step, so
+    /// that the fields of a mirrored map are the mirrored fields exactly (the network then
+    /// splits particles between mirrored goals; `pretrained/MODEL_CARD.md`).
+    #[arg(long)]
+    pub mirror_equivariant: bool,
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
@@ -127,7 +132,14 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         lr: args.lr,
         warmup: args.warmup,
         rich_share: args.rich_share,
-        unet: UNetConfig { width: args.width, recur_width: args.recur_width, recur_iters: args.recur_iters, ..UNetConfig::default() },
+        unet: UNetConfig {
+            width: args.width,
+            recur_width: args.recur_width,
+            recur_iters: args.recur_iters,
+            down_kernel: if args.mirror_equivariant { 4 } else { 3 },
+            ..UNetConfig::default()
+        },
+        mirror_equivariant: args.mirror_equivariant,
         family_share: args.family_share,
         mirror_share: args.mirror_share,
         init: args.init.clone(),

@@ -5,12 +5,14 @@
 //! - [`unet`]: the architecture;
 //! - [`weights`]: burnpack bytes in and out (the shipped weights are embedded);
 //! - [`field`]: [`LearnedField`], image -> [`crate::score::ScoreGrid`];
-//! - [`target`]: what a network was trained on (heat kernel, Gaussian kernel, expert moves).
+//! - [`target`]: what a network was trained on (heat kernel, Gaussian kernel, expert moves);
+//! - [`mirror`]: mirror-equivariant weights (the projection training applies).
 //!
 //! Training lives in [`crate::train`] (native only).
 
 pub mod backend;
 pub mod field;
+pub mod mirror;
 pub mod target;
 pub mod unet;
 pub mod weights;

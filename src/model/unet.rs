@@ -63,15 +63,26 @@ pub struct UNetConfig {
     /// further along a winding route).
     #[serde(default = "recur_iters_default")]
     pub recur_iters: usize,
+    /// Kernel of the three stride-2 down-sampling convolutions: 3 (the first models) or 4. A
+    /// 4 x 4 kernel with padding 1 covers the cells 2j-1 ..= 2j+2, a window that a left-right
+    /// mirror of the 64-cell map maps onto another output's window (3 x 3 windows centred on
+    /// the even cells map onto odd centres), which the mirror-equivariant U-net needs
+    /// ([`super::mirror`]).
+    #[serde(default = "down_kernel_default")]
+    pub down_kernel: usize,
 }
 
 fn recur_iters_default() -> usize {
     RECUR_ITERS
 }
 
+fn down_kernel_default() -> usize {
+    3
+}
+
 impl Default for UNetConfig {
     fn default() -> Self {
-        UNetConfig { width: 16, groups: 8, recur_width: 0, recur_iters: RECUR_ITERS }
+        UNetConfig { width: 16, groups: 8, recur_width: 0, recur_iters: RECUR_ITERS, down_kernel: 3 }
     }
 }
 
@@ -80,10 +91,21 @@ impl UNetConfig {
     pub fn recurrent(recur_width: usize) -> UNetConfig {
         UNetConfig { recur_width, ..UNetConfig::default() }
     }
+
+    /// The plain U-net with 4 x 4 down-sampling, whose weights can be mirror-equivariant
+    /// ([`super::mirror`]).
+    pub fn mirror() -> UNetConfig {
+        UNetConfig { down_kernel: 4, ..UNetConfig::default() }
+    }
 }
 
 fn conv3(c_in: usize, c_out: usize, stride: usize, device: &Device) -> Conv2d {
-    Conv2dConfig::new([c_in, c_out], [3, 3]).with_stride([stride, stride]).with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1)).init(device)
+    conv(c_in, c_out, 3, stride, device)
+}
+
+/// A `k` x `k` convolution with padding 1 on every side.
+fn conv(c_in: usize, c_out: usize, k: usize, stride: usize, device: &Device) -> Conv2d {
+    Conv2dConfig::new([c_in, c_out], [k, k]).with_stride([stride, stride]).with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1)).init(device)
 }
 
 fn norm(groups: usize, c: usize, device: &Device) -> GroupNorm {
@@ -198,15 +220,15 @@ pub struct UNet {
 impl UNet {
     /// A freshly initialised network (seed the device first for reproducible weights).
     pub fn new(config: &UNetConfig, device: &Device) -> Self {
-        let (w, g) = (config.width, config.groups);
+        let (w, g, k) = (config.width, config.groups, config.down_kernel);
         UNet {
             stem: conv3(IN_CHANNELS, w, 1, device),
             enc0: ResBlock::new(w, w, g, device),
-            down0: conv3(w, w, 2, device),
+            down0: conv(w, w, k, 2, device),
             enc1: ResBlock::new(w, 2 * w, g, device),
-            down1: conv3(2 * w, 2 * w, 2, device),
+            down1: conv(2 * w, 2 * w, k, 2, device),
             enc2: ResBlock::new(2 * w, 4 * w, g, device),
-            down2: conv3(4 * w, 4 * w, 2, device),
+            down2: conv(4 * w, 4 * w, k, 2, device),
             mid: (0..3).map(|_| ResBlock::new(4 * w, 4 * w, g, device)).collect(),
             recur: (config.recur_width > 0).then(|| Recurrent::new(4 * w, config.recur_width, g, device)),
             recur_iters: config.recur_iters,
@@ -230,6 +252,7 @@ impl UNet {
             groups: self.enc0.norm1.num_groups,
             recur_width: self.recur.as_ref().map_or(0, |r| r.width()),
             recur_iters: self.recur_iters,
+            down_kernel: self.down0.weight.val().dims()[2],
         }
     }
 

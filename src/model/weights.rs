@@ -51,14 +51,20 @@ pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
 }
 
 /// The architecture a weight file holds, read from its tensors' shapes: the base width from
-/// the stem, the recurrent stage (if any) from its injection. The recurrent iterations are a
+/// the stem, the recurrent stage (if any) from its injection, the down-sampling kernel from
+/// the first down-sampling convolution. The recurrent iterations are a
 /// run-time choice and get [`super::unet::RECUR_ITERS`].
 pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
     let mut store = BurnpackStore::from_bytes(Some(Bytes::from_bytes_vec(bytes.to_vec())));
     let tensors = store.get_all_tensors().map_err(|e| format!("cannot read the weights: {e}"))?;
-    let dim0 = |name: &str| tensors.get(name).map(|t| t.shape[0]);
-    let width = dim0("stem.weight").ok_or("not a heatplan U-net: the weights have no stem.weight")?;
-    Ok(UNetConfig { width, recur_width: dim0("recur.inject.weight").unwrap_or(0), ..UNetConfig::default() })
+    let dim = |name: &str, d: usize| tensors.get(name).and_then(|t| t.shape.get(d).copied());
+    let width = dim("stem.weight", 0).ok_or("not a heatplan U-net: the weights have no stem.weight")?;
+    Ok(UNetConfig {
+        width,
+        recur_width: dim("recur.inject.weight", 0).unwrap_or(0),
+        down_kernel: dim("down0.weight", 2).unwrap_or(3),
+        ..UNetConfig::default()
+    })
 }
 
 /// Load a network of the architecture the bytes hold (see [`config_of`]).

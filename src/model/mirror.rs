@@ -1,0 +1,175 @@
+//! Mirror-equivariant weights: a U-net whose fields of a left-right mirrored image are the
+//! mirrored fields, exactly (`pretrained/MODEL_CARD.md`, "Mirror-equivariant weights").
+//!
+//! Why: on a map that is its own mirror image, the heat kernel's score has no x component on the
+//! axis, so particles that start there split between mirrored goals. A network that is only
+//! nearly equivariant leans a few hundredths of sigma to one side at the levels where the
+//! particles choose, and sends almost all of them to one goal.
+//!
+//! How: write M for the mirror of a network's planes (flip x, and for each channel either keep
+//! it, negate it or swap it with its partner). The network is equivariant when
+//! `N(M_in I) = M_out N(I)`. For one convolution this holds when its weights equal their mirror
+//! conjugate `T(W)[o, i, y, x] = s(o) s(i) W[p(o), p(i), y, k - 1 - x]` (and
+//! `T(b)[o] = s(o) b[p(o)]`), where p pairs the channels and s is the sign:
+//! - input planes: R, G, B and the y plane are kept; the x plane is negated (x -> -x);
+//! - hidden channels: channels 2c and 2c + 1 are partners (a feature and its mirror image);
+//!   GroupNorm keeps pairs together (even group sizes), with equal scale and shift for partners;
+//! - output channels: level i's dx (channel 2i) is negated, its dy (2i + 1) kept.
+//!
+//! Nearest up-sampling, SiLU, sums and concatenations of whole pairs are equivariant as they
+//! are; a stride-2 convolution is when its windows map onto windows ([`UNetConfig::mirror`]:
+//! 4 x 4 kernels). [`project`] replaces every weight by `(W + T(W)) / 2`, the nearest
+//! equivariant weights; training projects after every optimiser step (`train
+//! --mirror-equivariant`), so the network stays equivariant from its initialisation on. The
+//! result is a plain [`UNet`]: the same file format and the same inference code.
+
+use burn::module::{Module, ModuleMapper, Param};
+use burn::tensor::{Int, Tensor, TensorData};
+
+use super::unet::{UNet, UNetConfig, IN_CHANNELS, OUT_CHANNELS};
+
+/// Why a configuration cannot hold mirror-equivariant weights, if it cannot.
+pub fn unsupported(config: &UNetConfig) -> Option<String> {
+    if config.recur_width > 0 {
+        return Some("the recurrent stage has no mirror-equivariant form here (use --recur-width 0)".into());
+    }
+    if config.down_kernel % 2 != 0 {
+        return Some(format!("{0} x {0} stride-2 convolutions are not mirror-equivariant on an even map (4 x 4 are)", config.down_kernel));
+    }
+    if config.width % 2 != 0 || config.groups == 0 || config.width % config.groups != 0 || (config.width / config.groups) % 2 != 0 {
+        return Some(format!(
+            "width {} with {} groups: the channels must form pairs and every group whole pairs",
+            config.width, config.groups
+        ));
+    }
+    None
+}
+
+/// The role of a tensor's channel axis in the mirror.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Channels {
+    /// The input planes: the x plane (index 3) negated, the rest kept.
+    Input,
+    /// Hidden features: partners 2c, 2c + 1 swapped.
+    Pairs,
+    /// The head's output: every dx channel (even index) negated.
+    Output,
+}
+
+impl Channels {
+    /// (partner, sign) of channel `c`.
+    fn map(self, c: usize) -> (usize, f32) {
+        match self {
+            Channels::Input => (c, if c == 3 { -1.0 } else { 1.0 }),
+            Channels::Pairs => (c ^ 1, 1.0),
+            Channels::Output => (c, if c % 2 == 0 { -1.0 } else { 1.0 }),
+        }
+    }
+}
+
+/// The channel roles of a parameter from its path in the module (`stem.weight`,
+/// `dec0.conv2.bias`, `out_norm.gamma`...): (output axis, input axis).
+fn roles(path: &str) -> (Channels, Channels) {
+    let module = path.split('.').next().unwrap_or("");
+    let out = if module == "out_conv" { Channels::Output } else { Channels::Pairs };
+    let inp = if module == "stem" { Channels::Input } else { Channels::Pairs };
+    (out, inp)
+}
+
+/// `T(t)`: the tensor's channels permuted and signed on its first (and, for a convolution, its
+/// second) axis, and its kernel flipped in x (last axis).
+fn conjugate<const D: usize>(t: Tensor<D>, out: Channels, inp: Channels) -> Tensor<D> {
+    let dims = t.dims();
+    let device = t.device();
+    let axis = |t: Tensor<D>, dim: usize, role: Channels| -> Tensor<D> {
+        let n = dims[dim];
+        let (idx, sign): (Vec<i64>, Vec<f32>) = (0..n).map(|c| role.map(c)).map(|(p, s)| (p as i64, s)).unzip();
+        let idx = Tensor::<1, Int>::from_data(TensorData::new(idx, [n]), &device);
+        let mut shape = [1usize; D];
+        shape[dim] = n;
+        let sign = Tensor::<1>::from_data(TensorData::new(sign, [n]), &device).reshape(shape);
+        t.select(dim, idx) * sign
+    };
+    let mut t = axis(t, 0, out);
+    if D == 4 {
+        t = axis(t, 1, inp).flip([3]);
+    }
+    t
+}
+
+/// Replaces every float parameter `W` by `(W + T(W)) / 2`, keeping its id and training state.
+struct Projector {
+    path: Vec<String>,
+}
+
+impl ModuleMapper for Projector {
+    fn enter_module(&mut self, name: &str, _container_type: &str) {
+        self.path.push(name.to_string());
+    }
+
+    fn exit_module(&mut self, _name: &str, _container_type: &str) {
+        self.path.pop();
+    }
+
+    fn map_float<const D: usize>(&mut self, param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        let (out, inp) = roles(&self.path.join("."));
+        param.map(|t| {
+            let (autodiff, grad) = (t.is_autodiff(), t.is_require_grad());
+            let w = t.inner();
+            let w = (w.clone() + conjugate(w, out, inp)) * 0.5;
+            let w = if autodiff { w.autodiff() } else { w };
+            if grad {
+                w.require_grad()
+            } else {
+                w
+            }
+        })
+    }
+}
+
+/// The nearest mirror-equivariant weights (see the module doc): exact for a network of a
+/// supported configuration ([`unsupported`]), idempotent.
+pub fn project(model: UNet) -> UNet {
+    assert_eq!(unsupported(&model.config()), None, "mirror::project of an unsupported configuration");
+    project_unchecked(model)
+}
+
+/// [`project`] without the check of the configuration (for the tests that show why it is
+/// needed: the result of an unsupported one is not equivariant).
+#[doc(hidden)]
+pub fn project_unchecked(model: UNet) -> UNet {
+    debug_assert!(IN_CHANNELS == 5 && OUT_CHANNELS % 2 == 0);
+    model.map(&mut Projector { path: Vec::new() })
+}
+
+/// The mirror of a batch of planes `[B, C, H, W]` with channel roles `role`: flipped in x,
+/// channels permuted and signed (the input's x plane, the output's dx channels negated).
+fn mirror_planes(t: Tensor<4>, role: Channels) -> Tensor<4> {
+    let c = t.dims()[1];
+    let device = t.device();
+    let (idx, sign): (Vec<i64>, Vec<f32>) = (0..c).map(|k| role.map(k)).map(|(p, s)| (p as i64, s)).unzip();
+    let idx = Tensor::<1, Int>::from_data(TensorData::new(idx, [c]), &device);
+    let sign = Tensor::<1>::from_data(TensorData::new(sign, [c]), &device).reshape([1, c, 1, 1]);
+    t.flip([3]).select(1, idx) * sign
+}
+
+/// The mirror of RGB input planes `[B, 3, H, W]` (flipped in x).
+pub fn mirror_image(rgb: Tensor<4>) -> Tensor<4> {
+    rgb.flip([3])
+}
+
+/// The mirror of the network's output `[B, 20, H, W]`: flipped in x, every dx negated.
+pub fn mirror_fields(out: Tensor<4>) -> Tensor<4> {
+    mirror_planes(out, Channels::Output)
+}
+
+/// How far a network is from mirror-equivariant on `rgb`: the RMS of
+/// `N(mirror(I)) - mirror(N(I))` over the RMS of `N(I)` (0 for exactly equivariant weights, up
+/// to float rounding).
+pub fn equivariance_error(model: &UNet, rgb: Tensor<4>) -> f32 {
+    let a = model.forward_normalized(mirror_image(rgb.clone()));
+    let b = mirror_fields(model.forward_normalized(rgb));
+    let diff = (a - b.clone()).powi_scalar(2).mean().into_scalar::<f32>().sqrt();
+    let norm = b.powi_scalar(2).mean().into_scalar::<f32>().sqrt();
+    diff / norm.max(f32::MIN_POSITIVE)
+}
