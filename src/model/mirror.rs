@@ -26,7 +26,7 @@
 use burn::module::{Module, ModuleMapper, Param};
 use burn::tensor::{Int, Tensor, TensorData};
 
-use super::unet::{UNet, UNetConfig, IN_CHANNELS, OUT_CHANNELS};
+use super::unet::{UNet, UNetConfig, IN_CHANNELS, OUT_CHANNELS, X_PLANE};
 
 /// Why a configuration cannot hold mirror-equivariant weights, if it cannot.
 pub fn unsupported(config: &UNetConfig) -> Option<String> {
@@ -48,7 +48,7 @@ pub fn unsupported(config: &UNetConfig) -> Option<String> {
 /// The role of a tensor's channel axis in the mirror.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Channels {
-    /// The input planes: the x plane (index 3) negated, the rest kept.
+    /// The input planes: the x plane ([`X_PLANE`]) negated, the rest kept.
     Input,
     /// Hidden features: partners 2c, 2c + 1 swapped.
     Pairs,
@@ -60,7 +60,7 @@ impl Channels {
     /// (partner, sign) of channel `c`.
     fn map(self, c: usize) -> (usize, f32) {
         match self {
-            Channels::Input => (c, if c == 3 { -1.0 } else { 1.0 }),
+            Channels::Input => (c, if c == X_PLANE { -1.0 } else { 1.0 }),
             Channels::Pairs => (c ^ 1, 1.0),
             Channels::Output => (c, if c % 2 == 0 { -1.0 } else { 1.0 }),
         }

@@ -6,12 +6,14 @@
 //! - [`weights`]: burnpack bytes in and out (the shipped weights are embedded);
 //! - [`field`]: [`LearnedField`], image -> [`crate::score::ScoreGrid`];
 //! - [`target`]: what a network was trained on (heat kernel, Gaussian kernel, expert moves);
-//! - [`mirror`]: mirror-equivariant weights (the projection training applies).
+//! - [`mirror`]: mirror-equivariant weights (the projection training applies; native only, the
+//!   page runs such weights as any others).
 //!
 //! Training lives in [`crate::train`] (native only).
 
 pub mod backend;
 pub mod field;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod mirror;
 pub mod target;
 pub mod unet;

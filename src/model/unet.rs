@@ -15,7 +15,9 @@
 //! ```
 //!
 //! Res = GroupNorm -> SiLU -> conv3x3 -> GroupNorm -> SiLU -> conv3x3, plus a 1x1 shortcut when
-//! the width changes. With w = 16 this is about 0.5 M parameters.
+//! the width changes. With w = 16 this is about 0.5 M parameters. The down-sampling can be 4 x 4
+//! instead of 3 x 3 ([`UNetConfig::down_kernel`]), which mirror-equivariant weights need
+//! ([`super::mirror`]).
 //!
 //! Optionally ([`UNetConfig::recur_width`] > 0) a weight-tied recurrent stage ([`Recurrent`])
 //! refines the 16 x 16 skip before the decoder reads it: the plain U-net sees the whole map
@@ -36,6 +38,8 @@ use crate::params::{LEVELS, SIZE};
 
 /// Input channels: RGB + x + y coordinate planes.
 pub const IN_CHANNELS: usize = 5;
+/// The input channel of the x coordinate plane (after R, G, B).
+pub const X_PLANE: usize = 3;
 /// Output channels: (dx, dy) for each of the ten levels.
 pub const OUT_CHANNELS: usize = 2 * LEVELS;
 
