@@ -350,3 +350,28 @@ fn equivariant_training_stays_equivariant() {
     let err = Trainer::new(&UNetConfig { width: 8, groups: 4, ..UNetConfig::default() }, 2, train::Target::Heat).mirror_equivariant().err().unwrap();
     assert!(err.contains("4 x 4"), "{err}");
 }
+
+#[test]
+fn the_mirror_weights_are_equivariant_and_split_two_mirrored_goals() {
+    use heatplan::map::{Map, Scene, Starts};
+    use heatplan::params::{OnCollision, SamplerParams};
+    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/pretrained/heat-mirror.bpk")).unwrap();
+    let field = LearnedField::from_bytes(&bytes).unwrap();
+    assert_eq!(field.model().config().down_kernel, 4);
+    let error = heatplan::model::mirror::equivariance_error(field.model(), rendered_batch(2));
+    assert!(error < 1e-4, "the half-precision weights stay equivariant: {error}");
+    // The map of tests/table.rs where the other networks send 95-100% of the particles to one
+    // goal: open space, the goals mirrored about the start region's axis.
+    let mut scene = Scene::new(Map::empty(), vec![[16.0, 20.0], [48.0, 20.0]]);
+    scene.starts = Starts::Rect([26.0, 44.0, 12.0, 12.0]);
+    let grid = field.fields(&render::render(&scene, 3));
+    for (name, params) in
+        [("paper", SamplerParams { on_collision: OnCollision::Stop, ..Default::default() }), ("robust", SamplerParams::robust(OnCollision::Stop))]
+    {
+        for seed in 1..=3 {
+            let m = heatplan::eval::run_scene(&scene, &grid, 200, params, seed).unwrap();
+            assert!(m.success_rate.unwrap() >= 0.95, "{name} seed {seed}: {:?}", m.success_rate);
+            assert!(m.mode_shares.iter().all(|&s| s >= 0.3), "{name} seed {seed}: mode shares {:?}", m.mode_shares);
+        }
+    }
+}
