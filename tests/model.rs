@@ -347,7 +347,10 @@ fn equivariant_training_stays_equivariant() {
     let net = trainer.field().model().clone();
     assert!(mirror::equivariance_error(&net, rendered_batch(2)) < 1e-5);
     // A configuration that cannot be equivariant is refused with the reason.
-    let err = Trainer::new(&UNetConfig { width: 8, groups: 4, ..UNetConfig::default() }, 2, train::Target::Heat).mirror_equivariant().err().unwrap();
+    let err = Trainer::new(&UNetConfig { width: 8, groups: 4, ..UNetConfig::default() }, 2, train::Target::Heat)
+        .mirror_equivariant()
+        .err()
+        .unwrap();
     assert!(err.contains("4 x 4"), "{err}");
 }
 
@@ -365,9 +368,10 @@ fn the_mirror_weights_are_equivariant_and_split_two_mirrored_goals() {
     let mut scene = Scene::new(Map::empty(), vec![[16.0, 20.0], [48.0, 20.0]]);
     scene.starts = Starts::Rect([26.0, 44.0, 12.0, 12.0]);
     let grid = field.fields(&render::render(&scene, 3));
-    for (name, params) in
-        [("paper", SamplerParams { on_collision: OnCollision::Stop, ..Default::default() }), ("robust", SamplerParams::robust(OnCollision::Stop))]
-    {
+    for (name, params) in [
+        ("paper", SamplerParams { on_collision: OnCollision::Stop, ..Default::default() }),
+        ("robust", SamplerParams::robust(OnCollision::Stop)),
+    ] {
         for seed in 1..=3 {
             let m = heatplan::eval::run_scene(&scene, &grid, 200, params, seed).unwrap();
             assert!(m.success_rate.unwrap() >= 0.95, "{name} seed {seed}: {:?}", m.success_rate);
