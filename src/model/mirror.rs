@@ -33,8 +33,11 @@ pub fn unsupported(config: &UNetConfig) -> Option<String> {
     if config.recur_width > 0 {
         return Some("the recurrent stage has no mirror-equivariant form here (use --recur-width 0)".into());
     }
-    if config.down_kernel % 2 != 0 {
-        return Some(format!("{0} x {0} stride-2 convolutions are not mirror-equivariant on an even map (4 x 4 are)", config.down_kernel));
+    if config.down_kernel != 4 {
+        return Some(format!(
+            "{0} x {0} stride-2 convolutions are not mirror-equivariant here: the down-sampling must be 4 x 4",
+            config.down_kernel
+        ));
     }
     if config.width % 2 != 0 || config.groups == 0 || config.width % config.groups != 0 || (config.width / config.groups) % 2 != 0 {
         return Some(format!(
