@@ -39,7 +39,8 @@ pub fn unsupported(config: &UNetConfig) -> Option<String> {
             config.down_kernel
         ));
     }
-    if config.width % 2 != 0 || config.groups == 0 || config.width % config.groups != 0 || (config.width / config.groups) % 2 != 0 {
+    let pairs = |n: usize| n.is_multiple_of(2);
+    if !pairs(config.width) || config.groups == 0 || !config.width.is_multiple_of(config.groups) || !pairs(config.width / config.groups) {
         return Some(format!(
             "width {} with {} groups: the channels must form pairs and every group whole pairs",
             config.width, config.groups
@@ -65,7 +66,7 @@ impl Channels {
         match self {
             Channels::Input => (c, if c == X_PLANE { -1.0 } else { 1.0 }),
             Channels::Pairs => (c ^ 1, 1.0),
-            Channels::Output => (c, if c % 2 == 0 { -1.0 } else { 1.0 }),
+            Channels::Output => (c, if c.is_multiple_of(2) { -1.0 } else { 1.0 }),
         }
     }
 }
@@ -141,7 +142,7 @@ pub fn project(model: UNet) -> UNet {
 /// needed: the result of an unsupported one is not equivariant).
 #[doc(hidden)]
 pub fn project_unchecked(model: UNet) -> UNet {
-    debug_assert!(IN_CHANNELS == 5 && OUT_CHANNELS % 2 == 0);
+    const { assert!(IN_CHANNELS == 5 && OUT_CHANNELS.is_multiple_of(2)) };
     model.map(&mut Projector { path: Vec::new() })
 }
 
