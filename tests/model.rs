@@ -363,8 +363,8 @@ fn the_mirror_weights_are_equivariant_and_split_two_mirrored_goals() {
     assert_eq!(field.model().config().down_kernel, 4);
     let error = heatplan::model::mirror::equivariance_error(field.model(), rendered_batch(2));
     assert!(error < 1e-4, "the half-precision weights stay equivariant: {error}");
-    // The map of tests/table.rs where the other networks send 95-100% of the particles to one
-    // goal: open space, the goals mirrored about the start region's axis.
+    // The map of tests/table.rs on which the family-data network sends 95-100% of the particles
+    // to one goal: open space, the goals mirrored about the start region's axis.
     let mut scene = Scene::new(Map::empty(), vec![[16.0, 20.0], [48.0, 20.0]]);
     scene.starts = Starts::Rect([26.0, 44.0, 12.0, 12.0]);
     let grid = field.fields(&render::render(&scene, 3));
