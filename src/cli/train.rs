@@ -136,8 +136,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             width: args.width,
             recur_width: args.recur_width,
             recur_iters: args.recur_iters,
-            down_kernel: if args.mirror_equivariant { 4 } else { 3 },
-            ..UNetConfig::default()
+            ..if args.mirror_equivariant { UNetConfig::mirror() } else { UNetConfig::default() }
         },
         mirror_equivariant: args.mirror_equivariant,
         family_share: args.family_share,

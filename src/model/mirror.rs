@@ -80,25 +80,27 @@ fn roles(path: &str) -> (Channels, Channels) {
     (out, inp)
 }
 
+/// The channels of axis `dim` of `t` permuted to their partners and signed, by `role`.
+fn mirror_axis<const D: usize>(t: Tensor<D>, dim: usize, role: Channels) -> Tensor<D> {
+    let n = t.dims()[dim];
+    let device = t.device();
+    let (idx, sign): (Vec<i64>, Vec<f32>) = (0..n).map(|c| role.map(c)).map(|(p, s)| (p as i64, s)).unzip();
+    let idx = Tensor::<1, Int>::from_data(TensorData::new(idx, [n]), &device);
+    let mut shape = [1usize; D];
+    shape[dim] = n;
+    let sign = Tensor::<1>::from_data(TensorData::new(sign, [n]), &device).reshape(shape);
+    t.select(dim, idx) * sign
+}
+
 /// `T(t)`: the tensor's channels permuted and signed on its first (and, for a convolution, its
 /// second) axis, and its kernel flipped in x (last axis).
 fn conjugate<const D: usize>(t: Tensor<D>, out: Channels, inp: Channels) -> Tensor<D> {
-    let dims = t.dims();
-    let device = t.device();
-    let axis = |t: Tensor<D>, dim: usize, role: Channels| -> Tensor<D> {
-        let n = dims[dim];
-        let (idx, sign): (Vec<i64>, Vec<f32>) = (0..n).map(|c| role.map(c)).map(|(p, s)| (p as i64, s)).unzip();
-        let idx = Tensor::<1, Int>::from_data(TensorData::new(idx, [n]), &device);
-        let mut shape = [1usize; D];
-        shape[dim] = n;
-        let sign = Tensor::<1>::from_data(TensorData::new(sign, [n]), &device).reshape(shape);
-        t.select(dim, idx) * sign
-    };
-    let mut t = axis(t, 0, out);
+    let t = mirror_axis(t, 0, out);
     if D == 4 {
-        t = axis(t, 1, inp).flip([3]);
+        mirror_axis(t, 1, inp).flip([3])
+    } else {
+        t
     }
-    t
 }
 
 /// Replaces every float parameter `W` by `(W + T(W)) / 2`, keeping its id and training state.
@@ -146,17 +148,6 @@ pub fn project_unchecked(model: UNet) -> UNet {
     model.map(&mut Projector { path: Vec::new() })
 }
 
-/// The mirror of a batch of planes `[B, C, H, W]` with channel roles `role`: flipped in x,
-/// channels permuted and signed (the input's x plane, the output's dx channels negated).
-fn mirror_planes(t: Tensor<4>, role: Channels) -> Tensor<4> {
-    let c = t.dims()[1];
-    let device = t.device();
-    let (idx, sign): (Vec<i64>, Vec<f32>) = (0..c).map(|k| role.map(k)).map(|(p, s)| (p as i64, s)).unzip();
-    let idx = Tensor::<1, Int>::from_data(TensorData::new(idx, [c]), &device);
-    let sign = Tensor::<1>::from_data(TensorData::new(sign, [c]), &device).reshape([1, c, 1, 1]);
-    t.flip([3]).select(1, idx) * sign
-}
-
 /// The mirror of RGB input planes `[B, 3, H, W]` (flipped in x).
 pub fn mirror_image(rgb: Tensor<4>) -> Tensor<4> {
     rgb.flip([3])
@@ -164,7 +155,7 @@ pub fn mirror_image(rgb: Tensor<4>) -> Tensor<4> {
 
 /// The mirror of the network's output `[B, 20, H, W]`: flipped in x, every dx negated.
 pub fn mirror_fields(out: Tensor<4>) -> Tensor<4> {
-    mirror_planes(out, Channels::Output)
+    mirror_axis(out.flip([3]), 1, Channels::Output)
 }
 
 /// How far a network is from mirror-equivariant on `rgb`: the RMS of

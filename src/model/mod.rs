@@ -6,8 +6,8 @@
 //! - [`weights`]: burnpack bytes in and out (the shipped weights are embedded);
 //! - [`field`]: [`LearnedField`], image -> [`crate::score::ScoreGrid`];
 //! - [`target`]: what a network was trained on (heat kernel, Gaussian kernel, expert moves);
-//! - [`mirror`]: mirror-equivariant weights (the projection training applies; native only, the
-//!   page runs such weights as any others).
+//! - [`mirror`]: mirror-equivariant weights (the projection training applies; native only:
+//!   such weights load as any others).
 //!
 //! Training lives in [`crate::train`] (native only).
 

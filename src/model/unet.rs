@@ -86,7 +86,7 @@ fn down_kernel_default() -> usize {
 
 impl Default for UNetConfig {
     fn default() -> Self {
-        UNetConfig { width: 16, groups: 8, recur_width: 0, recur_iters: RECUR_ITERS, down_kernel: 3 }
+        UNetConfig { width: 16, groups: 8, recur_width: 0, recur_iters: RECUR_ITERS, down_kernel: down_kernel_default() }
     }
 }
 

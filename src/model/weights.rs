@@ -59,11 +59,12 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
     let tensors = store.get_all_tensors().map_err(|e| format!("cannot read the weights: {e}"))?;
     let dim = |name: &str, d: usize| tensors.get(name).and_then(|t| t.shape.get(d).copied());
     let width = dim("stem.weight", 0).ok_or("not a heatplan U-net: the weights have no stem.weight")?;
+    let plain = UNetConfig::default();
     Ok(UNetConfig {
         width,
         recur_width: dim("recur.inject.weight", 0).unwrap_or(0),
-        down_kernel: dim("down0.weight", 2).unwrap_or(3),
-        ..UNetConfig::default()
+        down_kernel: dim("down0.weight", 2).unwrap_or(plain.down_kernel),
+        ..plain
     })
 }
 
