@@ -570,6 +570,15 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
     let mut model = UNet::new(&config.unet, device);
     if let Some(init) = &config.init {
         let bytes = std::fs::read(init).map_err(|e| format!("--init {}: {e}", init.display()))?;
+        let (file, run) =
+            (weights::config_of(&bytes).map_err(|e| format!("--init {}: {e}", init.display()))?.down_kernel, config.unet.down_kernel);
+        if file != run {
+            let hint = if file == UNetConfig::mirror().down_kernel { "add --mirror-equivariant" } else { "drop --mirror-equivariant" };
+            return Err(format!(
+                "--init {}: its down-sampling is {file} x {file}, this run's network has {run} x {run} ({hint})",
+                init.display()
+            ));
+        }
         let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
         eprintln!("warm start from {} ({} tensors kept their initialisation)", init.display(), fresh.len());
     }

@@ -97,6 +97,12 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     expect_error(&["render", &bad, "-o", &tmp("y.png")], "goals[0]");
     expect_error(&["plan", "does-not-exist.json"], "does-not-exist.json");
     expect_error(&["plan", "examples/uni.json", "-o", &tmp("z.png"), "--eps=-1"], "eps");
+    // A warm start whose down-sampling does not fit the run's network says which flag fits it.
+    let (run, out) = (tmp("init-run"), tmp("init-run/w.bpk"));
+    let train = ["train", "--steps", "1", "--quiet", "--run-dir", &run, "--out", &out, "--init"];
+    expect_error(&[&train[..], &["pretrained/heat.bpk"]].concat(), "add --mirror-equivariant");
+    expect_error(&[&train[..], &["pretrained/heat-v1.bpk", "--mirror-equivariant"]].concat(), "drop --mirror-equivariant");
+    assert!(!std::path::Path::new(&out).exists(), "nothing is written");
 }
 
 #[test]

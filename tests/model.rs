@@ -248,7 +248,7 @@ fn sigterm_writes_a_checkpoint_and_the_run_resumes_from_it() {
 fn a_recurrent_stage_warm_started_from_plain_weights_changes_nothing_until_trained() {
     let dev = device();
     let plain = LearnedField::pretrained().unwrap();
-    let mut rec = UNet::new(&UNetConfig::recurrent(16), &dev);
+    let mut rec = UNet::new(&UNetConfig { recur_width: 16, ..weights::config_of(PRETRAINED_BPK).unwrap() }, &dev);
     let fresh = weights::load_warm_start(&mut rec, PRETRAINED_BPK).unwrap();
     assert!(!fresh.is_empty() && fresh.iter().all(|k| k.contains("recur")), "{fresh:?}");
     let rec = LearnedField::new(rec, dev);
@@ -355,11 +355,10 @@ fn equivariant_training_stays_equivariant() {
 }
 
 #[test]
-fn the_mirror_weights_are_equivariant_and_split_two_mirrored_goals() {
+fn the_shipped_weights_are_mirror_equivariant_and_split_two_mirrored_goals() {
     use heatplan::map::{Map, Scene, Starts};
     use heatplan::params::{OnCollision, SamplerParams};
-    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/pretrained/heat-mirror.bpk")).unwrap();
-    let field = LearnedField::from_bytes(&bytes).unwrap();
+    let field = LearnedField::pretrained().unwrap();
     assert_eq!(field.model().config().down_kernel, 4);
     let error = heatplan::model::mirror::equivariance_error(field.model(), rendered_batch(2));
     assert!(error < 1e-4, "the half-precision weights stay equivariant: {error}");
