@@ -165,7 +165,9 @@ async function main() {
       await page.waitForFunction(() => document.getElementById('plots').state().view === 'map', null, { timeout: 10000 });
       s = await state(page, 'plots');
       assert.equal(s.teach.scrubber.active, false);
-      // A wrong value is a message on the status line, not an exception.
+      // A wrong value is a message on the status line, not an exception. (Once the run has
+      // ended, so that its own "Finished" line does not replace the message before it is read.)
+      await page.waitForFunction(() => document.getElementById('plots').state().done, null, { timeout: 60000 });
       await page.evaluate(() => document.getElementById('plots').setAttribute('view', 'nonsense'));
       const status = await page.evaluate(() => document.getElementById('plots').shadowRoot.getElementById('status').textContent);
       assert.match(status, /view: expected one of/);
