@@ -86,6 +86,21 @@ fn weights_round_trip_in_f32_and_f16() {
 }
 
 #[test]
+fn a_weight_file_records_its_group_count_and_loads_back_as_it_was() {
+    let dev = device();
+    dev.seed(4);
+    let config = UNetConfig { groups: 4, ..UNetConfig::mirror() };
+    let net = LearnedField::new(UNet::new(&config, &dev), dev.clone());
+    let bytes = weights::to_bytes(net.model(), Precision::F32).unwrap();
+    // No tensor shape holds the groups: they come from the file's metadata.
+    assert_eq!(weights::config_of(&bytes).unwrap(), config);
+    let planes = input_planes(&render::render(&fixed_scenes()[0].0, 2));
+    assert_eq!(LearnedField::from_bytes(&bytes).unwrap().raw_from_planes(&planes, 1), net.raw_from_planes(&planes, 1));
+    // The shipped files, written before the key, have the default 8.
+    assert_eq!(weights::config_of(PRETRAINED_BPK).unwrap().groups, 8);
+}
+
+#[test]
 fn a_few_training_steps_lower_the_loss() {
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::default() };
     let mut trainer = Trainer::new(&config, 1, train::Target::Heat);

@@ -41,7 +41,10 @@ pub enum Precision {
 
 /// Serialise a network's weights to burnpack bytes.
 pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
-    let mut store = BurnpackStore::from_bytes(None).metadata("model", "heatplan-unet").metadata("width", model_width(model).to_string());
+    let mut store = BurnpackStore::from_bytes(None)
+        .metadata("model", "heatplan-unet")
+        .metadata("width", model_width(model).to_string())
+        .metadata(GROUPS_KEY, model.config().groups.to_string());
     if precision == Precision::F16 {
         store = store.with_to_adapter(HalfPrecisionAdapter::new());
     }
@@ -50,10 +53,26 @@ pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
     Ok(bytes.to_vec())
 }
 
+/// The metadata key of the GroupNorm group count (files written before it have 8).
+const GROUPS_KEY: &str = "groups";
+
+/// The GroupNorm group count a weight file records in its metadata (no tensor shape holds it);
+/// files without the key have the default, 8.
+fn groups_of(bytes: &[u8]) -> Result<usize, String> {
+    let reader =
+        burn_pack::Reader::from_bytes(Bytes::from_bytes_vec(bytes.to_vec())).map_err(|e| format!("cannot read the weights: {e}"))?;
+    match reader.metadata().get(GROUPS_KEY) {
+        None => Ok(UNetConfig::default().groups),
+        Some(v) => {
+            v.parse().ok().filter(|&g| g > 0).ok_or_else(|| format!("the weights' metadata has groups = {v:?}, not a positive count"))
+        }
+    }
+}
+
 /// The architecture a weight file holds, read from its tensors' shapes: the base width from
 /// the stem, the recurrent stage (if any) from its injection, the down-sampling kernel from
-/// the first down-sampling convolution. The recurrent iterations are a
-/// run-time choice and get [`super::unet::RECUR_ITERS`].
+/// the first down-sampling convolution; the GroupNorm groups from its metadata. The recurrent
+/// iterations are a run-time choice and get [`super::unet::RECUR_ITERS`].
 pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
     let mut store = BurnpackStore::from_bytes(Some(Bytes::from_bytes_vec(bytes.to_vec())));
     let tensors = store.get_all_tensors().map_err(|e| format!("cannot read the weights: {e}"))?;
@@ -64,6 +83,7 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
         width,
         recur_width: dim("recur.inject.weight", 0).unwrap_or(0),
         down_kernel: dim("down0.weight", 2).unwrap_or(plain.down_kernel),
+        groups: groups_of(bytes)?,
         ..plain
     })
 }
