@@ -33,6 +33,7 @@ use crate::generate;
 use crate::heat;
 use crate::map::{Grid, Map, Scene};
 use crate::model::backend;
+use crate::model::mirror::{self, Mirrors};
 use crate::model::unet::{UNet, UNetConfig, OUT_CHANNELS};
 use crate::model::weights::{self, Precision};
 use crate::model::LearnedField;
@@ -90,6 +91,21 @@ pub struct TrainConfig {
     /// initialisation and after every optimiser step (needs `unet.down_kernel` 4).
     #[serde(default)]
     pub mirror_equivariant: bool,
+    /// With `mirror_equivariant`: under the up-down mirror too (needs 4 GroupNorm groups at
+    /// width 16, [`UNetConfig::mirror_both`]).
+    #[serde(default)]
+    pub mirror_both: bool,
+}
+
+impl TrainConfig {
+    /// The mirrors the weights are kept equivariant under, if any.
+    pub fn mirrors(&self) -> Option<Mirrors> {
+        match (self.mirror_equivariant, self.mirror_both) {
+            (false, _) => None,
+            (true, false) => Some(Mirrors::X),
+            (true, true) => Some(Mirrors::XY),
+        }
+    }
 }
 
 impl Default for TrainConfig {
@@ -111,6 +127,7 @@ impl Default for TrainConfig {
             init: None,
             recur_iters_train: None,
             mirror_equivariant: false,
+            mirror_both: false,
         }
     }
 }
@@ -483,8 +500,8 @@ pub struct Trainer {
     pub optim: burn::optim::ModuleOptimizer,
     /// What it learns.
     pub target: Target,
-    /// Project the weights after every step ([`TrainConfig::mirror_equivariant`]).
-    pub mirror: bool,
+    /// Project the weights after every step onto the equivariant ones ([`TrainConfig::mirrors`]).
+    pub mirror: Option<Mirrors>,
     device: backend::Device,
 }
 
@@ -493,16 +510,16 @@ impl Trainer {
     pub fn new(config: &UNetConfig, seed: u64, target: Target) -> Trainer {
         let device = backend::train_device();
         device.seed(seed);
-        Trainer { model: UNet::new(config, &device), optim: AdamConfig::new().init(), target, mirror: false, device }
+        Trainer { model: UNet::new(config, &device), optim: AdamConfig::new().init(), target, mirror: None, device }
     }
 
-    /// Keep the weights mirror-equivariant from now on (projects them at once).
-    pub fn mirror_equivariant(mut self) -> Result<Trainer, String> {
-        if let Some(why) = crate::model::mirror::unsupported(&self.model.config()) {
+    /// Keep the weights equivariant under `mirrors` from now on (projects them at once).
+    pub fn mirror_equivariant(mut self, mirrors: Mirrors) -> Result<Trainer, String> {
+        if let Some(why) = mirror::unsupported(&self.model.config(), mirrors) {
             return Err(format!("--mirror-equivariant: {why}"));
         }
-        self.model = crate::model::mirror::project(self.model);
-        self.mirror = true;
+        self.model = mirror::project(self.model, mirrors);
+        self.mirror = Some(mirrors);
         Ok(self)
     }
 
@@ -513,8 +530,8 @@ impl Trainer {
         let loss_v = loss.clone().into_scalar::<f32>();
         let grads = GradientsParams::from_grads(loss.backward(), &self.model);
         self.model = self.optim.step(lr, self.model.clone(), grads);
-        if self.mirror {
-            self.model = crate::model::mirror::project(self.model.clone());
+        if let Some(mirrors) = self.mirror {
+            self.model = mirror::project(self.model.clone(), mirrors);
         }
         loss_v
     }
@@ -570,8 +587,8 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
     let mut model = UNet::new(&config.unet, device);
     if let Some(init) = &config.init {
         let bytes = std::fs::read(init).map_err(|e| format!("--init {}: {e}", init.display()))?;
-        let (file, run) =
-            (weights::config_of(&bytes).map_err(|e| format!("--init {}: {e}", init.display()))?.down_kernel, config.unet.down_kernel);
+        let of_file = weights::config_of(&bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
+        let (file, run) = (of_file.down_kernel, config.unet.down_kernel);
         if file != run {
             let hint = if file == UNetConfig::mirror().down_kernel { "add --mirror-equivariant" } else { "drop --mirror-equivariant" };
             return Err(format!(
@@ -579,12 +596,20 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
                 init.display()
             ));
         }
+        // The GroupNorm groups leave every shape alone, so a mismatch would load and compute otherwise.
+        let (file, run) = (of_file.groups, config.unet.groups);
+        if file != run {
+            return Err(format!(
+                "--init {}: its GroupNorms have {file} groups, this run's network has {run} (--mirror-equivariant xy has 4)",
+                init.display()
+            ));
+        }
         let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
         eprintln!("warm start from {} ({} tensors kept their initialisation)", init.display(), fresh.len());
     }
-    let mut trainer = Trainer { model, optim: AdamConfig::new().init(), target: config.target, mirror: false, device: device.clone() };
-    if config.mirror_equivariant {
-        trainer = trainer.mirror_equivariant()?;
+    let mut trainer = Trainer { model, optim: AdamConfig::new().init(), target: config.target, mirror: None, device: device.clone() };
+    if let Some(mirrors) = config.mirrors() {
+        trainer = trainer.mirror_equivariant(mirrors)?;
     }
     Ok((trainer, TrainState { step: 0, elapsed_secs: 0.0, config: config.clone(), optim_fnv: None }))
 }
@@ -639,7 +664,7 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
     truncate_log(&files.val, state.step)?;
     // A resumed equivariant run's weights are equivariant already (projecting them again
     // changes nothing but rounding); they are projected after every step as before.
-    let trainer = Trainer { model, optim, target: config.target, mirror: config.mirror_equivariant, device: device.clone() };
+    let trainer = Trainer { model, optim, target: config.target, mirror: config.mirrors(), device: device.clone() };
     Ok((trainer, TrainState { config: config.clone(), ..state }))
 }
 

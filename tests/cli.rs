@@ -102,6 +102,9 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     let train = ["train", "--steps", "1", "--quiet", "--run-dir", &run, "--out", &out, "--init"];
     expect_error(&[&train[..], &["pretrained/heat.bpk"]].concat(), "add --mirror-equivariant");
     expect_error(&[&train[..], &["pretrained/heat-v1.bpk", "--mirror-equivariant"]].concat(), "drop --mirror-equivariant");
+    // Both mirrors need 4 GroupNorm groups, which no shape shows: the shipped file's 8 are named.
+    expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "xy"]].concat(), "its GroupNorms have 8 groups");
+    expect_error(&["train", "--mirror-equivariant", "z", "--steps", "1"], "--mirror-equivariant");
     assert!(!std::path::Path::new(&out).exists(), "nothing is written");
 }
 

@@ -319,40 +319,69 @@ fn rendered_batch(n: u64) -> burn::tensor::Tensor<4> {
 
 #[test]
 fn projected_weights_are_mirror_equivariant() {
-    use heatplan::model::mirror;
+    use heatplan::model::mirror::{self, Mirror, Mirrors};
     let dev = device();
     dev.seed(3);
-    // The shipped width (the weight files do not record the GroupNorm groups: 8 on load).
+    // The shipped width and groups.
     let raw = UNet::new(&UNetConfig::mirror(), &dev);
     let x = rendered_batch(2);
-    let before = mirror::equivariance_error(&raw, x.clone());
-    let net = mirror::project(raw);
-    let after = mirror::equivariance_error(&net, x.clone());
+    let before = mirror::equivariance_error(&raw, x.clone(), Mirror::X);
+    let net = mirror::project(raw, Mirrors::X);
+    let after = mirror::equivariance_error(&net, x.clone(), Mirror::X);
     println!("equivariance error: random {before}, projected {after}");
     // Measured: 1.49 before (a random network), 3.3e-6 after (f32 rounding); 1.01 with 3 x 3
     // down-sampling.
     assert!(before > 0.1, "a random network is far from equivariant: {before}");
     assert!(after < 1e-5, "projected: {after}");
     // The projection is idempotent and the weights survive a save and a load.
-    let again = mirror::project(net.clone());
+    let again = mirror::project(net.clone(), Mirrors::X);
     let (a, b) = (net.forward_normalized(x.clone()), again.forward_normalized(x.clone()));
     assert!((a.clone() - b).abs().max().into_scalar::<f32>() < 1e-5);
     let loaded = weights::from_bytes_any(&weights::to_bytes(&net, Precision::F32).unwrap(), &dev).unwrap();
     assert_eq!(loaded.config(), net.config());
-    assert!(mirror::equivariance_error(&loaded, x.clone()) < 1e-5);
+    assert!(mirror::equivariance_error(&loaded, x.clone(), Mirror::X) < 1e-5);
+    // Only the left-right mirror: up-down, the network is as far off as a random one.
+    assert!(mirror::equivariance_error(&net, x.clone(), Mirror::Y) > 0.1);
     // 3 x 3 stride-2 windows do not map onto windows: the same projection leaves an error.
-    assert!(mirror::unsupported(&UNetConfig::default()).is_some());
-    let odd = mirror::project_unchecked(UNet::new(&UNetConfig { width: 8, groups: 4, ..UNetConfig::default() }, &dev));
-    let odd_error = mirror::equivariance_error(&odd, x);
+    assert!(mirror::unsupported(&UNetConfig::default(), Mirrors::X).is_some());
+    let odd = mirror::project_unchecked(UNet::new(&UNetConfig { width: 8, groups: 4, ..UNetConfig::default() }, &dev), Mirrors::X);
+    let odd_error = mirror::equivariance_error(&odd, x, Mirror::X);
     println!("3 x 3 down-sampling, projected: {odd_error}");
     assert!(odd_error > 1e-3);
+}
+
+#[test]
+fn weights_projected_under_both_mirrors_are_equivariant_under_each() {
+    use heatplan::model::mirror::{self, Mirror, Mirrors};
+    let dev = device();
+    dev.seed(5);
+    let x = rendered_batch(2);
+    let raw = UNet::new(&UNetConfig::mirror_both(), &dev);
+    let before = [Mirror::X, Mirror::Y].map(|m| mirror::equivariance_error(&raw, x.clone(), m));
+    let net = mirror::project(raw, Mirrors::XY);
+    let after = [Mirror::X, Mirror::Y].map(|m| mirror::equivariance_error(&net, x.clone(), m));
+    println!("both mirrors, equivariance error (x, y): random {before:?}, projected {after:?}");
+    assert!(before.iter().all(|&e| e > 0.1), "{before:?}");
+    assert!(after.iter().all(|&e| e < 1e-5), "{after:?}");
+    // The 4 groups survive a save and a load (the file's metadata), and so does the equivariance.
+    let loaded = weights::from_bytes_any(&weights::to_bytes(&net, Precision::F32).unwrap(), &dev).unwrap();
+    assert_eq!(loaded.config(), UNetConfig::mirror_both());
+    assert!(mirror::equivariance_error(&loaded, x.clone(), Mirror::Y) < 1e-5);
+    // With the shipped 8 groups the 48-channel norm has groups of 6, which the up-down partner
+    // map (c -> c ^ 2) splits: refused, and the same projection is not equivariant up-down.
+    let why = mirror::unsupported(&UNetConfig::mirror(), Mirrors::XY).unwrap();
+    assert!(why.contains("48-channel norm has groups of 6"), "{why}");
+    let split = mirror::project_unchecked(UNet::new(&UNetConfig::mirror(), &dev), Mirrors::XY);
+    let (ex, ey) = (mirror::equivariance_error(&split, x.clone(), Mirror::X), mirror::equivariance_error(&split, x, Mirror::Y));
+    println!("both mirrors with 8 groups, projected (x, y): {ex} {ey}");
+    assert!(ex < 1e-5 && ey > 1e-3, "{ex} {ey}");
 }
 
 #[test]
 fn equivariant_training_stays_equivariant() {
     use heatplan::model::mirror;
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::mirror() };
-    let mut trainer = Trainer::new(&config, 2, train::Target::Heat).mirror_equivariant().unwrap();
+    let mut trainer = Trainer::new(&config, 2, train::Target::Heat).mirror_equivariant(mirror::Mirrors::X).unwrap();
     let batch = make_batch(2, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0 }, train::Target::Heat);
     let before = trainer.loss(&batch);
     for _ in 0..10 {
@@ -360,10 +389,10 @@ fn equivariant_training_stays_equivariant() {
     }
     assert!(trainer.loss(&batch) < before, "the constrained network still learns");
     let net = trainer.field().model().clone();
-    assert!(mirror::equivariance_error(&net, rendered_batch(2)) < 1e-5);
+    assert!(mirror::equivariance_error(&net, rendered_batch(2), mirror::Mirror::X) < 1e-5);
     // A configuration that cannot be equivariant is refused with the reason.
     let err = Trainer::new(&UNetConfig { width: 8, groups: 4, ..UNetConfig::default() }, 2, train::Target::Heat)
-        .mirror_equivariant()
+        .mirror_equivariant(mirror::Mirrors::X)
         .err()
         .unwrap();
     assert!(err.contains("4 x 4"), "{err}");
@@ -375,7 +404,7 @@ fn the_shipped_weights_are_mirror_equivariant_and_split_two_mirrored_goals() {
     use heatplan::params::{OnCollision, SamplerParams};
     let field = LearnedField::pretrained().unwrap();
     assert_eq!(field.model().config().down_kernel, 4);
-    let error = heatplan::model::mirror::equivariance_error(field.model(), rendered_batch(2));
+    let error = heatplan::model::mirror::equivariance_error(field.model(), rendered_batch(2), heatplan::model::mirror::Mirror::X);
     assert!(error < 1e-4, "the half-precision weights stay equivariant: {error}");
     // The map of tests/table.rs on which the family-data network sends 95-100% of the particles
     // to one goal: open space, the goals mirrored about the start region's axis.

@@ -10,6 +10,7 @@
 
 use std::path::PathBuf;
 
+use heatplan::model::mirror::Mirrors;
 use heatplan::model::unet::UNetConfig;
 use heatplan::model::weights::Precision;
 use heatplan::train::{self, RunOptions, TrainConfig};
@@ -71,9 +72,10 @@ pub struct TrainArgs {
     pub mirror_share: f64,
     /// Mirror-equivariant weights: 4 x 4 down-sampling, weights projected after every step, so
     /// that the fields of a mirrored map are the mirrored fields exactly (the network then
-    /// splits particles between mirrored goals; `pretrained/MODEL_CARD.md`).
-    #[arg(long)]
-    pub mirror_equivariant: bool,
+    /// splits particles between mirrored goals; `pretrained/MODEL_CARD.md`). `x` (the default
+    /// value): the left-right mirror; `xy`: both mirrors (4 GroupNorm groups).
+    #[arg(long, num_args = 0..=1, default_missing_value = "x", value_parser = ["x", "xy"], value_name = "MIRRORS")]
+    pub mirror_equivariant: Option<String>,
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
@@ -125,6 +127,11 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             return Err(format!("{flag} {v}: a share is between 0 and 1"));
         }
     }
+    let mirrors = match args.mirror_equivariant.as_deref() {
+        None => None,
+        Some("xy") => Some(Mirrors::XY),
+        Some(_) => Some(Mirrors::X),
+    };
     let config = TrainConfig {
         steps: args.steps,
         batch: args.batch,
@@ -136,9 +143,10 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             width: args.width,
             recur_width: args.recur_width,
             recur_iters: args.recur_iters,
-            ..if args.mirror_equivariant { UNetConfig::mirror() } else { UNetConfig::default() }
+            ..mirrors.map_or(UNetConfig::default(), Mirrors::config)
         },
-        mirror_equivariant: args.mirror_equivariant,
+        mirror_equivariant: mirrors.is_some(),
+        mirror_both: mirrors == Some(Mirrors::XY),
         family_share: args.family_share,
         mirror_share: args.mirror_share,
         init: args.init.clone(),

@@ -1,5 +1,7 @@
-//! Mirror-equivariant weights: a U-net whose fields of a left-right mirrored image are the
-//! mirrored fields, exactly (`pretrained/MODEL_CARD.md`, "Mirror-equivariant weights").
+//! Mirror-equivariant weights: a U-net whose fields of a mirrored image are the mirrored
+//! fields, exactly (`pretrained/MODEL_CARD.md`, "Mirror-equivariant weights"): under the
+//! left-right mirror ([`Mirrors::X`], the shipped network) or under both the left-right and the
+//! up-down mirror ([`Mirrors::XY`]).
 //!
 //! Why: on a map that is its own mirror image, the heat kernel's score has no x component on the
 //! axis, so particles that start there split between mirrored goals. A network that is only
@@ -16,6 +18,13 @@
 //!   GroupNorm keeps pairs together (even group sizes), with equal scale and shift for partners;
 //! - output channels: level i's dx (channel 2i) is negated, its dy (2i + 1) kept.
 //!
+//! The up-down mirror is the same with y for x: the y plane and every dy negated, the kernels
+//! flipped in y, and hidden channels c and c ^ 2 partners, so that with both mirrors the
+//! channels come in fours (a feature and its images under the two mirrors and under both); a
+//! GroupNorm group must then map onto a group under both partner maps (sizes 1, 2 or a multiple
+//! of 4, [`UNetConfig::mirror_both`]: 4 groups). The two projections commute, so applying both
+//! gives the mean over the four conjugates.
+//!
 //! Nearest up-sampling, SiLU, sums and concatenations of whole pairs are equivariant as they
 //! are; a stride-2 convolution is when its windows map onto windows ([`UNetConfig::mirror`]:
 //! 4 x 4 kernels). [`project`] replaces every weight by `(W + T(W)) / 2`, the nearest
@@ -26,10 +35,58 @@
 use burn::module::{Module, ModuleMapper, Param};
 use burn::tensor::{Int, Tensor, TensorData};
 
-use super::unet::{UNet, UNetConfig, IN_CHANNELS, OUT_CHANNELS, X_PLANE};
+use super::unet::{UNet, UNetConfig, IN_CHANNELS, OUT_CHANNELS, X_PLANE, Y_PLANE};
 
-/// Why a configuration cannot hold mirror-equivariant weights, if it cannot.
-pub fn unsupported(config: &UNetConfig) -> Option<String> {
+/// One mirror of the map: left-right (x -> -x) or up-down (y -> -y).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Mirror {
+    X,
+    Y,
+}
+
+impl Mirror {
+    /// The tensor axis of a `[B, C, H, W]` plane (or `[O, I, kH, kW]` kernel) the mirror flips.
+    fn dim(self) -> usize {
+        match self {
+            Mirror::X => 3,
+            Mirror::Y => 2,
+        }
+    }
+}
+
+/// The mirrors a network is equivariant under.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, serde::Serialize, serde::Deserialize)]
+pub enum Mirrors {
+    /// Left-right only (hidden channels in pairs).
+    X,
+    /// Left-right and up-down (hidden channels in fours).
+    XY,
+}
+
+impl Mirrors {
+    /// The mirrors of the set.
+    pub fn each(self) -> &'static [Mirror] {
+        match self {
+            Mirrors::X => &[Mirror::X],
+            Mirrors::XY => &[Mirror::X, Mirror::Y],
+        }
+    }
+
+    /// The plain configuration that can hold such weights.
+    pub fn config(self) -> UNetConfig {
+        match self {
+            Mirrors::X => UNetConfig::mirror(),
+            Mirrors::XY => UNetConfig::mirror_both(),
+        }
+    }
+}
+
+/// Channel counts of the network's GroupNorms, as multiples of the base width (the encoder, the
+/// middle, the decoder's concatenations and the head: `src/model/unet.rs`).
+const NORM_WIDTHS: [usize; 6] = [1, 2, 3, 4, 6, 8];
+
+/// Why a configuration cannot hold weights equivariant under `mirrors`, if it cannot.
+pub fn unsupported(config: &UNetConfig, mirrors: Mirrors) -> Option<String> {
     if config.recur_width > 0 {
         return Some("the recurrent stage has no mirror-equivariant form here (use --recur-width 0)".into());
     }
@@ -46,27 +103,50 @@ pub fn unsupported(config: &UNetConfig) -> Option<String> {
             config.width, config.groups
         ));
     }
+    if mirrors == Mirrors::XY {
+        let fours = config.width.is_multiple_of(4);
+        // A group of s channels maps onto a group under c -> c ^ 2 when s is 1, 2 or a multiple of 4.
+        let bad = NORM_WIDTHS.iter().map(|k| k * config.width).find(|&c| {
+            let s = c / config.groups.min(c);
+            !(s <= 2 || s.is_multiple_of(4))
+        });
+        if !fours || bad.is_some() {
+            return Some(format!(
+                "width {} with {} groups: under both mirrors the channels must form fours and every GroupNorm group map onto a group{} (width 16: 4 groups)",
+                config.width,
+                config.groups,
+                bad.map(|c| format!("; the {c}-channel norm has groups of {}", c / config.groups.min(c))).unwrap_or_default()
+            ));
+        }
+    }
     None
 }
 
-/// The role of a tensor's channel axis in the mirror.
+/// The role of a tensor's channel axis in a mirror.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Channels {
-    /// The input planes: the x plane ([`X_PLANE`]) negated, the rest kept.
+    /// The input planes: the mirrored coordinate plane ([`X_PLANE`] or [`Y_PLANE`]) negated,
+    /// the rest kept.
     Input,
-    /// Hidden features: partners 2c, 2c + 1 swapped.
-    Pairs,
-    /// The head's output: every dx channel (even index) negated.
+    /// Hidden features: partners swapped (c ^ 1 under the left-right mirror, c ^ 2 under the
+    /// up-down one).
+    Hidden,
+    /// The head's output: every dx channel (even index) negated under the left-right mirror,
+    /// every dy (odd) under the up-down one.
     Output,
 }
 
 impl Channels {
-    /// (partner, sign) of channel `c`.
-    fn map(self, c: usize) -> (usize, f32) {
-        match self {
-            Channels::Input => (c, if c == X_PLANE { -1.0 } else { 1.0 }),
-            Channels::Pairs => (c ^ 1, 1.0),
-            Channels::Output => (c, if c.is_multiple_of(2) { -1.0 } else { 1.0 }),
+    /// (partner, sign) of channel `c` under `mirror`.
+    fn map(self, c: usize, mirror: Mirror) -> (usize, f32) {
+        let neg = |yes: bool| if yes { -1.0 } else { 1.0 };
+        match (self, mirror) {
+            (Channels::Input, Mirror::X) => (c, neg(c == X_PLANE)),
+            (Channels::Input, Mirror::Y) => (c, neg(c == Y_PLANE)),
+            (Channels::Hidden, Mirror::X) => (c ^ 1, 1.0),
+            (Channels::Hidden, Mirror::Y) => (c ^ 2, 1.0),
+            (Channels::Output, Mirror::X) => (c, neg(c.is_multiple_of(2))),
+            (Channels::Output, Mirror::Y) => (c, neg(!c.is_multiple_of(2))),
         }
     }
 }
@@ -75,16 +155,17 @@ impl Channels {
 /// `dec0.conv2.bias`, `out_norm.gamma`...): (output axis, input axis).
 fn roles(path: &str) -> (Channels, Channels) {
     let module = path.split('.').next().unwrap_or("");
-    let out = if module == "out_conv" { Channels::Output } else { Channels::Pairs };
-    let inp = if module == "stem" { Channels::Input } else { Channels::Pairs };
+    let out = if module == "out_conv" { Channels::Output } else { Channels::Hidden };
+    let inp = if module == "stem" { Channels::Input } else { Channels::Hidden };
     (out, inp)
 }
 
-/// The channels of axis `dim` of `t` permuted to their partners and signed, by `role`.
-fn mirror_axis<const D: usize>(t: Tensor<D>, dim: usize, role: Channels) -> Tensor<D> {
+/// The channels of axis `dim` of `t` permuted to their partners under `mirror` and signed, by
+/// `role`.
+fn mirror_axis<const D: usize>(t: Tensor<D>, dim: usize, role: Channels, mirror: Mirror) -> Tensor<D> {
     let n = t.dims()[dim];
     let device = t.device();
-    let (idx, sign): (Vec<i64>, Vec<f32>) = (0..n).map(|c| role.map(c)).map(|(p, s)| (p as i64, s)).unzip();
+    let (idx, sign): (Vec<i64>, Vec<f32>) = (0..n).map(|c| role.map(c, mirror)).map(|(p, s)| (p as i64, s)).unzip();
     let idx = Tensor::<1, Int>::from_data(TensorData::new(idx, [n]), &device);
     let mut shape = [1usize; D];
     shape[dim] = n;
@@ -92,20 +173,22 @@ fn mirror_axis<const D: usize>(t: Tensor<D>, dim: usize, role: Channels) -> Tens
     t.select(dim, idx) * sign
 }
 
-/// `T(t)`: the tensor's channels permuted and signed on its first (and, for a convolution, its
-/// second) axis, and its kernel flipped in x (last axis).
-fn conjugate<const D: usize>(t: Tensor<D>, out: Channels, inp: Channels) -> Tensor<D> {
-    let t = mirror_axis(t, 0, out);
+/// `T(t)` under `mirror`: the tensor's channels permuted and signed on its first (and, for a
+/// convolution, its second) axis, and its kernel flipped in x or y.
+fn conjugate<const D: usize>(t: Tensor<D>, out: Channels, inp: Channels, mirror: Mirror) -> Tensor<D> {
+    let t = mirror_axis(t, 0, out, mirror);
     if D == 4 {
-        mirror_axis(t, 1, inp).flip([3])
+        mirror_axis(t, 1, inp, mirror).flip([mirror.dim()])
     } else {
         t
     }
 }
 
-/// Replaces every float parameter `W` by `(W + T(W)) / 2`, keeping its id and training state.
+/// Replaces every float parameter `W` by `(W + T(W)) / 2` for one mirror, keeping its id and
+/// training state.
 struct Projector {
     path: Vec<String>,
+    mirror: Mirror,
 }
 
 impl ModuleMapper for Projector {
@@ -122,7 +205,7 @@ impl ModuleMapper for Projector {
         param.map(|t| {
             let (autodiff, grad) = (t.is_autodiff(), t.is_require_grad());
             let w = t.inner();
-            let w = (w.clone() + conjugate(w, out, inp)) * 0.5;
+            let w = (w.clone() + conjugate(w, out, inp, self.mirror)) * 0.5;
             let w = if autodiff { w.autodiff() } else { w };
             if grad {
                 w.require_grad()
@@ -133,37 +216,38 @@ impl ModuleMapper for Projector {
     }
 }
 
-/// The nearest mirror-equivariant weights (see the module doc): exact for a network of a
-/// supported configuration ([`unsupported`]), idempotent.
-pub fn project(model: UNet) -> UNet {
-    assert_eq!(unsupported(&model.config()), None, "mirror::project of an unsupported configuration");
-    project_unchecked(model)
+/// The nearest weights equivariant under `mirrors` (see the module doc): exact for a network of
+/// a supported configuration ([`unsupported`]), idempotent.
+pub fn project(model: UNet, mirrors: Mirrors) -> UNet {
+    assert_eq!(unsupported(&model.config(), mirrors), None, "mirror::project of an unsupported configuration");
+    project_unchecked(model, mirrors)
 }
 
 /// [`project`] without the check of the configuration (for the tests that show why it is
 /// needed: the result of an unsupported one is not equivariant).
 #[doc(hidden)]
-pub fn project_unchecked(model: UNet) -> UNet {
+pub fn project_unchecked(model: UNet, mirrors: Mirrors) -> UNet {
     const { assert!(IN_CHANNELS == 5 && OUT_CHANNELS.is_multiple_of(2)) };
-    model.map(&mut Projector { path: Vec::new() })
+    mirrors.each().iter().fold(model, |m, &mirror| m.map(&mut Projector { path: Vec::new(), mirror }))
 }
 
-/// The mirror of RGB input planes `[B, 3, H, W]` (flipped in x).
-pub fn mirror_image(rgb: Tensor<4>) -> Tensor<4> {
-    rgb.flip([3])
+/// The mirror of RGB input planes `[B, 3, H, W]` (flipped in x or y).
+pub fn mirror_image(rgb: Tensor<4>, mirror: Mirror) -> Tensor<4> {
+    rgb.flip([mirror.dim()])
 }
 
-/// The mirror of the network's output `[B, 20, H, W]`: flipped in x, every dx negated.
-pub fn mirror_fields(out: Tensor<4>) -> Tensor<4> {
-    mirror_axis(out.flip([3]), 1, Channels::Output)
+/// The mirror of the network's output `[B, 20, H, W]`: flipped, every dx (left-right) or dy
+/// (up-down) negated.
+pub fn mirror_fields(out: Tensor<4>, mirror: Mirror) -> Tensor<4> {
+    mirror_axis(out.flip([mirror.dim()]), 1, Channels::Output, mirror)
 }
 
-/// How far a network is from mirror-equivariant on `rgb`: the RMS of
+/// How far a network is from equivariant under `mirror` on `rgb`: the RMS of
 /// `N(mirror(I)) - mirror(N(I))` over the RMS of `N(I)` (0 for exactly equivariant weights, up
 /// to float rounding).
-pub fn equivariance_error(model: &UNet, rgb: Tensor<4>) -> f32 {
-    let a = model.forward_normalized(mirror_image(rgb.clone()));
-    let b = mirror_fields(model.forward_normalized(rgb));
+pub fn equivariance_error(model: &UNet, rgb: Tensor<4>, mirror: Mirror) -> f32 {
+    let a = model.forward_normalized(mirror_image(rgb.clone(), mirror));
+    let b = mirror_fields(model.forward_normalized(rgb), mirror);
     let diff = (a - b.clone()).powi_scalar(2).mean().into_scalar::<f32>().sqrt();
     let norm = b.powi_scalar(2).mean().into_scalar::<f32>().sqrt();
     diff / norm.max(f32::MIN_POSITIVE)

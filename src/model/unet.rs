@@ -40,6 +40,8 @@ use crate::params::{LEVELS, SIZE};
 pub const IN_CHANNELS: usize = 5;
 /// The input channel of the x coordinate plane (after R, G, B).
 pub const X_PLANE: usize = 3;
+/// The input channel of the y coordinate plane.
+pub const Y_PLANE: usize = 4;
 /// Output channels: (dx, dy) for each of the ten levels.
 pub const OUT_CHANNELS: usize = 2 * LEVELS;
 
@@ -100,6 +102,12 @@ impl UNetConfig {
     /// ([`super::mirror`]).
     pub fn mirror() -> UNetConfig {
         UNetConfig { down_kernel: 4, ..UNetConfig::default() }
+    }
+
+    /// [`UNetConfig::mirror`] with 4 GroupNorm groups, whose weights can be equivariant under
+    /// both mirrors (every group then maps onto a group; [`super::mirror`]).
+    pub fn mirror_both() -> UNetConfig {
+        UNetConfig { groups: 4, ..UNetConfig::mirror() }
     }
 }
 
