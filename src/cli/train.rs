@@ -71,9 +71,8 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 0.0)]
     pub mirror_share: f64,
     /// Mirror-equivariant weights: 4 x 4 down-sampling, weights projected after every step, so
-    /// that the fields of a mirrored map are the mirrored fields exactly (the network then
-    /// splits particles between mirrored goals; `pretrained/MODEL_CARD.md`). `x` (the default
-    /// value): the left-right mirror; `xy`: both mirrors (4 GroupNorm groups).
+    /// that the fields of a mirrored image are the mirrored fields exactly (`pretrained/MODEL_CARD.md`).
+    /// `x` (the default value): the left-right mirror; `xy`: both mirrors (4 GroupNorm groups).
     #[arg(long, num_args = 0..=1, default_missing_value = "x", value_parser = ["x", "xy"], value_name = "MIRRORS")]
     pub mirror_equivariant: Option<String>,
     /// U-net base width.
