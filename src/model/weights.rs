@@ -56,34 +56,30 @@ pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
 /// The metadata key of the GroupNorm group count (files written before it have 8).
 const GROUPS_KEY: &str = "groups";
 
-/// The GroupNorm group count a weight file records in its metadata (no tensor shape holds it);
-/// files without the key have the default, 8.
-fn groups_of(bytes: &[u8]) -> Result<usize, String> {
-    let reader =
-        burn_pack::Reader::from_bytes(Bytes::from_bytes_vec(bytes.to_vec())).map_err(|e| format!("cannot read the weights: {e}"))?;
-    match reader.metadata().get(GROUPS_KEY) {
-        None => Ok(UNetConfig::default().groups),
-        Some(v) => {
-            v.parse().ok().filter(|&g| g > 0).ok_or_else(|| format!("the weights' metadata has groups = {v:?}, not a positive count"))
-        }
-    }
-}
-
-/// The architecture a weight file holds, read from its tensors' shapes: the base width from
-/// the stem, the recurrent stage (if any) from its injection, the down-sampling kernel from
-/// the first down-sampling convolution; the GroupNorm groups from its metadata. The recurrent
+/// The architecture a weight file holds, read in one pass over its header: from the tensors'
+/// shapes the base width (the stem), the recurrent stage if any (its injection) and the
+/// down-sampling kernel (the first down-sampling convolution); from its metadata the GroupNorm
+/// groups, which no shape holds (files without the key have the default, 8). The recurrent
 /// iterations are a run-time choice and get [`super::unet::RECUR_ITERS`].
 pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
-    let mut store = BurnpackStore::from_bytes(Some(Bytes::from_bytes_vec(bytes.to_vec())));
-    let tensors = store.get_all_tensors().map_err(|e| format!("cannot read the weights: {e}"))?;
-    let dim = |name: &str, d: usize| tensors.get(name).and_then(|t| t.shape.get(d).copied());
-    let width = dim("stem.weight", 0).ok_or("not a heatplan U-net: the weights have no stem.weight")?;
+    let unreadable = |e: burn_pack::Error| format!("cannot read the weights: {e}");
+    let reader = burn_pack::Reader::from_bytes(Bytes::from_bytes_vec(bytes.to_vec())).map_err(unreadable)?;
     let plain = UNetConfig::default();
+    let groups = match reader.metadata().get(GROUPS_KEY) {
+        None => plain.groups,
+        Some(v) => {
+            v.parse().ok().filter(|&g| g > 0).ok_or_else(|| format!("the weights' metadata has groups = {v:?}, not a positive count"))?
+        }
+    };
+    // Zero-copy views: no tensor data is read.
+    let tensors = reader.into_tensors().map_err(unreadable)?;
+    let dim = |name: &str, d: usize| tensors.iter().find(|t| t.name == name).and_then(|t| t.shape.get(d).copied());
+    let width = dim("stem.weight", 0).ok_or("not a heatplan U-net: the weights have no stem.weight")?;
     Ok(UNetConfig {
         width,
         recur_width: dim("recur.inject.weight", 0).unwrap_or(0),
         down_kernel: dim("down0.weight", 2).unwrap_or(plain.down_kernel),
-        groups: groups_of(bytes)?,
+        groups,
         ..plain
     })
 }
