@@ -304,7 +304,10 @@ class HeatPlanner extends HTMLElement {
       if (teach) teach.draw(now, preview);
       if (!this.lastText || now - this.lastText > 400) {
         this.lastText = now;
-        this.$('status').textContent = statusText(eng);
+        // Written only when the run's own text changes, so that a message put on the status
+        // line (a wrong attribute, a tool's note) stays until there is news of the run.
+        const text = statusText(eng);
+        if (text !== this.lastStatus) this.$('status').textContent = this.lastStatus = text;
         this.$('level').textContent = eng.fields ? levelText(eng) : '';
         this.$('desc').textContent = mapDescription(eng);
         this.$('play').textContent = eng.running ? 'Pause' : 'Play';

@@ -165,10 +165,11 @@ async function main() {
       await page.waitForFunction(() => document.getElementById('plots').state().view === 'map', null, { timeout: 10000 });
       s = await state(page, 'plots');
       assert.equal(s.teach.scrubber.active, false);
-      // A wrong value is a message on the status line, not an exception. (Once the run has
-      // ended, so that its own "Finished" line does not replace the message before it is read.)
+      // A wrong value is a message on the status line, not an exception, and it stays there
+      // after the element's next refreshes of the line (every 400 ms) while the run has no news.
       await page.waitForFunction(() => document.getElementById('plots').state().done, null, { timeout: 60000 });
       await page.evaluate(() => document.getElementById('plots').setAttribute('view', 'nonsense'));
+      await page.waitForTimeout(1000);
       const status = await page.evaluate(() => document.getElementById('plots').shadowRoot.getElementById('status').textContent);
       assert.match(status, /view: expected one of/);
       assert.equal((await state(page, 'plots')).view, 'map');
