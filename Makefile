@@ -10,18 +10,19 @@
 
 test: test-rust test-browser
 
-# Formatting and lints first (cheap, and they catch what review would), then the Rust unit,
-# property and end-to-end tests in the release profile (shares the build of the CLI), then the
-# same model code on burn's ndarray backend: the shipped weights must give the Flex reference
-# fields there too (tests/backend.rs); then the build with burn's wgpu GPU backend (checked, not
-# run: no GPU here; the cuda feature's build downloads an LLVM bundle, which this network does
-# not allow, so it is not checked).
+# Formatting and lints first (cheap, and they catch what review would); then the same model code
+# on burn's ndarray backend: the shipped weights must give the Flex reference fields there too
+# (tests/backend.rs); then the build with burn's wgpu GPU backend (checked, not run: no GPU here;
+# the cuda feature's build downloads an LLVM bundle, which this network does not allow, so it is
+# not checked); last the Rust unit, property and end-to-end tests in the release profile. Last,
+# because each cargo test rebuilds target/release/heatplan with its features: so the CLI left
+# behind is the default (Flex) build, not the ndarray one (which trains about 20x slower).
 test-rust:
 	cargo fmt --check
 	cargo clippy --release --all-targets -- -D warnings
-	cargo test --release --all-targets
 	cargo test --release --no-default-features --features ndarray --test backend
 	cargo check --release --features wgpu --lib --bins
+	cargo test --release --all-targets
 
 # The library alone for the browser, in the dev profile (`make wasm` builds it with wasm-pack).
 test-wasm:

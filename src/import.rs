@@ -1261,14 +1261,13 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
         particles: Some(opts.particles),
         seed: Some(opts.seed),
     };
-    let (_, scene_warnings) =
+    let (scene, scene_warnings) =
         scenario.to_scene().map_err(|e| ImportError::Map { message: format!("{at} the scenario built does not validate: {e}") })?;
-    // One line for the starts that reach no goal or are close to walls, not one per start.
-    let about_starts = |w: &String, end: &str| w.starts_with("starts[") && w.ends_with(end);
-    let stranded = scene_warnings.iter().filter(|w| about_starts(w, "cannot reach any goal")).count();
-    let near_walls = scene_warnings.iter().filter(|w| about_starts(w, "px to an obstacle")).count();
-    warnings
-        .extend(scene_warnings.into_iter().filter(|w| !about_starts(w, "cannot reach any goal") && !about_starts(w, "px to an obstacle")));
+    // One line for the starts that reach no goal or are close to walls, with counts, in place of
+    // the scenario's own lines about them (its warnings about the starts are only those).
+    let problems = crate::scenario::start_point_problems(&scene);
+    let (near_walls, stranded) = (problems.near_walls.len(), problems.stranded.len());
+    warnings.extend(scene_warnings.into_iter().filter(|w| !w.starts_with("starts")));
     if near_walls > 0 {
         warnings.push(format!("starts: {near_walls} of the {k} starts are closer than {CLEARANCE_PX} px to an obstacle"));
     }

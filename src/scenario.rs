@@ -613,17 +613,54 @@ fn start_checks(scene: &Scene) -> Result<Vec<String>, ScenarioError> {
             }
         }
         Starts::Points(points) => {
-            for (i, &p) in points.iter().enumerate() {
-                let at = format!("starts[{i}] at ({:.1}, {:.1})", p[0], p[1]);
-                if !map.has_clearance(p) {
-                    out.push(format!("{at} is closer than {CLEARANCE_PX} px to an obstacle"));
-                } else if !map.component_at(p).is_some_and(|c| goal_comps.contains(&c)) {
-                    out.push(format!("{at} cannot reach any goal"));
-                }
-            }
+            let problems = start_point_problems(scene);
+            let near = format!("closer than {CLEARANCE_PX} px to an obstacle");
+            point_warnings(&mut out, points, &problems.near_walls, [&format!("is {near}"), &format!("are {near}")]);
+            point_warnings(&mut out, points, &problems.stranded, ["cannot reach any goal"; 2]);
         }
     }
     Ok(out)
+}
+
+/// The given start points with a problem, by index (empty for a start region).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct StartPointProblems {
+    /// Closer than [`CLEARANCE_PX`] to an obstacle.
+    pub near_walls: Vec<usize>,
+    /// Clear of obstacles, but in no goal's component: their particles are stranded.
+    pub stranded: Vec<usize>,
+}
+
+/// Which of the scene's start points are close to walls or reach no goal.
+pub fn start_point_problems(scene: &Scene) -> StartPointProblems {
+    let mut problems = StartPointProblems::default();
+    let Starts::Points(points) = &scene.starts else { return problems };
+    let goal_comps: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
+    for (i, &p) in points.iter().enumerate() {
+        if !scene.map.has_clearance(p) {
+            problems.near_walls.push(i);
+        } else if !scene.map.component_at(p).is_some_and(|c| goal_comps.contains(&c)) {
+            problems.stranded.push(i);
+        }
+    }
+    problems
+}
+
+/// Points listed one per line up to this many; more are one line with the first few.
+const LISTED_POINTS: usize = 3;
+
+/// Warnings for the start points `which` that share a problem (`says`: its verb phrase for one
+/// point and for several): one per point, or one in all when there are more than
+/// [`LISTED_POINTS`] (an imported map has 64 starts).
+fn point_warnings(out: &mut Vec<String>, points: &[[f32; 2]], which: &[usize], says: [&str; 2]) {
+    let at = |i: usize| format!("starts[{i}] at ({:.1}, {:.1})", points[i][0], points[i][1]);
+    if which.len() <= LISTED_POINTS {
+        out.extend(which.iter().map(|&i| format!("{} {}", at(i), says[0])));
+    } else {
+        let first: Vec<String> = which[..LISTED_POINTS].iter().map(|&i| at(i)).collect();
+        let (n, total, more) = (which.len(), points.len(), which.len() - LISTED_POINTS);
+        out.push(format!("starts: {n} of the {total} start points {}: {}, and {more} more", says[1], first.join(", ")));
+    }
 }
 
 // ---------------------------------------------------------------------------------------------

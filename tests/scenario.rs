@@ -259,6 +259,34 @@ fn warnings_for_unreachable_goals() {
 }
 
 #[test]
+fn start_points_with_a_problem_are_listed_one_by_one_up_to_three_then_in_one_line() {
+    // A box from (5, 5) to (15, 15), a sealed room in the corner (x, y >= 50) and the goal at (32, 32).
+    let obstacles = r#""obstacles":[{"rect":[5,5,10,10]},{"rect":[48,48,2,16]},{"rect":[48,48,16,2]}]"#;
+    let scenario = |starts: &str| replacing("starts", starts).replace(r#""obstacles":[]"#, obstacles);
+    // Two near the box (1 px from it), one in the sealed room: a line each.
+    let w = parse(&scenario("[[16, 10], [10, 16], [56, 56], [30, 30]]")).unwrap().validate().unwrap();
+    assert!(w.iter().any(|m| m == "starts[0] at (16.0, 10.0) is closer than 3 px to an obstacle"), "{w:?}");
+    assert!(w.iter().any(|m| m == "starts[1] at (10.0, 16.0) is closer than 3 px to an obstacle"), "{w:?}");
+    assert!(w.iter().any(|m| m == "starts[2] at (56.0, 56.0) cannot reach any goal"), "{w:?}");
+    assert_eq!(w.iter().filter(|m| m.starts_with("starts")).count(), 3, "{w:?}");
+    // Five near the box and five sealed off: one line each, with the first three and a count.
+    let near = "[16, 6], [16, 8], [16, 10], [16, 12], [16, 14]";
+    let sealed = "[54, 54], [56, 54], [58, 54], [60, 54], [54, 58]";
+    let w = parse(&scenario(&format!("[[30, 30], {near}, {sealed}]"))).unwrap().validate().unwrap();
+    let lines: Vec<&String> = w.iter().filter(|m| m.starts_with("starts")).collect();
+    assert_eq!(
+        lines,
+        [
+            "starts: 5 of the 11 start points are closer than 3 px to an obstacle: starts[1] at (16.0, 6.0), \
+             starts[2] at (16.0, 8.0), starts[3] at (16.0, 10.0), and 2 more",
+            "starts: 5 of the 11 start points cannot reach any goal: starts[6] at (54.0, 54.0), starts[7] at (56.0, 54.0), \
+             starts[8] at (58.0, 54.0), and 2 more",
+        ],
+        "{w:?}"
+    );
+}
+
+#[test]
 fn error_type_names_field() {
     assert_err(&replacing("name", "5"), &["name"]);
     assert_err("[1, 2]", &["scenario: expected a JSON object"]);

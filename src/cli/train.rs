@@ -168,6 +168,9 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         resume: resume_dir.is_some(),
         progress: !args.quiet,
     };
+    // The backend in the log: a build with another backend trains at another speed (ndarray:
+    // about 20x slower than Flex on this machine), and a run's log should say which it was.
+    eprintln!("training on the {} backend ({} steps, batch {})", heatplan::model::backend::BACKEND_NAME, config.steps, config.batch);
     let report = train::train(&config, &opts)?;
     eprintln!(
         "{} {} / {} steps, {:.1} min in all, {:.2} s/step this session, last loss {:.5}",
