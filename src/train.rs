@@ -4,7 +4,8 @@
 //!   [`generate::rich_random`] (rectangles, discs, strokes, L/U shapes, walls with gaps, sealed
 //!   rooms, 1-4 goals), half from the paper's distribution ([`generate::paper`], a share of them
 //!   with a sealed second goal) — rendered with [`render::render`], targets from the fast
-//!   solver [`heat::solved_field`] (the score of the solved heat, without the far field; sigma-scaled, 20 planes).
+//!   solver [`heat::solved_field`] (the score of the solved heat, without the far field; sigma-scaled, 20 planes),
+//!   or with `far_field_cap` the planner's exact field, the far field included ([`far_field_target`]).
 //! - Loss: dense MSE over free (non-insulator) cells. The insulator mask is known at training
 //!   time only for the loss; the network sees only the image.
 //! - Adam, linear warm-up then cosine decay of the learning rate.
@@ -95,6 +96,12 @@ pub struct TrainConfig {
     /// width 16, [`UNetConfig::mirror_both`]).
     #[serde(default)]
     pub mirror_both: bool,
+    /// Train on the planner's exact field ([`far_field_target`]): where the heat is unresolved,
+    /// the far-field limit ([`crate::geodesic`]) instead of the solved score's rounding noise,
+    /// its size capped at this many times the level's output scale. None = the solved score
+    /// alone, the earlier runs' target. Validation keeps the solved score either way.
+    #[serde(default)]
+    pub far_field_cap: Option<f32>,
 }
 
 impl TrainConfig {
@@ -128,6 +135,7 @@ impl Default for TrainConfig {
             recur_iters_train: None,
             mirror_equivariant: false,
             mirror_both: false,
+            far_field_cap: None,
         }
     }
 }
@@ -246,10 +254,18 @@ pub fn random_scene(rng: &mut StdRng, rich_share: f64, family_share: f64) -> Sce
 /// every cell for the obstacle-blind Gaussian). The behaviour-cloning expert's goal is picked
 /// from `render_seed`.
 pub fn example(scene: &Scene, render_seed: u64, kind: Target) -> Example {
+    example_with(scene, render_seed, kind, None)
+}
+
+/// [`example`], with the heat target of [`far_field_target`] when `far_field_cap` is set.
+pub fn example_with(scene: &Scene, render_seed: u64, kind: Target, far_field_cap: Option<f32>) -> Example {
     let img = render::render(scene, render_seed);
     let input = render::input_planes(&img);
     let target = match kind {
-        Target::Heat => heat::solved_field(scene).to_sigma_scaled(),
+        Target::Heat => match far_field_cap {
+            None => heat::solved_field(scene).to_sigma_scaled(),
+            Some(cap) => far_field_target(scene, cap),
+        },
         Target::Gaussian => heat::gaussian_field(scene).to_sigma_scaled(),
         Target::Bc => bc::expert_target(scene, mix(render_seed, 0xbc)),
     };
@@ -258,6 +274,30 @@ pub fn example(scene: &Scene, render_seed: u64, kind: Target) -> Example {
         Target::Heat | Target::Bc => scene.map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect(),
     };
     Example { input, target, mask }
+}
+
+/// The planner's exact field as a training target (sigma-scaled, 20 planes): the solved score
+/// where the heat is resolved, and the heat kernel's far-field limit `-(d / sigma^2) grad d`
+/// where it is not ([`heat::field_of`], `docs/method.md` §4a). The far field grows with the
+/// geodesic distance d (to d / sigma_i, sigma-scaled: 60 at the narrowest level across a
+/// winding 64 x 64 map), so its cells are capped at `cap` times the level's output scale
+/// ([`Target::output_scale`]); the direction is kept. The solved cells are left as they are.
+pub fn far_field_target(scene: &Scene, cap: f32) -> Vec<f32> {
+    let (map, goals) = (&scene.map, &scene.goals);
+    let solved_heat = heat::solve(map, goals);
+    let solved = heat::score_fields(map, &solved_heat);
+    let mut field = heat::field_of(map, goals, &solved_heat);
+    let scale = Target::Heat.output_scale();
+    for i in 0..LEVELS {
+        let limit = cap * scale[i] / map.scale().sigma_px(i); // per px
+        for (f, s) in field.level_mut(i).iter_mut().zip(solved.level(i)) {
+            let n = (f[0] * f[0] + f[1] * f[1]).sqrt();
+            if f != s && n > limit {
+                *f = [f[0] * limit / n, f[1] * limit / n];
+            }
+        }
+    }
+    field.to_sigma_scaled()
 }
 
 /// Batch `k` of the run with `seed`: a pure function of (seed, k).
@@ -274,7 +314,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
         if mix_.mirror_share > 0.0 && rng.random_bool(mix_.mirror_share) {
             scene = mirrored(&scene);
         }
-        let ex = example(&scene, rng.random(), kind);
+        let ex = example_with(&scene, rng.random(), kind, mix_.far_field_cap);
         b.input.extend(ex.input);
         b.target.extend(ex.target);
         b.mask.extend(ex.mask);
@@ -299,18 +339,26 @@ pub fn mirrored(scene: &Scene) -> Scene {
     Scene::new(map, goals)
 }
 
-/// The shares of the training distributions.
+/// What the training examples are: the shares of the training distributions, and the heat
+/// target's far-field cap.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DataMix {
     pub rich_share: f64,
     pub family_share: f64,
     pub mirror_share: f64,
+    /// The heat target's far-field cap ([`TrainConfig::far_field_cap`]).
+    pub far_field_cap: Option<f32>,
 }
 
 impl DataMix {
     /// The mix of a run's configuration.
     pub fn of(config: &TrainConfig) -> DataMix {
-        DataMix { rich_share: config.rich_share, family_share: config.family_share, mirror_share: config.mirror_share }
+        DataMix {
+            rich_share: config.rich_share,
+            family_share: config.family_share,
+            mirror_share: config.mirror_share,
+            far_field_cap: config.far_field_cap,
+        }
     }
 }
 

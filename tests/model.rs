@@ -104,7 +104,7 @@ fn a_weight_file_records_its_group_count_and_loads_back_as_it_was() {
 fn a_few_training_steps_lower_the_loss() {
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::default() };
     let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
-    let batch = make_batch(1, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0 }, train::Target::Heat);
+    let batch = make_batch(1, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, far_field_cap: None }, train::Target::Heat);
     let before = trainer.loss(&batch);
     for _ in 0..25 {
         let l = trainer.step(&batch, 3e-3);
@@ -382,7 +382,7 @@ fn equivariant_training_stays_equivariant() {
     use heatplan::model::mirror;
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::mirror() };
     let mut trainer = Trainer::new(&config, 2, train::Target::Heat).mirror_equivariant(mirror::Mirrors::X).unwrap();
-    let batch = make_batch(2, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0 }, train::Target::Heat);
+    let batch = make_batch(2, 0, 2, train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, far_field_cap: None }, train::Target::Heat);
     let before = trainer.loss(&batch);
     for _ in 0..10 {
         trainer.step(&batch, 3e-3);
@@ -421,4 +421,42 @@ fn the_shipped_weights_are_mirror_equivariant_and_split_two_mirrored_goals() {
             assert!(m.mode_shares.iter().all(|&s| s >= 0.3), "{name} seed {seed}: mode shares {:?}", m.mode_shares);
         }
     }
+}
+
+#[test]
+fn the_far_field_target_is_the_planners_field_capped_where_the_heat_is_unresolved() {
+    // A serpentine: a route that winds across the whole map, so the narrow levels' heat is
+    // unresolved over most of it.
+    let scene = heatplan::families::episode(3, heatplan::families::Family::Serpentine);
+    let cap = 3.0;
+    let target = train::far_field_target(&scene, cap);
+    let solved = heat::solved_field(&scene).to_sigma_scaled();
+    let planner = heat::exact_field(&scene).to_sigma_scaled();
+    let scale = train::Target::Heat.output_scale();
+    let (mut far, mut capped) = ([0usize; LEVELS], 0);
+    for l in 0..LEVELS {
+        let (x, y) = (2 * l * CELLS, (2 * l + 1) * CELLS);
+        for c in 0..CELLS {
+            let (t, s, p) = ([target[x + c], target[y + c]], [solved[x + c], solved[y + c]], [planner[x + c], planner[y + c]]);
+            if s == p {
+                assert_eq!(t, s, "level {l} cell {c}: where the heat is resolved the target is the solved score");
+                continue;
+            }
+            far[l] += 1;
+            let (nt, np) = (t[0].hypot(t[1]), p[0].hypot(p[1]));
+            assert!(nt <= cap * scale[l] * (1.0 + 1e-5), "level {l} cell {c}: {nt} over the cap {}", cap * scale[l]);
+            assert!((t[0] * p[0] + t[1] * p[1]) >= 0.9999 * nt * np, "level {l} cell {c}: the direction is the planner's");
+            if np > cap * scale[l] {
+                capped += 1;
+                assert!((nt - cap * scale[l]).abs() <= 1e-4 * nt, "level {l} cell {c}: capped to the limit, not below it");
+            } else {
+                assert_eq!(t, p, "level {l} cell {c}: under the cap the planner's far field as it is");
+            }
+        }
+    }
+    eprintln!("far-field cells per level {far:?}, {capped} capped");
+    // The narrowest level is mostly far field; the widest, whose heat fills the map, is not.
+    assert!(far[0] > CELLS / 4, "far-field cells per level {far:?}");
+    assert!(far[0] > far[LEVELS - 1], "far-field cells per level {far:?}");
+    assert!(capped > 0, "some far-field cells exceed the cap ({far:?})");
 }

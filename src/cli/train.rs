@@ -75,6 +75,11 @@ pub struct TrainArgs {
     /// `x` (the default value): the left-right mirror; `xy`: both mirrors (4 GroupNorm groups).
     #[arg(long, num_args = 0..=1, default_missing_value = "x", value_parser = ["x", "xy"], value_name = "MIRRORS")]
     pub mirror_equivariant: Option<String>,
+    /// Train on the planner's exact field: where the heat is unresolved, the far-field limit
+    /// (the geodesic descent, `docs/method.md` §4a) in place of the solved score's rounding
+    /// noise, capped at CAP times the level's output scale. Default: the solved score alone.
+    #[arg(long, value_name = "CAP")]
+    pub far_field_cap: Option<f32>,
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
@@ -121,6 +126,12 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if args.batch == 0 || args.steps == 0 {
         return Err("--steps and --batch must be positive".into());
     }
+    if let Some(c) = args.far_field_cap.filter(|c| !(c.is_finite() && *c > 0.0)) {
+        return Err(format!("--far-field-cap {c}: expected a positive number"));
+    }
+    if args.far_field_cap.is_some() && args.target != heatplan::train::Target::Heat {
+        return Err("--far-field-cap: only the heat target has a far field".into());
+    }
     for (flag, v) in [("--rich-share", args.rich_share), ("--family-share", args.family_share), ("--mirror-share", args.mirror_share)] {
         if !(0.0..=1.0).contains(&v) {
             return Err(format!("{flag} {v}: a share is between 0 and 1"));
@@ -146,6 +157,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         },
         mirror_equivariant: mirrors.is_some(),
         mirror_both: mirrors == Some(Mirrors::XY),
+        far_field_cap: args.far_field_cap,
         family_share: args.family_share,
         mirror_share: args.mirror_share,
         init: args.init.clone(),
