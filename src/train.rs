@@ -284,9 +284,10 @@ pub fn example_with(scene: &Scene, render_seed: u64, kind: Target, far_field_cap
 /// ([`Target::output_scale`]); the direction is kept. The solved cells are left as they are.
 pub fn far_field_target(scene: &Scene, cap: f32) -> Vec<f32> {
     let (map, goals) = (&scene.map, &scene.goals);
-    let solved_heat = heat::solve(map, goals);
-    let solved = heat::score_fields(map, &solved_heat);
-    let mut field = heat::field_of(map, goals, &solved_heat);
+    let levels = heat::solve(map, goals);
+    let solved = heat::score_fields(map, &levels);
+    let mut field = solved.clone();
+    crate::geodesic::complete(map, goals, &levels, &mut field); // = heat::field_of
     let scale = Target::Heat.output_scale();
     for i in 0..LEVELS {
         let limit = cap * scale[i] / map.scale().sigma_px(i); // per px
