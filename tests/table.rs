@@ -95,6 +95,7 @@ fn bc_reaches_a_single_goal_but_not_both_goals() {
     // The heat kernel, from the same image (learned) or the map (exact), reaches both.
     for method in [Method::HeatLearned, Method::HeatExactRobust] {
         let h = run_method(method, &ep, nets(), &protocol, false).unwrap();
+        eprintln!("{method:?} on the two goals: success {:?}, mode shares {:?}", h.metrics.success_rate, h.metrics.mode_shares);
         assert!(h.metrics.success_rate.unwrap() >= 0.9, "{method:?}: {:?}", h.metrics.success_rate);
         assert!(h.metrics.mode_shares.iter().all(|&m| m >= 0.2), "{method:?} mode shares {:?}", h.metrics.mode_shares);
     }
