@@ -105,6 +105,8 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     // Both mirrors need 4 GroupNorm groups, which no shape shows: the shipped file's 8 are named.
     expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "xy"]].concat(), "its GroupNorms have 8 groups");
     expect_error(&["train", "--mirror-equivariant", "z", "--steps", "1"], "--mirror-equivariant");
+    expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--far-field-cap", "0"]].concat(), "--far-field-cap 0");
+    expect_error(&["train", "--target", "gaussian", "--far-field-cap", "3", "--steps", "1"], "only the heat target has a far field");
     assert!(!std::path::Path::new(&out).exists(), "nothing is written");
 }
 
