@@ -288,9 +288,8 @@ pub fn far_field_target(scene: &Scene, cap: f32) -> Vec<f32> {
     let solved = heat::score_fields(map, &levels);
     let mut field = solved.clone();
     crate::geodesic::complete(map, goals, &levels, &mut field); // = heat::field_of
-    let scale = Target::Heat.output_scale();
-    for i in 0..LEVELS {
-        let limit = cap * scale[i] / map.scale().sigma_px(i); // per px
+    for (i, scale) in Target::Heat.output_scale().into_iter().enumerate() {
+        let limit = cap * scale / map.scale().sigma_px(i); // per px
         for (f, s) in field.level_mut(i).iter_mut().zip(solved.level(i)) {
             let n = (f[0] * f[0] + f[1] * f[1]).sqrt();
             if f != s && n > limit {
