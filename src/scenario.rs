@@ -600,11 +600,11 @@ fn start_checks(scene: &Scene) -> Result<Vec<String>, ScenarioError> {
     if let Some((field, message)) = start_problem(map, &scene.starts, SamplerParams::default().bound) {
         return Err(ScenarioError::Field { field, message });
     }
-    let goal_comps: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
     let mut out = Vec::new();
     match &scene.starts {
         Starts::Anywhere => {}
         Starts::Rect(r) => {
+            let goal_comps: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
             let [x, y, w, h] = *r;
             let clear = start_lattice(map, [x, y, x + w, y + h], SamplerParams::default().bound);
             let reaches = clear.iter().any(|&p| map.component_at(p).is_some_and(|c| goal_comps.contains(&c)));
