@@ -102,6 +102,10 @@ pub struct TrainConfig {
     /// alone, the earlier runs' target. Validation keeps the solved score either way.
     #[serde(default)]
     pub far_field_cap: Option<f32>,
+    /// Share of the training maps shifted by a few px ([`shifted`]), so that goals reach the
+    /// frame's vicinity, beyond the generators' goal range (a user's goal can be anywhere).
+    #[serde(default)]
+    pub shift_share: f64,
 }
 
 impl TrainConfig {
@@ -136,6 +140,7 @@ impl Default for TrainConfig {
             mirror_equivariant: false,
             mirror_both: false,
             far_field_cap: None,
+            shift_share: 0.0,
         }
     }
 }
@@ -170,6 +175,9 @@ pub struct RunOptions {
     pub resume: bool,
     /// Show a progress bar on stderr.
     pub progress: bool,
+    /// Also keep the weights of every validation step as `snap-STEP.bpk` in the run directory
+    /// (half precision), for weight averaging over the end of a run (`train --average`).
+    pub snapshots: bool,
 }
 
 /// The persistent part of a checkpoint.
@@ -314,6 +322,10 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
         if mix_.mirror_share > 0.0 && rng.random_bool(mix_.mirror_share) {
             scene = mirrored(&scene);
         }
+        if mix_.shift_share > 0.0 && rng.random_bool(mix_.shift_share) {
+            let [dx, dy] = [(); 2].map(|_| rng.random_range(-SHIFT_MAX..=SHIFT_MAX));
+            scene = shifted(&scene, dx, dy);
+        }
         let ex = example_with(&scene, rng.random(), kind, mix_.far_field_cap);
         b.input.extend(ex.input);
         b.target.extend(ex.target);
@@ -339,6 +351,40 @@ pub fn mirrored(scene: &Scene) -> Scene {
     Scene::new(map, goals)
 }
 
+/// The largest shift of [`shifted`], px (the generators' goals are at least 6.4 px from the
+/// map's edge, so shifted ones come to 2.4 px before [`shifted`] limits them).
+pub const SHIFT_MAX: i32 = 4;
+/// [`shifted`] keeps the goals at least this far from the map's edge (px): 1.5 px clear of the
+/// 2-cell frame.
+pub const SHIFT_GOAL_MARGIN: f32 = 3.5;
+
+/// The scene moved by (dx, dy) px, each shrunk towards 0 as far as needed to keep every goal
+/// [`SHIFT_GOAL_MARGIN`] from the edge: obstacles moved off the map are dropped, the strip
+/// that opens on the other side is free, and the frame insulates as always. The target is
+/// solved on the shifted scene, so it is exact for it; the shift only widens where the goals
+/// are (the paper's settings never put one within 6.4 px of the edge).
+pub fn shifted(scene: &Scene, dx: i32, dy: i32) -> Scene {
+    let grid = scene.map.grid();
+    // The largest |m| <= |d| of d's sign that keeps every goal's coordinate on `axis` in range.
+    let limit = |d: i32, axis: usize| {
+        let (lo, hi) = (SHIFT_GOAL_MARGIN, [grid.width, grid.height][axis] as f32 - SHIFT_GOAL_MARGIN);
+        let fits = |m: i32| scene.goals.iter().all(|g| (lo..=hi).contains(&(g[axis] + m as f32)));
+        (0..=d.abs()).rev().map(|m| m * d.signum()).find(|&m| fits(m)).unwrap_or(0)
+    };
+    let (dx, dy) = (limit(dx, 0), limit(dy, 1));
+    let obstacles = scene.map.obstacles();
+    let moved = (0..grid.cells())
+        .map(|c| {
+            let (x, y) = grid.xy(c);
+            let (sx, sy) = (x as i64 - dx as i64, y as i64 - dy as i64);
+            (0..grid.width as i64).contains(&sx) && (0..grid.height as i64).contains(&sy) && obstacles[grid.idx(sx as usize, sy as usize)]
+        })
+        .collect();
+    let map = Map::with_grid(grid, moved, scene.map.radius()).expect("a shift of a valid map");
+    let goals = scene.goals.iter().map(|g| [g[0] + dx as f32, g[1] + dy as f32]).collect();
+    Scene::new(map, goals)
+}
+
 /// What the training examples are: the shares of the training distributions, and the heat
 /// target's far-field cap.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -346,6 +392,8 @@ pub struct DataMix {
     pub rich_share: f64,
     pub family_share: f64,
     pub mirror_share: f64,
+    /// Share of shifted maps ([`TrainConfig::shift_share`]).
+    pub shift_share: f64,
     /// The heat target's far-field cap ([`TrainConfig::far_field_cap`]).
     pub far_field_cap: Option<f32>,
 }
@@ -357,6 +405,7 @@ impl DataMix {
             rich_share: config.rich_share,
             family_share: config.family_share,
             mirror_share: config.mirror_share,
+            shift_share: config.shift_share,
             far_field_cap: config.far_field_cap,
         }
     }
@@ -828,6 +877,9 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         let is_last = state.step == config.steps;
         if (config.val_every > 0 && state.step % config.val_every == 0) || is_last {
             last_val = Some(validate_and_log(&trainer, &val_scenes, &state, &mut val_log, bar.as_ref())?);
+            if opts.snapshots {
+                weights::save_file(&trainer.model.valid(), &snapshot_path(&opts.dir, state.step), Precision::F16)?;
+            }
         }
         let out_of_time = opts.max_secs.is_some_and(|t| session.elapsed().as_secs_f64() >= t);
         interrupted = INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst);
@@ -857,6 +909,11 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         last_loss,
         validation: last_val,
     })
+}
+
+/// Where [`RunOptions::snapshots`] keeps the weights of step `step`.
+pub fn snapshot_path(dir: &Path, step: usize) -> PathBuf {
+    dir.join(format!("snap-{step:05}.bpk"))
 }
 
 /// Export the checkpoint of a run directory as shipped weights (and redraw its loss plot).

@@ -107,6 +107,11 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     expect_error(&["train", "--mirror-equivariant", "z", "--steps", "1"], "--mirror-equivariant");
     expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--far-field-cap", "0"]].concat(), "--far-field-cap 0");
     expect_error(&["train", "--target", "gaussian", "--far-field-cap", "3", "--steps", "1"], "only the heat target has a far field");
+    // Averaging needs networks of one architecture, and weight files.
+    expect_error(&["train", "--average", "pretrained/heat.bpk", "pretrained/heat-v1.bpk", "--out", &out], "has shape");
+    expect_error(&["train", "--average", "pretrained/heat.bpk", "examples/uni.json", "--out", &out], "examples/uni.json");
+    expect_error(&["train", "--average", "pretrained/heat.bpk", "--out", &out], "--average");
+    expect_error(&["train", "--shift-share", "1.5", "--steps", "1"], "--shift-share 1.5");
     assert!(!std::path::Path::new(&out).exists(), "nothing is written");
 }
 

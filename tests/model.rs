@@ -108,7 +108,7 @@ fn a_few_training_steps_lower_the_loss() {
         1,
         0,
         2,
-        train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, far_field_cap: None },
+        train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, shift_share: 0.0, far_field_cap: None },
         train::Target::Heat,
     );
     let before = trainer.loss(&batch);
@@ -132,6 +132,7 @@ fn training_is_reproducible_and_resumable() {
         max_secs,
         resume,
         progress: false,
+        snapshots: false,
     };
     let a = train::train(&config, &opts("a", false, None)).unwrap();
     assert!(a.finished && a.steps_done == 4);
@@ -190,7 +191,35 @@ fn tiny_config(steps: usize) -> TrainConfig {
 }
 
 fn tiny_opts(dir: &std::path::Path, resume: bool) -> RunOptions {
-    RunOptions { dir: dir.to_path_buf(), out: dir.join("w.bpk"), f32_out: true, ckpt_secs: 1e9, max_secs: None, resume, progress: false }
+    RunOptions {
+        dir: dir.to_path_buf(),
+        out: dir.join("w.bpk"),
+        f32_out: true,
+        ckpt_secs: 1e9,
+        max_secs: None,
+        resume,
+        progress: false,
+        snapshots: false,
+    }
+}
+
+#[test]
+fn snapshots_keep_the_weights_of_every_validation_step_and_average_into_a_network() {
+    let dir = std::env::temp_dir().join(format!("heatplan-snapshot-test-{}", std::process::id()));
+    let config = TrainConfig { val_every: 2, ..tiny_config(4) };
+    train::train(&config, &RunOptions { snapshots: true, ..tiny_opts(&dir, false) }).unwrap();
+    let snaps: Vec<_> = [2, 4].iter().map(|&s| train::snapshot_path(&dir, s)).collect();
+    let models: Vec<UNet> = snaps.iter().map(|p| weights::load_file(p, &config.unet, &device()).expect("a snapshot loads")).collect();
+    // The last snapshot is the run's final weights (half precision against f32).
+    let last = weights::load_file(&dir.join("w.bpk"), &config.unet, &device()).unwrap();
+    let x = rendered_batch(1);
+    let (p, q) =
+        (models[1].forward(x.clone()).into_data().try_to_vec::<f32>().unwrap(), last.forward(x).into_data().try_to_vec::<f32>().unwrap());
+    let scale = q.iter().fold(1e-6f32, |m, v| m.max(v.abs()));
+    assert!(p.iter().zip(&q).all(|(a, b)| (a - b).abs() <= 1e-2 * scale));
+    assert!(heatplan::model::average::average(&models).is_ok());
+    assert!(!train::snapshot_path(&dir, 1).exists(), "only validation steps are kept");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -314,6 +343,40 @@ fn a_mirrored_training_map_has_the_mirrored_image_and_target() {
     }
 }
 
+#[test]
+fn a_shifted_training_map_moves_obstacles_and_goals_and_keeps_the_goals_off_the_frame() {
+    let scene = generate::rich_episode(930_123);
+    let grid = scene.map.grid();
+    let edge = |s: &heatplan::map::Scene, axis: usize| {
+        s.goals.iter().map(|g| g[axis].min([grid.width, grid.height][axis] as f32 - g[axis])).fold(f32::INFINITY, f32::min)
+    };
+    for (dx, dy) in [(3, -2), (-4, 4), (0, 0)] {
+        let s = train::shifted(&scene, dx, dy);
+        // Each goal moves by the shift, shrunk (same sign, never past 0) where a goal would
+        // come nearer than the margin to the edge.
+        let (mx, my) = (s.goals[0][0] - scene.goals[0][0], s.goals[0][1] - scene.goals[0][1]);
+        assert!(mx.abs() <= dx.abs() as f32 && mx * dx as f32 >= 0.0 && my.abs() <= dy.abs() as f32 && my * dy as f32 >= 0.0);
+        for (a, b) in scene.goals.iter().zip(&s.goals) {
+            assert_eq!([b[0] - a[0], b[1] - a[1]], [mx, my]);
+        }
+        assert!(edge(&s, 0) >= train::SHIFT_GOAL_MARGIN && edge(&s, 1) >= train::SHIFT_GOAL_MARGIN);
+        // Every obstacle cell that stays on the map moves with it; the strip that opens is free.
+        let (o, n) = (scene.map.obstacles(), s.map.obstacles());
+        for y in 0..grid.height {
+            for x in 0..grid.width {
+                let (sx, sy) = (x as i64 - mx as i64, y as i64 - my as i64);
+                let inside = (0..grid.width as i64).contains(&sx) && (0..grid.height as i64).contains(&sy);
+                let want = inside && o[grid.idx(sx as usize, sy as usize)];
+                assert_eq!(n[grid.idx(x, y)], want, "cell ({x}, {y}), shift ({mx}, {my})");
+            }
+        }
+    }
+    // A goal 6.4 px from the left edge moves 2 px towards it, not 4 (2.4 px) or 3 (3.4 px).
+    let mut near = scene.clone();
+    near.goals = vec![[6.4, 30.0]];
+    assert_eq!(train::shifted(&near, -4, 0).goals[0], [6.4 - 2.0, 30.0]);
+}
+
 /// RGB planes of rendered training maps, as a batch tensor.
 fn rendered_batch(n: u64) -> burn::tensor::Tensor<4> {
     let mut planes = Vec::new();
@@ -392,7 +455,7 @@ fn equivariant_training_stays_equivariant() {
         2,
         0,
         2,
-        train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, far_field_cap: None },
+        train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, shift_share: 0.0, far_field_cap: None },
         train::Target::Heat,
     );
     let before = trainer.loss(&batch);
@@ -474,4 +537,29 @@ fn the_far_field_target_is_the_planners_field_capped_where_the_heat_is_unresolve
     assert!(far[0] > CELLS / 4, "far-field cells per level {far:?}");
     assert!(far[0] > far[LEVELS - 1], "far-field cells per level {far:?}");
     assert!(capped > 0, "some far-field cells exceed the cap ({far:?})");
+}
+
+#[test]
+fn the_average_of_networks_is_their_elementwise_mean() {
+    use heatplan::model::average::average;
+    let dev = device();
+    dev.seed(11);
+    let (a, b) = (UNet::new(&UNetConfig::mirror(), &dev), UNet::new(&UNetConfig::mirror(), &dev));
+    let x = rendered_batch(2);
+    let out = |m: &UNet| m.forward(x.clone()).into_data().try_to_vec::<f32>().unwrap();
+    // The largest difference relative to the largest output.
+    let diff = |p: &[f32], q: &[f32]| {
+        p.iter().zip(q).map(|(u, v)| (u - v).abs()).fold(0.0f32, f32::max) / q.iter().fold(1e-6f32, |m, v| m.max(v.abs()))
+    };
+    // The mean of a network with itself is the network; a mean of {a, a, b, b} is the mean of
+    // {a, b} (up to f32 rounding); and that mean is neither of the two.
+    assert!(diff(&out(&average(&[a.clone(), a.clone()]).unwrap()), &out(&a)) < 1e-5);
+    let ab = out(&average(&[a.clone(), b.clone()]).unwrap());
+    assert!(diff(&out(&average(&[a.clone(), a.clone(), b.clone(), b.clone()]).unwrap()), &ab) < 1e-5);
+    assert!(diff(&ab, &out(&a)) > 1e-2 && diff(&ab, &out(&b)) > 1e-2);
+    // Networks of two architectures are refused, naming a parameter's shapes.
+    let plain = UNet::new(&UNetConfig::default(), &dev);
+    let Err(err) = average(&[a, plain]) else { panic!("networks of different architectures averaged") };
+    assert!(err.contains("shape"), "{err}");
+    assert!(average(&[]).is_err());
 }

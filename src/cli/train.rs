@@ -70,6 +70,10 @@ pub struct TrainArgs {
     /// network cannot prefer one side.
     #[arg(long, default_value_t = 0.0)]
     pub mirror_share: f64,
+    /// Share of the training maps shifted by up to 4 px (obstacles and goals), so that goals
+    /// come as close as 3.5 px to the map's edge (the generators keep them 6.4 px away).
+    #[arg(long, default_value_t = 0.0)]
+    pub shift_share: f64,
     /// Mirror-equivariant weights: 4 x 4 down-sampling, weights projected after every step, so
     /// that the fields of a mirrored image are the mirrored fields exactly (`pretrained/MODEL_CARD.md`).
     /// `x` (the default value): the left-right mirror; `xy`: both mirrors (4 GroupNorm groups).
@@ -102,6 +106,14 @@ pub struct TrainArgs {
     /// Only export the run directory's checkpoint to --out (no training).
     #[arg(long)]
     pub export: bool,
+    /// Only average these weight files (two or more networks of one architecture, e.g.
+    /// fine-tunes of one network: a model soup) into --out (no training).
+    #[arg(long, num_args = 2.., value_name = "FILE.bpk", conflicts_with = "export")]
+    pub average: Option<Vec<PathBuf>>,
+    /// Keep the weights of every validation step (`snap-STEP.bpk` in the run directory) for
+    /// weight averaging over the end of the run (--average).
+    #[arg(long)]
+    pub snapshots: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -118,6 +130,20 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     });
     let dir = args.run_dir.clone().or(resume_dir.clone()).unwrap_or_else(|| PathBuf::from("runs/heat"));
     let precision = if args.f32 { Precision::F32 } else { Precision::F16 };
+    if let Some(files) = &args.average {
+        let device = heatplan::model::device();
+        let models = files
+            .iter()
+            .map(|f| {
+                let bytes = std::fs::read(f).map_err(|e| format!("{}: {e}", f.display()))?;
+                heatplan::model::weights::from_bytes_any(&bytes, &device).map_err(|e| format!("{}: {e}", f.display()))
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        let soup = heatplan::model::average::average(&models)?;
+        heatplan::model::weights::save_file(&soup, &args.out, precision)?;
+        eprintln!("averaged {} networks -> {}", files.len(), args.out.display());
+        return Ok(());
+    }
     if args.export {
         train::export(&dir, &args.out, precision)?;
         eprintln!("exported {} -> {}", dir.display(), args.out.display());
@@ -132,7 +158,12 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if args.far_field_cap.is_some() && args.target != heatplan::train::Target::Heat {
         return Err("--far-field-cap: only the heat target has a far field".into());
     }
-    for (flag, v) in [("--rich-share", args.rich_share), ("--family-share", args.family_share), ("--mirror-share", args.mirror_share)] {
+    for (flag, v) in [
+        ("--rich-share", args.rich_share),
+        ("--family-share", args.family_share),
+        ("--mirror-share", args.mirror_share),
+        ("--shift-share", args.shift_share),
+    ] {
         if !(0.0..=1.0).contains(&v) {
             return Err(format!("{flag} {v}: a share is between 0 and 1"));
         }
@@ -160,6 +191,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         far_field_cap: args.far_field_cap,
         family_share: args.family_share,
         mirror_share: args.mirror_share,
+        shift_share: args.shift_share,
         init: args.init.clone(),
         recur_iters_train: match args.recur_iters_train.as_deref() {
             None => None,
@@ -179,6 +211,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         max_secs: args.minutes.map(|m| m * 60.0),
         resume: resume_dir.is_some(),
         progress: !args.quiet,
+        snapshots: args.snapshots,
     };
     // The backend in the log: a build with another backend trains at another speed (ndarray:
     // about 20x slower than Flex on this machine), and a run's log should say which it was.

@@ -6,11 +6,13 @@
 //! - [`weights`]: burnpack bytes in and out (the shipped weights are embedded);
 //! - [`field`]: [`LearnedField`], image -> [`crate::score::ScoreGrid`];
 //! - [`target`]: what a network was trained on (heat kernel, Gaussian kernel, expert moves);
+//! - [`average`]: the mean of networks of one architecture (a model soup of fine-tunes);
 //! - [`mirror`]: mirror-equivariant weights (the projection training applies; native only:
 //!   such weights load as any others).
 //!
 //! Training lives in [`crate::train`] (native only).
 
+pub mod average;
 pub mod backend;
 pub mod field;
 #[cfg(not(target_arch = "wasm32"))]
