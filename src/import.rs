@@ -1261,13 +1261,13 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
         particles: Some(opts.particles),
         seed: Some(opts.seed),
     };
-    let (scene, scene_warnings) =
+    let (scene, _) =
         scenario.to_scene().map_err(|e| ImportError::Map { message: format!("{at} the scenario built does not validate: {e}") })?;
-    // One line for the starts that reach no goal or are close to walls, with counts, in place of
-    // the scenario's own lines about them (its warnings about the starts are only those).
+    // The scenario's warnings about its goals, and one line with counts for the starts that
+    // reach no goal or are close to walls (in place of the scenario's lines per start point).
+    warnings.extend(crate::scenario::goal_warnings(&scene));
     let problems = crate::scenario::start_point_problems(&scene);
     let (near_walls, stranded) = (problems.near_walls.len(), problems.stranded.len());
-    warnings.extend(scene_warnings.into_iter().filter(|w| !w.starts_with("starts")));
     if near_walls > 0 {
         warnings.push(format!("starts: {near_walls} of the {k} starts are closer than {CLEARANCE_PX} px to an obstacle"));
     }

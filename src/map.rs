@@ -381,6 +381,11 @@ impl Scene {
         self.goals.iter().map(|&g| self.map.goal_component(g)).collect()
     }
 
+    /// The components that hold a goal (one entry per reachable goal).
+    pub fn reached_components(&self) -> Vec<u32> {
+        self.goal_components().into_iter().flatten().collect()
+    }
+
     /// Indices of the goals reachable from position `p`.
     pub fn reachable_goals(&self, p: [f32; 2]) -> Vec<usize> {
         let Some(c) = self.map.component_at(p) else { return Vec::new() };

@@ -568,8 +568,9 @@ pub fn shape_contains(shape: &Shape, p: [f32; 2]) -> bool {
 // Map-dependent checks
 // ---------------------------------------------------------------------------------------------
 
-/// Warnings about goals: unreachable ones, too close to obstacles, more than were trained.
-fn goal_warnings(scene: &Scene) -> Vec<String> {
+/// Warnings about goals: unreachable ones, too close to obstacles, more than were trained
+/// ([`Scenario::to_scene`]'s warnings are these and those about the starts).
+pub fn goal_warnings(scene: &Scene) -> Vec<String> {
     let map = &scene.map;
     let mut out = Vec::new();
     for (i, &g) in scene.goals.iter().enumerate() {
@@ -604,7 +605,7 @@ fn start_checks(scene: &Scene) -> Result<Vec<String>, ScenarioError> {
     match &scene.starts {
         Starts::Anywhere => {}
         Starts::Rect(r) => {
-            let goal_comps: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
+            let goal_comps: Vec<u32> = scene.reached_components();
             let [x, y, w, h] = *r;
             let clear = start_lattice(map, [x, y, x + w, y + h], SamplerParams::default().bound);
             let reaches = clear.iter().any(|&p| map.component_at(p).is_some_and(|c| goal_comps.contains(&c)));
@@ -635,7 +636,7 @@ pub struct StartPointProblems {
 pub fn start_point_problems(scene: &Scene) -> StartPointProblems {
     let mut problems = StartPointProblems::default();
     let Starts::Points(points) = &scene.starts else { return problems };
-    let goal_comps: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
+    let goal_comps: Vec<u32> = scene.reached_components();
     for (i, &p) in points.iter().enumerate() {
         if !scene.map.has_clearance(p) {
             problems.near_walls.push(i);

@@ -475,7 +475,7 @@ impl Validation {
 
 /// Cells that count for the field accuracy: free cells of a component holding a goal.
 pub fn reachable_free_cells(scene: &Scene) -> Vec<bool> {
-    let comps: Vec<u32> = scene.goal_components().into_iter().flatten().collect();
+    let comps: Vec<u32> = scene.reached_components();
     scene.map.components().iter().map(|c| *c != 0 && comps.contains(c)).collect()
 }
 
