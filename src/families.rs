@@ -14,10 +14,12 @@
 //! | `strokes` | many freehand strokes (thin walls of any shape) |
 //! | `clutter` | dozens of small discs and boxes |
 //! | `sealed` | rooms with doors, one room without any: its goal is unreachable |
+//! | `edge` | clutter whose first goal is 3.5-6.4 px from the map's edge, where no other setting puts one (evaluation only) |
 //!
 //! Every map has 1-4 goals; the first is in the largest free component, the others anywhere
 //! free (so some fall in closed-off pockets), except in `sealed`, where one goal is always in
-//! the doorless room.
+//! the doorless room. Training draws from the first nine ([`Family::TRAINED`]): `edge` measures
+//! goals beyond the training range (`train --shift-share` is what reaches them).
 
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -38,11 +40,12 @@ pub enum Family {
     Strokes,
     Clutter,
     Sealed,
+    Edge,
 }
 
 impl Family {
     /// Every family with its name, in reporting order (the one name table).
-    pub const NAMED: [(Family, &'static str); 9] = [
+    pub const NAMED: [(Family, &'static str); 10] = [
         (Family::Maze, "maze"),
         (Family::MazeLoops, "maze-loops"),
         (Family::Rooms, "rooms"),
@@ -52,6 +55,20 @@ impl Family {
         (Family::Strokes, "strokes"),
         (Family::Clutter, "clutter"),
         (Family::Sealed, "sealed"),
+        (Family::Edge, "edge"),
+    ];
+    /// The families of the training mix and the validation maps (`edge`, added later, is not:
+    /// so the earlier runs' data and validation stay what they were).
+    pub const TRAINED: [Family; 9] = [
+        Family::Maze,
+        Family::MazeLoops,
+        Family::Rooms,
+        Family::Serpentine,
+        Family::Spiral,
+        Family::Corridor,
+        Family::Strokes,
+        Family::Clutter,
+        Family::Sealed,
     ];
 
     /// All families, in reporting order.
@@ -85,9 +102,10 @@ pub fn scene(rng: &mut impl Rng, family: Family) -> Scene {
     generate::paper(rng, generate::Setting::Uni)
 }
 
-/// A random family (uniform), then a map of it: the training mix of the new families.
+/// A random family of [`Family::TRAINED`] (uniform), then a map of it: the training mix of the
+/// new families.
 pub fn random_scene(rng: &mut impl Rng) -> Scene {
-    let f = Family::NAMED[rng.random_range(0..Family::NAMED.len() as u32) as usize].0;
+    let f = Family::TRAINED[rng.random_range(0..Family::TRAINED.len() as u32) as usize];
     scene(rng, f)
 }
 
@@ -109,7 +127,7 @@ fn try_scene(rng: &mut impl Rng, family: Family) -> Option<Scene> {
         Family::Spiral => spiral(rng),
         Family::Corridor => corridor(rng),
         Family::Strokes => strokes(rng),
-        Family::Clutter => clutter(rng),
+        Family::Clutter | Family::Edge => clutter(rng),
     };
     let map = mask.into_map();
     let (big, cells) = largest_component(&map)?;
@@ -124,12 +142,30 @@ fn try_scene(rng: &mut impl Rng, family: Family) -> Option<Scene> {
         }
         goals.push(g);
     }
-    goals.push(sample_goal(rng, &map, Where::Component(big), &goals)?);
+    let first = if family == Family::Edge { edge_goal(rng, &map, big)? } else { sample_goal(rng, &map, Where::Component(big), &goals)? };
+    goals.push(first);
     while goals.len() < n.max(if sealed_goal.is_some() { 2 } else { 1 }) {
         goals.push(sample_goal(rng, &map, Where::AnyFree, &goals)?);
     }
     shuffle(rng, &mut goals);
     Some(Scene { map, goals, starts: Starts::Anywhere })
+}
+
+/// A goal in the largest component `big` with clearance, 3.5-6.4 px from one of the map's
+/// four edges (so 1.5-4.4 px from the 2-cell frame), anywhere along it.
+fn edge_goal(rng: &mut impl Rng, map: &crate::map::Map, big: u32) -> Option<[f32; 2]> {
+    let side = SIZE as f32;
+    (0..400)
+        .map(|_| {
+            let (along, off) = (rng.random_range(3.5..side - 3.5), rng.random_range(3.5f32..generate::GOAL_MIN));
+            match rng.random_range(0..4u32) {
+                0 => [along, off],
+                1 => [along, side - off],
+                2 => [off, along],
+                _ => [side - off, along],
+            }
+        })
+        .find(|&p| map.goal_component(p) == Some(big) && map.has_clearance(p))
 }
 
 // ---------------------------------------------------------------------------------------------

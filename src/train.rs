@@ -447,9 +447,9 @@ pub fn validation_scenes(seed: u64, n: usize, families: bool) -> Vec<(Scene, u64
         })
         .collect();
     if families {
-        let all = Family::NAMED;
+        let all = Family::TRAINED;
         for i in 0..n {
-            let scene = families::scene(&mut rng, all[i % all.len()].0);
+            let scene = families::scene(&mut rng, all[i % all.len()]);
             out.push((scene, rng.random()));
         }
     }

@@ -59,3 +59,23 @@ fn the_exact_field_plans_the_winding_families() {
         assert_eq!(m.collision_rate, 0.0, "{}: reject rule let a particle into a wall", f.name());
     }
 }
+
+#[test]
+fn the_edge_family_puts_its_first_goal_near_the_frame_and_training_never_draws_it() {
+    use heatplan::generate::{GOAL_MAX, GOAL_MIN};
+    for seed in 0..20u64 {
+        let s = families::episode(seed, Family::Edge);
+        let edge = |g: [f32; 2]| g[0].min(g[1]).min(64.0 - g[0]).min(64.0 - g[1]);
+        // Some goal lies where no other setting puts one: nearer the edge than 6.4 px, but 3.5 px
+        // or more from it, and reachable.
+        let near: Vec<_> = s.goals.iter().filter(|&&g| edge(g) < GOAL_MIN).collect();
+        assert!(!near.is_empty() && near.iter().all(|&&g| edge(g) >= 3.5), "edge seed {seed}: goals {:?}", s.goals);
+        assert!(near.iter().any(|&&g| s.map.goal_component(g) == largest_component(&s.map).map(|b| b.0)));
+        // The other families keep the paper's goal range.
+        for f in Family::TRAINED {
+            let t = families::episode(seed, f);
+            assert!(t.goals.iter().all(|g| g.iter().all(|&v| (GOAL_MIN..=GOAL_MAX).contains(&v))), "{} seed {seed}", f.name());
+        }
+    }
+    assert!(!Family::TRAINED.contains(&Family::Edge) && Family::all().any(|f| f == Family::Edge));
+}
