@@ -106,6 +106,13 @@ pub struct TrainConfig {
     /// frame's vicinity, beyond the generators' goal range (a user's goal can be anywhere).
     #[serde(default)]
     pub shift_share: f64,
+    /// The largest shift of [`shifted`], px (each axis uniform in -max..=max).
+    #[serde(default = "default_shift_max")]
+    pub shift_max: i32,
+}
+
+fn default_shift_max() -> i32 {
+    SHIFT_MAX
 }
 
 impl TrainConfig {
@@ -141,6 +148,7 @@ impl Default for TrainConfig {
             mirror_both: false,
             far_field_cap: None,
             shift_share: 0.0,
+            shift_max: SHIFT_MAX,
         }
     }
 }
@@ -323,7 +331,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
             scene = mirrored(&scene);
         }
         if mix_.shift_share > 0.0 && rng.random_bool(mix_.shift_share) {
-            let [dx, dy] = [(); 2].map(|_| rng.random_range(-SHIFT_MAX..=SHIFT_MAX));
+            let [dx, dy] = [(); 2].map(|_| rng.random_range(-mix_.shift_max..=mix_.shift_max));
             scene = shifted(&scene, dx, dy);
         }
         let ex = example_with(&scene, rng.random(), kind, mix_.far_field_cap);
@@ -351,8 +359,9 @@ pub fn mirrored(scene: &Scene) -> Scene {
     Scene::new(map, goals)
 }
 
-/// The largest shift of [`shifted`], px (the generators' goals are at least 6.4 px from the
-/// map's edge, so shifted ones come to 2.4 px before [`shifted`] limits them).
+/// The default largest shift of [`shifted`] ([`TrainConfig::shift_max`]), px: the generators'
+/// goals are at least 6.4 px from the map's edge, so shifted ones come to 2.4 px before
+/// [`shifted`] limits them.
 pub const SHIFT_MAX: i32 = 4;
 /// [`shifted`] keeps the goals at least this far from the map's edge (px): 1.5 px clear of the
 /// 2-cell frame.
@@ -394,6 +403,8 @@ pub struct DataMix {
     pub mirror_share: f64,
     /// Share of shifted maps ([`TrainConfig::shift_share`]).
     pub shift_share: f64,
+    /// Their largest shift ([`TrainConfig::shift_max`]).
+    pub shift_max: i32,
     /// The heat target's far-field cap ([`TrainConfig::far_field_cap`]).
     pub far_field_cap: Option<f32>,
 }
@@ -406,6 +417,7 @@ impl DataMix {
             family_share: config.family_share,
             mirror_share: config.mirror_share,
             shift_share: config.shift_share,
+            shift_max: config.shift_max,
             far_field_cap: config.far_field_cap,
         }
     }

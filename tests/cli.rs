@@ -112,6 +112,7 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     expect_error(&["train", "--average", "pretrained/heat.bpk", "examples/uni.json", "--out", &out], "examples/uni.json");
     expect_error(&["train", "--average", "pretrained/heat.bpk", "--out", &out], "--average");
     expect_error(&["train", "--shift-share", "1.5", "--steps", "1"], "--shift-share 1.5");
+    expect_error(&["train", "--shift-max", "0", "--steps", "1"], "--shift-max 0");
     assert!(!std::path::Path::new(&out).exists(), "nothing is written");
 }
 

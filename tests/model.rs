@@ -108,7 +108,7 @@ fn a_few_training_steps_lower_the_loss() {
         1,
         0,
         2,
-        train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, shift_share: 0.0, far_field_cap: None },
+        train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, shift_share: 0.0, shift_max: 4, far_field_cap: None },
         train::Target::Heat,
     );
     let before = trainer.loss(&batch);
@@ -455,7 +455,7 @@ fn equivariant_training_stays_equivariant() {
         2,
         0,
         2,
-        train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, shift_share: 0.0, far_field_cap: None },
+        train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, shift_share: 0.0, shift_max: 4, far_field_cap: None },
         train::Target::Heat,
     );
     let before = trainer.loss(&batch);

@@ -74,6 +74,9 @@ pub struct TrainArgs {
     /// come as close as 3.5 px to the map's edge (the generators keep them 6.4 px away).
     #[arg(long, default_value_t = 0.0)]
     pub shift_share: f64,
+    /// The largest shift of --shift-share, px (1..=16).
+    #[arg(long, default_value_t = heatplan::train::SHIFT_MAX)]
+    pub shift_max: i32,
     /// Mirror-equivariant weights: 4 x 4 down-sampling, weights projected after every step, so
     /// that the fields of a mirrored image are the mirrored fields exactly (`pretrained/MODEL_CARD.md`).
     /// `x` (the default value): the left-right mirror; `xy`: both mirrors (4 GroupNorm groups).
@@ -168,6 +171,9 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             return Err(format!("{flag} {v}: a share is between 0 and 1"));
         }
     }
+    if !(1..=16).contains(&args.shift_max) {
+        return Err(format!("--shift-max {}: expected 1 to 16 px", args.shift_max));
+    }
     let mirrors = match args.mirror_equivariant.as_deref() {
         None => None,
         Some("xy") => Some(Mirrors::XY),
@@ -192,6 +198,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         family_share: args.family_share,
         mirror_share: args.mirror_share,
         shift_share: args.shift_share,
+        shift_max: args.shift_max,
         init: args.init.clone(),
         recur_iters_train: match args.recur_iters_train.as_deref() {
             None => None,
