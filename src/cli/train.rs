@@ -70,8 +70,9 @@ pub struct TrainArgs {
     /// network cannot prefer one side.
     #[arg(long, default_value_t = 0.0)]
     pub mirror_share: f64,
-    /// Share of the training maps shifted by up to 4 px (obstacles and goals), so that goals
-    /// come as close as 3.5 px to the map's edge (the generators keep them 6.4 px away).
+    /// Share of the training maps shifted by up to --shift-max px (obstacles and goals), so
+    /// that goals come as close as 3.5 px to the map's edge (the generators keep them 6.4 px
+    /// away).
     #[arg(long, default_value_t = 0.0)]
     pub shift_share: f64,
     /// The largest shift of --shift-share, px (1..=16).
