@@ -502,6 +502,20 @@ fn the_shipped_weights_are_mirror_equivariant_and_split_two_mirrored_goals() {
 }
 
 #[test]
+fn the_shipped_weights_plan_the_maze_example_whose_goal_is_near_the_edge() {
+    // Issue 9's example: a maze whose goal (57.5, 55) is 9 px from the bottom edge, in a corner
+    // the training maps' goals rarely reach. Session 8's network planned it 2%, the shipped one
+    // (trained with shifted maps, `train --shift-share`) 99% with the file's seed, as
+    // `heatplan plan examples/maze.json --field learned --robust --on-collision reject` does.
+    use heatplan::params::{OnCollision, SamplerParams};
+    let loaded = heatplan::scenario::load(include_bytes!("../examples/maze.json")).unwrap();
+    let (sc, scene) = (loaded.scenario, loaded.scene);
+    let grid = LearnedField::pretrained().unwrap().fields(&render::render(&scene, sc.seed()));
+    let m = heatplan::eval::run_scene(&scene, &grid, sc.particles(), SamplerParams::robust(OnCollision::Reject), sc.seed()).unwrap();
+    assert!(m.success_rate.unwrap() >= 0.95, "examples/maze.json, learned field: {:?}", m.success_rate);
+}
+
+#[test]
 fn the_far_field_target_is_the_planners_field_capped_where_the_heat_is_unresolved() {
     // A serpentine: a route that winds across the whole map, so the narrow levels' heat is
     // unresolved over most of it.
