@@ -38,6 +38,7 @@ fn mean_cosine(field: &LearnedField, scenes: &[(heatplan::map::Scene, u64)]) -> 
 
 #[test]
 fn shipped_weights_load_and_give_finite_fields() {
+    let _serial = serial();
     assert!(PRETRAINED_BPK.len() <= 2 * 1024 * 1024, "shipped weights exceed 2 MB");
     let field = LearnedField::pretrained().expect("shipped weights load");
     let (scene, seed) = &fixed_scenes()[0];
@@ -52,6 +53,7 @@ fn shipped_weights_load_and_give_finite_fields() {
 
 #[test]
 fn batched_fields_match_single_fields() {
+    let _serial = serial();
     let field = LearnedField::pretrained().unwrap();
     let imgs: Vec<_> = fixed_scenes().iter().take(3).map(|(s, r)| render::render(s, *r)).collect();
     let batch = field.fields_batch(&imgs);
@@ -67,6 +69,7 @@ fn batched_fields_match_single_fields() {
 
 #[test]
 fn weights_round_trip_in_f32_and_f16() {
+    let _serial = serial();
     let dev = device();
     dev.seed(3);
     let model = UNet::new(&UNetConfig::default(), &dev);
@@ -87,6 +90,7 @@ fn weights_round_trip_in_f32_and_f16() {
 
 #[test]
 fn a_weight_file_records_its_group_count_and_loads_back_as_it_was() {
+    let _serial = serial();
     let dev = device();
     dev.seed(4);
     let config = UNetConfig { groups: 4, ..UNetConfig::mirror() };
@@ -102,6 +106,7 @@ fn a_weight_file_records_its_group_count_and_loads_back_as_it_was() {
 
 #[test]
 fn a_few_training_steps_lower_the_loss() {
+    let _serial = serial();
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::default() };
     let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
     let batch = make_batch(
@@ -122,6 +127,7 @@ fn a_few_training_steps_lower_the_loss() {
 
 #[test]
 fn training_is_reproducible_and_resumable() {
+    let _serial = serial();
     let base = std::env::temp_dir().join(format!("heatplan-train-test-{}", std::process::id()));
     let config = TrainConfig { seed: 5, val_every: 2, ..tiny_config(4) };
     let opts = |name: &str, resume: bool, max_secs: Option<f64>| RunOptions {
@@ -158,6 +164,7 @@ fn training_is_reproducible_and_resumable() {
 
 #[test]
 fn shipped_model_matches_the_exact_field_and_an_untrained_one_does_not() {
+    let _serial = serial();
     let scenes = fixed_scenes();
     let (per, mean) = mean_cosine(&LearnedField::pretrained().unwrap(), &scenes);
     eprintln!("shipped model cosine per level {per:.3?}, mean {mean:.3}");
@@ -176,6 +183,16 @@ fn shipped_model_matches_the_exact_field_and_an_untrained_one_does_not() {
 const THRESHOLD: f64 = 0.6;
 /// ... and its finest level (the one that lands the particles on the goals) this (measured 0.988).
 const THRESHOLD_LEVEL: f64 = 0.9;
+
+/// The tests of this file one at a time. burn's device has one random generator per process:
+/// `device.seed(s)` and the draws of a network's initial weights (`UNet::new`, also inside every
+/// weight load and training start) would interleave between tests running in parallel, and a
+/// run's initial weights would depend on the timing (`training_is_reproducible_and_resumable`
+/// failed so once).
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
 
 fn tiny_config(steps: usize) -> TrainConfig {
     TrainConfig {
@@ -205,6 +222,7 @@ fn tiny_opts(dir: &std::path::Path, resume: bool) -> RunOptions {
 
 #[test]
 fn snapshots_keep_the_weights_of_every_validation_step_and_average_into_a_network() {
+    let _serial = serial();
     let dir = std::env::temp_dir().join(format!("heatplan-snapshot-test-{}", std::process::id()));
     let config = TrainConfig { val_every: 2, ..tiny_config(4) };
     train::train(&config, &RunOptions { snapshots: true, ..tiny_opts(&dir, false) }).unwrap();
@@ -224,6 +242,7 @@ fn snapshots_keep_the_weights_of_every_validation_step_and_average_into_a_networ
 
 #[test]
 fn resume_refuses_a_checkpoint_that_is_not_this_run() {
+    let _serial = serial();
     let base = std::env::temp_dir().join(format!("heatplan-resume-test-{}", std::process::id()));
     let (c, d) = (base.join("c"), base.join("d"));
     train::train(&tiny_config(3), &tiny_opts(&c, false)).unwrap();
@@ -248,6 +267,7 @@ fn resume_refuses_a_checkpoint_that_is_not_this_run() {
 
 #[test]
 fn sigterm_writes_a_checkpoint_and_the_run_resumes_from_it() {
+    let _serial = serial();
     let dir = std::env::temp_dir().join(format!("heatplan-sigterm-test-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let bin = env!("CARGO_BIN_EXE_heatplan");
@@ -296,6 +316,7 @@ fn sigterm_writes_a_checkpoint_and_the_run_resumes_from_it() {
 
 #[test]
 fn a_recurrent_stage_warm_started_from_plain_weights_changes_nothing_until_trained() {
+    let _serial = serial();
     let dev = device();
     let plain = LearnedField::pretrained().unwrap();
     let mut rec = UNet::new(&UNetConfig { recur_width: 16, ..weights::config_of(PRETRAINED_BPK).unwrap() }, &dev);
@@ -314,6 +335,7 @@ fn a_recurrent_stage_warm_started_from_plain_weights_changes_nothing_until_train
 
 #[test]
 fn a_mirrored_training_map_has_the_mirrored_image_and_target() {
+    let _serial = serial();
     let scene = generate::rich_episode(930_123);
     let m = train::mirrored(&scene);
     assert_eq!(train::mirrored(&m), scene);
@@ -345,6 +367,7 @@ fn a_mirrored_training_map_has_the_mirrored_image_and_target() {
 
 #[test]
 fn a_shifted_training_map_moves_obstacles_and_goals_and_keeps_the_goals_off_the_frame() {
+    let _serial = serial();
     let scene = generate::rich_episode(930_123);
     let grid = scene.map.grid();
     let edge = |s: &heatplan::map::Scene, axis: usize| {
@@ -388,6 +411,7 @@ fn rendered_batch(n: u64) -> burn::tensor::Tensor<4> {
 
 #[test]
 fn projected_weights_are_mirror_equivariant() {
+    let _serial = serial();
     use heatplan::model::mirror::{self, Mirror, Mirrors};
     let dev = device();
     dev.seed(3);
@@ -421,6 +445,7 @@ fn projected_weights_are_mirror_equivariant() {
 
 #[test]
 fn weights_projected_under_both_mirrors_are_equivariant_under_each() {
+    let _serial = serial();
     use heatplan::model::mirror::{self, Mirror, Mirrors};
     let dev = device();
     dev.seed(5);
@@ -448,6 +473,7 @@ fn weights_projected_under_both_mirrors_are_equivariant_under_each() {
 
 #[test]
 fn equivariant_training_stays_equivariant() {
+    let _serial = serial();
     use heatplan::model::mirror;
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::mirror() };
     let mut trainer = Trainer::new(&config, 2, train::Target::Heat).mirror_equivariant(mirror::Mirrors::X).unwrap();
@@ -475,6 +501,7 @@ fn equivariant_training_stays_equivariant() {
 
 #[test]
 fn the_shipped_weights_are_mirror_equivariant_and_split_two_mirrored_goals() {
+    let _serial = serial();
     use heatplan::map::{Map, Scene, Starts};
     use heatplan::params::{OnCollision, SamplerParams};
     let field = LearnedField::pretrained().unwrap();
@@ -503,6 +530,7 @@ fn the_shipped_weights_are_mirror_equivariant_and_split_two_mirrored_goals() {
 
 #[test]
 fn the_shipped_weights_plan_the_maze_example_whose_goal_is_near_the_edge() {
+    let _serial = serial();
     // Issue 9's example: a maze whose goal (57.5, 55) is 9 px from the bottom edge, in a corner
     // the training maps' goals rarely reach. Session 8's network planned it 2%, the shipped one
     // (trained with shifted maps, `train --shift-share`) 99% with the file's seed, as
@@ -517,6 +545,7 @@ fn the_shipped_weights_plan_the_maze_example_whose_goal_is_near_the_edge() {
 
 #[test]
 fn the_far_field_target_is_the_planners_field_capped_where_the_heat_is_unresolved() {
+    let _serial = serial();
     // A serpentine: a route that winds across the whole map, so the narrow levels' heat is
     // unresolved over most of it.
     let scene = heatplan::families::episode(3, heatplan::families::Family::Serpentine);
@@ -555,6 +584,7 @@ fn the_far_field_target_is_the_planners_field_capped_where_the_heat_is_unresolve
 
 #[test]
 fn the_average_of_networks_is_their_elementwise_mean() {
+    let _serial = serial();
     use heatplan::model::average::average;
     let dev = device();
     dev.seed(11);
