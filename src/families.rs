@@ -151,21 +151,20 @@ fn try_scene(rng: &mut impl Rng, family: Family) -> Option<Scene> {
     Some(Scene { map, goals, starts: Starts::Anywhere })
 }
 
-/// A goal in the largest component `big` with clearance, 3.5-6.4 px from one of the map's
-/// four edges (so 1.5-4.4 px from the 2-cell frame), anywhere along it.
-fn edge_goal(rng: &mut impl Rng, map: &crate::map::Map, big: u32) -> Option<[f32; 2]> {
+/// A goal in the largest component `big` with clearance ([`generate::sample_goal_from`]),
+/// 3.5-6.4 px from one of the map's four edges (so 1.5-4.4 px from the 2-cell frame), anywhere
+/// along it.
+fn edge_goal<R: Rng>(rng: &mut R, map: &crate::map::Map, big: u32) -> Option<[f32; 2]> {
     let side = SIZE as f32;
-    (0..400)
-        .map(|_| {
-            let (along, off) = (rng.random_range(3.5..side - 3.5), rng.random_range(3.5f32..generate::GOAL_MIN));
-            match rng.random_range(0..4u32) {
-                0 => [along, off],
-                1 => [along, side - off],
-                2 => [off, along],
-                _ => [side - off, along],
-            }
-        })
-        .find(|&p| map.goal_component(p) == Some(big) && map.has_clearance(p))
+    generate::sample_goal_from(rng, map, Where::Component(big), &[], |rng| {
+        let (along, off) = (rng.random_range(3.5..side - 3.5), rng.random_range(3.5f32..generate::GOAL_MIN));
+        match rng.random_range(0..4u32) {
+            0 => [along, off],
+            1 => [along, side - off],
+            2 => [off, along],
+            _ => [side - off, along],
+        }
+    })
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -177,9 +177,21 @@ pub(crate) enum Where {
 
 /// A goal uniform in [6.4, 57.6]^2, at least 3 px from obstacles, in a free cell of the wanted
 /// component, and `GOAL_SEPARATION` from `others`. None after many tries.
-pub(crate) fn sample_goal(rng: &mut impl Rng, map: &Map, place: Where, others: &[[f32; 2]]) -> Option<[f32; 2]> {
+pub(crate) fn sample_goal<R: Rng>(rng: &mut R, map: &Map, place: Where, others: &[[f32; 2]]) -> Option<[f32; 2]> {
+    sample_goal_from(rng, map, place, others, |rng| [rng.random_range(GOAL_MIN..GOAL_MAX), rng.random_range(GOAL_MIN..GOAL_MAX)])
+}
+
+/// [`sample_goal`] with the candidate points drawn by `draw` (the same checks, the same 400
+/// tries).
+pub(crate) fn sample_goal_from<R: Rng>(
+    rng: &mut R,
+    map: &Map,
+    place: Where,
+    others: &[[f32; 2]],
+    mut draw: impl FnMut(&mut R) -> [f32; 2],
+) -> Option<[f32; 2]> {
     for _ in 0..400 {
-        let p = [rng.random_range(GOAL_MIN..GOAL_MAX), rng.random_range(GOAL_MIN..GOAL_MAX)];
+        let p = draw(rng);
         let ok_comp = match (place, map.goal_component(p)) {
             (_, None) => false,
             (Where::AnyFree, Some(_)) => true,
