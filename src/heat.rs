@@ -8,11 +8,15 @@
 //! [-1, 1]): `x^n = 2^(1-n) sum_k binom(n, (n-k)/2) T_k(x)` exactly, and the binomial
 //! coefficients fall off like a Gaussian of std sqrt(n), so about 5.6 sqrt(n) terms give the
 //! power to 1e-9. One three-term recurrence serves all ten levels: about 680 sweeps in all.
+//! On large maps the widest levels continue on a grid of 2 x 2 blocks ([`coarse`]).
 //! [`reference`] keeps the plain explicit loop for tests and benchmarks.
 
 use crate::map::{Grid, Map, Scene};
 use crate::params::LEVELS;
 use crate::score::ScoreGrid;
+
+mod coarse;
+pub use coarse::{COARSE_MIN_SIDE, COARSE_SIGMA_PX};
 
 /// The heat of all ten levels, before and after the 3 x 3 smoothing.
 #[derive(Clone, Debug)]
@@ -100,6 +104,10 @@ pub struct SolverOptions {
     /// from 53.1 to 39.8 ms and 512 x 512 from 472 to 328 ms, and 128 x 128 from 6.2 to 7.1 ms
     /// (`heatplan bench`); with builds beside them they won one round of three (README, "Speed").
     pub threads: usize,
+    /// On maps whose longer side has at least [`COARSE_MIN_SIDE`] cells, the levels with a
+    /// free-space std of at least this many px are solved on a grid of 2 x 2 blocks
+    /// ([`coarse`], `docs/method.md` §3.2); 0 = every level on the map's own grid.
+    pub coarse_px: usize,
 }
 
 /// The instruction set of the stencil loops (x86_64 only; other targets use their baseline).
@@ -125,6 +133,7 @@ impl Default for SolverOptions {
             chunk: 0,
             gap: 16,
             threads: 0,
+            coarse_px: COARSE_SIGMA_PX,
         }
     }
 }
@@ -175,18 +184,30 @@ fn ln_factorial(n: usize) -> f64 {
 /// `spans` are the stretches of the flat grid the sweeps visit, aligned to [`LANES`] cells:
 /// every free cell is in one, and a run of at least `gap` insulator cells (walls, obstacles)
 /// between two free cells is left out; those cells stay 0 without being swept.
+///
+/// A plan may instead carry a weight per link ([`Links`]): the coarse grid of the wide levels
+/// ([`coarse`]), whose links conduct unequally.
 struct Plan {
     w: usize,
     h: usize,
     d: Aligned,
+    links: Option<Links>,
     spans: Vec<(usize, usize)>,
+}
+
+/// The weights of a symmetric five-point step, `2 (A t)_c = d_c t_c + e_c t_{c+1} + e_{c-1}
+/// t_{c-1} + s_c t_{c+w} + s_{c-w} t_{c-w}`: `e_c` is the weight of the link from c to its right
+/// neighbour, `s_c` of the link to the cell below (both 0 at an insulator).
+struct Links {
+    e: Aligned,
+    s: Aligned,
 }
 
 impl Plan {
     fn new(map: &Map, gap: usize) -> Plan {
         let ins = map.insulators();
         let grid = map.grid();
-        let (w, h) = (grid.width, grid.height);
+        let w = grid.width;
         let n = grid.cells();
         let mut d = vec![-1.0f32; n];
         // The frame guarantees that no free cell lies on the image edge (so the flat
@@ -198,6 +219,14 @@ impl Plan {
                 d[c] = 2.0 - 0.5 * f32::from(v);
             }
         }
+        Plan::from_weights(grid, d, None, gap)
+    }
+
+    /// The plan of a step with the diagonal `d` (-1 marks a cell that stays 0; every cell on
+    /// the grid's edge must be one) and, if given, the link weights `(e, s)` ([`Links`]).
+    fn from_weights(grid: Grid, d: Vec<f32>, links: Option<(Vec<f32>, Vec<f32>)>, gap: usize) -> Plan {
+        let (w, h) = (grid.width, grid.height);
+        let n = grid.cells();
         let gap = if gap == 0 { usize::MAX } else { gap };
         let mut runs: Vec<(usize, usize)> = Vec::new();
         for c in (0..n).filter(|&c| d[c] >= 0.0) {
@@ -217,7 +246,21 @@ impl Plan {
             }
         }
         debug_assert!(spans.iter().all(|&(a, b)| a >= w && b <= n - w));
-        Plan { w, h, d: Aligned::from_slice(&d), spans }
+        let links = links.map(|(e, s)| Links { e: Aligned::from_slice(&e), s: Aligned::from_slice(&s) });
+        Plan { w, h, d: Aligned::from_slice(&d), links, spans }
+    }
+
+    /// `A^n u`: n plain explicit steps of this plan's step (its cells off the spans stay 0).
+    fn steps(&self, u: &[f32], n: usize) -> Vec<f32> {
+        let (mut cur, mut next) = (u.to_vec(), vec![0.0f32; u.len()]);
+        for _ in 0..n {
+            match &self.links {
+                None => first_sweep(Uniform { d: &self.d }, &cur, &mut next, self.w, &self.spans),
+                Some(l) => first_sweep(Linked { d: &self.d, e: &l.e, s: &l.s }, &cur, &mut next, self.w, &self.spans),
+            }
+            std::mem::swap(&mut cur, &mut next);
+        }
+        cur
     }
 
     /// The spans' parts inside the cells `a..b` (multiples of [`LANES`]), appended to `out`.
@@ -323,8 +366,8 @@ impl std::ops::DerefMut for Aligned {
 /// nearly equal and T_{k-1}, T_{k+1} nearly cancel, so this keeps the rounding of the sums small.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn sweep<F: Arith, const N: usize>(
-    d: &[f32],
+fn sweep<F: Arith, K: Stencil, const N: usize>(
+    k: K,
     t: &[f32],
     o: &mut [f32],
     w: usize,
@@ -335,20 +378,18 @@ fn sweep<F: Arith, const N: usize>(
     cb: [f32; N],
 ) {
     let n = t.len();
-    assert!(d.len() == n && o.len() == n);
+    assert!(k.len() == n && o.len() == n);
     for &(a, b) in pieces {
         assert!(a >= w && b + w <= n && (b - a) % LANES == 0, "a piece inside rows 1..h-1, whole blocks");
         assert!(N == 0 || (a >= off && accs.iter().all(|acc| b - off <= acc.len())), "accumulators cover the piece");
         for i in (a..b).step_by(LANES) {
             // SAFETY: i - w >= 0 and i + w + LANES <= n (the assertion above), so every block
-            // below lies inside its buffer; `o` and the accumulators are other buffers than
-            // `d` and `t`.
-            let (p, x) = unsafe {
-                block::<F>(lanes_mut(o, i), lanes(d, i), lanes(t, i), lanes(t, i - 1), lanes(t, i + 1), lanes(t, i - w), lanes(t, i + w))
-            };
-            for k in 0..N {
+            // the stencil reads lies inside its buffer; `o` and the accumulators are other
+            // buffers than the weights and `t`.
+            let (p, x) = unsafe { k.block::<F>(lanes_mut(o, i), t, i, w) };
+            for l in 0..N {
                 // SAFETY: i - off + LANES <= b - off <= the accumulator's length (asserted).
-                add_pair::<F>(unsafe { lanes_mut(accs[k], i - off) }, ca[k], &p, cb[k], &x);
+                add_pair::<F>(unsafe { lanes_mut(accs[l], i - off) }, ca[l], &p, cb[l], &x);
             }
         }
     }
@@ -372,6 +413,79 @@ unsafe fn lanes(v: &[f32], i: usize) -> &[f32; LANES] {
 unsafe fn lanes_mut(v: &mut [f32], i: usize) -> &mut [f32; LANES] {
     debug_assert!(i + LANES <= v.len());
     unsafe { &mut *(v.as_mut_ptr().add(i) as *mut [f32; LANES]) }
+}
+
+/// The step of a [`Plan`] as the sweeps apply it: one diagonal per cell ([`Uniform`]) or a
+/// weight per link ([`Linked`]).
+trait Stencil: Copy {
+    /// Cells of the grid.
+    fn len(self) -> usize;
+    /// `o = 2 (A t) - o` over the block of [`LANES`] cells at `i`; returns the old and the new
+    /// values of `o`.
+    ///
+    /// # Safety
+    /// `i >= w` and `i + w + LANES <= t.len()`, and the weights have `t.len()` cells.
+    unsafe fn block<F: Arith>(self, o: &mut [f32; LANES], t: &[f32], i: usize, w: usize) -> ([f32; LANES], [f32; LANES]);
+    /// `(A t)_c` at one cell `c` (not on the grid's edge).
+    fn apply_at(self, t: &[f32], c: usize, w: usize) -> f32;
+}
+
+/// The fine grid's step: every link conducts alike, so one diagonal per cell ([`cell`]).
+#[derive(Clone, Copy)]
+struct Uniform<'a> {
+    d: &'a [f32],
+}
+
+impl Stencil for Uniform<'_> {
+    #[inline(always)]
+    fn len(self) -> usize {
+        self.d.len()
+    }
+    #[inline(always)]
+    unsafe fn block<F: Arith>(self, o: &mut [f32; LANES], t: &[f32], i: usize, w: usize) -> ([f32; LANES], [f32; LANES]) {
+        // SAFETY: the caller's bounds.
+        unsafe { block::<F>(o, lanes(self.d, i), lanes(t, i), lanes(t, i - 1), lanes(t, i + 1), lanes(t, i - w), lanes(t, i + w)) }
+    }
+    #[inline(always)]
+    fn apply_at(self, t: &[f32], c: usize, w: usize) -> f32 {
+        0.5 * cell::<Plain>(self.d[c], t[c], t[c - 1], t[c + 1], t[c - w], t[c + w], 0.0)
+    }
+}
+
+/// A step with a weight per link ([`Links`]).
+#[derive(Clone, Copy)]
+struct Linked<'a> {
+    d: &'a [f32],
+    e: &'a [f32],
+    s: &'a [f32],
+}
+
+impl Stencil for Linked<'_> {
+    #[inline(always)]
+    fn len(self) -> usize {
+        self.d.len().min(self.e.len()).min(self.s.len())
+    }
+    #[inline(always)]
+    unsafe fn block<F: Arith>(self, o: &mut [f32; LANES], t: &[f32], i: usize, w: usize) -> ([f32; LANES], [f32; LANES]) {
+        // SAFETY: the caller's bounds.
+        unsafe {
+            let (d, e, el, s, su) = (lanes(self.d, i), lanes(self.e, i), lanes(self.e, i - 1), lanes(self.s, i), lanes(self.s, i - w));
+            let (c, l, r, u, dn) = (lanes(t, i), lanes(t, i - 1), lanes(t, i + 1), lanes(t, i - w), lanes(t, i + w));
+            let p = *o;
+            for j in 0..LANES {
+                let x = F::madd(d[j], c[j], F::madd(e[j], r[j], F::madd(el[j], l[j], F::madd(s[j], dn[j], su[j] * u[j])))) - p[j];
+                o[j] = if d[j] >= 0.0 { x } else { 0.0 };
+            }
+            (p, *o)
+        }
+    }
+    #[inline(always)]
+    fn apply_at(self, t: &[f32], c: usize, w: usize) -> f32 {
+        if self.d[c] < 0.0 {
+            return 0.0;
+        }
+        0.5 * (self.d[c] * t[c] + self.e[c] * t[c + 1] + self.e[c - 1] * t[c - 1] + self.s[c] * t[c + w] + self.s[c - w] * t[c - w])
+    }
 }
 
 /// [`cell`] over one block, in place; returns the old and the new values. (Separate arguments
@@ -406,8 +520,8 @@ fn add_pair<F: Arith>(acc: &mut [f32; LANES], a: f32, p: &[f32; LANES], b: f32, 
 /// level) as accumulators (each covering the cells from `off`): a run-time count, 0..=10.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn sweep_levels<F: Arith>(
-    d: &[f32],
+fn sweep_levels<F: Arith, K: Stencil>(
+    k: K,
     t: &[f32],
     o: &mut [f32],
     w: usize,
@@ -427,11 +541,11 @@ fn sweep_levels<F: Arith>(
             });
             let ca: [f32; $n] = std::array::from_fn(|i| terms[i].1);
             let cb: [f32; $n] = std::array::from_fn(|i| terms[i].2);
-            sweep::<F, $n>(d, t, o, w, pieces, accs, off, ca, cb)
+            sweep::<F, K, $n>(k, t, o, w, pieces, accs, off, ca, cb)
         }};
     }
     match terms.len() {
-        0 => sweep::<F, 0>(d, t, o, w, pieces, [], off, [], []),
+        0 => sweep::<F, K, 0>(k, t, o, w, pieces, [], off, [], []),
         1 => go!(1),
         2 => go!(2),
         3 => go!(3),
@@ -447,10 +561,10 @@ fn sweep_levels<F: Arith>(
 
 /// T_1 = A T_0 over the `pieces`.
 #[inline(always)]
-fn first_sweep(d: &[f32], t: &[f32], o: &mut [f32], w: usize, pieces: &[(usize, usize)]) {
+fn first_sweep<K: Stencil>(k: K, t: &[f32], o: &mut [f32], w: usize, pieces: &[(usize, usize)]) {
     for &(a, b) in pieces {
-        for i in a..b {
-            o[i] = 0.5 * cell::<Plain>(d[i], t[i], t[i - 1], t[i + 1], t[i - w], t[i + w], 0.0);
+        for (i, o) in o.iter_mut().enumerate().take(b).skip(a) {
+            *o = k.apply_at(t, i, w);
         }
     }
 }
@@ -523,9 +637,17 @@ impl Job<'_> {
     #[inline(always)]
     fn run<F: Arith>(&mut self) {
         let plan = self.plan;
+        match &plan.links {
+            None => self.run_with::<F, _>(Uniform { d: &plan.d }),
+            Some(l) => self.run_with::<F, _>(Linked { d: &plan.d, e: &l.e, s: &l.s }),
+        }
+    }
+
+    #[inline(always)]
+    fn run_with<F: Arith, K: Stencil>(&mut self, d: K) {
+        let plan = self.plan;
         let (w, h) = (plan.w, plan.h);
         let n = w * h;
-        let d = &plan.d;
         let block = self.opts.block.max(1);
         let (halo, step) = (self.halo(), w + LANES);
         let (left, right) = (self.own.0 > 0, self.own.1 < n);
@@ -576,12 +698,12 @@ impl Job<'_> {
                     for (x, y) in [(a, b.min(oa)), (ob.max(a), b)] {
                         if x < y {
                             plan.pieces(x, y, &mut pieces);
-                            sweep_levels::<F>(d, cur, prev, w, &pieces, &mut [], 0, &[]);
+                            sweep_levels::<F, K>(d, cur, prev, w, &pieces, &mut [], 0, &[]);
                         }
                     }
                     if oa < ob {
                         plan.pieces(oa, ob, &mut own_pieces);
-                        sweep_levels::<F>(d, cur, prev, w, &own_pieces, &mut self.accs, self.own.0, &terms);
+                        sweep_levels::<F, K>(d, cur, prev, w, &own_pieces, &mut self.accs, self.own.0, &terms);
                     }
                 }
             }
@@ -862,10 +984,23 @@ pub fn workers(opts: &SolverOptions, grid: Grid) -> usize {
     parts(opts, grid.width, grid.height)
 }
 
-/// Sweeps of the Chebyshev recurrence on this map with these options (the plain loop takes
+/// Sweeps of the Chebyshev recurrence on this map with these options, all levels on the map's own
+/// grid (the coarse grid of the wide levels, where it applies, takes fewer; the plain loop takes
 /// `2 n_10^2` steps).
 pub fn sweeps(map: &Map, opts: &SolverOptions) -> usize {
     level_coefficients(map, opts).iter().map(|c| 2 * (c.len() - 1)).max().unwrap_or(0)
+}
+
+/// Sweeps of the solve of `scene` with `opts`: (on the map's own grid, on the coarse grid of the
+/// wide levels; 0 where the map has none).
+pub fn sweep_counts(scene: &Scene, opts: &SolverOptions) -> (usize, usize) {
+    let map = &scene.map;
+    let count = |c: &[Vec<f32>]| c.iter().map(|c| 2 * (c.len() - 1)).max().unwrap_or(0);
+    let coeffs = level_coefficients(map, opts);
+    match coarse::Coarse::new(map, &source(map, &scene.goals), opts) {
+        None => (count(&coeffs), 0),
+        Some(c) => (count(&coeffs[..c.first_level]), count(&c.coefficients(map, opts))),
+    }
 }
 
 /// Maps of at least this many cells are solved by several workers when
@@ -889,18 +1024,28 @@ fn threads(opts: &SolverOptions, cells: usize) -> usize {
 /// The level coefficients of a map, as the recurrence uses them (f32; with `pair`, padded with
 /// a zero to odd length so that terms come in pairs).
 fn level_coefficients(map: &Map, opts: &SolverOptions) -> Vec<Vec<f32>> {
-    let scale = map.scale();
+    (0..LEVELS).map(|i| coefficients_f32(map.scale().level_steps(i), level_tol(map, i, opts), opts.pair)).collect()
+}
+
+/// The coefficient tolerance of level `i`: `opts.wide_tol` if its std is at least half the
+/// map's longer side, else `opts.tol`.
+fn level_tol(map: &Map, i: usize, opts: &SolverOptions) -> f64 {
     let longer = map.grid().width.max(map.grid().height);
-    (0..LEVELS)
-        .map(|i| {
-            let tol = if 2 * scale.level_n(i) >= longer { opts.wide_tol } else { opts.tol };
-            let mut c: Vec<f32> = power_coefficients_tol(scale.level_steps(i), tol).iter().map(|&c| c as f32).collect();
-            if opts.pair && c.len().is_multiple_of(2) {
-                c.push(0.0);
-            }
-            c
-        })
-        .collect()
+    if 2 * map.scale().level_n(i) >= longer {
+        opts.wide_tol
+    } else {
+        opts.tol
+    }
+}
+
+/// The coefficients of `A^steps` as the recurrence uses them: f32, and with `pair` padded with
+/// a zero to odd length so that terms come in pairs.
+fn coefficients_f32(steps: usize, tol: f64, pair: bool) -> Vec<f32> {
+    let mut c: Vec<f32> = power_coefficients_tol(steps, tol).iter().map(|&c| c as f32).collect();
+    if pair && c.len().is_multiple_of(2) {
+        c.push(0.0);
+    }
+    c
 }
 
 /// All ten raw levels of the revised explicit scheme from the source `u0`, by the Chebyshev
@@ -913,7 +1058,15 @@ pub fn levels_chebyshev(map: &Map, u0: &[f32]) -> Vec<Vec<f32>> {
 pub fn levels_with(map: &Map, u0: &[f32], opts: &SolverOptions) -> Vec<Vec<f32>> {
     let plan = Plan::new(map, opts.gap);
     let coeffs = level_coefficients(map, opts);
-    recurrence(&plan, u0, &coeffs, opts)
+    let Some(coarse) = coarse::Coarse::new(map, u0, opts) else {
+        return recurrence(&plan, u0, &coeffs, opts);
+    };
+    // The narrow levels on the map's grid, the wide ones on the coarse grid from the last
+    // narrow level's heat.
+    let mut levels = recurrence(&plan, u0, &coeffs[..coarse.first_level], opts);
+    let wide = coarse.levels(map, &plan, &levels[coarse.first_level - 1], opts);
+    levels.extend(wide);
+    levels
 }
 
 /// The solver before issue 11 (five weight arrays, one sweep per pass), for comparisons.

@@ -407,3 +407,75 @@ fn workers_give_the_one_worker_levels_on_the_imported_sample_maps() {
     }
     assert!(split >= 10, "only {split} of the cases were split into bands");
 }
+
+// The coarse grid of the wide levels (`docs/method.md` §3.2): on maps of 192 cells a side or
+// more, the levels of std >= 128 px go on from the last narrow level on a grid of 2 x 2 blocks.
+
+/// Per wide level of `scene`: the heat's relative change of its total against the fine solve,
+/// and the mean and 99th percentile of the score angle (degrees) against the fine solve's, over
+/// the free cells whose fine heat is at least 1e-4 of the level's peak (where the far field
+/// does not take over) and whose fine score is at least 1e-4 per px (not a component whose heat
+/// has evened out, where the score is rounding noise).
+fn coarse_errors(scene: &Scene) -> Vec<(usize, f64, f32, f32)> {
+    let map = &scene.map;
+    let u0 = heat::source(map, &scene.goals);
+    let fine_opts = SolverOptions { coarse_px: 0, ..SolverOptions::default() };
+    let coarse = heat::HeatLevels::from_raw(map.grid(), heat::levels_with(map, &u0, &SolverOptions::default()));
+    let fine = heat::HeatLevels::from_raw(map.grid(), heat::levels_with(map, &u0, &fine_opts));
+    let (fc, ff) = (heat::score_fields(map, &coarse), heat::score_fields(map, &fine));
+    let first = (0..LEVELS).find(|&i| map.scale().level_n(i) >= heat::COARSE_SIGMA_PX).unwrap_or(LEVELS);
+    (first..LEVELS)
+        .map(|i| {
+            let peak = fine.smoothed(i).iter().cloned().fold(0.0f32, f32::max);
+            let flat = |c: usize| ff.level(i)[c][0].hypot(ff.level(i)[c][1]) < 1e-4;
+            let skip: Vec<bool> =
+                (0..map.grid().cells()).map(|c| map.insulators()[c] || fine.smoothed(i)[c] < 1e-4 * peak || flat(c)).collect();
+            let mut a: Vec<f32> = heatplan::inspect::angle_error(&fc, &ff, i, &skip).into_iter().filter(|x| x.is_finite()).collect();
+            a.sort_by(f32::total_cmp);
+            let mean = a.iter().sum::<f32>() / a.len().max(1) as f32;
+            let p99 = a.get(a.len() * 99 / 100).copied().unwrap_or(0.0);
+            (i, total(coarse.raw(i)) / total(fine.raw(i)) - 1.0, mean, p99)
+        })
+        .collect()
+}
+
+#[test]
+fn the_coarse_grid_keeps_the_wide_levels_heat_and_score() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/maps");
+    let mut scenes =
+        vec![("bench 256".to_string(), heat::bench_scene(256)), ("tiled 256 x 192".to_string(), heat::tiled_scene(256, 192, 4))];
+    for file in ["16room_000.map", "AR0204SR.map", "den101d.map", "ros-small-warehouse/map.yaml"] {
+        let opts = heatplan::import::ScenarioOptions { size: Some(heatplan::import::Target::Longest(256)), ..Default::default() };
+        let (scenario, _) = heatplan::import::import_path(&dir.join(file), &opts).expect("a sample map");
+        scenes.push((format!("{file} at 256"), scenario.to_scene().expect("a valid scenario").0));
+    }
+    for (name, scene) in &scenes {
+        let errors = coarse_errors(scene);
+        assert!(!errors.is_empty(), "{name}: no level on the coarse grid");
+        for (i, heat, mean, p99) in errors {
+            eprintln!("{name} level {i}: heat {heat:+.2e}, angle mean {mean:.2} p99 {p99:.2} degrees");
+            assert!(heat.abs() < 1e-3, "{name} level {i}: the coarse grid changed the heat by {heat:+.2e}");
+            assert!(mean < 1.0 && p99 < 8.0, "{name} level {i}: score angle mean {mean} p99 {p99} degrees");
+        }
+    }
+}
+
+#[test]
+fn no_heat_leaks_into_a_sealed_room_through_the_coarse_grid() {
+    let grid = Grid::new(256, 256).unwrap();
+    let (room, outside, inside) = ((150, 150, 230, 230), [40.5, 40.5], [190.5, 190.5]);
+    let map = ring_map(grid, room.0, room.1, room.2, room.3);
+    let in_room = |u: &[f32]| -> f64 {
+        ((room.1 + 2)..(room.3 - 1))
+            .flat_map(|y| ((room.0 + 2)..(room.2 - 1)).map(move |x| (x, y)))
+            .map(|(x, y)| u[grid.idx(x, y)] as f64)
+            .sum()
+    };
+    let h = heat::solve(&map, &[outside]);
+    for i in 0..LEVELS {
+        assert_eq!(in_room(h.raw(i)), 0.0, "level {i}");
+    }
+    let h = heat::solve(&map, &[inside]);
+    let held = in_room(h.raw(LEVELS - 1));
+    assert!((held - 1.0).abs() < 1e-3, "the room holds {held}");
+}

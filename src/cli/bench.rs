@@ -99,7 +99,8 @@ struct SizeBench {
     workers: usize,
     one_worker_ms: Option<f64>,
     /// Sweeps of the Chebyshev recurrence (the plain loop takes 2 n_10^2 steps).
-    sweeps: usize,
+    /// On the map's own grid, and on the coarse grid of the wide levels (0: none).
+    sweeps: (usize, usize),
     plain_steps: usize,
     /// The plain loop, up to `--plain-up-to`.
     plain_loop_ms: Option<f64>,
@@ -204,7 +205,7 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
         exact_min_ms: exact.1,
         workers,
         one_worker_ms,
-        sweeps: heat::sweeps(&scene.map, &default),
+        sweeps: heat::sweep_counts(&scene, &default),
         plain_steps,
         plain_loop_ms,
         ratio: plain_loop_ms.map(|p| p / exact.0),
@@ -215,7 +216,7 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
 fn bench_ablation(a: &BenchArgs, side: usize) -> Vec<AblationRow> {
     let scene = heat::bench_scene(side);
     let d = SolverOptions::default();
-    let variants: [(&'static str, Option<SolverOptions>); 10] = [
+    let variants: [(&'static str, Option<SolverOptions>); 11] = [
         ("default", Some(d)),
         ("solver before issue 11", None),
         ("SSE2 only (no AVX dispatch)", Some(SolverOptions { simd: Simd::Baseline, ..d })),
@@ -226,6 +227,7 @@ fn bench_ablation(a: &BenchArgs, side: usize) -> Vec<AblationRow> {
         ("no band of reached rows", Some(SolverOptions { band: false, ..d })),
         ("no wavefront (one sweep per pass)", Some(SolverOptions { block: 1, ..d })),
         ("one worker (no bands)", Some(SolverOptions { threads: 1, ..d })),
+        ("every level on the map's own grid (no coarse grid)", Some(SolverOptions { coarse_px: 0, ..d })),
     ];
     let scene = &scene;
     let mut fs: Vec<Box<dyn FnMut()>> = variants
@@ -294,14 +296,18 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     println!("ratio                                   {:>9.1} x", rep.solver_ratio);
     println!();
     println!("exact field (10 levels + score) on the benchmark maps (rich 64 x 64 maps tiled up):");
-    println!("   side   sweeps  plain steps   median ms      min ms  workers  1 worker ms   plain loop ms    ratio");
+    println!("   side   sweeps (+ coarse)  plain steps   median ms      min ms  workers  1 worker ms   plain loop ms    ratio");
     for s in &rep.sizes {
         let one = s.one_worker_ms.map_or("-".to_string(), |v| format!("{v:.3}"));
         let plain = s.plain_loop_ms.map_or("-".to_string(), |v| format!("{v:.1}"));
         let ratio = s.ratio.map_or("-".to_string(), |v| format!("{v:.1} x"));
+        let sweeps = match s.sweeps {
+            (f, 0) => format!("{f}"),
+            (f, c) => format!("{f} + {c}"),
+        };
         println!(
-            "{:>7} {:>8} {:>12} {:>11.3} {:>11.3} {:>8} {:>12} {:>15} {:>8}",
-            s.side, s.sweeps, s.plain_steps, s.exact_ms, s.exact_min_ms, s.workers, one, plain, ratio
+            "{:>7} {:>19} {:>12} {:>11.3} {:>11.3} {:>8} {:>12} {:>15} {:>8}",
+            s.side, sweeps, s.plain_steps, s.exact_ms, s.exact_min_ms, s.workers, one, plain, ratio
         );
     }
     if !rep.ablation.is_empty() {
