@@ -227,10 +227,12 @@ fn ring_map(grid: Grid, x0: usize, y0: usize, x1: usize, y1: usize) -> Map {
 }
 
 #[test]
-fn no_heat_leaks_into_a_sealed_room_of_a_non_square_and_a_128_map() {
+fn no_heat_leaks_into_a_sealed_room_of_a_non_square_a_128_and_a_256_map() {
+    // At 256 x 256 levels 6-9 go through the coarse grid (`docs/method.md` §3.2).
     for (grid, room, outside, inside) in [
         (Grid::new(96, 48).unwrap(), (60, 10, 90, 40), [20.5, 20.5], [75.5, 25.5]),
         (Grid::new(128, 128).unwrap(), (72, 72, 112, 112), [24.5, 24.5], [92.5, 92.5]),
+        (Grid::new(256, 256).unwrap(), (150, 150, 230, 230), [40.5, 40.5], [190.5, 190.5]),
     ] {
         let map = ring_map(grid, room.0, room.1, room.2, room.3);
         let in_room = |u: &[f32]| -> f64 {
@@ -458,24 +460,4 @@ fn the_coarse_grid_keeps_the_wide_levels_heat_and_score() {
             assert!(mean < 1.0 && p99 < 8.0, "{name} level {i}: score angle mean {mean} p99 {p99} degrees");
         }
     }
-}
-
-#[test]
-fn no_heat_leaks_into_a_sealed_room_through_the_coarse_grid() {
-    let grid = Grid::new(256, 256).unwrap();
-    let (room, outside, inside) = ((150, 150, 230, 230), [40.5, 40.5], [190.5, 190.5]);
-    let map = ring_map(grid, room.0, room.1, room.2, room.3);
-    let in_room = |u: &[f32]| -> f64 {
-        ((room.1 + 2)..(room.3 - 1))
-            .flat_map(|y| ((room.0 + 2)..(room.2 - 1)).map(move |x| (x, y)))
-            .map(|(x, y)| u[grid.idx(x, y)] as f64)
-            .sum()
-    };
-    let h = heat::solve(&map, &[outside]);
-    for i in 0..LEVELS {
-        assert_eq!(in_room(h.raw(i)), 0.0, "level {i}");
-    }
-    let h = heat::solve(&map, &[inside]);
-    let held = in_room(h.raw(LEVELS - 1));
-    assert!((held - 1.0).abs() < 1e-3, "the room holds {held}");
 }
