@@ -70,7 +70,13 @@ pub(super) struct Coarse {
     /// Per fine cell: the coarse component its heat lives in (0 = none: an insulator, or a
     /// component without heat).
     link: Vec<u32>,
+    /// Per fine cell: where it reads its heat ([`Coarse::taps_of`]).
+    taps: Vec<Taps>,
 }
+
+/// How a fine cell reads its heat from the coarse cells: up to four (block, weight) pairs (unused
+/// ones weigh 0).
+type Taps = [(u32, f32); 4];
 
 /// The block of fine cell (x, y) on the padded block grid.
 fn block_of(x: usize, y: usize) -> (usize, usize) {
@@ -179,7 +185,9 @@ impl Coarse {
         }
         let link = fine_comp.iter().map(|&f| if holds[f as usize] { meets[f as usize] } else { 0 }).collect();
         let plan = Plan::from_weights(grid, d, Some((e, s)), opts.gap);
-        Some(Coarse { first_level, grid, fine, plan, root, gr, gd, comp, link })
+        let mut coarse = Coarse { first_level, grid, fine, plan, root, gr, gd, comp, link, taps: Vec::new() };
+        coarse.taps = (0..fine.cells()).map(|c| coarse.taps_of(c)).collect();
+        Some(coarse)
     }
 
     /// The wide levels' raw heat on the fine grid, from the raw heat `last` of level
@@ -216,57 +224,61 @@ impl Coarse {
         out
     }
 
-    /// The fine heat of `v = sqrt(m) u` (see the module doc).
+    /// The fine heat of `v = sqrt(m) u`: each cell's [`Taps`].
     fn upsample(&self, v: &[f32]) -> Vec<f32> {
-        let u: Vec<f32> = v.iter().zip(&self.root).map(|(&v, &r)| if r > 0.0 { v / r } else { 0.0 }).collect();
-        let (cw, ch) = (self.grid.width as i64, self.grid.height as i64);
-        let at = |x: i64, y: i64, k: u32| -> Option<f32> {
-            let b = (y * cw + x) as usize;
-            ((0..cw).contains(&x) && (0..ch).contains(&y) && self.comp[b] == k).then(|| u[b])
-        };
+        self.taps.iter().map(|t| t.iter().map(|&(b, w)| w * v[b as usize]).sum()).collect()
+    }
+
+    /// How fine cell `c` reads its heat from `v = sqrt(m) u` (see the module doc).
+    fn taps_of(&self, c: usize) -> Taps {
+        let mut taps: Taps = [(0, 0.0); 4];
+        let k = self.link[c];
+        if k == 0 {
+            return taps;
+        }
         let w = self.grid.width;
-        (0..self.fine.cells())
-            .map(|c| {
-                let k = self.link[c];
-                if k == 0 {
-                    return 0.0;
+        let (x, y) = self.fine.xy(c);
+        let (bx, by) = block_of(x, y);
+        let own = self.grid.idx(bx, by);
+        if self.root[own] > 0.0 {
+            // The fine centre in block coordinates (block centres at whole numbers; block 1
+            // covers fine cells 0 and 1, centre 1): the other blocks of the bilinear stencil lie
+            // to the side `sx`, `sy` (-1 or 1) of its own.
+            let (cx, cy) = ((x as f32 - 0.5) / 2.0 + 1.0, (y as f32 - 0.5) / 2.0 + 1.0);
+            let (tx, ty) = ((cx - bx as f32).abs(), (cy - by as f32).abs());
+            let (sx, sy) = (if cx < bx as f32 { -1 } else { 1 }, if cy < by as f32 { -1 } else { 1 });
+            let h = if sx < 0 { own - 1 } else { own + 1 };
+            let v = if sy < 0 { own - w } else { own + w };
+            let diag = if sy < 0 { h - w } else { h + w };
+            let lh = if sx < 0 { self.gr[own - 1] } else { self.gr[own] } > 0;
+            let lv = if sy < 0 { self.gd[own - w] } else { self.gd[own] } > 0;
+            let lhd = if sy < 0 { self.gd[h - w] } else { self.gd[h] } > 0;
+            let lvd = if sx < 0 { self.gr[v - 1] } else { self.gr[v] } > 0;
+            let ld = (lh && lhd) || (lv && lvd);
+            let all = [(true, own, (1.0 - tx) * (1.0 - ty)), (lh, h, tx * (1.0 - ty)), (lv, v, (1.0 - tx) * ty), (ld, diag, tx * ty)];
+            let weight: f32 = all.iter().filter(|t| t.0).map(|t| t.2).sum();
+            for (tap, &(linked, b, wt)) in taps.iter_mut().zip(&all) {
+                if linked {
+                    // The density u = v / sqrt(m).
+                    *tap = (b as u32, wt / weight / self.root[b]);
                 }
-                let (x, y) = self.fine.xy(c);
-                let (bx, by) = block_of(x, y);
-                let own = self.grid.idx(bx, by);
-                if self.root[own] > 0.0 {
-                    // The fine centre in block coordinates (block centres at whole numbers;
-                    // block 1 covers fine cells 0 and 1, centre 1): the other blocks of the
-                    // bilinear stencil lie to the side `sx`, `sy` (-1 or 1) of its own.
-                    let (cx, cy) = ((x as f32 - 0.5) / 2.0 + 1.0, (y as f32 - 0.5) / 2.0 + 1.0);
-                    let (tx, ty) = ((cx - bx as f32).abs(), (cy - by as f32).abs());
-                    let (sx, sy) = (if cx < bx as f32 { -1 } else { 1 }, if cy < by as f32 { -1 } else { 1 });
-                    let h = if sx < 0 { own - 1 } else { own + 1 };
-                    let v = if sy < 0 { own - w } else { own + w };
-                    let diag = if sy < 0 { h - w } else { h + w };
-                    let lh = if sx < 0 { self.gr[own - 1] } else { self.gr[own] } > 0;
-                    let lv = if sy < 0 { self.gd[own - w] } else { self.gd[own] } > 0;
-                    let lhd = if sy < 0 { self.gd[h - w] } else { self.gd[h] } > 0;
-                    let lvd = if sx < 0 { self.gr[v - 1] } else { self.gr[v] } > 0;
-                    let ld = (lh && lhd) || (lv && lvd);
-                    let (mut sum, mut weight) = ((1.0 - tx) * (1.0 - ty) * u[own], (1.0 - tx) * (1.0 - ty));
-                    for (linked, b, wt) in [(lh, h, tx * (1.0 - ty)), (lv, v, (1.0 - tx) * ty), (ld, diag, tx * ty)] {
-                        if linked {
-                            sum += wt * u[b];
-                            weight += wt;
-                        }
-                    }
-                    return sum / weight;
-                }
-                // Its block left out (a diagonal crack): the nearest block of its component
-                // within two, else none.
-                let (px, py) = (bx as i64, by as i64);
-                let near = (-2i64..=2).flat_map(|dy| (-2i64..=2).map(move |dx| (dx, dy)));
-                near.filter_map(|(dx, dy)| at(px + dx, py + dy, k).map(|v| (dx * dx + dy * dy, v)))
-                    .min_by_key(|&(d, _)| d)
-                    .map_or(0.0, |(_, v)| v)
-            })
-            .collect()
+            }
+            return taps;
+        }
+        // Its block left out (a diagonal crack): the nearest block of its component within two,
+        // else none.
+        let (cw, ch) = (self.grid.width as i64, self.grid.height as i64);
+        let (px, py) = (bx as i64, by as i64);
+        let near = (-2i64..=2).flat_map(|dy| (-2i64..=2).map(move |dx| (dx, dy)));
+        let nearest = near
+            .filter(|&(dx, dy)| (0..cw).contains(&(px + dx)) && (0..ch).contains(&(py + dy)))
+            .map(|(dx, dy)| (dx * dx + dy * dy, ((py + dy) * cw + px + dx) as usize))
+            .filter(|&(_, b)| self.comp[b] == k)
+            .min_by_key(|&(d, _)| d);
+        if let Some((_, b)) = nearest {
+            taps[0] = (b as u32, 1.0 / self.root[b]);
+        }
+        taps
     }
 
     /// The heat of the coarse cells, `sum m u`, of `v = sqrt(m) u` (for the tests of
