@@ -404,6 +404,30 @@ mod tests {
     }
 
     #[test]
+    fn a_corridor_that_turns_through_a_diagonal_crack_is_solved_on_the_fine_grid() {
+        // A one-cell corridor (radius 0) that turns at (100, 100), the free top-left cell of a
+        // block whose other free cell (101, 101) only touches it at a corner: left out, the
+        // block would cut the corridor's two arms apart on the coarse grid.
+        let g = Grid::new(256, 256).unwrap();
+        let mut ob = vec![true; g.cells()];
+        for x in 60..=100 {
+            ob[g.idx(x, 100)] = false;
+        }
+        for y in 60..=100 {
+            ob[g.idx(100, y)] = false;
+        }
+        for x in 101..=140 {
+            ob[g.idx(x, 101)] = false;
+        }
+        let map = Map::with_grid(g, ob, 0).unwrap();
+        let u0 = source(&map, &[[70.5, 100.5]]);
+        assert!(Coarse::new(&map, &u0, &opts()).is_none());
+        assert!(levels_with(&map, &u0, &opts()) == levels_with(&map, &u0, &SolverOptions { coarse_px: 0, ..opts() }));
+        // Heat in the other corridor only (it is a component of its own): the coarse grid.
+        assert!(Coarse::new(&map, &source(&map, &[[120.5, 101.5]]), &opts()).is_some());
+    }
+
+    #[test]
     fn coarse_steps_are_a_quarter_and_even() {
         assert_eq!(coarse_steps(200_448), 50_112);
         assert_eq!(coarse_steps(10), 2);
