@@ -204,7 +204,13 @@ impl Coarse {
         let scale = map.scale();
         let done = scale.level_steps(self.first_level - 1);
         (self.first_level..LEVELS)
-            .map(|i| super::coefficients_f32(coarse_steps(scale.level_steps(i) - done - POST_STEPS), level_tol(map, i, opts), opts.pair))
+            .map(|i| {
+                super::coefficients_f32(
+                    coarse_steps(scale.level_steps(i).saturating_sub(done + POST_STEPS)),
+                    level_tol(map, i, opts),
+                    opts.pair,
+                )
+            })
             .collect()
     }
 
