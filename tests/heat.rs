@@ -461,25 +461,3 @@ fn the_coarse_grid_keeps_the_wide_levels_heat_and_score() {
         }
     }
 }
-
-#[test]
-#[ignore]
-fn debug_time_narrow() {
-    let text = std::fs::read_to_string("/tmp/narrow256.json").unwrap();
-    let scenario: heatplan::scenario::Scenario = serde_json::from_str(&text).unwrap();
-    let scene = scenario.to_scene().unwrap().0;
-    for opts in [
-        SolverOptions { threads: 1, simd: heat::Simd::Baseline, ..SolverOptions::default() },
-        SolverOptions { threads: 1, simd: heat::Simd::Baseline, coarse_px: 0, ..SolverOptions::default() },
-    ] {
-        eprintln!("sweeps {:?}", heat::sweep_counts(&scene, &opts));
-        for _ in 0..3 {
-            let t = std::time::Instant::now();
-            let u0 = heat::source(&scene.map, &scene.goals);
-            let l = heat::levels_with(&scene.map, &u0, &opts);
-            let t1 = t.elapsed();
-            let f = heat::exact_field_with(&scene, &opts);
-            eprintln!("levels {:?} field {:?} {}", t1, t.elapsed() - t1, l.len() + f.level(0).len());
-        }
-    }
-}
