@@ -984,13 +984,6 @@ pub fn workers(opts: &SolverOptions, grid: Grid) -> usize {
     parts(opts, grid.width, grid.height)
 }
 
-/// Sweeps of the Chebyshev recurrence on this map with these options, all levels on the map's own
-/// grid (the coarse grid of the wide levels, where it applies, takes fewer; the plain loop takes
-/// `2 n_10^2` steps).
-pub fn sweeps(map: &Map, opts: &SolverOptions) -> usize {
-    level_coefficients(map, opts).iter().map(|c| 2 * (c.len() - 1)).max().unwrap_or(0)
-}
-
 /// Sweeps of the solve of `scene` with `opts`: (on the map's own grid, on the coarse grid of the
 /// wide levels; 0 where the map has none).
 pub fn sweep_counts(scene: &Scene, opts: &SolverOptions) -> (usize, usize) {

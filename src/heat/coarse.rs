@@ -247,21 +247,19 @@ impl Coarse {
         let (bx, by) = block_of(x, y);
         let own = self.grid.idx(bx, by);
         if self.root[own] > 0.0 {
-            // The fine centre in block coordinates (block centres at whole numbers; block 1
-            // covers fine cells 0 and 1, centre 1): the other blocks of the bilinear stencil lie
-            // to the side `sx`, `sy` (-1 or 1) of its own.
-            let (cx, cy) = ((x as f32 - 0.5) / 2.0 + 1.0, (y as f32 - 0.5) / 2.0 + 1.0);
-            let (tx, ty) = ((cx - bx as f32).abs(), (cy - by as f32).abs());
-            let (sx, sy) = (if cx < bx as f32 { -1 } else { 1 }, if cy < by as f32 { -1 } else { 1 });
-            let h = if sx < 0 { own - 1 } else { own + 1 };
-            let v = if sy < 0 { own - w } else { own + w };
-            let diag = if sy < 0 { h - w } else { h + w };
-            let lh = if sx < 0 { self.gr[own - 1] } else { self.gr[own] } > 0;
-            let lv = if sy < 0 { self.gd[own - w] } else { self.gd[own] } > 0;
-            let lhd = if sy < 0 { self.gd[h - w] } else { self.gd[h] } > 0;
-            let lvd = if sx < 0 { self.gr[v - 1] } else { self.gr[v] } > 0;
+            // A fine centre lies a quarter block from its block's centre, towards the side of
+            // the block it is in (left, `west`, for even x; up, `north`, for even y): the other
+            // blocks of its bilinear stencil lie that way, with the weights 3/4 x 1/4 etc.
+            let (west, north) = (x % 2 == 0, y % 2 == 0);
+            let h = if west { own - 1 } else { own + 1 };
+            let v = if north { own - w } else { own + w };
+            let diag = if north { h - w } else { h + w };
+            let lh = if west { self.gr[own - 1] } else { self.gr[own] } > 0;
+            let lv = if north { self.gd[own - w] } else { self.gd[own] } > 0;
+            let lhd = if north { self.gd[h - w] } else { self.gd[h] } > 0;
+            let lvd = if west { self.gr[v - 1] } else { self.gr[v] } > 0;
             let ld = (lh && lhd) || (lv && lvd);
-            let all = [(true, own, (1.0 - tx) * (1.0 - ty)), (lh, h, tx * (1.0 - ty)), (lv, v, (1.0 - tx) * ty), (ld, diag, tx * ty)];
+            let all = [(true, own, 9.0 / 16.0), (lh, h, 3.0 / 16.0), (lv, v, 3.0 / 16.0), (ld, diag, 1.0 / 16.0)];
             let weight: f32 = all.iter().filter(|t| t.0).map(|t| t.2).sum();
             for (tap, &(linked, b, wt)) in taps.iter_mut().zip(&all) {
                 if linked {
