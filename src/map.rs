@@ -330,19 +330,29 @@ pub fn insulators(grid: Grid, obstacle: &[bool], radius: usize) -> Vec<bool> {
 
 /// Label the 4-connected components of the non-insulating cells, 1..=n; 0 in insulators.
 pub fn components(grid: Grid, insulator: &[bool]) -> (Vec<u32>, u32) {
-    let mut label = vec![0u32; grid.cells()];
+    label_components(grid.cells(), |c| !insulator[c], |c| grid.neighbours(c))
+}
+
+/// Label the components of a graph of `cells` cells, 1..=n (0 for the cells that are not
+/// `member`s): a flood fill over the `member` cells that `joined(c)` lists for each cell c.
+pub fn label_components<I: IntoIterator<Item = usize>>(
+    cells: usize,
+    member: impl Fn(usize) -> bool,
+    joined: impl Fn(usize) -> I,
+) -> (Vec<u32>, u32) {
+    let mut label = vec![0u32; cells];
     let mut n = 0;
     let mut stack = Vec::new();
-    for start in 0..grid.cells() {
-        if insulator[start] || label[start] != 0 {
+    for start in 0..cells {
+        if !member(start) || label[start] != 0 {
             continue;
         }
         n += 1;
         label[start] = n;
         stack.push(start);
         while let Some(c) = stack.pop() {
-            for nb in grid.neighbours(c) {
-                if !insulator[nb] && label[nb] == 0 {
+            for nb in joined(c) {
+                if member(nb) && label[nb] == 0 {
                     label[nb] = n;
                     stack.push(nb);
                 }

@@ -34,7 +34,7 @@
 //! diagonal blocks would split or lose a component that holds heat.
 
 use super::{level_tol, recurrence, Plan, SolverOptions};
-use crate::map::{Grid, Map};
+use crate::map::{label_components, Grid, Map};
 use crate::params::LEVELS;
 
 /// The default of [`SolverOptions::coarse_px`]: levels with a free-space std of at least this
@@ -62,16 +62,23 @@ pub(super) struct Coarse {
     plan: Plan,
     /// The square root of each block's free fine cells in the scheme (0 for a block left out).
     root: Vec<f32>,
+    /// Per fine cell: where it reads its heat ([`Blocks::taps_of`]).
+    taps: Vec<Taps>,
+}
+
+/// What the way back needs to know of the block grid, while [`Coarse::new`] builds it.
+struct Blocks<'a> {
+    grid: Grid,
+    fine: Grid,
+    root: &'a [f32],
     /// Fine links from each block to its right and to its lower neighbour.
-    gr: Vec<u8>,
-    gd: Vec<u8>,
+    gr: &'a [u8],
+    gd: &'a [u8],
     /// Coarse component per block (0 = left out).
-    comp: Vec<u32>,
+    comp: &'a [u32],
     /// Per fine cell: the coarse component its heat lives in (0 = none: an insulator, or a
     /// component without heat).
-    link: Vec<u32>,
-    /// Per fine cell: where it reads its heat ([`Coarse::taps_of`]).
-    taps: Vec<Taps>,
+    link: &'a [u32],
 }
 
 /// How a fine cell reads its heat from the coarse cells: up to four (block, weight) pairs (unused
@@ -157,7 +164,12 @@ impl Coarse {
                 s[k] = f32::from(gd[k]) / (root[k] * root[k + w]);
             }
         }
-        let comp = linked_components(grid, &count, &gr, &gd);
+        // Components of the active blocks joined by links (active blocks never lie on the padded
+        // grid's edge, so k +- 1 and k +- w exist).
+        let linked = |k: usize| {
+            [(k + 1, gr[k]), (k - 1, gr[k - 1]), (k + w, gd[k]), (k - w, gd[k - w])].into_iter().filter(|&(_, g)| g > 0).map(|(b, _)| b)
+        };
+        let (comp, _) = label_components(n, |k| count[k] > 0, linked);
         // Each fine component with heat must meet exactly one coarse component.
         let fine_comp = map.components();
         let mut holds = vec![false; map.n_components() as usize + 1];
@@ -183,11 +195,11 @@ impl Coarse {
         if holds.iter().zip(&meets).any(|(&h, &m)| h && m == 0) {
             return None;
         }
-        let link = fine_comp.iter().map(|&f| if holds[f as usize] { meets[f as usize] } else { 0 }).collect();
+        let link: Vec<u32> = fine_comp.iter().map(|&f| if holds[f as usize] { meets[f as usize] } else { 0 }).collect();
+        let blocks = Blocks { grid, fine, root: &root, gr: &gr, gd: &gd, comp: &comp, link: &link };
+        let taps = (0..fine.cells()).map(|c| blocks.taps_of(c)).collect();
         let plan = Plan::from_weights(grid, d, Some((e, s)), opts.gap);
-        let mut coarse = Coarse { first_level, grid, fine, plan, root, gr, gd, comp, link, taps: Vec::new() };
-        coarse.taps = (0..fine.cells()).map(|c| coarse.taps_of(c)).collect();
-        Some(coarse)
+        Some(Coarse { first_level, grid, fine, plan, root, taps })
     }
 
     /// The wide levels' raw heat on the fine grid, from the raw heat `last` of level
@@ -235,6 +247,15 @@ impl Coarse {
         self.taps.iter().map(|t| t.iter().map(|&(b, w)| w * v[b as usize]).sum()).collect()
     }
 
+    /// The heat of the coarse cells, `sum m u`, of `v = sqrt(m) u` (for the tests of
+    /// conservation).
+    #[cfg(test)]
+    fn total(&self, v: &[f32]) -> f64 {
+        v.iter().zip(&self.root).map(|(&v, &r)| f64::from(v) * f64::from(r)).sum()
+    }
+}
+
+impl Blocks<'_> {
     /// How fine cell `c` reads its heat from `v = sqrt(m) u` (see the module doc).
     fn taps_of(&self, c: usize) -> Taps {
         let mut taps: Taps = [(0, 0.0); 4];
@@ -284,40 +305,6 @@ impl Coarse {
         }
         taps
     }
-
-    /// The heat of the coarse cells, `sum m u`, of `v = sqrt(m) u` (for the tests of
-    /// conservation).
-    #[cfg(test)]
-    fn total(&self, v: &[f32]) -> f64 {
-        v.iter().zip(&self.root).map(|(&v, &r)| f64::from(v) * f64::from(r)).sum()
-    }
-}
-
-/// Components of the active blocks (`count > 0`) joined by links (`gr`: to the right
-/// neighbour, `gd`: to the one below), numbered from 1; 0 = left out.
-fn linked_components(grid: Grid, count: &[u8], gr: &[u8], gd: &[u8]) -> Vec<u32> {
-    let w = grid.width;
-    let mut label = vec![0u32; grid.cells()];
-    let mut n = 0;
-    let mut stack = Vec::new();
-    for start in 0..grid.cells() {
-        if count[start] == 0 || label[start] != 0 {
-            continue;
-        }
-        n += 1;
-        label[start] = n;
-        stack.push(start);
-        while let Some(k) = stack.pop() {
-            // Active blocks never lie on the padded grid's edge, so k +- 1 and k +- w exist.
-            for (next, linked) in [(k + 1, gr[k]), (k - 1, gr[k - 1]), (k + w, gd[k]), (k - w, gd[k - w])] {
-                if linked > 0 && label[next] == 0 {
-                    label[next] = n;
-                    stack.push(next);
-                }
-            }
-        }
-    }
-    label
 }
 
 /// Coarse steps for `fine_steps` fine ones: a quarter, rounded to the nearest even count (the
