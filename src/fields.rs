@@ -14,6 +14,11 @@ use crate::score::{bilinear, ScoreGrid};
 pub enum FieldKind {
     /// The insulator heat kernel solved from the map (the upper bound).
     Exact,
+    /// The same heat kernel with the Neumann score on all levels but the narrowest
+    /// (`docs/method.md` §4b): for corridors one or two free cells wide, where the paper's
+    /// score shuttles particles across the corridor instead of along it.
+    #[serde(rename = "exact-neumann")]
+    ExactNeumann,
     /// The U-net's prediction from the rendered image alone.
     Learned,
     /// The analytic Gaussian kernel at the goals, blind to obstacles (the baseline's kernel).
@@ -26,6 +31,7 @@ pub enum FieldKind {
 
 crate::named_enum!(FieldKind, "field", {
     Exact => "exact",
+    ExactNeumann => "exact-neumann",
     Learned => "learned",
     Gaussian => "gaussian",
     LearnedGaussian => "learned-gaussian",
@@ -37,7 +43,7 @@ impl FieldKind {
         match self {
             FieldKind::Learned => Some(crate::model::Target::Heat),
             FieldKind::LearnedGaussian => Some(crate::model::Target::Gaussian),
-            FieldKind::Exact | FieldKind::Gaussian => None,
+            FieldKind::Exact | FieldKind::ExactNeumann | FieldKind::Gaussian => None,
         }
     }
 }
@@ -46,6 +52,7 @@ impl FieldKind {
 pub fn analytic_field(kind: FieldKind, scene: &Scene) -> Option<ScoreGrid> {
     match kind {
         FieldKind::Exact => Some(heat::exact_field(scene)),
+        FieldKind::ExactNeumann => Some(heat::exact_neumann_field(scene)),
         FieldKind::Gaussian => Some(heat::gaussian_field(scene)),
         FieldKind::Learned | FieldKind::LearnedGaussian => None,
     }

@@ -1238,6 +1238,24 @@ pub fn field_of(map: &Map, goals: &[[f32; 2]], heat: &HeatLevels) -> ScoreGrid {
     field
 }
 
+/// The `exact-neumann` field of solved heat (`docs/method.md` §4b): as [`field_of`], but the
+/// levels from [`crate::params::NEUMANN_FROM_LEVEL`] up take the Neumann score of the raw heat
+/// ([`crate::score::neumann_score_from_heat`]) instead of the paper's.
+pub fn neumann_field_of(map: &Map, goals: &[[f32; 2]], heat: &HeatLevels) -> ScoreGrid {
+    let mut field = score_fields(map, heat);
+    for i in crate::params::NEUMANN_FROM_LEVEL..LEVELS {
+        let score = crate::score::neumann_score_from_heat(map.grid(), heat.raw(i), map.insulators());
+        field.level_mut(i).copy_from_slice(&score);
+    }
+    crate::geodesic::complete(map, goals, heat, &mut field);
+    field
+}
+
+/// The `exact-neumann` field of a scene ([`neumann_field_of`]).
+pub fn exact_neumann_field(scene: &Scene) -> ScoreGrid {
+    neumann_field_of(&scene.map, &scene.goals, &solve(&scene.map, &scene.goals))
+}
+
 /// The score of the solved heat alone, without the far field: the training target of the
 /// shipped weights (`pretrained/MODEL_CARD.md`), kept so that their training reproduces.
 pub fn solved_field(scene: &Scene) -> ScoreGrid {

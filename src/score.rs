@@ -198,3 +198,61 @@ pub fn score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec<[f32; 2
     }
     out
 }
+
+/// The Neumann score of one level (`docs/method.md` §4b), an alternative discretisation of
+/// grad log u for narrow passages: the raw heat `u` is smoothed with the same 3 x 3 filter but
+/// over free cells only (weights renormalised, so a wall does not pull the heat down beside
+/// it), normalised and floored as in [`score_from_heat`], and differentiated with central
+/// differences where both neighbours are free, one-sided differences where one is an
+/// insulator, and zero where both are: the zero normal gradient of an insulating wall. Zero
+/// inside insulators.
+///
+/// The paper's form ([`score_from_heat`]) blurs zeros of the insulators into the heat beside
+/// them, so log u falls at walls and the score repels particles from them. In a corridor two
+/// free cells wide that repulsion is about twenty times the score along the corridor, and where
+/// a side passage opens the wall is missing, so log u has a spurious maximum at the mouth of
+/// every dead end. This form has neither; it is used on the levels from
+/// [`crate::params::NEUMANN_FROM_LEVEL`] up ([`crate::heat::neumann_field_of`]).
+pub fn neumann_score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec<[f32; 2]> {
+    const TAP: [f32; 3] = [1.0, 2.0, 1.0];
+    let (w, h) = (grid.width, grid.height);
+    let mut smoothed = vec![0.0f32; grid.cells()];
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let c = grid.idx(x, y);
+            if insulator[c] {
+                continue;
+            }
+            let (mut heat, mut weight) = (0.0f32, 0.0f32);
+            for (j, ny) in (y - 1..=y + 1).enumerate() {
+                for (i, nx) in (x - 1..=x + 1).enumerate() {
+                    let n = grid.idx(nx, ny);
+                    if !insulator[n] {
+                        heat += TAP[i] * TAP[j] * u[n];
+                        weight += TAP[i] * TAP[j];
+                    }
+                }
+            }
+            smoothed[c] = heat / weight; // the cell itself is free: weight >= 4
+        }
+    }
+    let total: f32 = smoothed.iter().sum();
+    let inv = if total > 0.0 { 1.0 / total } else { 0.0 };
+    let logu: Vec<f32> = smoothed.iter().map(|&v| (v * inv).max(LOG_FLOOR).ln()).collect();
+    let diff = |c: usize, before: usize, after: usize| match (insulator[before], insulator[after]) {
+        (false, false) => 0.5 * (logu[after] - logu[before]),
+        (true, false) => logu[after] - logu[c],
+        (false, true) => logu[c] - logu[before],
+        (true, true) => 0.0,
+    };
+    let mut out = vec![[0.0; 2]; grid.cells()];
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            let c = grid.idx(x, y);
+            if !insulator[c] {
+                out[c] = [diff(c, c - 1, c + 1), diff(c, c - w, c + w)];
+            }
+        }
+    }
+    out
+}

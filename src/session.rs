@@ -597,12 +597,13 @@ impl Session {
     /// reuses the heat of [`Session::compute_heat`] and keeps it).
     fn field_for(&mut self, kind: FieldKind) -> Result<(ScoreGrid, Option<Resampling>), String> {
         Ok(match kind {
-            FieldKind::Exact => {
+            FieldKind::Exact | FieldKind::ExactNeumann => {
                 let h = match self.heat.take() {
                     Some(h) => h,
                     None => heat::solve(&self.scene.map, &self.scene.goals),
                 };
-                let g = heat::field_of(&self.scene.map, &self.scene.goals, &h);
+                let (map, goals) = (&self.scene.map, &self.scene.goals);
+                let g = if kind == FieldKind::Exact { heat::field_of(map, goals, &h) } else { heat::neumann_field_of(map, goals, &h) };
                 self.heat = Some(h);
                 (g, None)
             }

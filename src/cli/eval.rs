@@ -11,7 +11,8 @@ use super::{check_count, load_scenario_with, progress, refuse_unused, FieldSourc
 pub struct EvalArgs {
     /// Scenario files; without any, random episodes of the paper's protocol.
     pub scenarios: Vec<String>,
-    /// Score field: exact (default), learned, gaussian (analytic) or learned-gaussian (the
+    /// Score field: exact (default), exact-neumann (the exact heat with the Neumann score, for
+    /// corridors one or two cells wide), learned, gaussian (analytic) or learned-gaussian (the
     /// baseline's U-net).
     #[arg(long)]
     pub field: Option<FieldKind>,

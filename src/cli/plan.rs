@@ -13,7 +13,9 @@ pub struct PlanArgs {
     /// Output PNG of the plan.
     #[arg(short, long, default_value = "plan.png")]
     pub output: String,
-    /// Score field: exact, learned, gaussian (analytic) or learned-gaussian (the baseline's U-net).
+    /// Score field: exact, exact-neumann (the exact heat with the Neumann score, for corridors
+    /// one or two cells wide), learned, gaussian (analytic) or learned-gaussian (the baseline's
+    /// U-net).
     #[arg(long, default_value = "exact")]
     pub field: FieldKind,
     /// Weights of the learned field (default: the embedded `pretrained/` weights).
