@@ -256,3 +256,80 @@ pub fn neumann_score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 32 x 32 grid with its 2-cell frame and, if `corridor`, walls leaving the rows 14 and 15
+    /// free between x = 2 and 29: a corridor two free cells wide (everything else insulates).
+    fn insulators(grid: Grid, corridor: bool) -> Vec<bool> {
+        (0..grid.cells())
+            .map(|c| {
+                let (x, y) = grid.xy(c);
+                let frame = x < 2 || y < 2 || x >= grid.width - 2 || y >= grid.height - 2;
+                frame || (corridor && !(14..16).contains(&y))
+            })
+            .collect()
+    }
+
+    /// Heat falling along x only: exp(-x / 8) in free cells, zero in insulators.
+    fn heat_along_x(grid: Grid, ins: &[bool]) -> Vec<f32> {
+        (0..grid.cells()).map(|c| if ins[c] { 0.0 } else { (-(grid.xy(c).0 as f32) / 8.0).exp() }).collect()
+    }
+
+    #[test]
+    fn away_from_insulators_the_neumann_score_is_the_papers() {
+        let grid = Grid::new(32, 32).unwrap();
+        let ins = insulators(grid, false);
+        let u = heat_along_x(grid, &ins);
+        let smoothed = crate::heat::smooth3(grid, &u);
+        let (paper, neumann) = (score_from_heat(grid, &smoothed, &ins), neumann_score_from_heat(grid, &u, &ins));
+        for c in 0..grid.cells() {
+            let (x, y) = grid.xy(c);
+            if (5..27).contains(&x) && (5..27).contains(&y) {
+                for k in 0..2 {
+                    assert!((paper[c][k] - neumann[c][k]).abs() < 1e-4, "cell ({x}, {y}): {:?} against {:?}", paper[c], neumann[c]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn in_a_corridor_two_cells_wide_the_neumann_score_points_along_it() {
+        let grid = Grid::new(32, 32).unwrap();
+        let ins = insulators(grid, true);
+        let u = heat_along_x(grid, &ins);
+        let neumann = neumann_score_from_heat(grid, &u, &ins);
+        let paper = score_from_heat(grid, &crate::heat::smooth3(grid, &u), &ins);
+        for x in 4..27 {
+            for y in [14, 15] {
+                let c = grid.idx(x, y);
+                // d log u / dx = -1/8 exactly (the blur of an exponential is a multiple of it);
+                // nothing across, where the walls insulate.
+                assert!((neumann[c][0] + 0.125).abs() < 1e-4 && neumann[c][1].abs() < 1e-5, "({x}, {y}): {:?}", neumann[c]);
+                // The paper's form: the walls' zeros blurred in make the score across the
+                // corridor several times the score along it.
+                assert!(paper[c][1].abs() > 4.0 * paper[c][0].abs(), "({x}, {y}): {:?}", paper[c]);
+            }
+        }
+        assert!(ins.iter().zip(&neumann).all(|(&i, s)| !i || *s == [0.0, 0.0]), "a score inside an insulator");
+    }
+
+    #[test]
+    fn at_a_dead_end_one_cell_wide_both_sides_insulate() {
+        // A free cell whose neighbours along y are both insulators has no y score at all.
+        let grid = Grid::new(16, 16).unwrap();
+        let mut ins = vec![true; grid.cells()];
+        for x in 2..14 {
+            ins[grid.idx(x, 8)] = false;
+        }
+        let u: Vec<f32> = (0..grid.cells()).map(|c| if ins[c] { 0.0 } else { 1.0 + grid.xy(c).0 as f32 }).collect();
+        let s = neumann_score_from_heat(grid, &u, &ins);
+        for x in 2..14 {
+            let c = grid.idx(x, 8);
+            assert!(s[c][1] == 0.0 && s[c][0].is_finite(), "({x}, 8): {:?}", s[c]);
+            assert!(s[c][0] > 0.0, "({x}, 8): the heat grows with x, the score must point to +x: {:?}", s[c]);
+        }
+    }
+}

@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
+use heatplan::fields::FieldKind;
 use heatplan::import::{self, Occupancy, ScenarioOptions};
 use heatplan::map::Scene;
 use heatplan::params::{OnCollision, SamplerParams, LEVELS};
@@ -162,8 +163,13 @@ struct Planned {
 /// Plan a scene with the exact field and the robust recipe, `reject` (what `heatplan eval
 /// --field exact --robust --on-collision reject` does).
 fn plan(scene: &Scene, particles: usize, seed: u64) -> Planned {
+    plan_on(FieldKind::Exact, scene, particles, seed)
+}
+
+/// [`plan`] on another field of the scene alone (exact or exact-neumann).
+fn plan_on(kind: FieldKind, scene: &Scene, particles: usize, seed: u64) -> Planned {
     let t0 = Instant::now();
-    let field = heatplan::heat::exact_field(scene);
+    let field = heatplan::fields::analytic_field(kind, scene).expect("a field of the scene alone");
     let solve = t0.elapsed();
     let params = SamplerParams::robust(OnCollision::Reject);
     let pushed = heatplan::eval::planning_field(&field, scene, &params);
@@ -190,9 +196,17 @@ fn plan(scene: &Scene, particles: usize, seed: u64) -> Planned {
 /// Import a sample with the CLI at `--size size`, load the file written and plan it; the error
 /// message when the import fails.
 fn import_and_plan(file: &str, size: usize) -> Result<(Planned, serde_json::Value), String> {
-    let dir = scratch(&format!("sample-{}-{size}", import::base_name(file)));
+    import_and_plan_on(FieldKind::Exact, file, size, &[])
+}
+
+/// [`import_and_plan`] on field `kind`, with more import options.
+fn import_and_plan_on(kind: FieldKind, file: &str, size: usize, options: &[&str]) -> Result<(Planned, serde_json::Value), String> {
+    let dir = scratch(&format!("sample-{}-{size}-{}", import::base_name(file), options.join("")));
     let out = dir.join("out.json");
-    let r = heatplan(&["import", s(&maps().join(file)), "--size", &size.to_string(), "--out", s(&out), "--json"]);
+    let (source, size_arg) = (maps().join(file), size.to_string());
+    let mut args = vec!["import", s(&source), "--size", &size_arg, "--out", s(&out), "--json"];
+    args.extend_from_slice(options);
+    let r = heatplan(&args);
     if !r.status.success() {
         assert_eq!(r.status.code(), Some(2));
         assert!(!out.exists());
@@ -200,7 +214,7 @@ fn import_and_plan(file: &str, size: usize) -> Result<(Planned, serde_json::Valu
     }
     let report: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     let loaded = heatplan::scenario::load(&std::fs::read(&out).unwrap()).unwrap_or_else(|e| panic!("{file} at {size}: {e}"));
-    Ok((plan(&loaded.scene, loaded.scenario.particles(), loaded.scenario.seed()), report))
+    Ok((plan_on(kind, &loaded.scene, loaded.scenario.particles(), loaded.scenario.seed()), report))
 }
 
 const SAMPLES: [&str; 8] = [
@@ -274,6 +288,25 @@ fn the_other_samples_fail_as_documented() {
     ] {
         let w = warns(file, size);
         assert!(w.iter().any(|w| w.contains(want)), "{file} at {size}: {w:?}");
+    }
+}
+
+#[test]
+fn the_neumann_score_plans_narrow_corridors_where_the_papers_does_not() {
+    // Corridors of two free cells (the 8 px maze at 256, radius 1) and rooms joined by doors
+    // of one cell (16room_000 at its own 512, radius 0): the paper's score shuttles the
+    // particles across the corridors and into the mouths of dead ends (`docs/method.md` §4b).
+    // Measured with the scenarios' seed 0: 0% and 12% with the paper's score, 68% and 100% with
+    // the Neumann one.
+    for (file, size, options, paper_below, neumann_above) in
+        [("maze512-8-0.map", 256, &[][..], 0.05, 0.6), ("16room_000.map", 512, &["--radius", "0"][..], 0.3, 0.99)]
+    {
+        let run = |kind| import_and_plan_on(kind, file, size, options).unwrap_or_else(|e| panic!("{file} at {size}: {e}")).0;
+        let (paper, neumann) = (run(FieldKind::Exact), run(FieldKind::ExactNeumann));
+        println!("{file} at {size} {options:?}: exact {paper:?}, exact-neumann {neumann:?}");
+        assert!(paper.success.unwrap() < paper_below, "{file} at {size}: the paper's score plans {paper:?}");
+        assert!(neumann.success.unwrap() >= neumann_above, "{file} at {size}: the Neumann score plans {neumann:?}");
+        assert_eq!((neumann.stranded, neumann.at_unreachable), (0, 0), "{file} at {size}: {neumann:?}");
     }
 }
 
