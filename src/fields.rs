@@ -38,6 +38,12 @@ crate::named_enum!(FieldKind, "field", {
 });
 
 impl FieldKind {
+    /// Is the field taken from the exact heat kernel (which the session solves first and keeps
+    /// for drawing)?
+    pub fn uses_heat(self) -> bool {
+        matches!(self, FieldKind::Exact | FieldKind::ExactNeumann)
+    }
+
     /// The network behind a learned field.
     pub fn network(self) -> Option<crate::model::Target> {
         match self {

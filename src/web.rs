@@ -9,6 +9,7 @@
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
+use crate::fields::FieldKind;
 use crate::map::Grid;
 use crate::session::{self, Limits, Session};
 
@@ -177,7 +178,13 @@ impl Planner {
         obj(&self.0.goal_states())
     }
 
-    /// Choose the field: "exact", "gaussian", "learned" or "learned-gaussian".
+    /// Does field `kind` come from the exact heat kernel (`compute_heat` first, and the heat is
+    /// kept for `export_heat`)?
+    pub fn field_uses_heat(&self, kind: JsValue) -> R<bool> {
+        Ok(named::<FieldKind>(&kind, "field")?.uses_heat())
+    }
+
+    /// Choose the field: "exact", "exact-neumann", "gaussian", "learned" or "learned-gaussian".
     pub fn set_field(&mut self, kind: JsValue) -> R<()> {
         self.0.set_field(named(&kind, "field")?);
         Ok(())

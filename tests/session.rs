@@ -281,3 +281,34 @@ fn loading_the_learned_field_ahead_gives_the_same_field() {
     fresh.compute_field().unwrap();
     assert_eq!(ahead.export_field().unwrap(), fresh.export_field().unwrap());
 }
+
+/// The two exact fields share one heat solve: switching between them keeps the heat, and each
+/// is the library's field of the scene (`heat::exact_field`, `heat::exact_neumann_field`).
+#[test]
+fn the_exact_and_the_neumann_field_are_the_librarys_and_share_the_heat() {
+    let grid = Grid::new(96, 80).unwrap();
+    let mask: Vec<bool> = (0..grid.cells()).map(|c| (40..46).contains(&(c % 96)) && !(36..44).contains(&(c / 96))).collect();
+    let goals = vec![[80.0, 40.0]];
+    let mut s = Session::new();
+    s.set_map_of(grid, 1, mask.clone(), goals.clone(), Starts::Anywhere).unwrap();
+    let scene = s.scene().clone();
+    for kind in [FieldKind::Exact, FieldKind::ExactNeumann] {
+        assert!(kind.uses_heat());
+        s.set_field(kind);
+        s.compute().unwrap();
+        let want = if kind == FieldKind::Exact { heat::exact_field(&scene) } else { heat::exact_neumann_field(&scene) };
+        for level in 1..=LEVELS {
+            let got = s.score(level).unwrap();
+            assert_eq!(got, want.level(level - 1).as_flattened(), "{kind:?} level {level}");
+        }
+        assert_eq!(s.heat(3).unwrap().len(), grid.cells(), "the heat is kept for drawing");
+    }
+    // They differ beside walls on every level but the narrowest.
+    let paper = heat::exact_field(&scene);
+    let neumann = heat::exact_neumann_field(&scene);
+    assert_eq!(paper.level(0), neumann.level(0));
+    for i in 1..LEVELS {
+        assert_ne!(paper.level(i), neumann.level(i), "level {}", i + 1);
+    }
+    assert!(!FieldKind::Learned.uses_heat() && !FieldKind::Gaussian.uses_heat() && !FieldKind::LearnedGaussian.uses_heat());
+}

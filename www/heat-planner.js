@@ -8,7 +8,7 @@
 //             sealed-room), a scenario JSON (docs/method.md §10; version 2 for maps of any size,
 //             16..512 cells a side), or the URL of a scenario file
 //   particles 100 .. the library's MAX_PARTICLES (default: the scenario's)
-//   field     exact | gaussian | learned | learned-gaussian (default exact)
+//   field     exact | exact-neumann | gaussian | learned | learned-gaussian (default exact)
 //   rule      reject | stop (default reject)
 //   autoplay  present = play on load (ignored when the user prefers reduced motion)
 //   controls  none | minimal (play, reset, field; default) | tools (minimal plus drawing tools)
@@ -70,6 +70,7 @@ class HeatPlanner extends HTMLElement {
           <button id="reset" type="button">Reset</button>
           <select id="field" aria-label="Field">
             <option value="exact">Exact heat kernel</option>
+            <option value="exact-neumann">Exact, Neumann score</option>
             <option value="gaussian">Plain Gaussian</option>
             <option value="learned">Learned U-net</option>
             <option value="learned-gaussian">Gaussian-diffusion U-net</option>

@@ -337,6 +337,31 @@ async function main() {
         assert.equal(Math.max(s.width, s.height), 256);
       });
 
+      await check('the 8 px maze at 256: the Neumann score plans its 2-cell corridors, the paper\'s does not', async () => {
+        await page.selectOption('#field', 'exact-neumann');
+        const v = await planVersion(page);
+        await page.setInputFiles('#import', { name: 'maze512-8-0.map', mimeType: 'application/octet-stream', buffer: fs.readFileSync(`${MAPS}maze512-8-0.map`) });
+        await page.waitForFunction(() => /Imported maze512-8-0\.map/.test(window.heatplan.statusText()), null, { timeout: 60000 });
+        const n = await waitDone(page, v + 1);
+        assert.equal(n.field, 'exact-neumann');
+        assert.equal(n.width, 256);
+        assert.equal(n.inObstacle, 0);
+        // A 256 x 256 map runs 400 iterations a level, and the level line says so.
+        assert.equal(await page.evaluate(() => window.heatplan.geometry().itersPerLevel), 400);
+        assert.match(await page.textContent('#levelinfo'), /iteration 400 \/ 400 /);
+        // The heat kernel of the overlay came with the plan (the field is taken from it).
+        await page.waitForFunction(() => window.heatplan.engine.fields.heat && window.heatplan.engine.fields.heat.length === window.heatplan.limits().levels * window.heatplan.geometry().cells, null, { timeout: 30000 });
+        const reachable = n.reachablePerGoal[0];
+        log('maze, exact-neumann', JSON.stringify({ particles: n.particles, reachable, reached: n.reachedPerGoal }));
+        assert.ok(n.reachedPerGoal[0] >= 0.4 * reachable, `exact-neumann reached ${n.reachedPerGoal[0]} of the ${reachable} that can`);
+        await page.screenshot({ path: `${OUT}sizes-maze-neumann.png` });
+        const v2 = await planVersion(page);
+        await page.selectOption('#field', 'exact');
+        const p = await waitDone(page, v2 + 1);
+        log('maze, exact', JSON.stringify({ reached: p.reachedPerGoal }));
+        assert.ok(p.reachedPerGoal[0] <= 0.1 * reachable, `exact reached ${p.reachedPerGoal[0]} of ${reachable}`);
+      });
+
       await check('a .map with a short row shows the error and keeps the previous map', async () => {
         await page.evaluate((t) => window.heatplan.load(t), JSON.stringify(DOOR));
         await page.waitForFunction(() => window.heatplan.state().width === 64);

@@ -357,7 +357,7 @@ function download(name, blob) {
 }
 
 const FIELD_NAMES = {
-  exact: 'the exact heat kernel', gaussian: 'the plain Gaussian kernel', learned: 'the learned U-net field',
+  exact: 'the exact heat kernel', 'exact-neumann': 'the exact heat kernel with the Neumann score (narrow corridors)', gaussian: 'the plain Gaussian kernel', learned: 'the learned U-net field',
   'learned-gaussian': 'the Gaussian-diffusion baseline (a U-net trained without insulators)',
 };
 function updateCaption() {

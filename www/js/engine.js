@@ -46,7 +46,6 @@ export let LIMITS = null;
 export let SIZE = 0;
 export let CELLS = 0;
 export let LEVELS = 0;
-export let ITERS_PER_LEVEL = 0;
 export let MAX_GOALS = 0;
 export let TRAINED_MAX_GOALS = 0;
 export let MAX_PARTICLES = 0;
@@ -65,7 +64,7 @@ export function loadWasm() {
     }).then((exports) => {
       memory = exports.memory;
       LIMITS = wasm.limits();
-      ({ size: SIZE, cells: CELLS, levels: LEVELS, itersPerLevel: ITERS_PER_LEVEL, maxGoals: MAX_GOALS, trainedMaxGoals: TRAINED_MAX_GOALS, maxParticles: MAX_PARTICLES, maxRadius: MAX_RADIUS, minSide: MIN_SIDE, maxSide: MAX_SIDE } = LIMITS);
+      ({ size: SIZE, cells: CELLS, levels: LEVELS, maxGoals: MAX_GOALS, trainedMaxGoals: TRAINED_MAX_GOALS, maxParticles: MAX_PARTICLES, maxRadius: MAX_RADIUS, minSide: MIN_SIDE, maxSide: MAX_SIDE } = LIMITS);
       const K = wasm.ParticleKind;
       STATUS = { MOVING: K.Moving, REACHED: K.Reached, COLLIDED: K.Collided, STRANDED: K.Stranded };
       return wasm;

@@ -29,19 +29,18 @@ export function computePlan(planner, job, withHeat = true) {
   setMap(planner, job);
   marks.map = clock();
   const res = { id: job.id, marks };
-  if (job.field === 'exact') {
-    planner.set_field('exact');
+  if (job.field === 'learned-gaussian' && !planner.has_learned_gaussian()) {
+    if (!job.weights) throw new Error('learned-gaussian: the weights were not handed over');
+    planner.load_weights('learned-gaussian', job.weights);
+  }
+  planner.set_field(job.field);
+  if (planner.field_uses_heat(job.field)) {
     planner.compute_heat();
     marks.heat = clock();
     planner.compute_field();
     marks.field = clock();
     if (withHeat) Object.assign(res, heatOf(planner, job));
   } else {
-    if (job.field === 'learned-gaussian' && !planner.has_learned_gaussian()) {
-      if (!job.weights) throw new Error('learned-gaussian: the weights were not handed over');
-      planner.load_weights('learned-gaussian', job.weights);
-    }
-    planner.set_field(job.field);
     planner.compute_field();
     marks.field = clock();
   }
@@ -70,7 +69,7 @@ export function computeHeat(planner, job, fresh = false) {
   return res;
 }
 
-/** The heat kernel computePlan(planner, job, false) computed for the exact field. */
+/** The heat kernel computePlan(planner, job, false) computed for an exact field. */
 export function exportHeat(planner, job) {
   const t0 = performance.now();
   const res = { id: job.id, heatOnly: true, ...heatOf(planner, job), ms: 0 };

@@ -10,12 +10,14 @@ import { runPairJob } from './teach-fields.js';
 
 export const FIELD_LABELS = {
   exact: 'Exact heat kernel',
+  'exact-neumann': 'Exact, Neumann score',
   learned: 'Learned U-net',
   gaussian: 'Plain Gaussian',
   'learned-gaussian': 'Gaussian-diffusion U-net',
 };
 const FIELD_WORDS = {
   exact: 'the exact heat kernel',
+  'exact-neumann': 'the exact heat kernel with the Neumann score',
   learned: 'the learned U-net',
   gaussian: 'the plain Gaussian kernel',
   'learned-gaussian': 'the Gaussian-diffusion U-net',

@@ -1,6 +1,6 @@
 // The run and the map in words: the status line and the canvas's text alternative.
 
-import { goalLetter, LEVELS, ITERS_PER_LEVEL, LIMITS } from './engine.js';
+import { goalLetter, LEVELS, LIMITS } from './engine.js';
 
 const fmt = (n) => Number(n).toLocaleString('en-US');
 const goalName = (k) => `goal ${goalLetter(k)}`;
@@ -111,7 +111,7 @@ export function levelText(eng) {
   const k = table[level - 1].heatTime;
   const sigma = table[level - 1].sigma;
   const planning = s.planning ? ` · re-planning with the ${s.field} field…` : '';
-  return `Level ${level} of ${LEVELS} (counting down) · iteration ${s.iteration} / ${ITERS_PER_LEVEL} · heat time k = ${k} · σ = ${sigma} px${planning}`;
+  return `Level ${level} of ${LEVELS} (counting down) · iteration ${s.iteration} / ${eng.geom.itersPerLevel} · heat time k = ${k} · σ = ${sigma} px${planning}`;
 }
 
 function capitalise(s) {

@@ -60,7 +60,7 @@ self.onmessage = async (e) => {
     plan.marks.sent = clock();
     self.postMessage(plan, transfers(plan));
     if (job.phase !== 'plan') {
-      const heat = job.field === 'exact' ? exportHeat(planner, job) : computeHeat(planner, job);
+      const heat = planner.field_uses_heat(job.field) ? exportHeat(planner, job) : computeHeat(planner, job);
       self.postMessage(heat, transfers(heat));
     }
   } catch (err) {
