@@ -14,9 +14,9 @@ use crate::score::{bilinear, ScoreGrid};
 pub enum FieldKind {
     /// The insulator heat kernel solved from the map (the upper bound).
     Exact,
-    /// The same heat kernel with the Neumann score on all levels but the narrowest
-    /// (`docs/method.md` §4b): for corridors one or two free cells wide, where the paper's
-    /// score shuttles particles across the corridor instead of along it.
+    /// The same heat kernel with the Neumann score, the zero normal gradient of the walls
+    /// (`docs/method.md` §4b): for corridors two free cells wide, where the paper's score
+    /// shuttles particles across the corridor instead of along it.
     #[serde(rename = "exact-neumann")]
     ExactNeumann,
     /// The U-net's prediction from the rendered image alone.

@@ -1238,15 +1238,22 @@ pub fn field_of(map: &Map, goals: &[[f32; 2]], heat: &HeatLevels) -> ScoreGrid {
     field
 }
 
-/// The `exact-neumann` field of solved heat (`docs/method.md` §4b): as [`field_of`], but the
-/// levels from [`crate::params::NEUMANN_FROM_LEVEL`] up take the Neumann score of the raw heat
-/// ([`crate::score::neumann_score_from_heat`]) instead of the paper's.
+/// The `exact-neumann` field of solved heat (`docs/method.md` §4b): the Neumann score of every
+/// level ([`crate::score::neumann_score_from_heat`]; below
+/// [`crate::params::FREE_BLUR_FROM_LEVEL`], of the paper's smoothed heat), completed by the far
+/// field as [`field_of`].
 pub fn neumann_field_of(map: &Map, goals: &[[f32; 2]], heat: &HeatLevels) -> ScoreGrid {
-    let mut field = score_fields(map, heat);
-    for i in crate::params::NEUMANN_FROM_LEVEL..LEVELS {
-        let score = crate::score::neumann_score_from_heat(map.grid(), heat.raw(i), map.insulators());
-        field.level_mut(i).copy_from_slice(&score);
-    }
+    let (grid, insulators) = (map.grid(), map.insulators());
+    let levels = (0..LEVELS)
+        .map(|i| {
+            if i < crate::params::FREE_BLUR_FROM_LEVEL {
+                crate::score::neumann_differences(grid, heat.smoothed(i), insulators)
+            } else {
+                crate::score::neumann_score_from_heat(grid, heat.raw(i), insulators)
+            }
+        })
+        .collect();
+    let mut field = ScoreGrid::from_levels(grid, levels);
     crate::geodesic::complete(map, goals, heat, &mut field);
     field
 }

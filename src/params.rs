@@ -34,12 +34,14 @@ pub const LEVEL_N: [usize; LEVELS] = [5, 8, 12, 17, 23, 31, 40, 52, 67, 85];
 pub const SIGMA_CLAMP: f32 = 32.0;
 /// Probability floor before the log (`docs/method.md` §4).
 pub const LOG_FLOOR: f32 = 1e-9;
-/// The `exact-neumann` field ([`crate::score::neumann_score_from_heat`], `docs/method.md` §4b)
-/// takes the Neumann score on the levels from this one (0-based) up and the paper's below it.
-/// The narrowest level keeps the paper's form: the Neumann heat kernel of a goal a few px from
-/// a wall peaks at the wall (the wall mirrors the source, and with sigma_0 = 5 px the two
-/// peaks merge), in a corner up to 6 px from the goal, outside the success radius.
-pub const NEUMANN_FROM_LEVEL: usize = 1;
+/// The `exact-neumann` field (`docs/method.md` §4b) differentiates every level with the
+/// zero normal gradient of the walls ([`crate::score::neumann_differences`]); the levels from
+/// this one (0-based) up are smoothed over free cells only ([`crate::score::free_blur`]), the
+/// ones below it with the paper's blur. The narrowest level keeps the paper's blur, whose dip
+/// beside walls keeps its peak at a goal near a wall: the Neumann heat kernel of a goal a few
+/// px from a wall peaks at the wall (the wall mirrors the source, and with sigma_0 = 5 px the
+/// two peaks merge), in a corner up to 6 px from the goal, outside the success radius.
+pub const FREE_BLUR_FROM_LEVEL: usize = 1;
 
 /// The method's lengths on a map of any size (`docs/method.md` §2a). A map whose longer side
 /// is L cells is read as the paper's 64 x 64 map magnified by s = L / 64: level i's std is

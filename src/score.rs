@@ -200,23 +200,27 @@ pub fn score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec<[f32; 2
 }
 
 /// The Neumann score of one level (`docs/method.md` §4b), an alternative discretisation of
-/// grad log u for narrow passages: the raw heat `u` is smoothed with the same 3 x 3 filter but
-/// over free cells only (weights renormalised, so a wall does not pull the heat down beside
-/// it), normalised and floored as in [`score_from_heat`], and differentiated with central
-/// differences where both neighbours are free, one-sided differences where one is an
-/// insulator, and zero where both are: the zero normal gradient of an insulating wall. Zero
-/// inside insulators.
+/// grad log u for narrow passages: the raw heat `u` smoothed by [`free_blur`] and differentiated
+/// by [`neumann_differences`]. Zero inside insulators.
 ///
-/// The paper's form ([`score_from_heat`]) blurs zeros of the insulators into the heat beside
-/// them, so log u falls at walls and the score repels particles from them. In a corridor two
-/// free cells wide that repulsion is about twenty times the score along the corridor, and where
-/// a side passage opens the wall is missing, so log u has a spurious maximum at the mouth of
-/// every dead end. This form has neither; it is used on the levels from
-/// [`crate::params::NEUMANN_FROM_LEVEL`] up ([`crate::heat::neumann_field_of`]).
+/// The paper's form ([`score_from_heat`]) blurs the zeros of the insulators into the heat beside
+/// them and differences across them, so log u falls at walls and the score repels particles
+/// from them. In a corridor two free cells wide that repulsion is about twenty times the score
+/// along the corridor, and where a side passage opens the wall is missing, so log u has a
+/// spurious maximum at the mouth of every dead end. This form has neither. The
+/// `exact-neumann` field takes it on the levels from [`crate::params::FREE_BLUR_FROM_LEVEL`] up
+/// ([`crate::heat::neumann_field_of`]).
 pub fn neumann_score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec<[f32; 2]> {
+    neumann_differences(grid, &free_blur(grid, u, insulator), insulator)
+}
+
+/// The 3 x 3 smoothing of [`crate::heat::smooth3`] over free cells only, its weights
+/// renormalised, so that a wall does not pull the heat down beside it; zero in insulators.
+/// Cells of the outer ring are insulators (the frame) and stay zero.
+pub fn free_blur(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec<f32> {
     const TAP: [f32; 3] = [1.0, 2.0, 1.0];
     let (w, h) = (grid.width, grid.height);
-    let mut smoothed = vec![0.0f32; grid.cells()];
+    let mut out = vec![0.0f32; grid.cells()];
     for y in 1..h - 1 {
         for x in 1..w - 1 {
             let c = grid.idx(x, y);
@@ -233,9 +237,17 @@ pub fn neumann_score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec
                     }
                 }
             }
-            smoothed[c] = heat / weight; // the cell itself is free: weight >= 4
+            out[c] = heat / weight; // the cell itself is free: weight >= 4
         }
     }
+    out
+}
+
+/// grad log of smoothed heat with the zero normal gradient of an insulating wall: normalise,
+/// floor and log as [`score_from_heat`], then central differences where both neighbours are
+/// free, one-sided differences where one is an insulator, and zero where both are. Zero inside
+/// insulators.
+pub fn neumann_differences(grid: Grid, smoothed: &[f32], insulator: &[bool]) -> Vec<[f32; 2]> {
     let total: f32 = smoothed.iter().sum();
     let inv = if total > 0.0 { 1.0 / total } else { 0.0 };
     let logu: Vec<f32> = smoothed.iter().map(|&v| (v * inv).max(LOG_FLOOR).ln()).collect();
@@ -245,8 +257,9 @@ pub fn neumann_score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec
         (false, true) => logu[c] - logu[before],
         (true, true) => 0.0,
     };
+    let w = grid.width;
     let mut out = vec![[0.0; 2]; grid.cells()];
-    for y in 1..h - 1 {
+    for y in 1..grid.height - 1 {
         for x in 1..w - 1 {
             let c = grid.idx(x, y);
             if !insulator[c] {

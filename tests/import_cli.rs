@@ -296,10 +296,10 @@ fn the_neumann_score_plans_narrow_corridors_where_the_papers_does_not() {
     // Corridors of two free cells (the 8 px maze at 256, radius 1) and rooms joined by doors
     // of one cell (16room_000 at its own 512, radius 0): the paper's score shuttles the
     // particles across the corridors and into the mouths of dead ends (`docs/method.md` §4b).
-    // Measured with the scenarios' seed 0: 0% and 12% with the paper's score, 68% and 100% with
+    // Measured with the scenarios' seed 0: 0% and 12% with the paper's score, 77% and 100% with
     // the Neumann one.
     for (file, size, options, paper_below, neumann_above) in
-        [("maze512-8-0.map", 256, &[][..], 0.05, 0.6), ("16room_000.map", 512, &["--radius", "0"][..], 0.3, 0.99)]
+        [("maze512-8-0.map", 256, &[][..], 0.05, 0.7), ("16room_000.map", 512, &["--radius", "0"][..], 0.3, 0.99)]
     {
         let run = |kind| import_and_plan_on(kind, file, size, options).unwrap_or_else(|e| panic!("{file} at {size}: {e}")).0;
         let (paper, neumann) = (run(FieldKind::Exact), run(FieldKind::ExactNeumann));
@@ -317,13 +317,23 @@ fn the_neumann_score_plans_narrow_corridors_where_the_papers_does_not() {
 #[ignore]
 fn every_sample_imports_and_plans_at_128_and_256() {
     let mut failed = Vec::new();
-    println!("{:<30} {:>5} {:>9} {:>9} {:>12} {:>9}", "map", "size", "success%", "stranded", "unreachable", "solve");
+    println!(
+        "{:<30} {:>5} {:>9} {:>9} {:>12} {:>9} {:>16}",
+        "map", "size", "success%", "stranded", "unreachable", "solve", "exact-neumann%"
+    );
+    let pct = |p: &Planned| p.success.map_or("n/a".to_string(), |s| format!("{:.1}", 100.0 * s));
     for file in SAMPLES {
         for size in [128, 256] {
             match import_and_plan(file, size) {
                 Ok((p, _)) => {
-                    let pct = p.success.map_or("n/a".to_string(), |s| format!("{:.1}", 100.0 * s));
-                    println!("{file:<30} {size:>5} {pct:>9} {:>9} {:>12} {:>8.2}s", p.stranded, p.at_unreachable, p.solve.as_secs_f64());
+                    let neumann = import_and_plan_on(FieldKind::ExactNeumann, file, size, &[]).expect("imported once").0;
+                    let (exact, solve) = (pct(&p), p.solve.as_secs_f64());
+                    println!(
+                        "{file:<30} {size:>5} {exact:>9} {:>9} {:>12} {solve:>8.2}s {:>16}",
+                        p.stranded,
+                        p.at_unreachable,
+                        pct(&neumann)
+                    );
                     if !meets_the_bar(&p) {
                         failed.push(format!("{file} at {size}: {p:?}"));
                     }

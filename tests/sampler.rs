@@ -202,3 +202,25 @@ fn a_door_the_rim_closes_is_closed_for_the_particles_too() {
     let m = heatplan::metrics::evaluate(&scene, &s);
     assert!(m.success_rate.unwrap() >= 0.95, "{:?}", m.success_rate);
 }
+
+/// Why the `exact-neumann` field keeps the paper's blur on the narrowest level
+/// (`heatplan::params::FREE_BLUR_FROM_LEVEL`): the paper's episode uni-003 (base seed 2023) has
+/// its goal 4.7 px from the frame and 4.8 px from a block. Smoothed over free cells only, the
+/// narrowest level's heat peaks in that corner, 5.9 px from the goal, outside the success
+/// radius (measured: 0%); with the paper's blur it plans (100%).
+#[test]
+fn the_neumann_field_plans_a_goal_near_a_corner_that_a_free_blur_on_every_level_misses() {
+    let ep = episode(Suite::Paper(Setting::Uni), 2023, 3);
+    let scene = &ep.scene;
+    assert!((scene.goals[0][0] - 6.66).abs() < 0.01 && (scene.goals[0][1] - 51.84).abs() < 0.01, "the episode changed: {:?}", scene.goals);
+    let (grid, ins) = (scene.map.grid(), scene.map.insulators());
+    let solved = heat::solve(&scene.map, &scene.goals);
+    let levels = (0..heatplan::params::LEVELS).map(|i| heatplan::score::neumann_score_from_heat(grid, solved.raw(i), ins)).collect();
+    let mut free_everywhere = heatplan::score::ScoreGrid::from_levels(grid, levels);
+    heatplan::geodesic::complete(&scene.map, &scene.goals, &solved, &mut free_everywhere);
+    let params = SamplerParams::robust(OnCollision::Reject);
+    let success = |field| run_scene(scene, field, 100, params, ep.seed).unwrap().success_rate.unwrap();
+    let (ours, free) = (success(&heat::exact_neumann_field(scene)), success(&free_everywhere));
+    assert!(ours >= 0.95, "exact-neumann: {ours}");
+    assert!(free < 0.2, "a free blur on every level: {free}");
+}

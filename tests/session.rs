@@ -303,11 +303,10 @@ fn the_exact_and_the_neumann_field_are_the_librarys_and_share_the_heat() {
         }
         assert_eq!(s.heat(3).unwrap().len(), grid.cells(), "the heat is kept for drawing");
     }
-    // They differ beside walls on every level but the narrowest.
+    // They differ beside walls on every level.
     let paper = heat::exact_field(&scene);
     let neumann = heat::exact_neumann_field(&scene);
-    assert_eq!(paper.level(0), neumann.level(0));
-    for i in 1..LEVELS {
+    for i in 0..LEVELS {
         assert_ne!(paper.level(i), neumann.level(i), "level {}", i + 1);
     }
     assert!(!FieldKind::Learned.uses_heat() && !FieldKind::Gaussian.uses_heat() && !FieldKind::LearnedGaussian.uses_heat());
