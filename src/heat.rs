@@ -1244,12 +1244,14 @@ pub fn field_of(map: &Map, goals: &[[f32; 2]], heat: &HeatLevels) -> ScoreGrid {
 /// field as [`field_of`].
 pub fn neumann_field_of(map: &Map, goals: &[[f32; 2]], heat: &HeatLevels) -> ScoreGrid {
     let (grid, insulators) = (map.grid(), map.insulators());
+    let weight = crate::score::free_weight(grid, insulators);
     let levels = (0..LEVELS)
         .map(|i| {
+            let u = heat.smoothed(i);
             if i < crate::params::FREE_BLUR_FROM_LEVEL {
-                crate::score::neumann_differences(grid, heat.smoothed(i), insulators)
+                crate::score::neumann_differences(grid, u, insulators)
             } else {
-                crate::score::neumann_score_from_heat(grid, heat.raw(i), insulators)
+                crate::score::neumann_differences(grid, &crate::score::renormalised(u, &weight, insulators), insulators)
             }
         })
         .collect();

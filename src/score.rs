@@ -216,31 +216,23 @@ pub fn neumann_score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec
 
 /// The 3 x 3 smoothing of [`crate::heat::smooth3`] over free cells only, its weights
 /// renormalised, so that a wall does not pull the heat down beside it; zero in insulators.
-/// Cells of the outer ring are insulators (the frame) and stay zero.
+/// `u` must be zero in insulators (the solver's raw heat is).
 pub fn free_blur(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec<f32> {
-    const TAP: [f32; 3] = [1.0, 2.0, 1.0];
-    let (w, h) = (grid.width, grid.height);
-    let mut out = vec![0.0f32; grid.cells()];
-    for y in 1..h - 1 {
-        for x in 1..w - 1 {
-            let c = grid.idx(x, y);
-            if insulator[c] {
-                continue;
-            }
-            let (mut heat, mut weight) = (0.0f32, 0.0f32);
-            for (j, ny) in (y - 1..=y + 1).enumerate() {
-                for (i, nx) in (x - 1..=x + 1).enumerate() {
-                    let n = grid.idx(nx, ny);
-                    if !insulator[n] {
-                        heat += TAP[i] * TAP[j] * u[n];
-                        weight += TAP[i] * TAP[j];
-                    }
-                }
-            }
-            out[c] = heat / weight; // the cell itself is free: weight >= 4
-        }
-    }
-    out
+    renormalised(&crate::heat::smooth3(grid, u), &free_weight(grid, insulator), insulator)
+}
+
+/// The share of the 3 x 3 smoothing's weight that falls on free cells, per cell:
+/// [`crate::heat::smooth3`] of the free cells' indicator.
+pub fn free_weight(grid: Grid, insulator: &[bool]) -> Vec<f32> {
+    let free: Vec<f32> = insulator.iter().map(|&i| if i { 0.0 } else { 1.0 }).collect();
+    crate::heat::smooth3(grid, &free)
+}
+
+/// [`free_blur`] from the paper's smoothing of the same heat: since the heat is zero in
+/// insulators, the paper's blur is the sum over free cells, and dividing by [`free_weight`]
+/// renormalises it (zero in insulators).
+pub fn renormalised(smoothed: &[f32], free_weight: &[f32], insulator: &[bool]) -> Vec<f32> {
+    smoothed.iter().zip(free_weight).zip(insulator).map(|((&u, &w), &i)| if i { 0.0 } else { u / w }).collect()
 }
 
 /// grad log of smoothed heat with the zero normal gradient of an insulating wall: normalise,
@@ -289,6 +281,38 @@ mod tests {
     /// Heat falling along x only: exp(-x / 8) in free cells, zero in insulators.
     fn heat_along_x(grid: Grid, ins: &[bool]) -> Vec<f32> {
         (0..grid.cells()).map(|c| if ins[c] { 0.0 } else { (-(grid.xy(c).0 as f32) / 8.0).exp() }).collect()
+    }
+
+    #[test]
+    fn the_free_blur_is_the_3x3_blur_renormalised_over_free_cells() {
+        // Its definition, cell by cell, on a map with walls, a corridor and a one-cell door.
+        let grid = Grid::new(24, 20).unwrap();
+        let ins: Vec<bool> = (0..grid.cells())
+            .map(|c| {
+                let (x, y) = grid.xy(c);
+                x < 2 || y < 2 || x >= 22 || y >= 18 || (x == 9 && y != 7) || (y == 12 && x > 14)
+            })
+            .collect();
+        let u: Vec<f32> = (0..grid.cells()).map(|c| if ins[c] { 0.0 } else { 1.0 + ((c * 7919) % 13) as f32 }).collect();
+        let got = free_blur(grid, &u, &ins);
+        let tap = [1.0f32, 2.0, 1.0];
+        for c in 0..grid.cells() {
+            let (x, y) = grid.xy(c);
+            if ins[c] {
+                assert_eq!(got[c], 0.0);
+                continue;
+            }
+            let (mut heat, mut weight) = (0.0f32, 0.0f32);
+            for (j, ny) in (y - 1..=y + 1).enumerate() {
+                for (i, nx) in (x - 1..=x + 1).enumerate() {
+                    if !ins[grid.idx(nx, ny)] {
+                        heat += tap[i] * tap[j] * u[grid.idx(nx, ny)];
+                        weight += tap[i] * tap[j];
+                    }
+                }
+            }
+            assert!((got[c] - heat / weight).abs() <= 1e-5 * got[c], "({x}, {y}): {} against {}", got[c], heat / weight);
+        }
     }
 
     #[test]
