@@ -386,14 +386,15 @@ pub fn initial_positions(map: &Map, starts: &Starts, n: usize, bound: f32, rng: 
     }
     let region = start_region(map.grid(), starts, bound).expect("a rect or the whole map has a region");
     let [x0, y0, x1, y1] = region;
-    // Bounded placement, never open-ended rejection: first a few rejection draws (exactly
-    // uniform when the valid set has area); if they keep failing (a region whose valid points
-    // form a thin strip or a line, such as a rectangle over a 6 px corridor), draw from the
-    // valid points of a quarter-px lattice over the region, jittered within their lattice cell
-    // where the jitter stays valid.
+    // Bounded placement, never open-ended rejection: first rejection draws (exactly uniform
+    // when the valid set has area); if fewer than about one in 64 is valid (a region whose valid
+    // points form a thin strip or a line, such as a rectangle over a 6 px corridor), draw from
+    // the valid points of a quarter-px lattice over the region, jittered within their lattice
+    // cell where the jitter stays valid. The switch comes after 64 (hits + 16) misses, so a
+    // region with no area costs about a thousand draws, not 64 per particle.
     let mut out = Vec::with_capacity(n);
     let mut misses = 0usize;
-    while out.len() < n && misses < 64 * n.max(16) {
+    while out.len() < n && misses < 64 * (out.len() + 16) {
         let p = [rng.random_range(x0..x1), rng.random_range(y0..y1)];
         if valid_start(map, p, bound) {
             out.push(p);
