@@ -190,6 +190,12 @@ pub struct SamplerParams {
     /// Robustness option: clip the drift of one iteration to this length in px (cells; the
     /// same on every map size; None = paper).
     pub drift_clip_px: Option<f32>,
+    /// Robustness option: clip each axis of the drift to `drift_clip_px` instead of its length
+    /// (a step then moves at most one clip length along x and along y). In a corridor along an
+    /// axis, the score across it (the walls' repulsion, the rim's push) no longer shortens the
+    /// step along it: `docs/method.md` §7 (false = the clip of the length).
+    #[serde(default)]
+    pub drift_clip_per_axis: bool,
     /// Robustness option: refuse (without counting a collision) a move that would end closer
     /// than this many px to an obstacle, unless it moves away from it (None = paper).
     pub wall_margin_px: Option<f32>,
@@ -223,6 +229,7 @@ impl Default for SamplerParams {
             drift_gain: 1.0,
             on_collision: OnCollision::Stop,
             drift_clip_px: None,
+            drift_clip_per_axis: false,
             wall_margin_px: None,
             wall_push: None,
             final_denoise: false,

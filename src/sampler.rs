@@ -134,7 +134,7 @@ impl Sampler {
         let alpha = self.params.alpha(level);
         // Normalised units (one unit = 32 s px on a map of scale s) to px.
         let ppu = map.scale().px_per_unit();
-        let clip = self.params.drift_clip_px;
+        let clip = self.params.drift_clip_px.map(|c| (c, self.params.drift_clip_per_axis));
         let drift_scale = self.params.drift_gain * alpha.powf(self.params.k1);
         let noise_scale = alpha.powf(0.5 * (self.params.k1 + self.params.k2));
         for k in 0..self.pos.len() {
@@ -256,6 +256,9 @@ pub fn check_params(p: &SamplerParams) -> Result<(), ParamError> {
     if let Some(c) = p.drift_clip_px.filter(|&c| !finite_pos(c)) {
         return bad("drift_clip_px", format!("must be a positive number, got {c}"));
     }
+    if p.drift_clip_per_axis && p.drift_clip_px.is_none() {
+        return bad("drift_clip_per_axis", "needs a drift clip (drift_clip_px) to clip each axis to".into());
+    }
     if let Some(m) = p.wall_margin_px.filter(|&m| !finite_non_neg(m)) {
         return bad("wall_margin_px", format!("must be a non-negative number, got {m}"));
     }
@@ -277,10 +280,12 @@ pub fn check_particles(n: usize) -> Result<(), String> {
     }
 }
 
-/// Clip a displacement to at most `clip` px in length.
-fn clip_px(d: [f32; 2], clip: Option<f32>) -> [f32; 2] {
+/// Clip a displacement to at most `c` px in length, or, with `per_axis`, to at most `c` px
+/// along each axis.
+fn clip_px(d: [f32; 2], clip: Option<(f32, bool)>) -> [f32; 2] {
     match clip {
-        Some(c) => {
+        Some((c, true)) => [d[0].clamp(-c, c), d[1].clamp(-c, c)],
+        Some((c, false)) => {
             let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
             if len > c {
                 [d[0] * c / len, d[1] * c / len]
@@ -416,4 +421,23 @@ pub fn initial_positions(map: &Map, starts: &Starts, n: usize, bound: f32, rng: 
     }
     debug_assert!(out.iter().all(|&p| map.grid().cell_of(p).is_some()));
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::clip_px;
+
+    #[test]
+    fn the_clip_of_the_length_and_per_axis() {
+        // Across a corridor 20 times the score along it: clipped in length, the step along it
+        // shrinks to a twentieth of the clip; clipped per axis it keeps its full length.
+        let d = [0.5, 10.0];
+        let l = clip_px(d, Some((1.0, false)));
+        assert!(((l[0] * l[0] + l[1] * l[1]).sqrt() - 1.0).abs() < 1e-6 && (l[0] - 0.5 / 10.0125).abs() < 1e-4, "{l:?}");
+        assert_eq!(clip_px(d, Some((1.0, true))), [0.5, 1.0]);
+        assert_eq!(clip_px([-3.0, 2.0], Some((1.0, true))), [-1.0, 1.0]);
+        assert_eq!(clip_px([0.3, -0.2], Some((1.0, true))), [0.3, -0.2]);
+        assert_eq!(clip_px([0.3, -0.2], Some((1.0, false))), [0.3, -0.2]);
+        assert_eq!(clip_px(d, None), d);
+    }
 }

@@ -202,6 +202,7 @@ fn out_of_range_flags_are_refused_naming_the_flag() {
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--iters-per-level", "0"], "--iters-per-level");
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--iters-per-level", "100000000"], "--iters-per-level: must be in 1..=10000");
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--drift-clip", "0"], "--drift-clip");
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--drift-clip-per-axis"], "--drift-clip-per-axis: needs a drift clip");
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--k2", "inf"], "--k2");
     expect_error(&["bench", "--runs", "0"], "--runs");
 }

@@ -292,6 +292,26 @@ fn the_other_samples_fail_as_documented() {
 }
 
 #[test]
+fn the_8px_maze_at_256_plans_with_the_neumann_score_and_the_drift_clipped_per_axis() {
+    // The import's scenario (seed 0, 100 particles): 100% (3 x 500 particles: 100, 100, 99.8%).
+    let dir = scratch("maze-per-axis");
+    let out = dir.join("out.json");
+    let r = heatplan(&["import", s(&maps().join("maze512-8-0.map")), "--size", "256", "--out", s(&out)]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let loaded = heatplan::scenario::load(&std::fs::read(&out).unwrap()).unwrap();
+    let scene = &loaded.scene;
+    let field = heatplan::heat::exact_neumann_field(scene);
+    let run = |per_axis| {
+        let params = SamplerParams { drift_clip_per_axis: per_axis, ..SamplerParams::robust(OnCollision::Reject) };
+        heatplan::eval::run_scene(scene, &field, loaded.scenario.particles(), params, loaded.scenario.seed()).unwrap()
+    };
+    let (length, per_axis) = (run(false), run(true));
+    println!("exact-neumann: drift clipped in length {length:?}, per axis {per_axis:?}");
+    assert!(per_axis.success_rate.unwrap() >= 0.99 && per_axis.stranded == 0, "{per_axis:?}");
+    assert!(length.success_rate.unwrap() < 0.9, "the clip of the length: {length:?}");
+}
+
+#[test]
 fn the_neumann_score_plans_narrow_corridors_where_the_papers_does_not() {
     // Corridors of two free cells (the 8 px maze at 256, radius 1) and rooms joined by doors
     // of one cell (16room_000 at its own 512, radius 0): the paper's score shuttles the

@@ -209,10 +209,11 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     }
     let opt = |v: Option<f32>| v.map_or("none".to_string(), |c| c.to_string());
     println!(
-        "field {}  on-collision {}  drift clip {}  wall push {}  wall margin {}  k2 {}",
+        "field {}  on-collision {}  drift clip {}{}  wall push {}  wall margin {}  k2 {}",
         rep.field,
         rep.on_collision,
         opt(params.drift_clip_px),
+        if params.drift_clip_per_axis { " per axis" } else { "" },
         opt(params.wall_push),
         opt(params.wall_margin_px),
         params.k2

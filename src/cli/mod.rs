@@ -25,6 +25,10 @@ pub struct SamplerArgs {
     /// Robustness option: clip each iteration's drift to this many px (default: no clip).
     #[arg(long, value_name = "PX")]
     pub drift_clip: Option<f32>,
+    /// Robustness option: clip each axis of the drift (x and y) to the drift clip instead of its
+    /// length, for mazes and corridors along the axes (needs a drift clip, e.g. --robust).
+    #[arg(long)]
+    pub drift_clip_per_axis: bool,
     /// Robustness option: refuse moves that end closer than PX to an obstacle while closing in.
     #[arg(long, value_name = "PX")]
     pub wall_margin: Option<f32>,
@@ -66,6 +70,7 @@ impl SamplerArgs {
     pub fn given(&self) -> Vec<&'static str> {
         let flags = [
             ("--drift-clip", self.drift_clip.is_some()),
+            ("--drift-clip-per-axis", self.drift_clip_per_axis),
             ("--wall-margin", self.wall_margin.is_some()),
             ("--wall-push", self.wall_push.is_some()),
             ("--robust", self.robust),
@@ -98,6 +103,7 @@ impl SamplerArgs {
             k2: self.k2.unwrap_or(base.k2),
             final_denoise: self.final_denoise.unwrap_or(base.final_denoise),
             drift_clip_px: self.drift_clip.or(base.drift_clip_px),
+            drift_clip_per_axis: self.drift_clip_per_axis || base.drift_clip_per_axis,
             wall_margin_px: self.wall_margin.or(base.wall_margin_px),
             wall_push: self.wall_push.or(base.wall_push),
             ..base
@@ -106,6 +112,7 @@ impl SamplerArgs {
             let flag = match e.param {
                 "iters_per_level" => "--iters-per-level",
                 "drift_clip_px" => "--drift-clip",
+                "drift_clip_per_axis" => "--drift-clip-per-axis",
                 "wall_margin_px" => "--wall-margin",
                 "wall_push" => "--wall-push",
                 "drift_gain" => "--langevin",
