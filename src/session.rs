@@ -255,6 +255,8 @@ pub struct Session {
     seed: u64,
     kind: FieldKind,
     rule: OnCollision,
+    /// The robust recipe's drift clip per axis ([`SamplerParams::drift_clip_per_axis`]).
+    clip_per_axis: bool,
     field: Option<Rc<ScoreGrid>>,
     heat: Option<HeatLevels>,
     run: Option<Run>,
@@ -343,6 +345,7 @@ impl Session {
             seed: 0,
             kind: FieldKind::Exact,
             rule: OnCollision::Reject,
+            clip_per_axis: false,
             field: None,
             heat: None,
             run: None,
@@ -735,9 +738,14 @@ impl Session {
     pub fn rule(&self) -> OnCollision {
         self.rule
     }
-    /// The sampler parameters of a run: the robust recipe with the session's collision rule.
+    /// Clip the drift per axis in the next resets (mazes and corridors along the axes).
+    pub fn set_drift_clip_per_axis(&mut self, on: bool) {
+        self.clip_per_axis = on;
+    }
+    /// The sampler parameters of a run: the robust recipe with the session's collision rule and
+    /// drift clip.
     pub fn params(&self) -> SamplerParams {
-        SamplerParams::robust(self.rule)
+        SamplerParams { drift_clip_per_axis: self.clip_per_axis, ..SamplerParams::robust(self.rule) }
     }
 
     /// Start a run: `n` particles from the start region, seeded, on the computed field (with the

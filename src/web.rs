@@ -254,6 +254,11 @@ impl Planner {
         self.0.set_rule(named(&rule, "rule")?);
         Ok(())
     }
+    /// Clip the drift of the next resets per axis (true) or in length (false, the default): the
+    /// robust recipe's `drift_clip_per_axis`, for mazes.
+    pub fn set_drift_clip_per_axis(&mut self, on: bool) {
+        self.0.set_drift_clip_per_axis(on);
+    }
     /// Start a run of `n` particles with a u64 seed (string, BigInt or safe integer).
     pub fn reset(&mut self, n: usize, seed_: JsValue) -> R<()> {
         self.0.reset(n, seed(&seed_)?).map_err(e)

@@ -310,4 +310,8 @@ fn the_exact_and_the_neumann_field_are_the_librarys_and_share_the_heat() {
         assert_ne!(paper.level(i), neumann.level(i), "level {}", i + 1);
     }
     assert!(!FieldKind::Learned.uses_heat() && !FieldKind::Gaussian.uses_heat() && !FieldKind::LearnedGaussian.uses_heat());
+    // The drift clip per axis is the session's choice, as the rule is.
+    assert!(!s.params().drift_clip_per_axis);
+    s.set_drift_clip_per_axis(true);
+    assert_eq!(s.params(), SamplerParams { drift_clip_per_axis: true, ..SamplerParams::robust(OnCollision::Reject) });
 }

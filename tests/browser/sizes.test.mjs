@@ -337,7 +337,7 @@ async function main() {
         assert.equal(Math.max(s.width, s.height), 256);
       });
 
-      await check('the 8 px maze at 256: the Neumann score plans its 2-cell corridors, the paper\'s does not', async () => {
+      await check('the 8 px maze at 256: the Neumann score plans its 2-cell corridors, all but a few with the drift clipped per axis; the paper\'s score does not', async () => {
         await page.selectOption('#field', 'exact-neumann');
         const v = await planVersion(page);
         await page.setInputFiles('#import', { name: 'maze512-8-0.map', mimeType: 'application/octet-stream', buffer: fs.readFileSync(`${MAPS}maze512-8-0.map`) });
@@ -355,6 +355,17 @@ async function main() {
         log('maze, exact-neumann', JSON.stringify({ particles: n.particles, reachable, reached: n.reachedPerGoal }));
         assert.ok(n.reachedPerGoal[0] >= 0.4 * reachable, `exact-neumann reached ${n.reachedPerGoal[0]} of the ${reachable} that can`);
         await page.screenshot({ path: `${OUT}sizes-maze-neumann.png` });
+        // With the drift clipped per axis (the checkbox) the particles follow the corridors home.
+        await page.check('#clip-axis');
+        // As after a change of the rule, the run goes back to its start and waits for Play.
+        await page.waitForFunction(() => window.heatplan.state().clipPerAxis && !window.heatplan.state().done, null, { timeout: 30000 });
+        await page.click('#play');
+        const a = await waitDone(page);
+        log('maze, exact-neumann, clipped per axis', JSON.stringify({ reached: a.reachedPerGoal }));
+        assert.ok(a.reachedPerGoal[0] >= 0.95 * reachable, `per axis: reached ${a.reachedPerGoal[0]} of ${reachable}`);
+        assert.match(page.url(), /[?&#]clip=axis\b|clip=axis/);
+        await page.screenshot({ path: `${OUT}sizes-maze-per-axis.png` });
+        await page.uncheck('#clip-axis');
         const v2 = await planVersion(page);
         await page.selectOption('#field', 'exact');
         const p = await waitDone(page, v2 + 1);

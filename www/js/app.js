@@ -335,6 +335,7 @@ function syncControls() {
   $('particles-out').textContent = eng.particles;
   $('field').value = eng.fieldKind;
   $('rule').value = eng.rule;
+  $('clip-axis').checked = eng.clipPerAxis;
   $('speed').value = String(eng.speed);
   $('radius').value = String(eng.radius);
   $('radius-out').textContent = String(eng.radius);
@@ -461,6 +462,10 @@ function wire() {
   $('rule').addEventListener('change', () => {
     eng.setRule($('rule').value);
     setParam('rule', eng.rule === 'reject' ? null : eng.rule);
+  });
+  $('clip-axis').addEventListener('change', () => {
+    eng.setClipPerAxis($('clip-axis').checked);
+    setParam('clip', eng.clipPerAxis ? 'axis' : null);
   });
   $('trails').addEventListener('change', () => {
     view.trails = cmpView.trails = $('trails').checked;
@@ -748,6 +753,10 @@ async function main() {
     } catch (e) {
       show(e.message, true);
     }
+  }
+  if (q.get('clip') === 'axis') {
+    eng.setClipPerAxis(true);
+    $('clip-axis').checked = true;
   }
   if (q.has('speed')) eng.speed = Math.max(1, Math.min(64, Number(q.get('speed')) || 4));
   const autoplay = q.has('autoplay') ? q.get('autoplay') !== '0' : !reducedMotion;

@@ -361,6 +361,7 @@ export class Engine extends EventTarget {
     this.particles = clampParticles(opts.particles ?? 3000);
     this.fieldKind = opts.field ?? 'exact';
     this.rule = opts.rule ?? 'reject';
+    this.clipPerAxis = false; // the drift clipped per axis (mazes) instead of in length
     this.speed = opts.speed ?? 4; // Langevin iterations per frame
     this.seed = '1'; // u64 as a decimal string
     this.name = 'untitled';
@@ -625,8 +626,8 @@ export class Engine extends EventTarget {
       this.cmp.set_field('gaussian');
       if (res.gfield) this.cmp.import_field(res.gfield);
       else this.cmp.clear_run();
-      this.main.set_rule(this.rule);
-      this.cmp.set_rule(this.rule);
+      this.applyRecipe(this.main);
+      this.applyRecipe(this.cmp);
       marks.cmp = clock();
     } catch (e) {
       this.error = errorMessage(e);
@@ -693,10 +694,10 @@ export class Engine extends EventTarget {
       return false;
     }
     try {
-      this.main.set_rule(this.rule);
+      this.applyRecipe(this.main);
       this.main.reset(this.particles, this.seed);
       if (this.compare && this.planned && this.planned.compare) {
-        this.cmp.set_rule(this.rule);
+        this.applyRecipe(this.cmp);
         this.cmp.reset(this.particles, this.seed);
       } else this.cmp.clear_run();
     } catch (e) {
@@ -872,6 +873,18 @@ export class Engine extends EventTarget {
     this.resetRun();
   }
 
+  /** Clip the drift per axis (true) or in length (false) from the next run on. */
+  setClipPerAxis(on) {
+    this.clipPerAxis = Boolean(on);
+    this.resetRun();
+  }
+
+  /** The collision rule and the drift clip of the page's runs, on a planner. */
+  applyRecipe(planner) {
+    planner.set_rule(this.rule);
+    planner.set_drift_clip_per_axis(this.clipPerAxis);
+  }
+
   /** The seed of the next runs: a decimal string, a BigInt or a safe integer (u64, exact; the
    * library checks it and throws a message naming the seed). */
   setSeed(v) {
@@ -918,6 +931,7 @@ export class Engine extends EventTarget {
       mode: this.mode,
       field: this.fieldKind,
       rule: this.rule,
+      clipPerAxis: this.clipPerAxis,
       seed: this.seed,
       goals: this.goals.length,
       width: this.geom.width,

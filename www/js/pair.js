@@ -253,7 +253,7 @@ export class Pair {
     if (!this.installed || !this.planner) return;
     const eng = this.eng;
     try {
-      this.planner.set_rule(eng.rule);
+      eng.applyRecipe(this.planner);
       this.planner.reset(eng.particles, eng.seed);
       this.runId++;
       this.bDone = 0;
