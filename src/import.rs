@@ -1218,7 +1218,7 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
     }
     if need < CLEARANCE_PX {
         warnings.push(format!(
-            "{at} no free point is {CLEARANCE_PX} px from the obstacles (every passage is narrower than {} px); the starts{} keep {need:.1} px; {hint}; passages this narrow plan better with the exact-neumann field",
+            "{at} no free point is {CLEARANCE_PX} px from the obstacles (every passage is narrower than {} px); the starts{} keep {need:.1} px; {hint}; mazes this narrow plan better with the exact-neumann field and the drift clipped per axis",
             2.0 * CLEARANCE_PX,
             if opts.goals.is_empty() { " and the goal" } else { "" }
         ));
