@@ -12,7 +12,7 @@ pub struct EvalArgs {
     /// Scenario files; without any, random episodes of the paper's protocol.
     pub scenarios: Vec<String>,
     /// Score field: exact (default), exact-neumann (the exact heat with the Neumann score, for
-    /// corridors one or two cells wide), learned, gaussian (analytic) or learned-gaussian (the
+    /// corridors two free cells wide), learned, gaussian (analytic) or learned-gaussian (the
     /// baseline's U-net).
     #[arg(long)]
     pub field: Option<FieldKind>,

@@ -14,7 +14,7 @@ pub struct PlanArgs {
     #[arg(short, long, default_value = "plan.png")]
     pub output: String,
     /// Score field: exact, exact-neumann (the exact heat with the Neumann score, for corridors
-    /// one or two cells wide), learned, gaussian (analytic) or learned-gaussian (the baseline's
+    /// two free cells wide), learned, gaussian (analytic) or learned-gaussian (the baseline's
     /// U-net).
     #[arg(long, default_value = "exact")]
     pub field: FieldKind,
