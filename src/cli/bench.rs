@@ -98,6 +98,9 @@ struct SizeBench {
     /// when more than one, the median time of one worker alone.
     workers: usize,
     one_worker_ms: Option<f64>,
+    /// Median time of the `exact-neumann` field (the same solve, the Neumann score), interleaved
+    /// with the exact field.
+    neumann_ms: f64,
     /// Sweeps of the Chebyshev recurrence (the plain loop takes 2 n_10^2 steps).
     /// On the map's own grid, and on the coarse grid of the wide levels (0: none).
     sweeps: (usize, usize),
@@ -175,16 +178,15 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
     let default = SolverOptions::default();
     let one = SolverOptions { threads: 1, ..default };
     let workers = heat::workers(&default, scene.map.grid());
-    let (exact, one_worker_ms) = if workers > 1 {
-        let t = interleaved(
-            runs,
-            &mut [&mut || drop(std::hint::black_box(heat::exact_field(&scene))), &mut || {
-                drop(std::hint::black_box(heat::exact_field_with(&scene, &one)))
-            }],
-        );
-        (t[0], Some(t[1].0))
+    let mut exact = || drop(std::hint::black_box(heat::exact_field(&scene)));
+    let mut neumann = || drop(std::hint::black_box(heat::exact_neumann_field(&scene)));
+    let mut one_worker = || drop(std::hint::black_box(heat::exact_field_with(&scene, &one)));
+    let (exact, neumann_ms, one_worker_ms) = if workers > 1 {
+        let t = interleaved(runs, &mut [&mut exact, &mut neumann, &mut one_worker]);
+        (t[0], t[1].0, Some(t[2].0))
     } else {
-        (interleaved(runs, &mut [&mut || drop(std::hint::black_box(heat::exact_field(&scene)))])[0], None)
+        let t = interleaved(runs, &mut [&mut exact, &mut neumann]);
+        (t[0], t[1].0, None)
     };
     let scale = scene.map.scale();
     let plain_steps = scale.level_steps(heatplan::params::LEVELS - 1);
@@ -205,6 +207,7 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
         exact_min_ms: exact.1,
         workers,
         one_worker_ms,
+        neumann_ms,
         sweeps: heat::sweep_counts(&scene, &default),
         plain_steps,
         plain_loop_ms,
@@ -296,7 +299,9 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     println!("ratio                                   {:>9.1} x", rep.solver_ratio);
     println!();
     println!("exact field (10 levels + score) on the benchmark maps (rich 64 x 64 maps tiled up):");
-    println!("   side   sweeps (+ coarse)  plain steps   median ms      min ms  workers  1 worker ms   plain loop ms    ratio");
+    println!(
+        "   side   sweeps (+ coarse)  plain steps   median ms      min ms  workers  1 worker ms   plain loop ms    ratio  exact-neumann ms"
+    );
     for s in &rep.sizes {
         let one = s.one_worker_ms.map_or("-".to_string(), |v| format!("{v:.3}"));
         let plain = s.plain_loop_ms.map_or("-".to_string(), |v| format!("{v:.1}"));
@@ -306,8 +311,8 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
             (f, c) => format!("{f} + {c}"),
         };
         println!(
-            "{:>7} {:>19} {:>12} {:>11.3} {:>11.3} {:>8} {:>12} {:>15} {:>8}",
-            s.side, sweeps, s.plain_steps, s.exact_ms, s.exact_min_ms, s.workers, one, plain, ratio
+            "{:>7} {:>19} {:>12} {:>11.3} {:>11.3} {:>8} {:>12} {:>15} {:>8} {:>17.3}",
+            s.side, sweeps, s.plain_steps, s.exact_ms, s.exact_min_ms, s.workers, one, plain, ratio, s.neumann_ms
         );
     }
     if !rep.ablation.is_empty() {
