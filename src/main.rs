@@ -31,6 +31,13 @@ enum Command {
 }
 
 fn main() {
+    // A closed stdout (`heatplan eval | head`) ends the process quietly, as it ends other Unix
+    // tools, instead of a panic in `println!` (Rust ignores SIGPIPE by default).
+    #[cfg(unix)]
+    // SAFETY: restoring the default action of one signal before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Plan(a) => cli::plan::run(a),

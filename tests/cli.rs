@@ -281,3 +281,24 @@ fn a_start_rect_over_a_6px_corridor_plans_or_exits_2_within_a_second() {
         assert!(r.status.success(), "{width_name}: {}", String::from_utf8_lossy(&r.stderr));
     }
 }
+
+/// A reader that stops early (`heatplan eval | head`): the process ends as other Unix tools do,
+/// by SIGPIPE, not with a panic in `println!`.
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_ends_the_process_without_a_panic() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+    let mut child = Command::new(env!("CARGO_BIN_EXE_heatplan"))
+        .args(["eval", "examples/uni.json", "--field", "exact"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run heatplan");
+    drop(child.stdout.take()); // closed before the evaluation prints its first line
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "status {:?}: {stderr}", out.status);
+}
