@@ -179,12 +179,18 @@ pub fn bilinear(grid: Grid, field: &[[f32; 2]], p: [f32; 2]) -> [f32; 2] {
     out
 }
 
+/// log of `u` normalised to a probability, floored at [`LOG_FLOOR`] (all at the floor when `u`
+/// holds no heat): what both scores differentiate.
+fn log_probability(u: &[f32]) -> Vec<f32> {
+    let total: f32 = u.iter().sum();
+    let inv = if total > 0.0 { 1.0 / total } else { 0.0 };
+    u.iter().map(|&v| (v * inv).max(LOG_FLOOR).ln()).collect()
+}
+
 /// Score of one heat level (`docs/method.md` §4): normalise `u` to a probability, clamp at 1e-9,
 /// take the log and differentiate with central differences; zero inside insulators.
 pub fn score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec<[f32; 2]> {
-    let total: f32 = u.iter().sum();
-    let inv = if total > 0.0 { 1.0 / total } else { 0.0 };
-    let logu: Vec<f32> = u.iter().map(|&v| (v * inv).max(LOG_FLOOR).ln()).collect();
+    let logu = log_probability(u);
     let w = grid.width;
     let mut out = vec![[0.0; 2]; grid.cells()];
     for y in 1..grid.height - 1 {
@@ -240,9 +246,7 @@ pub fn renormalised(smoothed: &[f32], free_weight: &[f32], insulator: &[bool]) -
 /// free, one-sided differences where one is an insulator, and zero where both are. Zero inside
 /// insulators.
 pub fn neumann_differences(grid: Grid, smoothed: &[f32], insulator: &[bool]) -> Vec<[f32; 2]> {
-    let total: f32 = smoothed.iter().sum();
-    let inv = if total > 0.0 { 1.0 / total } else { 0.0 };
-    let logu: Vec<f32> = smoothed.iter().map(|&v| (v * inv).max(LOG_FLOOR).ln()).collect();
+    let logu = log_probability(smoothed);
     let diff = |c: usize, before: usize, after: usize| match (insulator[before], insulator[after]) {
         (false, false) => 0.5 * (logu[after] - logu[before]),
         (true, false) => logu[after] - logu[c],
