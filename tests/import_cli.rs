@@ -201,6 +201,13 @@ fn import_and_plan(file: &str, size: usize) -> Result<(Planned, serde_json::Valu
 
 /// [`import_and_plan`] on field `kind`, with more import options.
 fn import_and_plan_on(kind: FieldKind, file: &str, size: usize, options: &[&str]) -> Result<(Planned, serde_json::Value), String> {
+    let (loaded, report) = import_sample(file, size, options)?;
+    Ok((plan_on(kind, &loaded.scene, loaded.scenario.particles(), loaded.scenario.seed()), report))
+}
+
+/// Import a sample with the CLI at `--size size` and more options, and load the file written
+/// with the import's JSON report; the error message when the import fails (exit 2, no file).
+fn import_sample(file: &str, size: usize, options: &[&str]) -> Result<(heatplan::scenario::Loaded, serde_json::Value), String> {
     let dir = scratch(&format!("sample-{}-{size}-{}", import::base_name(file), options.join("")));
     let out = dir.join("out.json");
     let (source, size_arg) = (maps().join(file), size.to_string());
@@ -214,7 +221,7 @@ fn import_and_plan_on(kind: FieldKind, file: &str, size: usize, options: &[&str]
     }
     let report: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     let loaded = heatplan::scenario::load(&std::fs::read(&out).unwrap()).unwrap_or_else(|e| panic!("{file} at {size}: {e}"));
-    Ok((plan_on(kind, &loaded.scene, loaded.scenario.particles(), loaded.scenario.seed()), report))
+    Ok((loaded, report))
 }
 
 const SAMPLES: [&str; 8] = [
@@ -294,11 +301,7 @@ fn the_other_samples_fail_as_documented() {
 #[test]
 fn the_8px_maze_at_256_plans_with_the_neumann_score_and_the_drift_clipped_per_axis() {
     // The import's scenario (seed 0, 100 particles): 100% (3 x 500 particles: 100, 100, 99.8%).
-    let dir = scratch("maze-per-axis");
-    let out = dir.join("out.json");
-    let r = heatplan(&["import", s(&maps().join("maze512-8-0.map")), "--size", "256", "--out", s(&out)]);
-    assert!(r.status.success(), "{}", stderr(&r));
-    let loaded = heatplan::scenario::load(&std::fs::read(&out).unwrap()).unwrap();
+    let (loaded, _) = import_sample("maze512-8-0.map", 256, &[]).unwrap();
     let scene = &loaded.scene;
     let field = heatplan::heat::exact_neumann_field(scene);
     let run = |per_axis| {

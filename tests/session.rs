@@ -227,10 +227,15 @@ fn particle_state_is_the_one_classification() {
 /// The page computes a field in a worker's session and installs it in another one (export_field,
 /// import_field): the levels come across exactly, the run on them is the same, and the heat
 /// export is level-major with each level normalised.
+/// A 96 x 80 map with a wall at x = 40..46 and a door at y = 36..44.
+fn wall_with_a_door() -> (Grid, Vec<bool>) {
+    let grid = Grid::new(96, 80).unwrap();
+    (grid, (0..grid.cells()).map(|c| (40..46).contains(&(c % 96)) && !(36..44).contains(&(c / 96))).collect())
+}
+
 #[test]
 fn a_field_exported_and_imported_gives_the_same_levels_and_run() {
-    let grid = Grid::new(96, 80).unwrap();
-    let mask: Vec<bool> = (0..grid.cells()).map(|c| (40..46).contains(&(c % 96)) && !(36..44).contains(&(c / 96))).collect();
+    let (grid, mask) = wall_with_a_door();
     let goals = vec![[80.0, 40.0], [12.0, 70.0]];
     let starts = Starts::Rect([4.0, 4.0, 30.0, 30.0]);
     let mut worker = Session::new();
@@ -286,8 +291,7 @@ fn loading_the_learned_field_ahead_gives_the_same_field() {
 /// is the library's field of the scene (`heat::exact_field`, `heat::exact_neumann_field`).
 #[test]
 fn the_exact_and_the_neumann_field_are_the_librarys_and_share_the_heat() {
-    let grid = Grid::new(96, 80).unwrap();
-    let mask: Vec<bool> = (0..grid.cells()).map(|c| (40..46).contains(&(c % 96)) && !(36..44).contains(&(c / 96))).collect();
+    let (grid, mask) = wall_with_a_door();
     let goals = vec![[80.0, 40.0]];
     let mut s = Session::new();
     s.set_map_of(grid, 1, mask.clone(), goals.clone(), Starts::Anywhere).unwrap();
