@@ -852,36 +852,61 @@ pub fn resample(occ: &Occupancy, out_w: usize, out_h: usize, pool: Pool) -> Occu
     Occupancy { width: out_w, height: out_h, obstacle, cell_m }
 }
 
-/// How much free space a resampling closed: the source's free pixels whose centre lies in an
-/// obstacle cell of `out` (`out` covers the same area as `src`).
+/// How a resampling changed the map: the source's free pixels whose centre lies in an obstacle
+/// cell of `out` (closed), and its obstacle pixels whose centre lies in a free cell (opened;
+/// `out` covers the same area as `src`). [`Pool::Any`] opens nothing; majority and nearest
+/// pooling erase walls thinner than a cell, which can join what the source keeps apart.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Closed {
+pub struct Resampled {
     /// Free pixels of the source.
     pub source_free: usize,
     /// Of those, the ones now under obstacle cells.
     pub closed: usize,
     /// closed / source_free (0 when the source has no free pixel).
     pub fraction: f64,
+    /// Obstacle pixels of the source.
+    pub source_obstacles: usize,
+    /// Of those, the ones now under free cells.
+    pub opened: usize,
+    /// opened / source_obstacles (0 when the source has no obstacle pixel).
+    pub opened_fraction: f64,
 }
 
-/// Free space of `src` that is an obstacle in its resampled `out`.
-pub fn fraction_closed(src: &Occupancy, out: &Occupancy) -> Closed {
-    let (mut source_free, mut closed) = (0, 0);
+/// What resampling `src` to `out` closed and opened ([`Resampled`]).
+pub fn compare_resampled(src: &Occupancy, out: &Occupancy) -> Resampled {
+    let (mut source_free, mut closed, mut source_obstacles, mut opened) = (0, 0, 0, 0);
     if src.is_consistent() && out.is_consistent() {
         let cols: Vec<usize> = (0..src.width).map(|x| home(x, src.width, out.width)).collect();
         for y in 0..src.height {
             let row = home(y, src.height, out.height) * out.width;
             for (x, &col) in cols.iter().enumerate() {
-                if !src.obstacle[y * src.width + x] {
+                let now = out.obstacle[row + col] as usize;
+                if src.obstacle[y * src.width + x] {
+                    source_obstacles += 1;
+                    opened += 1 - now;
+                } else {
                     source_free += 1;
-                    closed += out.obstacle[row + col] as usize;
+                    closed += now;
                 }
             }
         }
     }
-    let fraction = if source_free == 0 { 0.0 } else { closed as f64 / source_free as f64 };
-    Closed { source_free, closed, fraction }
+    let share = |part: usize, whole: usize| if whole == 0 { 0.0 } else { part as f64 / whole as f64 };
+    Resampled {
+        source_free,
+        closed,
+        fraction: share(closed, source_free),
+        source_obstacles,
+        opened,
+        opened_fraction: share(opened, source_obstacles),
+    }
 }
+
+/// Above this share of the source's obstacle pixels erased by the resampling, the import warns
+/// that walls may have vanished. Measured on the sample maps: majority pooling by 4 erases all
+/// of a maze's 1 px walls and 99% of 16room_000's; majority and nearest pooling of the game maps
+/// and the warehouse at 128 and 256 erase at most 2% (their walls are thick, only corners go).
+pub const OPENED_WARNING: f64 = 0.05;
 
 // ---------------------------------------------------------------------------------------------
 // Scenarios
@@ -1043,6 +1068,8 @@ pub struct Report {
     pub obstacle_fraction: f64,
     /// Share of the source's free pixels that the resampling turned into obstacle cells.
     pub free_closed: f64,
+    /// Share of the source's obstacle pixels that the resampling turned into free cells.
+    pub obstacles_opened: f64,
     /// ROS maps: pixels between the thresholds (unknown space).
     pub unknown_pixels: Option<usize>,
     /// Robot radius, cells.
@@ -1083,6 +1110,7 @@ impl std::fmt::Display for Report {
         writeln!(f, "output        {w} x {h} cells, pool {}{}", self.pool, metres(self.cell_m))?;
         writeln!(f, "obstacles     {:.1}% of the cells", 100.0 * self.obstacle_fraction)?;
         writeln!(f, "closed        {:.2}% of the free space by resampling", 100.0 * self.free_closed)?;
+        writeln!(f, "opened        {:.2}% of the obstacles by resampling", 100.0 * self.obstacles_opened)?;
         if let Some(u) = self.unknown_pixels {
             writeln!(f, "unknown       {u} px")?;
         }
@@ -1160,7 +1188,7 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
     };
     let (w, h) = target_size(src, opts.size.unwrap_or_else(|| default_target(src)))?;
     let out = resample(src, w, h, opts.pool);
-    let closed = fraction_closed(src, &out);
+    let closed = compare_resampled(src, &out);
     let grid = Grid::new(w, h).map_err(|m| option("--size", m))?;
     for g in &opts.goals {
         if !(g[0].is_finite() && g[1].is_finite()) || grid.cell_of(*g).is_none() {
@@ -1288,6 +1316,14 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
             100.0 * closed.fraction
         ));
     }
+    if closed.opened_fraction > OPENED_WARNING {
+        warnings.push(format!(
+            "the resampling (pool {}) erased {:.1}% of the source's obstacle pixels: walls thinner than a cell vanish and can \
+             open passages the map does not have; --pool any keeps every wall",
+            opts.pool.name(),
+            100.0 * closed.opened_fraction
+        ));
+    }
     let bytes = scenario.to_json().len();
     if bytes > MAX_SCENARIO_BYTES {
         return Err(ImportError::Map {
@@ -1315,6 +1351,7 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
         cell_m: out.cell_m,
         obstacle_fraction: out.obstacle_fraction(),
         free_closed: closed.fraction,
+        obstacles_opened: closed.opened_fraction,
         unknown_pixels: None,
         radius: opts.radius,
         components: n as u32,

@@ -121,7 +121,7 @@ impl Planner {
     /// cellM?, pool?: "any" | "majority" | "nearest", unknown?: "obstacle" | "free", threshold?,
     /// negate?, radius?, crop?: [x, y, w, h], seed?: string}` (also `format?`, `goals?: [[x, y]]`,
     /// `particles?`, `name?`). Returns the report: `{name, file, format, sourceSize, outputSize,
-    /// cellM, freeClosed, components, goals: [{at, automatic, component, reachable}], starts,
+    /// cellM, freeClosed, obstaclesOpened, components, goals: [{at, automatic, component, reachable}], starts,
     /// warnings, ...}`.
     pub fn import_map(&mut self, files: js_sys::Array, options: JsValue) -> R<JsValue> {
         let mut list = Vec::with_capacity(files.length() as usize);

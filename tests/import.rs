@@ -6,7 +6,7 @@ use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
 use heatplan::import::{
-    self, crop, detect_format, fraction_closed, load_path, parse_image, parse_movingai, parse_ros_yaml, resample, ros_occupancy,
+    self, crop, detect_format, compare_resampled, load_path, parse_image, parse_movingai, parse_ros_yaml, resample, ros_occupancy,
     target_size, Format, ImportError, ImportOptions, Occupancy, Pool, Target, Unknown,
 };
 use proptest::prelude::*;
@@ -119,7 +119,7 @@ fn the_ros_warehouse_imports_with_its_resolution_and_unknown_space() {
     let small = resample(o, w, h, Pool::Any);
     assert!((small.cell_m.unwrap() - 0.12).abs() < 0.001, "{:?}", small.cell_m);
     assert!((0.74..0.78).contains(&small.obstacle_fraction()), "{}", small.obstacle_fraction());
-    let closed = fraction_closed(o, &small);
+    let closed = compare_resampled(o, &small);
     assert_eq!(closed.source_free, 1536 * 1504 - 1_710_398 - 14_173);
     assert!(closed.fraction > 0.0 && closed.fraction < 0.10, "any pooling closed {} of the free space", closed.fraction);
     // The same area at 0.1 m cells.
@@ -165,7 +165,11 @@ fn any_pooling_keeps_the_maze_walls_that_majority_loses() {
     // them on a row.
     let separated = (0..128).any(|y| (0..126).any(|x| !any.at(x, y) && any.at(x + 1, y) && !any.at(x + 2, y)));
     assert!(separated, "no wall between two open corridors at 128 x 128");
-    assert!(fraction_closed(&maze, &any).fraction > 0.5, "4-px corridors at 4 px per cell mostly close");
+    assert!(compare_resampled(&maze, &any).fraction > 0.5, "4-px corridors at 4 px per cell mostly close");
+    // ... and the comparison says so: any pooling opens no wall pixel, majority every one.
+    assert_eq!(compare_resampled(&maze, &any).opened, 0);
+    let lost = compare_resampled(&maze, &majority);
+    assert_eq!((lost.opened, lost.opened_fraction), (maze.obstacles(), 1.0));
 }
 
 #[test]
@@ -496,7 +500,10 @@ proptest! {
         }
         // So any pooling closes exactly the free pixels it pools with obstacles, never opens any,
         // and has at least the other rules' obstacles.
-        prop_assert!(fraction_closed(&src, &out).fraction >= 0.0);
+        let change = compare_resampled(&src, &out);
+        prop_assert!(change.fraction >= 0.0);
+        prop_assert_eq!(change.opened, 0);
+        prop_assert_eq!(change.source_obstacles, src.obstacles());
         for pool in [Pool::Majority, Pool::Nearest] {
             let other = resample(&src, ow, oh, pool);
             prop_assert!(other.obstacle.iter().zip(&out.obstacle).all(|(&o, &a)| a || !o), "{:?} has an obstacle that any lacks", pool);
@@ -508,7 +515,8 @@ proptest! {
         for pool in [Pool::Any, Pool::Majority, Pool::Nearest] {
             let out = resample(&src, src.width, src.height, pool);
             prop_assert_eq!(&out, &src);
-            prop_assert_eq!(fraction_closed(&src, &out).closed, 0);
+            let change = compare_resampled(&src, &out);
+            prop_assert_eq!((change.closed, change.opened), (0, 0));
         }
     }
 
@@ -530,7 +538,7 @@ fn inconsistent_grids_do_not_panic() {
     let bad = Occupancy { width: 10, height: 10, obstacle: vec![true; 7], cell_m: None };
     let out = resample(&bad, 20, 20, Pool::Any);
     assert_eq!(out.obstacle.len(), 400);
-    assert_eq!(fraction_closed(&bad, &out).source_free, 0);
+    assert_eq!(compare_resampled(&bad, &out).source_free, 0);
     assert!(crop(&bad, 0, 0, 2, 2).is_err());
     assert_eq!(resample(&bad, 0, 5, Pool::Nearest).obstacle.len(), 0);
     let _ = ImportError::Io { file: "f".into(), message: "m".into() }.to_string();

@@ -147,6 +147,27 @@ fn import_prints_its_report_and_writes_a_version_2_scenario() {
     assert_eq!(sc.size, heatplan::scenario::SizeSpec::Dims([73, 41]));
 }
 
+#[test]
+fn a_pooling_that_erases_the_walls_says_so() {
+    // maze512-4-0's walls are 1 px thick, 4 px apart: pooled by 4 under majority none is left,
+    // and the maze would import as an open floor without a word.
+    let dir = scratch("opened");
+    let out = dir.join("maze.json");
+    let maze = maps().join("maze512-4-0.map");
+    let r = heatplan(&["import", s(&maze), "--size", "128", "--pool", "majority", "--out", s(&out), "--json"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let rep: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(rep["obstaclesOpened"], 1.0, "{rep}");
+    let warnings = rep["warnings"].to_string();
+    assert!(warnings.contains("the resampling (pool majority) erased 100.0% of the source's obstacle pixels"), "{warnings}");
+    assert!(warnings.contains("--pool any keeps every wall"), "{warnings}");
+    // Any pooling erases none and says nothing of it (the default, on a map that keeps corridors).
+    let r = heatplan(&["import", s(&maps().join("den101d.map")), "--size", "128", "--out", s(&out), "--json"]);
+    let rep: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(rep["obstaclesOpened"], 0.0, "{rep}");
+    assert!(!rep["warnings"].to_string().contains("erased"), "{rep}");
+}
+
 // ---------------------------------------------------------------------------------------------
 // The sample maps plan
 

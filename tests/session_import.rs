@@ -49,7 +49,7 @@ fn a_ros_yaml_and_its_image_import_into_the_session() {
     assert!(m.success_rate.unwrap() >= 0.995 && m.stranded == 0, "{m:?}");
     // The same report as JSON, in the page's names.
     let v = serde_json::to_value(&report).unwrap();
-    for k in ["sourceSize", "outputSize", "cellM", "freeClosed", "components", "goals", "starts", "warnings"] {
+    for k in ["sourceSize", "outputSize", "cellM", "freeClosed", "obstaclesOpened", "components", "goals", "starts", "warnings"] {
         assert!(v.get(k).is_some(), "no {k} in {v}");
     }
 }

@@ -154,7 +154,8 @@ export function resamplingText(eng) {
 
 /**
  * The report of a map file import, in words: the library's numbers (source and output sizes,
- * cell size, the free space the resampling closed, the automatic goal, warnings).
+ * cell size, the free space the resampling closed and the obstacles it erased, the automatic goal,
+ * warnings).
  */
 export function importText(report, name) {
   if (!report) return '';
@@ -167,6 +168,7 @@ export function importText(report, name) {
   else if (sw && w && sw > w) parts.push(`a cell is ${fmt(Math.round((sw / w) * 100) / 100)} source pixels wide`);
   else if (sw && w && sw < w) parts.push(`a source pixel is ${fmt(Math.round((w / sw) * 100) / 100)} cells wide`);
   if (typeof r.freeClosed === 'number') parts.push(`the resampling closed ${(100 * r.freeClosed).toFixed(r.freeClosed && r.freeClosed < 0.01 ? 2 : 1)}% of the free space`);
+  if (r.obstaclesOpened > 0) parts.push(`and erased ${(100 * r.obstaclesOpened).toFixed(r.obstaclesOpened < 0.01 ? 2 : 1)}% of the obstacle pixels`);
   if (typeof r.unknownPixels === 'number' && r.unknownPixels) parts.push(`${fmt(r.unknownPixels)} unknown pixels`);
   const auto = (r.goals || []).filter((g) => g.automatic).length;
   if (auto) parts.push(`goal placed automatically in the largest open area`);
