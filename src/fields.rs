@@ -1,12 +1,15 @@
 //! Field sources: which score field a run plans on, and how it is computed for a scene.
 //!
-//! The exact insulator heat kernel and the plain Gaussian kernel are computed from the map and
-//! the goals; the learned field reads the rendered image alone (see [`crate::model`]).
+//! The exact insulator heat kernel's field is assembled here from its parts: the heat
+//! ([`crate::heat`]), its score ([`crate::score`]) and the far field ([`crate::geodesic`]). The
+//! plain Gaussian kernel is computed from the goals alone; the learned field reads the rendered
+//! image alone (see [`crate::model`]).
 
-use crate::heat;
+use crate::geodesic;
+use crate::heat::{self, HeatLevels};
 use crate::map::{Grid, Map, Scene};
 use crate::params::{LEVELS, SIZE};
-use crate::score::{bilinear, ScoreGrid};
+use crate::score::{self, bilinear, ScoreGrid};
 
 /// The score fields a planner can use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -57,12 +60,107 @@ impl FieldKind {
 /// Fields that need only the scene (no network).
 pub fn analytic_field(kind: FieldKind, scene: &Scene) -> Option<ScoreGrid> {
     match kind {
-        FieldKind::Exact => Some(heat::exact_field(scene)),
-        FieldKind::ExactNeumann => Some(heat::exact_neumann_field(scene)),
-        FieldKind::Gaussian => Some(heat::gaussian_field(scene)),
+        FieldKind::Exact => Some(exact_field(scene)),
+        FieldKind::ExactNeumann => Some(exact_neumann_field(scene)),
+        FieldKind::Gaussian => Some(gaussian_field(scene)),
         FieldKind::Learned | FieldKind::LearnedGaussian => None,
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// The fields of the scene alone: the heat kernel's (solve, score, far field) and the Gaussian
+
+/// [`exact_field`] with the given solver options.
+pub fn exact_field_with(scene: &Scene, opts: &heat::SolverOptions) -> ScoreGrid {
+    field_of(&scene.map, &scene.goals, &heat::solve_with(&scene.map, &scene.goals, opts))
+}
+
+/// The exact field of solved heat: the score of each level ([`score::score_fields`]), completed by the
+/// heat kernel's far-field limit where the heat is below the solver's resolution
+/// ([`crate::geodesic`], `docs/method.md` §4a).
+pub fn field_of(map: &Map, goals: &[[f32; 2]], heat: &HeatLevels) -> ScoreGrid {
+    let mut field = score::score_fields(map, heat);
+    geodesic::complete(map, goals, heat, &mut field);
+    field
+}
+
+/// The `exact-neumann` field of solved heat (`docs/method.md` §4b): the Neumann score of every
+/// level ([`score::neumann_score_from_heat`]; below
+/// [`crate::params::FREE_BLUR_FROM_LEVEL`], of the paper's smoothed heat), completed by the far
+/// field as [`field_of`].
+pub fn neumann_field_of(map: &Map, goals: &[[f32; 2]], heat: &HeatLevels) -> ScoreGrid {
+    let (grid, insulators) = (map.grid(), map.insulators());
+    let weight = score::free_weight(grid, insulators);
+    let levels = (0..LEVELS)
+        .map(|i| {
+            let u = heat.smoothed(i);
+            if i < crate::params::FREE_BLUR_FROM_LEVEL {
+                score::neumann_differences(grid, u, insulators)
+            } else {
+                score::neumann_differences(grid, &score::renormalised(u, &weight, insulators), insulators)
+            }
+        })
+        .collect();
+    let mut field = ScoreGrid::from_levels(grid, levels);
+    geodesic::complete(map, goals, heat, &mut field);
+    field
+}
+
+/// The `exact-neumann` field of a scene ([`neumann_field_of`]).
+pub fn exact_neumann_field(scene: &Scene) -> ScoreGrid {
+    neumann_field_of(&scene.map, &scene.goals, &heat::solve(&scene.map, &scene.goals))
+}
+
+/// The score of the solved heat alone, without the far field: the training target of the
+/// shipped weights (`pretrained/MODEL_CARD.md`), kept so that their training reproduces.
+pub fn solved_field(scene: &Scene) -> ScoreGrid {
+    score::score_fields(&scene.map, &heat::solve(&scene.map, &scene.goals))
+}
+
+/// The exact heat-kernel field of a scene: solve, smooth, take the score, complete the far
+/// field ([`field_of`]).
+pub fn exact_field(scene: &Scene) -> ScoreGrid {
+    exact_field_with(scene, &heat::SolverOptions::default())
+}
+
+/// The exact field with the heat of the plain explicit loop ([`heat::reference`]) and no far
+/// field: the ground truth of the tests and the baseline of the benchmarks.
+pub fn exact_field_by_plain_loop(scene: &Scene) -> ScoreGrid {
+    score::score_fields(&scene.map, &heat::reference::solve(&scene.map, &scene.goals))
+}
+
+/// The plain Gaussian field (no insulators): the analytic score of an equal-weight mixture of
+/// isotropic Gaussians of std sigma_i at the goals, evaluated at cell centres. This is the
+/// baseline kernel of the paper's "Gaussian diffusion".
+pub fn gaussian_field(scene: &Scene) -> ScoreGrid {
+    let g = scene.map.grid();
+    let scale = g.scale();
+    let mut grid = ScoreGrid::zeros(g);
+    if scene.goals.is_empty() {
+        return grid;
+    }
+    for i in 0..LEVELS {
+        let s2 = scale.sigma_px(i) * scale.sigma_px(i);
+        for (c, v) in grid.level_mut(i).iter_mut().enumerate() {
+            let p = g.centre(c);
+            // Log-sum-exp weights for stability far from every goal.
+            let logw: Vec<f32> = scene.goals.iter().map(|g| -((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2)).collect();
+            let m = logw.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+            let (mut num, mut den) = ([0.0f32; 2], 0.0f32);
+            for (g, lw) in scene.goals.iter().zip(&logw) {
+                let w = (lw - m).exp();
+                num[0] += w * (g[0] - p[0]) / s2;
+                num[1] += w * (g[1] - p[1]) / s2;
+                den += w;
+            }
+            *v = [num[0] / den, num[1] / den];
+        }
+    }
+    grid
+}
+
+// ---------------------------------------------------------------------------------------------
+// The learned field on maps of any size
 
 /// How a map of another size was shown to the network, which was trained on 64 x 64 images:
 /// the map is pooled to 64 cells on its longer side (a network cell is an obstacle when any map

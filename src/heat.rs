@@ -10,10 +10,12 @@
 //! power to 1e-9. One three-term recurrence serves all ten levels: about 680 sweeps in all.
 //! On large maps the widest levels continue on a grid of 2 x 2 blocks ([`coarse`]).
 //! [`reference`] keeps the plain explicit loop for tests and benchmarks.
+//!
+//! The heat is all this module makes: its score is [`crate::score`]'s, and the fields a run plans
+//! on are assembled in [`crate::fields`].
 
 use crate::map::{Grid, Map, Scene};
 use crate::params::LEVELS;
-use crate::score::ScoreGrid;
 
 mod coarse;
 pub use coarse::{COARSE_MIN_SIDE, COARSE_SIGMA_PX};
@@ -837,9 +839,9 @@ impl Exchange {
     fn swap(&self, _: usize, _: usize, _: (usize, usize), _: usize, _: [&mut [f32]; 2]) {}
 }
 
-/// The instruction set the sweeps run with.
+/// The instruction set the sweeps (and the score's loops, [`crate::score::score_fields`]) run with.
 #[derive(Clone, Copy)]
-enum Isa {
+pub(crate) enum Isa {
     #[cfg(target_arch = "x86_64")]
     Avx512,
     #[cfg(target_arch = "x86_64")]
@@ -848,7 +850,7 @@ enum Isa {
 }
 
 impl Isa {
-    fn detect(simd: Simd) -> Isa {
+    pub(crate) fn detect(simd: Simd) -> Isa {
         #[cfg(target_arch = "x86_64")]
         {
             if simd == Simd::Best && std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512vl") {
@@ -1209,14 +1211,6 @@ pub mod v0 {
         }
         out
     }
-
-    /// The exact field as computed before issue 11: levels, smoothing and score.
-    pub fn exact_field_v0(scene: &Scene) -> ScoreGrid {
-        let (map, g) = (&scene.map, scene.map.grid());
-        let raw = levels_chebyshev_v0(map, &source(map, &scene.goals));
-        let smoothed: Vec<Vec<f32>> = raw.iter().map(|u| smooth3_v0(g, u)).collect();
-        ScoreGrid::from_levels(g, smoothed.iter().map(|u| crate::score::score_from_heat(g, u, map.insulators())).collect())
-    }
 }
 
 /// [`solve`] with the given solver options.
@@ -1224,72 +1218,9 @@ pub fn solve_with(map: &Map, goals: &[[f32; 2]], opts: &SolverOptions) -> HeatLe
     HeatLevels::from_raw(map.grid(), levels_with(map, &source(map, goals), opts))
 }
 
-/// [`exact_field`] with the given solver options.
-pub fn exact_field_with(scene: &Scene, opts: &SolverOptions) -> ScoreGrid {
-    field_of(&scene.map, &scene.goals, &solve_with(&scene.map, &scene.goals, opts))
-}
-
-/// The exact field of solved heat: the score of each level ([`score_fields`]), completed by the
-/// heat kernel's far-field limit where the heat is below the solver's resolution
-/// ([`crate::geodesic`], `docs/method.md` §4a).
-pub fn field_of(map: &Map, goals: &[[f32; 2]], heat: &HeatLevels) -> ScoreGrid {
-    let mut field = score_fields(map, heat);
-    crate::geodesic::complete(map, goals, heat, &mut field);
-    field
-}
-
-/// The `exact-neumann` field of solved heat (`docs/method.md` §4b): the Neumann score of every
-/// level ([`crate::score::neumann_score_from_heat`]; below
-/// [`crate::params::FREE_BLUR_FROM_LEVEL`], of the paper's smoothed heat), completed by the far
-/// field as [`field_of`].
-pub fn neumann_field_of(map: &Map, goals: &[[f32; 2]], heat: &HeatLevels) -> ScoreGrid {
-    let (grid, insulators) = (map.grid(), map.insulators());
-    let weight = crate::score::free_weight(grid, insulators);
-    let levels = (0..LEVELS)
-        .map(|i| {
-            let u = heat.smoothed(i);
-            if i < crate::params::FREE_BLUR_FROM_LEVEL {
-                crate::score::neumann_differences(grid, u, insulators)
-            } else {
-                crate::score::neumann_differences(grid, &crate::score::renormalised(u, &weight, insulators), insulators)
-            }
-        })
-        .collect();
-    let mut field = ScoreGrid::from_levels(grid, levels);
-    crate::geodesic::complete(map, goals, heat, &mut field);
-    field
-}
-
-/// The `exact-neumann` field of a scene ([`neumann_field_of`]).
-pub fn exact_neumann_field(scene: &Scene) -> ScoreGrid {
-    neumann_field_of(&scene.map, &scene.goals, &solve(&scene.map, &scene.goals))
-}
-
-/// The score of the solved heat alone, without the far field: the training target of the
-/// shipped weights (`pretrained/MODEL_CARD.md`), kept so that their training reproduces.
-pub fn solved_field(scene: &Scene) -> ScoreGrid {
-    score_fields(&scene.map, &solve(&scene.map, &scene.goals))
-}
-
 /// Heat of all ten levels for a map and its goals (raw and smoothed).
 pub fn solve(map: &Map, goals: &[[f32; 2]]) -> HeatLevels {
     HeatLevels::from_raw(map.grid(), levels_chebyshev(map, &source(map, goals)))
-}
-
-/// Score fields of the exact insulator heat kernel (`docs/method.md` §4), all ten levels.
-pub fn score_fields(map: &Map, heat: &HeatLevels) -> ScoreGrid {
-    let grid = map.grid();
-    let mut out = ScoreGrid::zeros(grid);
-    let args = (grid, heat, map.insulators(), &mut out);
-    match Isa::detect(Simd::Best) {
-        // SAFETY: `detect` saw the features these functions are compiled for.
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { score_avx512(args) },
-        #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { score_avx2(args) },
-        Isa::Baseline => score_all(args),
-    }
-    out
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -1302,64 +1233,6 @@ fn smooth_avx512(grid: Grid, raw: &[Vec<f32>]) -> Vec<Vec<f32>> {
 #[target_feature(enable = "avx2,fma")]
 fn smooth_avx2(grid: Grid, raw: &[Vec<f32>]) -> Vec<Vec<f32>> {
     raw.iter().map(|u| smooth3_inline(grid, u)).collect()
-}
-
-type ScoreArgs<'a> = (Grid, &'a HeatLevels, &'a [bool], &'a mut ScoreGrid);
-
-#[inline(always)]
-fn score_all((grid, heat, insulators, out): ScoreArgs) {
-    let mut logu = vec![0.0f32; grid.cells()];
-    for i in 0..LEVELS {
-        score_of_level(grid, heat.smoothed(i), insulators, &mut logu, out.level_mut(i));
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
-fn score_avx512(args: ScoreArgs) {
-    score_all(args)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn score_avx2(args: ScoreArgs) {
-    score_all(args)
-}
-
-/// The exact heat-kernel field of a scene: solve, smooth, take the score, complete the far
-/// field ([`field_of`]).
-pub fn exact_field(scene: &Scene) -> ScoreGrid {
-    exact_field_with(scene, &SolverOptions::default())
-}
-
-/// The plain Gaussian field (no insulators): the analytic score of an equal-weight mixture of
-/// isotropic Gaussians of std sigma_i at the goals, evaluated at cell centres. This is the
-/// baseline kernel of the paper's "Gaussian diffusion".
-pub fn gaussian_field(scene: &Scene) -> ScoreGrid {
-    let g = scene.map.grid();
-    let scale = g.scale();
-    let mut grid = ScoreGrid::zeros(g);
-    if scene.goals.is_empty() {
-        return grid;
-    }
-    for i in 0..LEVELS {
-        let s2 = scale.sigma_px(i) * scale.sigma_px(i);
-        for (c, v) in grid.level_mut(i).iter_mut().enumerate() {
-            let p = g.centre(c);
-            // Log-sum-exp weights for stability far from every goal.
-            let logw: Vec<f32> = scene.goals.iter().map(|g| -((g[0] - p[0]).powi(2) + (g[1] - p[1]).powi(2)) / (2.0 * s2)).collect();
-            let m = logw.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
-            let (mut num, mut den) = ([0.0f32; 2], 0.0f32);
-            for (g, lw) in scene.goals.iter().zip(&logw) {
-                let w = (lw - m).exp();
-                num[0] += w * (g[0] - p[0]) / s2;
-                num[1] += w * (g[1] - p[1]) / s2;
-                den += w;
-            }
-            *v = [num[0] / den, num[1] / den];
-        }
-    }
-    grid
 }
 
 /// The 3 x 3 Gaussian smoothing ([1 2 1] / 4 in x and in y, zero outside the image). It also
@@ -1397,49 +1270,6 @@ fn smooth3_inline(grid: Grid, u: &[f32]) -> Vec<f32> {
         out[n - w + x] = 0.25 * tmp[n - 2 * w + x] + 0.5 * tmp[n - w + x];
     }
     out
-}
-
-/// ln x for positive normal f32 (Cephes' logf: the exponent, and a degree-9 polynomial of the
-/// mantissa in [sqrt(1/2), sqrt(2)); within 2 ulp of `f32::ln`). Branch-free, so a loop of it
-/// vectorises, unlike the library call.
-#[inline(always)]
-fn ln_fast(x: f32) -> f32 {
-    let bits = x.to_bits();
-    let mut e = ((bits >> 23) & 0xff) as i32 - 126;
-    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f00_0000); // in [0.5, 1)
-    let small = m < std::f32::consts::FRAC_1_SQRT_2;
-    e -= small as i32;
-    m = if small { m + m - 1.0 } else { m - 1.0 };
-    let z = m * m;
-    let mut y = 7.037_683_6e-2f32;
-    for c in
-        [-1.151_461e-1f32, 1.167_699_9e-1, -1.242_014_1e-1, 1.424_932_3e-1, -1.666_805_8e-1, 2.000_071_4e-1, -2.499_999_4e-1, 3.333_333e-1]
-    {
-        y = y * m + c;
-    }
-    let ef = e as f32;
-    y = y * m * z + ef * -2.121_944_4e-4 - 0.5 * z;
-    m + y + ef * 0.693_359_4
-}
-
-/// Score of one smoothed level into `out`, as [`crate::score::score_from_heat`] (normalise,
-/// floor at 1e-9, log, central differences, zero in insulators) with a vectorising logarithm;
-/// `logu` is scratch space of the grid's size.
-#[inline(always)]
-fn score_of_level(grid: Grid, u: &[f32], insulator: &[bool], logu: &mut [f32], out: &mut [[f32; 2]]) {
-    let n = grid.cells();
-    let w = grid.width;
-    let total: f32 = u.iter().sum();
-    let inv = if total > 0.0 { 1.0 / total } else { 0.0 };
-    for (l, &v) in logu.iter_mut().zip(u) {
-        *l = ln_fast((v * inv).max(crate::params::LOG_FLOOR));
-    }
-    // The first and last column of each row are insulators (the frame): the flat loop's
-    // neighbours that wrap around are never used.
-    let (l, r, t, b, ins) = (&logu[w - 1..n - w - 1], &logu[w + 1..n - w + 1], &logu[..n - 2 * w], &logu[2 * w..], &insulator[w..n - w]);
-    for (i, o) in out[w..n - w].iter_mut().enumerate() {
-        *o = if ins[i] { [0.0, 0.0] } else { [0.5 * (r[i] - l[i]), 0.5 * (b[i] - t[i])] };
-    }
 }
 
 /// The plain scalar explicit loop, literally the revised scheme of the paper's appendix, in
@@ -1495,11 +1325,6 @@ pub mod reference {
     /// Heat of all ten levels by the plain loop (raw and smoothed).
     pub fn solve(map: &Map, goals: &[[f32; 2]]) -> HeatLevels {
         HeatLevels::from_raw(map.grid(), levels(map, &source(map, goals)))
-    }
-
-    /// Exact field by the plain loop.
-    pub fn exact_field(scene: &Scene) -> ScoreGrid {
-        score_fields(&scene.map, &solve(&scene.map, &scene.goals))
     }
 }
 

@@ -5,6 +5,7 @@
 //! "per pixel" units (d log u / d px); the sampler converts to normalised units (x 32) and the
 //! training target is the sigma-scaled field (x sigma_i, `docs/method.md` §4).
 
+use crate::heat::{HeatLevels, Isa, Simd};
 use crate::map::{Grid, Map};
 use crate::params::{LEVELS, LOG_FLOOR};
 
@@ -205,6 +206,87 @@ pub fn score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec<[f32; 2
     out
 }
 
+/// Score fields of the exact insulator heat kernel (`docs/method.md` §4), all ten levels.
+pub fn score_fields(map: &Map, heat: &HeatLevels) -> ScoreGrid {
+    let grid = map.grid();
+    let mut out = ScoreGrid::zeros(grid);
+    let args = (grid, heat, map.insulators(), &mut out);
+    match Isa::detect(Simd::Best) {
+        // SAFETY: `detect` saw the features these functions are compiled for.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { score_avx512(args) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { score_avx2(args) },
+        Isa::Baseline => score_all(args),
+    }
+    out
+}
+
+type ScoreArgs<'a> = (Grid, &'a HeatLevels, &'a [bool], &'a mut ScoreGrid);
+
+#[inline(always)]
+fn score_all((grid, heat, insulators, out): ScoreArgs) {
+    let mut logu = vec![0.0f32; grid.cells()];
+    for i in 0..LEVELS {
+        score_of_level(grid, heat.smoothed(i), insulators, &mut logu, out.level_mut(i));
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+fn score_avx512(args: ScoreArgs) {
+    score_all(args)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn score_avx2(args: ScoreArgs) {
+    score_all(args)
+}
+
+/// ln x for positive normal f32 (Cephes' logf: the exponent, and a degree-9 polynomial of the
+/// mantissa in [sqrt(1/2), sqrt(2)); within 2 ulp of `f32::ln`). Branch-free, so a loop of it
+/// vectorises, unlike the library call.
+#[inline(always)]
+fn ln_fast(x: f32) -> f32 {
+    let bits = x.to_bits();
+    let mut e = ((bits >> 23) & 0xff) as i32 - 126;
+    let mut m = f32::from_bits((bits & 0x007f_ffff) | 0x3f00_0000); // in [0.5, 1)
+    let small = m < std::f32::consts::FRAC_1_SQRT_2;
+    e -= small as i32;
+    m = if small { m + m - 1.0 } else { m - 1.0 };
+    let z = m * m;
+    let mut y = 7.037_683_6e-2f32;
+    for c in
+        [-1.151_461e-1f32, 1.167_699_9e-1, -1.242_014_1e-1, 1.424_932_3e-1, -1.666_805_8e-1, 2.000_071_4e-1, -2.499_999_4e-1, 3.333_333e-1]
+    {
+        y = y * m + c;
+    }
+    let ef = e as f32;
+    y = y * m * z + ef * -2.121_944_4e-4 - 0.5 * z;
+    m + y + ef * 0.693_359_4
+}
+
+/// Score of one smoothed level into `out`, as [`score_from_heat`] (normalise,
+/// floor at 1e-9, log, central differences, zero in insulators) with a vectorising logarithm;
+/// `logu` is scratch space of the grid's size.
+#[inline(always)]
+fn score_of_level(grid: Grid, u: &[f32], insulator: &[bool], logu: &mut [f32], out: &mut [[f32; 2]]) {
+    let n = grid.cells();
+    let w = grid.width;
+    let total: f32 = u.iter().sum();
+    let inv = if total > 0.0 { 1.0 / total } else { 0.0 };
+    for (l, &v) in logu.iter_mut().zip(u) {
+        *l = ln_fast((v * inv).max(LOG_FLOOR));
+    }
+    // The first and last column of each row are insulators (the frame): the flat loop's
+    // neighbours that wrap around are never used.
+    let (l, r, t, b, ins) = (&logu[w - 1..n - w - 1], &logu[w + 1..n - w + 1], &logu[..n - 2 * w], &logu[2 * w..], &insulator[w..n - w]);
+    for (i, o) in out[w..n - w].iter_mut().enumerate() {
+        *o = if ins[i] { [0.0, 0.0] } else { [0.5 * (r[i] - l[i]), 0.5 * (b[i] - t[i])] };
+    }
+}
+
 /// The Neumann score of one level (`docs/method.md` §4b), an alternative discretisation of
 /// grad log u for narrow passages: the raw heat `u` smoothed by [`free_blur`] and differentiated
 /// by [`neumann_differences`]. Zero inside insulators.
@@ -215,7 +297,7 @@ pub fn score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec<[f32; 2
 /// along the corridor, and where a side passage opens the wall is missing, so log u has a
 /// spurious maximum at the mouth of every dead end. This form has neither. The
 /// `exact-neumann` field takes it on the levels from [`crate::params::FREE_BLUR_FROM_LEVEL`] up
-/// ([`crate::heat::neumann_field_of`]).
+/// ([`crate::fields::neumann_field_of`]).
 pub fn neumann_score_from_heat(grid: Grid, u: &[f32], insulator: &[bool]) -> Vec<[f32; 2]> {
     neumann_differences(grid, &free_blur(grid, u, insulator), insulator)
 }

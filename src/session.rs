@@ -606,11 +606,15 @@ impl Session {
                     None => heat::solve(&self.scene.map, &self.scene.goals),
                 };
                 let (map, goals) = (&self.scene.map, &self.scene.goals);
-                let g = if kind == FieldKind::Exact { heat::field_of(map, goals, &h) } else { heat::neumann_field_of(map, goals, &h) };
+                let g = if kind == FieldKind::Exact {
+                    crate::fields::field_of(map, goals, &h)
+                } else {
+                    crate::fields::neumann_field_of(map, goals, &h)
+                };
                 self.heat = Some(h);
                 (g, None)
             }
-            FieldKind::Gaussian => (heat::gaussian_field(&self.scene), None),
+            FieldKind::Gaussian => (crate::fields::gaussian_field(&self.scene), None),
             FieldKind::Learned => {
                 self.load_learned()?;
                 let model = self.learned.as_ref().ok_or("learned: no model")?;

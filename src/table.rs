@@ -17,7 +17,6 @@ use serde::Serialize;
 use crate::baselines::{bc, gaussian, rrt::RrtParams, Rollout};
 use crate::eval::{episode, mix_seed, planning_field, summarise, Episode, Suite, Summary};
 use crate::generate::Setting;
-use crate::heat;
 use crate::map::Scene;
 use crate::metrics::RunMetrics;
 use crate::model::LearnedField;
@@ -214,14 +213,14 @@ pub fn run_method(method: Method, ep: &Episode, nets: &Nets, protocol: &Protocol
         Ok(gaussian::plan_to_goals(&scene.map, &starts, &goals, &protocol.rrt, mix_seed(ep.seed, 2), record))
     };
     let rollout = match method {
-        Method::HeatExact => sampled(heat::exact_field(scene), protocol.heat)?,
-        Method::HeatExactRobust => sampled(heat::exact_field(scene), protocol.heat_robust)?,
+        Method::HeatExact => sampled(crate::fields::exact_field(scene), protocol.heat)?,
+        Method::HeatExactRobust => sampled(crate::fields::exact_field(scene), protocol.heat_robust)?,
         Method::HeatLearned => sampled(nets.heat.fields(&image()), protocol.heat)?,
         Method::HeatLearnedRobust => sampled(nets.heat.fields(&image()), protocol.heat_robust)?,
         Method::Gaussian => sampled(nets.gaussian.fields(&image()), protocol.langevin)?,
-        Method::GaussianAnalytic => sampled(heat::gaussian_field(scene), protocol.langevin)?,
+        Method::GaussianAnalytic => sampled(crate::fields::gaussian_field(scene), protocol.langevin)?,
         Method::GaussianRrt => goal_then_rrt(nets.gaussian.fields(&image()))?,
-        Method::GaussianRrtAnalytic => goal_then_rrt(heat::gaussian_field(scene))?,
+        Method::GaussianRrtAnalytic => goal_then_rrt(crate::fields::gaussian_field(scene))?,
         Method::Bc => {
             let raw = nets.bc.raw_from_planes(&render::input_planes(&image()), 1);
             let starts = episode_starts(scene, protocol, ep.seed)?;

@@ -4,7 +4,7 @@
 //!   [`generate::rich_random`] (rectangles, discs, strokes, L/U shapes, walls with gaps, sealed
 //!   rooms, 1-4 goals), half from the paper's distribution ([`generate::paper`], a share of them
 //!   with a sealed second goal) — rendered with [`render::render`], targets from the fast
-//!   solver [`heat::solved_field`] (the score of the solved heat, without the far field; sigma-scaled, 20 planes),
+//!   solver [`crate::fields::solved_field`] (the score of the solved heat, without the far field; sigma-scaled, 20 planes),
 //!   or with `far_field_cap` the planner's exact field, the far field included ([`far_field_target`]).
 //! - Loss: dense MSE over free (non-insulator) cells. The insulator mask is known at training
 //!   time only for the loss; the network sees only the image.
@@ -279,10 +279,10 @@ pub fn example_with(scene: &Scene, render_seed: u64, kind: Target, far_field_cap
     let input = render::input_planes(&img);
     let target = match kind {
         Target::Heat => match far_field_cap {
-            None => heat::solved_field(scene).to_sigma_scaled(),
+            None => crate::fields::solved_field(scene).to_sigma_scaled(),
             Some(cap) => far_field_target(scene, cap),
         },
-        Target::Gaussian => heat::gaussian_field(scene).to_sigma_scaled(),
+        Target::Gaussian => crate::fields::gaussian_field(scene).to_sigma_scaled(),
         Target::Bc => bc::expert_target(scene, mix(render_seed, 0xbc)),
     };
     let mask = match kind {
@@ -294,16 +294,16 @@ pub fn example_with(scene: &Scene, render_seed: u64, kind: Target, far_field_cap
 
 /// The planner's exact field as a training target (sigma-scaled, 20 planes): the solved score
 /// where the heat is resolved, and the heat kernel's far-field limit `-(d / sigma^2) grad d`
-/// where it is not ([`heat::field_of`], `docs/method.md` §4a). The far field grows with the
+/// where it is not ([`crate::fields::field_of`], `docs/method.md` §4a). The far field grows with the
 /// geodesic distance d (to d / sigma_i, sigma-scaled: 60 at the narrowest level across a
 /// winding 64 x 64 map), so its cells are capped at `cap` times the level's output scale
 /// ([`Target::output_scale`]); the direction is kept. The solved cells are left as they are.
 pub fn far_field_target(scene: &Scene, cap: f32) -> Vec<f32> {
     let (map, goals) = (&scene.map, &scene.goals);
     let levels = heat::solve(map, goals);
-    let solved = heat::score_fields(map, &levels);
+    let solved = crate::score::score_fields(map, &levels);
     let mut field = solved.clone();
-    crate::geodesic::complete(map, goals, &levels, &mut field); // = heat::field_of
+    crate::geodesic::complete(map, goals, &levels, &mut field); // = crate::fields::field_of
     for (i, scale) in Target::Heat.output_scale().into_iter().enumerate() {
         let limit = cap * scale / map.scale().sigma_px(i); // per px
         for (f, s) in field.level_mut(i).iter_mut().zip(solved.level(i)) {

@@ -3,7 +3,6 @@
 
 use heatplan::baselines::{bc, gaussian, rrt::RrtParams};
 use heatplan::generate::{self, Setting};
-use heatplan::heat;
 use heatplan::map::{Map, Scene};
 use heatplan::params::{OnCollision, SamplerParams, BC_STEPS, CELLS, SIZE, SUCCESS_RADIUS_PX};
 use heatplan::sampler::Sampler;
@@ -112,7 +111,7 @@ fn one_goal_free_space() -> Scene {
 #[test]
 fn plain_langevin_samples_the_finest_gaussian_and_the_final_step_lands_on_the_goal() {
     let scene = one_goal_free_space();
-    let field = heat::gaussian_field(&scene);
+    let field = heatplan::fields::gaussian_field(&scene);
     let g = scene.goals[0];
     let run = |eps: f32, final_denoise: bool| {
         let params = SamplerParams { eps, final_denoise, ..SamplerParams::langevin(OnCollision::Reject) };

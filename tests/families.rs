@@ -53,7 +53,7 @@ fn the_exact_field_plans_the_winding_families() {
     use heatplan::params::{OnCollision, SamplerParams};
     for f in [Family::Serpentine, Family::Maze, Family::Rooms] {
         let ep = episode(Suite::Family(f), 7, 1);
-        let field = heatplan::heat::exact_field(&ep.scene);
+        let field = heatplan::fields::exact_field(&ep.scene);
         let m = heatplan::eval::run_scene(&ep.scene, &field, 60, SamplerParams::robust(OnCollision::Reject), ep.seed).unwrap();
         assert!(m.success_rate.unwrap() > 0.8, "{}: exact field success {:?}", f.name(), m.success_rate);
         assert_eq!(m.collision_rate, 0.0, "{}: reject rule let a particle into a wall", f.name());

@@ -6,7 +6,7 @@ use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
 use heatplan::import::{
-    self, crop, detect_format, compare_resampled, load_path, parse_image, parse_movingai, parse_ros_yaml, resample, ros_occupancy,
+    self, compare_resampled, crop, detect_format, load_path, parse_image, parse_movingai, parse_ros_yaml, resample, ros_occupancy,
     target_size, Format, ImportError, ImportOptions, Occupancy, Pool, Target, Unknown,
 };
 use proptest::prelude::*;

@@ -2,7 +2,6 @@
 //! reproducible training, and the field accuracy of the shipped model on fixed maps.
 
 use heatplan::generate::{self, Setting};
-use heatplan::heat;
 use heatplan::model::unet::{UNet, UNetConfig};
 use heatplan::model::weights::{self, Precision};
 use heatplan::model::{device, LearnedField, PRETRAINED_BPK};
@@ -27,7 +26,7 @@ fn mean_cosine(field: &LearnedField, scenes: &[(heatplan::map::Scene, u64)]) -> 
     let mut per = [0.0; LEVELS];
     for (scene, seed) in scenes {
         let learned = field.fields(&render::render(scene, *seed));
-        let exact = heat::solved_field(scene);
+        let exact = heatplan::fields::solved_field(scene);
         let c = train::field_cosine(&learned, &exact, &train::reachable_free_cells(scene));
         for l in 0..LEVELS {
             per[l] += c[l] / scenes.len() as f64;
@@ -551,8 +550,8 @@ fn the_far_field_target_is_the_planners_field_capped_where_the_heat_is_unresolve
     let scene = heatplan::families::episode(3, heatplan::families::Family::Serpentine);
     let cap = 3.0;
     let target = train::far_field_target(&scene, cap);
-    let solved = heat::solved_field(&scene).to_sigma_scaled();
-    let planner = heat::exact_field(&scene).to_sigma_scaled();
+    let solved = heatplan::fields::solved_field(&scene).to_sigma_scaled();
+    let planner = heatplan::fields::exact_field(&scene).to_sigma_scaled();
     let scale = train::Target::Heat.output_scale();
     let (mut far, mut capped) = ([0usize; LEVELS], 0);
     for l in 0..LEVELS {

@@ -3,6 +3,12 @@
 
 use crate::params::{sigma_px, LEVELS};
 
+/// Typical size (RMS over free cells of random training maps) of each level's sigma-scaled
+/// target. The head predicts the target divided by this scale, so every level's output is O(1)
+/// and the training loss weighs the ten levels equally (with the raw sigma-scaled MSE, the wall
+/// spikes of the top level, up to 500, would outweigh the level-0 field, RMS 1.8, 100 to 1).
+pub const LEVEL_SCALE: [f32; LEVELS] = [1.8, 2.15, 2.75, 3.6, 4.85, 6.5, 8.4, 10.9, 14.1, 17.8];
+
 /// What the network learns to predict (one U-net architecture for all three).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -29,12 +35,12 @@ impl Target {
 
     /// Typical size (RMS over the loss cells of random maps) of each level's target. The head
     /// predicts the target divided by it, so every output is O(1) and the training loss weighs
-    /// the ten levels equally. For the heat kernel it is [`super::unet::LEVEL_SCALE`]; the
+    /// the ten levels equally. For the heat kernel it is [`LEVEL_SCALE`]; the
     /// Gaussian target `(goal - x) / sigma_i` is about 20 px / sigma_i; the expert's unit step
     /// has components of RMS about 0.7 px at every level.
     pub fn output_scale(self) -> [f32; LEVELS] {
         match self {
-            Target::Heat => super::unet::LEVEL_SCALE,
+            Target::Heat => LEVEL_SCALE,
             Target::Gaussian => std::array::from_fn(|i| 20.0 / sigma_px(i)),
             Target::Bc => [0.7; LEVELS],
         }

@@ -45,12 +45,6 @@ pub const Y_PLANE: usize = 4;
 /// Output channels: (dx, dy) for each of the ten levels.
 pub const OUT_CHANNELS: usize = 2 * LEVELS;
 
-/// Typical size (RMS over free cells of random training maps) of each level's sigma-scaled
-/// target. The head predicts the target divided by this scale, so every level's output is O(1)
-/// and the training loss weighs the ten levels equally (with the raw sigma-scaled MSE, the wall
-/// spikes of the top level, up to 500, would outweigh the level-0 field, RMS 1.8, 100 to 1).
-pub const LEVEL_SCALE: [f32; LEVELS] = [1.8, 2.15, 2.75, 3.6, 4.85, 6.5, 8.4, 10.9, 14.1, 17.8];
-
 /// Iterations of the recurrent stage when a weight file does not say otherwise.
 pub const RECUR_ITERS: usize = 40;
 
@@ -282,7 +276,7 @@ impl UNet {
     }
 
     /// The head's output before the per-level output scale (the target divided by
-    /// [`crate::model::Target::output_scale`]; [`LEVEL_SCALE`] for the heat kernel).
+    /// [`crate::model::Target::output_scale`]; [`super::target::LEVEL_SCALE`] for the heat kernel).
     /// The coordinate planes are appended here.
     pub fn forward_normalized(&self, rgb: Tensor<4>) -> Tensor<4> {
         let [b, _, _, _] = rgb.dims();
