@@ -337,6 +337,29 @@ async function main() {
         assert.equal(Math.max(s.width, s.height), 256);
       });
 
+      await check('a pooling that erases the walls says so: maze512-4-0 at 128 under majority loses every wall, and the page says how many', async () => {
+        const before = { pool: await page.inputValue('#import-pool'), size: await page.inputValue('#import-size') };
+        const details = 'details.import-options';
+        const wasOpen = await page.evaluate((d) => document.querySelector(d).open, details);
+        await page.evaluate((d) => { document.querySelector(d).open = true; }, details);
+        await page.selectOption('#import-pool', 'majority');
+        await page.selectOption('#import-size', '128');
+        try {
+          await page.setInputFiles('#import', { name: 'maze512-4-0.map', mimeType: 'application/octet-stream', buffer: fs.readFileSync(`${MAPS}maze512-4-0.map`) });
+          await page.waitForFunction(() => /Imported maze512-4-0\.map/.test(window.heatplan.statusText()), null, { timeout: 60000 });
+          const s = await page.evaluate(() => window.heatplan.state());
+          assert.equal(s.importReport.obstaclesOpened, 1);
+          const status = await page.evaluate(() => window.heatplan.statusText());
+          log('status:', status);
+          assert.match(status, /erased 100\.0% of the obstacle pixels/);
+          assert.match(status, /--pool any keeps every wall/);
+        } finally {
+          await page.selectOption('#import-pool', before.pool);
+          await page.selectOption('#import-size', before.size);
+          await page.evaluate(([d, open]) => { document.querySelector(d).open = open; }, [details, wasOpen]);
+        }
+      });
+
       await check('the 8 px maze at 256: the Neumann score plans its 2-cell corridors, all but a few with the drift clipped per axis; the paper\'s score does not', async () => {
         await page.selectOption('#field', 'exact-neumann');
         const v = await planVersion(page);

@@ -167,8 +167,9 @@ export function importText(report, name) {
   if (r.cellM) parts.push(`a cell is ${fmt(Math.round(r.cellM * 1000) / 1000)} m`);
   else if (sw && w && sw > w) parts.push(`a cell is ${fmt(Math.round((sw / w) * 100) / 100)} source pixels wide`);
   else if (sw && w && sw < w) parts.push(`a source pixel is ${fmt(Math.round((w / sw) * 100) / 100)} cells wide`);
-  if (typeof r.freeClosed === 'number') parts.push(`the resampling closed ${(100 * r.freeClosed).toFixed(r.freeClosed && r.freeClosed < 0.01 ? 2 : 1)}% of the free space`);
-  if (r.obstaclesOpened > 0) parts.push(`and erased ${(100 * r.obstaclesOpened).toFixed(r.obstaclesOpened < 0.01 ? 2 : 1)}% of the obstacle pixels`);
+  const pct = (x) => (100 * x).toFixed(x && x < 0.01 ? 2 : 1);
+  const erased = r.obstaclesOpened > 0 ? ` and erased ${pct(r.obstaclesOpened)}% of the obstacle pixels` : '';
+  if (typeof r.freeClosed === 'number') parts.push(`the resampling closed ${pct(r.freeClosed)}% of the free space${erased}`);
   if (typeof r.unknownPixels === 'number' && r.unknownPixels) parts.push(`${fmt(r.unknownPixels)} unknown pixels`);
   const auto = (r.goals || []).filter((g) => g.automatic).length;
   if (auto) parts.push(`goal placed automatically in the largest open area`);
