@@ -105,6 +105,10 @@ impl Scale {
     pub fn success_radius_px(&self) -> f32 {
         SUCCESS_RADIUS_PX * self.s
     }
+    /// Goals closer than this may merge into one peak ([`GOALS_MERGE_PX`] s px).
+    pub fn goals_merge_px(&self) -> f32 {
+        GOALS_MERGE_PX * self.s
+    }
 }
 
 /// Explicit steps of level `i` on the paper's map.
@@ -144,6 +148,13 @@ pub const TRAINED_MAX_GOALS: usize = 4;
 
 /// Success radius around a goal, px (0.1563 normalised).
 pub const SUCCESS_RADIUS_PX: f32 = 5.0;
+
+/// Two goals in sight of each other and closer than this (px on the paper's map, scaled with
+/// the map: [`Scale::goals_merge_px`]) are warned about: at the narrowest level (std 5 px) their
+/// peaks all but merge, and particles may settle between them, outside both success radii. Measured
+/// on the map families (README, "What the worst episodes are made of"): every episode in which
+/// the exact field plans under 95% has two goals 10 to 14 px apart.
+pub const GOALS_MERGE_PX: f32 = 14.0;
 /// Std of the goal normals of the KL estimator, normalised units.
 pub const KL_STD: f32 = 0.1563;
 

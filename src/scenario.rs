@@ -585,6 +585,21 @@ pub fn goal_warnings(scene: &Scene) -> Vec<String> {
             out.push(format!("{at} is closer than {CLEARANCE_PX} px to an obstacle (training goals keep at least {CLEARANCE_PX} px)"));
         }
     }
+    let merge = map.scale().goals_merge_px();
+    for (i, &a) in scene.goals.iter().enumerate() {
+        for (j, &b) in scene.goals.iter().enumerate().skip(i + 1) {
+            let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            let same = map.goal_component(a).is_some() && map.goal_component(a) == map.goal_component(b);
+            if d < merge && same && !map.segment_hits_obstacle(a, b) {
+                out.push(format!(
+                    "goals[{i}] and goals[{j}] are {d:.1} px apart: at the narrowest heat level (std {:.0} px) their peaks all but merge, \
+                     and particles may settle between them, outside both success radii ({:.0} px); keep goals {merge:.0} px apart",
+                    map.scale().sigma_px(0),
+                    map.scale().success_radius_px()
+                ));
+            }
+        }
+    }
     if scene.goals.len() > TRAINED_MAX_GOALS {
         out.push(format!("goals: {} goals; the network was trained with at most {TRAINED_MAX_GOALS}", scene.goals.len()));
     }

@@ -259,6 +259,30 @@ fn warnings_for_unreachable_goals() {
 }
 
 #[test]
+fn goals_too_close_to_tell_apart_are_warned_about_and_do_plan_badly() {
+    // 11 px apart in the open: the warning, and the plan shows why (particles between them).
+    let close = replacing("goals", "[[30.5, 32.5], [41.5, 32.5]]");
+    let w = parse(&close).unwrap().validate().unwrap();
+    assert!(w.iter().any(|m| m.contains("goals[0] and goals[1] are 11.0 px apart") && m.contains("keep goals 14 px apart")), "{w:?}");
+    let loaded = heatplan::scenario::load(close.as_bytes()).unwrap();
+    let params = heatplan::params::SamplerParams::robust(heatplan::params::OnCollision::Reject);
+    let field = heatplan::fields::exact_field(&loaded.scene);
+    let m = heatplan::eval::run_scene(&loaded.scene, &field, 200, params, 1).unwrap();
+    assert!(m.success_rate.unwrap() < 0.9, "two goals 11 px apart plan {:?}", m.success_rate);
+    // 20 px apart: no warning, and they plan.
+    let apart = replacing("goals", "[[26.5, 32.5], [46.5, 32.5]]");
+    assert!(parse(&apart).unwrap().validate().unwrap().is_empty());
+    let loaded = heatplan::scenario::load(apart.as_bytes()).unwrap();
+    let field = heatplan::fields::exact_field(&loaded.scene);
+    let m = heatplan::eval::run_scene(&loaded.scene, &field, 200, params, 1).unwrap();
+    assert!(m.success_rate.unwrap() > 0.99, "two goals 20 px apart plan {:?}", m.success_rate);
+    // 11 px apart with a wall between them (open at both ends): their heat does not merge.
+    let walled = close.replace(r#""obstacles":[]"#, r#""obstacles":[{"rect":[35,10,1,44]}]"#);
+    let w = parse(&walled).unwrap().validate().unwrap();
+    assert!(!w.iter().any(|m| m.contains("px apart")), "{w:?}");
+}
+
+#[test]
 fn start_points_with_a_problem_are_listed_one_by_one_up_to_three_then_in_one_line() {
     // A box from (5, 5) to (15, 15), a sealed room in the corner (x, y >= 50) and the goal at (32, 32).
     let obstacles = r#""obstacles":[{"rect":[5,5,10,10]},{"rect":[48,48,2,16]},{"rect":[48,48,16,2]}]"#;
