@@ -319,3 +319,13 @@ fn the_exact_and_the_neumann_field_are_the_librarys_and_share_the_heat() {
     s.set_drift_clip_per_axis(true);
     assert_eq!(s.params(), SamplerParams { drift_clip_per_axis: true, ..SamplerParams::robust(OnCollision::Reject) });
 }
+
+#[test]
+fn the_page_is_told_when_two_drawn_goals_are_too_close_to_tell_apart() {
+    let mut s = Session::new();
+    s.set_map(cells(|_, _| false), vec![[30.5, 32.5], [41.5, 32.5]], Starts::Anywhere).unwrap();
+    let w = s.warnings().unwrap();
+    assert!(w.iter().any(|m| m.contains("goals[0] and goals[1] are 11.0 px apart")), "{w:?}");
+    s.set_map(cells(|_, _| false), vec![[26.5, 32.5], [46.5, 32.5]], Starts::Anywhere).unwrap();
+    assert!(s.warnings().unwrap().is_empty());
+}
