@@ -215,7 +215,6 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
     }
 }
 
-/// The exact field with each idea switched off, interleaved with the default, at one size.
 /// The exact field as computed before issue 11 (the ablation's first row): the solver of then
 /// ([`heat::v0`]), its smoothing and the paper's score.
 fn field_v0(scene: &heatplan::map::Scene) -> heatplan::score::ScoreGrid {
@@ -225,6 +224,7 @@ fn field_v0(scene: &heatplan::map::Scene) -> heatplan::score::ScoreGrid {
     heatplan::score::ScoreGrid::from_levels(g, levels)
 }
 
+/// The exact field with each idea switched off, interleaved with the default, at one size.
 fn bench_ablation(a: &BenchArgs, side: usize) -> Vec<AblationRow> {
     let scene = heat::bench_scene(side);
     let d = SolverOptions::default();
