@@ -9,6 +9,7 @@ use heatplan::eval::Suite;
 use heatplan::heat::{self, Simd, SolverOptions};
 use heatplan::params::SamplerParams;
 use heatplan::sampler::Sampler;
+use heatplan::{fields, score};
 use serde::Serialize;
 
 #[derive(clap::Args)]
@@ -178,9 +179,9 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
     let default = SolverOptions::default();
     let one = SolverOptions { threads: 1, ..default };
     let workers = heat::workers(&default, scene.map.grid());
-    let mut exact = || drop(std::hint::black_box(heatplan::fields::exact_field(&scene)));
-    let mut neumann = || drop(std::hint::black_box(heatplan::fields::exact_neumann_field(&scene)));
-    let mut one_worker = || drop(std::hint::black_box(heatplan::fields::exact_field_with(&scene, &one)));
+    let mut exact = || drop(std::hint::black_box(fields::exact_field(&scene)));
+    let mut neumann = || drop(std::hint::black_box(fields::exact_neumann_field(&scene)));
+    let mut one_worker = || drop(std::hint::black_box(fields::exact_field_with(&scene, &one)));
     let (exact, neumann_ms, one_worker_ms) = if workers > 1 {
         let t = interleaved(runs, &mut [&mut exact, &mut neumann, &mut one_worker]);
         (t[0], t[1].0, Some(t[2].0))
@@ -194,7 +195,7 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
         let plain_runs = runs_at((a.runs / 5).max(3), side, 1);
         let pb = super::progress(plain_runs as u64, &format!("plain {side}"));
         let t = median_ms(plain_runs, || {
-            std::hint::black_box(heatplan::fields::exact_field_by_plain_loop(&scene));
+            std::hint::black_box(fields::exact_field_by_plain_loop(&scene));
             pb.inc(1);
         });
         pb.finish_and_clear();
@@ -217,11 +218,11 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
 
 /// The exact field as computed before issue 11 (the ablation's first row): the solver of then
 /// ([`heat::v0`]), its smoothing and the paper's score.
-fn field_v0(scene: &heatplan::map::Scene) -> heatplan::score::ScoreGrid {
+fn field_v0(scene: &heatplan::map::Scene) -> score::ScoreGrid {
     let (map, g) = (&scene.map, scene.map.grid());
     let raw = heat::v0::levels_chebyshev_v0(map, &heat::source(map, &scene.goals));
-    let levels = raw.iter().map(|u| heatplan::score::score_from_heat(g, &heat::v0::smooth3_v0(g, u), map.insulators())).collect();
-    heatplan::score::ScoreGrid::from_levels(g, levels)
+    let levels = raw.iter().map(|u| score::score_from_heat(g, &heat::v0::smooth3_v0(g, u), map.insulators())).collect();
+    score::ScoreGrid::from_levels(g, levels)
 }
 
 /// The exact field with each idea switched off, interleaved with the default, at one size.
@@ -246,7 +247,7 @@ fn bench_ablation(a: &BenchArgs, side: usize) -> Vec<AblationRow> {
         .iter()
         .map(|(_, o)| -> Box<dyn FnMut()> {
             match *o {
-                Some(o) => Box::new(move || drop(std::hint::black_box(heatplan::fields::exact_field_with(scene, &o)))),
+                Some(o) => Box::new(move || drop(std::hint::black_box(fields::exact_field_with(scene, &o)))),
                 None => Box::new(move || drop(std::hint::black_box(field_v0(scene)))),
             }
         })
@@ -267,24 +268,24 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     // Warm up (the first milliseconds of a process run slower: page faults, clock ramp-up).
     let warm = Instant::now();
     while warm.elapsed().as_secs_f64() < 0.3 {
-        std::hint::black_box(heatplan::fields::exact_field(&scenes[0]));
+        std::hint::black_box(fields::exact_field(&scenes[0]));
     }
     let mut k = 0;
     let solver_ms = median_ms(a.runs, || {
-        std::hint::black_box(heatplan::fields::exact_field(&scenes[k % scenes.len()]));
+        std::hint::black_box(fields::exact_field(&scenes[k % scenes.len()]));
         k += 1;
     });
     let plain_runs = (a.runs / 5).max(3);
     let pb = super::progress(plain_runs as u64, "plain loop");
     let plain_loop_ms = median_ms(plain_runs, || {
-        std::hint::black_box(heatplan::fields::exact_field_by_plain_loop(&scenes[k % scenes.len()]));
+        std::hint::black_box(fields::exact_field_by_plain_loop(&scenes[k % scenes.len()]));
         k += 1;
         pb.inc(1);
     });
     pb.finish_and_clear();
     let sizes: Vec<SizeBench> = a.sizes.iter().map(|&s| bench_size(a, s)).collect();
     let ablation: Vec<AblationRow> = if a.ablation { a.sizes.iter().flat_map(|&s| bench_ablation(a, s)).collect() } else { Vec::new() };
-    let field = heatplan::fields::exact_field(&scenes[0]);
+    let field = fields::exact_field(&scenes[0]);
     let mut sampler = Sampler::new(&scenes[0], 10_000, SamplerParams::robust(heatplan::params::OnCollision::Reject), 1)?;
     let sampler_step_10k_ms = median_ms(a.runs, || sampler.step(&field, &scenes[0].map));
     let learned = bench_learned(a.runs, &scenes[0]);
