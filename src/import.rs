@@ -1310,7 +1310,7 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
         warnings.push(format!(
             "the free space falls apart: the starts' component has {} of the {free} free cells ({:.1}%), in {n} components; \
              the resampling ({:.1}% of the free space closed) or the radius closed the passages between them; \
-             import at a larger --size, with --pool nearest or with a smaller --radius",
+             import at a larger --size, with a smaller --radius or with --pool nearest (which can erase thin walls: the report's opened line says how many)",
             sizes[best],
             100.0 * sizes[best] as f64 / free as f64,
             100.0 * closed.fraction
