@@ -75,11 +75,15 @@ async function main() {
     }), null, { timeout: 120000, polling: 200 });
 
     await check('view="compare": field B runs beside the map, the angle map has its summary', async () => {
-      await page.waitForFunction(() => {
-        const c = document.getElementById('cmp').state().teach.compare;
-        return c.ready && c.summary && c.drawnLevel !== null && c.iterationsB > 0;
+      // The state is taken in the same poll that finds it ready: the summary is the angle map's
+      // at the slider's level, which follows the run, so a later read can find a level whose
+      // angle map is still being computed (summary null).
+      const ready = await page.waitForFunction(() => {
+        const s = document.getElementById('cmp').state();
+        const c = s.teach.compare;
+        return c.ready && c.summary && c.drawnLevel !== null && c.iterationsB > 0 ? s : false;
       }, null, { timeout: 120000, polling: 200 });
-      const s = await state(page, 'cmp');
+      const s = await ready.jsonValue();
       log('compare', JSON.stringify({ a: s.teach.compare.a, b: s.teach.compare.b, summary: s.teach.compare.summary }));
       assert.equal(s.view, 'compare');
       assert.equal(s.teach.view, 'compare');
