@@ -5,6 +5,7 @@
 #![allow(clippy::needless_range_loop)] // cells are addressed by index across several grids
 
 use heatplan::eval::planning_field;
+use heatplan::fields;
 use heatplan::geodesic;
 use heatplan::heat;
 use heatplan::map::{Grid, Map, Scene};
@@ -81,7 +82,7 @@ fn the_far_field_leads_along_a_serpentine_where_the_heat_is_unresolved() {
     let scene = Scene::new(map.clone(), vec![goal]);
     let h = heat::solve(&map, &scene.goals);
     let solved = heatplan::score::score_fields(&map, &h);
-    let field = heatplan::fields::exact_field(&scene);
+    let field = fields::exact_field(&scene);
     let d = geodesic::distance(&map, &scene.goals);
     let grid = map.grid();
     for i in [0, 4, LEVELS - 1] {
@@ -125,7 +126,7 @@ fn the_far_field_gives_a_sealed_room_nothing() {
     let grid = Grid::new(128, 128).unwrap();
     let map = map_of(grid, |x, y| ((x == 70 || x == 110) && (70..=110).contains(&y)) || ((y == 70 || y == 110) && (70..=110).contains(&x)));
     let scene = Scene::new(map.clone(), vec![[20.5, 20.5]]);
-    let field = heatplan::fields::exact_field(&scene);
+    let field = fields::exact_field(&scene);
     for i in 0..LEVELS {
         for y in 72..109 {
             for x in 72..109 {
@@ -155,8 +156,8 @@ fn the_far_field_plans_the_long_routes_of_a_512_maze() {
     let opts = heatplan::import::ScenarioOptions { size: Some(heatplan::import::Target::Longest(512)), ..Default::default() };
     let (scenario, _) = heatplan::import::import_files(&[("maze512-8-0.map", bytes)], &opts).unwrap();
     let (scene, _) = scenario.to_scene().unwrap();
-    let with = success(&scene, &heatplan::fields::exact_field(&scene), 100);
-    let without = success(&scene, &heatplan::fields::solved_field(&scene), 100);
+    let with = success(&scene, &fields::exact_field(&scene), 100);
+    let without = success(&scene, &fields::solved_field(&scene), 100);
     println!("maze512-8-0 at 512: {:.1}% with the far field, {:.1}% without", 100.0 * with, 100.0 * without);
     assert!(with >= 0.99, "{with}");
     assert!(without <= 0.9, "{without}");

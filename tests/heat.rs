@@ -1,10 +1,12 @@
 //! Physics of the insulator heat kernel: conservation, insulation, sealed rooms, the free-space
 //! Gaussian, and agreement of the fast Chebyshev solver with the plain explicit loop.
 
+use heatplan::fields;
 use heatplan::generate;
 use heatplan::heat::{self, reference, SolverOptions};
 use heatplan::map::{Grid, Map, Scene};
 use heatplan::params::{CELLS, LEVELS};
+use heatplan::score;
 use proptest::prelude::*;
 
 const G: Grid = Grid::PAPER;
@@ -50,7 +52,7 @@ proptest! {
     #[test]
     fn score_is_zero_in_insulators_and_finite(seed in any::<u64>()) {
         let scene = generate::rich_episode(seed);
-        let f = heatplan::fields::exact_field(&scene);
+        let f = fields::exact_field(&scene);
         for i in 0..LEVELS {
             for (c, v) in f.level(i).iter().enumerate() {
                 prop_assert!(v[0].is_finite() && v[1].is_finite());
@@ -142,8 +144,8 @@ fn fast_solver_matches_the_plain_explicit_loop() {
         }
         // and the score fields agree where the heat is not vanishingly small (the solver's
         // score, before the far field completes it where the heat is unresolved)
-        let a = heatplan::fields::solved_field(&scene);
-        let b = heatplan::fields::exact_field_by_plain_loop(&scene);
+        let a = fields::solved_field(&scene);
+        let b = fields::exact_field_by_plain_loop(&scene);
         let h = reference::solve(&scene.map, &scene.goals);
         for i in 0..LEVELS {
             let total: f32 = h.smoothed(i).iter().sum();
@@ -177,7 +179,7 @@ fn a_goal_in_an_insulator_releases_no_heat() {
     let map = Map::new(obstacle);
     let h = heat::solve(&map, &[[25.5, 25.5]]);
     assert_eq!(total(h.raw(LEVELS - 1)), 0.0);
-    let f = heatplan::fields::exact_field(&Scene::new(map, vec![[25.5, 25.5]]));
+    let f = fields::exact_field(&Scene::new(map, vec![[25.5, 25.5]]));
     assert!(f.level(0).iter().all(|v| *v == [0.0, 0.0]));
 }
 
@@ -200,7 +202,7 @@ fn check_physics(scene: &Scene) {
             }
         }
     }
-    let f = heatplan::score::score_fields(&scene.map, &h);
+    let f = score::score_fields(&scene.map, &h);
     for i in 0..LEVELS {
         for (c, v) in f.level(i).iter().enumerate() {
             assert!(v[0].is_finite() && v[1].is_finite());
@@ -312,13 +314,13 @@ fn solver_options_that_only_skip_work_change_nothing() {
 
 #[test]
 fn fast_score_matches_the_library_score() {
-    // heatplan::score::score_fields takes its own vectorised logarithm; it must agree with
+    // score::score_fields takes its own vectorised logarithm; it must agree with
     // score::score_from_heat (f32::ln) to rounding.
     for scene in [generate::rich_episode(4), heat::tiled_scene(96, 48, 3)] {
         let h = heat::solve(&scene.map, &scene.goals);
-        let f = heatplan::score::score_fields(&scene.map, &h);
+        let f = score::score_fields(&scene.map, &h);
         for i in 0..LEVELS {
-            let lib = heatplan::score::score_from_heat(scene.map.grid(), h.smoothed(i), scene.map.insulators());
+            let lib = score::score_from_heat(scene.map.grid(), h.smoothed(i), scene.map.insulators());
             for (a, b) in f.level(i).iter().zip(&lib) {
                 assert!((a[0] - b[0]).abs() < 1e-5 && (a[1] - b[1]).abs() < 1e-5, "level {i}: {a:?} vs {b:?}");
             }
@@ -424,7 +426,7 @@ fn coarse_errors(scene: &Scene) -> Vec<(usize, f64, f32, f32)> {
     let fine_opts = SolverOptions { coarse_px: 0, ..SolverOptions::default() };
     let coarse = heat::HeatLevels::from_raw(map.grid(), heat::levels_with(map, &u0, &SolverOptions::default()));
     let fine = heat::HeatLevels::from_raw(map.grid(), heat::levels_with(map, &u0, &fine_opts));
-    let (fc, ff) = (heatplan::score::score_fields(map, &coarse), heatplan::score::score_fields(map, &fine));
+    let (fc, ff) = (score::score_fields(map, &coarse), score::score_fields(map, &fine));
     let first = (0..LEVELS).find(|&i| map.scale().level_n(i) >= heat::COARSE_SIGMA_PX).unwrap_or(LEVELS);
     (first..LEVELS)
         .map(|i| {

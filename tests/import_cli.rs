@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use heatplan::fields::FieldKind;
+use heatplan::fields::{self, FieldKind};
 use heatplan::import::{self, Occupancy, ScenarioOptions};
 use heatplan::map::Scene;
 use heatplan::params::{OnCollision, SamplerParams, LEVELS};
@@ -190,7 +190,7 @@ fn plan(scene: &Scene, particles: usize, seed: u64) -> Planned {
 /// [`plan`] on another field of the scene alone (exact or exact-neumann).
 fn plan_on(kind: FieldKind, scene: &Scene, particles: usize, seed: u64) -> Planned {
     let t0 = Instant::now();
-    let field = heatplan::fields::analytic_field(kind, scene).expect("a field of the scene alone");
+    let field = fields::analytic_field(kind, scene).expect("a field of the scene alone");
     let solve = t0.elapsed();
     let params = SamplerParams::robust(OnCollision::Reject);
     let pushed = heatplan::eval::planning_field(&field, scene, &params);
@@ -324,7 +324,7 @@ fn the_8px_maze_at_256_plans_with_the_neumann_score_and_the_drift_clipped_per_ax
     // The import's scenario (seed 0, 100 particles): 100% (3 x 500 particles: 100, 100, 99.8%).
     let (loaded, _) = import_sample("maze512-8-0.map", 256, &[]).unwrap();
     let scene = &loaded.scene;
-    let field = heatplan::fields::exact_neumann_field(scene);
+    let field = fields::exact_neumann_field(scene);
     let run = |per_axis| {
         let params = SamplerParams { drift_clip_per_axis: per_axis, ..SamplerParams::robust(OnCollision::Reject) };
         heatplan::eval::run_scene(scene, &field, loaded.scenario.particles(), params, loaded.scenario.seed()).unwrap()
@@ -443,7 +443,7 @@ fn a_radius_2_robot_cannot_pass_a_4_cell_door_that_radius_1_passes() {
         assert_eq!(in_a, 0.0, "level {} heat in room A", i + 1);
     }
     let params = SamplerParams::robust(OnCollision::Reject);
-    let field = heatplan::fields::exact_field(&scene);
+    let field = fields::exact_field(&scene);
     let pushed = heatplan::eval::planning_field(&field, &scene, &params);
     let mut sampler = Sampler::new(&scene, 500, params, 11).unwrap();
     sampler.run(pushed.as_ref(), &scene.map);

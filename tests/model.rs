@@ -1,6 +1,7 @@
 //! The learned score field: shipped weights, weight I/O, a training smoke test, resumable and
 //! reproducible training, and the field accuracy of the shipped model on fixed maps.
 
+use heatplan::fields;
 use heatplan::generate::{self, Setting};
 use heatplan::model::unet::{UNet, UNetConfig};
 use heatplan::model::weights::{self, Precision};
@@ -26,7 +27,7 @@ fn mean_cosine(field: &LearnedField, scenes: &[(heatplan::map::Scene, u64)]) -> 
     let mut per = [0.0; LEVELS];
     for (scene, seed) in scenes {
         let learned = field.fields(&render::render(scene, *seed));
-        let exact = heatplan::fields::solved_field(scene);
+        let exact = fields::solved_field(scene);
         let c = train::field_cosine(&learned, &exact, &train::reachable_free_cells(scene));
         for l in 0..LEVELS {
             per[l] += c[l] / scenes.len() as f64;
@@ -550,8 +551,8 @@ fn the_far_field_target_is_the_planners_field_capped_where_the_heat_is_unresolve
     let scene = heatplan::families::episode(3, heatplan::families::Family::Serpentine);
     let cap = 3.0;
     let target = train::far_field_target(&scene, cap);
-    let solved = heatplan::fields::solved_field(&scene).to_sigma_scaled();
-    let planner = heatplan::fields::exact_field(&scene).to_sigma_scaled();
+    let solved = fields::solved_field(&scene).to_sigma_scaled();
+    let planner = fields::exact_field(&scene).to_sigma_scaled();
     let scale = train::Target::Heat.output_scale();
     let (mut far, mut capped) = ([0usize; LEVELS], 0);
     for l in 0..LEVELS {

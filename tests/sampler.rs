@@ -2,11 +2,13 @@
 //! rules, parameter validation, and end-to-end planning outcomes on the exact field.
 
 use heatplan::eval::{episode, run_scene, Suite};
+use heatplan::fields;
 use heatplan::generate::{self, Setting};
 use heatplan::heat;
 use heatplan::map::{Grid, Map, Scene, Starts};
 use heatplan::params::{OnCollision, SamplerParams, CELLS};
 use heatplan::sampler::Sampler;
+use heatplan::score;
 use proptest::prelude::*;
 
 const G: Grid = Grid::PAPER;
@@ -18,7 +20,7 @@ fn short(on: OnCollision) -> SamplerParams {
 #[test]
 fn the_same_seed_gives_the_same_run_and_another_seed_another() {
     let scene = generate::episode(5, Setting::Multi);
-    let field = heatplan::fields::exact_field(&scene);
+    let field = fields::exact_field(&scene);
     let run = |seed| {
         let mut s = Sampler::new(&scene, 50, SamplerParams::default(), seed).unwrap();
         s.run(&field, &scene.map);
@@ -34,7 +36,7 @@ proptest! {
     #[test]
     fn no_particle_ever_stands_inside_an_obstacle(seed in any::<u64>(), reject in any::<bool>()) {
         let scene = generate::rich_episode(seed);
-        let field = heatplan::fields::exact_field(&scene);
+        let field = fields::exact_field(&scene);
         let on = if reject { OnCollision::Reject } else { OnCollision::Stop };
         // the paper's parameters (no drift clip), the harshest case
         let params = SamplerParams { iters_per_level: 30, on_collision: on, ..SamplerParams::default() };
@@ -85,7 +87,7 @@ fn bad_sampler_parameters_are_errors() {
 #[test]
 fn levels_run_from_the_widest_down() {
     let scene = generate::episode(2, Setting::Uni);
-    let field = heatplan::fields::exact_field(&scene);
+    let field = fields::exact_field(&scene);
     let mut s = Sampler::new(&scene, 4, short(OnCollision::Reject), 0).unwrap();
     assert_eq!((s.level(), s.iteration()), (9, 0));
     s.steps(21, &field, &scene.map);
@@ -102,7 +104,7 @@ fn exact_field_plans_reach_the_reachable_goals_on_the_paper_settings() {
         let n = 6;
         for e in 0..n {
             let ep = episode(suite, 11, e);
-            let field = heatplan::fields::exact_field(&ep.scene);
+            let field = fields::exact_field(&ep.scene);
             let m = run_scene(&ep.scene, &field, 100, SamplerParams::robust(OnCollision::Reject), ep.seed).unwrap();
             total += m.success_rate.unwrap_or(1.0);
         }
@@ -114,7 +116,7 @@ fn exact_field_plans_reach_the_reachable_goals_on_the_paper_settings() {
 fn a_goal_sealed_in_a_room_receives_no_particle_from_outside() {
     for e in 0..8 {
         let ep = episode(Suite::Paper(Setting::Unreachable), 21, e);
-        let field = heatplan::fields::exact_field(&ep.scene);
+        let field = fields::exact_field(&ep.scene);
         let mut s = Sampler::new(&ep.scene, 100, SamplerParams::robust(OnCollision::Reject), ep.seed).unwrap();
         s.run(&field, &ep.scene.map);
         for (start, end) in s.starts().iter().zip(s.positions()) {
@@ -193,7 +195,7 @@ fn a_door_the_rim_closes_is_closed_for_the_particles_too() {
     assert!(map.insulators()[G.idx(10, 31)] && !map.blocked()[G.idx(10, 31)]);
     let mut scene = Scene::new(map, vec![[31.0, 10.5], [31.0, 54.5]]);
     scene.starts = Starts::Rect([26.0, 24.0, 12.0, 6.0]); // just above the door
-    let field = heatplan::fields::exact_field(&scene);
+    let field = fields::exact_field(&scene);
     let params = SamplerParams::robust(OnCollision::Reject);
     let pushed = heatplan::eval::planning_field(&field, &scene, &params).into_owned();
     let mut s = Sampler::new(&scene, 300, params, 4).unwrap();
@@ -215,12 +217,12 @@ fn the_neumann_field_plans_a_goal_near_a_corner_that_a_free_blur_on_every_level_
     assert!((scene.goals[0][0] - 6.66).abs() < 0.01 && (scene.goals[0][1] - 51.84).abs() < 0.01, "the episode changed: {:?}", scene.goals);
     let (grid, ins) = (scene.map.grid(), scene.map.insulators());
     let solved = heat::solve(&scene.map, &scene.goals);
-    let levels = (0..heatplan::params::LEVELS).map(|i| heatplan::score::neumann_score_from_heat(grid, solved.raw(i), ins)).collect();
-    let mut free_everywhere = heatplan::score::ScoreGrid::from_levels(grid, levels);
+    let levels = (0..heatplan::params::LEVELS).map(|i| score::neumann_score_from_heat(grid, solved.raw(i), ins)).collect();
+    let mut free_everywhere = score::ScoreGrid::from_levels(grid, levels);
     heatplan::geodesic::complete(&scene.map, &scene.goals, &solved, &mut free_everywhere);
     let params = SamplerParams::robust(OnCollision::Reject);
     let success = |field| run_scene(scene, field, 100, params, ep.seed).unwrap().success_rate.unwrap();
-    let (ours, free) = (success(&heatplan::fields::exact_neumann_field(scene)), success(&free_everywhere));
+    let (ours, free) = (success(&fields::exact_neumann_field(scene)), success(&free_everywhere));
     assert!(ours >= 0.95, "exact-neumann: {ours}");
     assert!(free < 0.2, "a free blur on every level: {free}");
 }

@@ -1,6 +1,7 @@
 //! Scenario format v1: parsing, every error naming its field, round trips, rasterisation, and
 //! the example files.
 
+use heatplan::fields;
 use heatplan::map::{Grid, Starts};
 use heatplan::params::SIZE;
 use heatplan::scenario::{parse, Scenario, ScenarioError, Shape, StartsSpec};
@@ -266,14 +267,14 @@ fn goals_too_close_to_tell_apart_are_warned_about_and_do_plan_badly() {
     assert!(w.iter().any(|m| m.contains("goals[0] and goals[1] are 11.0 px apart") && m.contains("keep goals 14 px apart")), "{w:?}");
     let loaded = heatplan::scenario::load(close.as_bytes()).unwrap();
     let params = heatplan::params::SamplerParams::robust(heatplan::params::OnCollision::Reject);
-    let field = heatplan::fields::exact_field(&loaded.scene);
+    let field = fields::exact_field(&loaded.scene);
     let m = heatplan::eval::run_scene(&loaded.scene, &field, 200, params, 1).unwrap();
     assert!(m.success_rate.unwrap() < 0.9, "two goals 11 px apart plan {:?}", m.success_rate);
     // 20 px apart: no warning, and they plan.
     let apart = replacing("goals", "[[26.5, 32.5], [46.5, 32.5]]");
     assert!(parse(&apart).unwrap().validate().unwrap().is_empty());
     let loaded = heatplan::scenario::load(apart.as_bytes()).unwrap();
-    let field = heatplan::fields::exact_field(&loaded.scene);
+    let field = fields::exact_field(&loaded.scene);
     let m = heatplan::eval::run_scene(&loaded.scene, &field, 200, params, 1).unwrap();
     assert!(m.success_rate.unwrap() > 0.99, "two goals 20 px apart plan {:?}", m.success_rate);
     // 11 px apart with a wall between them (open at both ends): their heat does not merge.

@@ -4,7 +4,7 @@
 use std::time::{Duration, Instant};
 
 use heatplan::eval::run_scene;
-use heatplan::fields::FieldKind;
+use heatplan::fields::{self, FieldKind};
 use heatplan::map::{Grid, Scene, Starts};
 use heatplan::metrics::{ParticleKind, ParticleState};
 use heatplan::params::{OnCollision, SamplerParams, CELLS, LEVELS, MAX_GOALS, MAX_PARTICLES, SIZE};
@@ -101,7 +101,7 @@ fn stepping_to_the_end_gives_the_metrics_of_run_scene() {
         }
         let mut scene = Scene::new(heatplan::map::Map::new(obstacles.clone()), goals.clone());
         scene.starts = starts.clone();
-        let want = run_scene(&scene, &heatplan::fields::exact_field(&scene), 400, SamplerParams::robust(rule), seed).unwrap();
+        let want = run_scene(&scene, &fields::exact_field(&scene), 400, SamplerParams::robust(rule), seed).unwrap();
         let got = s.metrics().unwrap();
         assert_eq!(got, want, "rule {rule:?}");
         // The counts are the same classification.
@@ -287,7 +287,7 @@ fn loading_the_learned_field_ahead_gives_the_same_field() {
 }
 
 /// The two exact fields share one heat solve: switching between them keeps the heat, and each
-/// is the library's field of the scene (`heatplan::fields::exact_field`, `heatplan::fields::exact_neumann_field`).
+/// is the library's field of the scene (`fields::exact_field`, `fields::exact_neumann_field`).
 #[test]
 fn the_exact_and_the_neumann_field_are_the_librarys_and_share_the_heat() {
     let (grid, mask) = wall_with_a_door();
@@ -299,8 +299,7 @@ fn the_exact_and_the_neumann_field_are_the_librarys_and_share_the_heat() {
         assert!(kind.uses_heat());
         s.set_field(kind);
         s.compute().unwrap();
-        let want =
-            if kind == FieldKind::Exact { heatplan::fields::exact_field(&scene) } else { heatplan::fields::exact_neumann_field(&scene) };
+        let want = if kind == FieldKind::Exact { fields::exact_field(&scene) } else { fields::exact_neumann_field(&scene) };
         for level in 1..=LEVELS {
             let got = s.score(level).unwrap();
             assert_eq!(got, want.level(level - 1).as_flattened(), "{kind:?} level {level}");
@@ -308,8 +307,8 @@ fn the_exact_and_the_neumann_field_are_the_librarys_and_share_the_heat() {
         assert_eq!(s.heat(3).unwrap().len(), grid.cells(), "the heat is kept for drawing");
     }
     // They differ beside walls on every level.
-    let paper = heatplan::fields::exact_field(&scene);
-    let neumann = heatplan::fields::exact_neumann_field(&scene);
+    let paper = fields::exact_field(&scene);
+    let neumann = fields::exact_neumann_field(&scene);
     for i in 0..LEVELS {
         assert_ne!(paper.level(i), neumann.level(i), "level {}", i + 1);
     }

@@ -2,7 +2,7 @@
 //! is a paper episode magnified, which must plan as well as the original.
 
 use heatplan::eval::{episode, run_scene, Suite};
-use heatplan::fields::paper_size_scene;
+use heatplan::fields::{self, paper_size_scene};
 use heatplan::generate::Setting;
 use heatplan::heat;
 use heatplan::map::{Grid, Map, Scene, Starts};
@@ -109,9 +109,9 @@ fn a_magnified_paper_episode_plans_as_well_as_the_original() {
     let params = SamplerParams::robust(OnCollision::Reject);
     for (k, e) in [(2usize, 0usize), (2, 1), (3, 2)] {
         let ep = episode(Suite::Paper(Setting::Multi), 11, e);
-        let small = run_scene(&ep.scene, &heatplan::fields::exact_field(&ep.scene), 100, params, ep.seed).unwrap();
+        let small = run_scene(&ep.scene, &fields::exact_field(&ep.scene), 100, params, ep.seed).unwrap();
         let scene = magnify(&ep.scene, k);
-        let big = run_scene(&scene, &heatplan::fields::exact_field(&scene), 100, params, ep.seed).unwrap();
+        let big = run_scene(&scene, &fields::exact_field(&scene), 100, params, ep.seed).unwrap();
         let (s, b) = (small.success_rate.unwrap(), big.success_rate.unwrap());
         assert!(b >= 0.97 && b >= s - 0.03, "x{k} episode {e}: {b} on the magnified map, {s} on the original");
         assert_eq!(big.stranded, small.stranded);
@@ -132,7 +132,7 @@ fn a_non_square_map_plans_and_its_heat_stays_out_of_insulators() {
         let total: f32 = raw.iter().sum();
         assert!((total - 1.0).abs() < 1e-3, "level {i}: heat {total}");
     }
-    let m = run_scene(&scene, &heatplan::fields::exact_field(&scene), 100, SamplerParams::robust(OnCollision::Reject), 3).unwrap();
+    let m = run_scene(&scene, &fields::exact_field(&scene), 100, SamplerParams::robust(OnCollision::Reject), 3).unwrap();
     assert!(m.success_rate.unwrap() >= 0.95, "{m:?}");
 }
 
@@ -159,7 +159,7 @@ fn radius_0_to_3_all_plan_the_magnified_maze() {
         let mut scene = big.clone();
         scene.map = scene.map.with_radius(r).unwrap();
         assert!(scene.unreachable_goals().is_empty(), "radius {r}");
-        let m = run_scene(&scene, &heatplan::fields::exact_field(&scene), 100, SamplerParams::robust(OnCollision::Reject), 9).unwrap();
+        let m = run_scene(&scene, &fields::exact_field(&scene), 100, SamplerParams::robust(OnCollision::Reject), 9).unwrap();
         assert!(m.success_rate.unwrap() >= 0.95, "radius {r}: {m:?}");
     }
     // A larger robot keeps its centre further from the walls: the blocked cells (the collision
