@@ -79,3 +79,38 @@ fn the_edge_family_puts_its_first_goal_near_the_frame_and_training_never_draws_i
     }
     assert!(!Family::TRAINED.contains(&Family::Edge) && Family::all().any(|f| f == Family::Edge));
 }
+
+/// The distance between the two nearest goals of a scene (infinite with one goal).
+fn nearest_goals(goals: &[[f32; 2]]) -> f32 {
+    let mut d = f32::INFINITY;
+    for (i, a) in goals.iter().enumerate() {
+        for b in &goals[i + 1..] {
+            d = d.min(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt());
+        }
+    }
+    d
+}
+
+#[test]
+fn the_exact_fields_misses_on_the_corridors_are_goals_too_close_to_tell_apart() {
+    // The benchmark's corridor episodes (seed 2023, as `heatplan eval --settings corridor`): the
+    // family with the exact field's worst episode (corridor-096, 55%). Every episode whose goals
+    // are at least GOALS_MERGE_PX apart plans 95% or more (measured: 98% at worst); the worst one
+    // has two goals 11.5 px apart, and its scenario warns of them.
+    use heatplan::params::{OnCollision, SamplerParams, GOALS_MERGE_PX};
+    let params = SamplerParams::robust(OnCollision::Reject);
+    for e in 0..100 {
+        let ep = episode(Suite::Family(Family::Corridor), 2023, e);
+        let field = heatplan::fields::exact_field(&ep.scene);
+        let rate = heatplan::eval::run_scene(&ep.scene, &field, 100, params, ep.seed).unwrap().success_rate.unwrap();
+        let d = nearest_goals(&ep.scene.goals);
+        if d >= GOALS_MERGE_PX {
+            assert!(rate >= 0.95, "{}: goals {d:.1} px apart, exact field {rate}", ep.name);
+        }
+        if e == 96 {
+            assert!(d < GOALS_MERGE_PX && rate < 0.7, "{}: goals {d:.1} px apart, exact field {rate}", ep.name);
+            let warnings = heatplan::scenario::goal_warnings(&ep.scene);
+            assert!(warnings.iter().any(|w| w.contains("px apart")), "{warnings:?}");
+        }
+    }
+}
