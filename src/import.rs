@@ -1294,6 +1294,9 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
     // The scenario's warnings about its goals, and one line with counts for the starts that
     // reach no goal or are close to walls (in place of the scenario's lines per start point).
     warnings.extend(crate::scenario::goal_warnings(&scene));
+    if let Some(w) = long_route_warning(&scene) {
+        warnings.push(w);
+    }
     let problems = crate::scenario::start_point_problems(&scene);
     let (near_walls, stranded) = (problems.near_walls.len(), problems.stranded.len());
     if near_walls > 0 {
@@ -1366,6 +1369,35 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
         warnings,
     };
     Ok((scenario, report))
+}
+
+/// Routes longer than this many times what one level's iterations carry at the robust recipe's
+/// drift clip get a warning ([`long_route_warning`]).
+pub const LONG_ROUTE_LEVELS: f32 = 2.0;
+
+/// A warning when the longest route from a start point to its nearest goal (geodesic, px) is
+/// more than [`LONG_ROUTE_LEVELS`] times the distance that one level's iterations can carry a
+/// particle at the robust recipe's 1 px drift clip (`docs/method.md` §7, "Iterations": the 4 px
+/// maze at 512, 3.5 times, planned 81% with the default iterations and 98-99% with four times
+/// as many).
+pub fn long_route_warning(scene: &crate::map::Scene) -> Option<String> {
+    let crate::map::Starts::Points(points) = &scene.starts else { return None };
+    let (map, grid) = (&scene.map, scene.map.grid());
+    let d = crate::geodesic::distance(map, &scene.goals);
+    let longest =
+        points.iter().filter_map(|&p| grid.cell_of(p).map(|(x, y)| d[grid.idx(x, y)])).filter(|v| v.is_finite()).fold(0.0f32, f32::max);
+    let paper = crate::params::SamplerParams::default();
+    let iters = paper.for_scale(map.scale()).iters_per_level;
+    let clip = crate::params::SamplerParams::robust(crate::params::OnCollision::Reject).drift_clip_px.unwrap_or(1.0);
+    let carried = iters as f32 * clip;
+    let ratio = longest / carried;
+    (ratio > LONG_ROUTE_LEVELS).then(|| {
+        format!(
+            "routes from the starts to the goal are up to {longest:.0} px, {ratio:.1} times the {carried:.0} px that one level's {iters} iterations \
+             carry a particle at the 1 px drift clip; long routes may plan better with more iterations (--iters-per-level {})",
+            paper.iters_per_level * ratio.ceil() as usize
+        )
+    })
 }
 
 /// A clear cell near the geodesic centre of component `label` (see [`to_scenario`]).

@@ -168,6 +168,19 @@ fn a_pooling_that_erases_the_walls_says_so() {
     assert!(!rep["warnings"].to_string().contains("erased"), "{rep}");
 }
 
+#[test]
+fn routes_longer_than_the_levels_carry_say_how_many_iterations() {
+    // The 4 px maze at its own 512 cells: routes of 2,778 px, 3.5 times the 800 px that a level's
+    // 800 iterations carry at the 1 px drift clip (it plans 81% with them, 98-99% with
+    // --iters-per-level 400: docs/method.md §7). The 8 px maze at 256 (1.8 times) is not warned.
+    let (_, report) = import_sample("maze512-4-0.map", 512, &[]).unwrap();
+    let warnings = report["warnings"].to_string();
+    assert!(warnings.contains("routes from the starts to the goal are up to 2778 px, 3.5 times"), "{warnings}");
+    assert!(warnings.contains("--iters-per-level 400"), "{warnings}");
+    let (_, report) = import_sample("maze512-8-0.map", 256, &[]).unwrap();
+    assert!(!report["warnings"].to_string().contains("routes from"), "{report}");
+}
+
 // ---------------------------------------------------------------------------------------------
 // The sample maps plan
 
