@@ -1188,7 +1188,7 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
     };
     let (w, h) = target_size(src, opts.size.unwrap_or_else(|| default_target(src)))?;
     let out = resample(src, w, h, opts.pool);
-    let closed = compare_resampled(src, &out);
+    let change = compare_resampled(src, &out);
     let grid = Grid::new(w, h).map_err(|m| option("--size", m))?;
     for g in &opts.goals {
         if !(g[0].is_finite() && g[1].is_finite()) || grid.cell_of(*g).is_none() {
@@ -1316,15 +1316,15 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
              import at a larger --size, with a smaller --radius or with --pool nearest (which can erase thin walls: the report's opened line says how many)",
             sizes[best],
             100.0 * sizes[best] as f64 / free as f64,
-            100.0 * closed.fraction
+            100.0 * change.fraction
         ));
     }
-    if closed.opened_fraction > OPENED_WARNING {
+    if change.opened_fraction > OPENED_WARNING {
         warnings.push(format!(
             "the resampling (pool {}) erased {:.1}% of the source's obstacle pixels: walls thinner than a cell vanish and can \
              open passages the map does not have; --pool any keeps every wall",
             opts.pool.name(),
-            100.0 * closed.opened_fraction
+            100.0 * change.opened_fraction
         ));
     }
     let bytes = scenario.to_json().len();
@@ -1353,8 +1353,8 @@ pub fn to_scenario(occ: &Occupancy, opts: &ScenarioOptions) -> Result<(Scenario,
         source_cell_m: occ.cell_m,
         cell_m: out.cell_m,
         obstacle_fraction: out.obstacle_fraction(),
-        free_closed: closed.fraction,
-        obstacles_opened: closed.opened_fraction,
+        free_closed: change.fraction,
+        obstacles_opened: change.opened_fraction,
         unknown_pixels: None,
         radius: opts.radius,
         components: n as u32,
@@ -1394,7 +1394,7 @@ pub fn long_route_warning(scene: &crate::map::Scene) -> Option<String> {
     (ratio > LONG_ROUTE_LEVELS).then(|| {
         format!(
             "routes from the starts to the goal are up to {longest:.0} px, {ratio:.1} times the {carried:.0} px that one level's {iters} iterations \
-             carry a particle at the 1 px drift clip; long routes may plan better with more iterations (--iters-per-level {})",
+             carry a particle at the {clip} px drift clip; long routes may plan better with more iterations (--iters-per-level {})",
             paper.iters_per_level * ratio.ceil() as usize
         )
     })

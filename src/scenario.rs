@@ -589,7 +589,7 @@ pub fn goal_warnings(scene: &Scene) -> Vec<String> {
     for (i, &a) in scene.goals.iter().enumerate() {
         for (j, &b) in scene.goals.iter().enumerate().skip(i + 1) {
             let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
-            let same = map.goal_component(a).is_some() && map.goal_component(a) == map.goal_component(b);
+            let same = map.goal_component(a).is_some_and(|c| map.goal_component(b) == Some(c));
             if d < merge && same && !map.segment_hits_obstacle(a, b) {
                 out.push(format!(
                     "goals[{i}] and goals[{j}] are {d:.1} px apart: at the narrowest heat level (std {:.0} px) their peaks all but merge, \
