@@ -443,6 +443,48 @@ fn projected_weights_are_mirror_equivariant() {
     assert!(odd_error > 1e-3);
 }
 
+/// Adds Gaussian noise of std `std` to every float parameter (so that a recurrent stage's
+/// zero-initialised output projection does something).
+struct Jitter(f64);
+
+impl burn::module::ModuleMapper for Jitter {
+    fn map_float<const D: usize>(
+        &mut self,
+        param: burn::module::Param<burn::tensor::Tensor<D>>,
+    ) -> burn::module::Param<burn::tensor::Tensor<D>> {
+        let std = self.0;
+        param.map(|t| {
+            let noise = burn::tensor::Tensor::random(t.shape(), burn::tensor::Distribution::Normal(0.0, std), &t.device());
+            t + noise
+        })
+    }
+}
+
+#[test]
+fn a_projected_recurrent_stage_is_mirror_equivariant() {
+    let _serial = serial();
+    use burn::module::Module;
+    use heatplan::model::mirror::{self, Mirror, Mirrors};
+    let dev = device();
+    dev.seed(5);
+    let config = UNetConfig { recur_width: 16, recur_iters: 6, ..UNetConfig::mirror() };
+    let raw = UNet::new(&config, &dev).map(&mut Jitter(0.05));
+    let x = rendered_batch(2);
+    // The stage does something: without it the fields differ.
+    let plain = raw.clone().with_recur_iters(0);
+    let stage = (raw.forward_normalized(x.clone()) - plain.forward_normalized(x.clone())).abs().max().into_scalar::<f32>();
+    assert!(stage > 1e-2, "the jittered stage changes the output by {stage}");
+    let before = mirror::equivariance_error(&raw, x.clone(), Mirror::X);
+    let net = mirror::project(raw, Mirrors::X);
+    let after = mirror::equivariance_error(&net, x.clone(), Mirror::X);
+    println!("recurrent stage, equivariance error: random {before}, projected {after}");
+    assert!(before > 0.1, "{before}");
+    assert!(after < 1e-5, "projected: {after}");
+    // An odd number of channels per group cannot be paired.
+    assert!(mirror::unsupported(&UNetConfig { recur_width: 24, ..UNetConfig::mirror() }, Mirrors::X).is_some());
+    assert!(mirror::unsupported(&config, Mirrors::X).is_none());
+}
+
 #[test]
 fn weights_projected_under_both_mirrors_are_equivariant_under_each() {
     let _serial = serial();

@@ -87,8 +87,16 @@ const NORM_WIDTHS: [usize; 6] = [1, 2, 3, 4, 6, 8];
 
 /// Why a configuration cannot hold weights equivariant under `mirrors`, if it cannot.
 pub fn unsupported(config: &UNetConfig, mirrors: Mirrors) -> Option<String> {
-    if config.recur_width > 0 {
-        return Some("the recurrent stage has no mirror-equivariant form here (use --recur-width 0)".into());
+    // The recurrent stage's convolutions are 1 x 1 and 3 x 3 at stride 1 between hidden
+    // channels, equivariant as any other; its GroupNorms need whole pairs (fours) per group too.
+    let r = config.recur_width;
+    let unit = if mirrors == Mirrors::XY { 4 } else { 2 };
+    if r > 0 && (!r.is_multiple_of(config.groups.max(1)) || !(r / config.groups.max(1)).is_multiple_of(unit)) {
+        return Some(format!(
+            "a recurrent stage of {r} channels in {} groups: every group must hold whole {} of channels",
+            config.groups,
+            if unit == 4 { "fours" } else { "pairs" }
+        ));
     }
     if config.down_kernel != 4 {
         return Some(format!(
