@@ -10,7 +10,7 @@
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
-use crate::map::{Grid, Map, Scene, Starts};
+use crate::map::{dist2, Grid, Map, Scene, Starts};
 use crate::params::{CELLS, SIZE};
 
 /// Goals are drawn uniformly in [6.4, 57.6]^2 px (normalised [-0.8, 0.8]^2).
@@ -125,10 +125,6 @@ impl Mask {
     pub fn into_map(self) -> Map {
         Map::new(self.0)
     }
-}
-
-fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {
-    (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1])
 }
 
 pub(crate) fn segment_dist2(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {

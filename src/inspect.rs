@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use crate::map::{Grid, Map};
+use crate::map::{dist, Grid, Map};
 use crate::params::Scale;
 use crate::score::ScoreGrid;
 
@@ -50,7 +50,7 @@ pub struct Profile {
 pub fn profile(map: &Map, insulator: &[f32], gaussian: &[f32], a: [f32; 2], b: [f32; 2], samples: usize) -> Profile {
     let grid = map.grid();
     let n = samples.max(2);
-    let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+    let len = dist(a, b);
     let mut out = Profile { distance: Vec::new(), insulator: Vec::new(), gaussian: Vec::new(), obstacle: Vec::new() };
     for k in 0..n {
         let t = k as f32 / (n - 1) as f32;

@@ -193,7 +193,7 @@ impl Map {
 
     /// Does the straight segment a -> b touch a blocked cell? Sampled at 1/4 px.
     pub fn segment_hits_obstacle(&self, a: [f32; 2], b: [f32; 2]) -> bool {
-        let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+        let len = dist(a, b);
         let n = (len * 4.0).ceil().max(1.0) as usize;
         (1..=n).any(|k| {
             let t = k as f32 / n as f32;
@@ -265,6 +265,16 @@ impl Map {
             c => Some(c),
         }
     }
+}
+
+/// The squared Euclidean distance between two points (px^2).
+pub fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {
+    (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1])
+}
+
+/// The Euclidean distance between two points (px).
+pub fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
+    dist2(a, b).sqrt()
 }
 
 /// Obstacles dilated by `r` cells: every cell whose centre lies within r + 1/2 of an obstacle

@@ -3,8 +3,8 @@
 
 use serde::Serialize;
 
-use crate::map::Grid;
 use crate::map::Scene;
+use crate::map::{dist, Grid};
 use crate::params::KL_STD;
 use crate::sampler::Sampler;
 
@@ -102,10 +102,6 @@ pub fn reached_goal(scene: &Scene, candidates: &[usize], p: [f32; 2]) -> Option<
         .filter(|&(g, d)| d <= radius && !scene.map.segment_hits_obstacle(p, scene.goals[g]))
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(g, _)| g)
-}
-
-fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 /// The paper's KL estimator over final positions (signed):

@@ -28,7 +28,7 @@ use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
 
-use crate::map::{Grid, Map, Scene, Starts};
+use crate::map::{dist, Grid, Map, Scene, Starts};
 use crate::params::{SamplerParams, CLEARANCE_PX, DILATION, MAX_RADIUS, SIZE};
 use crate::sampler::{start_lattice, start_problem};
 
@@ -588,7 +588,7 @@ pub fn goal_warnings(scene: &Scene) -> Vec<String> {
     let merge = map.scale().goals_merge_px();
     for (i, &a) in scene.goals.iter().enumerate() {
         for (j, &b) in scene.goals.iter().enumerate().skip(i + 1) {
-            let d = ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
+            let d = dist(a, b);
             let same = map.goal_component(a).is_some_and(|c| map.goal_component(b) == Some(c));
             if d < merge && same && !map.segment_hits_obstacle(a, b) {
                 out.push(format!(

@@ -3,13 +3,9 @@
 
 use heatplan::baselines::{bc, gaussian, rrt::RrtParams};
 use heatplan::generate::{self, Setting};
-use heatplan::map::{Map, Scene};
+use heatplan::map::{dist, Map, Scene};
 use heatplan::params::{OnCollision, SamplerParams, BC_STEPS, CELLS, SIZE, SUCCESS_RADIUS_PX};
 use heatplan::sampler::Sampler;
-
-fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-}
 
 fn centre(c: usize) -> [f32; 2] {
     [(c % SIZE) as f32 + 0.5, (c / SIZE) as f32 + 0.5]

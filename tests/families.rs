@@ -85,7 +85,7 @@ fn nearest_goals(goals: &[[f32; 2]]) -> f32 {
     let mut d = f32::INFINITY;
     for (i, a) in goals.iter().enumerate() {
         for b in &goals[i + 1..] {
-            d = d.min(((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt());
+            d = d.min(heatplan::map::dist(*a, *b));
         }
     }
     d

@@ -8,7 +8,7 @@ use heatplan::eval::planning_field;
 use heatplan::fields;
 use heatplan::geodesic;
 use heatplan::heat;
-use heatplan::map::{Grid, Map, Scene};
+use heatplan::map::{dist, Grid, Map, Scene};
 use heatplan::params::{OnCollision, SamplerParams, LEVELS};
 use heatplan::sampler::Sampler;
 use heatplan::score::ScoreGrid;
@@ -41,7 +41,7 @@ fn distance_is_euclidean_in_open_space_within_the_chamfer_error() {
             continue;
         }
         let p = grid.centre(c);
-        let e = ((p[0] - goal[0]).powi(2) + (p[1] - goal[1]).powi(2)).sqrt();
+        let e = dist(p, goal);
         assert!(d[c] >= 0.985 * e - 1e-3 && d[c] <= 1.08 * e + 1e-3, "cell {:?}: {} against {e}", grid.xy(c), d[c]);
         checked += 1;
     }

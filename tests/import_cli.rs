@@ -9,7 +9,7 @@ use std::time::{Duration, Instant};
 
 use heatplan::fields::{self, FieldKind};
 use heatplan::import::{self, Occupancy, ScenarioOptions};
-use heatplan::map::Scene;
+use heatplan::map::{dist, Scene};
 use heatplan::params::{OnCollision, SamplerParams, LEVELS};
 use heatplan::sampler::Sampler;
 
@@ -217,11 +217,7 @@ fn plan_on(kind: FieldKind, scene: &Scene, particles: usize, seed: u64) -> Plann
         .zip(sampler.positions())
         .filter(|(&st, &p)| {
             let reach = scene.reachable_goals(st);
-            scene
-                .goals
-                .iter()
-                .enumerate()
-                .any(|(g, q)| !reach.contains(&g) && ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt() <= radius)
+            scene.goals.iter().enumerate().any(|(g, q)| !reach.contains(&g) && dist(*q, p) <= radius)
         })
         .count();
     Planned { success: m.success_rate, stranded: m.stranded, at_unreachable, solve }

@@ -2,13 +2,9 @@
 
 use heatplan::baselines::rrt::*;
 use heatplan::generate::{self, Mask, Setting};
-use heatplan::map::Map;
+use heatplan::map::{dist, Map};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-
-fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
-}
 
 /// A uniform point of the map at least 3 px from every obstacle.
 fn clear_point(map: &Map, rng: &mut StdRng) -> [f32; 2] {

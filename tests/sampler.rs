@@ -5,7 +5,7 @@ use heatplan::eval::{episode, run_scene, Suite};
 use heatplan::fields;
 use heatplan::generate::{self, Setting};
 use heatplan::heat;
-use heatplan::map::{Grid, Map, Scene, Starts};
+use heatplan::map::{dist, Grid, Map, Scene, Starts};
 use heatplan::params::{OnCollision, SamplerParams, CELLS};
 use heatplan::sampler::Sampler;
 use heatplan::score;
@@ -122,7 +122,7 @@ fn a_goal_sealed_in_a_room_receives_no_particle_from_outside() {
         for (start, end) in s.starts().iter().zip(s.positions()) {
             let reachable = ep.scene.reachable_goals(*start);
             for (g, goal) in ep.scene.goals.iter().enumerate() {
-                let d = ((goal[0] - end[0]).powi(2) + (goal[1] - end[1]).powi(2)).sqrt();
+                let d = dist(*goal, *end);
                 if !reachable.contains(&g) {
                     assert!(d > 5.0, "episode {e}: a particle from {start:?} reached sealed goal {g}");
                 }

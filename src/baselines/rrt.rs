@@ -3,7 +3,7 @@
 //! at inference time. Every edge is checked with [`Map::segment_hits_obstacle`], so a returned
 //! path is collision-free against the obstacle cells (not the dilated insulators).
 
-use crate::map::Map;
+use crate::map::{dist, dist2, Map};
 use rand::Rng;
 
 /// RRT* parameters (all lengths in px).
@@ -275,14 +275,6 @@ impl Tree {
         let (x, y) = self.bucket_of(p);
         y * self.nx + x
     }
-}
-
-fn dist2(a: [f32; 2], b: [f32; 2]) -> f32 {
-    (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1])
-}
-
-fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
-    dist2(a, b).sqrt()
 }
 
 fn lerp(a: [f32; 2], b: [f32; 2], t: f32) -> [f32; 2] {
