@@ -205,6 +205,18 @@ fn out_of_range_flags_are_refused_naming_the_flag() {
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--drift-clip-per-axis"], "--drift-clip-per-axis: needs a drift clip");
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--k2", "inf"], "--k2");
     expect_error(&["bench", "--runs", "0"], "--runs");
+    expect_error(&["bench", "--weights", "no-such.bpk"], "--weights no-such.bpk");
+    // A recurrent stage's iterations: only for a network that has one.
+    expect_error(
+        &["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--recur-iters", "5"],
+        "--recur-iters: this network has no recurrent stage",
+    );
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--recur-iters", "5"], "--recur-iters: the exact field has no network");
+    expect_error(
+        &["eval", "examples/uni.json", "--field", "learned", "--weights", "pretrained/heat-recurrent.bpk", "--recur-iters", "0"],
+        "--recur-iters: must be at least 1",
+    );
+    expect_error(&["eval", "--table", "--episodes", "1", "--recur-iters", "5"], "--recur-iters");
 }
 
 #[test]

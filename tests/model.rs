@@ -327,10 +327,14 @@ fn a_recurrent_stage_warm_started_from_plain_weights_changes_nothing_until_train
     let (a, b) = (plain.raw_from_planes(&planes, 1), rec.raw_from_planes(&planes, 1));
     let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
     assert!(worst < 1e-4, "warm-started recurrent net differs by {worst}");
-    // The file records the architecture: the recurrent width comes back from the shapes.
-    let bytes = weights::to_bytes(rec.model(), Precision::F16).unwrap();
+    // The file records the architecture: the recurrent width comes back from the shapes, the
+    // iterations it was trained for from the metadata.
+    let bytes = weights::to_bytes(&rec.model().clone().with_recur_iters(23), Precision::F16).unwrap();
     let cfg = weights::config_of(&bytes).unwrap();
-    assert_eq!((cfg.width, cfg.recur_width), (16, 16));
+    assert_eq!((cfg.width, cfg.recur_width, cfg.recur_iters), (16, 16, 23));
+    // A file written before the key existed (the shipped recurrent experiment) gets the default.
+    let old = weights::config_of(&std::fs::read("pretrained/heat-recurrent.bpk").unwrap()).unwrap();
+    assert_eq!((old.recur_width, old.recur_iters), (48, heatplan::model::unet::RECUR_ITERS));
 }
 
 #[test]

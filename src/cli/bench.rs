@@ -32,6 +32,10 @@ pub struct BenchArgs {
     /// before issue 11, at every size (same run, interleaved).
     #[arg(long)]
     pub ablation: bool,
+    /// Also time the learned fields of these networks (heat weight files, e.g. a recurrent
+    /// one), interleaved with the shipped network's.
+    #[arg(long, num_args = 1..)]
+    pub weights: Vec<std::path::PathBuf>,
 }
 
 /// Median wall time of `f` over `runs` runs, in milliseconds.
@@ -80,8 +84,9 @@ struct BenchReport {
     ablation: Vec<AblationRow>,
     /// One sampler iteration of 10 000 particles on the exact field.
     sampler_step_10k_ms: f64,
-    /// Learned fields (all ten levels) for one map, one thread and all cores.
-    learned: Option<LearnedBench>,
+    /// Learned fields (all ten levels) for one map, one thread and all cores: the shipped
+    /// network, then each of `--weights`.
+    learned: Vec<LearnedBench>,
     /// One RRT* plan (Gaussian + RRT* baseline, default parameters) between points whose
     /// straight segment is blocked, so that the tree grows.
     rrt_plan_ms: f64,
@@ -122,20 +127,49 @@ struct AblationRow {
 
 #[derive(Serialize)]
 struct LearnedBench {
+    /// "shipped" or the weight file's path.
+    network: String,
+    params: usize,
+    /// Iterations of its recurrent stage (0: none).
+    recur_iters: usize,
     one_thread_ms: f64,
     all_cores_ms: f64,
     threads: usize,
 }
 
-/// Time the learned fields of one map (one forward pass, all ten levels), in a one-thread rayon
-/// pool and in the global pool. None when no pretrained weights are shipped.
-fn bench_learned(runs: usize, scene: &heatplan::map::Scene) -> Option<LearnedBench> {
-    let model = heatplan::model::LearnedField::pretrained().ok()?;
+/// Time the learned fields of one map (one forward pass, all ten levels) of the shipped network
+/// and of each file of `weights`, interleaved, in a one-thread rayon pool and in the global
+/// pool. An unreadable weight file is an error; no shipped weights, an empty table.
+fn bench_learned(runs: usize, scene: &heatplan::map::Scene, weights: &[std::path::PathBuf]) -> Result<Vec<LearnedBench>, String> {
+    use heatplan::model::LearnedField;
+    let Ok(shipped) = LearnedField::pretrained() else { return Ok(Vec::new()) };
+    let mut nets = vec![("shipped".to_string(), shipped)];
+    for w in weights {
+        let bytes = std::fs::read(w).map_err(|e| format!("--weights {}: {e}", w.display()))?;
+        nets.push((w.display().to_string(), LearnedField::from_bytes(&bytes).map_err(|e| format!("--weights {}: {e}", w.display()))?));
+    }
     let img = heatplan::render::render(scene, 1);
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().ok()?;
-    let one_thread_ms = one.install(|| median_ms(runs, || drop(std::hint::black_box(model.fields(&img)))));
-    let all_cores_ms = median_ms(runs, || drop(std::hint::black_box(model.fields(&img))));
-    Some(LearnedBench { one_thread_ms, all_cores_ms, threads: rayon::current_num_threads() })
+    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| e.to_string())?;
+    let time = |runs: usize| {
+        let mut fs: Vec<Box<dyn FnMut()>> =
+            nets.iter().map(|(_, m)| Box::new(|| drop(std::hint::black_box(m.fields(&img)))) as Box<dyn FnMut()>).collect();
+        let mut refs: Vec<&mut dyn FnMut()> = fs.iter_mut().map(|f| &mut **f as &mut dyn FnMut()).collect();
+        interleaved(runs, &mut refs)
+    };
+    let one_thread = one.install(|| time(runs));
+    let all_cores = time(runs);
+    Ok(nets
+        .iter()
+        .zip(one_thread.iter().zip(&all_cores))
+        .map(|((name, m), (&(one_thread_ms, _), &(all_cores_ms, _)))| LearnedBench {
+            network: name.clone(),
+            params: m.num_params(),
+            recur_iters: if m.model().config().recur_width > 0 { m.model().config().recur_iters } else { 0 },
+            one_thread_ms,
+            all_cores_ms,
+            threads: rayon::current_num_threads(),
+        })
+        .collect())
 }
 
 /// Median time of one RRT* plan between free points of the maps whose straight segment
@@ -288,7 +322,7 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     let field = fields::exact_field(&scenes[0]);
     let mut sampler = Sampler::new(&scenes[0], 10_000, SamplerParams::robust(heatplan::params::OnCollision::Reject), 1)?;
     let sampler_step_10k_ms = median_ms(a.runs, || sampler.step(&field, &scenes[0].map));
-    let learned = bench_learned(a.runs, &scenes[0]);
+    let learned = bench_learned(a.runs, &scenes[0], &a.weights)?;
     let rrt_plan_ms = bench_rrt(a.runs, &scenes)?;
     let rep = BenchReport {
         solver_ms,
@@ -334,9 +368,14 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     }
     println!();
     println!("sampler, one iteration of 10k particles {:>9.3} ms", rep.sampler_step_10k_ms);
-    if let Some(l) = &rep.learned {
-        println!("learned fields, one map, 1 thread       {:>9.3} ms", l.one_thread_ms);
-        println!("learned fields, one map, all cores      {:>9.3} ms", l.all_cores_ms);
+    for l in &rep.learned {
+        let what = match (l.network.as_str(), l.recur_iters) {
+            ("shipped", _) => String::new(),
+            (w, 0) => format!(" ({w}, {} parameters)", l.params),
+            (w, n) => format!(" ({w}, {} parameters, {n} recurrent iterations)", l.params),
+        };
+        println!("learned fields, one map, 1 thread       {:>9.3} ms{what}", l.one_thread_ms);
+        println!("learned fields, one map, all cores      {:>9.3} ms{what}", l.all_cores_ms);
     }
     println!("RRT* plan, 1500 samples, blocked line   {:>9.3} ms", rep.rrt_plan_ms);
     Ok(())

@@ -19,6 +19,10 @@ pub struct EvalArgs {
     /// Weights of the learned field (default: the embedded `pretrained/` weights).
     #[arg(long, value_name = "FILE.bpk")]
     pub weights: Option<std::path::PathBuf>,
+    /// Iterations of a recurrent network's stage (default: the count it was trained for, which
+    /// its file records).
+    #[arg(long, value_name = "N")]
+    pub recur_iters: Option<usize>,
     /// Random episodes per setting (default 100).
     #[arg(long)]
     pub episodes: Option<usize>,
@@ -135,7 +139,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     ];
     refuse_unused("without --table", &table_only)?;
     let field_kind = a.field.unwrap_or(FieldKind::Exact);
-    let source = FieldSource::with_weights(field_kind, a.weights.as_deref())?;
+    let source = FieldSource::with_weights(field_kind, a.weights.as_deref(), a.recur_iters)?;
     let params = a.sampler.params()?;
     let mut scenarios = Vec::new();
     let mut groups: Vec<(String, Vec<RunMetrics>)> = Vec::new();
@@ -262,6 +266,7 @@ fn run_table(a: &EvalArgs) -> Result<(), String> {
     unused.extend([
         ("--field", a.field.is_some()),
         ("--weights", a.weights.is_some()),
+        ("--recur-iters", a.recur_iters.is_some()),
         ("--families", a.families),
         ("--export-episodes", a.export_episodes.is_some()),
         ("--radius", a.radius.is_some()),

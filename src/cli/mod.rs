@@ -199,8 +199,9 @@ pub struct FieldSource {
 
 impl FieldSource {
     /// A learned field from a weight file instead of the embedded weights (an error for the
-    /// analytic fields, which have none).
-    pub fn with_weights(kind: FieldKind, weights: Option<&std::path::Path>) -> Result<FieldSource, String> {
+    /// analytic fields, which have none), its recurrent stage run `recur_iters` times if given
+    /// (an error for a network without one).
+    pub fn with_weights(kind: FieldKind, weights: Option<&std::path::Path>, recur_iters: Option<usize>) -> Result<FieldSource, String> {
         let learned = match (kind.network(), weights) {
             (None, Some(_)) => return Err(format!("--weights: the {} field has no weights (use a learned field)", kind.name())),
             (None, None) => None,
@@ -209,6 +210,13 @@ impl FieldSource {
                 let bytes = std::fs::read(path).map_err(|e| format!("--weights {}: {e}", path.display()))?;
                 Some(heatplan::model::LearnedField::from_bytes_for(&bytes, t).map_err(|e| format!("--weights {}: {e}", path.display()))?)
             }
+        };
+        let learned = match (learned, recur_iters) {
+            (learned, None) => learned,
+            (_, Some(0)) => return Err("--recur-iters: must be at least 1".into()),
+            (Some(net), Some(n)) if net.model().config().recur_width > 0 => Some(net.with_recur_iters(n)),
+            (Some(_), Some(_)) => return Err("--recur-iters: this network has no recurrent stage".into()),
+            (None, Some(_)) => return Err(format!("--recur-iters: the {} field has no network", kind.name())),
         };
         Ok(FieldSource { kind, learned, told: std::cell::Cell::new(false) })
     }

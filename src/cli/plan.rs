@@ -21,6 +21,10 @@ pub struct PlanArgs {
     /// Weights of the learned field (default: the embedded `pretrained/` weights).
     #[arg(long, value_name = "FILE.bpk")]
     pub weights: Option<std::path::PathBuf>,
+    /// Iterations of a recurrent network's stage (default: the count it was trained for, which
+    /// its file records).
+    #[arg(long, value_name = "N")]
+    pub recur_iters: Option<usize>,
     /// Number of particles (default: the scenario's, or 100; at most 100000).
     #[arg(long)]
     pub particles: Option<usize>,
@@ -45,7 +49,7 @@ pub fn run(a: &PlanArgs) -> Result<(), String> {
     let (sc, scene) = load_scenario_with(&a.scenario, a.radius)?;
     let n = a.particles.unwrap_or(sc.particles());
     let seed = a.seed.unwrap_or(sc.seed());
-    let source = FieldSource::with_weights(a.field, a.weights.as_deref())?;
+    let source = FieldSource::with_weights(a.field, a.weights.as_deref(), a.recur_iters)?;
     let computed = source.fields(&scene, sc.seed());
     let field = heatplan::eval::planning_field(&computed, &scene, &params);
     let mut sampler = Sampler::new(&scene, n, params, seed).map_err(|e| format!("{}: {e}", a.scenario))?.record_paths();

@@ -57,6 +57,12 @@ impl LearnedField {
         Ok(LearnedField::new_for(weights::from_bytes_any(bytes, &device)?, device, target))
     }
 
+    /// The same network running its recurrent stage `iters` times
+    /// ([`UNet::with_recur_iters`]).
+    pub fn with_recur_iters(self, iters: usize) -> LearnedField {
+        LearnedField { model: self.model.with_recur_iters(iters), ..self }
+    }
+
     /// What the network was trained on.
     pub fn target(&self) -> Target {
         self.target

@@ -45,6 +45,9 @@ pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
         .metadata("model", "heatplan-unet")
         .metadata("width", model_width(model).to_string())
         .metadata(GROUPS_KEY, model.config().groups.to_string());
+    if model.config().recur_width > 0 {
+        store = store.metadata(RECUR_ITERS_KEY, model.config().recur_iters.to_string());
+    }
     if precision == Precision::F16 {
         store = store.with_to_adapter(HalfPrecisionAdapter::new());
     }
@@ -56,21 +59,28 @@ pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
 /// The metadata key of the GroupNorm group count (files written before it have 8).
 const GROUPS_KEY: &str = "groups";
 
+/// The metadata key of a recurrent stage's iterations: the count the network was trained for
+/// (files written before it have [`super::unet::RECUR_ITERS`]).
+const RECUR_ITERS_KEY: &str = "recur_iters";
+
 /// The architecture a weight file holds, read in one pass over its header: from the tensors'
 /// shapes the base width (the stem), the recurrent stage if any (its injection) and the
 /// down-sampling kernel (the first down-sampling convolution); from its metadata the GroupNorm
-/// groups, which no shape holds (files without the key have the default, 8). The recurrent
-/// iterations are a run-time choice and get [`super::unet::RECUR_ITERS`].
+/// groups, which no shape holds (files without the key have the default, 8), and the recurrent
+/// stage's iterations (a run-time choice, [`super::unet::UNet::with_recur_iters`]; the file
+/// gives the count it was trained for, files without the key [`super::unet::RECUR_ITERS`]).
 pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
     let unreadable = |e: burn_pack::Error| format!("cannot read the weights: {e}");
     let reader = burn_pack::Reader::from_bytes(Bytes::from_bytes_vec(bytes.to_vec())).map_err(unreadable)?;
     let plain = UNetConfig::default();
-    let groups = match reader.metadata().get(GROUPS_KEY) {
-        None => plain.groups,
+    let count = |key: &str, default: usize| match reader.metadata().get(key) {
+        None => Ok(default),
         Some(v) => {
-            v.parse().ok().filter(|&g| g > 0).ok_or_else(|| format!("the weights' metadata has groups = {v:?}, not a positive count"))?
+            v.parse().ok().filter(|&g| g > 0).ok_or_else(|| format!("the weights' metadata has {key} = {v:?}, not a positive count"))
         }
     };
+    let groups = count(GROUPS_KEY, plain.groups)?;
+    let recur_iters = count(RECUR_ITERS_KEY, plain.recur_iters)?;
     // Zero-copy views: no tensor data is read.
     let tensors = reader.into_tensors().map_err(unreadable)?;
     let dim = |name: &str, d: usize| tensors.iter().find(|t| t.name == name).and_then(|t| t.shape.get(d).copied());
@@ -80,7 +90,7 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
         recur_width: dim("recur.inject.weight", 0).unwrap_or(0),
         down_kernel: dim("down0.weight", 2).unwrap_or(plain.down_kernel),
         groups,
-        ..plain
+        recur_iters,
     })
 }
 
