@@ -109,6 +109,11 @@ pub struct TrainConfig {
     /// The largest shift of [`shifted`], px (each axis uniform in -max..=max).
     #[serde(default = "default_shift_max")]
     pub shift_max: i32,
+    /// Per-level weights of the training loss (scaled to a mean of 1, so the step size stays
+    /// where it was); None = every level alike, the earlier runs' loss. Validation is
+    /// unweighted either way.
+    #[serde(default)]
+    pub level_weights: Option<[f32; LEVELS]>,
 }
 
 fn default_shift_max() -> i32 {
@@ -149,6 +154,7 @@ impl Default for TrainConfig {
             far_field_cap: None,
             shift_share: 0.0,
             shift_max: SHIFT_MAX,
+            level_weights: None,
         }
     }
 }
@@ -555,12 +561,26 @@ pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
 // Training
 
 /// Masked MSE in per-level normalised units: `pred` is the head's normalised output, `target`
-/// the raw target, divided here by [`Target::output_scale`] (equal level weights).
-fn masked_mse(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>, kind: Target) -> Tensor<1> {
-    let inv = crate::model::target::channel_scale(kind, &target.device()).recip();
+/// the raw target, divided here by [`Target::output_scale`]; each level's squared error
+/// weighted by `level_weights` (scaled to a mean of 1; None = equal weights).
+fn masked_mse(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>, kind: Target, level_weights: Option<&[f32; LEVELS]>) -> Tensor<1> {
+    let device = target.device();
+    let inv = crate::model::target::channel_scale(kind, &device).recip();
     let diff = pred - target * inv;
     let denom = mask.clone().sum().into_scalar::<f32>() * OUT_CHANNELS as f32;
-    (diff.clone() * diff * mask).sum() / denom.max(1.0)
+    let sq = diff.clone() * diff * mask;
+    let sq = match level_weights {
+        Some(w) => sq * channel_weights(w, &device),
+        None => sq,
+    };
+    sq.sum() / denom.max(1.0)
+}
+
+/// `[1, 20, 1, 1]`: each level's weight on its two channels, scaled to a mean of 1.
+fn channel_weights(w: &[f32; LEVELS], device: &backend::Device) -> Tensor<4> {
+    let mean = w.iter().sum::<f32>() / LEVELS as f32;
+    let v: Vec<f32> = (0..OUT_CHANNELS).map(|c| w[c / 2] / mean).collect();
+    Tensor::from_data(TensorData::new(v, [1, OUT_CHANNELS, 1, 1]), device)
 }
 
 fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, Tensor<4>) {
@@ -611,6 +631,8 @@ pub struct Trainer {
     pub target: Target,
     /// Project the weights after every step onto the equivariant ones ([`TrainConfig::mirrors`]).
     pub mirror: Option<Mirrors>,
+    /// The loss's per-level weights ([`TrainConfig::level_weights`]).
+    pub level_weights: Option<[f32; LEVELS]>,
     device: backend::Device,
 }
 
@@ -619,7 +641,7 @@ impl Trainer {
     pub fn new(config: &UNetConfig, seed: u64, target: Target) -> Trainer {
         let device = backend::train_device();
         device.seed(seed);
-        Trainer { model: UNet::new(config, &device), optim: AdamConfig::new().init(), target, mirror: None, device }
+        Trainer { model: UNet::new(config, &device), optim: AdamConfig::new().init(), target, mirror: None, level_weights: None, device }
     }
 
     /// Keep the weights equivariant under `mirrors` from now on (projects them at once).
@@ -635,7 +657,7 @@ impl Trainer {
     /// One Adam step on `batch` at learning rate `lr`; returns the batch loss before the step.
     pub fn step(&mut self, batch: &Batch, lr: f64) -> f32 {
         let (x, y, m) = tensors(batch, &self.device);
-        let loss = masked_mse(self.model.forward_normalized(x), y, m, self.target);
+        let loss = masked_mse(self.model.forward_normalized(x), y, m, self.target, self.level_weights.as_ref());
         let loss_v = loss.clone().into_scalar::<f32>();
         let grads = GradientsParams::from_grads(loss.backward(), &self.model);
         self.model = self.optim.step(lr, self.model.clone(), grads);
@@ -649,7 +671,7 @@ impl Trainer {
     pub fn loss(&self, batch: &Batch) -> f32 {
         let device = backend::device();
         let (x, y, m) = tensors(batch, &device);
-        masked_mse(self.model.valid().forward_normalized(x), y, m, self.target).into_scalar::<f32>()
+        masked_mse(self.model.valid().forward_normalized(x), y, m, self.target, self.level_weights.as_ref()).into_scalar::<f32>()
     }
 
     /// The current network as an inference field.
@@ -716,7 +738,14 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
         let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
         eprintln!("warm start from {} ({} tensors kept their initialisation)", init.display(), fresh.len());
     }
-    let mut trainer = Trainer { model, optim: AdamConfig::new().init(), target: config.target, mirror: None, device: device.clone() };
+    let mut trainer = Trainer {
+        model,
+        optim: AdamConfig::new().init(),
+        target: config.target,
+        mirror: None,
+        level_weights: config.level_weights,
+        device: device.clone(),
+    };
     if let Some(mirrors) = config.mirrors() {
         trainer = trainer.mirror_equivariant(mirrors)?;
     }
@@ -773,7 +802,14 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
     truncate_log(&files.val, state.step)?;
     // A resumed equivariant run's weights are equivariant already (projecting them again
     // changes nothing but rounding); they are projected after every step as before.
-    let trainer = Trainer { model, optim, target: config.target, mirror: config.mirrors(), device: device.clone() };
+    let trainer = Trainer {
+        model,
+        optim,
+        target: config.target,
+        mirror: config.mirrors(),
+        level_weights: config.level_weights,
+        device: device.clone(),
+    };
     Ok((trainer, TrainState { config: config.clone(), ..state }))
 }
 

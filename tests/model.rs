@@ -123,6 +123,28 @@ fn a_few_training_steps_lower_the_loss() {
     }
     let after = trainer.loss(&batch);
     assert!(after < 0.85 * before, "loss {before} -> {after}");
+    // Per-level loss weights: equal weights are the unweighted loss; weights on the narrowest
+    // level alone give that level's error (scaled by 10, the weights' mean being 1/10 of it).
+    let loss_with = |trainer: &mut Trainer, w: Option<[f32; LEVELS]>| {
+        trainer.level_weights = w;
+        trainer.loss(&batch)
+    };
+    let equal = loss_with(&mut trainer, Some([3.0; LEVELS]));
+    assert!((equal - after).abs() <= 1e-6 * after, "{equal} vs {after}");
+    let mut narrow = [0.0; LEVELS];
+    narrow[0] = 1.0;
+    let level0 = loss_with(&mut trainer, Some(narrow));
+    narrow[0] = 0.0;
+    narrow[9] = 1.0;
+    let level9 = loss_with(&mut trainer, Some(narrow));
+    assert!(level0 != level9 && level0 > 0.0 && level9 > 0.0, "{level0} {level9}");
+    let mut sum = 0.0;
+    for l in 0..LEVELS {
+        let mut one = [0.0; LEVELS];
+        one[l] = 1.0;
+        sum += loss_with(&mut trainer, Some(one));
+    }
+    assert!((sum / LEVELS as f32 - after).abs() <= 1e-4 * after, "the levels' losses average {} against {after}", sum / LEVELS as f32);
 }
 
 #[test]

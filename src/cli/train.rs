@@ -88,6 +88,10 @@ pub struct TrainArgs {
     /// noise, capped at CAP times the level's output scale. Default: the solved score alone.
     #[arg(long, value_name = "CAP")]
     pub far_field_cap: Option<f32>,
+    /// Weights of the ten levels in the training loss, level 0 (the narrowest) first (scaled to
+    /// a mean of 1; validation stays unweighted). Default: all levels alike.
+    #[arg(long, value_delimiter = ',', value_name = "W0,...,W9", allow_hyphen_values = true)]
+    pub level_weights: Option<Vec<f32>>,
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
@@ -175,6 +179,13 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if !(1..=16).contains(&args.shift_max) {
         return Err(format!("--shift-max {}: expected 1 to 16 px", args.shift_max));
     }
+    let level_weights = match args.level_weights.as_deref() {
+        None => None,
+        Some(w) if w.iter().all(|v| v.is_finite() && *v >= 0.0) && w.iter().any(|v| *v > 0.0) => Some(
+            <[f32; heatplan::params::LEVELS]>::try_from(w).map_err(|_| format!("--level-weights: expected 10 weights, got {}", w.len()))?,
+        ),
+        Some(w) => return Err(format!("--level-weights {w:?}: weights must be finite, at least 0, and not all 0")),
+    };
     let mirrors = match args.mirror_equivariant.as_deref() {
         None => None,
         Some("xy") => Some(Mirrors::XY),
@@ -200,6 +211,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         mirror_share: args.mirror_share,
         shift_share: args.shift_share,
         shift_max: args.shift_max,
+        level_weights,
         init: args.init.clone(),
         recur_iters_train: match args.recur_iters_train.as_deref() {
             None => None,
