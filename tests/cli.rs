@@ -217,6 +217,17 @@ fn out_of_range_flags_are_refused_naming_the_flag() {
         "--recur-iters: must be at least 1",
     );
     expect_error(&["eval", "--table", "--episodes", "1", "--recur-iters", "5"], "--recur-iters");
+    // The levels of a learned field from the exact one: levels that exist, of a learned field.
+    expect_error(
+        &["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--exact-levels", "0,10"],
+        "--exact-levels: level 10 does not exist",
+    );
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--exact-levels", "0"], "--exact-levels: the exact field is not a learned one");
+    expect_error(
+        &["eval", "examples/uni.json", "--field", "learned", "--exact-direction-only"],
+        "--exact-direction-only: needs --exact-levels",
+    );
+    expect_error(&["eval", "--table", "--episodes", "1", "--exact-levels", "0"], "--exact-levels");
 }
 
 #[test]

@@ -114,3 +114,57 @@ fn the_exact_fields_misses_on_the_corridors_are_goals_too_close_to_tell_apart() 
         }
     }
 }
+
+#[test]
+fn the_learned_fields_misses_on_the_rooms_are_its_narrow_levels() {
+    // The shipped network's worst rooms episodes (seed 2023, as `heatplan eval --field learned
+    // --settings rooms`: rooms-067, -024 and -003 plan 33, 51 and 54%; the README's "Which levels cost the learned field
+    // its success"): with the three narrowest levels from the exact field (all of the score, or
+    // only its direction at the learned magnitude), each plans 95% or more, and never less than
+    // the network alone.
+    use heatplan::fields::{splice_exact, Splice};
+    use heatplan::params::{OnCollision, SamplerParams};
+    let params = SamplerParams::robust(OnCollision::Reject);
+    let model = heatplan::model::LearnedField::pretrained().unwrap();
+    let rate = |ep: &heatplan::eval::Episode, field: &heatplan::score::ScoreGrid| {
+        heatplan::eval::run_scene(&ep.scene, field, 100, params, ep.seed).unwrap().success_rate.unwrap()
+    };
+    for e in [67, 24, 3] {
+        let ep = episode(Suite::Family(Family::Rooms), 2023, e);
+        let learned = heatplan::fields::learned(&model, &ep.scene, ep.seed).field;
+        let exact = heatplan::fields::exact_field(&ep.scene);
+        let alone = rate(&ep, &learned);
+        for what in [Splice::Score, Splice::Direction] {
+            let spliced = rate(&ep, &splice_exact(&learned, &exact, &[0, 1, 2], what));
+            println!("{}: learned {alone}, with the exact levels 0-2 ({what:?}) {spliced}", ep.name);
+            assert!(spliced >= 0.95 && spliced >= alone, "{}: learned {alone}, with the exact levels 0-2 ({what:?}) {spliced}", ep.name);
+        }
+    }
+}
+
+#[test]
+fn splicing_takes_the_chosen_levels_and_nothing_else() {
+    use heatplan::fields::{splice_exact, Splice};
+    use heatplan::params::LEVELS;
+    let ep = episode(Suite::Family(Family::Maze), 2023, 0);
+    let exact = heatplan::fields::exact_field(&ep.scene);
+    let other = heatplan::fields::gaussian_field(&ep.scene);
+    let whole = splice_exact(&other, &exact, &[1, 4, 99], Splice::Score);
+    let dir = splice_exact(&other, &exact, &[1], Splice::Direction);
+    for l in 0..LEVELS {
+        let want = if l == 1 || l == 4 { exact.level(l) } else { other.level(l) };
+        assert_eq!(whole.level(l), want, "level {l}");
+        if l != 1 {
+            assert_eq!(dir.level(l), other.level(l), "level {l}");
+        }
+    }
+    for ((d, e), o) in dir.level(1).iter().zip(exact.level(1)).zip(other.level(1)) {
+        let (nd, ne, no) = (d[0].hypot(d[1]), e[0].hypot(e[1]), o[0].hypot(o[1]));
+        if ne > 0.0 {
+            assert!((nd - no).abs() <= 1e-5 * no.max(1.0), "magnitude {nd} against {no}");
+            assert!(no == 0.0 || (d[0] * e[0] + d[1] * e[1]) >= 0.9999 * nd * ne, "direction {d:?} against {e:?}");
+        } else {
+            assert_eq!(d, o);
+        }
+    }
+}

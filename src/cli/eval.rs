@@ -23,6 +23,13 @@ pub struct EvalArgs {
     /// its file records).
     #[arg(long, value_name = "N")]
     pub recur_iters: Option<usize>,
+    /// A diagnostic of a learned field: these levels (0 = the narrowest, comma-separated) from
+    /// the exact field instead.
+    #[arg(long, value_delimiter = ',', value_name = "L,...")]
+    pub exact_levels: Option<Vec<usize>>,
+    /// With --exact-levels: take only the exact score's direction, at the learned magnitude.
+    #[arg(long)]
+    pub exact_direction_only: bool,
     /// Random episodes per setting (default 100).
     #[arg(long)]
     pub episodes: Option<usize>,
@@ -139,7 +146,8 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     ];
     refuse_unused("without --table", &table_only)?;
     let field_kind = a.field.unwrap_or(FieldKind::Exact);
-    let source = FieldSource::with_weights(field_kind, a.weights.as_deref(), a.recur_iters)?;
+    let source = FieldSource::with_weights(field_kind, a.weights.as_deref(), a.recur_iters)?
+        .with_exact_levels(a.exact_levels.as_deref(), a.exact_direction_only)?;
     let params = a.sampler.params()?;
     let mut scenarios = Vec::new();
     let mut groups: Vec<(String, Vec<RunMetrics>)> = Vec::new();
@@ -267,6 +275,8 @@ fn run_table(a: &EvalArgs) -> Result<(), String> {
         ("--field", a.field.is_some()),
         ("--weights", a.weights.is_some()),
         ("--recur-iters", a.recur_iters.is_some()),
+        ("--exact-levels", a.exact_levels.is_some()),
+        ("--exact-direction-only", a.exact_direction_only),
         ("--families", a.families),
         ("--export-episodes", a.export_episodes.is_some()),
         ("--radius", a.radius.is_some()),

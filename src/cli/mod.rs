@@ -193,6 +193,8 @@ pub fn check_radius(r: usize) -> Result<usize, String> {
 pub struct FieldSource {
     kind: FieldKind,
     learned: Option<heatplan::model::LearnedField>,
+    /// Levels the exact field replaces (`--exact-levels`), and what of it.
+    splice: Option<(Vec<usize>, heatplan::fields::Splice)>,
     /// The resampling note was printed.
     told: std::cell::Cell<bool>,
 }
@@ -218,7 +220,24 @@ impl FieldSource {
             (Some(_), Some(_)) => return Err("--recur-iters: this network has no recurrent stage".into()),
             (None, Some(_)) => return Err(format!("--recur-iters: the {} field has no network", kind.name())),
         };
-        Ok(FieldSource { kind, learned, told: std::cell::Cell::new(false) })
+        Ok(FieldSource { kind, learned, splice: None, told: std::cell::Cell::new(false) })
+    }
+
+    /// The learned field with `levels` from the exact field (all of its score, or with
+    /// `direction_only` its direction at the learned magnitude); None leaves it alone.
+    pub fn with_exact_levels(self, levels: Option<&[usize]>, direction_only: bool) -> Result<FieldSource, String> {
+        use heatplan::fields::Splice;
+        let Some(levels) = levels else {
+            return if direction_only { Err("--exact-direction-only: needs --exact-levels".into()) } else { Ok(self) };
+        };
+        if self.learned.is_none() {
+            return Err(format!("--exact-levels: the {} field is not a learned one", self.kind.name()));
+        }
+        if let Some(l) = levels.iter().find(|&&l| l >= heatplan::params::LEVELS) {
+            return Err(format!("--exact-levels: level {l} does not exist (0..={})", heatplan::params::LEVELS - 1));
+        }
+        let what = if direction_only { Splice::Direction } else { Splice::Score };
+        Ok(FieldSource { splice: Some((levels.to_vec(), what)), ..self })
     }
 
     /// The fields of a scene; the learned field sees only the image rendered with `seed` (a map
@@ -232,7 +251,12 @@ impl FieldSource {
                         eprintln!("{}", resampling_note(self.kind, scene, &r));
                     }
                 }
-                out.field
+                match &self.splice {
+                    Some((levels, what)) => {
+                        heatplan::fields::splice_exact(&out.field, &heatplan::fields::exact_field(scene), levels, *what)
+                    }
+                    None => out.field,
+                }
             }
             None => analytic_field(self.kind, scene).expect("analytic field"),
         }

@@ -25,6 +25,13 @@ pub struct PlanArgs {
     /// its file records).
     #[arg(long, value_name = "N")]
     pub recur_iters: Option<usize>,
+    /// A diagnostic of a learned field: these levels (0 = the narrowest, comma-separated) from
+    /// the exact field instead.
+    #[arg(long, value_delimiter = ',', value_name = "L,...")]
+    pub exact_levels: Option<Vec<usize>>,
+    /// With --exact-levels: take only the exact score's direction, at the learned magnitude.
+    #[arg(long)]
+    pub exact_direction_only: bool,
     /// Number of particles (default: the scenario's, or 100; at most 100000).
     #[arg(long)]
     pub particles: Option<usize>,
@@ -49,7 +56,8 @@ pub fn run(a: &PlanArgs) -> Result<(), String> {
     let (sc, scene) = load_scenario_with(&a.scenario, a.radius)?;
     let n = a.particles.unwrap_or(sc.particles());
     let seed = a.seed.unwrap_or(sc.seed());
-    let source = FieldSource::with_weights(a.field, a.weights.as_deref(), a.recur_iters)?;
+    let source = FieldSource::with_weights(a.field, a.weights.as_deref(), a.recur_iters)?
+        .with_exact_levels(a.exact_levels.as_deref(), a.exact_direction_only)?;
     let computed = source.fields(&scene, sc.seed());
     let field = heatplan::eval::planning_field(&computed, &scene, &params);
     let mut sampler = Sampler::new(&scene, n, params, seed).map_err(|e| format!("{}: {e}", a.scenario))?.record_paths();
