@@ -220,10 +220,10 @@ pub struct LearnedOnScene {
 pub fn learned(model: &crate::model::LearnedField, scene: &Scene, seed: u64) -> LearnedOnScene {
     let grid = scene.map.grid();
     if grid == Grid::PAPER {
-        return LearnedOnScene { field: model.fields(&crate::render::render(scene, seed)), resampling: None };
+        return LearnedOnScene { field: model.fields(&model.input_image(scene, seed)), resampling: None };
     }
     let (small, resampling) = paper_size_scene(scene);
-    let field = model.fields(&crate::render::render(&small, seed));
+    let field = model.fields(&model.input_image(&small, seed));
     LearnedOnScene { field: upsample(&field, grid, resampling.factor), resampling: Some(resampling) }
 }
 

@@ -27,16 +27,57 @@ pub const MARKER_RADIUS: f32 = 7.5;
 /// Supersampling per axis for the marker's antialiasing.
 const SUPERSAMPLE: usize = 4;
 
-/// Render a scene: background of `seed`, black obstacles, an apple on every goal.
-pub fn render(scene: &Scene, seed: u64) -> RgbImage {
-    let mut px = background_pixels(seed);
-    for (p, &o) in px.iter_mut().zip(scene.map.obstacles()) {
-        if o {
-            *p = [0.0; 3];
+/// Which is drawn last where a goal's marker and an obstacle meet. A network is trained on one
+/// and its weight file records it (`model::weights`), so that it always sees what it learned.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GoalLayer {
+    /// The marker over everything, obstacles included, as the paper pastes its apple: a covered
+    /// goal shows as an apple on black, and a wall or a door within the marker's 7.5 px is hidden.
+    #[default]
+    OnTop,
+    /// Obstacles over the marker (this project's): a wall or a door beside a goal stays visible,
+    /// and a goal inside an obstacle is hidden (it releases no heat).
+    UnderWalls,
+}
+
+impl GoalLayer {
+    /// The name of the CLI and the weight files.
+    pub fn name(self) -> &'static str {
+        match self {
+            GoalLayer::OnTop => "on-top",
+            GoalLayer::UnderWalls => "under-walls",
         }
     }
+
+    /// The layer of a name.
+    pub fn parse(s: &str) -> Option<GoalLayer> {
+        [GoalLayer::OnTop, GoalLayer::UnderWalls].into_iter().find(|l| l.name() == s)
+    }
+}
+
+/// Render a scene: background of `seed`, black obstacles, an apple on every goal, drawn on top
+/// ([`GoalLayer::OnTop`]).
+pub fn render(scene: &Scene, seed: u64) -> RgbImage {
+    render_with(scene, seed, GoalLayer::OnTop)
+}
+
+/// [`render`] with the goal markers on the given layer.
+pub fn render_with(scene: &Scene, seed: u64, layer: GoalLayer) -> RgbImage {
+    let mut px = background_pixels(seed);
+    let blacken = |px: &mut [[f32; 3]]| {
+        for (p, &o) in px.iter_mut().zip(scene.map.obstacles()) {
+            if o {
+                *p = [0.0; 3];
+            }
+        }
+    };
+    blacken(&mut px);
     for &g in &scene.goals {
         draw_apple(&mut px, g);
+    }
+    if layer == GoalLayer::UnderWalls {
+        blacken(&mut px);
     }
     to_image(&px)
 }

@@ -720,7 +720,8 @@ impl Session {
     }
 
     /// The network's input image as RGBA, 64 x 64 (exactly what the learned field sees: for a
-    /// map of another size, the map pooled to 64, [`fields::paper_size_scene`]).
+    /// map of another size, the map pooled to 64, [`fields::paper_size_scene`]; the goal markers
+    /// on the layer of the loaded network, [`crate::render::GoalLayer`]).
     pub fn render_image(&self) -> Vec<u8> {
         let small;
         let scene = if self.scene.map.grid() == Grid::PAPER {
@@ -729,7 +730,8 @@ impl Session {
             small = fields::paper_size_scene(&self.scene).0;
             &small
         };
-        crate::render::render(scene, RENDER_SEED).pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect()
+        let layer = self.learned.as_ref().map_or(crate::render::GoalLayer::OnTop, |m| m.model().config().goal_layer);
+        crate::render::render_with(scene, RENDER_SEED, layer).pixels().flat_map(|p| [p[0], p[1], p[2], 255]).collect()
     }
 
     // -- the run --------------------------------------------------------------------------------

@@ -194,7 +194,8 @@ pub fn episode_starts(scene: &Scene, protocol: &Protocol, seed: u64) -> Result<V
 pub fn run_method(method: Method, ep: &Episode, nets: &Nets, protocol: &Protocol, record: bool) -> Result<MethodRun, String> {
     let t0 = Instant::now();
     let scene = &ep.scene;
-    let image = || render::render(scene, ep.seed);
+    // Each network sees the image it was trained on.
+    let image = |net: &crate::model::LearnedField| net.input_image(scene, ep.seed);
     // The diffusion methods: the annealed sampler on a field. Sampler::new draws the same
     // starts as episode_starts (same seed, same bound).
     let sampled = |field: ScoreGrid, params: SamplerParams| -> Result<Rollout, String> {
@@ -215,14 +216,14 @@ pub fn run_method(method: Method, ep: &Episode, nets: &Nets, protocol: &Protocol
     let rollout = match method {
         Method::HeatExact => sampled(crate::fields::exact_field(scene), protocol.heat)?,
         Method::HeatExactRobust => sampled(crate::fields::exact_field(scene), protocol.heat_robust)?,
-        Method::HeatLearned => sampled(nets.heat.fields(&image()), protocol.heat)?,
-        Method::HeatLearnedRobust => sampled(nets.heat.fields(&image()), protocol.heat_robust)?,
-        Method::Gaussian => sampled(nets.gaussian.fields(&image()), protocol.langevin)?,
+        Method::HeatLearned => sampled(nets.heat.fields(&image(&nets.heat)), protocol.heat)?,
+        Method::HeatLearnedRobust => sampled(nets.heat.fields(&image(&nets.heat)), protocol.heat_robust)?,
+        Method::Gaussian => sampled(nets.gaussian.fields(&image(&nets.gaussian)), protocol.langevin)?,
         Method::GaussianAnalytic => sampled(crate::fields::gaussian_field(scene), protocol.langevin)?,
-        Method::GaussianRrt => goal_then_rrt(nets.gaussian.fields(&image()))?,
+        Method::GaussianRrt => goal_then_rrt(nets.gaussian.fields(&image(&nets.gaussian)))?,
         Method::GaussianRrtAnalytic => goal_then_rrt(crate::fields::gaussian_field(scene))?,
         Method::Bc => {
-            let raw = nets.bc.raw_from_planes(&render::input_planes(&image()), 1);
+            let raw = nets.bc.raw_from_planes(&render::input_planes(&image(&nets.bc)), 1);
             let starts = episode_starts(scene, protocol, ep.seed)?;
             bc::rollout(&scene.map, &bc::displacement_from_raw(&raw), &starts, protocol.on_collision, protocol.heat.bound, record)?
         }

@@ -276,12 +276,13 @@ pub fn random_scene(rng: &mut StdRng, rich_share: f64, family_share: f64) -> Sce
 /// every cell for the obstacle-blind Gaussian). The behaviour-cloning expert's goal is picked
 /// from `render_seed`.
 pub fn example(scene: &Scene, render_seed: u64, kind: Target) -> Example {
-    example_with(scene, render_seed, kind, None)
+    example_with(scene, render_seed, kind, None, render::GoalLayer::OnTop)
 }
 
-/// [`example`], with the heat target of [`far_field_target`] when `far_field_cap` is set.
-pub fn example_with(scene: &Scene, render_seed: u64, kind: Target, far_field_cap: Option<f32>) -> Example {
-    let img = render::render(scene, render_seed);
+/// [`example`], with the heat target of [`far_field_target`] when `far_field_cap` is set, the
+/// goal markers on `layer`.
+pub fn example_with(scene: &Scene, render_seed: u64, kind: Target, far_field_cap: Option<f32>, layer: render::GoalLayer) -> Example {
+    let img = render::render_with(scene, render_seed, layer);
     let input = render::input_planes(&img);
     let target = match kind {
         Target::Heat => match far_field_cap {
@@ -340,7 +341,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
             let [dx, dy] = [(); 2].map(|_| rng.random_range(-mix_.shift_max..=mix_.shift_max));
             scene = shifted(&scene, dx, dy);
         }
-        let ex = example_with(&scene, rng.random(), kind, mix_.far_field_cap);
+        let ex = example_with(&scene, rng.random(), kind, mix_.far_field_cap, mix_.goal_layer);
         b.input.extend(ex.input);
         b.target.extend(ex.target);
         b.mask.extend(ex.mask);
@@ -413,6 +414,8 @@ pub struct DataMix {
     pub shift_max: i32,
     /// The heat target's far-field cap ([`TrainConfig::far_field_cap`]).
     pub far_field_cap: Option<f32>,
+    /// The goal markers' layer in the images (the network's, [`UNetConfig::goal_layer`]).
+    pub goal_layer: render::GoalLayer,
 }
 
 impl DataMix {
@@ -425,6 +428,7 @@ impl DataMix {
             shift_share: config.shift_share,
             shift_max: config.shift_max,
             far_field_cap: config.far_field_cap,
+            goal_layer: config.unet.goal_layer,
         }
     }
 }
@@ -529,7 +533,8 @@ pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
     let mut cos = [0.0; LEVELS];
     let (mut se, mut cnt) = (0.0f64, 0.0f64);
     for chunk in scenes.chunks(8) {
-        let exs: Vec<Example> = chunk.iter().map(|(s, r)| example(s, *r, kind)).collect();
+        let layer = field.model().config().goal_layer;
+        let exs: Vec<Example> = chunk.iter().map(|(s, r)| example_with(s, *r, kind, None, layer)).collect();
         let planes: Vec<f32> = exs.iter().flat_map(|e| e.input.iter().copied()).collect();
         let raw = field.raw_from_planes(&planes, exs.len());
         for (j, ((scene, _), ex)) in chunk.iter().zip(&exs).enumerate() {

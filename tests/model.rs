@@ -113,7 +113,15 @@ fn a_few_training_steps_lower_the_loss() {
         1,
         0,
         2,
-        train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, shift_share: 0.0, shift_max: 4, far_field_cap: None },
+        train::DataMix {
+            rich_share: 0.5,
+            family_share: 0.0,
+            mirror_share: 0.0,
+            shift_share: 0.0,
+            shift_max: 4,
+            far_field_cap: None,
+            goal_layer: Default::default(),
+        },
         train::Target::Heat,
     );
     let before = trainer.loss(&batch);
@@ -344,7 +352,7 @@ fn a_recurrent_stage_warm_started_from_plain_weights_changes_nothing_until_train
     let mut rec = UNet::new(&UNetConfig { recur_width: 16, ..weights::config_of(PRETRAINED_BPK).unwrap() }, &dev);
     let fresh = weights::load_warm_start(&mut rec, PRETRAINED_BPK).unwrap();
     assert!(!fresh.is_empty() && fresh.iter().all(|k| k.contains("recur")), "{fresh:?}");
-    let rec = LearnedField::new(rec, dev);
+    let rec = LearnedField::new(rec, dev.clone());
     let planes = input_planes(&render::render(&fixed_scenes()[1].0, 1));
     let (a, b) = (plain.raw_from_planes(&planes, 1), rec.raw_from_planes(&planes, 1));
     let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
@@ -354,6 +362,14 @@ fn a_recurrent_stage_warm_started_from_plain_weights_changes_nothing_until_train
     let bytes = weights::to_bytes(&rec.model().clone().with_recur_iters(23), Precision::F16).unwrap();
     let cfg = weights::config_of(&bytes).unwrap();
     assert_eq!((cfg.width, cfg.recur_width, cfg.recur_iters), (16, 16, 23));
+    // The goal layer of the network's input image is recorded too; files without it are on-top.
+    let under = UNet::new(&UNetConfig { goal_layer: heatplan::render::GoalLayer::UnderWalls, ..UNetConfig::default() }, &dev);
+    let bytes = weights::to_bytes(&under, Precision::F16).unwrap();
+    assert_eq!(weights::config_of(&bytes).unwrap().goal_layer, heatplan::render::GoalLayer::UnderWalls);
+    let field = LearnedField::from_bytes(&bytes).unwrap();
+    let scene = &fixed_scenes()[2].0;
+    assert_eq!(field.input_image(scene, 1), heatplan::render::render_with(scene, 1, heatplan::render::GoalLayer::UnderWalls));
+    assert_eq!(weights::config_of(PRETRAINED_BPK).unwrap().goal_layer, heatplan::render::GoalLayer::OnTop);
     // A file written before the key existed (the shipped recurrent experiment) gets the default.
     let old = weights::config_of(&std::fs::read("pretrained/heat-recurrent.bpk").unwrap()).unwrap();
     assert_eq!((old.recur_width, old.recur_iters), (48, heatplan::model::unet::RECUR_ITERS));
@@ -549,7 +565,15 @@ fn equivariant_training_stays_equivariant() {
         2,
         0,
         2,
-        train::DataMix { rich_share: 0.5, family_share: 0.0, mirror_share: 0.0, shift_share: 0.0, shift_max: 4, far_field_cap: None },
+        train::DataMix {
+            rich_share: 0.5,
+            family_share: 0.0,
+            mirror_share: 0.0,
+            shift_share: 0.0,
+            shift_max: 4,
+            far_field_cap: None,
+            goal_layer: Default::default(),
+        },
         train::Target::Heat,
     );
     let before = trainer.loss(&batch);

@@ -178,3 +178,43 @@ fn write_examples_preview() {
     }
     sheet.save("/tmp/heatplan-examples.png").unwrap();
 }
+
+#[test]
+fn under_walls_the_obstacles_stay_black_and_the_rest_is_the_same_image() {
+    use heatplan::render::{render_with, GoalLayer};
+    let mut differ = 0;
+    for (k, scene) in scenes().iter().enumerate() {
+        let top = render(scene, k as u64);
+        let under = render_with(scene, k as u64, GoalLayer::UnderWalls);
+        assert_eq!(render_with(scene, k as u64, GoalLayer::OnTop), top);
+        let mut changed = 0;
+        for c in 0..CELLS {
+            let (x, y) = ((c % SIZE) as u32, (c / SIZE) as u32);
+            if scene.map.obstacles()[c] {
+                assert_eq!(under.get_pixel(x, y).0, [0, 0, 0], "scene {k}: obstacle cell ({x}, {y}) under the marker");
+                changed += (top.get_pixel(x, y) != under.get_pixel(x, y)) as usize;
+            } else {
+                assert_eq!(top.get_pixel(x, y), under.get_pixel(x, y), "scene {k}: free cell ({x}, {y})");
+            }
+        }
+        // Where a marker covers an obstacle the layers differ; elsewhere they cannot.
+        let covered =
+            (0..CELLS).any(|c| scene.map.obstacles()[c] && near_goal(scene, c % SIZE, c / SIZE, heatplan::render::MARKER_RADIUS + 0.5));
+        if !covered {
+            assert_eq!(changed, 0, "scene {k}");
+        }
+        differ += (changed > 0) as usize;
+    }
+    assert!(differ > 0, "no scene has a marker over an obstacle: the test shows nothing");
+    // A goal inside an obstacle is hidden under walls (it releases no heat).
+    let mut obstacle = vec![false; CELLS];
+    for y in 10..40 {
+        for x in 10..40 {
+            obstacle[y * SIZE + x] = true;
+        }
+    }
+    let scene = Scene::new(Map::new(obstacle), vec![[25.0, 25.0]]);
+    let img = render_with(&scene, 0, GoalLayer::UnderWalls);
+    assert_eq!(img.get_pixel(25, 25).0, [0, 0, 0]);
+    assert!(GoalLayer::parse("under-walls") == Some(GoalLayer::UnderWalls) && GoalLayer::parse("over").is_none());
+}

@@ -148,11 +148,14 @@ fn bench_learned(runs: usize, scene: &heatplan::map::Scene, weights: &[std::path
         let bytes = std::fs::read(w).map_err(|e| format!("--weights {}: {e}", w.display()))?;
         nets.push((w.display().to_string(), LearnedField::from_bytes(&bytes).map_err(|e| format!("--weights {}: {e}", w.display()))?));
     }
-    let img = heatplan::render::render(scene, 1);
+    let imgs: Vec<_> = nets.iter().map(|(_, m)| m.input_image(scene, 1)).collect();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| e.to_string())?;
     let time = |runs: usize| {
-        let mut fs: Vec<Box<dyn FnMut()>> =
-            nets.iter().map(|(_, m)| Box::new(|| drop(std::hint::black_box(m.fields(&img)))) as Box<dyn FnMut()>).collect();
+        let mut fs: Vec<Box<dyn FnMut()>> = nets
+            .iter()
+            .zip(&imgs)
+            .map(|((_, m), img)| Box::new(|| drop(std::hint::black_box(m.fields(img)))) as Box<dyn FnMut()>)
+            .collect();
         let mut refs: Vec<&mut dyn FnMut()> = fs.iter_mut().map(|f| &mut **f as &mut dyn FnMut()).collect();
         interleaved(runs, &mut refs)
     };

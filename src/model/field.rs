@@ -63,6 +63,12 @@ impl LearnedField {
         LearnedField { model: self.model.with_recur_iters(iters), ..self }
     }
 
+    /// The network's input image of a scene: [`crate::render::render_with`] with the goal layer
+    /// it was trained on.
+    pub fn input_image(&self, scene: &crate::map::Scene, seed: u64) -> RgbImage {
+        crate::render::render_with(scene, seed, self.model.config().goal_layer)
+    }
+
     /// What the network was trained on.
     pub fn target(&self) -> Target {
         self.target

@@ -35,6 +35,7 @@ use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor, TensorData};
 
 use crate::params::{LEVELS, SIZE};
+pub use crate::render::GoalLayer;
 
 /// Input channels: RGB + x + y coordinate planes.
 pub const IN_CHANNELS: usize = 5;
@@ -70,6 +71,10 @@ pub struct UNetConfig {
     /// ([`super::mirror`]).
     #[serde(default = "down_kernel_default")]
     pub down_kernel: usize,
+    /// The rendering of the goal markers the network reads ([`GoalLayer`]; not a weight, but
+    /// part of what its input means, so its file records it).
+    #[serde(default)]
+    pub goal_layer: GoalLayer,
 }
 
 fn recur_iters_default() -> usize {
@@ -82,7 +87,14 @@ fn down_kernel_default() -> usize {
 
 impl Default for UNetConfig {
     fn default() -> Self {
-        UNetConfig { width: 16, groups: 8, recur_width: 0, recur_iters: RECUR_ITERS, down_kernel: down_kernel_default() }
+        UNetConfig {
+            width: 16,
+            groups: 8,
+            recur_width: 0,
+            recur_iters: RECUR_ITERS,
+            down_kernel: down_kernel_default(),
+            goal_layer: GoalLayer::OnTop,
+        }
     }
 }
 
@@ -216,6 +228,8 @@ pub struct UNet {
     mid: Vec<ResBlock>,
     recur: Option<Recurrent>,
     recur_iters: usize,
+    #[module(skip)]
+    goal_layer: GoalLayer,
     dec2: ResBlock,
     dec1: ResBlock,
     dec0: ResBlock,
@@ -238,6 +252,7 @@ impl UNet {
             mid: (0..3).map(|_| ResBlock::new(4 * w, 4 * w, g, device)).collect(),
             recur: (config.recur_width > 0).then(|| Recurrent::new(4 * w, config.recur_width, g, device)),
             recur_iters: config.recur_iters,
+            goal_layer: config.goal_layer,
             dec2: ResBlock::new(8 * w, 4 * w, g, device),
             dec1: ResBlock::new(6 * w, 2 * w, g, device),
             dec0: ResBlock::new(3 * w, w, g, device),
@@ -259,6 +274,7 @@ impl UNet {
             recur_width: self.recur.as_ref().map_or(0, |r| r.width()),
             recur_iters: self.recur_iters,
             down_kernel: self.down0.weight.val().dims()[2],
+            goal_layer: self.goal_layer,
         }
     }
 

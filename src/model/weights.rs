@@ -5,7 +5,7 @@ use burn::store::{BurnpackStore, HalfPrecisionAdapter, ModuleSnapshot, ModuleSto
 use burn::tensor::{Bytes, DType, Device};
 
 use super::target::Target;
-use super::unet::{UNet, UNetConfig};
+use super::unet::{GoalLayer, UNet, UNetConfig};
 
 /// The shipped weights (`pretrained/heat.bpk`, half precision), embedded in the library.
 pub static PRETRAINED_BPK: &[u8] = include_bytes!("../../pretrained/heat.bpk");
@@ -48,6 +48,9 @@ pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
     if model.config().recur_width > 0 {
         store = store.metadata(RECUR_ITERS_KEY, model.config().recur_iters.to_string());
     }
+    if model.config().goal_layer != GoalLayer::OnTop {
+        store = store.metadata(GOAL_LAYER_KEY, model.config().goal_layer.name());
+    }
     if precision == Precision::F16 {
         store = store.with_to_adapter(HalfPrecisionAdapter::new());
     }
@@ -58,6 +61,10 @@ pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
 
 /// The metadata key of the GroupNorm group count (files written before it have 8).
 const GROUPS_KEY: &str = "groups";
+
+/// The metadata key of the goal markers' layer in the network's input image (files without it:
+/// [`GoalLayer::OnTop`], the only rendering before session 13).
+const GOAL_LAYER_KEY: &str = "goal_layer";
 
 /// The metadata key of a recurrent stage's iterations: the count the network was trained for
 /// (files written before it have [`super::unet::RECUR_ITERS`]).
@@ -81,6 +88,10 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
     };
     let groups = count(GROUPS_KEY, plain.groups)?;
     let recur_iters = count(RECUR_ITERS_KEY, plain.recur_iters)?;
+    let goal_layer = match reader.metadata().get(GOAL_LAYER_KEY) {
+        None => GoalLayer::OnTop,
+        Some(v) => GoalLayer::parse(v).ok_or_else(|| format!("the weights' metadata has goal_layer = {v:?}, not on-top or under-walls"))?,
+    };
     // Zero-copy views: no tensor data is read.
     let tensors = reader.into_tensors().map_err(unreadable)?;
     let dim = |name: &str, d: usize| tensors.iter().find(|t| t.name == name).and_then(|t| t.shape.get(d).copied());
@@ -91,6 +102,7 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
         down_kernel: dim("down0.weight", 2).unwrap_or(plain.down_kernel),
         groups,
         recur_iters,
+        goal_layer,
     })
 }
 
