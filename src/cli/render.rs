@@ -13,6 +13,10 @@ pub struct RenderArgs {
     /// pooled to 64, as the network sees it).
     #[arg(long, default_value_t = 1)]
     pub scale: u32,
+    /// The goal markers over everything (on-top, the shipped network's input) or under the
+    /// walls (under-walls, the input of a network trained with `train --goal-layer under-walls`).
+    #[arg(long, default_value = "on-top", value_parser = ["on-top", "under-walls"])]
+    pub goal_layer: String,
 }
 
 pub fn run(a: &RenderArgs) -> Result<(), String> {
@@ -20,12 +24,13 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
     if a.scale == 0 || a.scale > 64 {
         return Err(format!("--scale: must be in 1..=64, got {}", a.scale));
     }
+    let layer = heatplan::render::GoalLayer::parse(&a.goal_layer).expect("clap checked the value");
     let img = if scene.map.grid() == heatplan::map::Grid::PAPER {
-        heatplan::render::render(&scene, sc.seed())
+        heatplan::render::render_with(&scene, sc.seed(), layer)
     } else {
         let (small, r) = heatplan::fields::paper_size_scene(&scene);
         eprintln!("{}", super::resampling_note(heatplan::fields::FieldKind::Learned, &scene, &r));
-        heatplan::render::render(&small, sc.seed())
+        heatplan::render::render_with(&small, sc.seed(), layer)
     };
     let img = image::imageops::resize(&img, 64 * a.scale, 64 * a.scale, image::imageops::FilterType::Nearest);
     img.save(&a.output).map_err(|e| format!("{}: cannot write: {e}", a.output))?;
