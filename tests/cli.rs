@@ -228,6 +228,7 @@ fn out_of_range_flags_are_refused_naming_the_flag() {
         "--exact-direction-only: needs --exact-levels",
     );
     expect_error(&["eval", "--table", "--episodes", "1", "--exact-levels", "0"], "--exact-levels");
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--goal-layer", "under-walls"], "--goal-layer: the exact field has no network");
 }
 
 #[test]

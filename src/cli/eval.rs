@@ -30,6 +30,10 @@ pub struct EvalArgs {
     /// With --exact-levels: take only the exact score's direction, at the learned magnitude.
     #[arg(long)]
     pub exact_direction_only: bool,
+    /// A diagnostic of a learned field: show the network its images with the goal markers on
+    /// this layer (on-top or under-walls) instead of the one it was trained on.
+    #[arg(long, value_parser = ["on-top", "under-walls"])]
+    pub goal_layer: Option<String>,
     /// Random episodes per setting (default 100).
     #[arg(long)]
     pub episodes: Option<usize>,
@@ -147,7 +151,8 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     refuse_unused("without --table", &table_only)?;
     let field_kind = a.field.unwrap_or(FieldKind::Exact);
     let source = FieldSource::with_weights(field_kind, a.weights.as_deref(), a.recur_iters)?
-        .with_exact_levels(a.exact_levels.as_deref(), a.exact_direction_only)?;
+        .with_exact_levels(a.exact_levels.as_deref(), a.exact_direction_only)?
+        .with_goal_layer(a.goal_layer.as_deref())?;
     let params = a.sampler.params()?;
     let mut scenarios = Vec::new();
     let mut groups: Vec<(String, Vec<RunMetrics>)> = Vec::new();
@@ -277,6 +282,7 @@ fn run_table(a: &EvalArgs) -> Result<(), String> {
         ("--recur-iters", a.recur_iters.is_some()),
         ("--exact-levels", a.exact_levels.is_some()),
         ("--exact-direction-only", a.exact_direction_only),
+        ("--goal-layer", a.goal_layer.is_some()),
         ("--families", a.families),
         ("--export-episodes", a.export_episodes.is_some()),
         ("--radius", a.radius.is_some()),

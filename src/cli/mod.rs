@@ -223,6 +223,18 @@ impl FieldSource {
         Ok(FieldSource { kind, learned, splice: None, told: std::cell::Cell::new(false) })
     }
 
+    /// The network shown its images with the goal markers on `layer` (a name) instead of the
+    /// layer it was trained on; None leaves it alone.
+    pub fn with_goal_layer(self, layer: Option<&str>) -> Result<FieldSource, String> {
+        let Some(name) = layer else { return Ok(self) };
+        let layer =
+            heatplan::render::GoalLayer::parse(name).ok_or_else(|| format!("--goal-layer: {name:?} is not on-top or under-walls"))?;
+        match self.learned {
+            Some(net) => Ok(FieldSource { learned: Some(net.with_goal_layer(layer)), ..self }),
+            None => Err(format!("--goal-layer: the {} field has no network", self.kind.name())),
+        }
+    }
+
     /// The learned field with `levels` from the exact field (all of its score, or with
     /// `direction_only` its direction at the learned magnitude); None leaves it alone.
     pub fn with_exact_levels(self, levels: Option<&[usize]>, direction_only: bool) -> Result<FieldSource, String> {

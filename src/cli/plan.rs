@@ -32,6 +32,10 @@ pub struct PlanArgs {
     /// With --exact-levels: take only the exact score's direction, at the learned magnitude.
     #[arg(long)]
     pub exact_direction_only: bool,
+    /// A diagnostic of a learned field: show the network its images with the goal markers on
+    /// this layer (on-top or under-walls) instead of the one it was trained on.
+    #[arg(long, value_parser = ["on-top", "under-walls"])]
+    pub goal_layer: Option<String>,
     /// Number of particles (default: the scenario's, or 100; at most 100000).
     #[arg(long)]
     pub particles: Option<usize>,
@@ -57,7 +61,8 @@ pub fn run(a: &PlanArgs) -> Result<(), String> {
     let n = a.particles.unwrap_or(sc.particles());
     let seed = a.seed.unwrap_or(sc.seed());
     let source = FieldSource::with_weights(a.field, a.weights.as_deref(), a.recur_iters)?
-        .with_exact_levels(a.exact_levels.as_deref(), a.exact_direction_only)?;
+        .with_exact_levels(a.exact_levels.as_deref(), a.exact_direction_only)?
+        .with_goal_layer(a.goal_layer.as_deref())?;
     let computed = source.fields(&scene, sc.seed());
     let field = heatplan::eval::planning_field(&computed, &scene, &params);
     let mut sampler = Sampler::new(&scene, n, params, seed).map_err(|e| format!("{}: {e}", a.scenario))?.record_paths();

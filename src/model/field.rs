@@ -69,6 +69,11 @@ impl LearnedField {
         crate::render::render_with(scene, seed, self.model.config().goal_layer)
     }
 
+    /// The same network shown images with the goal markers on `layer` ([`UNet::with_goal_layer`]).
+    pub fn with_goal_layer(self, layer: crate::render::GoalLayer) -> LearnedField {
+        LearnedField { model: self.model.with_goal_layer(layer), ..self }
+    }
+
     /// What the network was trained on.
     pub fn target(&self) -> Target {
         self.target

@@ -278,6 +278,13 @@ impl UNet {
         }
     }
 
+    /// The same network reading images with the goal markers on `layer` (for a network trained
+    /// on the other layer, a diagnostic of what the markers hide).
+    pub fn with_goal_layer(mut self, layer: GoalLayer) -> Self {
+        self.goal_layer = layer;
+        self
+    }
+
     /// The same network running its recurrent stage `iters` times.
     pub fn with_recur_iters(mut self, iters: usize) -> Self {
         self.recur_iters = iters;
