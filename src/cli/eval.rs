@@ -5,7 +5,7 @@ use heatplan::fields::FieldKind;
 use heatplan::metrics::RunMetrics;
 use serde::Serialize;
 
-use super::{check_count, load_scenario_with, progress, refuse_unused, FieldSource, SamplerArgs};
+use super::{check_count, load_scenario_with, progress, refuse_unused, NetworkArgs, SamplerArgs};
 
 #[derive(clap::Args)]
 pub struct EvalArgs {
@@ -16,24 +16,8 @@ pub struct EvalArgs {
     /// baseline's U-net).
     #[arg(long)]
     pub field: Option<FieldKind>,
-    /// Weights of the learned field (default: the embedded `pretrained/` weights).
-    #[arg(long, value_name = "FILE.bpk")]
-    pub weights: Option<std::path::PathBuf>,
-    /// Iterations of a recurrent network's stage (default: the count it was trained for, which
-    /// its file records).
-    #[arg(long, value_name = "N")]
-    pub recur_iters: Option<usize>,
-    /// A diagnostic of a learned field: these levels (0 = the narrowest, comma-separated) from
-    /// the exact field instead.
-    #[arg(long, value_delimiter = ',', value_name = "L,...")]
-    pub exact_levels: Option<Vec<usize>>,
-    /// With --exact-levels: take only the exact score's direction, at the learned magnitude.
-    #[arg(long)]
-    pub exact_direction_only: bool,
-    /// A diagnostic of a learned field: show the network its images with the goal markers on
-    /// this layer (on-top or under-walls) instead of the one it was trained on.
-    #[arg(long, value_parser = ["on-top", "under-walls"])]
-    pub goal_layer: Option<String>,
+    #[command(flatten)]
+    pub network: NetworkArgs,
     /// Random episodes per setting (default 100).
     #[arg(long)]
     pub episodes: Option<usize>,
@@ -150,9 +134,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     ];
     refuse_unused("without --table", &table_only)?;
     let field_kind = a.field.unwrap_or(FieldKind::Exact);
-    let source = FieldSource::with_weights(field_kind, a.weights.as_deref(), a.recur_iters)?
-        .with_exact_levels(a.exact_levels.as_deref(), a.exact_direction_only)?
-        .with_goal_layer(a.goal_layer.as_deref())?;
+    let source = a.network.source(field_kind)?;
     let params = a.sampler.params()?;
     let mut scenarios = Vec::new();
     let mut groups: Vec<(String, Vec<RunMetrics>)> = Vec::new();
@@ -276,13 +258,9 @@ fn run_table(a: &EvalArgs) -> Result<(), String> {
     }
     // The table runs every method with its own recipe: only the collision rule is shared.
     let mut unused: Vec<(&str, bool)> = a.sampler.given().into_iter().map(|f| (f, true)).collect();
+    unused.extend(a.network.given());
     unused.extend([
         ("--field", a.field.is_some()),
-        ("--weights", a.weights.is_some()),
-        ("--recur-iters", a.recur_iters.is_some()),
-        ("--exact-levels", a.exact_levels.is_some()),
-        ("--exact-direction-only", a.exact_direction_only),
-        ("--goal-layer", a.goal_layer.is_some()),
         ("--families", a.families),
         ("--export-episodes", a.export_episodes.is_some()),
         ("--radius", a.radius.is_some()),

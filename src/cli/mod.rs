@@ -189,6 +189,49 @@ pub fn check_radius(r: usize) -> Result<usize, String> {
     }
 }
 
+/// Which network a learned field runs, and the diagnostics of it (`plan` and `eval`).
+#[derive(clap::Args)]
+pub struct NetworkArgs {
+    /// Weights of the learned field (default: the embedded `pretrained/` weights).
+    #[arg(long, value_name = "FILE.bpk")]
+    pub weights: Option<std::path::PathBuf>,
+    /// Iterations of a recurrent network's stage (default: the count it was trained for, which
+    /// its file records).
+    #[arg(long, value_name = "N")]
+    pub recur_iters: Option<usize>,
+    /// A diagnostic of a learned field: these levels (0 = the narrowest, comma-separated) from
+    /// the exact field instead.
+    #[arg(long, value_delimiter = ',', value_name = "L,...")]
+    pub exact_levels: Option<Vec<usize>>,
+    /// With --exact-levels: take only the exact score's direction, at the learned magnitude.
+    #[arg(long)]
+    pub exact_direction_only: bool,
+    /// A diagnostic of a learned field: show the network its images with the goal markers on
+    /// this layer (on-top or under-walls) instead of the one it was trained on.
+    #[arg(long, value_parser = ["on-top", "under-walls"])]
+    pub goal_layer: Option<String>,
+}
+
+impl NetworkArgs {
+    /// The field source of `kind` with these options.
+    pub fn source(&self, kind: FieldKind) -> Result<FieldSource, String> {
+        FieldSource::with_weights(kind, self.weights.as_deref(), self.recur_iters)?
+            .with_exact_levels(self.exact_levels.as_deref(), self.exact_direction_only)?
+            .with_goal_layer(self.goal_layer.as_deref())
+    }
+
+    /// The flags given (for a mode that reads none of them).
+    pub fn given(&self) -> Vec<(&'static str, bool)> {
+        vec![
+            ("--weights", self.weights.is_some()),
+            ("--recur-iters", self.recur_iters.is_some()),
+            ("--exact-levels", self.exact_levels.is_some()),
+            ("--exact-direction-only", self.exact_direction_only),
+            ("--goal-layer", self.goal_layer.is_some()),
+        ]
+    }
+}
+
 /// Computes the score fields of scenes for one field kind (the learned model is loaded once).
 pub struct FieldSource {
     kind: FieldKind,

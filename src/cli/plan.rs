@@ -4,7 +4,7 @@ use heatplan::fields::FieldKind;
 use heatplan::metrics::evaluate;
 use heatplan::sampler::Sampler;
 
-use super::{check_count, load_scenario_with, FieldSource, SamplerArgs};
+use super::{check_count, load_scenario_with, NetworkArgs, SamplerArgs};
 
 #[derive(clap::Args)]
 pub struct PlanArgs {
@@ -18,24 +18,8 @@ pub struct PlanArgs {
     /// U-net).
     #[arg(long, default_value = "exact")]
     pub field: FieldKind,
-    /// Weights of the learned field (default: the embedded `pretrained/` weights).
-    #[arg(long, value_name = "FILE.bpk")]
-    pub weights: Option<std::path::PathBuf>,
-    /// Iterations of a recurrent network's stage (default: the count it was trained for, which
-    /// its file records).
-    #[arg(long, value_name = "N")]
-    pub recur_iters: Option<usize>,
-    /// A diagnostic of a learned field: these levels (0 = the narrowest, comma-separated) from
-    /// the exact field instead.
-    #[arg(long, value_delimiter = ',', value_name = "L,...")]
-    pub exact_levels: Option<Vec<usize>>,
-    /// With --exact-levels: take only the exact score's direction, at the learned magnitude.
-    #[arg(long)]
-    pub exact_direction_only: bool,
-    /// A diagnostic of a learned field: show the network its images with the goal markers on
-    /// this layer (on-top or under-walls) instead of the one it was trained on.
-    #[arg(long, value_parser = ["on-top", "under-walls"])]
-    pub goal_layer: Option<String>,
+    #[command(flatten)]
+    pub network: NetworkArgs,
     /// Number of particles (default: the scenario's, or 100; at most 100000).
     #[arg(long)]
     pub particles: Option<usize>,
@@ -60,9 +44,7 @@ pub fn run(a: &PlanArgs) -> Result<(), String> {
     let (sc, scene) = load_scenario_with(&a.scenario, a.radius)?;
     let n = a.particles.unwrap_or(sc.particles());
     let seed = a.seed.unwrap_or(sc.seed());
-    let source = FieldSource::with_weights(a.field, a.weights.as_deref(), a.recur_iters)?
-        .with_exact_levels(a.exact_levels.as_deref(), a.exact_direction_only)?
-        .with_goal_layer(a.goal_layer.as_deref())?;
+    let source = a.network.source(a.field)?;
     let computed = source.fields(&scene, sc.seed());
     let field = heatplan::eval::planning_field(&computed, &scene, &params);
     let mut sampler = Sampler::new(&scene, n, params, seed).map_err(|e| format!("{}: {e}", a.scenario))?.record_paths();
