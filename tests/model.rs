@@ -104,26 +104,17 @@ fn a_weight_file_records_its_group_count_and_loads_back_as_it_was() {
     assert_eq!(weights::config_of(PRETRAINED_BPK).unwrap().groups, 8);
 }
 
+/// The first model's data: half rich maps, half the paper's, nothing else.
+fn first_mix() -> train::DataMix {
+    train::DataMix::of(&TrainConfig { rich_share: 0.5, ..TrainConfig::default() })
+}
+
 #[test]
 fn a_few_training_steps_lower_the_loss() {
     let _serial = serial();
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::default() };
     let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
-    let batch = make_batch(
-        1,
-        0,
-        2,
-        train::DataMix {
-            rich_share: 0.5,
-            family_share: 0.0,
-            mirror_share: 0.0,
-            shift_share: 0.0,
-            shift_max: 4,
-            far_field_cap: None,
-            goal_layer: Default::default(),
-        },
-        train::Target::Heat,
-    );
+    let batch = make_batch(1, 0, 2, first_mix(), train::Target::Heat);
     let before = trainer.loss(&batch);
     for _ in 0..25 {
         let l = trainer.step(&batch, 3e-3);
@@ -561,21 +552,7 @@ fn equivariant_training_stays_equivariant() {
     use heatplan::model::mirror;
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::mirror() };
     let mut trainer = Trainer::new(&config, 2, train::Target::Heat).mirror_equivariant(mirror::Mirrors::X).unwrap();
-    let batch = make_batch(
-        2,
-        0,
-        2,
-        train::DataMix {
-            rich_share: 0.5,
-            family_share: 0.0,
-            mirror_share: 0.0,
-            shift_share: 0.0,
-            shift_max: 4,
-            far_field_cap: None,
-            goal_layer: Default::default(),
-        },
-        train::Target::Heat,
-    );
+    let batch = make_batch(2, 0, 2, first_mix(), train::Target::Heat);
     let before = trainer.loss(&batch);
     for _ in 0..10 {
         trainer.step(&batch, 3e-3);
