@@ -3,8 +3,7 @@
 
 use serde::Serialize;
 
-use crate::map::Scene;
-use crate::map::{dist, Grid};
+use crate::map::{dist, Grid, Scene};
 use crate::params::KL_STD;
 use crate::sampler::Sampler;
 

@@ -41,20 +41,7 @@ pub enum GoalLayer {
     UnderWalls,
 }
 
-impl GoalLayer {
-    /// The name of the CLI and the weight files.
-    pub fn name(self) -> &'static str {
-        match self {
-            GoalLayer::OnTop => "on-top",
-            GoalLayer::UnderWalls => "under-walls",
-        }
-    }
-
-    /// The layer of a name.
-    pub fn parse(s: &str) -> Option<GoalLayer> {
-        [GoalLayer::OnTop, GoalLayer::UnderWalls].into_iter().find(|l| l.name() == s)
-    }
-}
+crate::named_enum!(GoalLayer, "goal layer", { OnTop => "on-top", UnderWalls => "under-walls" });
 
 /// Render a scene: background of `seed`, black obstacles, an apple on every goal, drawn on top
 /// ([`GoalLayer::OnTop`]).

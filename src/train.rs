@@ -532,8 +532,8 @@ pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
     let scale = kind.output_scale();
     let mut cos = [0.0; LEVELS];
     let (mut se, mut cnt) = (0.0f64, 0.0f64);
+    let layer = field.model().config().goal_layer;
     for chunk in scenes.chunks(8) {
-        let layer = field.model().config().goal_layer;
         let exs: Vec<Example> = chunk.iter().map(|(s, r)| example_with(s, *r, kind, None, layer)).collect();
         let planes: Vec<f32> = exs.iter().flat_map(|e| e.input.iter().copied()).collect();
         let raw = field.raw_from_planes(&planes, exs.len());

@@ -442,6 +442,15 @@ fn rendered_batch(n: u64) -> burn::tensor::Tensor<4> {
     burn::tensor::Tensor::from_data(burn::tensor::TensorData::new(planes, [n as usize, 3, 64, 64]), &device())
 }
 
+/// A network's left-right equivariance error on `x`, its projection and the projection's error.
+fn projected_left_right(raw: UNet, x: &burn::tensor::Tensor<4>) -> (f32, UNet, f32) {
+    use heatplan::model::mirror::{self, Mirror, Mirrors};
+    let before = mirror::equivariance_error(&raw, x.clone(), Mirror::X);
+    let net = mirror::project(raw, Mirrors::X);
+    let after = mirror::equivariance_error(&net, x.clone(), Mirror::X);
+    (before, net, after)
+}
+
 #[test]
 fn projected_weights_are_mirror_equivariant() {
     let _serial = serial();
@@ -451,9 +460,7 @@ fn projected_weights_are_mirror_equivariant() {
     // The shipped width and groups.
     let raw = UNet::new(&UNetConfig::mirror(), &dev);
     let x = rendered_batch(2);
-    let before = mirror::equivariance_error(&raw, x.clone(), Mirror::X);
-    let net = mirror::project(raw, Mirrors::X);
-    let after = mirror::equivariance_error(&net, x.clone(), Mirror::X);
+    let (before, net, after) = projected_left_right(raw, &x);
     println!("equivariance error: random {before}, projected {after}");
     // Measured: 1.49 before (a random network), 3.3e-6 after (f32 rounding); 1.01 with 3 x 3
     // down-sampling.
@@ -497,7 +504,7 @@ impl burn::module::ModuleMapper for Jitter {
 fn a_projected_recurrent_stage_is_mirror_equivariant() {
     let _serial = serial();
     use burn::module::Module;
-    use heatplan::model::mirror::{self, Mirror, Mirrors};
+    use heatplan::model::mirror::{self, Mirrors};
     let dev = device();
     dev.seed(5);
     let config = UNetConfig { recur_width: 16, recur_iters: 6, ..UNetConfig::mirror() };
@@ -507,9 +514,7 @@ fn a_projected_recurrent_stage_is_mirror_equivariant() {
     let plain = raw.clone().with_recur_iters(0);
     let stage = (raw.forward_normalized(x.clone()) - plain.forward_normalized(x.clone())).abs().max().into_scalar::<f32>();
     assert!(stage > 1e-2, "the jittered stage changes the output by {stage}");
-    let before = mirror::equivariance_error(&raw, x.clone(), Mirror::X);
-    let net = mirror::project(raw, Mirrors::X);
-    let after = mirror::equivariance_error(&net, x.clone(), Mirror::X);
+    let (before, _, after) = projected_left_right(raw, &x);
     println!("recurrent stage, equivariance error: random {before}, projected {after}");
     assert!(before > 0.1, "{before}");
     assert!(after < 1e-5, "projected: {after}");

@@ -216,5 +216,5 @@ fn under_walls_the_obstacles_stay_black_and_the_rest_is_the_same_image() {
     let scene = Scene::new(Map::new(obstacle), vec![[25.0, 25.0]]);
     let img = render_with(&scene, 0, GoalLayer::UnderWalls);
     assert_eq!(img.get_pixel(25, 25).0, [0, 0, 0]);
-    assert!(GoalLayer::parse("under-walls") == Some(GoalLayer::UnderWalls) && GoalLayer::parse("over").is_none());
+    assert!("under-walls".parse::<GoalLayer>() == Ok(GoalLayer::UnderWalls) && "over".parse::<GoalLayer>().is_err());
 }

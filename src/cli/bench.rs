@@ -145,8 +145,7 @@ fn bench_learned(runs: usize, scene: &heatplan::map::Scene, weights: &[std::path
     let Ok(shipped) = LearnedField::pretrained() else { return Ok(Vec::new()) };
     let mut nets = vec![("shipped".to_string(), shipped)];
     for w in weights {
-        let bytes = std::fs::read(w).map_err(|e| format!("--weights {}: {e}", w.display()))?;
-        nets.push((w.display().to_string(), LearnedField::from_bytes(&bytes).map_err(|e| format!("--weights {}: {e}", w.display()))?));
+        nets.push((w.display().to_string(), super::network_file(w, heatplan::model::Target::Heat)?));
     }
     let imgs: Vec<_> = nets.iter().map(|(_, m)| m.input_image(scene, 1)).collect();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| e.to_string())?;

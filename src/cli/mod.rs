@@ -189,6 +189,12 @@ pub fn check_radius(r: usize) -> Result<usize, String> {
     }
 }
 
+/// The network of a `--weights` file, trained on `target`; an error names the file.
+pub fn network_file(path: &std::path::Path, target: heatplan::model::Target) -> Result<heatplan::model::LearnedField, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("--weights {}: {e}", path.display()))?;
+    heatplan::model::LearnedField::from_bytes_for(&bytes, target).map_err(|e| format!("--weights {}: {e}", path.display()))
+}
+
 /// Which network a learned field runs, and the diagnostics of it (`plan` and `eval`).
 #[derive(clap::Args)]
 pub struct NetworkArgs {
@@ -208,8 +214,8 @@ pub struct NetworkArgs {
     pub exact_direction_only: bool,
     /// A diagnostic of a learned field: show the network its images with the goal markers on
     /// this layer (on-top or under-walls) instead of the one it was trained on.
-    #[arg(long, value_parser = ["on-top", "under-walls"])]
-    pub goal_layer: Option<String>,
+    #[arg(long)]
+    pub goal_layer: Option<heatplan::render::GoalLayer>,
 }
 
 impl NetworkArgs {
@@ -217,7 +223,7 @@ impl NetworkArgs {
     pub fn source(&self, kind: FieldKind) -> Result<FieldSource, String> {
         FieldSource::with_weights(kind, self.weights.as_deref(), self.recur_iters)?
             .with_exact_levels(self.exact_levels.as_deref(), self.exact_direction_only)?
-            .with_goal_layer(self.goal_layer.as_deref())
+            .with_goal_layer(self.goal_layer)
     }
 
     /// The flags given (for a mode that reads none of them).
@@ -251,10 +257,7 @@ impl FieldSource {
             (None, Some(_)) => return Err(format!("--weights: the {} field has no weights (use a learned field)", kind.name())),
             (None, None) => None,
             (Some(t), None) => Some(heatplan::model::LearnedField::pretrained_for(t).map_err(|e| format!("{} field: {e}", kind.name()))?),
-            (Some(t), Some(path)) => {
-                let bytes = std::fs::read(path).map_err(|e| format!("--weights {}: {e}", path.display()))?;
-                Some(heatplan::model::LearnedField::from_bytes_for(&bytes, t).map_err(|e| format!("--weights {}: {e}", path.display()))?)
-            }
+            (Some(t), Some(path)) => Some(network_file(path, t)?),
         };
         let learned = match (learned, recur_iters) {
             (learned, None) => learned,
@@ -266,12 +269,10 @@ impl FieldSource {
         Ok(FieldSource { kind, learned, splice: None, told: std::cell::Cell::new(false) })
     }
 
-    /// The network shown its images with the goal markers on `layer` (a name) instead of the
-    /// layer it was trained on; None leaves it alone.
-    pub fn with_goal_layer(self, layer: Option<&str>) -> Result<FieldSource, String> {
-        let Some(name) = layer else { return Ok(self) };
-        let layer =
-            heatplan::render::GoalLayer::parse(name).ok_or_else(|| format!("--goal-layer: {name:?} is not on-top or under-walls"))?;
+    /// The network shown its images with the goal markers on `layer` instead of the layer it
+    /// was trained on; None leaves it alone.
+    pub fn with_goal_layer(self, layer: Option<heatplan::render::GoalLayer>) -> Result<FieldSource, String> {
+        let Some(layer) = layer else { return Ok(self) };
         match self.learned {
             Some(net) => Ok(FieldSource { learned: Some(net.with_goal_layer(layer)), ..self }),
             None => Err(format!("--goal-layer: the {} field has no network", self.kind.name())),

@@ -15,8 +15,8 @@ pub struct RenderArgs {
     pub scale: u32,
     /// The goal markers over everything (on-top, the shipped network's input) or under the
     /// walls (under-walls, the input of a network trained with `train --goal-layer under-walls`).
-    #[arg(long, default_value = "on-top", value_parser = ["on-top", "under-walls"])]
-    pub goal_layer: String,
+    #[arg(long, default_value = "on-top")]
+    pub goal_layer: heatplan::render::GoalLayer,
 }
 
 pub fn run(a: &RenderArgs) -> Result<(), String> {
@@ -24,7 +24,7 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
     if a.scale == 0 || a.scale > 64 {
         return Err(format!("--scale: must be in 1..=64, got {}", a.scale));
     }
-    let layer = heatplan::render::GoalLayer::parse(&a.goal_layer).expect("clap checked the value");
+    let layer = a.goal_layer;
     let img = if scene.map.grid() == heatplan::map::Grid::PAPER {
         heatplan::render::render_with(&scene, sc.seed(), layer)
     } else {

@@ -95,8 +95,8 @@ pub struct TrainArgs {
     /// Where the goal markers go in the training images: on-top (over everything, as the
     /// paper pastes its apple) or under-walls (obstacles drawn over them, so that a wall or a
     /// door beside a goal stays visible). The weight file records it.
-    #[arg(long, default_value = "on-top", value_parser = ["on-top", "under-walls"])]
-    pub goal_layer: String,
+    #[arg(long, default_value = "on-top")]
+    pub goal_layer: heatplan::render::GoalLayer,
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
@@ -207,7 +207,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             width: args.width,
             recur_width: args.recur_width,
             recur_iters: args.recur_iters,
-            goal_layer: heatplan::render::GoalLayer::parse(&args.goal_layer).expect("clap checked the value"),
+            goal_layer: args.goal_layer,
             ..mirrors.map_or(UNetConfig::default(), Mirrors::config)
         },
         mirror_equivariant: mirrors.is_some(),

@@ -90,7 +90,7 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
     let recur_iters = count(RECUR_ITERS_KEY, plain.recur_iters)?;
     let goal_layer = match reader.metadata().get(GOAL_LAYER_KEY) {
         None => GoalLayer::OnTop,
-        Some(v) => GoalLayer::parse(v).ok_or_else(|| format!("the weights' metadata has goal_layer = {v:?}, not on-top or under-walls"))?,
+        Some(v) => v.parse::<GoalLayer>().map_err(|e| format!("the weights' metadata has goal_layer = {v:?}: {e}"))?,
     };
     // Zero-copy views: no tensor data is read.
     let tensors = reader.into_tensors().map_err(unreadable)?;
