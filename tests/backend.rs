@@ -28,7 +28,7 @@ fn sampled_outputs() -> Vec<Vec<f32>> {
         .iter()
         .enumerate()
         .map(|(i, s)| {
-            let planes = input_planes(&render::render(s, i as u64));
+            let planes = input_planes(&field.input_image(s, i as u64));
             let raw = field.raw_from_planes(&planes, 1);
             let scale = field.target().output_scale();
             // Channels 2l and 2l + 1 (x and y) belong to level l: 2 * CELLS values per level.
@@ -60,7 +60,7 @@ fn shipped_weights_give_the_reference_fields_on_this_backend() {
     eprintln!("backend {}: largest difference from the Flex reference {worst:.2e} (tolerance {TOL:.0e})", backend::BACKEND_NAME);
     // A timing to print beside the other backend's (not asserted: the machine is shared).
     let field = LearnedField::pretrained().unwrap();
-    let planes = input_planes(&render::render(&generate::episode(700_001, Setting::Uni), 0));
+    let planes = input_planes(&field.input_image(&generate::episode(700_001, Setting::Uni), 0));
     let mut ms: Vec<f64> = (0..7)
         .map(|_| {
             let t = std::time::Instant::now();

@@ -76,6 +76,28 @@ fn eval_runs_the_random_protocol() {
     let v: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert_eq!(v["scenarios"].as_array().unwrap().len(), 6);
     assert_eq!(v["settings"].as_array().unwrap().len(), 2);
+    assert!(v.get("network").is_none(), "the exact field has no network: {}", v["network"]);
+}
+
+#[test]
+fn an_eval_report_names_the_network_and_the_diagnostics_applied_to_it() {
+    let args = ["eval", "--json", "--episodes", "1", "--samples", "10", "--settings", "uni", "--field", "learned"];
+    let network = |extra: &[&str]| {
+        let r = heatplan(&[&args[..], extra].concat());
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        serde_json::from_slice::<serde_json::Value>(&r.stdout).unwrap()["network"].clone()
+    };
+    let shipped = network(&[]);
+    assert_eq!(shipped["weights"], serde_json::Value::Null);
+    assert_eq!(shipped["goal_layer"], "under-walls", "the shipped network sees walls over its goal markers");
+    assert_eq!(shipped["exact_levels"], serde_json::Value::Null);
+    let probed =
+        network(&["--weights", "pretrained/heat-v1.bpk", "--exact-levels", "0,2", "--exact-direction-only", "--goal-layer", "under-walls"]);
+    assert_eq!(probed["weights"], "pretrained/heat-v1.bpk");
+    assert_eq!(probed["goal_layer"], "under-walls");
+    assert_eq!(probed["exact_levels"], serde_json::json!([0, 2]));
+    assert_eq!(probed["exact_direction_only"], true);
+    assert_eq!(network(&["--weights", "pretrained/heat-v1.bpk"])["goal_layer"], "on-top", "the older networks' files say nothing: on top");
 }
 
 fn expect_error(args: &[&str], needle: &str) {

@@ -118,10 +118,11 @@ fn the_exact_fields_misses_on_the_corridors_are_goals_too_close_to_tell_apart() 
 #[test]
 fn the_learned_fields_misses_on_the_rooms_are_its_narrow_levels() {
     // The shipped network's worst rooms episodes (seed 2023, as `heatplan eval --field learned
-    // --settings rooms`: rooms-067, -024 and -003 plan 33, 51 and 54%; the README's "Which levels cost the learned field
-    // its success"): with the three narrowest levels from the exact field (all of the score, or
-    // only its direction at the learned magnitude), each plans 95% or more, and never less than
-    // the network alone.
+    // --settings rooms`): rooms-003, -076 and -067 plan 54, 68 and 72% (the network before it,
+    // which drew the goal markers over the walls, planned rooms-067, -024 and -003 33, 51 and 54%;
+    // the README's "Which levels cost the learned field its success"). Each is a miss of the
+    // network alone, and with the three narrowest levels from the exact field (all of the score,
+    // or only its direction at the learned magnitude) each plans 95% or more.
     use heatplan::fields::{splice_exact, Splice};
     use heatplan::params::{OnCollision, SamplerParams};
     let params = SamplerParams::robust(OnCollision::Reject);
@@ -129,15 +130,17 @@ fn the_learned_fields_misses_on_the_rooms_are_its_narrow_levels() {
     let rate = |ep: &heatplan::eval::Episode, field: &heatplan::score::ScoreGrid| {
         heatplan::eval::run_scene(&ep.scene, field, 100, params, ep.seed).unwrap().success_rate.unwrap()
     };
-    for e in [67, 24, 3] {
+    for e in [3, 76, 67] {
         let ep = episode(Suite::Family(Family::Rooms), 2023, e);
         let learned = heatplan::fields::learned(&model, &ep.scene, ep.seed).field;
         let exact = heatplan::fields::exact_field(&ep.scene);
         let alone = rate(&ep, &learned);
+        // If the network now plans it, the claim has to be made again on its new worst episodes.
+        assert!(alone < 0.9, "{}: the network alone plans {alone}: no longer one of its misses", ep.name);
         for what in [Splice::Score, Splice::Direction] {
             let spliced = rate(&ep, &splice_exact(&learned, &exact, &[0, 1, 2], what));
             println!("{}: learned {alone}, with the exact levels 0-2 ({what:?}) {spliced}", ep.name);
-            assert!(spliced >= 0.95 && spliced >= alone, "{}: learned {alone}, with the exact levels 0-2 ({what:?}) {spliced}", ep.name);
+            assert!(spliced >= 0.95, "{}: learned {alone}, with the exact levels 0-2 ({what:?}) {spliced}", ep.name);
         }
     }
 }

@@ -26,7 +26,7 @@ fn fixed_scenes() -> Vec<(heatplan::map::Scene, u64)> {
 fn mean_cosine(field: &LearnedField, scenes: &[(heatplan::map::Scene, u64)]) -> ([f64; LEVELS], f64) {
     let mut per = [0.0; LEVELS];
     for (scene, seed) in scenes {
-        let learned = field.fields(&render::render(scene, *seed));
+        let learned = field.fields(&field.input_image(scene, *seed));
         let exact = fields::solved_field(scene);
         let c = train::field_cosine(&learned, &exact, &train::reachable_free_cells(scene));
         for l in 0..LEVELS {
@@ -360,10 +360,14 @@ fn a_recurrent_stage_warm_started_from_plain_weights_changes_nothing_until_train
     let field = LearnedField::from_bytes(&bytes).unwrap();
     let scene = &fixed_scenes()[2].0;
     assert_eq!(field.input_image(scene, 1), heatplan::render::render_with(scene, 1, heatplan::render::GoalLayer::UnderWalls));
-    assert_eq!(weights::config_of(PRETRAINED_BPK).unwrap().goal_layer, heatplan::render::GoalLayer::OnTop);
-    // A file written before the key existed (the shipped recurrent experiment) gets the default.
+    // The shipped network (since session 14) was trained on such images.
+    assert_eq!(weights::config_of(PRETRAINED_BPK).unwrap().goal_layer, heatplan::render::GoalLayer::UnderWalls);
+    // Files written before the keys existed (the shipped recurrent experiment, the first
+    // network) get the defaults.
     let old = weights::config_of(&std::fs::read("pretrained/heat-recurrent.bpk").unwrap()).unwrap();
     assert_eq!((old.recur_width, old.recur_iters), (48, heatplan::model::unet::RECUR_ITERS));
+    let first = weights::config_of(&std::fs::read("pretrained/heat-v1.bpk").unwrap()).unwrap();
+    assert_eq!(first.goal_layer, heatplan::render::GoalLayer::OnTop);
 }
 
 #[test]
@@ -586,7 +590,7 @@ fn the_shipped_weights_are_mirror_equivariant_and_split_two_mirrored_goals() {
     // to one goal: open space, the goals mirrored about the start region's axis.
     let mut scene = Scene::new(Map::empty(), vec![[16.0, 20.0], [48.0, 20.0]]);
     scene.starts = Starts::Rect([26.0, 44.0, 12.0, 12.0]);
-    let grid = field.fields(&render::render(&scene, 3));
+    let grid = field.fields(&field.input_image(&scene, 3));
     for (name, params) in [
         ("paper", SamplerParams { on_collision: OnCollision::Stop, ..Default::default() }),
         ("robust", SamplerParams::robust(OnCollision::Stop)),
@@ -612,7 +616,8 @@ fn the_shipped_weights_plan_the_maze_example_whose_goal_is_near_the_edge() {
     use heatplan::params::{OnCollision, SamplerParams};
     let loaded = heatplan::scenario::load(include_bytes!("../examples/maze.json")).unwrap();
     let (sc, scene) = (loaded.scenario, loaded.scene);
-    let grid = LearnedField::pretrained().unwrap().fields(&render::render(&scene, sc.seed()));
+    let field = LearnedField::pretrained().unwrap();
+    let grid = field.fields(&field.input_image(&scene, sc.seed()));
     let m = heatplan::eval::run_scene(&scene, &grid, sc.particles(), SamplerParams::robust(OnCollision::Reject), sc.seed()).unwrap();
     assert!(m.success_rate.unwrap() >= 0.95, "examples/maze.json, learned field: {:?}", m.success_rate);
 }

@@ -93,6 +93,9 @@ struct SettingReport {
 #[derive(Serialize)]
 struct Report {
     field: String,
+    /// The network of a learned field and the diagnostics applied to it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    network: Option<super::NetworkReport>,
     on_collision: String,
     params: heatplan::params::SamplerParams,
     samples: Option<usize>,
@@ -195,6 +198,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
     let all: Vec<RunMetrics> = groups.iter().flat_map(|(_, r)| r.iter().cloned()).collect();
     let rep = Report {
         field: field_kind.name().into(),
+        network: source.network_report(a.network.weights.as_deref()),
         on_collision: params.on_collision.name().into(),
         params,
         samples: a.samples,

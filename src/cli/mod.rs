@@ -296,6 +296,20 @@ impl FieldSource {
         Ok(FieldSource { splice: Some((levels.to_vec(), what)), ..self })
     }
 
+    /// What a report says of the network behind a learned field (None for the analytic fields):
+    /// its file (`weights`, None for the embedded one), the layer and iteration count it runs
+    /// with, and the levels taken from the exact field.
+    pub fn network_report(&self, weights: Option<&std::path::Path>) -> Option<NetworkReport> {
+        let config = self.learned.as_ref()?.model().config();
+        Some(NetworkReport {
+            weights: weights.map(|p| p.display().to_string()),
+            goal_layer: config.goal_layer.name().into(),
+            recur_iters: (config.recur_width > 0).then_some(config.recur_iters),
+            exact_levels: self.splice.as_ref().map(|(l, _)| l.clone()),
+            exact_direction_only: matches!(self.splice, Some((_, heatplan::fields::Splice::Direction))),
+        })
+    }
+
     /// The fields of a scene; the learned field sees only the image rendered with `seed` (a map
     /// of another size than 64 x 64 pooled to 64, which is said on stderr once per source).
     pub fn fields(&self, scene: &Scene, seed: u64) -> ScoreGrid {
@@ -317,6 +331,21 @@ impl FieldSource {
             None => analytic_field(self.kind, scene).expect("analytic field"),
         }
     }
+}
+
+/// The network of a learned field as a report records it (`FieldSource::network_report`).
+#[derive(serde::Serialize)]
+pub struct NetworkReport {
+    /// The weight file (None: the embedded `pretrained/` weights).
+    pub weights: Option<String>,
+    /// Where the goal markers were drawn in its images.
+    pub goal_layer: String,
+    /// Iterations of its recurrent stage (None: it has none).
+    pub recur_iters: Option<usize>,
+    /// Levels taken from the exact field (`--exact-levels`).
+    pub exact_levels: Option<Vec<usize>>,
+    /// Only their direction (`--exact-direction-only`).
+    pub exact_direction_only: bool,
 }
 
 /// What the learned field did with a map of another size.
