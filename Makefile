@@ -3,10 +3,11 @@
 #               with the node tests of its API and the browser test)
 #   make demo   build the wasm and serve the page on localhost
 #   make eval   the paper's protocol with the exact field
+#   make train  the shipped network's whole training recipe (scripts/train-heat.sh; resumable)
 #   make pack   the npm package: target/npm/heatplan-<version>.tgz (prints its size)
 #   make site   the page as a self-contained static folder for any host: target/site/
 
-.PHONY: test test-rust test-wasm build eval bench
+.PHONY: test test-rust test-wasm build eval bench train
 
 test: test-rust test-browser
 
@@ -37,6 +38,10 @@ eval: build
 
 bench: build
 	target/release/heatplan bench
+
+# Seven runs, about 3.5 hours here; run it again after an interruption and it resumes.
+train: build
+	HEATPLAN=target/release/heatplan scripts/train-heat.sh
 
 # Web demo targets (issue 4). Other targets belong to the lead.
 PORT ?= 8080
