@@ -221,6 +221,9 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         opt(params.wall_margin_px),
         params.k2
     );
+    if let Some(n) = &rep.network {
+        println!("{}", n.describe());
+    }
     println!(
         "{:<12} {:>8} {:>10} {:>10} {:>10} {:>9} {:>8} {:>8}",
         "setting", "episodes", "success%", "+-95%", "worst%", "collide%", "strand", "kl"

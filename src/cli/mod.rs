@@ -348,6 +348,21 @@ pub struct NetworkReport {
     pub exact_direction_only: bool,
 }
 
+impl NetworkReport {
+    /// One line for the text report: `network WEIGHTS  goal layer L[  recurrent N][  exact levels ...]`.
+    pub fn describe(&self) -> String {
+        let mut line = format!("network {}  goal layer {}", self.weights.as_deref().unwrap_or("(embedded)"), self.goal_layer);
+        if let Some(n) = self.recur_iters {
+            line += &format!("  recurrent iterations {n}");
+        }
+        if let Some(levels) = &self.exact_levels {
+            let what = if self.exact_direction_only { "direction" } else { "score" };
+            line += &format!("  exact levels {levels:?} ({what})");
+        }
+        line
+    }
+}
+
 /// What the learned field did with a map of another size.
 pub fn resampling_note(kind: FieldKind, scene: &Scene, r: &heatplan::fields::Resampling) -> String {
     format!(
