@@ -114,6 +114,10 @@ pub struct TrainConfig {
     /// unweighted either way.
     #[serde(default)]
     pub level_weights: Option<[f32; LEVELS]>,
+    /// Weight of the direction loss of the narrowest levels ([`direction_loss`]) beside the
+    /// MSE; None = the MSE alone, the earlier runs' loss.
+    #[serde(default)]
+    pub direction_weight: Option<f32>,
 }
 
 fn default_shift_max() -> i32 {
@@ -128,6 +132,11 @@ impl TrainConfig {
             (true, false) => Some(Mirrors::X),
             (true, true) => Some(Mirrors::XY),
         }
+    }
+
+    /// What the training loss weighs.
+    pub fn loss_weights(&self) -> LossWeights {
+        LossWeights { levels: self.level_weights, direction: self.direction_weight }
     }
 }
 
@@ -155,6 +164,7 @@ impl Default for TrainConfig {
             shift_share: 0.0,
             shift_max: SHIFT_MAX,
             level_weights: None,
+            direction_weight: None,
         }
     }
 }
@@ -565,20 +575,58 @@ pub fn validate(field: &LearnedField, scenes: &[(Scene, u64)]) -> Validation {
 // ---------------------------------------------------------------------------------------------
 // Training
 
-/// Masked MSE in per-level normalised units: `pred` is the head's normalised output, `target`
-/// the raw target, divided here by [`Target::output_scale`]; each level's squared error
-/// weighted by `level_weights` (scaled to a mean of 1; None = equal weights).
-fn masked_mse(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>, kind: Target, level_weights: Option<&[f32; LEVELS]>) -> Tensor<1> {
+/// What the training loss weighs ([`TrainConfig::level_weights`],
+/// [`TrainConfig::direction_weight`]); the default is the plain MSE.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LossWeights {
+    /// Per-level weights of the squared error (scaled to a mean of 1; None = equal weights).
+    pub levels: Option<[f32; LEVELS]>,
+    /// Weight of [`direction_loss`] added to the MSE (None = none).
+    pub direction: Option<f32>,
+}
+
+/// The levels [`direction_loss`] covers: the three narrowest (std 5, 8 and 12 px on the paper's
+/// map), whose direction session 13's diagnostic found the learned field's gap to be
+/// (`heatplan eval --field learned --exact-levels 0,1,2 --exact-direction-only`).
+pub const DIRECTION_LEVELS: usize = 3;
+
+/// The training loss: `pred` is the head's normalised output, `target` the raw target, divided
+/// here by [`Target::output_scale`]; the masked MSE in those units, each level's squared error
+/// weighted by `weights.levels`, plus `weights.direction` times [`direction_loss`].
+fn training_loss(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>, kind: Target, weights: &LossWeights) -> Tensor<1> {
     let device = target.device();
-    let inv = crate::model::target::channel_scale(kind, &device).recip();
-    let diff = pred - target * inv;
+    let target = target * crate::model::target::channel_scale(kind, &device).recip();
+    let diff = pred.clone() - target.clone();
     let denom = mask.clone().sum().into_scalar::<f32>() * OUT_CHANNELS as f32;
-    let sq = diff.clone() * diff * mask;
-    let sq = match level_weights {
+    let sq = diff.clone() * diff * mask.clone();
+    let sq = match &weights.levels {
         Some(w) => sq * channel_weights(w, &device),
         None => sq,
     };
-    sq.sum() / denom.max(1.0)
+    let mse = sq.sum() / denom.max(1.0);
+    match weights.direction {
+        Some(w) => mse + direction_loss(pred, target, mask) * w,
+        None => mse,
+    }
+}
+
+/// The mean of `1 - cos` between the predicted and the target vector of the
+/// [`DIRECTION_LEVELS`] narrowest levels, over the masked cells where the target is not zero
+/// (tensors `[n, 20, H, W]` in normalised units, mask `[n, 1, H, W]`): 0 where every direction
+/// is right whatever the magnitude, 1 for directions at right angles, 2 for opposite ones. The
+/// planner's robust recipe clips the drift to 1 px, so along a route the direction is what
+/// moves a particle.
+pub fn direction_loss(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>) -> Tensor<1> {
+    const EPS2: f32 = 1e-8;
+    let [n, _, h, w] = pred.dims();
+    let pairs = |t: Tensor<4>| t.narrow(1, 0, 2 * DIRECTION_LEVELS).reshape([n, DIRECTION_LEVELS, 2, h, w]);
+    let (p, t) = (pairs(pred), pairs(target));
+    let dot = (p.clone() * t.clone()).sum_dim(2);
+    let (p2, t2) = ((p.clone() * p).sum_dim(2), (t.clone() * t).sum_dim(2));
+    let valid = t2.clone().greater_elem(EPS2).float() * mask.reshape([n, 1, 1, h, w]);
+    let cos = dot / (p2.add_scalar(EPS2) * t2.add_scalar(EPS2)).sqrt();
+    let count = valid.clone().sum().into_scalar::<f32>();
+    (cos.neg().add_scalar(1.0) * valid).sum() / count.max(1.0)
 }
 
 /// `[1, 20, 1, 1]`: each level's weight on its two channels, scaled to a mean of 1.
@@ -636,8 +684,8 @@ pub struct Trainer {
     pub target: Target,
     /// Project the weights after every step onto the equivariant ones ([`TrainConfig::mirrors`]).
     pub mirror: Option<Mirrors>,
-    /// The loss's per-level weights ([`TrainConfig::level_weights`]).
-    pub level_weights: Option<[f32; LEVELS]>,
+    /// What the loss weighs ([`TrainConfig::loss_weights`]).
+    pub loss_weights: LossWeights,
     device: backend::Device,
 }
 
@@ -646,7 +694,14 @@ impl Trainer {
     pub fn new(config: &UNetConfig, seed: u64, target: Target) -> Trainer {
         let device = backend::train_device();
         device.seed(seed);
-        Trainer { model: UNet::new(config, &device), optim: AdamConfig::new().init(), target, mirror: None, level_weights: None, device }
+        Trainer {
+            model: UNet::new(config, &device),
+            optim: AdamConfig::new().init(),
+            target,
+            mirror: None,
+            loss_weights: LossWeights::default(),
+            device,
+        }
     }
 
     /// Keep the weights equivariant under `mirrors` from now on (projects them at once).
@@ -662,7 +717,7 @@ impl Trainer {
     /// One Adam step on `batch` at learning rate `lr`; returns the batch loss before the step.
     pub fn step(&mut self, batch: &Batch, lr: f64) -> f32 {
         let (x, y, m) = tensors(batch, &self.device);
-        let loss = masked_mse(self.model.forward_normalized(x), y, m, self.target, self.level_weights.as_ref());
+        let loss = training_loss(self.model.forward_normalized(x), y, m, self.target, &self.loss_weights);
         let loss_v = loss.clone().into_scalar::<f32>();
         let grads = GradientsParams::from_grads(loss.backward(), &self.model);
         self.model = self.optim.step(lr, self.model.clone(), grads);
@@ -676,7 +731,7 @@ impl Trainer {
     pub fn loss(&self, batch: &Batch) -> f32 {
         let device = backend::device();
         let (x, y, m) = tensors(batch, &device);
-        masked_mse(self.model.valid().forward_normalized(x), y, m, self.target, self.level_weights.as_ref()).into_scalar::<f32>()
+        training_loss(self.model.valid().forward_normalized(x), y, m, self.target, &self.loss_weights).into_scalar::<f32>()
     }
 
     /// The current network as an inference field.
@@ -748,7 +803,7 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
         optim: AdamConfig::new().init(),
         target: config.target,
         mirror: None,
-        level_weights: config.level_weights,
+        loss_weights: config.loss_weights(),
         device: device.clone(),
     };
     if let Some(mirrors) = config.mirrors() {
@@ -812,7 +867,7 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
         optim,
         target: config.target,
         mirror: config.mirrors(),
-        level_weights: config.level_weights,
+        loss_weights: config.loss_weights(),
         device: device.clone(),
     };
     Ok((trainer, TrainState { config: config.clone(), ..state }))

@@ -100,6 +100,38 @@ fn an_eval_report_names_the_network_and_the_diagnostics_applied_to_it() {
     assert_eq!(network(&["--weights", "pretrained/heat-v1.bpk"])["goal_layer"], "on-top", "the older networks' files say nothing: on top");
 }
 
+#[test]
+fn a_fine_tune_keeps_its_networks_goal_layer_unless_told() {
+    // The shipped network sees walls over its goal markers; a fine-tune of it without
+    // --goal-layer trains on such images too, and the flag overrides it.
+    let layer_of = |name: &str, extra: &[&str]| {
+        let (run, out) = (tmp(name), tmp(&format!("{name}/w.bpk")));
+        let args = [
+            "train",
+            "--steps",
+            "1",
+            "--batch",
+            "1",
+            "--val-maps",
+            "1",
+            "--quiet",
+            "--mirror-equivariant",
+            "--init",
+            "pretrained/heat.bpk",
+            "--run-dir",
+            &run,
+            "--out",
+            &out,
+        ];
+        let r = heatplan(&[&args[..], extra].concat());
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        let state: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(format!("{run}/state.json")).unwrap()).unwrap();
+        state["config"]["unet"]["goal_layer"].as_str().unwrap().to_string()
+    };
+    assert_eq!(layer_of("ft-layer-kept", &[]), "under-walls");
+    assert_eq!(layer_of("ft-layer-given", &["--goal-layer", "on-top"]), "on-top");
+}
+
 fn expect_error(args: &[&str], needle: &str) {
     let r = heatplan(args);
     assert_eq!(r.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
@@ -127,6 +159,11 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     // Both mirrors need 4 GroupNorm groups, which no shape shows: the shipped file's 8 are named.
     expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "xy"]].concat(), "its GroupNorms have 8 groups");
     expect_error(&["train", "--mirror-equivariant", "z", "--steps", "1"], "--mirror-equivariant");
+    expect_error(&[&train[..], &["does-not-exist.bpk", "--mirror-equivariant"]].concat(), "--init does-not-exist.bpk");
+    expect_error(
+        &[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--direction-weight", "0"]].concat(),
+        "--direction-weight 0",
+    );
     expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--far-field-cap", "0"]].concat(), "--far-field-cap 0");
     expect_error(&["train", "--target", "gaussian", "--far-field-cap", "3", "--steps", "1"], "only the heat target has a far field");
     // Averaging needs networks of one architecture, and weight files.

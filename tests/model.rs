@@ -125,7 +125,7 @@ fn a_few_training_steps_lower_the_loss() {
     // Per-level loss weights: equal weights are the unweighted loss; weights on the narrowest
     // level alone give that level's error (scaled by 10, the weights' mean being 1/10 of it).
     let loss_with = |trainer: &mut Trainer, w: Option<[f32; LEVELS]>| {
-        trainer.level_weights = w;
+        trainer.loss_weights.levels = w;
         trainer.loss(&batch)
     };
     let equal = loss_with(&mut trainer, Some([3.0; LEVELS]));
@@ -144,6 +144,59 @@ fn a_few_training_steps_lower_the_loss() {
         sum += loss_with(&mut trainer, Some(one));
     }
     assert!((sum / LEVELS as f32 - after).abs() <= 1e-4 * after, "the levels' losses average {} against {after}", sum / LEVELS as f32);
+}
+
+#[test]
+fn the_direction_loss_sees_the_narrow_levels_direction_and_nothing_else() {
+    use burn::tensor::{Tensor, TensorData};
+    let dev = device();
+    let (h, w) = (4, 3);
+    // A target with a vector in every cell and level (cell 0 of each level zero), a mask that
+    // leaves out the last row.
+    let vals: Vec<f32> = (0..20 * h * w).map(|k| if k % (h * w) == 0 { 0.0 } else { ((k * 7919) % 13) as f32 - 6.0 + 0.5 }).collect();
+    let target = Tensor::<4>::from_data(TensorData::new(vals.clone(), [1, 20, h, w]), &dev);
+    let mask_vals: Vec<f32> = (0..h * w).map(|k| if k / w == h - 1 { 0.0 } else { 1.0 }).collect();
+    let mask = Tensor::<4>::from_data(TensorData::new(mask_vals, [1, 1, h, w]), &dev);
+    let loss = |pred: Vec<f32>| {
+        train::direction_loss(Tensor::from_data(TensorData::new(pred, [1, 20, h, w]), &dev), target.clone(), mask.clone())
+            .into_scalar::<f32>()
+    };
+    let per_level = |f: &dyn Fn(f32, f32) -> [f32; 2], levels: std::ops::Range<usize>| -> Vec<f32> {
+        let mut p = vals.clone();
+        for l in levels {
+            for k in 0..h * w {
+                let (x, y) = (vals[2 * l * h * w + k], vals[(2 * l + 1) * h * w + k]);
+                let [a, b] = f(x, y);
+                p[2 * l * h * w + k] = a;
+                p[(2 * l + 1) * h * w + k] = b;
+            }
+        }
+        p
+    };
+    let n = train::DIRECTION_LEVELS;
+    assert!(loss(vals.clone()).abs() < 1e-5, "the target itself");
+    assert!(loss(per_level(&|x, y| [3.0 * x, 3.0 * y], 0..n)).abs() < 1e-5, "the magnitude does not count");
+    assert!((loss(per_level(&|x, y| [-x, -y], 0..n)) - 2.0).abs() < 1e-4, "opposite directions");
+    assert!((loss(per_level(&|x, y| [-y, x], 0..n)) - 1.0).abs() < 1e-4, "right angles");
+    assert!(loss(per_level(&|x, y| [-x, -y], n..LEVELS)).abs() < 1e-5, "the wider levels do not count");
+    // The masked-out row does not count.
+    let mut p = vals.clone();
+    for c in 0..20 {
+        for x in 0..w {
+            p[c * h * w + (h - 1) * w + x] = -vals[c * h * w + (h - 1) * w + x];
+        }
+    }
+    assert!(loss(p).abs() < 1e-5, "masked cells");
+    // In a trainer the direction loss adds to the MSE with its weight.
+    let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::default() };
+    let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
+    let batch = make_batch(1, 0, 1, first_mix(), train::Target::Heat);
+    let mse = trainer.loss(&batch);
+    trainer.loss_weights.direction = Some(1.0);
+    let one = trainer.loss(&batch);
+    trainer.loss_weights.direction = Some(3.0);
+    let three = trainer.loss(&batch);
+    assert!(one > mse && ((three - mse) - 3.0 * (one - mse)).abs() < 1e-4 * three, "{mse} {one} {three}");
 }
 
 #[test]

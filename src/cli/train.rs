@@ -92,11 +92,17 @@ pub struct TrainArgs {
     /// a mean of 1; validation stays unweighted). Default: all levels alike.
     #[arg(long, value_delimiter = ',', value_name = "W0,...,W9", allow_hyphen_values = true)]
     pub level_weights: Option<Vec<f32>>,
+    /// Add W times the direction loss of the three narrowest levels (the mean of 1 - cos between
+    /// the predicted and the target score, `train::direction_loss`) to the MSE. Default: the
+    /// MSE alone.
+    #[arg(long, value_name = "W", allow_hyphen_values = true)]
+    pub direction_weight: Option<f32>,
     /// Where the goal markers go in the training images: on-top (over everything, as the
     /// paper pastes its apple) or under-walls (obstacles drawn over them, so that a wall or a
-    /// door beside a goal stays visible). The weight file records it.
-    #[arg(long, default_value = "on-top")]
-    pub goal_layer: heatplan::render::GoalLayer,
+    /// door beside a goal stays visible). The weight file records it. Default: the --init
+    /// network's layer (a fine-tune keeps the images it was trained on), else on-top.
+    #[arg(long)]
+    pub goal_layer: Option<heatplan::render::GoalLayer>,
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
@@ -191,6 +197,17 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         ),
         Some(w) => return Err(format!("--level-weights {w:?}: weights must be finite, at least 0, and not all 0")),
     };
+    if let Some(w) = args.direction_weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
+        return Err(format!("--direction-weight {w}: expected a finite weight above 0"));
+    }
+    let goal_layer = match (args.goal_layer, &args.init) {
+        (Some(layer), _) => layer,
+        (None, Some(init)) => {
+            let at = |e: String| format!("--init {}: {e}", init.display());
+            heatplan::model::weights::config_of(&std::fs::read(init).map_err(|e| at(e.to_string()))?).map_err(at)?.goal_layer
+        }
+        (None, None) => heatplan::render::GoalLayer::OnTop,
+    };
     let mirrors = match args.mirror_equivariant.as_deref() {
         None => None,
         Some("xy") => Some(Mirrors::XY),
@@ -207,7 +224,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             width: args.width,
             recur_width: args.recur_width,
             recur_iters: args.recur_iters,
-            goal_layer: args.goal_layer,
+            goal_layer,
             ..mirrors.map_or(UNetConfig::default(), Mirrors::config)
         },
         mirror_equivariant: mirrors.is_some(),
@@ -218,6 +235,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         shift_share: args.shift_share,
         shift_max: args.shift_max,
         level_weights,
+        direction_weight: args.direction_weight,
         init: args.init.clone(),
         recur_iters_train: match args.recur_iters_train.as_deref() {
             None => None,
