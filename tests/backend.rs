@@ -8,7 +8,7 @@
 
 use heatplan::generate::{self, Setting};
 use heatplan::model::{backend, LearnedField};
-use heatplan::render::{self, input_planes};
+use heatplan::render::input_planes;
 
 /// Largest allowed difference, in the network's normalised output units (each level's field
 /// divided by its typical size, so 1e-3 is a thousandth of a typical score).
