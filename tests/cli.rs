@@ -31,6 +31,17 @@ fn render_writes_the_network_input() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let img = image::open(&out).unwrap();
     assert_eq!((img.width(), img.height()), (64, 64));
+    // By default the image is the shipped network's input: its goal layer (under-walls), which
+    // hides a goal drawn inside an obstacle where on-top shows its marker.
+    let layer = |name: &str, extra: &[&str]| {
+        let out = tmp(&format!("layer-{name}.png"));
+        let r = heatplan(&[&["render", "examples/goal-in-obstacle.json", "-o", &out][..], extra].concat());
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        image::open(&out).unwrap().to_rgb8()
+    };
+    let (default, under, on_top) =
+        (layer("default", &[]), layer("under", &["--goal-layer", "under-walls"]), layer("on-top", &["--goal-layer", "on-top"]));
+    assert!(default == under && default != on_top, "the default render is not the shipped network's layer");
 }
 
 #[test]

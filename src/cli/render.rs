@@ -13,10 +13,12 @@ pub struct RenderArgs {
     /// pooled to 64, as the network sees it).
     #[arg(long, default_value_t = 1)]
     pub scale: u32,
-    /// The goal markers over everything (on-top, the shipped network's input) or under the
-    /// walls (under-walls, the input of a network trained with `train --goal-layer under-walls`).
-    #[arg(long, default_value = "on-top")]
-    pub goal_layer: heatplan::render::GoalLayer,
+    /// The goal markers over everything (on-top, the paper's and the input of the networks
+    /// before session 14) or under the walls (under-walls, the input of a network trained with
+    /// `train --goal-layer under-walls`). Default: the shipped network's layer, so that the image
+    /// is what it sees.
+    #[arg(long)]
+    pub goal_layer: Option<heatplan::render::GoalLayer>,
 }
 
 pub fn run(a: &RenderArgs) -> Result<(), String> {
@@ -24,7 +26,14 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
     if a.scale == 0 || a.scale > 64 {
         return Err(format!("--scale: must be in 1..=64, got {}", a.scale));
     }
-    let layer = a.goal_layer;
+    let layer = match a.goal_layer {
+        Some(layer) => layer,
+        None => {
+            heatplan::model::weights::config_of(heatplan::model::PRETRAINED_BPK)
+                .map_err(|e| format!("the shipped weights: {e}"))?
+                .goal_layer
+        }
+    };
     let img = if scene.map.grid() == heatplan::map::Grid::PAPER {
         heatplan::render::render_with(&scene, sc.seed(), layer)
     } else {
