@@ -118,6 +118,11 @@ pub struct TrainConfig {
     /// MSE; None = the MSE alone, the earlier runs' loss.
     #[serde(default)]
     pub direction_weight: Option<f32>,
+    /// Leave out of the direction loss the cells within this many px of a goal that has another
+    /// goal within it ([`direction_mask`]), so that the MSE alone shapes the field between
+    /// close goals; None = every free cell, the earlier runs' loss.
+    #[serde(default)]
+    pub direction_skip_close: Option<f32>,
 }
 
 fn default_shift_max() -> i32 {
@@ -165,6 +170,7 @@ impl Default for TrainConfig {
             shift_max: SHIFT_MAX,
             level_weights: None,
             direction_weight: None,
+            direction_skip_close: None,
         }
     }
 }
@@ -251,6 +257,9 @@ pub struct Batch {
     pub input: Vec<f32>,
     pub target: Vec<f32>,
     pub mask: Vec<f32>,
+    /// The cells the direction loss counts ([`direction_mask`]; the loss mask unless
+    /// [`TrainConfig::direction_skip_close`] is set).
+    pub direction_mask: Vec<f32>,
 }
 
 /// The training stream's seed mixing (its own combination of `a` and `b`, kept so that runs
@@ -341,6 +350,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
         input: Vec::with_capacity(n * 3 * CELLS),
         target: Vec::with_capacity(n * OUT_CHANNELS * CELLS),
         mask: Vec::with_capacity(n * CELLS),
+        direction_mask: Vec::with_capacity(n * CELLS),
     };
     for _ in 0..n {
         let mut scene = random_scene(&mut rng, mix_.rich_share, mix_.family_share);
@@ -352,11 +362,39 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
             scene = shifted(&scene, dx, dy);
         }
         let ex = example_with(&scene, rng.random(), kind, mix_.far_field_cap, mix_.goal_layer);
+        b.direction_mask.extend(direction_mask(&scene, &ex.mask, mix_.direction_skip_close));
         b.input.extend(ex.input);
         b.target.extend(ex.target);
         b.mask.extend(ex.mask);
     }
     b
+}
+
+/// The cells of `scene` the direction loss counts: the loss mask `mask`, less, when `close` is
+/// set, every cell within `close` px of a goal that has another goal within `close` px. Between
+/// such goals the narrowest levels' score has saddles where its direction turns within a few
+/// px; session 14's direction loss sharpened the field there too and lost rich-043 (three goals
+/// 11.7 px apart), so this leaves those cells to the MSE.
+pub fn direction_mask(scene: &Scene, mask: &[f32], close: Option<f32>) -> Vec<f32> {
+    let mut out = mask.to_vec();
+    let Some(r) = close else {
+        return out;
+    };
+    let goals = &scene.goals;
+    let crowded: Vec<[f32; 2]> = goals
+        .iter()
+        .enumerate()
+        .filter(|(i, g)| goals.iter().enumerate().any(|(j, h)| *i != j && crate::map::dist(**g, *h) < r))
+        .map(|(_, g)| *g)
+        .collect();
+    let grid = scene.map.grid();
+    for (c, m) in out.iter_mut().enumerate() {
+        let p = grid.centre(c);
+        if crowded.iter().any(|g| crate::map::dist(p, *g) < r) {
+            *m = 0.0;
+        }
+    }
+    out
 }
 
 /// The scene mirrored left to right: obstacles, radius and goals (the starts do not matter for
@@ -426,6 +464,8 @@ pub struct DataMix {
     pub far_field_cap: Option<f32>,
     /// The goal markers' layer in the images (the network's, [`UNetConfig::goal_layer`]).
     pub goal_layer: render::GoalLayer,
+    /// The direction loss's close-goal radius ([`TrainConfig::direction_skip_close`]).
+    pub direction_skip_close: Option<f32>,
 }
 
 impl DataMix {
@@ -439,6 +479,7 @@ impl DataMix {
             shift_max: config.shift_max,
             far_field_cap: config.far_field_cap,
             goal_layer: config.unet.goal_layer,
+            direction_skip_close: config.direction_skip_close,
         }
     }
 }
@@ -591,9 +632,16 @@ pub struct LossWeights {
 pub const DIRECTION_LEVELS: usize = 3;
 
 /// The training loss: `pred` is the head's normalised output, `target` the raw target, divided
-/// here by [`Target::output_scale`]; the masked MSE in those units, each level's squared error
-/// weighted by `weights.levels`, plus `weights.direction` times [`direction_loss`].
-fn training_loss(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>, kind: Target, weights: &LossWeights) -> Tensor<1> {
+/// here by [`Target::output_scale`]; the MSE over `mask` in those units, each level's squared
+/// error weighted by `weights.levels`, plus `weights.direction` times [`direction_loss`] over
+/// `direction_mask`.
+fn training_loss(
+    pred: Tensor<4>,
+    target: Tensor<4>,
+    [mask, direction_mask]: [Tensor<4>; 2],
+    kind: Target,
+    weights: &LossWeights,
+) -> Tensor<1> {
     let device = target.device();
     let target = target * crate::model::target::channel_scale(kind, &device).recip();
     let diff = pred.clone() - target.clone();
@@ -605,7 +653,7 @@ fn training_loss(pred: Tensor<4>, target: Tensor<4>, mask: Tensor<4>, kind: Targ
     };
     let mse = sq.sum() / denom.max(1.0);
     match weights.direction {
-        Some(w) => mse + direction_loss(pred, target, mask) * w,
+        Some(w) => mse + direction_loss(pred, target, direction_mask) * w,
         None => mse,
     }
 }
@@ -636,11 +684,12 @@ fn channel_weights(w: &[f32; LEVELS], device: &backend::Device) -> Tensor<4> {
     Tensor::from_data(TensorData::new(v, [1, OUT_CHANNELS, 1, 1]), device)
 }
 
-fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, Tensor<4>) {
+/// A batch's input, target and its two masks (loss, direction) as tensors.
+fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, [Tensor<4>; 2]) {
     let x = Tensor::from_data(TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]), device);
     let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);
-    let m = Tensor::from_data(TensorData::new(b.mask.clone(), [b.n, 1, SIZE, SIZE]), device);
-    (x, y, m)
+    let plane = |v: &[f32]| Tensor::from_data(TensorData::new(v.to_vec(), [b.n, 1, SIZE, SIZE]), device);
+    (x, y, [plane(&b.mask), plane(&b.direction_mask)])
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {

@@ -200,6 +200,45 @@ fn the_direction_loss_sees_the_narrow_levels_direction_and_nothing_else() {
 }
 
 #[test]
+fn the_direction_loss_can_leave_the_cells_between_close_goals_to_the_mse() {
+    use heatplan::map::{dist, Map, Scene};
+    // Two goals 10 px apart and one far from both; a wall row.
+    let mut obstacle = vec![false; CELLS];
+    for x in 0..30 {
+        obstacle[40 * 64 + x] = true;
+    }
+    let map = Map::new(obstacle);
+    let goals = vec![[20.5, 20.5], [30.5, 20.5], [50.5, 52.5]];
+    let scene = Scene::new(map.clone(), goals.clone());
+    let mask: Vec<f32> = map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect();
+    assert_eq!(train::direction_mask(&scene, &mask, None), mask, "unset: the loss mask");
+    let dm = train::direction_mask(&scene, &mask, Some(14.0));
+    let grid = map.grid();
+    for c in 0..CELLS {
+        let p = grid.centre(c);
+        let near_pair = dist(p, goals[0]) < 14.0 || dist(p, goals[1]) < 14.0;
+        assert_eq!(dm[c], if near_pair { 0.0 } else { mask[c] }, "cell {:?}", grid.xy(c));
+    }
+    // The lone goal keeps its cells; with goals 10 px apart and a radius of 8 none is crowded.
+    assert!(dm[grid.idx(50, 52)] == 1.0 && dm[grid.idx(25, 20)] == 0.0);
+    assert_eq!(train::direction_mask(&scene, &mask, Some(8.0)), mask);
+
+    // A batch carries it, and the direction loss counts only its cells: with it empty, the
+    // direction term is gone.
+    let mix = train::DataMix { direction_skip_close: Some(14.0), ..first_mix() };
+    let mut batch = make_batch(3, 0, 2, mix, train::Target::Heat);
+    assert_eq!(batch.direction_mask.len(), batch.mask.len());
+    assert!(batch.direction_mask.iter().zip(&batch.mask).all(|(d, m)| d <= m));
+    let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::default() };
+    let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
+    let mse = trainer.loss(&batch);
+    trainer.loss_weights.direction = Some(1.0);
+    assert!(trainer.loss(&batch) > mse);
+    batch.direction_mask.iter_mut().for_each(|d| *d = 0.0);
+    assert!((trainer.loss(&batch) - mse).abs() <= 1e-6 * mse, "an empty direction mask adds nothing");
+}
+
+#[test]
 fn training_is_reproducible_and_resumable() {
     let _serial = serial();
     let base = std::env::temp_dir().join(format!("heatplan-train-test-{}", std::process::id()));
