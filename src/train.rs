@@ -118,11 +118,15 @@ pub struct TrainConfig {
     /// MSE; None = the MSE alone, the earlier runs' loss.
     #[serde(default)]
     pub direction_weight: Option<f32>,
-    /// Leave out of the direction loss the cells within this many px of a goal that has another
-    /// goal within it ([`direction_mask`]), so that the MSE alone shapes the field between
-    /// close goals; None = every free cell, the earlier runs' loss.
+    /// The close-goal cells ([`close_goal_cells`]): the free cells within this many px of a
+    /// goal that has another goal within it. The direction loss leaves them out, and
+    /// [`TrainConfig::close_goal_weight`] weighs their squared error; None = no such cells, the
+    /// earlier runs' loss.
+    #[serde(default, alias = "direction_skip_close")]
+    pub close_goals: Option<f32>,
+    /// Weight of the close-goal loss ([`close_goal_loss`]) beside the MSE; None = none.
     #[serde(default)]
-    pub direction_skip_close: Option<f32>,
+    pub close_goal_weight: Option<f32>,
 }
 
 fn default_shift_max() -> i32 {
@@ -141,7 +145,7 @@ impl TrainConfig {
 
     /// What the training loss weighs.
     pub fn loss_weights(&self) -> LossWeights {
-        LossWeights { levels: self.level_weights, direction: self.direction_weight }
+        LossWeights { levels: self.level_weights, direction: self.direction_weight, close_goals: self.close_goal_weight }
     }
 }
 
@@ -170,7 +174,8 @@ impl Default for TrainConfig {
             shift_max: SHIFT_MAX,
             level_weights: None,
             direction_weight: None,
-            direction_skip_close: None,
+            close_goals: None,
+            close_goal_weight: None,
         }
     }
 }
@@ -257,9 +262,9 @@ pub struct Batch {
     pub input: Vec<f32>,
     pub target: Vec<f32>,
     pub mask: Vec<f32>,
-    /// The cells the direction loss counts ([`direction_mask`]; the loss mask unless
-    /// [`TrainConfig::direction_skip_close`] is set).
-    pub direction_mask: Vec<f32>,
+    /// The close-goal cells ([`close_goal_cells`]; none unless [`TrainConfig::close_goals`] is
+    /// set).
+    pub close_mask: Vec<f32>,
 }
 
 /// The training stream's seed mixing (its own combination of `a` and `b`, kept so that runs
@@ -350,7 +355,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
         input: Vec::with_capacity(n * 3 * CELLS),
         target: Vec::with_capacity(n * OUT_CHANNELS * CELLS),
         mask: Vec::with_capacity(n * CELLS),
-        direction_mask: Vec::with_capacity(n * CELLS),
+        close_mask: Vec::with_capacity(n * CELLS),
     };
     for _ in 0..n {
         let mut scene = random_scene(&mut rng, mix_.rich_share, mix_.family_share);
@@ -362,7 +367,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
             scene = shifted(&scene, dx, dy);
         }
         let ex = example_with(&scene, rng.random(), kind, mix_.far_field_cap, mix_.goal_layer);
-        b.direction_mask.extend(direction_mask(&scene, &ex.mask, mix_.direction_skip_close));
+        b.close_mask.extend(close_goal_cells(&scene, &ex.mask, mix_.close_goals));
         b.input.extend(ex.input);
         b.target.extend(ex.target);
         b.mask.extend(ex.mask);
@@ -370,13 +375,13 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
     b
 }
 
-/// The cells of `scene` the direction loss counts: the loss mask `mask`, less, when `close` is
-/// set, every cell within `close` px of a goal that has another goal within `close` px. Between
-/// such goals the narrowest levels' score has saddles where its direction turns within a few
-/// px; session 14's direction loss sharpened the field there too and lost rich-043 (three goals
-/// 11.7 px apart), so this leaves those cells to the MSE.
-pub fn direction_mask(scene: &Scene, mask: &[f32], close: Option<f32>) -> Vec<f32> {
-    let mut out = mask.to_vec();
+/// The close-goal cells of `scene`: 1 in the cells of the loss mask `mask` within `close` px
+/// of a goal that has another goal within `close` px, else 0 (all 0 when `close` is None).
+/// Between such goals the narrowest levels' score has saddles where its direction turns within
+/// a few px, and particles settle there, outside both goals' success radii: session 14's
+/// direction loss, which counts every cell alike, lost rich-043 (three goals 11.7 px apart).
+pub fn close_goal_cells(scene: &Scene, mask: &[f32], close: Option<f32>) -> Vec<f32> {
+    let mut out = vec![0.0; mask.len()];
     let Some(r) = close else {
         return out;
     };
@@ -388,10 +393,10 @@ pub fn direction_mask(scene: &Scene, mask: &[f32], close: Option<f32>) -> Vec<f3
         .map(|(_, g)| *g)
         .collect();
     let grid = scene.map.grid();
-    for (c, m) in out.iter_mut().enumerate() {
+    for (c, o) in out.iter_mut().enumerate() {
         let p = grid.centre(c);
-        if crowded.iter().any(|g| crate::map::dist(p, *g) < r) {
-            *m = 0.0;
+        if mask[c] > 0.0 && crowded.iter().any(|g| crate::map::dist(p, *g) < r) {
+            *o = 1.0;
         }
     }
     out
@@ -464,8 +469,8 @@ pub struct DataMix {
     pub far_field_cap: Option<f32>,
     /// The goal markers' layer in the images (the network's, [`UNetConfig::goal_layer`]).
     pub goal_layer: render::GoalLayer,
-    /// The direction loss's close-goal radius ([`TrainConfig::direction_skip_close`]).
-    pub direction_skip_close: Option<f32>,
+    /// The close-goal radius ([`TrainConfig::close_goals`]).
+    pub close_goals: Option<f32>,
 }
 
 impl DataMix {
@@ -479,7 +484,7 @@ impl DataMix {
             shift_max: config.shift_max,
             far_field_cap: config.far_field_cap,
             goal_layer: config.unet.goal_layer,
-            direction_skip_close: config.direction_skip_close,
+            close_goals: config.close_goals,
         }
     }
 }
@@ -624,6 +629,8 @@ pub struct LossWeights {
     pub levels: Option<[f32; LEVELS]>,
     /// Weight of [`direction_loss`] added to the MSE (None = none).
     pub direction: Option<f32>,
+    /// Weight of [`close_goal_loss`] added to the MSE (None = none).
+    pub close_goals: Option<f32>,
 }
 
 /// The levels [`direction_loss`] covers: the three narrowest (std 5, 8 and 12 px on the paper's
@@ -634,28 +641,37 @@ pub const DIRECTION_LEVELS: usize = 3;
 /// The training loss: `pred` is the head's normalised output, `target` the raw target, divided
 /// here by [`Target::output_scale`]; the MSE over `mask` in those units, each level's squared
 /// error weighted by `weights.levels`, plus `weights.direction` times [`direction_loss`] over
-/// `direction_mask`.
-fn training_loss(
-    pred: Tensor<4>,
-    target: Tensor<4>,
-    [mask, direction_mask]: [Tensor<4>; 2],
-    kind: Target,
-    weights: &LossWeights,
-) -> Tensor<1> {
+/// the mask less the close-goal cells `close`, plus `weights.close_goals` times
+/// [`close_goal_loss`] over them.
+fn training_loss(pred: Tensor<4>, target: Tensor<4>, [mask, close]: [Tensor<4>; 2], kind: Target, weights: &LossWeights) -> Tensor<1> {
     let device = target.device();
     let target = target * crate::model::target::channel_scale(kind, &device).recip();
     let diff = pred.clone() - target.clone();
     let denom = mask.clone().sum().into_scalar::<f32>() * OUT_CHANNELS as f32;
-    let sq = diff.clone() * diff * mask.clone();
+    let sq = diff.clone() * diff.clone() * mask.clone();
     let sq = match &weights.levels {
         Some(w) => sq * channel_weights(w, &device),
         None => sq,
     };
-    let mse = sq.sum() / denom.max(1.0);
-    match weights.direction {
-        Some(w) => mse + direction_loss(pred, target, direction_mask) * w,
-        None => mse,
+    let mut loss = sq.sum() / denom.max(1.0);
+    if let Some(w) = weights.direction {
+        loss = loss + direction_loss(pred, target, mask - close.clone()) * w;
     }
+    if let Some(w) = weights.close_goals {
+        loss = loss + close_goal_loss(diff, close) * w;
+    }
+    loss
+}
+
+/// The mean squared error of the [`DIRECTION_LEVELS`] narrowest levels over the close-goal
+/// cells (`diff` = prediction - target `[n, 20, H, W]` in normalised units, `close`
+/// `[n, 1, H, W]`; 0 without such cells). The plain MSE hardly sees them: the score is small
+/// near goals, and they are a few dozen of a batch's cells, yet whether the field parts two close
+/// goals or points between them decides where the particles settle.
+pub fn close_goal_loss(diff: Tensor<4>, close: Tensor<4>) -> Tensor<1> {
+    let narrow = diff.narrow(1, 0, 2 * DIRECTION_LEVELS);
+    let count = close.clone().sum().into_scalar::<f32>() * (2 * DIRECTION_LEVELS) as f32;
+    (narrow.clone() * narrow * close).sum() / count.max(1.0)
 }
 
 /// The mean of `1 - cos` between the predicted and the target vector of the
@@ -684,12 +700,12 @@ fn channel_weights(w: &[f32; LEVELS], device: &backend::Device) -> Tensor<4> {
     Tensor::from_data(TensorData::new(v, [1, OUT_CHANNELS, 1, 1]), device)
 }
 
-/// A batch's input, target and its two masks (loss, direction) as tensors.
+/// A batch's input, target and its two masks (loss, close-goal cells) as tensors.
 fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, [Tensor<4>; 2]) {
     let x = Tensor::from_data(TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]), device);
     let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);
     let plane = |v: &[f32]| Tensor::from_data(TensorData::new(v.to_vec(), [b.n, 1, SIZE, SIZE]), device);
-    (x, y, [plane(&b.mask), plane(&b.direction_mask)])
+    (x, y, [plane(&b.mask), plane(&b.close_mask)])
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {

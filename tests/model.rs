@@ -200,7 +200,7 @@ fn the_direction_loss_sees_the_narrow_levels_direction_and_nothing_else() {
 }
 
 #[test]
-fn the_direction_loss_can_leave_the_cells_between_close_goals_to_the_mse() {
+fn the_cells_between_close_goals_can_be_left_out_of_the_direction_loss_and_weighed_on_their_own() {
     use heatplan::map::{dist, Map, Scene};
     // Two goals 10 px apart and one far from both; a wall row.
     let mut obstacle = vec![false; CELLS];
@@ -211,31 +211,44 @@ fn the_direction_loss_can_leave_the_cells_between_close_goals_to_the_mse() {
     let goals = vec![[20.5, 20.5], [30.5, 20.5], [50.5, 52.5]];
     let scene = Scene::new(map.clone(), goals.clone());
     let mask: Vec<f32> = map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect();
-    assert_eq!(train::direction_mask(&scene, &mask, None), mask, "unset: the loss mask");
-    let dm = train::direction_mask(&scene, &mask, Some(14.0));
+    assert!(train::close_goal_cells(&scene, &mask, None).iter().all(|&c| c == 0.0), "unset: none");
+    let close = train::close_goal_cells(&scene, &mask, Some(14.0));
     let grid = map.grid();
     for c in 0..CELLS {
         let p = grid.centre(c);
         let near_pair = dist(p, goals[0]) < 14.0 || dist(p, goals[1]) < 14.0;
-        assert_eq!(dm[c], if near_pair { 0.0 } else { mask[c] }, "cell {:?}", grid.xy(c));
+        assert_eq!(close[c], if near_pair { mask[c] } else { 0.0 }, "cell {:?}", grid.xy(c));
     }
-    // The lone goal keeps its cells; with goals 10 px apart and a radius of 8 none is crowded.
-    assert!(dm[grid.idx(50, 52)] == 1.0 && dm[grid.idx(25, 20)] == 0.0);
-    assert_eq!(train::direction_mask(&scene, &mask, Some(8.0)), mask);
+    // The lone goal's cells are not close-goal cells; with a radius of 8 no goal is crowded.
+    assert!(close[grid.idx(50, 52)] == 0.0 && close[grid.idx(25, 20)] == 1.0);
+    assert!(train::close_goal_cells(&scene, &mask, Some(8.0)).iter().all(|&c| c == 0.0));
 
-    // A batch carries it, and the direction loss counts only its cells: with it empty, the
-    // direction term is gone.
-    let mix = train::DataMix { direction_skip_close: Some(14.0), ..first_mix() };
+    // A batch carries them; the direction loss leaves them out, the close-goal loss counts
+    // only them.
+    let mix = train::DataMix { close_goals: Some(14.0), ..first_mix() };
     let mut batch = make_batch(3, 0, 2, mix, train::Target::Heat);
-    assert_eq!(batch.direction_mask.len(), batch.mask.len());
-    assert!(batch.direction_mask.iter().zip(&batch.mask).all(|(d, m)| d <= m));
+    assert_eq!(batch.close_mask.len(), batch.mask.len());
+    assert!(batch.close_mask.iter().zip(&batch.mask).all(|(c, m)| c <= m));
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::default() };
     let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
     let mse = trainer.loss(&batch);
+    let plain = batch.mask.clone();
+    batch.close_mask = plain.clone(); // every cell close: nothing left for the direction loss
     trainer.loss_weights.direction = Some(1.0);
-    assert!(trainer.loss(&batch) > mse);
-    batch.direction_mask.iter_mut().for_each(|d| *d = 0.0);
-    assert!((trainer.loss(&batch) - mse).abs() <= 1e-6 * mse, "an empty direction mask adds nothing");
+    assert!((trainer.loss(&batch) - mse).abs() <= 1e-6 * mse, "the close-goal cells are out of the direction loss");
+    trainer.loss_weights.direction = None;
+    trainer.loss_weights.close_goals = Some(2.0);
+    let with_all = trainer.loss(&batch);
+    assert!(with_all > mse);
+    batch.close_mask.iter_mut().for_each(|c| *c = 0.0);
+    assert!((trainer.loss(&batch) - mse).abs() <= 1e-6 * mse, "no close-goal cells, no close-goal loss");
+    // With every free cell close, the close-goal loss is the narrow levels' MSE.
+    use burn::tensor::{Tensor, TensorData};
+    let dev = device();
+    let diff: Vec<f32> = (0..20 * CELLS).map(|k| if k < 6 * CELLS { 2.0 } else { 5.0 }).collect();
+    let ones = Tensor::<4>::from_data(TensorData::new(vec![1.0f32; CELLS], [1, 1, 64, 64]), &dev);
+    let l = train::close_goal_loss(Tensor::from_data(TensorData::new(diff, [1, 20, 64, 64]), &dev), ones).into_scalar::<f32>();
+    assert!((l - 4.0).abs() < 1e-5, "{l}");
 }
 
 #[test]

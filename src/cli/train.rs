@@ -97,11 +97,15 @@ pub struct TrainArgs {
     /// MSE alone.
     #[arg(long, value_name = "W", allow_hyphen_values = true)]
     pub direction_weight: Option<f32>,
-    /// Leave out of the direction loss the cells within PX of a goal that has another goal
-    /// within PX (the MSE alone shapes the field between close goals). Needs
-    /// --direction-weight. Default: every free cell.
-    #[arg(long, value_name = "PX", requires = "direction_weight")]
-    pub direction_skip_close: Option<f32>,
+    /// The close-goal cells: the free cells within PX of a goal that has another goal within
+    /// PX. The direction loss leaves them out (the MSE shapes the field between close goals),
+    /// and --close-goal-weight weighs their squared error. Default: none.
+    #[arg(long, value_name = "PX")]
+    pub close_goals: Option<f32>,
+    /// Add W times the mean squared error of the three narrowest levels over the close-goal
+    /// cells (`train::close_goal_loss`) to the MSE. Needs --close-goals.
+    #[arg(long, value_name = "W", requires = "close_goals", allow_hyphen_values = true)]
+    pub close_goal_weight: Option<f32>,
     /// Where the goal markers go in the training images: on-top (over everything, as the
     /// paper pastes its apple) or under-walls (obstacles drawn over them, so that a wall or a
     /// door beside a goal stays visible). The weight file records it. Default: the --init
@@ -205,8 +209,14 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if let Some(w) = args.direction_weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
         return Err(format!("--direction-weight {w}: expected a finite weight above 0"));
     }
-    if let Some(r) = args.direction_skip_close.filter(|r| !(r.is_finite() && *r > 0.0 && *r <= 64.0)) {
-        return Err(format!("--direction-skip-close {r}: expected a radius above 0 and at most 64 px"));
+    if let Some(r) = args.close_goals.filter(|r| !(r.is_finite() && *r > 0.0 && *r <= 64.0)) {
+        return Err(format!("--close-goals {r}: expected a radius above 0 and at most 64 px"));
+    }
+    if let Some(w) = args.close_goal_weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
+        return Err(format!("--close-goal-weight {w}: expected a finite weight above 0"));
+    }
+    if args.close_goals.is_some() && args.direction_weight.is_none() && args.close_goal_weight.is_none() {
+        return Err("--close-goals: the close-goal cells change the loss only with --direction-weight or --close-goal-weight".into());
     }
     let goal_layer = match (args.goal_layer, &args.init) {
         (Some(layer), _) => layer,
@@ -244,7 +254,8 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         shift_max: args.shift_max,
         level_weights,
         direction_weight: args.direction_weight,
-        direction_skip_close: args.direction_skip_close,
+        close_goals: args.close_goals,
+        close_goal_weight: args.close_goal_weight,
         init: args.init.clone(),
         recur_iters_train: match args.recur_iters_train.as_deref() {
             None => None,
