@@ -175,6 +175,10 @@ fn bad_input_gives_status_2_and_names_the_problem() {
         &[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--direction-weight", "0"]].concat(),
         "--direction-weight 0",
     );
+    expect_error(&["train", "--close-goals", "0", "--direction-weight", "1", "--steps", "1"], "--close-goals 0");
+    expect_error(&["train", "--close-goals", "14", "--steps", "1"], "only with --direction-weight or --close-goal-weight");
+    expect_error(&["train", "--close-goal-weight", "1", "--steps", "1"], "--close-goals");
+    expect_error(&["train", "--close-goals", "14", "--close-goal-weight", "-1", "--steps", "1"], "--close-goal-weight -1");
     expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--far-field-cap", "0"]].concat(), "--far-field-cap 0");
     expect_error(&["train", "--target", "gaussian", "--far-field-cap", "3", "--steps", "1"], "only the heat target has a far field");
     // Averaging needs networks of one architecture, and weight files.
