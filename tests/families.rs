@@ -118,9 +118,10 @@ fn the_exact_fields_misses_on_the_corridors_are_goals_too_close_to_tell_apart() 
 #[test]
 fn the_learned_fields_misses_on_the_rooms_are_its_narrow_levels() {
     // The shipped network's worst rooms episodes (seed 2023, as `heatplan eval --field learned
-    // --settings rooms`): rooms-003, -076 and -067 plan 54, 68 and 72% (the network before it,
-    // which drew the goal markers over the walls, planned rooms-067, -024 and -003 33, 51 and 54%;
-    // the README's "Which levels cost the learned field its success"). Each is a miss of the
+    // --settings rooms`): rooms-067 and -013 plan 72 and 89%, the rest 98% or more (session 14's
+    // network planned rooms-003, -076 and -067 54, 68 and 72%; the one before it, which drew the
+    // goal markers over the walls, rooms-067, -024 and -003 33, 51 and 54%; the README's "Which
+    // levels cost the learned field its success"). Each is a miss of the
     // network alone, and with the three narrowest levels from the exact field (all of the score,
     // or only its direction at the learned magnitude) each plans 95% or more.
     use heatplan::fields::{splice_exact, Splice};
@@ -130,7 +131,7 @@ fn the_learned_fields_misses_on_the_rooms_are_its_narrow_levels() {
     let rate = |ep: &heatplan::eval::Episode, field: &heatplan::score::ScoreGrid| {
         heatplan::eval::run_scene(&ep.scene, field, 100, params, ep.seed).unwrap().success_rate.unwrap()
     };
-    for e in [3, 76, 67] {
+    for e in [67, 13] {
         let ep = episode(Suite::Family(Family::Rooms), 2023, e);
         let learned = heatplan::fields::learned(&model, &ep.scene, ep.seed).field;
         let exact = heatplan::fields::exact_field(&ep.scene);
