@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The shipped network's whole training recipe (`pretrained/MODEL_CARD.md`): seven runs, each
-# warm-started from the one before, about 3.5 hours on the project's 2-core machine.
+# warm-started from the one before, about 3.7 hours on the project's 2-core machine.
 #
 #   scripts/train-heat.sh            (or: make train)
 #   RUNS=DIR OUT=FILE scripts/train-heat.sh
@@ -27,7 +27,7 @@ STAGES=(
   "heat-far-shift|heat-far|--far-field-cap 3 --shift-share 0.5 --steps 1500 --lr 2e-4 --warmup 50 --family-share 0.4 --seed 4 --val-every 150"
   "heat-far-shift3|heat-far-shift|--far-field-cap 3 --shift-share 0.5 --steps 2500 --lr 2e-4 --warmup 50 --family-share 0.4 --seed 8 --val-every 250"
   "heat-under-walls|heat-far-shift3|--far-field-cap 3 --shift-share 0.5 --goal-layer under-walls --steps 3000 --lr 2e-4 --warmup 50 --family-share 0.4 --seed 12 --val-every 300"
-  "heat-under-walls-families|heat-under-walls|--far-field-cap 3 --shift-share 0.5 --goal-layer under-walls --steps 1500 --lr 1e-4 --warmup 50 --family-share 0.6 --seed 14 --val-every 300"
+  "heat-under-walls-direction-close-long|heat-under-walls|--far-field-cap 3 --shift-share 0.5 --goal-layer under-walls --direction-weight 1 --close-goals 14 --steps 3000 --lr 1e-4 --warmup 50 --family-share 0.5 --seed 16 --val-every 300"
 )
 
 last=""

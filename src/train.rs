@@ -122,7 +122,7 @@ pub struct TrainConfig {
     /// goal that has another goal within it. The direction loss leaves them out, and
     /// [`TrainConfig::close_goal_weight`] weighs their squared error; None = no such cells, the
     /// earlier runs' loss.
-    #[serde(default, alias = "direction_skip_close")]
+    #[serde(default)]
     pub close_goals: Option<f32>,
     /// Weight of the close-goal loss ([`close_goal_loss`]) beside the MSE; None = none.
     #[serde(default)]

@@ -281,14 +281,18 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     // about 20x slower than Flex on this machine), and a run's log should say which it was.
     eprintln!("training on the {} backend ({} steps, batch {})", heatplan::model::backend::BACKEND_NAME, config.steps, config.batch);
     let report = train::train(&config, &opts)?;
+    // A resumed run that had nothing left to do took no step, so it has no loss of its own.
+    let session = if report.last_loss.is_finite() {
+        format!("{:.2} s/step this session, last loss {:.5}", report.secs_per_step, report.last_loss)
+    } else {
+        "no step this session".into()
+    };
     eprintln!(
-        "{} {} / {} steps, {:.1} min in all, {:.2} s/step this session, last loss {:.5}",
+        "{} {} / {} steps, {:.1} min in all, {session}",
         if report.finished { "finished" } else { "paused at" },
         report.steps_done,
         config.steps,
         report.elapsed_secs / 60.0,
-        report.secs_per_step,
-        report.last_loss
     );
     if let Some(v) = &report.validation {
         eprintln!(
