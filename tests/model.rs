@@ -232,9 +232,10 @@ fn the_cells_between_close_goals_can_be_left_out_of_the_direction_loss_and_weigh
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::default() };
     let mut trainer = Trainer::new(&config, 1, train::Target::Heat);
     let mse = trainer.loss(&batch);
-    let plain = batch.mask.clone();
-    batch.close_mask = plain.clone(); // every cell close: nothing left for the direction loss
     trainer.loss_weights.direction = Some(1.0);
+    batch.close_mask.iter_mut().for_each(|c| *c = 0.0);
+    assert!(trainer.loss(&batch) > mse, "no close-goal cells: the direction loss counts every free cell");
+    batch.close_mask = batch.mask.clone(); // every cell close: nothing left for the direction loss
     assert!((trainer.loss(&batch) - mse).abs() <= 1e-6 * mse, "the close-goal cells are out of the direction loss");
     trainer.loss_weights.direction = None;
     trainer.loss_weights.close_goals = Some(2.0);
