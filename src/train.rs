@@ -901,14 +901,22 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
     }
     let ckpt = std::fs::read(&files.ckpt).map_err(|e| at(&files.ckpt, &e))?;
     let found = weights::config_of(&ckpt).map_err(|e| at(&files.ckpt, &e))?;
-    if (found.width, found.recur_width) != (config.unet.width, config.unet.recur_width) {
+    let shape = |c: &UNetConfig| (c.width, c.recur_width, if c.recur_width > 0 { c.recur_at } else { 0 });
+    if shape(&found) != shape(&config.unet) {
+        let stage = |c: &UNetConfig| {
+            if c.recur_width > 0 {
+                format!("recurrent {} at {1} x {1}", c.recur_width, c.recur_at)
+            } else {
+                "recurrent 0".into()
+            }
+        };
         return Err(format!(
-            "--resume: {} holds a network of width {} (recurrent {}), the run is configured for width {} (recurrent {})",
+            "--resume: {} holds a network of width {} ({}), the run is configured for width {} ({})",
             files.ckpt.display(),
             found.width,
-            found.recur_width,
+            stage(&found),
             config.unet.width,
-            config.unet.recur_width
+            stage(&config.unet)
         ));
     }
     let model = weights::from_bytes(&ckpt, &config.unet, device).map_err(|e| at(&files.ckpt, &e))?;

@@ -179,6 +179,9 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     expect_error(&["train", "--close-goals", "14", "--steps", "1"], "only with --direction-weight or --close-goal-weight");
     expect_error(&["train", "--close-goal-weight", "1", "--steps", "1"], "--close-goals");
     expect_error(&["train", "--close-goals", "14", "--close-goal-weight", "-1", "--steps", "1"], "--close-goal-weight -1");
+    // The recurrent stage works at 16 x 16 or 32 x 32, and only if there is one.
+    expect_error(&["train", "--recur-width", "16", "--recur-at", "8", "--steps", "1"], "--recur-at 8");
+    expect_error(&["train", "--recur-at", "32", "--steps", "1"], "there is no recurrent stage");
     expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--far-field-cap", "0"]].concat(), "--far-field-cap 0");
     expect_error(&["train", "--target", "gaussian", "--far-field-cap", "3", "--steps", "1"], "only the heat target has a far field");
     // Averaging needs networks of one architecture, and weight files.

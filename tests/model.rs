@@ -446,19 +446,24 @@ fn a_recurrent_stage_warm_started_from_plain_weights_changes_nothing_until_train
     let _serial = serial();
     let dev = device();
     let plain = LearnedField::pretrained().unwrap();
-    let mut rec = UNet::new(&UNetConfig { recur_width: 16, ..weights::config_of(PRETRAINED_BPK).unwrap() }, &dev);
-    let fresh = weights::load_warm_start(&mut rec, PRETRAINED_BPK).unwrap();
-    assert!(!fresh.is_empty() && fresh.iter().all(|k| k.contains("recur")), "{fresh:?}");
-    let rec = LearnedField::new(rec, dev.clone());
     let planes = input_planes(&render::render(&fixed_scenes()[1].0, 1));
-    let (a, b) = (plain.raw_from_planes(&planes, 1), rec.raw_from_planes(&planes, 1));
-    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
-    assert!(worst < 1e-4, "warm-started recurrent net differs by {worst}");
-    // The file records the architecture: the recurrent width comes back from the shapes, the
-    // iterations it was trained for from the metadata.
-    let bytes = weights::to_bytes(&rec.model().clone().with_recur_iters(23), Precision::F16).unwrap();
-    let cfg = weights::config_of(&bytes).unwrap();
-    assert_eq!((cfg.width, cfg.recur_width, cfg.recur_iters), (16, 16, 23));
+    let a = plain.raw_from_planes(&planes, 1);
+    // At either resolution the stage refines its skip by a projection that starts at zero.
+    for at in heatplan::model::unet::RECUR_AT {
+        let mut rec = UNet::new(&UNetConfig { recur_width: 16, recur_at: at, ..weights::config_of(PRETRAINED_BPK).unwrap() }, &dev);
+        let fresh = weights::load_warm_start(&mut rec, PRETRAINED_BPK).unwrap();
+        assert!(!fresh.is_empty() && fresh.iter().all(|k| k.contains("recur")), "{fresh:?}");
+        assert_eq!(rec.config().recur_at, at);
+        let rec = LearnedField::new(rec, dev.clone());
+        let b = rec.raw_from_planes(&planes, 1);
+        let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+        assert!(worst < 1e-4, "warm-started recurrent net at {at} x {at} differs by {worst}");
+        // The file records the architecture: the recurrent width and resolution come back from
+        // the shapes, the iterations it was trained for from the metadata.
+        let bytes = weights::to_bytes(&rec.model().clone().with_recur_iters(23), Precision::F16).unwrap();
+        let cfg = weights::config_of(&bytes).unwrap();
+        assert_eq!((cfg.width, cfg.recur_width, cfg.recur_iters, cfg.recur_at), (16, 16, 23, at));
+    }
     // The goal layer of the network's input image is recorded too; files without it are on-top.
     let under = UNet::new(&UNetConfig { goal_layer: heatplan::render::GoalLayer::UnderWalls, ..UNetConfig::default() }, &dev);
     let bytes = weights::to_bytes(&under, Precision::F16).unwrap();
@@ -471,7 +476,7 @@ fn a_recurrent_stage_warm_started_from_plain_weights_changes_nothing_until_train
     // Files written before the keys existed (the shipped recurrent experiment, the first
     // network) get the defaults.
     let old = weights::config_of(&std::fs::read("pretrained/heat-recurrent.bpk").unwrap()).unwrap();
-    assert_eq!((old.recur_width, old.recur_iters), (48, heatplan::model::unet::RECUR_ITERS));
+    assert_eq!((old.recur_width, old.recur_iters, old.recur_at), (48, heatplan::model::unet::RECUR_ITERS, 16));
     let first = weights::config_of(&std::fs::read("pretrained/heat-v1.bpk").unwrap()).unwrap();
     assert_eq!(first.goal_layer, heatplan::render::GoalLayer::OnTop);
 }
@@ -617,20 +622,22 @@ fn a_projected_recurrent_stage_is_mirror_equivariant() {
     use heatplan::model::mirror::{self, Mirrors};
     let dev = device();
     dev.seed(5);
-    let config = UNetConfig { recur_width: 16, recur_iters: 6, ..UNetConfig::mirror() };
-    let raw = UNet::new(&config, &dev).map(&mut Jitter(0.05));
     let x = rendered_batch(2);
-    // The stage does something: without it the fields differ.
-    let plain = raw.clone().with_recur_iters(0);
-    let stage = (raw.forward_normalized(x.clone()) - plain.forward_normalized(x.clone())).abs().max().into_scalar::<f32>();
-    assert!(stage > 1e-2, "the jittered stage changes the output by {stage}");
-    let (before, _, after) = projected_left_right(raw, &x);
-    println!("recurrent stage, equivariance error: random {before}, projected {after}");
-    assert!(before > 0.1, "{before}");
-    assert!(after < 1e-5, "projected: {after}");
+    for at in heatplan::model::unet::RECUR_AT {
+        let config = UNetConfig { recur_width: 16, recur_iters: 6, recur_at: at, ..UNetConfig::mirror() };
+        let raw = UNet::new(&config, &dev).map(&mut Jitter(0.05));
+        // The stage does something: without it the fields differ.
+        let plain = raw.clone().with_recur_iters(0);
+        let stage = (raw.forward_normalized(x.clone()) - plain.forward_normalized(x.clone())).abs().max().into_scalar::<f32>();
+        assert!(stage > 1e-2, "the jittered stage at {at} x {at} changes the output by {stage}");
+        let (before, _, after) = projected_left_right(raw, &x);
+        println!("recurrent stage at {at} x {at}, equivariance error: random {before}, projected {after}");
+        assert!(before > 0.1, "{before}");
+        assert!(after < 1e-5, "projected, at {at} x {at}: {after}");
+        assert!(mirror::unsupported(&config, Mirrors::X).is_none());
+    }
     // An odd number of channels per group cannot be paired.
     assert!(mirror::unsupported(&UNetConfig { recur_width: 24, ..UNetConfig::mirror() }, Mirrors::X).is_some());
-    assert!(mirror::unsupported(&config, Mirrors::X).is_none());
 }
 
 #[test]

@@ -115,9 +115,12 @@ pub struct TrainArgs {
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
-    /// Channels of the weight-tied recurrent stage at 16 x 16 (0 = the plain U-net).
+    /// Channels of the weight-tied recurrent stage (0 = the plain U-net).
     #[arg(long, default_value_t = 0)]
     pub recur_width: usize,
+    /// The resolution of the recurrent stage: 16 (the 16 x 16 skip) or 32 (the 32 x 32 one).
+    #[arg(long, value_name = "16|32")]
+    pub recur_at: Option<usize>,
     /// Iterations of the recurrent stage.
     #[arg(long, default_value_t = heatplan::model::unet::RECUR_ITERS)]
     pub recur_iters: usize,
@@ -242,6 +245,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             width: args.width,
             recur_width: args.recur_width,
             recur_iters: args.recur_iters,
+            recur_at: recur_at(args)?,
             goal_layer,
             ..mirrors.map_or(UNetConfig::default(), Mirrors::config)
         },
@@ -316,4 +320,14 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         eprintln!("continue with: heatplan train --resume {} --steps {} ...(same options)", dir.display(), config.steps);
     }
     Ok(())
+}
+
+/// The recurrent stage's resolution from `--recur-at` (16 unless given; only with a stage).
+fn recur_at(args: &TrainArgs) -> Result<usize, String> {
+    match args.recur_at {
+        None => Ok(heatplan::model::unet::RECUR_AT[0]),
+        Some(_) if args.recur_width == 0 => Err("--recur-at: there is no recurrent stage (give --recur-width)".into()),
+        Some(r) if heatplan::model::unet::RECUR_AT.contains(&r) => Ok(r),
+        Some(r) => Err(format!("--recur-at {r}: the stage works at 16 x 16 or at 32 x 32 (16 or 32)")),
+    }
 }

@@ -20,9 +20,10 @@
 //! ([`super::mirror`]).
 //!
 //! Optionally ([`UNetConfig::recur_width`] > 0) a weight-tied recurrent stage ([`Recurrent`])
-//! refines the 16 x 16 skip before the decoder reads it: the plain U-net sees the whole map
-//! from its 8 x 8 middle but cannot follow a corridor that winds; the recurrent stage passes
-//! information along the free space one step per iteration.
+//! refines the 16 x 16 skip (or the 32 x 32 one, [`UNetConfig::recur_at`]) before the rest of
+//! the network reads it: the plain U-net sees the whole map from its 8 x 8 middle but cannot
+//! follow a corridor that winds; the recurrent stage passes information along the free space
+//! one step per iteration.
 //!
 //! Level conditioning: no time input. The ten levels share every feature and differ only in the
 //! head's output channels, so one pass gives all ten fields (the paper's time embedding needs
@@ -56,10 +57,16 @@ pub struct UNetConfig {
     pub width: usize,
     /// GroupNorm groups (must divide w).
     pub groups: usize,
-    /// Channels of the weight-tied recurrent stage at 16 x 16 (0 = no recurrent stage, the
-    /// plain U-net of the first model).
+    /// Channels of the weight-tied recurrent stage (0 = no recurrent stage, the plain U-net of
+    /// the first model).
     #[serde(default)]
     pub recur_width: usize,
+    /// The resolution the recurrent stage works at: 16 (the 16 x 16 skip, 4 px per cell, the
+    /// first recurrent networks) or 32 (the 32 x 32 skip, 2 px per cell, where a maze's walls
+    /// of 1-4 px still separate the cells of neighbouring corridors). Weight files record it
+    /// through the shape of the stage's injection ([`super::weights::config_of`]).
+    #[serde(default = "recur_at_default")]
+    pub recur_at: usize,
     /// Iterations of the recurrent stage (a run-time choice: more iterations carry information
     /// further along a winding route).
     #[serde(default = "recur_iters_default")]
@@ -81,6 +88,13 @@ fn recur_iters_default() -> usize {
     RECUR_ITERS
 }
 
+fn recur_at_default() -> usize {
+    16
+}
+
+/// The resolutions a recurrent stage can work at ([`UNetConfig::recur_at`]).
+pub const RECUR_AT: [usize; 2] = [16, 32];
+
 fn down_kernel_default() -> usize {
     3
 }
@@ -92,6 +106,7 @@ impl Default for UNetConfig {
             groups: 8,
             recur_width: 0,
             recur_iters: RECUR_ITERS,
+            recur_at: recur_at_default(),
             down_kernel: down_kernel_default(),
             goal_layer: GoalLayer::OnTop,
         }
@@ -163,10 +178,11 @@ impl ResBlock {
 }
 
 /// The weight-tied recurrent stage (Bansal et al. 2022, "End-to-end algorithm synthesis with
-/// recurrent networks", with recall): at 16 x 16, the encoder's features are injected once
-/// (`e`), then `h <- h + Res(h + e)` runs `iters` times with the same weights. Each iteration
-/// spreads information two cells (8 px) along the free space the features describe, so heat
-/// can be carried around the folds of a corridor; the result is added to the 16 x 16 skip.
+/// recurrent networks", with recall): at 16 x 16 or 32 x 32, the encoder's features are
+/// injected once (`e`), then `h <- h + Res(h + e)` runs `iters` times with the same weights.
+/// Each iteration spreads information two cells (8 px at 16 x 16, 4 px at 32 x 32) along the
+/// free space the features describe, so heat can be carried around the folds of a corridor;
+/// the result is added to the skip it read.
 /// The output projection starts at zero, so a plain U-net's weights load into a recurrent one
 /// and compute the same fields until training changes them.
 #[derive(Module, Debug)]
@@ -196,6 +212,11 @@ impl Recurrent {
         self.inject.weight.val().dims()[0]
     }
 
+    /// Channels of the skip it refines (4w at 16 x 16, 2w at 32 x 32).
+    fn skip_channels(&self) -> usize {
+        self.inject.weight.val().dims()[1]
+    }
+
     fn forward(&self, skip: Tensor<4>, iters: usize) -> Tensor<4> {
         let e = self.inject.forward(skip.clone());
         let mut h = e.zeros_like();
@@ -206,6 +227,25 @@ impl Recurrent {
             h = h + d;
         }
         skip + self.out.forward(h)
+    }
+}
+
+/// Channels of the skip a recurrent stage at `config.recur_at` refines.
+fn recur_skip_channels(config: &UNetConfig) -> usize {
+    if config.recur_at == 32 {
+        2 * config.width
+    } else {
+        4 * config.width
+    }
+}
+
+/// The resolution of a recurrent stage that refines `skip_channels` channels in a U-net of
+/// base width `width` (the inverse of [`recur_skip_channels`]).
+pub fn recur_at_of(width: usize, skip_channels: usize) -> usize {
+    if skip_channels == 2 * width {
+        32
+    } else {
+        16
     }
 }
 
@@ -250,7 +290,7 @@ impl UNet {
             enc2: ResBlock::new(2 * w, 4 * w, g, device),
             down2: conv(4 * w, 4 * w, k, 2, device),
             mid: (0..3).map(|_| ResBlock::new(4 * w, 4 * w, g, device)).collect(),
-            recur: (config.recur_width > 0).then(|| Recurrent::new(4 * w, config.recur_width, g, device)),
+            recur: (config.recur_width > 0).then(|| Recurrent::new(recur_skip_channels(config), config.recur_width, g, device)),
             recur_iters: config.recur_iters,
             goal_layer: config.goal_layer,
             dec2: ResBlock::new(8 * w, 4 * w, g, device),
@@ -273,6 +313,7 @@ impl UNet {
             groups: self.enc0.norm1.num_groups,
             recur_width: self.recur.as_ref().map_or(0, |r| r.width()),
             recur_iters: self.recur_iters,
+            recur_at: self.recur.as_ref().map_or(recur_at_default(), |r| recur_at_of(self.width(), r.skip_channels())),
             down_kernel: self.down0.weight.val().dims()[2],
             goal_layer: self.goal_layer,
         }
@@ -307,11 +348,16 @@ impl UNet {
         let x = Tensor::cat(vec![rgb, coords], 1);
         let x = self.stem.forward(x);
         let s0 = self.enc0.forward(x);
+        let recur = self.recur.as_ref().map(|r| (recur_at_of(self.width(), r.skip_channels()), r));
         let s1 = self.enc1.forward(self.down0.forward(s0.clone()));
+        let s1 = match recur {
+            Some((32, r)) => r.forward(s1, self.recur_iters),
+            _ => s1,
+        };
         let s2 = self.enc2.forward(self.down1.forward(s1.clone()));
-        let s2 = match &self.recur {
-            Some(r) => r.forward(s2, self.recur_iters),
-            None => s2,
+        let s2 = match recur {
+            Some((16, r)) => r.forward(s2, self.recur_iters),
+            _ => s2,
         };
         let mut h = self.down2.forward(s2.clone());
         for block in &self.mid {
