@@ -294,6 +294,12 @@ fn out_of_range_flags_are_refused_naming_the_flag() {
         "--recur-iters: must be at least 1",
     );
     expect_error(&["eval", "--table", "--episodes", "1", "--recur-iters", "5"], "--recur-iters");
+    // The reach stage's rounds likewise.
+    expect_error(
+        &["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--reach-iters", "5"],
+        "--reach-iters: this network has no reach stage",
+    );
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--reach-iters", "5"], "--reach-iters: the exact field has no network");
     // The levels of a learned field from the exact one: levels that exist, of a learned field.
     expect_error(
         &["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--exact-levels", "0,10"],

@@ -205,6 +205,10 @@ pub struct NetworkArgs {
     /// its file records).
     #[arg(long, value_name = "N")]
     pub recur_iters: Option<usize>,
+    /// Rounds of a network's reach stage (default: the count it was trained with, which its
+    /// file records).
+    #[arg(long, value_name = "N")]
+    pub reach_iters: Option<usize>,
     /// A diagnostic of a learned field: these levels (0 = the narrowest, comma-separated) from
     /// the exact field instead.
     #[arg(long, value_delimiter = ',', value_name = "L,...")]
@@ -222,6 +226,7 @@ impl NetworkArgs {
     /// The field source of `kind` with these options.
     pub fn source(&self, kind: FieldKind) -> Result<FieldSource, String> {
         FieldSource::with_weights(kind, self.weights.as_deref(), self.recur_iters)?
+            .with_reach_iters(self.reach_iters)?
             .with_exact_levels(self.exact_levels.as_deref(), self.exact_direction_only)?
             .with_goal_layer(self.goal_layer)
     }
@@ -231,6 +236,7 @@ impl NetworkArgs {
         vec![
             ("--weights", self.weights.is_some()),
             ("--recur-iters", self.recur_iters.is_some()),
+            ("--reach-iters", self.reach_iters.is_some()),
             ("--exact-levels", self.exact_levels.is_some()),
             ("--exact-direction-only", self.exact_direction_only),
             ("--goal-layer", self.goal_layer.is_some()),
@@ -269,6 +275,18 @@ impl FieldSource {
         Ok(FieldSource { kind, learned, splice: None, told: std::cell::Cell::new(false) })
     }
 
+    /// The network's reach stage run `iters` rounds (an error for a network without one);
+    /// None leaves it alone.
+    pub fn with_reach_iters(self, iters: Option<usize>) -> Result<FieldSource, String> {
+        let Some(n) = iters else { return Ok(self) };
+        match self.learned {
+            _ if n == 0 => Err("--reach-iters: must be at least 1".into()),
+            Some(net) if net.model().config().reach_iters > 0 => Ok(FieldSource { learned: Some(net.with_reach_iters(n)), ..self }),
+            Some(_) => Err("--reach-iters: this network has no reach stage".into()),
+            None => Err(format!("--reach-iters: the {} field has no network", self.kind.name())),
+        }
+    }
+
     /// The network shown its images with the goal markers on `layer` instead of the layer it
     /// was trained on; None leaves it alone.
     pub fn with_goal_layer(self, layer: Option<heatplan::render::GoalLayer>) -> Result<FieldSource, String> {
@@ -305,6 +323,7 @@ impl FieldSource {
             weights: weights.map(|p| p.display().to_string()),
             goal_layer: config.goal_layer.name().into(),
             recur_iters: (config.recur_width > 0).then_some(config.recur_iters),
+            reach_iters: (config.reach_iters > 0).then_some(config.reach_iters),
             exact_levels: self.splice.as_ref().map(|(l, _)| l.clone()),
             exact_direction_only: matches!(self.splice, Some((_, heatplan::fields::Splice::Direction))),
         })
@@ -342,6 +361,8 @@ pub struct NetworkReport {
     pub goal_layer: String,
     /// Iterations of its recurrent stage (None: it has none).
     pub recur_iters: Option<usize>,
+    /// Rounds of its reach stage (None: it has none).
+    pub reach_iters: Option<usize>,
     /// Levels taken from the exact field (`--exact-levels`).
     pub exact_levels: Option<Vec<usize>>,
     /// Only their direction (`--exact-direction-only`).
@@ -354,6 +375,9 @@ impl NetworkReport {
         let mut line = format!("network {}  goal layer {}", self.weights.as_deref().unwrap_or("(embedded)"), self.goal_layer);
         if let Some(n) = self.recur_iters {
             line += &format!("  recurrent iterations {n}");
+        }
+        if let Some(n) = self.reach_iters {
+            line += &format!("  reach rounds {n}");
         }
         if let Some(levels) = &self.exact_levels {
             let what = if self.exact_direction_only { "direction" } else { "score" };

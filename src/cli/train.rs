@@ -124,6 +124,10 @@ pub struct TrainArgs {
     /// Iterations of the recurrent stage.
     #[arg(long, default_value_t = heatplan::model::unet::RECUR_ITERS)]
     pub recur_iters: usize,
+    /// Add the reach stage (value iteration on the 32 x 32 features, `model::reach`) with N
+    /// rounds (0 = none; 128 covers routes of twice the map's side).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub reach_iters: usize,
     /// Train the recurrent stage with an iteration count drawn per step from LO..=HI.
     #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
     pub recur_iters_train: Option<Vec<usize>>,
@@ -246,6 +250,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             recur_width: args.recur_width,
             recur_iters: args.recur_iters,
             recur_at: recur_at(args)?,
+            reach_iters: args.reach_iters,
             goal_layer,
             ..mirrors.map_or(UNetConfig::default(), Mirrors::config)
         },

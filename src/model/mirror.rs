@@ -142,6 +142,11 @@ enum Channels {
     /// The head's output: every dx channel (even index) negated under the left-right mirror,
     /// every dy (odd) under the up-down one.
     Output,
+    /// Planes that each stay themselves (the reach stage's cost and start value).
+    Scalar,
+    /// The reach stage's planes: the distance kept, its x difference negated under the
+    /// left-right mirror and its y difference under the up-down one.
+    Reach,
 }
 
 impl Channels {
@@ -155,6 +160,9 @@ impl Channels {
             (Channels::Hidden, Mirror::Y) => (c ^ 2, 1.0),
             (Channels::Output, Mirror::X) => (c, neg(c.is_multiple_of(2))),
             (Channels::Output, Mirror::Y) => (c, neg(!c.is_multiple_of(2))),
+            (Channels::Scalar, _) => (c, 1.0),
+            (Channels::Reach, Mirror::X) => (c, neg(c == super::reach::X_PLANE)),
+            (Channels::Reach, Mirror::Y) => (c, neg(c == super::reach::Y_PLANE)),
         }
     }
 }
@@ -163,6 +171,11 @@ impl Channels {
 /// `dec0.conv2.bias`, `out_norm.gamma`...): (output axis, input axis).
 fn roles(path: &str) -> (Channels, Channels) {
     let module = path.split('.').next().unwrap_or("");
+    match path.split('.').take(2).collect::<Vec<_>>()[..] {
+        ["reach", "head"] => return (Channels::Scalar, Channels::Hidden),
+        ["reach", "out"] => return (Channels::Hidden, Channels::Reach),
+        _ => {}
+    }
     let out = if module == "out_conv" { Channels::Output } else { Channels::Hidden };
     let inp = if module == "stem" { Channels::Input } else { Channels::Hidden };
     (out, inp)

@@ -3,6 +3,7 @@
 //!
 //! - [`backend`]: the one place where the device (Flex by default, ndarray by feature) is chosen;
 //! - [`unet`]: the architecture;
+//! - [`reach`]: its optional value-iteration stage (distances along the free space);
 //! - [`weights`]: burnpack bytes in and out (the shipped weights are embedded);
 //! - [`field`]: [`LearnedField`], image -> [`crate::score::ScoreGrid`];
 //! - [`target`]: what a network was trained on (heat kernel, Gaussian kernel, expert moves);
@@ -17,6 +18,7 @@ pub mod backend;
 pub mod field;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod mirror;
+pub mod reach;
 pub mod target;
 pub mod unet;
 pub mod weights;

@@ -25,6 +25,9 @@
 //! follow a corridor that winds; the recurrent stage passes information along the free space
 //! one step per iteration.
 //!
+//! Optionally ([`UNetConfig::reach_iters`] > 0) the value-iteration stage of [`super::reach`]
+//! refines the 32 x 32 skip with a learned distance to the goals along the free space.
+//!
 //! Level conditioning: no time input. The ten levels share every feature and differ only in the
 //! head's output channels, so one pass gives all ten fields (the paper's time embedding needs
 //! ten passes per map for the same result).
@@ -35,6 +38,7 @@ use burn::nn::{GroupNorm, GroupNormConfig, PaddingConfig2d};
 use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor, TensorData};
 
+use super::reach::Reach;
 use crate::params::{LEVELS, SIZE};
 pub use crate::render::GoalLayer;
 
@@ -67,6 +71,11 @@ pub struct UNetConfig {
     /// through the shape of the stage's injection ([`super::weights::config_of`]).
     #[serde(default = "recur_at_default")]
     pub recur_at: usize,
+    /// Rounds of the reach stage's value iteration at 32 x 32 ([`super::reach`]; 0 = no reach
+    /// stage). A run-time choice like the recurrent stage's iterations; the file records the
+    /// count it was trained with.
+    #[serde(default)]
+    pub reach_iters: usize,
     /// Iterations of the recurrent stage (a run-time choice: more iterations carry information
     /// further along a winding route).
     #[serde(default = "recur_iters_default")]
@@ -107,6 +116,7 @@ impl Default for UNetConfig {
             recur_width: 0,
             recur_iters: RECUR_ITERS,
             recur_at: recur_at_default(),
+            reach_iters: 0,
             down_kernel: down_kernel_default(),
             goal_layer: GoalLayer::OnTop,
         }
@@ -268,6 +278,8 @@ pub struct UNet {
     mid: Vec<ResBlock>,
     recur: Option<Recurrent>,
     recur_iters: usize,
+    reach: Option<Reach>,
+    reach_iters: usize,
     #[module(skip)]
     goal_layer: GoalLayer,
     dec2: ResBlock,
@@ -292,6 +304,8 @@ impl UNet {
             mid: (0..3).map(|_| ResBlock::new(4 * w, 4 * w, g, device)).collect(),
             recur: (config.recur_width > 0).then(|| Recurrent::new(recur_skip_channels(config), config.recur_width, g, device)),
             recur_iters: config.recur_iters,
+            reach: (config.reach_iters > 0).then(|| Reach::new(2 * w, device)),
+            reach_iters: config.reach_iters,
             goal_layer: config.goal_layer,
             dec2: ResBlock::new(8 * w, 4 * w, g, device),
             dec1: ResBlock::new(6 * w, 2 * w, g, device),
@@ -314,6 +328,7 @@ impl UNet {
             recur_width: self.recur.as_ref().map_or(0, |r| r.width()),
             recur_iters: self.recur_iters,
             recur_at: self.recur.as_ref().map_or(recur_at_default(), |r| recur_at_of(self.width(), r.skip_channels())),
+            reach_iters: if self.reach.is_some() { self.reach_iters } else { 0 },
             down_kernel: self.down0.weight.val().dims()[2],
             goal_layer: self.goal_layer,
         }
@@ -326,10 +341,37 @@ impl UNet {
         self
     }
 
+    /// The same network running its reach stage's value iteration `iters` rounds (no effect
+    /// without one).
+    pub fn with_reach_iters(mut self, iters: usize) -> Self {
+        self.reach_iters = iters;
+        self
+    }
+
+    /// The reach stage, if any.
+    pub fn reach(&self) -> Option<&Reach> {
+        self.reach.as_ref()
+    }
+
     /// The same network running its recurrent stage `iters` times.
     pub fn with_recur_iters(mut self, iters: usize) -> Self {
         self.recur_iters = iters;
         self
+    }
+
+    /// The reach stage's distance to the goals `[B, 1, 32, 32]` (in cells of 2 px) for RGB
+    /// planes `[B, 3, 64, 64]`: what the stage learned to compute (None without a stage).
+    pub fn reach_distance(&self, rgb: Tensor<4>) -> Option<Tensor<4>> {
+        let reach = self.reach.as_ref()?;
+        let s1 = self.enc1.forward(self.down0.forward(self.enc0.forward(self.stem.forward(self.with_coords(rgb)))));
+        Some(reach.distance(s1, self.reach_iters))
+    }
+
+    /// The input planes and the coordinate planes after them.
+    fn with_coords(&self, rgb: Tensor<4>) -> Tensor<4> {
+        let [b, _, _, _] = rgb.dims();
+        let coords = coord_planes(&rgb.device()).expand([b, 2, SIZE, SIZE]);
+        Tensor::cat(vec![rgb, coords], 1)
     }
 
     /// `[B, 3, 64, 64]` RGB planes in [0, 1] -> `[B, 20, 64, 64]` sigma-scaled heat-kernel
@@ -343,13 +385,14 @@ impl UNet {
     /// [`crate::model::Target::output_scale`]; [`super::target::LEVEL_SCALE`] for the heat kernel).
     /// The coordinate planes are appended here.
     pub fn forward_normalized(&self, rgb: Tensor<4>) -> Tensor<4> {
-        let [b, _, _, _] = rgb.dims();
-        let coords = coord_planes(&rgb.device()).expand([b, 2, SIZE, SIZE]);
-        let x = Tensor::cat(vec![rgb, coords], 1);
-        let x = self.stem.forward(x);
+        let x = self.stem.forward(self.with_coords(rgb));
         let s0 = self.enc0.forward(x);
         let recur = self.recur.as_ref().map(|r| (recur_at_of(self.width(), r.skip_channels()), r));
         let s1 = self.enc1.forward(self.down0.forward(s0.clone()));
+        let s1 = match &self.reach {
+            Some(r) => r.forward(s1, self.reach_iters),
+            None => s1,
+        };
         let s1 = match recur {
             Some((32, r)) => r.forward(s1, self.recur_iters),
             _ => s1,

@@ -48,6 +48,9 @@ pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
     if model.config().recur_width > 0 {
         store = store.metadata(RECUR_ITERS_KEY, model.config().recur_iters.to_string());
     }
+    if model.config().reach_iters > 0 {
+        store = store.metadata(REACH_ITERS_KEY, model.config().reach_iters.to_string());
+    }
     if model.config().goal_layer != GoalLayer::OnTop {
         store = store.metadata(GOAL_LAYER_KEY, model.config().goal_layer.name());
     }
@@ -70,6 +73,10 @@ const GOAL_LAYER_KEY: &str = "goal_layer";
 /// (files written before it have [`super::unet::RECUR_ITERS`]).
 const RECUR_ITERS_KEY: &str = "recur_iters";
 
+/// The metadata key of the reach stage's rounds of value iteration (the count it was trained
+/// with).
+const REACH_ITERS_KEY: &str = "reach_iters";
+
 /// The architecture a weight file holds, read in one pass over its header: from the tensors'
 /// shapes the base width (the stem), the recurrent stage if any (its injection) and the
 /// down-sampling kernel (the first down-sampling convolution); from its metadata the GroupNorm
@@ -88,6 +95,7 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
     };
     let groups = count(GROUPS_KEY, plain.groups)?;
     let recur_iters = count(RECUR_ITERS_KEY, plain.recur_iters)?;
+    let reach_iters = count(REACH_ITERS_KEY, super::reach::REACH_ITERS)?;
     let goal_layer = match reader.metadata().get(GOAL_LAYER_KEY) {
         None => GoalLayer::OnTop,
         Some(v) => v.parse::<GoalLayer>().map_err(|e| format!("the weights' metadata has goal_layer = {v:?}: {e}"))?,
@@ -101,6 +109,7 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
         width,
         recur_width: dim("recur.inject.weight", 0).unwrap_or(0),
         recur_at,
+        reach_iters: if dim("reach.head.weight", 0).is_some() { reach_iters } else { 0 },
         down_kernel: dim("down0.weight", 2).unwrap_or(plain.down_kernel),
         groups,
         recur_iters,
