@@ -127,6 +127,10 @@ pub struct TrainConfig {
     /// Weight of the close-goal loss ([`close_goal_loss`]) beside the MSE; None = none.
     #[serde(default)]
     pub close_goal_weight: Option<f32>,
+    /// Weight of the reach stage's cost loss ([`reach_cost_loss`]) beside the MSE; None = none
+    /// (the stage learns from the fields' loss alone).
+    #[serde(default)]
+    pub reach_cost_weight: Option<f32>,
 }
 
 fn default_shift_max() -> i32 {
@@ -145,7 +149,12 @@ impl TrainConfig {
 
     /// What the training loss weighs.
     pub fn loss_weights(&self) -> LossWeights {
-        LossWeights { levels: self.level_weights, direction: self.direction_weight, close_goals: self.close_goal_weight }
+        LossWeights {
+            levels: self.level_weights,
+            direction: self.direction_weight,
+            close_goals: self.close_goal_weight,
+            reach_cost: self.reach_cost_weight,
+        }
     }
 }
 
@@ -176,6 +185,7 @@ impl Default for TrainConfig {
             direction_weight: None,
             close_goals: None,
             close_goal_weight: None,
+            reach_cost_weight: None,
         }
     }
 }
@@ -631,6 +641,26 @@ pub struct LossWeights {
     pub direction: Option<f32>,
     /// Weight of [`close_goal_loss`] added to the MSE (None = none).
     pub close_goals: Option<f32>,
+    /// Weight of [`reach_cost_loss`] added to the MSE (None = none; only for a network with a
+    /// reach stage).
+    pub reach_cost: Option<f32>,
+}
+
+/// The cost a reach stage should read for a 2 x 2 block of cells of which a share `s` are
+/// insulators: `1 + (REACH_WALL_COST - 1) s^4`, about 1 in free space and in a door's half-free
+/// blocks (s = 1/2: 2.9), `REACH_WALL_COST` on a wall (every wall with its rim covers whole
+/// blocks), so that the stage's distance runs around walls.
+pub const REACH_WALL_COST: f32 = 32.0;
+
+/// The reach stage's auxiliary loss: the mean squared difference of the logarithms of its cost
+/// plane `cost` `[B, 1, 32, 32]` and of the cost of the insulators under each block
+/// ([`REACH_WALL_COST`]), from the free-cell mask `free` `[B, 1, 64, 64]`.
+pub fn reach_cost_loss(cost: Tensor<4>, free: Tensor<4>) -> Tensor<1> {
+    use burn::tensor::module::avg_pool2d;
+    use burn::tensor::ops::AvgPoolOptions;
+    let share = -avg_pool2d(free, AvgPoolOptions::new([2, 2]).with_stride([2, 2])) + 1.0;
+    let target = (share.powi_scalar(4) * (REACH_WALL_COST - 1.0) + 1.0).log();
+    (cost.log() - target).powi_scalar(2).mean()
 }
 
 /// The levels [`direction_loss`] covers: the three narrowest (std 5, 8 and 12 px on the paper's
@@ -701,6 +731,18 @@ fn channel_weights(w: &[f32; LEVELS], device: &backend::Device) -> Tensor<4> {
 }
 
 /// A batch's input, target and its two masks (loss, close-goal cells) as tensors.
+/// [`training_loss`] of `model` on `x`, plus `weights.reach_cost` times [`reach_cost_loss`]
+/// when the model has a reach stage.
+fn total_loss(model: &UNet, x: Tensor<4>, y: Tensor<4>, masks: [Tensor<4>; 2], kind: Target, weights: &LossWeights) -> Tensor<1> {
+    let (pred, cost) = model.forward_with_reach_cost(x);
+    let free = masks[0].clone();
+    let loss = training_loss(pred, y, masks, kind, weights);
+    match (cost, weights.reach_cost) {
+        (Some(cost), Some(w)) => loss + reach_cost_loss(cost, free) * w,
+        _ => loss,
+    }
+}
+
 fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, [Tensor<4>; 2]) {
     let x = Tensor::from_data(TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]), device);
     let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);
@@ -782,7 +824,7 @@ impl Trainer {
     /// One Adam step on `batch` at learning rate `lr`; returns the batch loss before the step.
     pub fn step(&mut self, batch: &Batch, lr: f64) -> f32 {
         let (x, y, m) = tensors(batch, &self.device);
-        let loss = training_loss(self.model.forward_normalized(x), y, m, self.target, &self.loss_weights);
+        let loss = total_loss(&self.model, x, y, m, self.target, &self.loss_weights);
         let loss_v = loss.clone().into_scalar::<f32>();
         let grads = GradientsParams::from_grads(loss.backward(), &self.model);
         self.model = self.optim.step(lr, self.model.clone(), grads);
@@ -796,7 +838,7 @@ impl Trainer {
     pub fn loss(&self, batch: &Batch) -> f32 {
         let device = backend::device();
         let (x, y, m) = tensors(batch, &device);
-        training_loss(self.model.valid().forward_normalized(x), y, m, self.target, &self.loss_weights).into_scalar::<f32>()
+        total_loss(&self.model.valid(), x, y, m, self.target, &self.loss_weights).into_scalar::<f32>()
     }
 
     /// The current network as an inference field.

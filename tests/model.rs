@@ -686,6 +686,27 @@ fn the_reach_stage_starts_as_the_identity_keeps_the_mirror_and_converges_to_a_fi
 }
 
 #[test]
+fn the_reach_cost_loss_asks_for_one_in_free_space_and_the_wall_cost_on_insulators() {
+    use burn::tensor::{Tensor, TensorData};
+    let dev = device();
+    // A 4 x 4 free-cell mask: the left half free, the right half insulators, one block half free.
+    let free: Vec<f32> = (0..16).map(|c| if c % 4 < 2 { 1.0 } else { 0.0 }).collect();
+    let mut free = free;
+    free[2] = 1.0;
+    free[3] = 1.0; // the top right block: two of four cells free
+    let free = Tensor::<4>::from_data(TensorData::new(free, [1, 1, 4, 4]), &dev);
+    let plane = |v: [f32; 4]| Tensor::<4>::from_data(TensorData::new(v.to_vec(), [1, 1, 2, 2]), &dev);
+    let half = 1.0 + (train::REACH_WALL_COST - 1.0) / 16.0;
+    let exact = plane([1.0, half, 1.0, train::REACH_WALL_COST]);
+    let at = |cost| train::reach_cost_loss(cost, free.clone()).into_scalar::<f32>();
+    assert!(at(exact) < 1e-10, "the target itself costs {}", at(plane([1.0, half, 1.0, train::REACH_WALL_COST])));
+    // A flat cost of 1 misses the wall by ln 32 in one block of four.
+    let flat = at(plane([1.0, 1.0, 1.0, 1.0]));
+    let expect = (train::REACH_WALL_COST.ln().powi(2) + half.ln().powi(2)) / 4.0;
+    assert!((flat - expect).abs() < 1e-5, "{flat} against {expect}");
+}
+
+#[test]
 fn weights_projected_under_both_mirrors_are_equivariant_under_each() {
     let _serial = serial();
     use heatplan::model::mirror::{self, Mirror, Mirrors};

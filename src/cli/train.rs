@@ -128,6 +128,10 @@ pub struct TrainArgs {
     /// rounds (0 = none; 128 covers routes of twice the map's side).
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub reach_iters: usize,
+    /// Teach the reach stage's cost where the insulators are: add W times
+    /// `train::reach_cost_loss` to the MSE. Needs --reach-iters.
+    #[arg(long, value_name = "W")]
+    pub reach_cost_weight: Option<f32>,
     /// Train the recurrent stage with an iteration count drawn per step from LO..=HI.
     #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
     pub recur_iters_train: Option<Vec<usize>>,
@@ -225,6 +229,12 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if args.close_goals.is_some() && args.direction_weight.is_none() && args.close_goal_weight.is_none() {
         return Err("--close-goals: the close-goal cells change the loss only with --direction-weight or --close-goal-weight".into());
     }
+    if let Some(w) = args.reach_cost_weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
+        return Err(format!("--reach-cost-weight {w}: expected a finite weight above 0"));
+    }
+    if args.reach_cost_weight.is_some() && args.reach_iters == 0 {
+        return Err("--reach-cost-weight: the network has no reach stage (give --reach-iters)".into());
+    }
     let goal_layer = match (args.goal_layer, &args.init) {
         (Some(layer), _) => layer,
         (None, Some(init)) => {
@@ -265,6 +275,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         direction_weight: args.direction_weight,
         close_goals: args.close_goals,
         close_goal_weight: args.close_goal_weight,
+        reach_cost_weight: args.reach_cost_weight,
         init: args.init.clone(),
         recur_iters_train: match args.recur_iters_train.as_deref() {
             None => None,

@@ -15,8 +15,10 @@
 //! are mixed back into the skip by a 1 x 1 convolution that starts at zero, so a network without
 //! the stage loads into one with it and computes the same fields until training changes them.
 //! The whole stage is differentiable (the min passes the gradient to the cell it chose), so the
-//! cost and the start values are learned from the fields' loss alone; the input is still the
-//! image alone.
+//! cost and the start values are learned from the fields' loss; training can also tell the cost
+//! where the insulators are (`train --reach-cost-weight`, `train::reach_cost_loss`), since the
+//! fields' loss alone was measured to leave it flat, a straight-line distance. The input is
+//! still the image alone.
 //!
 //! Mirror-equivariance ([`super::mirror`]): the cost and the start value are mirror-invariant
 //! planes, the min-pool and the differences commute with a mirror (the x difference changes
@@ -63,13 +65,24 @@ impl Reach {
         }
     }
 
-    /// The distance to the goals the stage computes from `skip` `[B, C, H, W]`, in cells
-    /// `[B, 1, H, W]`, after `iters` rounds.
-    pub fn distance(&self, skip: Tensor<4>, iters: usize) -> Tensor<4> {
+    /// The cost of entering each cell `[B, 1, H, W]` and the start values `[B, 1, H, W]` the
+    /// stage reads from `skip` `[B, C, H, W]`.
+    pub fn cost_and_start(&self, skip: Tensor<4>) -> (Tensor<4>, Tensor<4>) {
         let [b, _, h, w] = skip.dims();
         let head = self.head.forward(skip);
         let cost = softplus(head.clone().slice([0..b, 0..1, 0..h, 0..w]), 1.0) + COST_MIN;
-        let mut d = sigmoid(head.slice([0..b, 1..2, 0..h, 0..w])) * D_MAX;
+        (cost, sigmoid(head.slice([0..b, 1..2, 0..h, 0..w])) * D_MAX)
+    }
+
+    /// The distance to the goals the stage computes from `skip` `[B, C, H, W]`, in cells
+    /// `[B, 1, H, W]`, after `iters` rounds.
+    pub fn distance(&self, skip: Tensor<4>, iters: usize) -> Tensor<4> {
+        let (cost, d) = self.cost_and_start(skip);
+        Self::iterate(cost, d, iters)
+    }
+
+    /// `iters` rounds of value iteration from the start values `d`.
+    fn iterate(cost: Tensor<4>, mut d: Tensor<4>, iters: usize) -> Tensor<4> {
         let pool = MaxPoolOptions::new([3, 3]).with_stride([1, 1]).with_padding([1, 1]);
         for _ in 0..iters {
             let nearest = -max_pool2d(-d.clone(), pool.clone());
@@ -78,9 +91,11 @@ impl Reach {
         d
     }
 
-    /// The skip refined by the stage.
-    pub fn forward(&self, skip: Tensor<4>, iters: usize) -> Tensor<4> {
-        let d = self.distance(skip.clone(), iters);
+    /// The skip refined by the stage, and the cost plane it used (for the training's
+    /// auxiliary loss, `train::reach_cost_loss`).
+    pub fn forward(&self, skip: Tensor<4>, iters: usize) -> (Tensor<4>, Tensor<4>) {
+        let (cost, start) = self.cost_and_start(skip.clone());
+        let d = Self::iterate(cost.clone(), start, iters);
         let [b, _, h, w] = d.dims();
         // Central differences with the edge value repeated beyond the map, squashed to signs:
         // which way the distance falls, not how steeply (a wall's cost makes it steep).
@@ -88,6 +103,6 @@ impl Reach {
         let dx = p.clone().slice([0..b, 0..1, 1..h + 1, 2..w + 2]) - p.clone().slice([0..b, 0..1, 1..h + 1, 0..w]);
         let dy = p.clone().slice([0..b, 0..1, 2..h + 2, 1..w + 1]) - p.slice([0..b, 0..1, 0..h, 1..w + 1]);
         let planes = Tensor::cat(vec![(d / D_SCALE).tanh(), dx.tanh(), dy.tanh()], 1);
-        skip + self.out.forward(planes)
+        (skip + self.out.forward(planes), cost)
     }
 }

@@ -385,13 +385,22 @@ impl UNet {
     /// [`crate::model::Target::output_scale`]; [`super::target::LEVEL_SCALE`] for the heat kernel).
     /// The coordinate planes are appended here.
     pub fn forward_normalized(&self, rgb: Tensor<4>) -> Tensor<4> {
+        self.forward_with_reach_cost(rgb).0
+    }
+
+    /// [`UNet::forward_normalized`] and the reach stage's cost plane `[B, 1, 32, 32]` (None
+    /// without a stage), for training's auxiliary loss.
+    pub fn forward_with_reach_cost(&self, rgb: Tensor<4>) -> (Tensor<4>, Option<Tensor<4>>) {
         let x = self.stem.forward(self.with_coords(rgb));
         let s0 = self.enc0.forward(x);
         let recur = self.recur.as_ref().map(|r| (recur_at_of(self.width(), r.skip_channels()), r));
         let s1 = self.enc1.forward(self.down0.forward(s0.clone()));
-        let s1 = match &self.reach {
-            Some(r) => r.forward(s1, self.reach_iters),
-            None => s1,
+        let (s1, cost) = match &self.reach {
+            Some(r) => {
+                let (s1, cost) = r.forward(s1, self.reach_iters);
+                (s1, Some(cost))
+            }
+            None => (s1, None),
         };
         let s1 = match recur {
             Some((32, r)) => r.forward(s1, self.recur_iters),
@@ -409,7 +418,7 @@ impl UNet {
         let h = self.dec2.forward(Tensor::cat(vec![up2(h), s2], 1));
         let h = self.dec1.forward(Tensor::cat(vec![up2(h), s1], 1));
         let h = self.dec0.forward(Tensor::cat(vec![up2(h), s0], 1));
-        self.out_conv.forward(silu(self.out_norm.forward(h)))
+        (self.out_conv.forward(silu(self.out_norm.forward(h))), cost)
     }
 }
 
