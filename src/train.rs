@@ -646,19 +646,21 @@ pub struct LossWeights {
     pub reach_cost: Option<f32>,
 }
 
-/// The cost a reach stage should read for a 2 x 2 block of cells of which a share `s` are
+/// The cost a reach stage should read for a cell (at 32 x 32: a 2 x 2 block of map cells) of which a share `s` are
 /// insulators: `1 + (REACH_WALL_COST - 1) s^4`, about 1 in free space and in a door's half-free
 /// blocks (s = 1/2: 2.9), `REACH_WALL_COST` on a wall (every wall with its rim covers whole
 /// blocks), so that the stage's distance runs around walls.
 pub const REACH_WALL_COST: f32 = 32.0;
 
 /// The reach stage's auxiliary loss: the mean squared difference of the logarithms of its cost
-/// plane `cost` `[B, 1, 32, 32]` and of the cost of the insulators under each block
-/// ([`REACH_WALL_COST`]), from the free-cell mask `free` `[B, 1, 64, 64]`.
+/// plane `cost` `[B, 1, N, N]` and of the cost of the insulators under each of its cells
+/// ([`REACH_WALL_COST`]), from the free-cell mask `free` `[B, 1, 64, 64]` (pooled to N).
 pub fn reach_cost_loss(cost: Tensor<4>, free: Tensor<4>) -> Tensor<1> {
     use burn::tensor::module::avg_pool2d;
     use burn::tensor::ops::AvgPoolOptions;
-    let share = -avg_pool2d(free, AvgPoolOptions::new([2, 2]).with_stride([2, 2])) + 1.0;
+    let k = free.dims()[2] / cost.dims()[2];
+    let free = if k > 1 { avg_pool2d(free, AvgPoolOptions::new([k, k]).with_stride([k, k])) } else { free };
+    let share = -free + 1.0;
     let target = (share.powi_scalar(4) * (REACH_WALL_COST - 1.0) + 1.0).log();
     (cost.log() - target).powi_scalar(2).mean()
 }
@@ -943,14 +945,15 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
     }
     let ckpt = std::fs::read(&files.ckpt).map_err(|e| at(&files.ckpt, &e))?;
     let found = weights::config_of(&ckpt).map_err(|e| at(&files.ckpt, &e))?;
-    let shape = |c: &UNetConfig| (c.width, c.recur_width, if c.recur_width > 0 { c.recur_at } else { 0 });
+    let shape = |c: &UNetConfig| {
+        (c.width, c.recur_width, if c.recur_width > 0 { c.recur_at } else { 0 }, if c.reach_iters > 0 { c.reach_at } else { 0 })
+    };
     if shape(&found) != shape(&config.unet) {
         let stage = |c: &UNetConfig| {
-            if c.recur_width > 0 {
-                format!("recurrent {} at {1} x {1}", c.recur_width, c.recur_at)
-            } else {
-                "recurrent 0".into()
-            }
+            let recur =
+                if c.recur_width > 0 { format!("recurrent {} at {1} x {1}", c.recur_width, c.recur_at) } else { "recurrent 0".into() };
+            let reach = if c.reach_iters > 0 { format!("a reach stage at {0} x {0}", c.reach_at) } else { "no reach stage".into() };
+            format!("{recur}, {reach}")
         };
         return Err(format!(
             "--resume: {} holds a network of width {} ({}), the run is configured for width {} ({})",

@@ -182,6 +182,11 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     // The recurrent stage works at 16 x 16 or 32 x 32, and only if there is one.
     expect_error(&["train", "--recur-width", "16", "--recur-at", "8", "--steps", "1"], "--recur-at 8");
     expect_error(&["train", "--recur-at", "32", "--steps", "1"], "there is no recurrent stage");
+    // The reach stage likewise, and its cost loss needs one.
+    expect_error(&["train", "--reach-iters", "64", "--reach-at", "16", "--steps", "1"], "--reach-at 16");
+    expect_error(&["train", "--reach-at", "64", "--steps", "1"], "there is no reach stage");
+    expect_error(&["train", "--reach-cost-weight", "0.1", "--steps", "1"], "--reach-cost-weight: the network has no reach stage");
+    expect_error(&["train", "--reach-iters", "64", "--reach-cost-weight", "0", "--steps", "1"], "--reach-cost-weight 0");
     expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--far-field-cap", "0"]].concat(), "--far-field-cap 0");
     expect_error(&["train", "--target", "gaussian", "--far-field-cap", "3", "--steps", "1"], "only the heat target has a far field");
     // Averaging needs networks of one architecture, and weight files.

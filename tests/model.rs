@@ -646,43 +646,50 @@ fn the_reach_stage_starts_as_the_identity_keeps_the_mirror_and_converges_to_a_fi
     use burn::module::Module;
     use heatplan::model::mirror::{self, Mirrors};
     let dev = device();
-    // Added to the shipped network, the stage changes nothing until trained (its mixing
-    // convolution starts at zero), and the file records it.
     let plain = LearnedField::pretrained().unwrap();
     let planes = input_planes(&render::render(&fixed_scenes()[1].0, 1));
-    let mut net = UNet::new(&UNetConfig { reach_iters: 40, ..weights::config_of(PRETRAINED_BPK).unwrap() }, &dev);
-    let fresh = weights::load_warm_start(&mut net, PRETRAINED_BPK).unwrap();
-    assert!(!fresh.is_empty() && fresh.iter().all(|k| k.contains("reach.")), "{fresh:?}");
-    let reach = LearnedField::new(net.clone(), dev.clone());
-    let (a, b) = (plain.raw_from_planes(&planes, 1), reach.raw_from_planes(&planes, 1));
-    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
-    assert!(worst < 1e-4, "a fresh reach stage changes the fields by {worst}");
-    let bytes = weights::to_bytes(&net, Precision::F16).unwrap();
-    assert_eq!(weights::config_of(&bytes).unwrap().reach_iters, 40);
+    let a = plain.raw_from_planes(&planes, 1);
     assert_eq!(weights::config_of(PRETRAINED_BPK).unwrap().reach_iters, 0);
-    // Projected, a jittered network with the stage is mirror-equivariant.
-    dev.seed(6);
-    let raw = UNet::new(&UNetConfig { reach_iters: 24, ..UNetConfig::mirror() }, &dev).map(&mut Jitter(0.05));
     let x = rendered_batch(2);
-    let off = (raw.forward_normalized(x.clone()) - raw.clone().with_reach_iters(0).forward_normalized(x.clone()))
-        .abs()
-        .max()
-        .into_scalar::<f32>();
-    assert!(off > 1e-3, "the jittered stage changes the output by {off}");
-    let (before, net, after) = projected_left_right(raw, &x);
-    println!("reach stage, equivariance error: random {before}, projected {after}");
-    assert!(before > 0.1, "{before}");
-    assert!(after < 1e-5, "projected: {after}");
-    assert!(mirror::unsupported(&net.config(), Mirrors::X).is_none());
-    // Value iteration only lowers the distance, and after as many rounds as the 32 x 32 grid
-    // has cells along its longest route it no longer moves (Bellman's fixed point).
-    let skip = burn::tensor::Tensor::<4>::random([2, 32, 32, 32], burn::tensor::Distribution::Normal(0.0, 1.0), &dev);
-    let stage = net.reach().unwrap();
-    let d = |k| stage.distance(skip.clone(), k);
-    let rises = (d(9) - d(8)).max().into_scalar::<f32>();
-    assert!(rises <= 0.0, "a round raised the distance by {rises}");
-    let moved = (d(1100) - d(1024)).abs().max().into_scalar::<f32>();
-    assert_eq!(moved, 0.0, "the distance still moves after 1024 rounds");
+    for at in heatplan::model::unet::REACH_AT {
+        // Added to the shipped network, the stage changes nothing until trained (its mixing
+        // convolution starts at zero), and the file records it.
+        let config = UNetConfig { reach_iters: 40, reach_at: at, ..weights::config_of(PRETRAINED_BPK).unwrap() };
+        let mut net = UNet::new(&config, &dev);
+        let fresh = weights::load_warm_start(&mut net, PRETRAINED_BPK).unwrap();
+        assert!(!fresh.is_empty() && fresh.iter().all(|k| k.contains("reach.")), "{fresh:?}");
+        let reach = LearnedField::new(net.clone(), dev.clone());
+        let b = reach.raw_from_planes(&planes, 1);
+        let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+        assert!(worst < 1e-4, "a fresh reach stage at {at} x {at} changes the fields by {worst}");
+        let bytes = weights::to_bytes(&net, Precision::F16).unwrap();
+        let read = weights::config_of(&bytes).unwrap();
+        assert_eq!((read.reach_iters, read.reach_at), (40, at));
+        // Projected, a jittered network with the stage is mirror-equivariant.
+        dev.seed(6);
+        let raw = UNet::new(&UNetConfig { reach_iters: 24, reach_at: at, ..UNetConfig::mirror() }, &dev).map(&mut Jitter(0.05));
+        let off = (raw.forward_normalized(x.clone()) - raw.clone().with_reach_iters(0).forward_normalized(x.clone()))
+            .abs()
+            .max()
+            .into_scalar::<f32>();
+        assert!(off > 1e-3, "the jittered stage at {at} x {at} changes the output by {off}");
+        let (before, net, after) = projected_left_right(raw, &x);
+        println!("reach stage at {at} x {at}, equivariance error: random {before}, projected {after}");
+        assert!(before > 0.1, "{before}");
+        assert!(after < 1e-5, "projected, at {at} x {at}: {after}");
+        assert!(mirror::unsupported(&net.config(), Mirrors::X).is_none());
+        assert_eq!(net.reach_distance(x.clone()).unwrap().dims(), [2, 1, at, at]);
+        // Value iteration only lowers the distance, and after as many rounds as the grid has
+        // cells along its longest route it no longer moves (Bellman's fixed point).
+        let stage = net.reach().unwrap();
+        let skip =
+            burn::tensor::Tensor::<4>::random([2, stage.skip_channels(), 32, 32], burn::tensor::Distribution::Normal(0.0, 1.0), &dev);
+        let d = |k| stage.distance(skip.clone(), k);
+        let rises = (d(9) - d(8)).max().into_scalar::<f32>();
+        assert!(rises <= 0.0, "a round raised the distance by {rises}");
+        let moved = (d(1100) - d(1024)).abs().max().into_scalar::<f32>();
+        assert_eq!(moved, 0.0, "the distance still moves after 1024 rounds");
+    }
 }
 
 #[test]

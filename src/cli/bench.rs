@@ -132,6 +132,8 @@ struct LearnedBench {
     params: usize,
     /// Iterations of its recurrent stage (0: none).
     recur_iters: usize,
+    /// Rounds of its reach stage (0: none).
+    reach_iters: usize,
     one_thread_ms: f64,
     all_cores_ms: f64,
     threads: usize,
@@ -167,6 +169,7 @@ fn bench_learned(runs: usize, scene: &heatplan::map::Scene, weights: &[std::path
             network: name.clone(),
             params: m.num_params(),
             recur_iters: if m.model().config().recur_width > 0 { m.model().config().recur_iters } else { 0 },
+            reach_iters: m.model().config().reach_iters,
             one_thread_ms,
             all_cores_ms,
             threads: rayon::current_num_threads(),
@@ -371,10 +374,16 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     println!();
     println!("sampler, one iteration of 10k particles {:>9.3} ms", rep.sampler_step_10k_ms);
     for l in &rep.learned {
-        let what = match (l.network.as_str(), l.recur_iters) {
-            ("shipped", _) => String::new(),
-            (w, 0) => format!(" ({w}, {} parameters)", l.params),
-            (w, n) => format!(" ({w}, {} parameters, {n} recurrent iterations)", l.params),
+        let mut stages = String::new();
+        if l.recur_iters > 0 {
+            stages += &format!(", {} recurrent iterations", l.recur_iters);
+        }
+        if l.reach_iters > 0 {
+            stages += &format!(", {} reach rounds", l.reach_iters);
+        }
+        let what = match l.network.as_str() {
+            "shipped" => String::new(),
+            w => format!(" ({w}, {} parameters{stages})", l.params),
         };
         println!("learned fields, one map, 1 thread       {:>9.3} ms{what}", l.one_thread_ms);
         println!("learned fields, one map, all cores      {:>9.3} ms{what}", l.all_cores_ms);

@@ -128,6 +128,9 @@ pub struct TrainArgs {
     /// rounds (0 = none; 128 covers routes of twice the map's side).
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub reach_iters: usize,
+    /// The resolution of the reach stage: 32 (the 32 x 32 skip) or 64 (the full-resolution one).
+    #[arg(long, value_name = "32|64")]
+    pub reach_at: Option<usize>,
     /// Teach the reach stage's cost where the insulators are: add W times
     /// `train::reach_cost_loss` to the MSE. Needs --reach-iters.
     #[arg(long, value_name = "W")]
@@ -261,6 +264,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             recur_iters: args.recur_iters,
             recur_at: recur_at(args)?,
             reach_iters: args.reach_iters,
+            reach_at: reach_at(args)?,
             goal_layer,
             ..mirrors.map_or(UNetConfig::default(), Mirrors::config)
         },
@@ -345,5 +349,15 @@ fn recur_at(args: &TrainArgs) -> Result<usize, String> {
         Some(_) if args.recur_width == 0 => Err("--recur-at: there is no recurrent stage (give --recur-width)".into()),
         Some(r) if heatplan::model::unet::RECUR_AT.contains(&r) => Ok(r),
         Some(r) => Err(format!("--recur-at {r}: the stage works at 16 x 16 or at 32 x 32 (16 or 32)")),
+    }
+}
+
+/// The reach stage's resolution from `--reach-at` (32 unless given; only with a stage).
+fn reach_at(args: &TrainArgs) -> Result<usize, String> {
+    match args.reach_at {
+        None => Ok(heatplan::model::unet::REACH_AT[0]),
+        Some(_) if args.reach_iters == 0 => Err("--reach-at: there is no reach stage (give --reach-iters)".into()),
+        Some(r) if heatplan::model::unet::REACH_AT.contains(&r) => Ok(r),
+        Some(r) => Err(format!("--reach-at {r}: the stage works at 32 x 32 or at 64 x 64 (32 or 64)")),
     }
 }

@@ -65,6 +65,11 @@ impl Reach {
         }
     }
 
+    /// Channels of the skip it reads.
+    pub fn skip_channels(&self) -> usize {
+        self.head.weight.val().dims()[1]
+    }
+
     /// The cost of entering each cell `[B, 1, H, W]` and the start values `[B, 1, H, W]` the
     /// stage reads from `skip` `[B, C, H, W]`.
     pub fn cost_and_start(&self, skip: Tensor<4>) -> (Tensor<4>, Tensor<4>) {

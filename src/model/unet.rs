@@ -71,11 +71,15 @@ pub struct UNetConfig {
     /// through the shape of the stage's injection ([`super::weights::config_of`]).
     #[serde(default = "recur_at_default")]
     pub recur_at: usize,
-    /// Rounds of the reach stage's value iteration at 32 x 32 ([`super::reach`]; 0 = no reach
-    /// stage). A run-time choice like the recurrent stage's iterations; the file records the
+    /// Rounds of the reach stage's value iteration ([`super::reach`]; 0 = no reach stage). A run-time choice like the recurrent stage's iterations; the file records the
     /// count it was trained with.
     #[serde(default)]
     pub reach_iters: usize,
+    /// The resolution of the reach stage: 32 (the 32 x 32 skip, 2 px per cell) or 64 (the full
+    /// resolution skip, where no wall is thinner than a cell). Weight files record it through
+    /// the shape of the stage's head.
+    #[serde(default = "reach_at_default")]
+    pub reach_at: usize,
     /// Iterations of the recurrent stage (a run-time choice: more iterations carry information
     /// further along a winding route).
     #[serde(default = "recur_iters_default")]
@@ -104,6 +108,13 @@ fn recur_at_default() -> usize {
 /// The resolutions a recurrent stage can work at ([`UNetConfig::recur_at`]).
 pub const RECUR_AT: [usize; 2] = [16, 32];
 
+fn reach_at_default() -> usize {
+    32
+}
+
+/// The resolutions a reach stage can work at ([`UNetConfig::reach_at`]).
+pub const REACH_AT: [usize; 2] = [32, 64];
+
 fn down_kernel_default() -> usize {
     3
 }
@@ -117,6 +128,7 @@ impl Default for UNetConfig {
             recur_iters: RECUR_ITERS,
             recur_at: recur_at_default(),
             reach_iters: 0,
+            reach_at: reach_at_default(),
             down_kernel: down_kernel_default(),
             goal_layer: GoalLayer::OnTop,
         }
@@ -259,6 +271,16 @@ pub fn recur_at_of(width: usize, skip_channels: usize) -> usize {
     }
 }
 
+/// The resolution of a reach stage that reads `skip_channels` channels in a U-net of base
+/// width `width`: the full-resolution skip has w, the 32 x 32 one 2w.
+pub fn reach_at_of(width: usize, skip_channels: usize) -> usize {
+    if skip_channels == width {
+        64
+    } else {
+        32
+    }
+}
+
 /// Nearest-neighbour x2 upsampling.
 fn up2(x: Tensor<4>) -> Tensor<4> {
     let [b, c, h, w] = x.dims();
@@ -304,7 +326,7 @@ impl UNet {
             mid: (0..3).map(|_| ResBlock::new(4 * w, 4 * w, g, device)).collect(),
             recur: (config.recur_width > 0).then(|| Recurrent::new(recur_skip_channels(config), config.recur_width, g, device)),
             recur_iters: config.recur_iters,
-            reach: (config.reach_iters > 0).then(|| Reach::new(2 * w, device)),
+            reach: (config.reach_iters > 0).then(|| Reach::new(if config.reach_at == 64 { w } else { 2 * w }, device)),
             reach_iters: config.reach_iters,
             goal_layer: config.goal_layer,
             dec2: ResBlock::new(8 * w, 4 * w, g, device),
@@ -329,6 +351,7 @@ impl UNet {
             recur_iters: self.recur_iters,
             recur_at: self.recur.as_ref().map_or(recur_at_default(), |r| recur_at_of(self.width(), r.skip_channels())),
             reach_iters: if self.reach.is_some() { self.reach_iters } else { 0 },
+            reach_at: self.reach_stage().map_or(reach_at_default(), |(at, _)| at),
             down_kernel: self.down0.weight.val().dims()[2],
             goal_layer: self.goal_layer,
         }
@@ -353,18 +376,24 @@ impl UNet {
         self.reach.as_ref()
     }
 
+    /// The reach stage and its resolution (from the channels of the skip it reads).
+    fn reach_stage(&self) -> Option<(usize, &Reach)> {
+        self.reach.as_ref().map(|r| (reach_at_of(self.width(), r.skip_channels()), r))
+    }
+
     /// The same network running its recurrent stage `iters` times.
     pub fn with_recur_iters(mut self, iters: usize) -> Self {
         self.recur_iters = iters;
         self
     }
 
-    /// The reach stage's distance to the goals `[B, 1, 32, 32]` (in cells of 2 px) for RGB
-    /// planes `[B, 3, 64, 64]`: what the stage learned to compute (None without a stage).
+    /// The reach stage's distance to the goals `[B, 1, N, N]` (in its cells: N = 32 or 64) for
+    /// RGB planes `[B, 3, 64, 64]`: what the stage learned to compute (None without a stage).
     pub fn reach_distance(&self, rgb: Tensor<4>) -> Option<Tensor<4>> {
-        let reach = self.reach.as_ref()?;
-        let s1 = self.enc1.forward(self.down0.forward(self.enc0.forward(self.stem.forward(self.with_coords(rgb)))));
-        Some(reach.distance(s1, self.reach_iters))
+        let (at, reach) = self.reach_stage()?;
+        let s0 = self.enc0.forward(self.stem.forward(self.with_coords(rgb)));
+        let skip = if at == 64 { s0 } else { self.enc1.forward(self.down0.forward(s0)) };
+        Some(reach.distance(skip, self.reach_iters))
     }
 
     /// The input planes and the coordinate planes after them.
@@ -388,20 +417,24 @@ impl UNet {
         self.forward_with_reach_cost(rgb).0
     }
 
-    /// [`UNet::forward_normalized`] and the reach stage's cost plane `[B, 1, 32, 32]` (None
+    /// [`UNet::forward_normalized`] and the reach stage's cost plane `[B, 1, N, N]` (None
     /// without a stage), for training's auxiliary loss.
     pub fn forward_with_reach_cost(&self, rgb: Tensor<4>) -> (Tensor<4>, Option<Tensor<4>>) {
         let x = self.stem.forward(self.with_coords(rgb));
         let s0 = self.enc0.forward(x);
         let recur = self.recur.as_ref().map(|r| (recur_at_of(self.width(), r.skip_channels()), r));
-        let s1 = self.enc1.forward(self.down0.forward(s0.clone()));
-        let (s1, cost) = match &self.reach {
-            Some(r) => {
-                let (s1, cost) = r.forward(s1, self.reach_iters);
-                (s1, Some(cost))
+        let reach = self.reach_stage();
+        let mut cost = None;
+        let mut refine = |skip: Tensor<4>, res: usize| match reach {
+            Some((at, r)) if at == res => {
+                let (skip, c) = r.forward(skip, self.reach_iters);
+                cost = Some(c);
+                skip
             }
-            None => (s1, None),
+            _ => skip,
         };
+        let s0 = refine(s0, 64);
+        let s1 = refine(self.enc1.forward(self.down0.forward(s0.clone())), 32);
         let s1 = match recur {
             Some((32, r)) => r.forward(s1, self.recur_iters),
             _ => s1,

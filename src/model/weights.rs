@@ -110,6 +110,7 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
         recur_width: dim("recur.inject.weight", 0).unwrap_or(0),
         recur_at,
         reach_iters: if dim("reach.head.weight", 0).is_some() { reach_iters } else { 0 },
+        reach_at: dim("reach.head.weight", 1).map_or(plain.reach_at, |c| super::unet::reach_at_of(width, c)),
         down_kernel: dim("down0.weight", 2).unwrap_or(plain.down_kernel),
         groups,
         recur_iters,
