@@ -131,6 +131,9 @@ pub struct TrainConfig {
     /// (the stage learns from the fields' loss alone).
     #[serde(default)]
     pub reach_cost_weight: Option<f32>,
+    /// Weight of the reach stage's start loss ([`reach_start_loss`]); None = none.
+    #[serde(default)]
+    pub reach_start_weight: Option<f32>,
 }
 
 fn default_shift_max() -> i32 {
@@ -154,6 +157,7 @@ impl TrainConfig {
             direction: self.direction_weight,
             close_goals: self.close_goal_weight,
             reach_cost: self.reach_cost_weight,
+            reach_start: self.reach_start_weight,
         }
     }
 }
@@ -186,6 +190,7 @@ impl Default for TrainConfig {
             close_goals: None,
             close_goal_weight: None,
             reach_cost_weight: None,
+            reach_start_weight: None,
         }
     }
 }
@@ -275,6 +280,8 @@ pub struct Batch {
     /// The close-goal cells ([`close_goal_cells`]; none unless [`TrainConfig::close_goals`] is
     /// set).
     pub close_mask: Vec<f32>,
+    /// The goal cells ([`goal_cells`]), for the reach stage's start loss.
+    pub goal_mask: Vec<f32>,
 }
 
 /// The training stream's seed mixing (its own combination of `a` and `b`, kept so that runs
@@ -366,6 +373,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
         target: Vec::with_capacity(n * OUT_CHANNELS * CELLS),
         mask: Vec::with_capacity(n * CELLS),
         close_mask: Vec::with_capacity(n * CELLS),
+        goal_mask: Vec::with_capacity(n * CELLS),
     };
     for _ in 0..n {
         let mut scene = random_scene(&mut rng, mix_.rich_share, mix_.family_share);
@@ -378,6 +386,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
         }
         let ex = example_with(&scene, rng.random(), kind, mix_.far_field_cap, mix_.goal_layer);
         b.close_mask.extend(close_goal_cells(&scene, &ex.mask, mix_.close_goals));
+        b.goal_mask.extend(goal_cells(&scene, &ex.mask));
         b.input.extend(ex.input);
         b.target.extend(ex.target);
         b.mask.extend(ex.mask);
@@ -410,6 +419,25 @@ pub fn close_goal_cells(scene: &Scene, mask: &[f32], close: Option<f32>) -> Vec<
         }
     }
     out
+}
+
+/// How near a goal's centre a free cell is a goal cell ([`goal_cells`]), px.
+pub const REACH_GOAL_PX: f32 = 2.0;
+
+/// The goal cells of `scene`: 1 in the cells of the loss mask `mask` within [`REACH_GOAL_PX`]
+/// of a goal, else 0 (where the reach stage's start value should be 0).
+pub fn goal_cells(scene: &Scene, mask: &[f32]) -> Vec<f32> {
+    let grid = scene.map.grid();
+    (0..mask.len())
+        .map(|c| {
+            let near = scene.goals.iter().any(|g| crate::map::dist(grid.centre(c), *g) < REACH_GOAL_PX);
+            if mask[c] > 0.0 && near {
+                1.0
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// The scene mirrored left to right: obstacles, radius and goals (the starts do not matter for
@@ -644,6 +672,8 @@ pub struct LossWeights {
     /// Weight of [`reach_cost_loss`] added to the MSE (None = none; only for a network with a
     /// reach stage).
     pub reach_cost: Option<f32>,
+    /// Weight of [`reach_start_loss`] added to the MSE (None = none).
+    pub reach_start: Option<f32>,
 }
 
 /// The cost a reach stage should read for a cell (at 32 x 32: a 2 x 2 block of map cells) of which a share `s` are
@@ -663,6 +693,21 @@ pub fn reach_cost_loss(cost: Tensor<4>, free: Tensor<4>) -> Tensor<1> {
     let share = -free + 1.0;
     let target = (share.powi_scalar(4) * (REACH_WALL_COST - 1.0) + 1.0).log();
     (cost.log() - target).powi_scalar(2).mean()
+}
+
+/// The reach stage's start loss: the squared difference of its start plane `start`
+/// `[B, 1, N, N]` (over [`crate::model::reach::D_MAX`]) and 0 on the goal cells `goal`
+/// `[B, 1, 64, 64]` (max-pooled to N), 1 elsewhere; the goal cells' mean and the other cells'
+/// mean weigh alike, since goal cells are a few of a map's thousands.
+pub fn reach_start_loss(start: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
+    use burn::tensor::module::max_pool2d;
+    use burn::tensor::ops::MaxPoolOptions;
+    let k = goal.dims()[2] / start.dims()[2];
+    let goal = if k > 1 { max_pool2d(goal, MaxPoolOptions::new([k, k]).with_stride([k, k])) } else { goal };
+    let other = -goal.clone() + 1.0;
+    let err = (start / crate::model::reach::D_MAX - other.clone()).powi_scalar(2);
+    let mean_over = |w: Tensor<4>| (err.clone() * w.clone()).sum() / w.sum().clamp_min(1.0);
+    mean_over(goal) + mean_over(other)
 }
 
 /// The levels [`direction_loss`] covers: the three narrowest (std 5, 8 and 12 px on the paper's
@@ -734,22 +779,33 @@ fn channel_weights(w: &[f32; LEVELS], device: &backend::Device) -> Tensor<4> {
 
 /// A batch's input, target and its two masks (loss, close-goal cells) as tensors.
 /// [`training_loss`] of `model` on `x`, plus `weights.reach_cost` times [`reach_cost_loss`]
-/// when the model has a reach stage.
-fn total_loss(model: &UNet, x: Tensor<4>, y: Tensor<4>, masks: [Tensor<4>; 2], kind: Target, weights: &LossWeights) -> Tensor<1> {
-    let (pred, cost) = model.forward_with_reach_cost(x);
-    let free = masks[0].clone();
-    let loss = training_loss(pred, y, masks, kind, weights);
-    match (cost, weights.reach_cost) {
-        (Some(cost), Some(w)) => loss + reach_cost_loss(cost, free) * w,
-        _ => loss,
+/// and `weights.reach_start` times [`reach_start_loss`] when the model has a reach stage.
+fn total_loss(
+    model: &UNet,
+    x: Tensor<4>,
+    y: Tensor<4>,
+    [free, close, goal]: [Tensor<4>; 3],
+    kind: Target,
+    weights: &LossWeights,
+) -> Tensor<1> {
+    let (pred, planes) = model.forward_with_reach_planes(x);
+    let mut loss = training_loss(pred, y, [free.clone(), close], kind, weights);
+    if let Some([cost, start]) = planes {
+        if let Some(w) = weights.reach_cost {
+            loss = loss + reach_cost_loss(cost, free) * w;
+        }
+        if let Some(w) = weights.reach_start {
+            loss = loss + reach_start_loss(start, goal) * w;
+        }
     }
+    loss
 }
 
-fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, [Tensor<4>; 2]) {
+fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, [Tensor<4>; 3]) {
     let x = Tensor::from_data(TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]), device);
     let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);
     let plane = |v: &[f32]| Tensor::from_data(TensorData::new(v.to_vec(), [b.n, 1, SIZE, SIZE]), device);
-    (x, y, [plane(&b.mask), plane(&b.close_mask)])
+    (x, y, [plane(&b.mask), plane(&b.close_mask), plane(&b.goal_mask)])
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {

@@ -714,6 +714,30 @@ fn the_reach_cost_loss_asks_for_one_in_free_space_and_the_wall_cost_on_insulator
 }
 
 #[test]
+fn the_reach_start_loss_asks_for_zero_on_goal_cells_and_weighs_them_as_much_as_the_rest() {
+    use burn::tensor::{Tensor, TensorData};
+    use heatplan::model::reach::D_MAX;
+    let dev = device();
+    // The goal cells: the free cells within REACH_GOAL_PX of a goal, none under an obstacle.
+    let map = heatplan::map::Map::new((0..CELLS).map(|c| c / 64 < 10).collect());
+    let scene = heatplan::map::Scene::new(map, vec![[32.0, 32.0], [20.0, 5.0]]);
+    let free: Vec<f32> = scene.map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect();
+    let goals = train::goal_cells(&scene, &free);
+    assert_eq!(goals.iter().filter(|&&g| g > 0.0).count(), 12, "the cells within 2 px of (32, 32); the other goal is under the obstacle");
+    assert_eq!(goals[32 * 64 + 32], 1.0);
+    // One 2 x 2 map block in four is a goal: the start plane [0, D, D, D] is exact, and a flat
+    // start of D misses the goal block by 1 (its mean) and nothing elsewhere.
+    let mut g = vec![0.0f32; 16];
+    g[0] = 1.0;
+    let goal = Tensor::<4>::from_data(TensorData::new(g, [1, 1, 4, 4]), &dev);
+    let plane = |v: [f32; 4]| Tensor::<4>::from_data(TensorData::new(v.to_vec(), [1, 1, 2, 2]), &dev);
+    let at = |start| train::reach_start_loss(start, goal.clone()).into_scalar::<f32>();
+    assert!(at(plane([0.0, D_MAX, D_MAX, D_MAX])) < 1e-10);
+    assert!((at(plane([D_MAX; 4])) - 1.0).abs() < 1e-6);
+    assert!((at(plane([0.0; 4])) - 1.0).abs() < 1e-6, "all zero misses the three other blocks by 1 on average");
+}
+
+#[test]
 fn weights_projected_under_both_mirrors_are_equivariant_under_each() {
     let _serial = serial();
     use heatplan::model::mirror::{self, Mirror, Mirrors};

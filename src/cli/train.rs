@@ -135,6 +135,10 @@ pub struct TrainArgs {
     /// `train::reach_cost_loss` to the MSE. Needs --reach-iters.
     #[arg(long, value_name = "W")]
     pub reach_cost_weight: Option<f32>,
+    /// Teach the reach stage's start value where the goals are: add W times
+    /// `train::reach_start_loss` to the MSE. Needs --reach-iters.
+    #[arg(long, value_name = "W")]
+    pub reach_start_weight: Option<f32>,
     /// Train the recurrent stage with an iteration count drawn per step from LO..=HI.
     #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
     pub recur_iters_train: Option<Vec<usize>>,
@@ -232,11 +236,13 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if args.close_goals.is_some() && args.direction_weight.is_none() && args.close_goal_weight.is_none() {
         return Err("--close-goals: the close-goal cells change the loss only with --direction-weight or --close-goal-weight".into());
     }
-    if let Some(w) = args.reach_cost_weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
-        return Err(format!("--reach-cost-weight {w}: expected a finite weight above 0"));
-    }
-    if args.reach_cost_weight.is_some() && args.reach_iters == 0 {
-        return Err("--reach-cost-weight: the network has no reach stage (give --reach-iters)".into());
+    for (flag, weight) in [("--reach-cost-weight", args.reach_cost_weight), ("--reach-start-weight", args.reach_start_weight)] {
+        if let Some(w) = weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
+            return Err(format!("{flag} {w}: expected a finite weight above 0"));
+        }
+        if weight.is_some() && args.reach_iters == 0 {
+            return Err(format!("{flag}: the network has no reach stage (give --reach-iters)"));
+        }
     }
     let goal_layer = match (args.goal_layer, &args.init) {
         (Some(layer), _) => layer,
@@ -280,6 +286,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         close_goals: args.close_goals,
         close_goal_weight: args.close_goal_weight,
         reach_cost_weight: args.reach_cost_weight,
+        reach_start_weight: args.reach_start_weight,
         init: args.init.clone(),
         recur_iters_train: match args.recur_iters_train.as_deref() {
             None => None,

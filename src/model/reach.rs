@@ -35,7 +35,7 @@ use burn::tensor::{Device, Tensor};
 /// cells of 2 px, twice the map's side.
 pub const REACH_ITERS: usize = 128;
 /// The largest start value (cells): farther than any route on the 32 x 32 grid.
-const D_MAX: f32 = 256.0;
+pub const D_MAX: f32 = 256.0;
 /// The smallest cost of entering a cell, so that distances grow along every route.
 const COST_MIN: f32 = 0.1;
 /// The distance (cells) at which the distance plane `tanh(d / D_SCALE)` reaches 0.76.
@@ -96,11 +96,11 @@ impl Reach {
         d
     }
 
-    /// The skip refined by the stage, and the cost plane it used (for the training's
-    /// auxiliary loss, `train::reach_cost_loss`).
-    pub fn forward(&self, skip: Tensor<4>, iters: usize) -> (Tensor<4>, Tensor<4>) {
+    /// The skip refined by the stage, and the cost and start planes it used (for the
+    /// training's auxiliary losses, `train::reach_cost_loss` and `train::reach_start_loss`).
+    pub fn forward(&self, skip: Tensor<4>, iters: usize) -> (Tensor<4>, [Tensor<4>; 2]) {
         let (cost, start) = self.cost_and_start(skip.clone());
-        let d = Self::iterate(cost.clone(), start, iters);
+        let d = Self::iterate(cost.clone(), start.clone(), iters);
         let [b, _, h, w] = d.dims();
         // Central differences with the edge value repeated beyond the map, squashed to signs:
         // which way the distance falls, not how steeply (a wall's cost makes it steep).
@@ -108,6 +108,6 @@ impl Reach {
         let dx = p.clone().slice([0..b, 0..1, 1..h + 1, 2..w + 2]) - p.clone().slice([0..b, 0..1, 1..h + 1, 0..w]);
         let dy = p.clone().slice([0..b, 0..1, 2..h + 2, 1..w + 1]) - p.slice([0..b, 0..1, 0..h, 1..w + 1]);
         let planes = Tensor::cat(vec![(d / D_SCALE).tanh(), dx.tanh(), dy.tanh()], 1);
-        (skip + self.out.forward(planes), cost)
+        (skip + self.out.forward(planes), [cost, start])
     }
 }

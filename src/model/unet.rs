@@ -414,21 +414,21 @@ impl UNet {
     /// [`crate::model::Target::output_scale`]; [`super::target::LEVEL_SCALE`] for the heat kernel).
     /// The coordinate planes are appended here.
     pub fn forward_normalized(&self, rgb: Tensor<4>) -> Tensor<4> {
-        self.forward_with_reach_cost(rgb).0
+        self.forward_with_reach_planes(rgb).0
     }
 
-    /// [`UNet::forward_normalized`] and the reach stage's cost plane `[B, 1, N, N]` (None
-    /// without a stage), for training's auxiliary loss.
-    pub fn forward_with_reach_cost(&self, rgb: Tensor<4>) -> (Tensor<4>, Option<Tensor<4>>) {
+    /// [`UNet::forward_normalized`] and the reach stage's cost and start planes `[B, 1, N, N]`
+    /// (None without a stage), for training's auxiliary losses.
+    pub fn forward_with_reach_planes(&self, rgb: Tensor<4>) -> (Tensor<4>, Option<[Tensor<4>; 2]>) {
         let x = self.stem.forward(self.with_coords(rgb));
         let s0 = self.enc0.forward(x);
         let recur = self.recur.as_ref().map(|r| (recur_at_of(self.width(), r.skip_channels()), r));
         let reach = self.reach_stage();
-        let mut cost = None;
+        let mut planes = None;
         let mut refine = |skip: Tensor<4>, res: usize| match reach {
             Some((at, r)) if at == res => {
-                let (skip, c) = r.forward(skip, self.reach_iters);
-                cost = Some(c);
+                let (skip, p) = r.forward(skip, self.reach_iters);
+                planes = Some(p);
                 skip
             }
             _ => skip,
@@ -451,7 +451,7 @@ impl UNet {
         let h = self.dec2.forward(Tensor::cat(vec![up2(h), s2], 1));
         let h = self.dec1.forward(Tensor::cat(vec![up2(h), s1], 1));
         let h = self.dec0.forward(Tensor::cat(vec![up2(h), s0], 1));
-        (self.out_conv.forward(silu(self.out_norm.forward(h))), cost)
+        (self.out_conv.forward(silu(self.out_norm.forward(h))), planes)
     }
 }
 
