@@ -349,22 +349,23 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// The recurrent stage's resolution from `--recur-at` (16 unless given; only with a stage).
-fn recur_at(args: &TrainArgs) -> Result<usize, String> {
-    match args.recur_at {
-        None => Ok(heatplan::model::unet::RECUR_AT[0]),
-        Some(_) if args.recur_width == 0 => Err("--recur-at: there is no recurrent stage (give --recur-width)".into()),
-        Some(r) if heatplan::model::unet::RECUR_AT.contains(&r) => Ok(r),
-        Some(r) => Err(format!("--recur-at {r}: the stage works at 16 x 16 or at 32 x 32 (16 or 32)")),
+/// A stage's resolution from its `--...-at` flag: the first of `allowed` unless given, and
+/// only for a network that has the stage (`stage`: its name, `gives`: the flag that adds it).
+fn stage_at(flag: &str, given: Option<usize>, has_stage: bool, allowed: [usize; 2], stage: &str, gives: &str) -> Result<usize, String> {
+    match given {
+        None => Ok(allowed[0]),
+        Some(_) if !has_stage => Err(format!("{flag}: there is no {stage} stage (give {gives})")),
+        Some(r) if allowed.contains(&r) => Ok(r),
+        Some(r) => Err(format!("{flag} {r}: the stage works at {0} x {0} or at {1} x {1} ({0} or {1})", allowed[0], allowed[1])),
     }
 }
 
-/// The reach stage's resolution from `--reach-at` (32 unless given; only with a stage).
+/// The recurrent stage's resolution from `--recur-at` (16 unless given).
+fn recur_at(args: &TrainArgs) -> Result<usize, String> {
+    stage_at("--recur-at", args.recur_at, args.recur_width > 0, heatplan::model::unet::RECUR_AT, "recurrent", "--recur-width")
+}
+
+/// The reach stage's resolution from `--reach-at` (32 unless given).
 fn reach_at(args: &TrainArgs) -> Result<usize, String> {
-    match args.reach_at {
-        None => Ok(heatplan::model::unet::REACH_AT[0]),
-        Some(_) if args.reach_iters == 0 => Err("--reach-at: there is no reach stage (give --reach-iters)".into()),
-        Some(r) if heatplan::model::unet::REACH_AT.contains(&r) => Ok(r),
-        Some(r) => Err(format!("--reach-at {r}: the stage works at 32 x 32 or at 64 x 64 (32 or 64)")),
-    }
+    stage_at("--reach-at", args.reach_at, args.reach_iters > 0, heatplan::model::unet::REACH_AT, "reach", "--reach-iters")
 }
