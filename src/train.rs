@@ -676,10 +676,10 @@ pub struct LossWeights {
     pub reach_start: Option<f32>,
 }
 
-/// The cost a reach stage should read for a cell (at 32 x 32: a 2 x 2 block of map cells) of which a share `s` are
-/// insulators: `1 + (REACH_WALL_COST - 1) s^4`, about 1 in free space and in a door's half-free
-/// blocks (s = 1/2: 2.9), `REACH_WALL_COST` on a wall (every wall with its rim covers whole
-/// blocks), so that the stage's distance runs around walls.
+/// The cost a reach stage should read for a cell (at 32 x 32 a block of 2 x 2 map cells) of
+/// which a share `s` are insulators: `1 + (REACH_WALL_COST - 1) s^4`, about 1 in free space and
+/// in a door's half-free blocks (s = 1/2: 2.9), `REACH_WALL_COST` on a wall (every wall with its
+/// rim covers whole blocks), so that the stage's distance runs around walls.
 pub const REACH_WALL_COST: f32 = 32.0;
 
 /// The reach stage's auxiliary loss: the mean squared difference of the logarithms of its cost
@@ -777,7 +777,6 @@ fn channel_weights(w: &[f32; LEVELS], device: &backend::Device) -> Tensor<4> {
     Tensor::from_data(TensorData::new(v, [1, OUT_CHANNELS, 1, 1]), device)
 }
 
-/// A batch's input, target and its two masks (loss, close-goal cells) as tensors.
 /// [`training_loss`] of `model` on `x`, plus `weights.reach_cost` times [`reach_cost_loss`]
 /// and `weights.reach_start` times [`reach_start_loss`] when the model has a reach stage.
 fn total_loss(
@@ -801,6 +800,7 @@ fn total_loss(
     loss
 }
 
+/// A batch's input, target and its three masks (loss, close-goal cells, goal cells) as tensors.
 fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, [Tensor<4>; 3]) {
     let x = Tensor::from_data(TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]), device);
     let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);

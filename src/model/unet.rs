@@ -26,7 +26,8 @@
 //! one step per iteration.
 //!
 //! Optionally ([`UNetConfig::reach_iters`] > 0) the value-iteration stage of [`super::reach`]
-//! refines the 32 x 32 skip with a learned distance to the goals along the free space.
+//! refines the 32 x 32 skip (or the full-resolution one, [`UNetConfig::reach_at`]) with a
+//! learned distance to the goals along the free space.
 //!
 //! Level conditioning: no time input. The ten levels share every feature and differ only in the
 //! head's output channels, so one pass gives all ten fields (the paper's time embedding needs
@@ -71,8 +72,9 @@ pub struct UNetConfig {
     /// through the shape of the stage's injection ([`super::weights::config_of`]).
     #[serde(default = "recur_at_default")]
     pub recur_at: usize,
-    /// Rounds of the reach stage's value iteration ([`super::reach`]; 0 = no reach stage). A run-time choice like the recurrent stage's iterations; the file records the
-    /// count it was trained with.
+    /// Rounds of the reach stage's value iteration ([`super::reach`]; 0 = no reach stage). A
+    /// run-time choice like the recurrent stage's iterations; the file records the count it was
+    /// trained with.
     #[serde(default)]
     pub reach_iters: usize,
     /// The resolution of the reach stage: 32 (the 32 x 32 skip, 2 px per cell) or 64 (the full
