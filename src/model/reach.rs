@@ -1,12 +1,14 @@
-//! The reach stage: value iteration on the 32 x 32 features (Tamar et al. 2016, "Value
-//! Iteration Networks"), so that the fields far from a goal can know which way the route runs.
+//! The reach stage: value iteration on the U-net's 32 x 32 (or full-resolution) features
+//! (Tamar et al. 2016, "Value Iteration Networks"), so that the fields far from a goal can know
+//! which way the route runs. An experiment of session 16: it did not lift the mazes, and the
+//! shipped network has no such stage (`pretrained/MODEL_CARD.md`, "Session 16").
 //!
 //! Why: the narrowest levels' score far from a goal is the descent of the geodesic distance
 //! (`docs/method.md` §4a), which depends on the whole route. Convolutions, even weight-tied
 //! ones, carry it a few cells per layer; in a maze's dead end the U-net's fine levels point the
-//! wrong way (`pretrained/MODEL_CARD.md`, "Session 16").
+//! wrong way.
 //!
-//! How: from the 32 x 32 skip (2 px per cell) a 1 x 1 convolution reads, per cell, the cost of
+//! How: from the 32 x 32 skip (2 px per cell; or the 64 x 64 one) a 1 x 1 convolution reads, per cell, the cost of
 //! entering it (`softplus + COST_MIN`: about 1 in free space, large on a wall, learned) and a
 //! start value (`D_MAX * sigmoid`: near 0 on a goal, learned). Then `iters` rounds of
 //! `d <- min(d, cost + min over the 3 x 3 neighbours of d)` (a min-pool, so one cheap operation
@@ -17,8 +19,9 @@
 //! The whole stage is differentiable (the min passes the gradient to the cell it chose), so the
 //! cost and the start values are learned from the fields' loss; training can also tell the cost
 //! where the insulators are (`train --reach-cost-weight`, `train::reach_cost_loss`), since the
-//! fields' loss alone was measured to leave it flat, a straight-line distance. The input is
-//! still the image alone.
+//! fields' loss alone was measured to leave it flat, a straight-line distance, and the start
+//! where the goals are (`--reach-start-weight`, `train::reach_start_loss`). The input is still
+//! the image alone.
 //!
 //! Mirror-equivariance ([`super::mirror`]): the cost and the start value are mirror-invariant
 //! planes, the min-pool and the differences commute with a mirror (the x difference changes
@@ -31,10 +34,10 @@ use burn::tensor::module::max_pool2d;
 use burn::tensor::ops::{MaxPoolOptions, PadMode};
 use burn::tensor::{Device, Tensor};
 
-/// Rounds of value iteration when a weight file does not say otherwise: a route of up to 128
-/// cells of 2 px, twice the map's side.
+/// Rounds of value iteration when a weight file does not say otherwise: at 32 x 32 a route of
+/// up to 128 cells of 2 px, four times the map's side.
 pub const REACH_ITERS: usize = 128;
-/// The largest start value (cells): farther than any route on the 32 x 32 grid.
+/// The largest start value (cells): farther than nearly any route on the stage's grid.
 pub const D_MAX: f32 = 256.0;
 /// The smallest cost of entering a cell, so that distances grow along every route.
 const COST_MIN: f32 = 0.1;
