@@ -960,6 +960,24 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
                 init.display()
             ));
         }
+        // A stage the file has and this run's network lacks would be dropped without a word.
+        let (file, run) = (&of_file, &config.unet);
+        if file.recur_width > 0 && (file.recur_width, file.recur_at) != (run.recur_width, run.recur_at) {
+            return Err(format!(
+                "--init {}: it has a recurrent stage of {} channels at {2} x {2}, which this run's network lacks (give --recur-width {1} --recur-at {2})",
+                init.display(),
+                file.recur_width,
+                file.recur_at
+            ));
+        }
+        if file.reach_iters > 0 && (run.reach_iters == 0 || file.reach_at != run.reach_at) {
+            return Err(format!(
+                "--init {}: it has a reach stage at {1} x {1}, which this run's network lacks (give --reach-iters {2} --reach-at {1})",
+                init.display(),
+                file.reach_at,
+                file.reach_iters
+            ));
+        }
         let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
         eprintln!("warm start from {} ({} tensors kept their initialisation)", init.display(), fresh.len());
     }

@@ -170,6 +170,12 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     // Both mirrors need 4 GroupNorm groups, which no shape shows: the shipped file's 8 are named.
     expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "xy"]].concat(), "its GroupNorms have 8 groups");
     expect_error(&["train", "--mirror-equivariant", "z", "--steps", "1"], "--mirror-equivariant");
+    // A stage the file has is not dropped silently: the run must have it too.
+    expect_error(&[&train[..], &["pretrained/heat-recurrent.bpk"]].concat(), "give --recur-width 48 --recur-at 16");
+    expect_error(
+        &[&train[..], &["checkpoints/heat-reach-cost/final.bpk", "--mirror-equivariant"]].concat(),
+        "give --reach-iters 128 --reach-at 32",
+    );
     expect_error(&[&train[..], &["does-not-exist.bpk", "--mirror-equivariant"]].concat(), "--init does-not-exist.bpk");
     expect_error(
         &[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--direction-weight", "0"]].concat(),
