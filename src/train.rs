@@ -961,21 +961,18 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
             ));
         }
         // A stage the file has and this run's network lacks would be dropped without a word.
-        let (file, run) = (&of_file, &config.unet);
-        if file.recur_width > 0 && (file.recur_width, file.recur_at) != (run.recur_width, run.recur_at) {
+        let run = &config.unet;
+        if let Some((width, at)) = of_file.recur_shape().filter(|&shape| run.recur_shape() != Some(shape)) {
             return Err(format!(
-                "--init {}: it has a recurrent stage of {} channels at {2} x {2}, which this run's network lacks (give --recur-width {1} --recur-at {2})",
-                init.display(),
-                file.recur_width,
-                file.recur_at
+                "--init {}: it has a recurrent stage of {width} channels at {at} x {at}, which this run's network lacks (give --recur-width {width} --recur-at {at})",
+                init.display()
             ));
         }
-        if file.reach_iters > 0 && (run.reach_iters == 0 || file.reach_at != run.reach_at) {
+        if let Some(at) = of_file.reach_shape().filter(|&at| run.reach_shape() != Some(at)) {
             return Err(format!(
-                "--init {}: it has a reach stage at {1} x {1}, which this run's network lacks (give --reach-iters {2} --reach-at {1})",
+                "--init {}: it has a reach stage at {at} x {at}, which this run's network lacks (give --reach-iters {} --reach-at {at})",
                 init.display(),
-                file.reach_at,
-                file.reach_iters
+                of_file.reach_iters
             ));
         }
         let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
@@ -1019,14 +1016,11 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
     }
     let ckpt = std::fs::read(&files.ckpt).map_err(|e| at(&files.ckpt, &e))?;
     let found = weights::config_of(&ckpt).map_err(|e| at(&files.ckpt, &e))?;
-    let shape = |c: &UNetConfig| {
-        (c.width, c.recur_width, if c.recur_width > 0 { c.recur_at } else { 0 }, if c.reach_iters > 0 { c.reach_at } else { 0 })
-    };
+    let shape = |c: &UNetConfig| (c.width, c.recur_shape(), c.reach_shape());
     if shape(&found) != shape(&config.unet) {
         let stage = |c: &UNetConfig| {
-            let recur =
-                if c.recur_width > 0 { format!("recurrent {} at {1} x {1}", c.recur_width, c.recur_at) } else { "recurrent 0".into() };
-            let reach = if c.reach_iters > 0 { format!("a reach stage at {0} x {0}", c.reach_at) } else { "no reach stage".into() };
+            let recur = c.recur_shape().map_or("recurrent 0".into(), |(r, at)| format!("recurrent {r} at {at} x {at}"));
+            let reach = c.reach_shape().map_or("no reach stage".into(), |at| format!("a reach stage at {at} x {at}"));
             format!("{recur}, {reach}")
         };
         return Err(format!(

@@ -138,6 +138,16 @@ impl Default for UNetConfig {
 }
 
 impl UNetConfig {
+    /// The recurrent stage's shape, if there is one: (channels, resolution).
+    pub fn recur_shape(&self) -> Option<(usize, usize)> {
+        (self.recur_width > 0).then_some((self.recur_width, self.recur_at))
+    }
+
+    /// The reach stage's resolution, if there is one.
+    pub fn reach_shape(&self) -> Option<usize> {
+        (self.reach_iters > 0).then_some(self.reach_at)
+    }
+
     /// The plain U-net with a recurrent stage of `recur_width` channels.
     pub fn recurrent(recur_width: usize) -> UNetConfig {
         UNetConfig { recur_width, ..UNetConfig::default() }
@@ -236,7 +246,7 @@ impl Recurrent {
         self.inject.weight.val().dims()[0]
     }
 
-    /// Channels of the skip it refines (4w at 16 x 16, 2w at 32 x 32).
+    /// Channels of the skip it refines ([`skip_channels`]).
     fn skip_channels(&self) -> usize {
         self.inject.weight.val().dims()[1]
     }
@@ -254,33 +264,16 @@ impl Recurrent {
     }
 }
 
-/// Channels of the skip a recurrent stage at `config.recur_at` refines.
-fn recur_skip_channels(config: &UNetConfig) -> usize {
-    if config.recur_at == 32 {
-        2 * config.width
-    } else {
-        4 * config.width
-    }
+/// Channels of the U-net's skip at resolution `res` (64, 32 or 16) for base width `width`: w,
+/// 2w, 4w (the encoder doubles its channels as it halves the resolution). A stage that refines
+/// a skip has that many channels on its input, so its file shows where it works.
+pub fn skip_channels(width: usize, res: usize) -> usize {
+    width * SIZE / res
 }
 
-/// The resolution of a recurrent stage that refines `skip_channels` channels in a U-net of
-/// base width `width` (the inverse of [`recur_skip_channels`]).
-pub fn recur_at_of(width: usize, skip_channels: usize) -> usize {
-    if skip_channels == 2 * width {
-        32
-    } else {
-        16
-    }
-}
-
-/// The resolution of a reach stage that reads `skip_channels` channels in a U-net of base
-/// width `width`: the full-resolution skip has w, the 32 x 32 one 2w.
-pub fn reach_at_of(width: usize, skip_channels: usize) -> usize {
-    if skip_channels == width {
-        64
-    } else {
-        32
-    }
+/// The resolution of the skip with `channels` channels (the inverse of [`skip_channels`]).
+pub fn skip_resolution(width: usize, channels: usize) -> usize {
+    SIZE * width / channels.max(1)
 }
 
 /// Nearest-neighbour x2 upsampling.
@@ -326,9 +319,9 @@ impl UNet {
             enc2: ResBlock::new(2 * w, 4 * w, g, device),
             down2: conv(4 * w, 4 * w, k, 2, device),
             mid: (0..3).map(|_| ResBlock::new(4 * w, 4 * w, g, device)).collect(),
-            recur: (config.recur_width > 0).then(|| Recurrent::new(recur_skip_channels(config), config.recur_width, g, device)),
+            recur: (config.recur_width > 0).then(|| Recurrent::new(skip_channels(w, config.recur_at), config.recur_width, g, device)),
             recur_iters: config.recur_iters,
-            reach: (config.reach_iters > 0).then(|| Reach::new(if config.reach_at == 64 { w } else { 2 * w }, device)),
+            reach: (config.reach_iters > 0).then(|| Reach::new(skip_channels(w, config.reach_at), device)),
             reach_iters: config.reach_iters,
             goal_layer: config.goal_layer,
             dec2: ResBlock::new(8 * w, 4 * w, g, device),
@@ -351,7 +344,7 @@ impl UNet {
             groups: self.enc0.norm1.num_groups,
             recur_width: self.recur.as_ref().map_or(0, |r| r.width()),
             recur_iters: self.recur_iters,
-            recur_at: self.recur.as_ref().map_or(recur_at_default(), |r| recur_at_of(self.width(), r.skip_channels())),
+            recur_at: self.recur_stage().map_or(recur_at_default(), |(at, _)| at),
             reach_iters: if self.reach.is_some() { self.reach_iters } else { 0 },
             reach_at: self.reach_stage().map_or(reach_at_default(), |(at, _)| at),
             down_kernel: self.down0.weight.val().dims()[2],
@@ -380,7 +373,12 @@ impl UNet {
 
     /// The reach stage and its resolution (from the channels of the skip it reads).
     fn reach_stage(&self) -> Option<(usize, &Reach)> {
-        self.reach.as_ref().map(|r| (reach_at_of(self.width(), r.skip_channels()), r))
+        self.reach.as_ref().map(|r| (skip_resolution(self.width(), r.skip_channels()), r))
+    }
+
+    /// The recurrent stage and its resolution (from the channels of the skip it refines).
+    fn recur_stage(&self) -> Option<(usize, &Recurrent)> {
+        self.recur.as_ref().map(|r| (skip_resolution(self.width(), r.skip_channels()), r))
     }
 
     /// The same network running its recurrent stage `iters` times.
@@ -424,7 +422,7 @@ impl UNet {
     pub fn forward_with_reach_planes(&self, rgb: Tensor<4>) -> (Tensor<4>, Option<[Tensor<4>; 2]>) {
         let x = self.stem.forward(self.with_coords(rgb));
         let s0 = self.enc0.forward(x);
-        let recur = self.recur.as_ref().map(|r| (recur_at_of(self.width(), r.skip_channels()), r));
+        let recur = self.recur_stage();
         let reach = self.reach_stage();
         let mut planes = None;
         let mut refine = |skip: Tensor<4>, res: usize| match reach {

@@ -104,13 +104,13 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
     let tensors = reader.into_tensors().map_err(unreadable)?;
     let dim = |name: &str, d: usize| tensors.iter().find(|t| t.name == name).and_then(|t| t.shape.get(d).copied());
     let width = dim("stem.weight", 0).ok_or("not a heatplan U-net: the weights have no stem.weight")?;
-    let recur_at = dim("recur.inject.weight", 1).map_or(plain.recur_at, |c| super::unet::recur_at_of(width, c));
+    let recur_at = dim("recur.inject.weight", 1).map_or(plain.recur_at, |c| super::unet::skip_resolution(width, c));
     Ok(UNetConfig {
         width,
         recur_width: dim("recur.inject.weight", 0).unwrap_or(0),
         recur_at,
         reach_iters: if dim("reach.head.weight", 0).is_some() { reach_iters } else { 0 },
-        reach_at: dim("reach.head.weight", 1).map_or(plain.reach_at, |c| super::unet::reach_at_of(width, c)),
+        reach_at: dim("reach.head.weight", 1).map_or(plain.reach_at, |c| super::unet::skip_resolution(width, c)),
         down_kernel: dim("down0.weight", 2).unwrap_or(plain.down_kernel),
         groups,
         recur_iters,
