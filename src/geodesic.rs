@@ -119,19 +119,24 @@ pub fn moves(grid: Grid, ins: &[bool], c: usize) -> impl Iterator<Item = (usize,
 /// insulator is not a source.
 pub fn distance(map: &Map, goals: &[[f32; 2]]) -> Vec<f32> {
     let grid = map.grid();
-    let ins = map.insulators();
+    let sources: Vec<usize> = goals.iter().filter_map(|&g| grid.cell_of(g)).map(|(x, y)| grid.idx(x, y)).collect();
+    distance_from(grid, map.insulators(), &sources)
+}
+
+/// [`distance`] from the source cells `sources` through the cells that `ins` does not mark:
+/// the same moves and chamfer steps. `ins` must mark the grid's outermost ring (a map's
+/// insulators always hold its two-cell frame); a source in an insulator is none.
+pub fn distance_from(grid: Grid, ins: &[bool], sources: &[usize]) -> Vec<f32> {
     let (w, n) = (grid.width, grid.cells());
+    assert_eq!(ins.len(), n, "distance_from: one insulator flag per cell");
     const UNSEEN: u32 = u32::MAX;
     let mut d = vec![UNSEEN; n];
     // Dial's algorithm: bucket b % 8 holds the cells at distance b (steps are at most 7).
     let mut buckets: [Vec<u32>; 8] = Default::default();
-    for &g in goals {
-        if let Some((x, y)) = grid.cell_of(g) {
-            let c = grid.idx(x, y);
-            if !ins[c] && d[c] != 0 {
-                d[c] = 0;
-                buckets[0].push(c as u32);
-            }
+    for &c in sources {
+        if !ins[c] && d[c] != 0 {
+            d[c] = 0;
+            buckets[0].push(c as u32);
         }
     }
     let mut pending = buckets[0].len();
@@ -144,7 +149,7 @@ pub fn distance(map: &Map, goals: &[[f32; 2]]) -> Vec<f32> {
             if d[c] != b {
                 continue; // a stale entry: reached sooner by another route
             }
-            // The frame is two insulator cells wide, so a free cell's eight neighbours exist.
+            // The outermost ring is insulating, so a free cell's eight neighbours exist.
             let free = |k: usize| !ins[k];
             let steps = [
                 (c + 1, 5, c, c),
@@ -251,19 +256,49 @@ fn peak_and_total(u: &[f32]) -> (f32, f32) {
 
 /// [`far_field`] on every level of a score grid, for the scene's goals.
 pub fn complete(map: &Map, goals: &[[f32; 2]], heat: &crate::heat::HeatLevels, fields: &mut crate::score::ScoreGrid) {
-    let grid = map.grid();
     let d = distance(map, goals);
+    let (reach, reached) = reach_of(map.grid(), &d);
+    for i in 0..LEVELS {
+        far_field(map, &reach, &reached, i, heat.smoothed(i), fields.level_mut(i));
+    }
+}
+
+/// `d` times its descent direction per cell ([`descent`]; zero where `d` is infinite), and
+/// where `d` is finite.
+fn reach_of(grid: Grid, d: &[f32]) -> (Vec<[f32; 2]>, Vec<bool>) {
     let reached: Vec<bool> = d.iter().map(|v| v.is_finite()).collect();
-    let reach: Vec<[f32; 2]> = (0..grid.cells())
+    let reach = (0..grid.cells())
         .map(|c| {
             if !reached[c] {
                 return [0.0, 0.0];
             }
-            let g = descent(grid, &d, c);
+            let g = descent(grid, d, c);
             [d[c] * g[0], d[c] * g[1]]
         })
         .collect();
+    (reach, reached)
+}
+
+/// The far field without the heat: on every level i, wherever the route to the nearest source
+/// cell is longer than `route_sigmas` times the level's std, the score becomes the far-field
+/// limit `(d / sigma_i^2)` times the descent direction (as [`far_field`]); elsewhere, and
+/// where no source is reached, `fields` keeps its own. The learned field's far-field head
+/// ([`crate::model::far`]) runs it on the insulators and goals it reads from the image, with
+/// [`crate::params::FAR_ROUTE_SIGMAS`]. Returns how many cells it set, over all levels.
+pub fn far_field_by_route(ins: &[bool], sources: &[usize], route_sigmas: f32, fields: &mut crate::score::ScoreGrid) -> usize {
+    let grid = fields.grid();
+    let d = distance_from(grid, ins, sources);
+    let (reach, _) = reach_of(grid, &d);
+    let mut set = 0;
     for i in 0..LEVELS {
-        far_field(map, &reach, &reached, i, heat.smoothed(i), fields.level_mut(i));
+        let sigma = grid.scale().sigma_px(i);
+        let (beyond, inv) = (route_sigmas * sigma, 1.0 / (sigma * sigma));
+        for ((s, r), &dc) in fields.level_mut(i).iter_mut().zip(&reach).zip(&d) {
+            if dc.is_finite() && dc > beyond {
+                *s = [inv * r[0], inv * r[1]];
+                set += 1;
+            }
+        }
     }
+    set
 }

@@ -34,6 +34,14 @@ pub const LEVEL_N: [usize; LEVELS] = [5, 8, 12, 17, 23, 31, 40, 52, 67, 85];
 pub const SIGMA_CLAMP: f32 = 32.0;
 /// Probability floor before the log (`docs/method.md` §4).
 pub const LOG_FLOOR: f32 = 1e-9;
+/// The learned field's far-field head (`docs/method.md` §11, [`crate::model::far`]): a level's
+/// score becomes the far-field limit along the route the head's insulators allow wherever that
+/// route to the nearest goal it reads is longer than this many times the level's std. In free
+/// space a Gaussian falls to 1e-4 of its peak ([`crate::geodesic::RESOLVED`]) at 4.3 std; along
+/// a maze's corridors the heat falls sooner (dead ends take their share), and with the exact
+/// insulators and goals the mazes with loops planned 99.40% from 2.5 to 3.5 and 98.62% (the
+/// network alone) at 4.3 (`pretrained/MODEL_CARD.md`, "Session 17").
+pub const FAR_ROUTE_SIGMAS: f32 = 3.0;
 /// The `exact-neumann` field (`docs/method.md` §4b) differentiates every level with the
 /// zero normal gradient of the walls ([`crate::score::neumann_differences`]); the levels from
 /// this one (0-based) up are smoothed over free cells only ([`crate::score::free_blur`]), the

@@ -34,6 +34,7 @@ use crate::generate;
 use crate::heat;
 use crate::map::{Grid, Map, Scene};
 use crate::model::backend;
+use crate::model::far;
 use crate::model::mirror::{self, Mirrors};
 use crate::model::unet::{UNet, UNetConfig, OUT_CHANNELS};
 use crate::model::weights::{self, Precision};
@@ -134,6 +135,10 @@ pub struct TrainConfig {
     /// Weight of the reach stage's start loss ([`reach_start_loss`]); None = none.
     #[serde(default)]
     pub reach_start_weight: Option<f32>,
+    /// Train the far-field head alone ([`crate::model::far`], `unet.far_head`): no fields'
+    /// loss, so the U-net's weights stay those of `init` bit for bit.
+    #[serde(default)]
+    pub freeze_fields: bool,
 }
 
 fn default_shift_max() -> i32 {
@@ -158,6 +163,7 @@ impl TrainConfig {
             close_goals: self.close_goal_weight,
             reach_cost: self.reach_cost_weight,
             reach_start: self.reach_start_weight,
+            freeze_fields: self.freeze_fields,
         }
     }
 }
@@ -191,6 +197,7 @@ impl Default for TrainConfig {
             close_goal_weight: None,
             reach_cost_weight: None,
             reach_start_weight: None,
+            freeze_fields: false,
         }
     }
 }
@@ -674,6 +681,8 @@ pub struct LossWeights {
     pub reach_cost: Option<f32>,
     /// Weight of [`reach_start_loss`] added to the MSE (None = none).
     pub reach_start: Option<f32>,
+    /// No fields' loss at all (the far-field head alone learns).
+    pub freeze_fields: bool,
 }
 
 /// The cost a reach stage should read for a cell (at 32 x 32 a block of 2 x 2 map cells) of
@@ -709,6 +718,22 @@ pub fn reach_start_loss(start: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
     let mean_over = |w: Tensor<4>| (err.clone() * w.clone()).sum() / w.sum().clamp_min(1.0);
     mean_over(goal) + mean_over(other)
 }
+
+/// The far-field head's loss ([`crate::model::far`]) on its logits `[B, 2, 64, 64]`: the binary cross-entropy of the insulator plane
+/// against the insulators (`free` `[B, 1, 64, 64]` is 1 in free cells), plus that of the goal
+/// plane against the goal cells `goal` `[B, 1, 64, 64]`, the goal cells' mean and the other
+/// cells' mean weighed alike (goal cells are a few dozen of a map's 4,096).
+pub fn far_head_loss(logits: Tensor<4>, free: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
+    let [b, _, h, w] = logits.dims();
+    let plane = |k: usize| logits.clone().slice([0..b, k..k + 1, 0..h, 0..w]);
+    // BCE with logits: softplus(z) - y z.
+    let bce = |z: Tensor<4>, y: Tensor<4>| burn::tensor::activation::softplus(z.clone(), 1.0) - z * y;
+    let insulator = bce(plane(far::INSULATOR), -free + 1.0).mean();
+    let err = bce(plane(far::GOAL), goal.clone());
+    let mean_over = |m: Tensor<4>| (err.clone() * m.clone()).sum() / m.sum().clamp_min(1.0);
+    insulator + mean_over(goal.clone()) + mean_over(-goal + 1.0)
+}
+
 
 /// The levels [`direction_loss`] covers: the three narrowest (std 5, 8 and 12 px on the paper's
 /// map), whose direction session 13's diagnostic found the learned field's gap to be
@@ -777,8 +802,11 @@ fn channel_weights(w: &[f32; LEVELS], device: &backend::Device) -> Tensor<4> {
     Tensor::from_data(TensorData::new(v, [1, OUT_CHANNELS, 1, 1]), device)
 }
 
-/// [`training_loss`] of `model` on `x`, plus `weights.reach_cost` times [`reach_cost_loss`]
-/// and `weights.reach_start` times [`reach_start_loss`] when the model has a reach stage.
+/// [`training_loss`] of `model` on `x` (none with `weights.freeze_fields`), plus
+/// `weights.reach_cost` times [`reach_cost_loss`] and `weights.reach_start` times
+/// [`reach_start_loss`] when the model has a reach stage, plus [`far_head_loss`] when it has a
+/// far-field head (whose input is detached, so its loss and the fields' reach different weights
+/// and need no relative weight under Adam).
 fn total_loss(
     model: &UNet,
     x: Tensor<4>,
@@ -787,9 +815,16 @@ fn total_loss(
     kind: Target,
     weights: &LossWeights,
 ) -> Tensor<1> {
-    let (pred, planes) = model.forward_with_reach_planes(x);
-    let mut loss = training_loss(pred, y, [free.clone(), close], kind, weights);
-    if let Some([cost, start]) = planes {
+    let out = model.forward_all(x);
+    let mut loss = if weights.freeze_fields {
+        Tensor::zeros([1], &y.device())
+    } else {
+        training_loss(out.fields, y, [free.clone(), close], kind, weights)
+    };
+    if let Some(logits) = out.far_logits {
+        loss = loss + far_head_loss(logits, free.clone(), goal.clone());
+    }
+    if let Some([cost, start]) = out.reach_planes {
         if let Some(w) = weights.reach_cost {
             loss = loss + reach_cost_loss(cost, free) * w;
         }
@@ -974,6 +1009,9 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
                 init.display(),
                 of_file.reach_iters
             ));
+        }
+        if of_file.far_head && !run.far_head {
+            return Err(format!("--init {}: it has a far-field head, which this run's network lacks (give --far-head)", init.display()));
         }
         let fresh = weights::load_warm_start(&mut model, &bytes).map_err(|e| format!("--init {}: {e}", init.display()))?;
         eprintln!("warm start from {} ({} tensors kept their initialisation)", init.display(), fresh.len());

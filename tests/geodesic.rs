@@ -162,3 +162,59 @@ fn the_far_field_plans_the_long_routes_of_a_512_maze() {
     assert!(with >= 0.99, "{with}");
     assert!(without <= 0.9, "{without}");
 }
+
+#[test]
+fn the_distance_from_source_cells_is_the_distance_from_the_goals() {
+    let map = serpentine(64, 12, 6);
+    let grid = map.grid();
+    let goals = [[5.5, 5.5], [58.5, 58.5]];
+    let cells: Vec<usize> = goals.iter().map(|g| grid.cell_of(*g).map(|(x, y)| grid.idx(x, y)).unwrap()).collect();
+    assert_eq!(geodesic::distance_from(grid, map.insulators(), &cells), geodesic::distance(&map, &goals));
+    // A source in an insulator is none.
+    let wall = grid.idx(20, 12);
+    assert!(map.insulators()[wall]);
+    assert!(geodesic::distance_from(grid, map.insulators(), &[wall]).iter().all(|v| v.is_infinite()));
+}
+
+#[test]
+fn the_far_field_by_route_replaces_the_score_beyond_its_reach_and_nowhere_else() {
+    // A serpentine and a sealed room; the goal at the serpentine's far end.
+    let grid = Grid::PAPER;
+    let map = map_of(grid, |x, y| {
+        let k = y / 12;
+        let serp = y % 12 == 0 && k > 0 && x < 40 && (if k % 2 == 1 { x < 34 } else { x >= 6 });
+        serp || ((x == 44 || x == 60) && (20..=36).contains(&y)) || ((y == 20 || y == 36) && (44..=60).contains(&x))
+    });
+    let goal = grid.idx(5, 58);
+    let d = geodesic::distance_from(grid, map.insulators(), &[goal]);
+    let mark = [7.0f32, -7.0];
+    let mut field = ScoreGrid::zeros(grid);
+    for i in 0..LEVELS {
+        field.level_mut(i).fill(mark);
+    }
+    let k = 3.0;
+    let set = geodesic::far_field_by_route(map.insulators(), &[goal], k, &mut field);
+    assert!(set > 1000, "{set} cells set");
+    let mut far = 0;
+    for i in 0..LEVELS {
+        let sigma = grid.scale().sigma_px(i);
+        for c in 0..grid.cells() {
+            let v = field.level(i)[c];
+            if d[c].is_finite() && d[c] > k * sigma {
+                // The far-field limit: (d / sigma^2) along the descent of d.
+                let g = geodesic::descent(grid, &d, c);
+                let want = [d[c] / (sigma * sigma) * g[0], d[c] / (sigma * sigma) * g[1]];
+                assert!((v[0] - want[0]).abs() < 1e-5 && (v[1] - want[1]).abs() < 1e-5, "level {i} cell {:?}", grid.xy(c));
+                far += 1;
+            } else {
+                assert_eq!(v, mark, "level {i} cell {:?} (d {})", grid.xy(c), d[c]);
+            }
+        }
+    }
+    assert_eq!(far, set);
+    // The sealed room keeps the field's own score on every level; the narrowest level is set
+    // all along the serpentine's far corridors, the widest nowhere on a 64 x 64 map.
+    assert!((0..LEVELS).all(|i| field.level(i)[grid.idx(52, 28)] == mark));
+    assert_ne!(field.level(0)[grid.idx(20, 6)], mark);
+    assert!(field.level(LEVELS - 1).iter().all(|&v| v == mark));
+}

@@ -896,3 +896,76 @@ fn the_average_of_networks_is_their_elementwise_mean() {
     assert!(err.contains("shape"), "{err}");
     assert!(average(&[]).is_err());
 }
+
+#[test]
+fn a_far_field_head_trained_alone_leaves_the_fields_bit_for_bit_and_keeps_the_mirror() {
+    let _serial = serial();
+    use burn::module::Module;
+    use heatplan::model::mirror::{self, Mirror, Mirrors};
+    // The shipped U-net with a fresh head, trained alone on a batch: the head learns, the
+    // U-net's fields stay the shipped ones exactly (the head reads them detached and no fields'
+    // loss is taken), and the file records the head.
+    let shipped = LearnedField::pretrained().unwrap().without_far_head();
+    let plain = weights::to_bytes(shipped.model(), Precision::F16).unwrap();
+    let config = UNetConfig { far_head: true, ..shipped.model().config() };
+    let mut trainer = Trainer::new(&config, 4, train::Target::Heat);
+    let fresh = weights::load_warm_start(&mut trainer.model, &plain).unwrap();
+    assert!(!fresh.is_empty() && fresh.iter().all(|k| k.contains("far.")), "{fresh:?}");
+    let mut trainer = trainer.mirror_equivariant(Mirrors::X).unwrap();
+    trainer.loss_weights.freeze_fields = true;
+    let batch = make_batch(2, 0, 2, first_mix(), train::Target::Heat);
+    let before = trainer.loss(&batch);
+    for _ in 0..30 {
+        trainer.step(&batch, 3e-3);
+    }
+    let after = trainer.loss(&batch);
+    assert!(after < 0.7 * before, "the head's loss {before} -> {after}");
+    let planes = input_planes(&render::render_with(&fixed_scenes()[2].0, 5, shipped.model().config().goal_layer));
+    let trained = trainer.field();
+    assert_eq!(trained.raw_from_planes(&planes, 1), shipped.raw_from_planes(&planes, 1));
+    let bytes = weights::to_bytes(&trained.model().clone(), Precision::F16).unwrap();
+    assert!(weights::config_of(&bytes).unwrap().far_head);
+    // The head's logits come with the fields, and a network without its head has none.
+    assert!(trained.raw_and_far_from_planes(&planes, 1).1.is_some());
+    assert!(trained.without_far_head().raw_and_far_from_planes(&planes, 1).1.is_none());
+    // Projected, a jittered head is mirror-equivariant: the logits of the mirrored image are
+    // the mirrored logits.
+    let dev = device();
+    dev.seed(8);
+    let x = rendered_batch(2);
+    let raw = UNet::new(&UNetConfig { far_head: true, ..UNetConfig::mirror() }, &dev).map(&mut Jitter(0.05));
+    let logits = |net: &UNet, x: burn::tensor::Tensor<4>| net.forward_all(x).far_logits.unwrap();
+    let error = |net: &UNet| {
+        let a = logits(net, mirror::mirror_image(x.clone(), Mirror::X));
+        let b = logits(net, x.clone()).flip([3]);
+        (a - b.clone()).abs().max().into_scalar::<f32>() / b.abs().max().into_scalar::<f32>()
+    };
+    let before = error(&raw);
+    let net = mirror::project(raw, Mirrors::X);
+    let after = error(&net);
+    println!("far-field head, equivariance error: random {before}, projected {after}");
+    assert!(before > 0.05, "{before}");
+    assert!(after < 1e-5, "{after}");
+}
+
+#[test]
+fn the_far_field_head_reads_the_frame_as_insulating_and_goals_only_in_free_cells() {
+    use heatplan::map::Grid;
+    use heatplan::model::far;
+    let grid = Grid::PAPER;
+    let n = grid.cells();
+    // Logits: everything free, a goal blob at (20, 20) and one at (0, 0) in the frame; an
+    // insulator across row 30 with a goal logit on it too.
+    let mut logits = vec![-5.0f32; 2 * n];
+    for (x, y) in [(20, 20), (21, 20), (0, 0), (10, 30)] {
+        logits[far::GOAL * n + grid.idx(x, y)] = 5.0;
+    }
+    for x in 0..64 {
+        logits[far::INSULATOR * n + grid.idx(x, 30)] = 5.0;
+    }
+    let (ins, goals) = far::read(&logits, grid);
+    assert_eq!(goals, vec![grid.idx(20, 20), grid.idx(21, 20)]);
+    assert!(ins[grid.idx(0, 0)] && ins[grid.idx(1, 40)] && ins[grid.idx(63, 5)] && ins[grid.idx(10, 30)]);
+    assert!(!ins[grid.idx(2, 2)] && !ins[grid.idx(20, 20)]);
+    assert_eq!(ins.iter().filter(|&&b| b).count(), n - 60 * 60 + 60);
+}

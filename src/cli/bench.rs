@@ -134,6 +134,8 @@ struct LearnedBench {
     recur_iters: usize,
     /// Rounds of its reach stage (0: none).
     reach_iters: usize,
+    /// It has a far-field head (timed with the far field it computes).
+    far_head: bool,
     one_thread_ms: f64,
     all_cores_ms: f64,
     threads: usize,
@@ -170,6 +172,7 @@ fn bench_learned(runs: usize, scene: &heatplan::map::Scene, weights: &[std::path
             params: m.num_params(),
             recur_iters: if m.model().config().recur_width > 0 { m.model().config().recur_iters } else { 0 },
             reach_iters: m.model().config().reach_iters,
+            far_head: m.model().config().far_head,
             one_thread_ms,
             all_cores_ms,
             threads: rayon::current_num_threads(),
@@ -380,6 +383,9 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
         }
         if l.reach_iters > 0 {
             stages += &format!(", {} reach rounds", l.reach_iters);
+        }
+        if l.far_head {
+            stages += ", far-field head";
         }
         let what = match l.network.as_str() {
             "shipped" => String::new(),

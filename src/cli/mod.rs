@@ -209,6 +209,10 @@ pub struct NetworkArgs {
     /// file records).
     #[arg(long, value_name = "N")]
     pub reach_iters: Option<usize>,
+    /// Run the network without its far-field head (`model::far`): the U-net's own fields
+    /// everywhere, far from the goals too.
+    #[arg(long)]
+    pub no_far_head: bool,
     /// A diagnostic of a learned field: these levels (0 = the narrowest, comma-separated) from
     /// the exact field instead.
     #[arg(long, value_delimiter = ',', value_name = "L,...")]
@@ -227,6 +231,7 @@ impl NetworkArgs {
     pub fn source(&self, kind: FieldKind) -> Result<FieldSource, String> {
         FieldSource::with_weights(kind, self.weights.as_deref(), self.recur_iters)?
             .with_reach_iters(self.reach_iters)?
+            .without_far_head(self.no_far_head)?
             .with_exact_levels(self.exact_levels.as_deref(), self.exact_direction_only)?
             .with_goal_layer(self.goal_layer)
     }
@@ -237,6 +242,7 @@ impl NetworkArgs {
             ("--weights", self.weights.is_some()),
             ("--recur-iters", self.recur_iters.is_some()),
             ("--reach-iters", self.reach_iters.is_some()),
+            ("--no-far-head", self.no_far_head),
             ("--exact-levels", self.exact_levels.is_some()),
             ("--exact-direction-only", self.exact_direction_only),
             ("--goal-layer", self.goal_layer.is_some()),
@@ -287,6 +293,19 @@ impl FieldSource {
         }
     }
 
+    /// The network without its far-field head if `drop` (an error for a network without
+    /// one).
+    pub fn without_far_head(self, drop: bool) -> Result<FieldSource, String> {
+        if !drop {
+            return Ok(self);
+        }
+        match self.learned {
+            Some(net) if net.model().config().far_head => Ok(FieldSource { learned: Some(net.without_far_head()), ..self }),
+            Some(_) => Err("--no-far-head: this network has no far-field head".into()),
+            None => Err(format!("--no-far-head: the {} field has no network", self.kind.name())),
+        }
+    }
+
     /// The network shown its images with the goal markers on `layer` instead of the layer it
     /// was trained on; None leaves it alone.
     pub fn with_goal_layer(self, layer: Option<heatplan::render::GoalLayer>) -> Result<FieldSource, String> {
@@ -324,6 +343,7 @@ impl FieldSource {
             goal_layer: config.goal_layer.name().into(),
             recur_iters: (config.recur_width > 0).then_some(config.recur_iters),
             reach_iters: (config.reach_iters > 0).then_some(config.reach_iters),
+            far_head: config.far_head,
             exact_levels: self.splice.as_ref().map(|(l, _)| l.clone()),
             exact_direction_only: matches!(self.splice, Some((_, heatplan::fields::Splice::Direction))),
         })
@@ -363,6 +383,8 @@ pub struct NetworkReport {
     pub recur_iters: Option<usize>,
     /// Rounds of its reach stage (None: it has none).
     pub reach_iters: Option<usize>,
+    /// It takes its far field from its far-field head (`model::far`).
+    pub far_head: bool,
     /// Levels taken from the exact field (`--exact-levels`).
     pub exact_levels: Option<Vec<usize>>,
     /// Only their direction (`--exact-direction-only`).
@@ -378,6 +400,9 @@ impl NetworkReport {
         }
         if let Some(n) = self.reach_iters {
             line += &format!("  reach rounds {n}");
+        }
+        if self.far_head {
+            line += "  far-field head";
         }
         if let Some(levels) = &self.exact_levels {
             let what = if self.exact_direction_only { "direction" } else { "score" };

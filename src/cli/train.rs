@@ -139,6 +139,14 @@ pub struct TrainArgs {
     /// `train::reach_start_loss` to the MSE. Needs --reach-iters.
     #[arg(long, value_name = "W")]
     pub reach_start_weight: Option<f32>,
+    /// Add the far-field head (`model::far`): it reads the insulators and the goals from the
+    /// image, and the learned field takes its far field along the routes they leave.
+    #[arg(long)]
+    pub far_head: bool,
+    /// Train the far-field head alone: no fields' loss, so the --init network's fields stay as
+    /// they were, bit for bit. Needs --far-head and --init.
+    #[arg(long, requires_all = ["far_head", "init"])]
+    pub freeze_fields: bool,
     /// Train the recurrent stage with an iteration count drawn per step from LO..=HI.
     #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
     pub recur_iters_train: Option<Vec<usize>>,
@@ -271,6 +279,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             recur_at: recur_at(args)?,
             reach_iters: args.reach_iters,
             reach_at: reach_at(args)?,
+            far_head: args.far_head,
             goal_layer,
             ..mirrors.map_or(UNetConfig::default(), Mirrors::config)
         },
@@ -287,6 +296,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         close_goal_weight: args.close_goal_weight,
         reach_cost_weight: args.reach_cost_weight,
         reach_start_weight: args.reach_start_weight,
+        freeze_fields: args.freeze_fields,
         init: args.init.clone(),
         recur_iters_train: match args.recur_iters_train.as_deref() {
             None => None,

@@ -7,11 +7,12 @@ use burn::tensor::{Device, Tensor, TensorData};
 use image::RgbImage;
 
 use super::backend;
+use super::far;
 use super::target::{channel_scale, Target};
 use super::unet::{UNet, OUT_CHANNELS};
 use super::weights;
 use crate::map::Grid;
-use crate::params::{CELLS, SIZE};
+use crate::params::{CELLS, FAR_ROUTE_SIGMAS, SIZE};
 use crate::render::input_planes;
 use crate::score::ScoreGrid;
 
@@ -95,7 +96,8 @@ impl LearnedField {
         burn::module::Module::num_params(&self.model)
     }
 
-    /// Score fields of all ten levels for one image (one forward pass).
+    /// Score fields of all ten levels for one image (one forward pass). With a far-field head
+    /// ([`super::far`]) the far field is taken along the routes it reads.
     pub fn fields(&self, img: &RgbImage) -> ScoreGrid {
         self.fields_from_planes(&input_planes(img), 1).pop().expect("one field")
     }
@@ -114,15 +116,36 @@ impl LearnedField {
         if n == 0 {
             return Vec::new();
         }
-        let out = self.raw_from_planes(planes, n);
-        out.chunks(OUT_CHANNELS * CELLS).map(|planes| ScoreGrid::from_sigma_scaled(Grid::PAPER, planes)).collect()
+        let (out, far) = self.raw_and_far_from_planes(planes, n);
+        let mut grids: Vec<ScoreGrid> = out.chunks(OUT_CHANNELS * CELLS).map(|planes| ScoreGrid::from_sigma_scaled(Grid::PAPER, planes)).collect();
+        if let Some(far) = far {
+            for (grid, logits) in grids.iter_mut().zip(far.chunks(2 * CELLS)) {
+                let (ins, goals) = far::read(logits, Grid::PAPER);
+                crate::geodesic::far_field_by_route(&ins, &goals, FAR_ROUTE_SIGMAS, grid);
+            }
+        }
+        grids
     }
 
     /// The raw network output (the target's units: sigma-scaled scores, or px displacements for
     /// behaviour cloning; `n x 20 x 64 x 64`) for planar RGB input.
     pub fn raw_from_planes(&self, planes: &[f32], n: usize) -> Vec<f32> {
+        self.raw_and_far_from_planes(planes, n).0
+    }
+
+    /// [`LearnedField::raw_from_planes`] and the far-field head's logits (`n x 2 x 64 x 64`;
+    /// None without a head, or for a network that was not trained on the heat kernel).
+    pub fn raw_and_far_from_planes(&self, planes: &[f32], n: usize) -> (Vec<f32>, Option<Vec<f32>>) {
         assert_eq!(planes.len(), n * 3 * CELLS, "expected {n} x 3 x 64 x 64 input planes");
         let x = Tensor::<4>::from_data(TensorData::new(planes.to_vec(), [n, 3, SIZE, SIZE]), &self.device);
-        (self.model.forward_normalized(x) * channel_scale(self.target, &self.device)).into_data().try_to_vec::<f32>().expect("f32 output")
+        let out = self.model.forward_all(x);
+        let raw = (out.fields * channel_scale(self.target, &self.device)).into_data().try_to_vec::<f32>().expect("f32 output");
+        let far = out.far_logits.filter(|_| self.target == Target::Heat).map(|l| l.into_data().try_to_vec::<f32>().expect("f32 logits"));
+        (raw, far)
+    }
+
+    /// The same network without its far-field head ([`UNet::without_far_head`]).
+    pub fn without_far_head(self) -> LearnedField {
+        LearnedField { model: self.model.without_far_head(), ..self }
     }
 }

@@ -147,6 +147,8 @@ enum Channels {
     /// The reach stage's planes: the distance kept, its x difference negated under the
     /// left-right mirror and its y difference under the up-down one.
     Reach,
+    /// The far-field head's input: the RGB planes kept, then hidden features in partners.
+    FarInput,
 }
 
 impl Channels {
@@ -163,6 +165,11 @@ impl Channels {
             (Channels::Scalar, _) => (c, 1.0),
             (Channels::Reach, Mirror::X) => (c, neg(c == super::reach::X_PLANE)),
             (Channels::Reach, Mirror::Y) => (c, neg(c == super::reach::Y_PLANE)),
+            (Channels::FarInput, _) if c < super::far::RGB => (c, 1.0),
+            (Channels::FarInput, m) => {
+                let (p, _) = Channels::Hidden.map(c - super::far::RGB, m);
+                (p + super::far::RGB, 1.0)
+            }
         }
     }
 }
@@ -174,6 +181,8 @@ fn roles(path: &str) -> (Channels, Channels) {
     match path.split('.').take(2).collect::<Vec<_>>()[..] {
         ["reach", "head"] => return (Channels::Scalar, Channels::Hidden),
         ["reach", "out"] => return (Channels::Hidden, Channels::Reach),
+        ["far", "c0"] => return (Channels::Hidden, Channels::FarInput),
+        ["far", "c2"] => return (Channels::Scalar, Channels::Hidden),
         _ => {}
     }
     let out = if module == "out_conv" { Channels::Output } else { Channels::Hidden };

@@ -4,6 +4,7 @@
 //! - [`backend`]: the one place where the device (Flex by default, ndarray by feature) is chosen;
 //! - [`unet`]: the architecture;
 //! - [`reach`]: its optional value-iteration stage (distances along the free space);
+//! - [`far`]: its optional far-field head (the insulators and goals the far field is taken from);
 //! - [`weights`]: burnpack bytes in and out (the shipped weights are embedded);
 //! - [`field`]: [`LearnedField`], image -> [`crate::score::ScoreGrid`];
 //! - [`target`]: what a network was trained on (heat kernel, Gaussian kernel, expert moves);
@@ -15,6 +16,7 @@
 
 pub mod average;
 pub mod backend;
+pub mod far;
 pub mod field;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod mirror;

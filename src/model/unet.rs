@@ -29,6 +29,10 @@
 //! refines the 32 x 32 skip (or the full-resolution one, [`UNetConfig::reach_at`]) with a
 //! learned distance to the goals along the free space.
 //!
+//! Optionally ([`UNetConfig::far_head`]) the far-field head of [`super::far`] reads the
+//! insulators and the goals from the last features and the image; the learned field takes its
+//! far field from them ([`crate::model::LearnedField::fields`]).
+//!
 //! Level conditioning: no time input. The ten levels share every feature and differ only in the
 //! head's output channels, so one pass gives all ten fields (the paper's time embedding needs
 //! ten passes per map for the same result).
@@ -39,6 +43,7 @@ use burn::nn::{GroupNorm, GroupNormConfig, PaddingConfig2d};
 use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor, TensorData};
 
+use super::far::FarHead;
 use super::reach::Reach;
 use crate::params::{LEVELS, SIZE};
 pub use crate::render::GoalLayer;
@@ -82,6 +87,10 @@ pub struct UNetConfig {
     /// the shape of the stage's head.
     #[serde(default = "reach_at_default")]
     pub reach_at: usize,
+    /// The far-field head ([`super::far`]): the insulators and goals read from the image, from
+    /// which the learned field takes its far field. Weight files record it through its tensors.
+    #[serde(default)]
+    pub far_head: bool,
     /// Iterations of the recurrent stage (a run-time choice: more iterations carry information
     /// further along a winding route).
     #[serde(default = "recur_iters_default")]
@@ -131,6 +140,7 @@ impl Default for UNetConfig {
             recur_at: recur_at_default(),
             reach_iters: 0,
             reach_at: reach_at_default(),
+            far_head: false,
             down_kernel: down_kernel_default(),
             goal_layer: GoalLayer::OnTop,
         }
@@ -297,6 +307,7 @@ pub struct UNet {
     recur_iters: usize,
     reach: Option<Reach>,
     reach_iters: usize,
+    far: Option<FarHead>,
     #[module(skip)]
     goal_layer: GoalLayer,
     dec2: ResBlock,
@@ -323,6 +334,7 @@ impl UNet {
             recur_iters: config.recur_iters,
             reach: (config.reach_iters > 0).then(|| Reach::new(skip_channels(w, config.reach_at), device)),
             reach_iters: config.reach_iters,
+            far: config.far_head.then(|| FarHead::new(w, device)),
             goal_layer: config.goal_layer,
             dec2: ResBlock::new(8 * w, 4 * w, g, device),
             dec1: ResBlock::new(6 * w, 2 * w, g, device),
@@ -347,6 +359,7 @@ impl UNet {
             recur_at: self.recur_stage().map_or(recur_at_default(), |(at, _)| at),
             reach_iters: if self.reach.is_some() { self.reach_iters } else { 0 },
             reach_at: self.reach_stage().map_or(reach_at_default(), |(at, _)| at),
+            far_head: self.far.is_some(),
             down_kernel: self.down0.weight.val().dims()[2],
             goal_layer: self.goal_layer,
         }
@@ -363,6 +376,13 @@ impl UNet {
     /// without one).
     pub fn with_reach_iters(mut self, iters: usize) -> Self {
         self.reach_iters = iters;
+        self
+    }
+
+    /// The same network without its far-field head (no effect without one): the U-net's own
+    /// fields everywhere (`--no-far-head`).
+    pub fn without_far_head(mut self) -> Self {
+        self.far = None;
         self
     }
 
@@ -414,13 +434,12 @@ impl UNet {
     /// [`crate::model::Target::output_scale`]; [`super::target::LEVEL_SCALE`] for the heat kernel).
     /// The coordinate planes are appended here.
     pub fn forward_normalized(&self, rgb: Tensor<4>) -> Tensor<4> {
-        self.forward_with_reach_planes(rgb).0
+        self.forward_all(rgb).fields
     }
 
-    /// [`UNet::forward_normalized`] and the reach stage's cost and start planes `[B, 1, N, N]`
-    /// (None without a stage), for training's auxiliary losses.
-    pub fn forward_with_reach_planes(&self, rgb: Tensor<4>) -> (Tensor<4>, Option<[Tensor<4>; 2]>) {
-        let x = self.stem.forward(self.with_coords(rgb));
+    /// Everything one forward pass of RGB planes `[B, 3, 64, 64]` gives ([`Outputs`]).
+    pub fn forward_all(&self, rgb: Tensor<4>) -> Outputs {
+        let x = self.stem.forward(self.with_coords(rgb.clone()));
         let s0 = self.enc0.forward(x);
         let recur = self.recur_stage();
         let reach = self.reach_stage();
@@ -451,8 +470,21 @@ impl UNet {
         let h = self.dec2.forward(Tensor::cat(vec![up2(h), s2], 1));
         let h = self.dec1.forward(Tensor::cat(vec![up2(h), s1], 1));
         let h = self.dec0.forward(Tensor::cat(vec![up2(h), s0], 1));
-        (self.out_conv.forward(silu(self.out_norm.forward(h))), planes)
+        let far_logits = self.far.as_ref().map(|far| far.forward(rgb, h.clone()));
+        Outputs { fields: self.out_conv.forward(silu(self.out_norm.forward(h))), reach_planes: planes, far_logits }
     }
+}
+
+/// What one forward pass gives ([`UNet::forward_all`]).
+pub struct Outputs {
+    /// The head's output before the per-level output scale `[B, 20, 64, 64]`
+    /// ([`UNet::forward_normalized`]).
+    pub fields: Tensor<4>,
+    /// The reach stage's cost and start planes `[B, 1, N, N]` (None without a stage), for
+    /// training's auxiliary losses.
+    pub reach_planes: Option<[Tensor<4>; 2]>,
+    /// The far-field head's logits `[B, 2, 64, 64]` ([`super::far`]; None without a head).
+    pub far_logits: Option<Tensor<4>>,
 }
 
 /// The two fixed coordinate planes `[1, 2, 64, 64]`: x then y of each cell centre in [-1, 1].

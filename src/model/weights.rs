@@ -78,7 +78,8 @@ const RECUR_ITERS_KEY: &str = "recur_iters";
 const REACH_ITERS_KEY: &str = "reach_iters";
 
 /// The architecture a weight file holds, read in one pass over its header: from the tensors'
-/// shapes the base width (the stem), the recurrent stage if any (its injection) and the
+/// shapes the base width (the stem), the recurrent stage if any (its injection), the reach stage
+/// and the far-field head if any, and the
 /// down-sampling kernel (the first down-sampling convolution); from its metadata the GroupNorm
 /// groups, which no shape holds (files without the key have the default, 8), and the recurrent
 /// stage's iterations (a run-time choice, [`super::unet::UNet::with_recur_iters`]; the file
@@ -111,6 +112,7 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
         recur_at,
         reach_iters: if dim("reach.head.weight", 0).is_some() { reach_iters } else { 0 },
         reach_at: dim("reach.head.weight", 1).map_or(plain.reach_at, |c| super::unet::skip_resolution(width, c)),
+        far_head: dim("far.c0.weight", 0).is_some(),
         down_kernel: dim("down0.weight", 2).unwrap_or(plain.down_kernel),
         groups,
         recur_iters,
