@@ -5,7 +5,9 @@
 //! Two distances: [`shortest_paths`] (Dijkstra with 16 move directions, one goal: the
 //! behaviour-cloning expert's paths, whose directions must be good to 14 degrees) and
 //! [`distance`] (8 directions with Dial's bucket queue, any number of goals, linear time: the far
-//! field, which every exact field and every re-plan of the page computes).
+//! field, which every exact field and every re-plan of the page computes; [`distance_from`] is
+//! the same from source cells through a given insulator mask, which the learned field's
+//! far-field head reads from the image).
 //!
 //! The solver's f32 heat carries rounding of about 2e-5 of a level's peak, and the score takes
 //! the log of the heat floored at [`crate::params::LOG_FLOOR`] of its mass. Along a route a few
@@ -15,7 +17,8 @@
 //! tends to `-d^2 / (2 sigma^2)` far from the source, `d` the geodesic distance through the free
 //! space, so its score tends to `-(d / sigma^2) grad d`, along the shortest route to the nearest
 //! goal. [`far_field`] puts that limit in the cells where the heat is unresolved and leaves the
-//! solved score everywhere else.
+//! solved score everywhere else; [`far_field_by_route`], for a field without heat (the learned
+//! one), where the route is longer than a few of the level's std.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;

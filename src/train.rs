@@ -719,21 +719,32 @@ pub fn reach_start_loss(start: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
     mean_over(goal) + mean_over(other)
 }
 
-/// The far-field head's loss ([`crate::model::far`]) on its logits `[B, 2, 64, 64]`: the binary cross-entropy of the insulator plane
-/// against the insulators (`free` `[B, 1, 64, 64]` is 1 in free cells), plus that of the goal
-/// plane against the goal cells `goal` `[B, 1, 64, 64]`, the goal cells' mean and the other
-/// cells' mean weighed alike (goal cells are a few dozen of a map's 4,096).
+/// The focusing exponent of the far-field head's insulator loss ([`far_head_loss`]; Lin et al.
+/// 2017, "Focal loss for dense object detection"): a cell's cross-entropy is weighed by
+/// `1 + |y - p|^FOCAL_GAMMA`, so the cells the head still gets wrong count up to twice. The
+/// cells that decide a route, a door one cell wide under the rim, are a few of a map's 4,096;
+/// with the plain cross-entropy the head closed such doors, with the focal term alone (no 1)
+/// it read blobs of free space as walls (`pretrained/MODEL_CARD.md`, "Session 17").
+pub const FOCAL_GAMMA: i32 = 2;
+
+/// The far-field head's loss ([`crate::model::far`]) on its logits `[B, 2, 64, 64]`: the
+/// binary cross-entropy of the insulator plane with a focal term ([`FOCAL_GAMMA`]) against the insulators
+/// (`free` `[B, 1, 64, 64]` is 1 in free cells), plus the binary cross-entropy of the goal plane
+/// against the goal cells `goal` `[B, 1, 64, 64]`, the goal cells' mean and the other cells'
+/// mean weighed alike (goal cells are a few dozen of a map's 4,096).
 pub fn far_head_loss(logits: Tensor<4>, free: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
+    use burn::tensor::activation::{sigmoid, softplus};
     let [b, _, h, w] = logits.dims();
     let plane = |k: usize| logits.clone().slice([0..b, k..k + 1, 0..h, 0..w]);
     // BCE with logits: softplus(z) - y z.
-    let bce = |z: Tensor<4>, y: Tensor<4>| burn::tensor::activation::softplus(z.clone(), 1.0) - z * y;
-    let insulator = bce(plane(far::INSULATOR), -free + 1.0).mean();
+    let bce = |z: Tensor<4>, y: Tensor<4>| softplus(z.clone(), 1.0) - z * y;
+    let (z, ins) = (plane(far::INSULATOR), -free + 1.0);
+    let focus = (ins.clone() - sigmoid(z.clone())).abs().powi_scalar(FOCAL_GAMMA) + 1.0;
+    let insulator = (bce(z, ins) * focus).mean();
     let err = bce(plane(far::GOAL), goal.clone());
     let mean_over = |m: Tensor<4>| (err.clone() * m.clone()).sum() / m.sum().clamp_min(1.0);
     insulator + mean_over(goal.clone()) + mean_over(-goal + 1.0)
 }
-
 
 /// The levels [`direction_loss`] covers: the three narrowest (std 5, 8 and 12 px on the paper's
 /// map), whose direction session 13's diagnostic found the learned field's gap to be

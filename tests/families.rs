@@ -127,7 +127,9 @@ fn the_learned_fields_misses_on_the_rooms_are_its_narrow_levels() {
     use heatplan::fields::{splice_exact, Splice};
     use heatplan::params::{OnCollision, SamplerParams};
     let params = SamplerParams::robust(OnCollision::Reject);
-    let model = heatplan::model::LearnedField::pretrained().unwrap();
+    // The U-net alone: the far-field head (session 17) leaves these episodes' misses, which lie
+    // near the goals, where its fields are the network's own.
+    let model = heatplan::model::LearnedField::pretrained().unwrap().without_far_head();
     let rate = |ep: &heatplan::eval::Episode, field: &heatplan::score::ScoreGrid| {
         heatplan::eval::run_scene(&ep.scene, field, 100, params, ep.seed).unwrap().success_rate.unwrap()
     };

@@ -969,3 +969,68 @@ fn the_far_field_head_reads_the_frame_as_insulating_and_goals_only_in_free_cells
     assert!(!ins[grid.idx(2, 2)] && !ins[grid.idx(20, 20)]);
     assert_eq!(ins.iter().filter(|&&b| b).count(), n - 60 * 60 + 60);
 }
+
+#[test]
+fn the_shipped_far_field_head_reads_the_insulators_and_the_goals_of_held_out_maps() {
+    let _serial = serial();
+    use heatplan::eval::{episode, Suite};
+    use heatplan::families::Family;
+    use heatplan::generate::Setting;
+    use heatplan::map::{dist, Grid};
+    use heatplan::model::far;
+    // Five episodes of every setting and family of the evaluation (base seed 2023, streams the
+    // training never draws).
+    let net = LearnedField::pretrained().unwrap();
+    assert!(net.model().config().far_head, "the shipped network has a far-field head");
+    let mut suites = vec![Suite::Paper(Setting::Uni), Suite::Paper(Setting::Multi), Suite::Paper(Setting::Unreachable), Suite::Rich];
+    suites.extend(Family::all().map(Suite::Family));
+    let grid = Grid::PAPER;
+    let (mut cells, mut wrong, mut goals, mut found, mut stray) = (0usize, 0usize, 0usize, 0usize, 0usize);
+    for suite in suites {
+        for e in 0..5 {
+            let ep = episode(suite, 2023, e);
+            let planes = input_planes(&net.input_image(&ep.scene, ep.seed));
+            let (ins, cells_read) = far::read(&net.raw_and_far_from_planes(&planes, 1).1.unwrap(), grid);
+            let truth = ep.scene.map.insulators();
+            cells += grid.cells();
+            wrong += ins.iter().zip(truth).filter(|(a, b)| a != b).count();
+            for g in &ep.scene.goals {
+                let (x, y) = grid.cell_of(*g).unwrap();
+                if !truth[grid.idx(x, y)] {
+                    goals += 1;
+                    found += cells_read.iter().any(|&c| dist(grid.centre(c), *g) < 3.0) as usize;
+                }
+            }
+            stray += cells_read.iter().filter(|&&c| ep.scene.goals.iter().all(|g| dist(grid.centre(c), *g) > 8.0)).count();
+        }
+    }
+    println!("far-field head: {wrong} of {cells} cells read wrongly, {found} of {goals} goals found, {stray} goal cells more than 8 px from every goal");
+    assert!((wrong as f64) < 0.002 * cells as f64, "{wrong} of {cells} cells read wrongly");
+    assert_eq!(found, goals, "every goal in free space is read");
+    assert!(stray <= 2, "{stray} goal cells far from every goal");
+}
+
+#[test]
+fn the_shipped_far_field_head_plans_the_maze_episodes_the_u_net_alone_missed() {
+    let _serial = serial();
+    use heatplan::eval::{episode, Suite};
+    use heatplan::families::Family;
+    use heatplan::params::{OnCollision, SamplerParams};
+    // The U-net alone (`--no-far-head`) planned maze-095 43% and maze-015 62%, pointing into dead
+    // ends far from the goal (`pretrained/MODEL_CARD.md`, "Session 16"); with the far field taken
+    // along the routes its head reads, each plans as the exact field does.
+    let net = LearnedField::pretrained().unwrap();
+    let params = SamplerParams::robust(OnCollision::Reject);
+    for e in [95, 15] {
+        let ep = episode(Suite::Family(Family::Maze), 2023, e);
+        let rate = |net: &LearnedField| {
+            let field = heatplan::fields::learned(net, &ep.scene, ep.seed).field;
+            heatplan::eval::run_scene(&ep.scene, &field, 100, params, ep.seed).unwrap().success_rate.unwrap()
+        };
+        let with_head = rate(&net);
+        let alone = rate(&LearnedField::pretrained().unwrap().without_far_head());
+        println!("{}: {with_head} with the far-field head, {alone} without", ep.name);
+        assert!(with_head >= 0.95, "{}: {with_head}", ep.name);
+        assert!(alone < 0.8, "{}: the U-net alone plans {alone}: no longer one of its misses", ep.name);
+    }
+}

@@ -55,7 +55,11 @@ impl FarHead {
     /// A head reading `features` channels of the U-net beside the RGB planes.
     pub fn new(features: usize, device: &Device) -> Self {
         let conv3 = |i, o| Conv2dConfig::new([i, o], [3, 3]).with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1)).init(device);
-        FarHead { c0: conv3(RGB + features, FAR_WIDTH), c1: conv3(FAR_WIDTH, FAR_WIDTH), c2: Conv2dConfig::new([FAR_WIDTH, 2], [1, 1]).init(device) }
+        FarHead {
+            c0: conv3(RGB + features, FAR_WIDTH),
+            c1: conv3(FAR_WIDTH, FAR_WIDTH),
+            c2: Conv2dConfig::new([FAR_WIDTH, 2], [1, 1]).init(device),
+        }
     }
 
     /// The two logit planes `[B, 2, 64, 64]` from the RGB planes `[B, 3, 64, 64]` and the

@@ -117,7 +117,8 @@ impl LearnedField {
             return Vec::new();
         }
         let (out, far) = self.raw_and_far_from_planes(planes, n);
-        let mut grids: Vec<ScoreGrid> = out.chunks(OUT_CHANNELS * CELLS).map(|planes| ScoreGrid::from_sigma_scaled(Grid::PAPER, planes)).collect();
+        let mut grids: Vec<ScoreGrid> =
+            out.chunks(OUT_CHANNELS * CELLS).map(|planes| ScoreGrid::from_sigma_scaled(Grid::PAPER, planes)).collect();
         if let Some(far) = far {
             for (grid, logits) in grids.iter_mut().zip(far.chunks(2 * CELLS)) {
                 let (ins, goals) = far::read(logits, Grid::PAPER);
