@@ -29,7 +29,7 @@ STAGES=(
   "heat-far-shift3|heat-far-shift|--far-field-cap 3 --shift-share 0.5 --steps 2500 --lr 2e-4 --warmup 50 --family-share 0.4 --seed 8 --val-every 250"
   "heat-under-walls|heat-far-shift3|--far-field-cap 3 --shift-share 0.5 --goal-layer under-walls --steps 3000 --lr 2e-4 --warmup 50 --family-share 0.4 --seed 12 --val-every 300"
   "heat-under-walls-direction-close-long|heat-under-walls|--far-field-cap 3 --shift-share 0.5 --goal-layer under-walls --direction-weight 1 --close-goals 14 --steps 3000 --lr 1e-4 --warmup 50 --family-share 0.5 --seed 16 --val-every 300"
-  "heat-far-head|heat-under-walls-direction-close-long|--far-head --freeze-fields --shift-share 0.5 --steps 1500 --lr 2e-3 --warmup 50 --family-share 0.5 --seed 17 --val-every 250"
+  "heat-far-head-focal1|heat-under-walls-direction-close-long|--far-head --freeze-fields --shift-share 0.5 --steps 3000 --lr 2e-3 --warmup 50 --family-share 0.5 --seed 17 --val-every 500"
 )
 
 last=""
