@@ -177,6 +177,11 @@ fn bad_input_gives_status_2_and_names_the_problem() {
         "give --reach-iters 128 --reach-at 32",
     );
     expect_error(&[&train[..], &["does-not-exist.bpk", "--mirror-equivariant"]].concat(), "--init does-not-exist.bpk");
+    // The shipped file has a far-field head: a run from it must have one too, and a head trained
+    // alone needs the network it reads.
+    expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant"]].concat(), "(give --far-head)");
+    expect_error(&["train", "--freeze-fields", "--steps", "1"], "--far-head");
+    expect_error(&["train", "--far-head", "--freeze-fields", "--steps", "1"], "--init");
     expect_error(
         &[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--direction-weight", "0"]].concat(),
         "--direction-weight 0",
@@ -311,6 +316,23 @@ fn out_of_range_flags_are_refused_naming_the_flag() {
         "--reach-iters: this network has no reach stage",
     );
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--reach-iters", "5"], "--reach-iters: the exact field has no network");
+    // The U-net alone: only for a network with a far-field head.
+    expect_error(
+        &[
+            "plan",
+            "examples/uni.json",
+            "-o",
+            &png,
+            "--field",
+            "learned",
+            "--weights",
+            "checkpoints/heat-under-walls-direction-close-long/final.bpk",
+            "--no-far-head",
+        ],
+        "--no-far-head: this network has no far-field head",
+    );
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--no-far-head"], "--no-far-head: the exact field has no network");
+    expect_error(&["eval", "--table", "--episodes", "1", "--no-far-head"], "--no-far-head");
     // The levels of a learned field from the exact one: levels that exist, of a learned field.
     expect_error(
         &["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--exact-levels", "0,10"],
