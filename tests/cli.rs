@@ -127,6 +127,7 @@ fn a_fine_tune_keeps_its_networks_goal_layer_unless_told() {
             "1",
             "--quiet",
             "--mirror-equivariant",
+            "--far-head",
             "--init",
             "pretrained/heat.bpk",
             "--run-dir",
@@ -201,7 +202,11 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--far-field-cap", "0"]].concat(), "--far-field-cap 0");
     expect_error(&["train", "--target", "gaussian", "--far-field-cap", "3", "--steps", "1"], "only the heat target has a far field");
     // Averaging needs networks of one architecture, and weight files.
-    expect_error(&["train", "--average", "pretrained/heat.bpk", "pretrained/heat-v1.bpk", "--out", &out], "has shape");
+    expect_error(
+        &["train", "--average", "checkpoints/heat-under-walls-direction-close-long/final.bpk", "pretrained/heat-v1.bpk", "--out", &out],
+        "has shape",
+    );
+    expect_error(&["train", "--average", "pretrained/heat.bpk", "pretrained/heat-v1.bpk", "--out", &out], "parameter tensors");
     expect_error(&["train", "--average", "pretrained/heat.bpk", "examples/uni.json", "--out", &out], "examples/uni.json");
     expect_error(&["train", "--average", "pretrained/heat.bpk", "--out", &out], "--average");
     expect_error(&["train", "--shift-share", "1.5", "--steps", "1"], "--shift-share 1.5");
