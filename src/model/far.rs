@@ -18,8 +18,9 @@
 //!
 //! The head reads the features detached: its loss never reaches the U-net, so a head trained on
 //! top of a finished network (`heatplan train --far-head --freeze-fields`) leaves its fields bit
-//! for bit. The input is still the image alone; the distance is an algorithm, not a weight (as
-//! the planning module of a Value Iteration Network is), and is stated as such.
+//! for bit. The input is still the image alone; the distance is an algorithm, not a weight (a
+//! Value Iteration Network's planning module with its kernel fixed to the free space's moves),
+//! and is stated as such.
 //!
 //! Mirror-equivariance ([`super::mirror`]): the RGB planes are kept by a mirror, the features
 //! come in partner pairs, the two logits are mirror-invariant planes, so projected weights keep
