@@ -38,6 +38,11 @@ impl Grid {
     pub fn xy(&self, c: usize) -> (usize, usize) {
         (c % self.width, c / self.width)
     }
+    /// Is cell (x, y) in the insulating frame, the [`FRAME`] cells along every edge?
+    #[inline]
+    pub fn in_frame(&self, x: usize, y: usize) -> bool {
+        x < FRAME || y < FRAME || x >= self.width - FRAME || y >= self.height - FRAME
+    }
     /// Centre of cell index `c`, px.
     #[inline]
     pub fn centre(&self, c: usize) -> [f32; 2] {
@@ -303,11 +308,10 @@ pub fn dilate(grid: Grid, obstacle: &[bool], r: usize) -> Vec<bool> {
 /// What stays enterable is the rim along the walls of one component, so a particle can never
 /// move from one component to another, and sealed means sealed for the particles too.
 pub fn close_rim_passages(grid: Grid, insulator: &[bool], component: &[u32], blocked: &mut [bool]) {
-    let (w, h) = (grid.width, grid.height);
     let closed: Vec<usize> = (0..grid.cells())
         .filter(|&c| {
             let (x, y) = grid.xy(c);
-            if !insulator[c] || blocked[c] || x < FRAME || y < FRAME || x >= w - FRAME || y >= h - FRAME {
+            if !insulator[c] || blocked[c] || grid.in_frame(x, y) {
                 return false;
             }
             let mut seen = 0u32;
@@ -333,7 +337,7 @@ pub fn insulators(grid: Grid, obstacle: &[bool], radius: usize) -> Vec<bool> {
     let mut ins = dilate(grid, obstacle, radius);
     for (c, v) in ins.iter_mut().enumerate() {
         let (x, y) = grid.xy(c);
-        *v |= x < FRAME || y < FRAME || x >= grid.width - FRAME || y >= grid.height - FRAME;
+        *v |= grid.in_frame(x, y);
     }
     ins
 }

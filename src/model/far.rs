@@ -33,7 +33,6 @@ use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor};
 
 use crate::map::Grid;
-use crate::params::FRAME;
 
 /// Channels of the head's two hidden layers.
 pub const FAR_WIDTH: usize = 8;
@@ -78,11 +77,12 @@ impl FarHead {
 pub fn read(logits: &[f32], grid: Grid) -> (Vec<bool>, Vec<usize>) {
     let n = grid.cells();
     assert_eq!(logits.len(), 2 * n, "far::read: two logit planes of the grid");
-    let frame = |c: usize| {
-        let (x, y) = grid.xy(c);
-        x < FRAME || y < FRAME || x >= grid.width - FRAME || y >= grid.height - FRAME
-    };
-    let ins: Vec<bool> = (0..n).map(|c| frame(c) || logits[INSULATOR * n + c] > 0.0).collect();
+    let ins: Vec<bool> = (0..n)
+        .map(|c| {
+            let (x, y) = grid.xy(c);
+            grid.in_frame(x, y) || logits[INSULATOR * n + c] > 0.0
+        })
+        .collect();
     let goals = (0..n).filter(|&c| !ins[c] && logits[GOAL * n + c] > 0.0).collect();
     (ins, goals)
 }
