@@ -713,10 +713,16 @@ pub fn reach_start_loss(start: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
     use burn::tensor::ops::MaxPoolOptions;
     let k = goal.dims()[2] / start.dims()[2];
     let goal = if k > 1 { max_pool2d(goal, MaxPoolOptions::new([k, k]).with_stride([k, k])) } else { goal };
-    let other = -goal.clone() + 1.0;
-    let err = (start / crate::model::reach::D_MAX - other.clone()).powi_scalar(2);
+    let err = (start / crate::model::reach::D_MAX - (-goal.clone() + 1.0)).powi_scalar(2);
+    goal_balanced_mean(err, goal)
+}
+
+/// The mean of `err` over the goal cells `goal` (a 0 / 1 mask) plus its mean over the other
+/// cells: the two kinds of cells weigh alike, since goal cells are a few of a map's thousands
+/// (the reach stage's start loss and the far-field head's goal loss).
+fn goal_balanced_mean(err: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
     let mean_over = |w: Tensor<4>| (err.clone() * w.clone()).sum() / w.sum().clamp_min(1.0);
-    mean_over(goal) + mean_over(other)
+    mean_over(goal.clone()) + mean_over(-goal + 1.0)
 }
 
 /// The focusing exponent of the far-field head's insulator loss ([`far_head_loss`]; Lin et al.
@@ -741,9 +747,7 @@ pub fn far_head_loss(logits: Tensor<4>, free: Tensor<4>, goal: Tensor<4>) -> Ten
     let (z, ins) = (plane(far::INSULATOR), -free + 1.0);
     let focus = (ins.clone() - sigmoid(z.clone())).abs().powi_scalar(FOCAL_GAMMA) + 1.0;
     let insulator = (bce(z, ins) * focus).mean();
-    let err = bce(plane(far::GOAL), goal.clone());
-    let mean_over = |m: Tensor<4>| (err.clone() * m.clone()).sum() / m.sum().clamp_min(1.0);
-    insulator + mean_over(goal.clone()) + mean_over(-goal + 1.0)
+    insulator + goal_balanced_mean(bce(plane(far::GOAL), goal.clone()), goal)
 }
 
 /// The levels [`direction_loss`] covers: the three narrowest (std 5, 8 and 12 px on the paper's
