@@ -131,18 +131,26 @@ impl LearnedField {
     /// The raw network output (the target's units: sigma-scaled scores, or px displacements for
     /// behaviour cloning; `n x 20 x 64 x 64`) for planar RGB input.
     pub fn raw_from_planes(&self, planes: &[f32], n: usize) -> Vec<f32> {
-        self.raw_and_far_from_planes(planes, n).0
+        self.raw_of(self.forward_planes(planes, n).fields)
     }
 
     /// [`LearnedField::raw_from_planes`] and the far-field head's logits (`n x 2 x 64 x 64`;
     /// None without a head, or for a network that was not trained on the heat kernel).
     pub fn raw_and_far_from_planes(&self, planes: &[f32], n: usize) -> (Vec<f32>, Option<Vec<f32>>) {
-        assert_eq!(planes.len(), n * 3 * CELLS, "expected {n} x 3 x 64 x 64 input planes");
-        let x = Tensor::<4>::from_data(TensorData::new(planes.to_vec(), [n, 3, SIZE, SIZE]), &self.device);
-        let out = self.model.forward_all(x);
-        let raw = (out.fields * channel_scale(self.target, &self.device)).into_data().try_to_vec::<f32>().expect("f32 output");
+        let out = self.forward_planes(planes, n);
         let far = out.far_logits.filter(|_| self.target == Target::Heat).map(|l| l.into_data().try_to_vec::<f32>().expect("f32 logits"));
-        (raw, far)
+        (self.raw_of(out.fields), far)
+    }
+
+    /// One forward pass of `n` images given as planar RGB.
+    fn forward_planes(&self, planes: &[f32], n: usize) -> super::unet::Outputs {
+        assert_eq!(planes.len(), n * 3 * CELLS, "expected {n} x 3 x 64 x 64 input planes");
+        self.model.forward_all(Tensor::<4>::from_data(TensorData::new(planes.to_vec(), [n, 3, SIZE, SIZE]), &self.device))
+    }
+
+    /// The head's output in the target's units.
+    fn raw_of(&self, fields: Tensor<4>) -> Vec<f32> {
+        (fields * channel_scale(self.target, &self.device)).into_data().try_to_vec::<f32>().expect("f32 output")
     }
 
     /// The same network without its far-field head ([`UNet::without_far_head`]).
