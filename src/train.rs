@@ -1069,12 +1069,13 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
     }
     let ckpt = std::fs::read(&files.ckpt).map_err(|e| at(&files.ckpt, &e))?;
     let found = weights::config_of(&ckpt).map_err(|e| at(&files.ckpt, &e))?;
-    let shape = |c: &UNetConfig| (c.width, c.recur_shape(), c.reach_shape());
+    let shape = |c: &UNetConfig| (c.width, c.recur_shape(), c.reach_shape(), c.far_head);
     if shape(&found) != shape(&config.unet) {
         let stage = |c: &UNetConfig| {
             let recur = c.recur_shape().map_or("recurrent 0".into(), |(r, at)| format!("recurrent {r} at {at} x {at}"));
             let reach = c.reach_shape().map_or("no reach stage".into(), |at| format!("a reach stage at {at} x {at}"));
-            format!("{recur}, {reach}")
+            let far = if c.far_head { "a far-field head" } else { "no far-field head" };
+            format!("{recur}, {reach}, {far}")
         };
         return Err(format!(
             "--resume: {} holds a network of width {} ({}), the run is configured for width {} ({})",

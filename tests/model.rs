@@ -389,6 +389,11 @@ fn resume_refuses_a_checkpoint_that_is_not_this_run() {
     std::fs::copy(d.join("ckpt.bpk"), c.join("ckpt.bpk")).unwrap();
     let e = train::train(&tiny_config(4), &tiny_opts(&c, true)).unwrap_err();
     assert!(e.contains("width 4") && e.contains("width 8"), "{e}");
+    // Weights of the same width with a far-field head the run does not have.
+    let far = UNet::new(&UNetConfig { far_head: true, ..tiny_config(1).unet }, &device());
+    weights::save_file(&far, &c.join("ckpt.bpk"), Precision::F32).unwrap();
+    let e = train::train(&tiny_config(4), &tiny_opts(&c, true)).unwrap_err();
+    assert!(e.contains("a far-field head") && e.contains("no far-field head"), "{e}");
     let _ = std::fs::remove_dir_all(&base);
 }
 
