@@ -139,6 +139,14 @@ pub struct TrainConfig {
     /// loss, so the U-net's weights stay those of `init` bit for bit.
     #[serde(default)]
     pub freeze_fields: bool,
+    /// Weight of the far-field head's insulator loss on the one-cell passages
+    /// ([`passage_cells`]) on top of every cell's; None = none, the earlier runs' loss.
+    #[serde(default)]
+    pub door_weight: Option<f32>,
+    /// Weight of the direction loss over the goal ring ([`goal_ring_cells`], less the
+    /// close-goal cells) beside the MSE; None = none, the earlier runs' loss.
+    #[serde(default)]
+    pub goal_ring_weight: Option<f32>,
 }
 
 fn default_shift_max() -> i32 {
@@ -164,6 +172,8 @@ impl TrainConfig {
             reach_cost: self.reach_cost_weight,
             reach_start: self.reach_start_weight,
             freeze_fields: self.freeze_fields,
+            doors: self.door_weight,
+            goal_ring: self.goal_ring_weight,
         }
     }
 }
@@ -198,6 +208,8 @@ impl Default for TrainConfig {
             reach_cost_weight: None,
             reach_start_weight: None,
             freeze_fields: false,
+            door_weight: None,
+            goal_ring_weight: None,
         }
     }
 }
@@ -289,6 +301,8 @@ pub struct Batch {
     pub close_mask: Vec<f32>,
     /// The goal cells ([`goal_cells`]), for the reach stage's start loss.
     pub goal_mask: Vec<f32>,
+    /// The goal ring's cells ([`goal_ring_cells`]), for the goal-ring direction loss.
+    pub ring_mask: Vec<f32>,
 }
 
 /// The training stream's seed mixing (its own combination of `a` and `b`, kept so that runs
@@ -381,6 +395,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
         mask: Vec::with_capacity(n * CELLS),
         close_mask: Vec::with_capacity(n * CELLS),
         goal_mask: Vec::with_capacity(n * CELLS),
+        ring_mask: Vec::with_capacity(n * CELLS),
     };
     for _ in 0..n {
         let mut scene = random_scene(&mut rng, mix_.rich_share, mix_.family_share);
@@ -394,6 +409,7 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
         let ex = example_with(&scene, rng.random(), kind, mix_.far_field_cap, mix_.goal_layer);
         b.close_mask.extend(close_goal_cells(&scene, &ex.mask, mix_.close_goals));
         b.goal_mask.extend(goal_cells(&scene, &ex.mask));
+        b.ring_mask.extend(goal_ring_cells(&scene, &ex.mask));
         b.input.extend(ex.input);
         b.target.extend(ex.target);
         b.mask.extend(ex.mask);
@@ -426,6 +442,29 @@ pub fn close_goal_cells(scene: &Scene, mask: &[f32], close: Option<f32>) -> Vec<
         }
     }
     out
+}
+
+/// The goal ring ([`goal_ring_cells`]): from 1 px inside the success radius out to past the
+/// goal marker's edge (its radius is 7.5 px), px.
+pub const GOAL_RING_PX: [f32; 2] = [crate::params::SUCCESS_RADIUS_PX - 1.0, 10.0];
+
+/// The goal ring's cells of `scene`: 1 in the cells of the loss mask `mask` whose distance to
+/// the nearest goal lies within [`GOAL_RING_PX`], else 0. There the learned narrowest levels
+/// had sinks 5.5-7 px from a goal, just outside the success radius, where the particles of a
+/// few episodes settled (`pretrained/MODEL_CARD.md`, "Session 18").
+pub fn goal_ring_cells(scene: &Scene, mask: &[f32]) -> Vec<f32> {
+    let grid = scene.map.grid();
+    let [lo, hi] = GOAL_RING_PX;
+    (0..mask.len())
+        .map(|c| {
+            let d = scene.goals.iter().map(|g| crate::map::dist(grid.centre(c), *g)).fold(f32::INFINITY, f32::min);
+            if mask[c] > 0.0 && (lo..=hi).contains(&d) {
+                1.0
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// How near a goal's centre a free cell is a goal cell ([`goal_cells`]), px.
@@ -683,6 +722,11 @@ pub struct LossWeights {
     pub reach_start: Option<f32>,
     /// No fields' loss at all (the far-field head alone learns).
     pub freeze_fields: bool,
+    /// Extra weight of the far-field head's insulator loss on the one-cell passages (None =
+    /// none; [`far_head_loss`]).
+    pub doors: Option<f32>,
+    /// Weight of [`direction_loss`] over the goal ring's cells (None = none).
+    pub goal_ring: Option<f32>,
 }
 
 /// The cost a reach stage should read for a cell (at 32 x 32 a block of 2 x 2 map cells) of
@@ -735,19 +779,39 @@ pub const FOCAL_GAMMA: i32 = 2;
 
 /// The far-field head's loss ([`crate::model::far`]) on its logits `[B, 2, 64, 64]`: the
 /// binary cross-entropy of the insulator plane with a focal term ([`FOCAL_GAMMA`]) against the insulators
-/// (`free` `[B, 1, 64, 64]` is 1 in free cells), plus the binary cross-entropy of the goal plane
-/// against the goal cells `goal` `[B, 1, 64, 64]`, the goal cells' mean and the other cells'
-/// mean weighed alike (goal cells are a few dozen of a map's 4,096).
-pub fn far_head_loss(logits: Tensor<4>, free: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
+/// (`free` `[B, 1, 64, 64]` is 1 in free cells), each one-cell passage's cell ([`passage_cells`])
+/// weighed `1 + doors` times (`doors` None: once), plus the binary cross-entropy of the goal
+/// plane against the goal cells `goal` `[B, 1, 64, 64]`, the goal cells' mean and the other
+/// cells' mean weighed alike (goal cells are a few dozen of a map's 4,096).
+pub fn far_head_loss(logits: Tensor<4>, free: Tensor<4>, goal: Tensor<4>, doors: Option<f32>) -> Tensor<1> {
     use burn::tensor::activation::{sigmoid, softplus};
     let [b, _, h, w] = logits.dims();
     let plane = |k: usize| logits.clone().slice([0..b, k..k + 1, 0..h, 0..w]);
     // BCE with logits: softplus(z) - y z.
     let bce = |z: Tensor<4>, y: Tensor<4>| softplus(z.clone(), 1.0) - z * y;
-    let (z, ins) = (plane(far::INSULATOR), -free + 1.0);
+    let (z, ins) = (plane(far::INSULATOR), -free.clone() + 1.0);
     let focus = (ins.clone() - sigmoid(z.clone())).abs().powi_scalar(FOCAL_GAMMA) + 1.0;
-    let insulator = (bce(z, ins) * focus).mean();
+    let weight = match doors {
+        Some(d) => passage_cells(free) * d + 1.0,
+        None => focus.ones_like(),
+    };
+    let insulator = (bce(z, ins) * focus * weight).mean();
     insulator + goal_balanced_mean(bce(plane(far::GOAL), goal.clone()), goal)
+}
+
+/// The free cells of `free` `[B, 1, H, W]` (1 = free) that lie between two insulators, left
+/// and right or above and below: the cells of one-cell passages, where one cell the far-field
+/// head reads as an insulator closes the passage to the field's far field (1 there, else 0;
+/// the map's outermost cells, insulators always, are 0).
+pub fn passage_cells(free: Tensor<4>) -> Tensor<4> {
+    let [b, c, h, w] = free.dims();
+    let ins = -free.clone() + 1.0;
+    let at = |y: std::ops::Range<usize>, x: std::ops::Range<usize>| ins.clone().slice([0..b, 0..c, y, x]);
+    let (rows, cols) = (1..h - 1, 1..w - 1);
+    let across = at(rows.clone(), 0..w - 2) * at(rows.clone(), 2..w);
+    let along = at(0..h - 2, cols.clone()) * at(2..h, cols.clone());
+    let inner = free.clone().slice([0..b, 0..c, rows, cols]) * (across + along).clamp_max(1.0);
+    free.zeros_like().slice_assign([0..b, 0..c, 1..h - 1, 1..w - 1], inner)
 }
 
 /// The levels [`direction_loss`] covers: the three narrowest (std 5, 8 and 12 px on the paper's
@@ -760,7 +824,7 @@ pub const DIRECTION_LEVELS: usize = 3;
 /// error weighted by `weights.levels`, plus `weights.direction` times [`direction_loss`] over
 /// the mask less the close-goal cells `close`, plus `weights.close_goals` times
 /// [`close_goal_loss`] over them.
-fn training_loss(pred: Tensor<4>, target: Tensor<4>, [mask, close]: [Tensor<4>; 2], kind: Target, weights: &LossWeights) -> Tensor<1> {
+fn training_loss(pred: Tensor<4>, target: Tensor<4>, [mask, close, ring]: [Tensor<4>; 3], kind: Target, weights: &LossWeights) -> Tensor<1> {
     let device = target.device();
     let target = target * crate::model::target::channel_scale(kind, &device).recip();
     let diff = pred.clone() - target.clone();
@@ -772,7 +836,10 @@ fn training_loss(pred: Tensor<4>, target: Tensor<4>, [mask, close]: [Tensor<4>; 
     };
     let mut loss = sq.sum() / denom.max(1.0);
     if let Some(w) = weights.direction {
-        loss = loss + direction_loss(pred, target, mask - close.clone()) * w;
+        loss = loss + direction_loss(pred.clone(), target.clone(), mask - close.clone()) * w;
+    }
+    if let Some(w) = weights.goal_ring {
+        loss = loss + direction_loss(pred, target, ring.clone() - ring * close.clone()) * w;
     }
     if let Some(w) = weights.close_goals {
         loss = loss + close_goal_loss(diff, close) * w;
@@ -826,7 +893,7 @@ fn total_loss(
     model: &UNet,
     x: Tensor<4>,
     y: Tensor<4>,
-    [free, close, goal]: [Tensor<4>; 3],
+    [free, close, goal, ring]: [Tensor<4>; 4],
     kind: Target,
     weights: &LossWeights,
 ) -> Tensor<1> {
@@ -834,10 +901,10 @@ fn total_loss(
     let mut loss = if weights.freeze_fields {
         Tensor::zeros([1], &y.device())
     } else {
-        training_loss(out.fields, y, [free.clone(), close], kind, weights)
+        training_loss(out.fields, y, [free.clone(), close, ring], kind, weights)
     };
     if let Some(logits) = out.far_logits {
-        loss = loss + far_head_loss(logits, free.clone(), goal.clone());
+        loss = loss + far_head_loss(logits, free.clone(), goal.clone(), weights.doors);
     }
     if let Some([cost, start]) = out.reach_planes {
         if let Some(w) = weights.reach_cost {
@@ -851,11 +918,11 @@ fn total_loss(
 }
 
 /// A batch's input, target and its three masks (loss, close-goal cells, goal cells) as tensors.
-fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, [Tensor<4>; 3]) {
+fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, [Tensor<4>; 4]) {
     let x = Tensor::from_data(TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]), device);
     let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);
     let plane = |v: &[f32]| Tensor::from_data(TensorData::new(v.to_vec(), [b.n, 1, SIZE, SIZE]), device);
-    (x, y, [plane(&b.mask), plane(&b.close_mask), plane(&b.goal_mask)])
+    (x, y, [plane(&b.mask), plane(&b.close_mask), plane(&b.goal_mask), plane(&b.ring_mask)])
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {

@@ -183,6 +183,8 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant"]].concat(), "(give --far-head)");
     expect_error(&["train", "--freeze-fields", "--steps", "1"], "--far-head");
     expect_error(&["train", "--far-head", "--freeze-fields", "--steps", "1"], "--init");
+    expect_error(&["train", "--door-weight", "10", "--steps", "1"], "--far-head");
+    expect_error(&["train", "--far-head", "--door-weight", "0", "--steps", "1"], "--door-weight 0");
     expect_error(
         &[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--direction-weight", "0"]].concat(),
         "--direction-weight 0",

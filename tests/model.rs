@@ -976,6 +976,30 @@ fn the_far_field_head_reads_the_frame_as_insulating_and_goals_only_in_free_cells
 }
 
 #[test]
+fn the_passage_cells_are_the_free_cells_between_two_insulators() {
+    use burn::tensor::{Tensor, TensorData};
+    use heatplan::map::Grid;
+    // A wall along column 30 (x = 29..=31) with a one-cell door at row 20 and a two-cell door at
+    // rows 40-41; a one-cell gap between two blocks in row 50 (x = 10 and x = 12 insulate).
+    let grid = Grid::PAPER;
+    let mut free = vec![1.0f32; grid.cells()];
+    for y in 0..64 {
+        for x in 0..64 {
+            let wall = (29..=31).contains(&x) && y != 20 && y != 40 && y != 41;
+            if grid.in_frame(x, y) || wall || (y == 50 && (x == 10 || x == 12)) {
+                free[grid.idx(x, y)] = 0.0;
+            }
+        }
+    }
+    let t = Tensor::<4>::from_data(TensorData::new(free, [1, 1, 64, 64]), &device());
+    let doors = train::passage_cells(t).into_data().to_vec::<f32>().unwrap();
+    let marked: Vec<(usize, usize)> = (0..grid.cells()).filter(|&c| doors[c] > 0.0).map(|c| grid.xy(c)).collect();
+    let mut expected = vec![(29, 20), (30, 20), (31, 20), (11, 50)];
+    expected.sort_by_key(|&(x, y)| grid.idx(x, y));
+    assert_eq!(marked, expected);
+}
+
+#[test]
 fn the_shipped_far_field_head_reads_the_insulators_and_the_goals_of_held_out_maps() {
     let _serial = serial();
     use heatplan::eval::{episode, Suite};

@@ -147,6 +147,14 @@ pub struct TrainArgs {
     /// they were, bit for bit. Needs --far-head and --init.
     #[arg(long, requires_all = ["far_head", "init"])]
     pub freeze_fields: bool,
+    /// Weigh the far-field head's insulator loss on the cells of one-cell passages (doors, where
+    /// one misread cell closes the route) 1 + W times. Needs --far-head.
+    #[arg(long, value_name = "W", requires = "far_head")]
+    pub door_weight: Option<f32>,
+    /// Add W times the direction loss of the three narrowest levels over the goal ring (the free
+    /// cells 4-10 px from a goal, less the close-goal cells: `train::goal_ring_cells`) to the MSE.
+    #[arg(long, value_name = "W")]
+    pub goal_ring_weight: Option<f32>,
     /// Train the recurrent stage with an iteration count drawn per step from LO..=HI.
     #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
     pub recur_iters_train: Option<Vec<usize>>,
@@ -244,6 +252,11 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if args.close_goals.is_some() && args.direction_weight.is_none() && args.close_goal_weight.is_none() {
         return Err("--close-goals: the close-goal cells change the loss only with --direction-weight or --close-goal-weight".into());
     }
+    for (flag, weight) in [("--door-weight", args.door_weight), ("--goal-ring-weight", args.goal_ring_weight)] {
+        if let Some(w) = weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
+            return Err(format!("{flag} {w}: expected a finite weight above 0"));
+        }
+    }
     for (flag, weight) in [("--reach-cost-weight", args.reach_cost_weight), ("--reach-start-weight", args.reach_start_weight)] {
         if let Some(w) = weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
             return Err(format!("{flag} {w}: expected a finite weight above 0"));
@@ -296,6 +309,8 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         close_goal_weight: args.close_goal_weight,
         reach_cost_weight: args.reach_cost_weight,
         reach_start_weight: args.reach_start_weight,
+        door_weight: args.door_weight,
+        goal_ring_weight: args.goal_ring_weight,
         freeze_fields: args.freeze_fields,
         init: args.init.clone(),
         recur_iters_train: match args.recur_iters_train.as_deref() {
