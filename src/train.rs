@@ -823,8 +823,15 @@ pub const DIRECTION_LEVELS: usize = 3;
 /// here by [`Target::output_scale`]; the MSE over `mask` in those units, each level's squared
 /// error weighted by `weights.levels`, plus `weights.direction` times [`direction_loss`] over
 /// the mask less the close-goal cells `close`, plus `weights.close_goals` times
-/// [`close_goal_loss`] over them.
-fn training_loss(pred: Tensor<4>, target: Tensor<4>, [mask, close, ring]: [Tensor<4>; 3], kind: Target, weights: &LossWeights) -> Tensor<1> {
+/// [`close_goal_loss`] over them, plus `weights.goal_ring` times [`direction_loss`] over the
+/// goal ring's cells `ring` less the close-goal cells.
+fn training_loss(
+    pred: Tensor<4>,
+    target: Tensor<4>,
+    [mask, close, ring]: [Tensor<4>; 3],
+    kind: Target,
+    weights: &LossWeights,
+) -> Tensor<1> {
     let device = target.device();
     let target = target * crate::model::target::channel_scale(kind, &device).recip();
     let diff = pred.clone() - target.clone();
