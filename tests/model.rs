@@ -992,7 +992,7 @@ fn the_passage_cells_are_the_free_cells_between_two_insulators() {
         }
     }
     let t = Tensor::<4>::from_data(TensorData::new(free, [1, 1, 64, 64]), &device());
-    let doors = train::passage_cells(t).into_data().to_vec::<f32>().unwrap();
+    let doors = train::passage_cells(t).into_data().try_to_vec::<f32>().unwrap();
     let marked: Vec<(usize, usize)> = (0..grid.cells()).filter(|&c| doors[c] > 0.0).map(|c| grid.xy(c)).collect();
     let mut expected = vec![(29, 20), (30, 20), (31, 20), (11, 50)];
     expected.sort_by_key(|&(x, y)| grid.idx(x, y));
