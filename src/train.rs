@@ -924,7 +924,7 @@ fn total_loss(
     loss
 }
 
-/// A batch's input, target and its three masks (loss, close-goal cells, goal cells) as tensors.
+/// A batch's input, target and its four masks (loss, close-goal cells, goal cells, goal ring) as tensors.
 fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, [Tensor<4>; 4]) {
     let x = Tensor::from_data(TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]), device);
     let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);
