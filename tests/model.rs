@@ -200,6 +200,29 @@ fn the_direction_loss_sees_the_narrow_levels_direction_and_nothing_else() {
 }
 
 #[test]
+fn the_goal_ring_is_the_free_cells_4_to_10_px_from_the_nearest_goal() {
+    use heatplan::map::{Map, Scene};
+    // One goal at (20.5, 20.5) with a wall row at y = 26 below it, and one at (50.5, 50.5).
+    let mut obstacle = vec![false; CELLS];
+    for x in 10..40 {
+        obstacle[26 * 64 + x] = true;
+    }
+    let map = Map::new(obstacle);
+    let scene = Scene::new(map.clone(), vec![[20.5, 20.5], [50.5, 50.5]]);
+    let mask: Vec<f32> = map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect();
+    let ring = train::goal_ring_cells(&scene, &mask);
+    let grid = map.grid();
+    let at = |x: usize, y: usize| ring[grid.idx(x, y)];
+    // Centres 0, 3, 4, 7, 10 and 11 px right of the first goal; 7 px right of the second.
+    assert_eq!([at(20, 20), at(23, 20), at(24, 20), at(27, 20), at(30, 20), at(31, 20)], [0.0, 0.0, 1.0, 1.0, 1.0, 0.0]);
+    assert_eq!(at(57, 50), 1.0);
+    // 5 and 6 px below the first goal lie under the wall's rim (y = 25..=27): not in the loss mask.
+    assert_eq!([at(20, 24), at(20, 25), at(20, 26), at(20, 27), at(20, 28)], [1.0, 0.0, 0.0, 0.0, 1.0]);
+    // Far from both goals: none.
+    assert_eq!(at(35, 40), 0.0);
+}
+
+#[test]
 fn the_cells_between_close_goals_can_be_left_out_of_the_direction_loss_and_weighed_on_their_own() {
     use heatplan::map::{dist, Map, Scene};
     // Two goals 10 px apart and one far from both; a wall row.
