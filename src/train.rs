@@ -453,12 +453,18 @@ pub const GOAL_RING_PX: [f32; 2] = [crate::params::SUCCESS_RADIUS_PX - 1.0, 10.0
 /// had sinks 5.5-7 px from a goal, just outside the success radius, where the particles of a
 /// few episodes settled (`pretrained/MODEL_CARD.md`, "Session 18").
 pub fn goal_ring_cells(scene: &Scene, mask: &[f32]) -> Vec<f32> {
-    let grid = scene.map.grid();
     let [lo, hi] = GOAL_RING_PX;
+    cells_by_goal_distance(scene, mask, |d| (lo..=hi).contains(&d))
+}
+
+/// 1 in the cells of the loss mask `mask` whose distance to the nearest goal of `scene`
+/// satisfies `keep`, else 0 ([`goal_cells`], [`goal_ring_cells`]).
+fn cells_by_goal_distance(scene: &Scene, mask: &[f32], keep: impl Fn(f32) -> bool) -> Vec<f32> {
+    let grid = scene.map.grid();
     (0..mask.len())
         .map(|c| {
             let d = scene.goals.iter().map(|g| crate::map::dist(grid.centre(c), *g)).fold(f32::INFINITY, f32::min);
-            if mask[c] > 0.0 && (lo..=hi).contains(&d) {
+            if mask[c] > 0.0 && keep(d) {
                 1.0
             } else {
                 0.0
@@ -473,17 +479,7 @@ pub const REACH_GOAL_PX: f32 = 2.0;
 /// The goal cells of `scene`: 1 in the cells of the loss mask `mask` within [`REACH_GOAL_PX`]
 /// of a goal, else 0 (where the reach stage's start value should be 0).
 pub fn goal_cells(scene: &Scene, mask: &[f32]) -> Vec<f32> {
-    let grid = scene.map.grid();
-    (0..mask.len())
-        .map(|c| {
-            let near = scene.goals.iter().any(|g| crate::map::dist(grid.centre(c), *g) < REACH_GOAL_PX);
-            if mask[c] > 0.0 && near {
-                1.0
-            } else {
-                0.0
-            }
-        })
-        .collect()
+    cells_by_goal_distance(scene, mask, |d| d < REACH_GOAL_PX)
 }
 
 /// The scene mirrored left to right: obstacles, radius and goals (the starts do not matter for
@@ -791,11 +787,12 @@ pub fn far_head_loss(logits: Tensor<4>, free: Tensor<4>, goal: Tensor<4>, doors:
     let bce = |z: Tensor<4>, y: Tensor<4>| softplus(z.clone(), 1.0) - z * y;
     let (z, ins) = (plane(far::INSULATOR), -free.clone() + 1.0);
     let focus = (ins.clone() - sigmoid(z.clone())).abs().powi_scalar(FOCAL_GAMMA) + 1.0;
-    let weight = match doors {
-        Some(d) => passage_cells(free) * d + 1.0,
-        None => focus.ones_like(),
-    };
-    let insulator = (bce(z, ins) * focus * weight).mean();
+    let weighted = bce(z, ins) * focus;
+    let insulator = match doors {
+        Some(d) => weighted * (passage_cells(free) * d + 1.0),
+        None => weighted,
+    }
+    .mean();
     insulator + goal_balanced_mean(bce(plane(far::GOAL), goal.clone()), goal)
 }
 

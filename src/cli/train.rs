@@ -252,15 +252,15 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if args.close_goals.is_some() && args.direction_weight.is_none() && args.close_goal_weight.is_none() {
         return Err("--close-goals: the close-goal cells change the loss only with --direction-weight or --close-goal-weight".into());
     }
-    for (flag, weight) in [("--door-weight", args.door_weight), ("--goal-ring-weight", args.goal_ring_weight)] {
+    let reach_weights = [("--reach-cost-weight", args.reach_cost_weight), ("--reach-start-weight", args.reach_start_weight)];
+    for (flag, weight) in
+        [("--door-weight", args.door_weight), ("--goal-ring-weight", args.goal_ring_weight)].into_iter().chain(reach_weights)
+    {
         if let Some(w) = weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
             return Err(format!("{flag} {w}: expected a finite weight above 0"));
         }
     }
-    for (flag, weight) in [("--reach-cost-weight", args.reach_cost_weight), ("--reach-start-weight", args.reach_start_weight)] {
-        if let Some(w) = weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
-            return Err(format!("{flag} {w}: expected a finite weight above 0"));
-        }
+    for (flag, weight) in reach_weights {
         if weight.is_some() && args.reach_iters == 0 {
             return Err(format!("{flag}: the network has no reach stage (give --reach-iters)"));
         }
