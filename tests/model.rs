@@ -199,17 +199,23 @@ fn the_direction_loss_sees_the_narrow_levels_direction_and_nothing_else() {
     assert!(one > mse && ((three - mse) - 3.0 * (one - mse)).abs() < 1e-4 * three, "{mse} {one} {three}");
 }
 
+/// A 64 x 64 map with one wall row at `y` over the columns `xs`, its scene with `goals`, and its
+/// loss mask (1 in free cells).
+fn wall_row_scene(y: usize, xs: std::ops::Range<usize>, goals: Vec<[f32; 2]>) -> (heatplan::map::Map, heatplan::map::Scene, Vec<f32>) {
+    let mut obstacle = vec![false; CELLS];
+    for x in xs {
+        obstacle[y * 64 + x] = true;
+    }
+    let map = heatplan::map::Map::new(obstacle);
+    let scene = heatplan::map::Scene::new(map.clone(), goals);
+    let mask = map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect();
+    (map, scene, mask)
+}
+
 #[test]
 fn the_goal_ring_is_the_free_cells_4_to_10_px_from_the_nearest_goal() {
-    use heatplan::map::{Map, Scene};
     // One goal at (20.5, 20.5) with a wall row at y = 26 below it, and one at (50.5, 50.5).
-    let mut obstacle = vec![false; CELLS];
-    for x in 10..40 {
-        obstacle[26 * 64 + x] = true;
-    }
-    let map = Map::new(obstacle);
-    let scene = Scene::new(map.clone(), vec![[20.5, 20.5], [50.5, 50.5]]);
-    let mask: Vec<f32> = map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect();
+    let (map, scene, mask) = wall_row_scene(26, 10..40, vec![[20.5, 20.5], [50.5, 50.5]]);
     let ring = train::goal_ring_cells(&scene, &mask);
     let grid = map.grid();
     let at = |x: usize, y: usize| ring[grid.idx(x, y)];
@@ -224,16 +230,10 @@ fn the_goal_ring_is_the_free_cells_4_to_10_px_from_the_nearest_goal() {
 
 #[test]
 fn the_cells_between_close_goals_can_be_left_out_of_the_direction_loss_and_weighed_on_their_own() {
-    use heatplan::map::{dist, Map, Scene};
+    use heatplan::map::dist;
     // Two goals 10 px apart and one far from both; a wall row.
-    let mut obstacle = vec![false; CELLS];
-    for x in 0..30 {
-        obstacle[40 * 64 + x] = true;
-    }
-    let map = Map::new(obstacle);
     let goals = vec![[20.5, 20.5], [30.5, 20.5], [50.5, 52.5]];
-    let scene = Scene::new(map.clone(), goals.clone());
-    let mask: Vec<f32> = map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect();
+    let (map, scene, mask) = wall_row_scene(40, 0..30, goals.clone());
     assert!(train::close_goal_cells(&scene, &mask, None).iter().all(|&c| c == 0.0), "unset: none");
     let close = train::close_goal_cells(&scene, &mask, Some(14.0));
     let grid = map.grid();
