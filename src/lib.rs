@@ -9,6 +9,7 @@
 //! - [`scenario`]: the scenario JSON format (`docs/method.md` §10) and its validation;
 //! - [`generate`]: seeded random maps (the paper's distribution and a richer one);
 //! - [`families`]: map families beyond the paper's (mazes, rooms with doors, serpentines, ...);
+//! - [`files`]: output files written whole or not at all, never over an input (native only);
 //! - [`import`]: real map files (ROS map_server, Moving AI `.map`, images) to occupancy grids;
 //! - [`render`]: the network's visual input image, one renderer for training, CLI and page;
 //! - [`heat`]: the insulator heat-kernel solver (ten levels);
@@ -26,6 +27,8 @@ pub mod baselines;
 pub mod eval;
 pub mod families;
 pub mod fields;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod files;
 pub mod forward;
 pub mod generate;
 pub mod geodesic;
