@@ -9,21 +9,21 @@
 
 .PHONY: test test-rust test-wasm build eval bench train
 
-test: test-rust test-browser
+# Every check, each step timed (scripts/timed.sh; the times are printed at the end and kept in
+# target/test-times.txt). The crate is built for the host once, in the release profile with both
+# CPU backends (`--features ndarray` adds burn's ndarray backend beside the default Flex one), so
+# the backend test compares the two in one run; clippy's check build with `wgpu` added is the
+# wgpu build check (no GPU here, so it is compiled, not run; the cuda feature's build downloads an
+# LLVM bundle, which this network does not allow, so it is not checked).
+test:
+	@rm -f target/test-times.txt
+	$(MAKE) test-rust test-browser
+	@echo "== make test: step times"; cat target/test-times.txt
 
-# Formatting and lints first (cheap, and they catch what review would); then the same model code
-# on burn's ndarray backend: the shipped weights must give the Flex reference fields there too
-# (tests/backend.rs); then the build with burn's wgpu GPU backend (checked, not run: no GPU here;
-# the cuda feature's build downloads an LLVM bundle, which this network does not allow, so it is
-# not checked); last the Rust unit, property and end-to-end tests in the release profile. Last,
-# because each cargo test rebuilds target/release/heatplan with its features: so the CLI left
-# behind is the default (Flex) build, not the ndarray one (which trains about 20x slower).
 test-rust:
-	cargo fmt --check
-	cargo clippy --release --all-targets -- -D warnings
-	cargo test --release --no-default-features --features ndarray --test backend
-	cargo check --release --features wgpu --lib --bins
-	cargo test --release --all-targets
+	scripts/timed.sh fmt cargo fmt --check
+	scripts/timed.sh clippy cargo clippy --release --all-targets --features ndarray,wgpu -- -D warnings
+	scripts/timed.sh rust-tests cargo test --release --all-targets --features ndarray
 
 # The library alone for the browser, in the dev profile (`make wasm` builds it with wasm-pack).
 test-wasm:
@@ -39,11 +39,12 @@ eval: build
 bench: build
 	target/release/heatplan bench
 
-# Seven runs, about 3.5 hours here; run it again after an interruption and it resumes.
+# The shipped network's recipe: eight runs, about four hours here, into runs/recipe (ignored by git);
+# run it again after an interruption and it resumes.
 train: build
 	HEATPLAN=target/release/heatplan scripts/train-heat.sh
 
-# Web demo targets (issue 4). Other targets belong to the lead.
+# The page.
 PORT ?= 8080
 
 .PHONY: wasm demo test-browser pack site
@@ -68,8 +69,9 @@ site: wasm
 # Node tests of the wasm API's error paths, the page in Debian's chromium (playwright-core), the
 # npm tarball installed into a fresh Vite app, and the static folder of `make site`.
 # (pack and site run after the setup, which installs node and npm on a fresh machine.)
-test-browser: wasm
-	scripts/setup-web.sh --browser
-	scripts/pack.sh
-	scripts/site.sh
-	cd tests/browser && npm test
+test-browser:
+	scripts/timed.sh setup scripts/setup-web.sh --browser
+	scripts/timed.sh wasm scripts/build-web.sh
+	scripts/timed.sh pack scripts/pack.sh
+	scripts/timed.sh site scripts/site.sh
+	cd tests/browser && ../../scripts/timed.sh browser npm test
