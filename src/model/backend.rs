@@ -4,8 +4,11 @@
 //! code has no backend type parameter; this module decides which device it runs on:
 //!
 //! - default (`flex` feature): burn's pure-Rust Flex CPU backend (native and wasm32);
-//! - `ndarray` feature: burn's (deprecated) ndarray backend, same model code. If both features
-//!   are enabled, ndarray wins, so `--features ndarray` switches backends;
+//! - `ndarray` feature: burn's (deprecated) ndarray backend, same model code. With `flex` also
+//!   enabled (the default features plus `--features ndarray`) Flex stays the default device and
+//!   ndarray is there beside it ([`cpu_devices`]), so one build can compare the two; ndarray is
+//!   the default device only when Flex is not compiled in (`--no-default-features --features
+//!   ndarray`);
 //! - `wgpu` feature: burn's wgpu GPU backend (Vulkan, Metal, DirectX 12; the adapter is wgpu's
 //!   default choice, or `CUBECL_WGPU_DEFAULT_DEVICE`), for training a larger model on a GPU;
 //! - `cuda` feature: burn's CUDA backend on the default CUDA device (needs the CUDA driver at
@@ -22,15 +25,18 @@
 
 pub use burn::tensor::Device;
 
+#[cfg(not(any(feature = "flex", feature = "ndarray", feature = "cuda", feature = "wgpu")))]
+compile_error!("heatplan needs a backend: the flex feature (default), ndarray, wgpu or cuda");
+
 /// Name of the backend compiled in ("cuda", "wgpu", "ndarray" or "flex").
 pub const BACKEND_NAME: &str = if cfg!(feature = "cuda") {
     "cuda"
 } else if cfg!(feature = "wgpu") {
     "wgpu"
-} else if cfg!(feature = "ndarray") {
-    "ndarray"
-} else {
+} else if cfg!(feature = "flex") {
     "flex"
+} else {
+    "ndarray"
 };
 
 /// The inference device (no autodiff).
@@ -43,15 +49,28 @@ pub fn device() -> Device {
     {
         Device::wgpu(burn::tensor::DeviceKind::DefaultDevice)
     }
-    #[cfg(all(feature = "ndarray", not(any(feature = "cuda", feature = "wgpu"))))]
+    #[cfg(all(feature = "flex", not(any(feature = "cuda", feature = "wgpu"))))]
+    {
+        Device::flex()
+    }
+    #[cfg(all(feature = "ndarray", not(any(feature = "flex", feature = "cuda", feature = "wgpu"))))]
     {
         #[allow(deprecated)]
         Device::ndarray()
     }
-    #[cfg(not(any(feature = "ndarray", feature = "cuda", feature = "wgpu")))]
+}
+
+/// Every CPU backend compiled into this build, by name (Flex first when it is there).
+pub fn cpu_devices() -> Vec<(&'static str, Device)> {
+    let mut devices = Vec::new();
+    #[cfg(feature = "flex")]
+    devices.push(("flex", Device::flex()));
+    #[cfg(feature = "ndarray")]
     {
-        Device::flex()
+        #[allow(deprecated)]
+        devices.push(("ndarray", Device::ndarray()));
     }
+    devices
 }
 
 /// The training device: [`device`] with autodiff (native only).

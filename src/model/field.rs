@@ -54,7 +54,12 @@ impl LearnedField {
 
     /// Weights of a network trained on `target`, as burnpack bytes.
     pub fn from_bytes_for(bytes: &[u8], target: Target) -> Result<LearnedField, String> {
-        let device = backend::device();
+        LearnedField::from_bytes_on(bytes, target, backend::device())
+    }
+
+    /// Weights of a network trained on `target`, running on `device` (e.g. one of
+    /// [`backend::cpu_devices`], to compare backends in one process).
+    pub fn from_bytes_on(bytes: &[u8], target: Target, device: Device) -> Result<LearnedField, String> {
         Ok(LearnedField::new_for(weights::from_bytes_any(bytes, &device)?, device, target))
     }
 
