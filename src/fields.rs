@@ -129,38 +129,6 @@ pub fn exact_field_by_plain_loop(scene: &Scene) -> ScoreGrid {
     score::score_fields(&scene.map, &heat::reference::solve(&scene.map, &scene.goals))
 }
 
-/// What [`splice_exact`] takes from the exact field.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Splice {
-    /// The whole score of the chosen levels.
-    Score,
-    /// Only its direction, at the other field's magnitude (where the exact score is zero,
-    /// inside insulators and in components without a goal, the other field stays).
-    Direction,
-}
-
-/// `field` with the levels `levels` taken from `exact` ([`Splice`]): a diagnostic of which
-/// levels of a learned field cost its success (`heatplan eval --exact-levels`; the model card's
-/// "Session 13"). Levels outside 0..LEVELS are ignored.
-pub fn splice_exact(field: &ScoreGrid, exact: &ScoreGrid, levels: &[usize], what: Splice) -> ScoreGrid {
-    let mut out = field.clone();
-    for &l in levels.iter().filter(|&&l| l < LEVELS) {
-        let src = exact.level(l);
-        for (v, e) in out.level_mut(l).iter_mut().zip(src) {
-            match what {
-                Splice::Score => *v = *e,
-                Splice::Direction => {
-                    let (n, ne) = (v[0].hypot(v[1]), e[0].hypot(e[1]));
-                    if ne > 0.0 {
-                        *v = [e[0] / ne * n, e[1] / ne * n];
-                    }
-                }
-            }
-        }
-    }
-    out
-}
-
 /// The plain Gaussian field (no insulators): the analytic score of an equal-weight mixture of
 /// isotropic Gaussians of std sigma_i at the goals, evaluated at cell centres. This is the
 /// baseline kernel of the paper's "Gaussian diffusion".
