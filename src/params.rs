@@ -305,3 +305,23 @@ pub const BC_STEPS: usize = 200;
 /// e^-3 over the level. With the heat recipe's 0.0008 it is 0.04% and the particles barely
 /// move (`tests/baselines.rs` checks that 0.06 samples N(goal, sigma_1^2)).
 pub const LANGEVIN_EPS: f32 = 0.06;
+
+// ---------------------------------------------------------------------------------------------
+// Bounds of the command line's counts and files: a value past one is refused before any work,
+// with a message that names the limit.
+
+/// Largest work of one run: particles x iterations (the ten levels' iterations after the map's
+/// size scale, [`SamplerParams::for_scale`]). 100,000 particles x the paper's 1,000 iterations;
+/// a plan that keeps every path holds 8 bytes per particle-iteration, so this bounds its memory
+/// to under 1 GB.
+pub const MAX_PARTICLE_ITERS: usize = 100_000_000;
+/// Largest number of random episodes per setting of one evaluation (the paper's protocol runs
+/// 100; every episode's metrics are kept for the report).
+pub const MAX_EPISODES: usize = 100_000;
+/// Largest weight file read (the shipped files are about 1.1 MB, a full-precision checkpoint
+/// of the same network twice that): a larger file, or a device such as `/dev/zero`, is refused
+/// after reading one byte past this.
+pub const MAX_WEIGHTS_BYTES: usize = 64 * 1024 * 1024;
+/// Widest network (base width, the stem's channels) a weight file may hold: four times the
+/// shipped width of 16, sixteen times its parameters (about 8 M, 32 MB in f32).
+pub const MAX_NETWORK_WIDTH: usize = 64;

@@ -91,7 +91,7 @@ fn eval_runs_the_random_protocol() {
 }
 
 #[test]
-fn an_eval_report_names_the_network_and_the_diagnostics_applied_to_it() {
+fn an_eval_report_names_the_network() {
     let args = ["eval", "--json", "--episodes", "1", "--samples", "10", "--settings", "uni", "--field", "learned"];
     let network = |extra: &[&str]| {
         let r = heatplan(&[&args[..], extra].concat());
@@ -101,14 +101,12 @@ fn an_eval_report_names_the_network_and_the_diagnostics_applied_to_it() {
     let shipped = network(&[]);
     assert_eq!(shipped["weights"], serde_json::Value::Null);
     assert_eq!(shipped["goal_layer"], "under-walls", "the shipped network sees walls over its goal markers");
-    assert_eq!(shipped["exact_levels"], serde_json::Value::Null);
-    let probed =
-        network(&["--weights", "pretrained/heat-v1.bpk", "--exact-levels", "0,2", "--exact-direction-only", "--goal-layer", "under-walls"]);
-    assert_eq!(probed["weights"], "pretrained/heat-v1.bpk");
-    assert_eq!(probed["goal_layer"], "under-walls");
-    assert_eq!(probed["exact_levels"], serde_json::json!([0, 2]));
-    assert_eq!(probed["exact_direction_only"], true);
-    assert_eq!(network(&["--weights", "pretrained/heat-v1.bpk"])["goal_layer"], "on-top", "the older networks' files say nothing: on top");
+    assert_eq!(shipped["far_head"], true);
+    let given = network(&["--weights", "pretrained/heat.bpk"]);
+    assert_eq!(given["weights"], "pretrained/heat.bpk");
+    assert_eq!(given["goal_layer"], "under-walls");
+    let headless = network(&["--weights", "pretrained/heat.bpk", "--no-far-head"]);
+    assert_eq!(headless["far_head"], false);
 }
 
 #[test]
@@ -306,52 +304,19 @@ fn out_of_range_flags_are_refused_naming_the_flag() {
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--k2", "inf"], "--k2");
     expect_error(&["bench", "--runs", "0"], "--runs");
     expect_error(&["bench", "--weights", "no-such.bpk"], "--weights no-such.bpk");
-    // A recurrent stage's iterations: only for a network that has one.
-    expect_error(
-        &["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--recur-iters", "5"],
-        "--recur-iters: this network has no recurrent stage",
-    );
-    expect_error(&["plan", "examples/uni.json", "-o", &png, "--recur-iters", "5"], "--recur-iters: the exact field has no network");
-    expect_error(
-        &["eval", "examples/uni.json", "--field", "learned", "--weights", "pretrained/heat-recurrent.bpk", "--recur-iters", "0"],
-        "--recur-iters: must be at least 1",
-    );
-    expect_error(&["eval", "--table", "--episodes", "1", "--recur-iters", "5"], "--recur-iters");
-    // The reach stage's rounds likewise.
-    expect_error(
-        &["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--reach-iters", "5"],
-        "--reach-iters: this network has no reach stage",
-    );
-    expect_error(&["plan", "examples/uni.json", "-o", &png, "--reach-iters", "5"], "--reach-iters: the exact field has no network");
     // The U-net alone: only for a network with a far-field head.
+    let headless = edited_weights("headless.bpk", |t| (!t.name.starts_with("far.")).then_some(t));
     expect_error(
-        &[
-            "plan",
-            "examples/uni.json",
-            "-o",
-            &png,
-            "--field",
-            "learned",
-            "--weights",
-            "checkpoints/heat-under-walls-direction-close-long/final.bpk",
-            "--no-far-head",
-        ],
+        &["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--weights", &headless, "--no-far-head"],
         "--no-far-head: this network has no far-field head",
     );
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--no-far-head"], "--no-far-head: the exact field has no network");
     expect_error(&["eval", "--table", "--episodes", "1", "--no-far-head"], "--no-far-head");
-    // The levels of a learned field from the exact one: levels that exist, of a learned field.
-    expect_error(
-        &["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--exact-levels", "0,10"],
-        "--exact-levels: level 10 does not exist",
-    );
-    expect_error(&["plan", "examples/uni.json", "-o", &png, "--exact-levels", "0"], "--exact-levels: the exact field is not a learned one");
-    expect_error(
-        &["eval", "examples/uni.json", "--field", "learned", "--exact-direction-only"],
-        "--exact-direction-only: needs --exact-levels",
-    );
-    expect_error(&["eval", "--table", "--episodes", "1", "--exact-levels", "0"], "--exact-levels");
-    expect_error(&["plan", "examples/uni.json", "-o", &png, "--goal-layer", "under-walls"], "--goal-layer: the exact field has no network");
+    // The diagnostics of the learned field's experiments are not flags of plan and eval.
+    for flag in ["--exact-levels", "--exact-direction-only", "--goal-layer", "--recur-iters", "--reach-iters"] {
+        expect_error(&["plan", "examples/uni.json", "-o", &png, "--field", "learned", flag, "0"], &format!("unexpected argument '{flag}'"));
+        expect_error(&["eval", "examples/uni.json", "--field", "learned", flag, "0"], &format!("unexpected argument '{flag}'"));
+    }
 }
 
 #[test]
@@ -448,4 +413,278 @@ fn a_closed_stdout_ends_the_process_without_a_panic() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "status {:?}: {stderr}", out.status);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Weights checked before use, every count bounded, output files checked before the run and
+// written whole or not at all
+
+/// `pretrained/heat.bpk` with its tensors passed through `edit` (None drops one) and its
+/// metadata kept, written to a temporary file.
+fn edited_weights(name: &str, edit: impl Fn(burn_pack::Tensor) -> Option<burn_pack::Tensor>) -> String {
+    let bytes = std::fs::read("pretrained/heat.bpk").unwrap();
+    let reader = burn_pack::Reader::from_bytes(burn_pack::Bytes::from_bytes_vec(bytes)).unwrap();
+    let metadata = reader.metadata().clone();
+    let tensors: Vec<burn_pack::Tensor> = reader.into_tensors().unwrap().into_iter().filter_map(edit).collect();
+    let mut writer = burn_pack::Writer::new(tensors);
+    for (k, v) in &metadata {
+        writer = writer.with_metadata(k, v);
+    }
+    let path = tmp(name);
+    std::fs::write(&path, &writer.into_bytes().unwrap()[..]).unwrap();
+    path
+}
+
+/// `pretrained/heat.bpk` with one byte string of its metadata replaced by another of the same
+/// length.
+fn patched_weights(name: &str, from: &[u8], to: &[u8]) -> String {
+    let mut bytes = std::fs::read("pretrained/heat.bpk").unwrap();
+    let at = bytes.windows(from.len()).position(|w| w == from).expect("the metadata holds the key");
+    bytes[at..at + to.len()].copy_from_slice(to);
+    let path = tmp(name);
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+#[test]
+fn a_baseline_weight_file_is_refused_as_another_field() {
+    let png = tmp("kind.png");
+    let plan = |field: &str, weights: &str| {
+        let args = ["plan", "examples/uni.json", "-o", &png, "--particles", "10", "--field", field, "--weights", weights];
+        args.map(String::from).to_vec()
+    };
+    let refused = |field: &str, weights: &str, needle: &str| {
+        let args = plan(field, weights);
+        expect_error(&args.iter().map(String::as_str).collect::<Vec<_>>(), needle);
+    };
+    refused(
+        "learned",
+        "pretrained/bc.bpk",
+        "the weights of the behaviour-cloning baseline's policy (bc.bpk), not of the heat kernel's score field",
+    );
+    refused(
+        "learned",
+        "pretrained/gaussian.bpk",
+        "the weights of the Gaussian-diffusion baseline's field (gaussian.bpk), not of the heat kernel's",
+    );
+    refused("learned-gaussian", "pretrained/heat.bpk", "the weights of the heat kernel's score field (heat.bpk), not of the Gaussian");
+    expect_error(&["eval", "examples/uni.json", "--field", "learned", "--weights", "pretrained/bc.bpk"], "behaviour-cloning");
+    // Each file is accepted as its own field.
+    for (field, weights) in [("learned", "pretrained/heat.bpk"), ("learned-gaussian", "pretrained/gaussian.bpk")] {
+        let args = plan(field, weights);
+        let r = heatplan(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(r.status.success(), "{field} {weights}: {}", String::from_utf8_lossy(&r.stderr));
+    }
+    // The table's weight directory: a BC file under the heat field's name is refused before the run.
+    let dir = tmp("kind-weights");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, from) in [("heat.bpk", "bc.bpk"), ("gaussian.bpk", "gaussian.bpk"), ("bc.bpk", "bc.bpk")] {
+        std::fs::copy(format!("pretrained/{from}"), format!("{dir}/{name}")).unwrap();
+    }
+    let out = tmp("kind-table");
+    expect_error(&["eval", "--table", "--episodes", "1", "--samples", "5", "--weights-dir", &dir, "--out", &out], "behaviour-cloning");
+    assert!(!std::path::Path::new(&out).join("results.md").exists(), "nothing is written");
+}
+
+#[test]
+fn weights_that_do_not_fit_the_network_are_exit_2_not_a_panic() {
+    let png = tmp("fit.png");
+    let run = |weights: &str, needle: &str| {
+        expect_error(&["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--weights", weights], needle);
+        expect_error(&["eval", "examples/uni.json", "--field", "learned", "--weights", weights], needle);
+    };
+    // A GroupNorm group count that does not divide the width 16, and one that is no count.
+    run(&patched_weights("groups-5.bpk", b"fgroupsa8", b"fgroupsa5"), "groups = 5, which does not divide the network's width 16");
+    run(&patched_weights("groups-0.bpk", b"fgroupsa8", b"fgroupsa0"), "groups = \"0\", not a positive count");
+    // A tensor of another shape than the network's.
+    let shape = edited_weights("shape.bpk", |t| {
+        if t.name != "enc0.conv1.weight" {
+            return Some(t);
+        }
+        let (name, dtype, _, id, bytes) = t.into_parts().unwrap();
+        Some(burn_pack::Tensor::new(name, dtype, vec![16, 16, 1, 1], id, burn_pack::Bytes::from_bytes_vec(bytes[..16 * 16 * 2].to_vec())))
+    });
+    run(&shape, "cannot load the weights");
+    // A missing tensor, a truncated file, and a file that is not weights at all.
+    run(&edited_weights("missing.bpk", |t| (t.name != "out_conv.bias").then_some(t)), "missing");
+    let bytes = std::fs::read("pretrained/heat.bpk").unwrap();
+    let half = tmp("half.bpk");
+    std::fs::write(&half, &bytes[..bytes.len() / 2]).unwrap();
+    run(&half, "cannot read the weights");
+    run("examples/uni.json", "cannot read the weights");
+}
+
+#[cfg(unix)]
+#[test]
+fn weights_from_an_endless_file_fail_fast() {
+    let t = std::time::Instant::now();
+    expect_error(
+        &["plan", "examples/uni.json", "-o", &tmp("zero.png"), "--field", "learned", "--weights", "/dev/zero"],
+        "--weights /dev/zero: larger than 67108864 bytes (params::MAX_WEIGHTS_BYTES)",
+    );
+    assert!(t.elapsed().as_secs_f64() < 5.0, "took {:?}", t.elapsed());
+    expect_error(&["bench", "--runs", "1", "--weights", "/dev/zero"], "params::MAX_WEIGHTS_BYTES");
+}
+
+#[test]
+fn the_work_of_a_run_is_bounded_before_it_starts() {
+    let png = tmp("work.png");
+    let t = std::time::Instant::now();
+    expect_error(
+        &["plan", "examples/uni.json", "-o", &png, "--particles", "100000", "--iters-per-level", "10000"],
+        "--particles 100000 x 100000 iterations = 10000000000 particle-iterations; at most 100000000 (params::MAX_PARTICLE_ITERS)",
+    );
+    expect_error(&["eval", "examples/uni.json", "--samples", "100000", "--iters-per-level", "1000"], "params::MAX_PARTICLE_ITERS");
+    expect_error(
+        &["eval", "--episodes", "1", "--samples", "100000", "--iters-per-level", "1000"],
+        "--settings uni,multi,unreachable: --samples 100000",
+    );
+    expect_error(&["eval", "--episodes", "100001"], "--episodes: must be in 1..=100000 (params::MAX_EPISODES)");
+    // On a 512 x 512 map the iterations per level grow 8 times with the size: the cap holds after that.
+    let big = scenario_file("big.json", br#"{"version": 2, "name": "big", "size": 512, "obstacles": [], "goals": [[100, 100]]}"#);
+    expect_error(
+        &["plan", &big, "-o", &png, "--iters-per-level", "2000"],
+        "--iters-per-level 2000 runs 16000 iterations per level on this 512 x 512 map (8.00 x for its size); at most 10000",
+    );
+    expect_error(&["eval", &big, "--samples", "20000"], "--samples 20000 x 8000 iterations");
+    assert!(t.elapsed().as_secs_f64() < 10.0, "the refusals took {:?}", t.elapsed());
+    // Just under the bounds, a run goes ahead.
+    let r = heatplan(&["plan", "examples/uni.json", "-o", &png, "--particles", "10", "--iters-per-level", "10000", "--json"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+}
+
+#[test]
+fn negative_values_are_refused_naming_the_flag() {
+    let png = tmp("neg.png");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["plan", "examples/uni.json", "-o", &png, "--particles", "-1"], "--particles"),
+        (vec!["plan", "examples/uni.json", "-o", &png, "--seed", "-1"], "--seed"),
+        (vec!["plan", "examples/uni.json", "-o", &png, "--radius", "-2"], "--radius"),
+        (vec!["plan", "examples/uni.json", "-o", &png, "--iters-per-level", "-5"], "--iters-per-level"),
+        (vec!["eval", "--episodes", "-1"], "--episodes"),
+        (vec!["eval", "--samples", "-10"], "--samples"),
+        (vec!["eval", "--table", "--picture-episode", "-1"], "--picture-episode"),
+        (vec!["render", "examples/uni.json", "-o", &png, "--scale", "-2"], "--scale"),
+    ];
+    for (args, flag) in cases {
+        let r = heatplan(&args);
+        let err = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(&format!("invalid value '-")) && err.contains(flag) && err.contains("must not be negative"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("unexpected argument"), "{args:?}: {err}");
+    }
+    // Real-valued flags take the negative value and their range check names them.
+    for (flag, value) in [("--eps", "-1"), ("--drift-clip", "-1"), ("--wall-push", "-0.5"), ("--wall-margin", "-3")] {
+        expect_error(&["plan", "examples/uni.json", "-o", &png, flag, value], &format!("{flag}: "));
+    }
+    expect_error(&["plan", "examples/uni.json", "-o", &png, "--particles", "1.5"], "not a whole number");
+}
+
+#[cfg(unix)]
+#[test]
+fn outputs_are_checked_before_the_run() {
+    let dir = tmp("outputs");
+    std::fs::create_dir_all(&dir).unwrap();
+    // A link as the picture: refused, and the file it points to is untouched.
+    let target = format!("{dir}/target.png");
+    std::fs::write(&target, b"keep").unwrap();
+    let link = format!("{dir}/link.png");
+    let _ = std::fs::remove_file(&link);
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    expect_error(&["plan", "examples/uni.json", "-o", &link], "-o: ");
+    expect_error(&["render", "examples/uni.json", "-o", &link], "symbolic link");
+    assert_eq!(std::fs::read(&target).unwrap(), b"keep");
+    // The scenario itself (a JSON file named .png) as the output.
+    let scene = format!("{dir}/scene.png");
+    std::fs::copy("examples/uni.json", &scene).unwrap();
+    expect_error(&["plan", &scene, "-o", &scene], "is also an input of this run");
+    expect_error(&["render", &scene, "-o", &scene], "is also an input of this run");
+    assert_eq!(std::fs::read(&scene).unwrap(), std::fs::read("examples/uni.json").unwrap());
+    // A picture format the build does not write, and a missing directory, before any work.
+    expect_error(&["plan", "examples/uni.json", "-o", &format!("{dir}/plan.txt")], "not a picture file");
+    expect_error(&["plan", "examples/uni.json", "-o", &format!("{dir}/no-such-dir/plan.png")], "no-such-dir");
+    // An exported episode's file that is a link: refused before the first episode runs.
+    let export = format!("{dir}/export");
+    std::fs::create_dir_all(&export).unwrap();
+    let episode_link = format!("{export}/multi-001.json");
+    let _ = std::fs::remove_file(&episode_link);
+    std::os::unix::fs::symlink(&target, &episode_link).unwrap();
+    expect_error(&["eval", "--episodes", "2", "--samples", "5", "--export-episodes", &export], "--export-episodes: ");
+    assert!(!std::path::Path::new(&format!("{export}/uni-000.json")).exists(), "no episode ran");
+    // The table's report file as a link.
+    let report = format!("{dir}/report");
+    std::fs::create_dir_all(&report).unwrap();
+    let results = format!("{report}/results.md");
+    let _ = std::fs::remove_file(&results);
+    std::os::unix::fs::symlink(&target, &results).unwrap();
+    expect_error(&["eval", "--table", "--episodes", "1", "--samples", "5", "--methods", "bc", "--out", &report], "--out: ");
+    assert_eq!(std::fs::read(&target).unwrap(), b"keep");
+}
+
+/// Run heatplan with a file-size limit of `bytes` (a write past it fails with EFBIG).
+#[cfg(unix)]
+fn heatplan_with_file_limit(args: &[&str], bytes: u64) -> std::process::Output {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_heatplan"));
+    cmd.args(args).current_dir(env!("CARGO_MANIFEST_DIR"));
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        cmd.pre_exec(move || {
+            let limit = libc::rlimit { rlim_cur: bytes as libc::rlim_t, rlim_max: bytes as libc::rlim_t };
+            libc::setrlimit(libc::RLIMIT_FSIZE, &limit);
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            Ok(())
+        });
+    }
+    cmd.output().expect("run heatplan")
+}
+
+#[cfg(unix)]
+#[test]
+fn a_failed_write_leaves_the_old_file() {
+    let dir = tmp("failed-write");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let entries = || {
+        let mut v: Vec<String> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        v.sort();
+        v
+    };
+    let png = format!("{dir}/plan.png");
+    std::fs::write(&png, b"the old picture").unwrap();
+    let r = heatplan_with_file_limit(&["plan", "examples/uni.json", "-o", &png, "--particles", "10"], 1000);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot write") && !err.contains("panicked"), "{err}");
+    assert_eq!(std::fs::read(&png).unwrap(), b"the old picture");
+    assert_eq!(entries(), vec!["plan.png"], "no temporary file is left");
+    // An exported episode likewise.
+    let export = format!("{dir}/export");
+    std::fs::create_dir_all(&export).unwrap();
+    let old = format!("{export}/uni-000.json");
+    std::fs::write(&old, b"{}").unwrap();
+    let r =
+        heatplan_with_file_limit(&["eval", "--episodes", "1", "--samples", "5", "--settings", "uni", "--export-episodes", &export], 1000);
+    assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(std::fs::read(&old).unwrap(), b"{}");
+    // Without the limit the same runs write their files.
+    let r = heatplan(&["plan", "examples/uni.json", "-o", &png, "--particles", "10"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(image::open(&png).is_ok());
+}
+
+#[test]
+fn a_scenario_name_is_printed_with_its_control_characters_escaped() {
+    let path = scenario_file(
+        "escape.json",
+        br#"{"name": "red\u001b[31m\u0007bell", "size": 64, "obstacles": [], "goals": [[30, 30]], "particles": 10}"#,
+    );
+    let r = heatplan(&["plan", &path, "-o", &tmp("escape.png")]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let out = String::from_utf8_lossy(&r.stdout);
+    assert!(out.contains(r"scenario      red\u{1b}[31m\u{7}bell"), "{out}");
+    assert!(!out.contains('\u{1b}') && !out.contains('\u{7}'), "{out}");
 }

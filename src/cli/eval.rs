@@ -5,7 +5,12 @@ use heatplan::fields::FieldKind;
 use heatplan::metrics::RunMetrics;
 use serde::Serialize;
 
-use super::{check_count, load_scenario_with, progress, refuse_unused, NetworkArgs, SamplerArgs};
+use std::path::{Path, PathBuf};
+
+use heatplan::map::Grid;
+use heatplan::params::MAX_EPISODES;
+
+use super::{check_count, check_output, check_run_size, load_scenario_with, progress, refuse_unused, whole, NetworkArgs, SamplerArgs};
 
 #[derive(clap::Args)]
 pub struct EvalArgs {
@@ -18,15 +23,16 @@ pub struct EvalArgs {
     pub field: Option<FieldKind>,
     #[command(flatten)]
     pub network: NetworkArgs,
-    /// Random episodes per setting (default 100).
-    #[arg(long)]
+    /// Random episodes per setting (default 100; at most 100000).
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub episodes: Option<usize>,
-    /// Particles per episode (default 100; for files, the file's `particles`; at most 100000).
-    #[arg(long)]
+    /// Particles per episode (default 100; for files, the file's `particles`; at most 100000,
+    /// and particles x iterations at most 10^8).
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub samples: Option<usize>,
     /// Base seed of the random episodes (default 2023, the benchmark seed; training never
     /// uses it).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = whole::<u64>)]
     pub seed: Option<u64>,
     /// Settings to run: comma-separated from uni, multi, unreachable, rich and the map
     /// families maze, maze-loops, rooms, serpentine, spiral, corridor, strokes, clutter, sealed
@@ -38,12 +44,12 @@ pub struct EvalArgs {
     #[arg(long)]
     pub families: bool,
     /// Also write every random episode as a scenario file into this directory (to open in the
-    /// page or plan with `heatplan plan`).
+    /// page or plan with `heatplan plan`; each file is written whole or not at all).
     #[arg(long, value_name = "DIR")]
-    pub export_episodes: Option<std::path::PathBuf>,
+    pub export_episodes: Option<PathBuf>,
     /// With scenario files: the robot radius in cells, instead of each file's (0..=8; 1 is
     /// the paper's).
-    #[arg(long, value_name = "R")]
+    #[arg(long, value_name = "R", allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub radius: Option<usize>,
     /// Print one JSON object to stdout.
     #[arg(long)]
@@ -59,13 +65,13 @@ pub struct EvalArgs {
     pub methods: Vec<heatplan::table::Method>,
     /// With --table: the report directory (default docs).
     #[arg(long)]
-    pub out: Option<std::path::PathBuf>,
+    pub out: Option<PathBuf>,
     /// With --table: read heat.bpk, gaussian.bpk and bc.bpk from this directory instead of
     /// the embedded weights.
     #[arg(long)]
-    pub weights_dir: Option<std::path::PathBuf>,
+    pub weights_dir: Option<PathBuf>,
     /// With --table: the episode drawn for the plan pictures (default 0).
-    #[arg(long)]
+    #[arg(long, value_name = "E", allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub picture_episode: Option<usize>,
     #[command(flatten)]
     pub sampler: SamplerArgs,
@@ -151,6 +157,9 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
         ];
         refuse_unused("with scenario files (each file has its own seed)", &random_only)?;
         let loaded: Vec<_> = a.scenarios.iter().map(|p| load_scenario_with(p, a.radius).map(|l| (p, l))).collect::<Result<_, _>>()?;
+        for (path, (sc, scene)) in &loaded {
+            check_run_size(path, "--samples", a.samples.unwrap_or(sc.particles()), &params, scene.map.grid())?;
+        }
         let pb = progress(loaded.len() as u64, "scenarios");
         let mut runs = Vec::new();
         for (path, (sc, scene)) in &loaded {
@@ -172,8 +181,9 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
             let given = suites.clone();
             suites.extend(Suite::families().into_iter().filter(|s| !given.contains(s)));
         }
+        check_run_size(&format!("--settings {}", names(&suites)), "--samples", samples, &params, Grid::PAPER)?;
         if let Some(dir) = &a.export_episodes {
-            std::fs::create_dir_all(dir).map_err(|e| format!("--export-episodes {}: {e}", dir.display()))?;
+            check_exports(dir, &suites, episodes)?;
         }
         for &suite in &suites {
             let pb = progress(episodes as u64, suite.name());
@@ -182,8 +192,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
                 let ep = episode(suite, seed, e);
                 if let Some(dir) = &a.export_episodes {
                     let sc = heatplan::scenario::Scenario::from_scene(&ep.name, &ep.scene, samples, ep.seed);
-                    let path = dir.join(format!("{}.json", ep.name));
-                    std::fs::write(&path, sc.to_json()).map_err(|e| format!("{}: {e}", path.display()))?;
+                    heatplan::files::write_atomic(&export_path(dir, &ep.name), sc.to_json().as_bytes())?;
                 }
                 let field = source.fields(&ep.scene, ep.seed);
                 let m = run_scene(&ep.scene, &field, samples, params, ep.seed).map_err(|e| format!("{}: {e}", ep.name))?;
@@ -249,9 +258,33 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
 /// --episodes, checked (default 100).
 fn episodes(a: &EvalArgs) -> Result<usize, String> {
     match a.episodes.unwrap_or(EPISODES) {
-        0 => Err("--episodes: must be at least 1".into()),
-        n => Ok(n),
+        n if (1..=MAX_EPISODES).contains(&n) => Ok(n),
+        n => Err(format!("--episodes: must be in 1..={MAX_EPISODES} (params::MAX_EPISODES), got {n}")),
     }
+}
+
+/// The settings' names, comma-separated.
+fn names(suites: &[Suite]) -> String {
+    suites.iter().map(|s| s.name()).collect::<Vec<_>>().join(",")
+}
+
+/// The file of an exported episode.
+fn export_path(dir: &Path, name: &str) -> PathBuf {
+    dir.join(format!("{name}.json"))
+}
+
+/// The directory of `--export-episodes` (created) and every file the run will write into it,
+/// checked before the run: an existing file there must be a regular file, not a link or a
+/// device.
+fn check_exports(dir: &Path, suites: &[Suite], episodes: usize) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("--export-episodes {}: {e}", dir.display()))?;
+    for suite in suites {
+        for e in 0..episodes {
+            // The name of `heatplan::eval::episode(suite, seed, e)`.
+            check_output("--export-episodes", &export_path(dir, &format!("{}-{e:03}", suite.name())), &[])?;
+        }
+    }
+    Ok(())
 }
 
 /// --settings (default the paper's three).

@@ -10,9 +10,11 @@ pub mod render;
 pub mod table;
 pub mod train;
 
+use std::path::{Path, PathBuf};
+
 use heatplan::fields::{analytic_field, FieldKind};
-use heatplan::map::Scene;
-use heatplan::params::{OnCollision, SamplerParams, MAX_PARTICLES};
+use heatplan::map::{Grid, Scene};
+use heatplan::params::{OnCollision, SamplerParams, Scale, MAX_ITERS_PER_LEVEL, MAX_PARTICLES, MAX_PARTICLE_ITERS};
 use heatplan::scenario::{self, Scenario, MAX_SCENARIO_BYTES};
 use heatplan::score::ScoreGrid;
 
@@ -23,18 +25,18 @@ pub struct SamplerArgs {
     #[arg(long, default_value = "stop")]
     pub on_collision: OnCollision,
     /// Robustness option: clip each iteration's drift to this many px (default: no clip).
-    #[arg(long, value_name = "PX")]
+    #[arg(long, value_name = "PX", allow_negative_numbers = true)]
     pub drift_clip: Option<f32>,
     /// Robustness option: clip each axis of the drift (x and y) to the drift clip instead of its
     /// length, for mazes and corridors along the axes (needs a drift clip, e.g. --robust).
     #[arg(long)]
     pub drift_clip_per_axis: bool,
     /// Robustness option: refuse moves that end closer than PX to an obstacle while closing in.
-    #[arg(long, value_name = "PX")]
+    #[arg(long, value_name = "PX", allow_negative_numbers = true)]
     pub wall_margin: Option<f32>,
     /// Robustness option: push of this strength out of the insulating rim (a wall and frame
     /// treatment; default: none, the score is zero there as in the paper).
-    #[arg(long, value_name = "STRENGTH")]
+    #[arg(long, value_name = "STRENGTH", allow_negative_numbers = true)]
     pub wall_push: Option<f32>,
     /// This project's robust recipe: --drift-clip 1 --wall-push 1 --k2 0.6 (explicit flags win).
     #[arg(long)]
@@ -48,16 +50,17 @@ pub struct SamplerArgs {
     #[arg(long, value_name = "BOOL", num_args = 0..=1, default_missing_value = "true")]
     pub final_denoise: Option<bool>,
     /// Step size eps (default 0.0008, the paper's; 0.06 with --langevin).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub eps: Option<f32>,
     /// Drift exponent k1 (default 0.6, the paper's; 1 with --langevin).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub k1: Option<f32>,
     /// Noise exponent k2 (default 0.4, the paper's; 0.6 with --robust, 0 with --langevin).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub k2: Option<f32>,
-    /// Iterations per level (default 100, the paper's; at most 10000).
-    #[arg(long)]
+    /// Iterations per level (default 100, the paper's; at most 10000, on a map larger than
+    /// 64 x 64 after its size scale).
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = whole::<usize>)]
     pub iters_per_level: Option<usize>,
     /// Undo steps that leave |x|, |y| <= BOUND (normalised units, in (0, 1]; default 0.99).
     #[arg(long, allow_negative_numbers = true)]
@@ -137,6 +140,81 @@ pub fn check_count(flag: &str, n: usize) -> Result<usize, String> {
     }
 }
 
+/// The value parser of a whole-number flag: a negative, fractional or oversized value is
+/// refused with a message that clap prints after the flag's name (`invalid value '-1' for
+/// '--particles <N>': must not be negative ...`). Give the flag `allow_negative_numbers` too, so
+/// that `-1` reaches this parser instead of being read as a flag.
+pub fn whole<T: std::str::FromStr>(s: &str) -> Result<T, String> {
+    let t = s.trim();
+    if t.starts_with('-') {
+        return Err("must not be negative (a whole number: 0, 1, 2, ...)".into());
+    }
+    t.parse::<T>().map_err(|_| {
+        if !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit()) {
+            "too large".to_string()
+        } else {
+            "not a whole number (0, 1, 2, ...)".to_string()
+        }
+    })
+}
+
+/// The work of one run, bounded before it starts: the iterations per level on a map of `grid`
+/// (a map larger than the paper's runs more, [`SamplerParams::for_scale`]) at most
+/// [`MAX_ITERS_PER_LEVEL`], and `particles` x its iterations at most [`MAX_PARTICLE_ITERS`].
+/// `what` names the run (a file, a setting) and `flag` the particle count's flag.
+pub fn check_run_size(what: &str, flag: &str, particles: usize, params: &SamplerParams, grid: Grid) -> Result<(), String> {
+    let scale = Scale::of(grid.width, grid.height);
+    let run = params.for_scale(scale);
+    if run.iters_per_level > MAX_ITERS_PER_LEVEL {
+        return Err(format!(
+            "{what}: --iters-per-level {} runs {} iterations per level on this {grid} map ({:.2} x for its size); at most {MAX_ITERS_PER_LEVEL} (params::MAX_ITERS_PER_LEVEL)",
+            params.iters_per_level, run.iters_per_level, scale.s
+        ));
+    }
+    let work = particles.saturating_mul(run.total_iters());
+    if work > MAX_PARTICLE_ITERS {
+        return Err(format!(
+            "{what}: {flag} {particles} x {} iterations = {work} particle-iterations; at most {MAX_PARTICLE_ITERS} (params::MAX_PARTICLE_ITERS): give fewer {flag} or --iters-per-level",
+            run.total_iters()
+        ));
+    }
+    Ok(())
+}
+
+/// `s` with its control characters (C0, DEL and C1) escaped as `\u{1b}`, so that text read
+/// from a file (a scenario's name) cannot move the cursor or recolour the terminal.
+pub fn escape_controls(s: &str) -> String {
+    s.chars().map(|c| if c.is_control() { c.escape_unicode().to_string() } else { c.to_string() }).collect()
+}
+
+/// An output path of this run, checked before the run ([`heatplan::files::check_output`]: not
+/// a link, a device, a directory or one of `inputs`); an error names the flag.
+pub fn check_output(flag: &str, path: &Path, inputs: &[&Path]) -> Result<(), String> {
+    heatplan::files::check_output(path, inputs).map_err(|e| format!("{flag}: {}", escape_controls(&e)))
+}
+
+/// The picture format of an output path (by its extension), checked before the run.
+pub fn image_format(flag: &str, path: &Path) -> Result<image::ImageFormat, String> {
+    match image::ImageFormat::from_path(path) {
+        Ok(f) if f.writing_enabled() => Ok(f),
+        _ => Err(format!("{flag} {}: not a picture file heatplan writes (give a .png)", escape_controls(&path.display().to_string()))),
+    }
+}
+
+/// An output picture ([`check_output`] and [`image_format`]), checked before the run.
+pub fn check_picture(flag: &str, path: &Path, inputs: &[&Path]) -> Result<image::ImageFormat, String> {
+    let format = image_format(flag, path)?;
+    check_output(flag, path, inputs)?;
+    Ok(format)
+}
+
+/// Write a picture whole or not at all ([`heatplan::files::write_atomic`]).
+pub fn write_picture(path: &Path, img: &image::RgbImage, format: image::ImageFormat) -> Result<(), String> {
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut bytes, format).map_err(|e| format!("{}: cannot encode the picture: {e}", path.display()))?;
+    heatplan::files::write_atomic(path, bytes.get_ref())
+}
+
 /// Refuse flags that the chosen mode does not read: `given` lists (flag, was it given).
 pub fn refuse_unused(mode: &str, given: &[(&str, bool)]) -> Result<(), String> {
     let unused: Vec<&str> = given.iter().filter(|g| g.1).map(|g| g.0).collect();
@@ -173,9 +251,9 @@ pub fn load_scenario_with(path: &str, radius: Option<usize>) -> Result<(Scenario
             Ok(scenario::Loaded { scenario: sc, scene, warnings })
         }),
     }
-    .map_err(|e| format!("{path}: {e}"))?;
+    .map_err(|e| format!("{path}: {}", escape_controls(&e.to_string())))?;
     for w in &loaded.warnings {
-        eprintln!("warning: {path}: {w}");
+        eprintln!("warning: {path}: {}", escape_controls(w));
     }
     Ok((loaded.scenario, loaded.scene))
 }
@@ -189,64 +267,36 @@ pub fn check_radius(r: usize) -> Result<usize, String> {
     }
 }
 
-/// The network of a `--weights` file, trained on `target`; an error names the file.
-pub fn network_file(path: &std::path::Path, target: heatplan::model::Target) -> Result<heatplan::model::LearnedField, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("--weights {}: {e}", path.display()))?;
-    heatplan::model::LearnedField::from_bytes_for(&bytes, target).map_err(|e| format!("--weights {}: {e}", path.display()))
+/// The network of a `--weights` file, trained on `target`: the file is read up to
+/// [`heatplan::params::MAX_WEIGHTS_BYTES`] and checked against the network (its shapes, its
+/// metadata and the field it was trained on) before use; an error names the file.
+pub fn network_file(path: &Path, target: heatplan::model::Target) -> Result<heatplan::model::LearnedField, String> {
+    let shown = format!("--weights {}", escape_controls(&path.display().to_string()));
+    let bytes = heatplan::model::weights::read_file(path).map_err(|e| format!("{shown}: {e}"))?;
+    heatplan::model::LearnedField::from_bytes_for(&bytes, target).map_err(|e| format!("{shown}: {e}"))
 }
 
-/// Which network a learned field runs, and the diagnostics of it (`plan` and `eval`).
+/// Which network a learned field runs (`plan` and `eval`).
 #[derive(clap::Args)]
 pub struct NetworkArgs {
     /// Weights of the learned field (default: the embedded `pretrained/` weights).
     #[arg(long, value_name = "FILE.bpk")]
-    pub weights: Option<std::path::PathBuf>,
-    /// Iterations of a recurrent network's stage (default: the count it was trained for, which
-    /// its file records).
-    #[arg(long, value_name = "N")]
-    pub recur_iters: Option<usize>,
-    /// Rounds of a network's reach stage (default: the count it was trained with, which its
-    /// file records).
-    #[arg(long, value_name = "N")]
-    pub reach_iters: Option<usize>,
+    pub weights: Option<PathBuf>,
     /// Run the network without its far-field head (`model::far`): the U-net's own fields
     /// everywhere, far from the goals too.
     #[arg(long)]
     pub no_far_head: bool,
-    /// A diagnostic of a learned field: these levels (0 = the narrowest, comma-separated) from
-    /// the exact field instead.
-    #[arg(long, value_delimiter = ',', value_name = "L,...")]
-    pub exact_levels: Option<Vec<usize>>,
-    /// With --exact-levels: take only the exact score's direction, at the learned magnitude.
-    #[arg(long)]
-    pub exact_direction_only: bool,
-    /// A diagnostic of a learned field: show the network its images with the goal markers on
-    /// this layer (on-top or under-walls) instead of the one it was trained on.
-    #[arg(long)]
-    pub goal_layer: Option<heatplan::render::GoalLayer>,
 }
 
 impl NetworkArgs {
     /// The field source of `kind` with these options.
     pub fn source(&self, kind: FieldKind) -> Result<FieldSource, String> {
-        FieldSource::with_weights(kind, self.weights.as_deref(), self.recur_iters)?
-            .with_reach_iters(self.reach_iters)?
-            .without_far_head(self.no_far_head)?
-            .with_exact_levels(self.exact_levels.as_deref(), self.exact_direction_only)?
-            .with_goal_layer(self.goal_layer)
+        FieldSource::with_weights(kind, self.weights.as_deref())?.without_far_head(self.no_far_head)
     }
 
     /// The flags given (for a mode that reads none of them).
     pub fn given(&self) -> Vec<(&'static str, bool)> {
-        vec![
-            ("--weights", self.weights.is_some()),
-            ("--recur-iters", self.recur_iters.is_some()),
-            ("--reach-iters", self.reach_iters.is_some()),
-            ("--no-far-head", self.no_far_head),
-            ("--exact-levels", self.exact_levels.is_some()),
-            ("--exact-direction-only", self.exact_direction_only),
-            ("--goal-layer", self.goal_layer.is_some()),
-        ]
+        vec![("--weights", self.weights.is_some()), ("--no-far-head", self.no_far_head)]
     }
 }
 
@@ -254,43 +304,21 @@ impl NetworkArgs {
 pub struct FieldSource {
     kind: FieldKind,
     learned: Option<heatplan::model::LearnedField>,
-    /// Levels the exact field replaces (`--exact-levels`), and what of it.
-    splice: Option<(Vec<usize>, heatplan::fields::Splice)>,
     /// The resampling note was printed.
     told: std::cell::Cell<bool>,
 }
 
 impl FieldSource {
     /// A learned field from a weight file instead of the embedded weights (an error for the
-    /// analytic fields, which have none), its recurrent stage run `recur_iters` times if given
-    /// (an error for a network without one).
-    pub fn with_weights(kind: FieldKind, weights: Option<&std::path::Path>, recur_iters: Option<usize>) -> Result<FieldSource, String> {
+    /// analytic fields, which have none).
+    pub fn with_weights(kind: FieldKind, weights: Option<&Path>) -> Result<FieldSource, String> {
         let learned = match (kind.network(), weights) {
             (None, Some(_)) => return Err(format!("--weights: the {} field has no weights (use a learned field)", kind.name())),
             (None, None) => None,
             (Some(t), None) => Some(heatplan::model::LearnedField::pretrained_for(t).map_err(|e| format!("{} field: {e}", kind.name()))?),
             (Some(t), Some(path)) => Some(network_file(path, t)?),
         };
-        let learned = match (learned, recur_iters) {
-            (learned, None) => learned,
-            (_, Some(0)) => return Err("--recur-iters: must be at least 1".into()),
-            (Some(net), Some(n)) if net.model().config().recur_width > 0 => Some(net.with_recur_iters(n)),
-            (Some(_), Some(_)) => return Err("--recur-iters: this network has no recurrent stage".into()),
-            (None, Some(_)) => return Err(format!("--recur-iters: the {} field has no network", kind.name())),
-        };
-        Ok(FieldSource { kind, learned, splice: None, told: std::cell::Cell::new(false) })
-    }
-
-    /// The network's reach stage run `iters` rounds (an error for a network without one);
-    /// None leaves it alone.
-    pub fn with_reach_iters(self, iters: Option<usize>) -> Result<FieldSource, String> {
-        let Some(n) = iters else { return Ok(self) };
-        match self.learned {
-            _ if n == 0 => Err("--reach-iters: must be at least 1".into()),
-            Some(net) if net.model().config().reach_iters > 0 => Ok(FieldSource { learned: Some(net.with_reach_iters(n)), ..self }),
-            Some(_) => Err("--reach-iters: this network has no reach stage".into()),
-            None => Err(format!("--reach-iters: the {} field has no network", self.kind.name())),
-        }
+        Ok(FieldSource { kind, learned, told: std::cell::Cell::new(false) })
     }
 
     /// The network without its far-field head if `drop` (an error for a network without
@@ -306,46 +334,15 @@ impl FieldSource {
         }
     }
 
-    /// The network shown its images with the goal markers on `layer` instead of the layer it
-    /// was trained on; None leaves it alone.
-    pub fn with_goal_layer(self, layer: Option<heatplan::render::GoalLayer>) -> Result<FieldSource, String> {
-        let Some(layer) = layer else { return Ok(self) };
-        match self.learned {
-            Some(net) => Ok(FieldSource { learned: Some(net.with_goal_layer(layer)), ..self }),
-            None => Err(format!("--goal-layer: the {} field has no network", self.kind.name())),
-        }
-    }
-
-    /// The learned field with `levels` from the exact field (all of its score, or with
-    /// `direction_only` its direction at the learned magnitude); None leaves it alone.
-    pub fn with_exact_levels(self, levels: Option<&[usize]>, direction_only: bool) -> Result<FieldSource, String> {
-        use heatplan::fields::Splice;
-        let Some(levels) = levels else {
-            return if direction_only { Err("--exact-direction-only: needs --exact-levels".into()) } else { Ok(self) };
-        };
-        if self.learned.is_none() {
-            return Err(format!("--exact-levels: the {} field is not a learned one", self.kind.name()));
-        }
-        if let Some(l) = levels.iter().find(|&&l| l >= heatplan::params::LEVELS) {
-            return Err(format!("--exact-levels: level {l} does not exist (0..={})", heatplan::params::LEVELS - 1));
-        }
-        let what = if direction_only { Splice::Direction } else { Splice::Score };
-        Ok(FieldSource { splice: Some((levels.to_vec(), what)), ..self })
-    }
-
     /// What a report says of the network behind a learned field (None for the analytic fields):
-    /// its file (`weights`, None for the embedded one), the layer and iteration count it runs
-    /// with, and the levels taken from the exact field.
-    pub fn network_report(&self, weights: Option<&std::path::Path>) -> Option<NetworkReport> {
+    /// its file (`weights`, None for the embedded one), the layer of its goal markers and its
+    /// far-field head.
+    pub fn network_report(&self, weights: Option<&Path>) -> Option<NetworkReport> {
         let config = self.learned.as_ref()?.model().config();
         Some(NetworkReport {
             weights: weights.map(|p| p.display().to_string()),
             goal_layer: config.goal_layer.name().into(),
-            recur_iters: (config.recur_width > 0).then_some(config.recur_iters),
-            reach_iters: (config.reach_iters > 0).then_some(config.reach_iters),
             far_head: config.far_head,
-            exact_levels: self.splice.as_ref().map(|(l, _)| l.clone()),
-            exact_direction_only: matches!(self.splice, Some((_, heatplan::fields::Splice::Direction))),
         })
     }
 
@@ -360,12 +357,7 @@ impl FieldSource {
                         eprintln!("{}", resampling_note(self.kind, scene, &r));
                     }
                 }
-                match &self.splice {
-                    Some((levels, what)) => {
-                        heatplan::fields::splice_exact(&out.field, &heatplan::fields::exact_field(scene), levels, *what)
-                    }
-                    None => out.field,
-                }
+                out.field
             }
             None => analytic_field(self.kind, scene).expect("analytic field"),
         }
@@ -379,34 +371,17 @@ pub struct NetworkReport {
     pub weights: Option<String>,
     /// Where the goal markers were drawn in its images.
     pub goal_layer: String,
-    /// Iterations of its recurrent stage (None: it has none).
-    pub recur_iters: Option<usize>,
-    /// Rounds of its reach stage (None: it has none).
-    pub reach_iters: Option<usize>,
     /// It takes its far field from its far-field head (`model::far`).
     pub far_head: bool,
-    /// Levels taken from the exact field (`--exact-levels`).
-    pub exact_levels: Option<Vec<usize>>,
-    /// Only their direction (`--exact-direction-only`).
-    pub exact_direction_only: bool,
 }
 
 impl NetworkReport {
-    /// One line for the text report: `network WEIGHTS  goal layer L[  recurrent N][  exact levels ...]`.
+    /// One line for the text report: `network WEIGHTS  goal layer L[  far-field head]`.
     pub fn describe(&self) -> String {
-        let mut line = format!("network {}  goal layer {}", self.weights.as_deref().unwrap_or("(embedded)"), self.goal_layer);
-        if let Some(n) = self.recur_iters {
-            line += &format!("  recurrent iterations {n}");
-        }
-        if let Some(n) = self.reach_iters {
-            line += &format!("  reach rounds {n}");
-        }
+        let weights = self.weights.as_deref().map_or("(embedded)".to_string(), escape_controls);
+        let mut line = format!("network {weights}  goal layer {}", self.goal_layer);
         if self.far_head {
             line += "  far-field head";
-        }
-        if let Some(levels) = &self.exact_levels {
-            let what = if self.exact_direction_only { "direction" } else { "score" };
-            line += &format!("  exact levels {levels:?} ({what})");
         }
         line
     }

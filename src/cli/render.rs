@@ -1,31 +1,34 @@
 //! `heatplan render`: the network's input image of a scenario.
 
-use super::load_scenario;
+use std::path::{Path, PathBuf};
+
+use super::{check_picture, load_scenario, whole, write_picture};
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
     /// Scenario JSON file.
     pub scenario: String,
-    /// Output PNG.
+    /// Output PNG (checked before the run; written whole or not at all, never through a link
+    /// or over an input).
     #[arg(short, long, default_value = "input.png")]
-    pub output: String,
+    pub output: PathBuf,
     /// Upscale factor for viewing (1 = the network's 64 x 64 input; a map of another size is shown
     /// pooled to 64, as the network sees it).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true, value_parser = whole::<u32>)]
     pub scale: u32,
-    /// The goal markers over everything (on-top, the paper's and the input of the networks
-    /// before session 14) or under the walls (under-walls, the input of a network trained with
-    /// `train --goal-layer under-walls`). Default: the shipped network's layer, so that the image
-    /// is what it sees.
+    /// The goal markers over everything (on-top, the paper's rendering) or under the walls
+    /// (under-walls, the input of a network trained with `train --goal-layer under-walls`).
+    /// Default: the shipped network's layer, so that the image is what it sees.
     #[arg(long)]
     pub goal_layer: Option<heatplan::render::GoalLayer>,
 }
 
 pub fn run(a: &RenderArgs) -> Result<(), String> {
-    let (sc, scene) = load_scenario(&a.scenario)?;
     if a.scale == 0 || a.scale > 64 {
         return Err(format!("--scale: must be in 1..=64, got {}", a.scale));
     }
+    let format = check_picture("-o", &a.output, &[Path::new(&a.scenario)])?;
+    let (sc, scene) = load_scenario(&a.scenario)?;
     let layer = match a.goal_layer {
         Some(layer) => layer,
         None => {
@@ -42,7 +45,7 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
         heatplan::render::render_with(&small, sc.seed(), layer)
     };
     let img = image::imageops::resize(&img, 64 * a.scale, 64 * a.scale, image::imageops::FilterType::Nearest);
-    img.save(&a.output).map_err(|e| format!("{}: cannot write: {e}", a.output))?;
-    eprintln!("wrote {}", a.output);
+    write_picture(&a.output, &img, format)?;
+    eprintln!("wrote {}", a.output.display());
     Ok(())
 }

@@ -1,9 +1,10 @@
-//! `heatplan eval --table`: the paper's Table 1 reproduced (issue 5).
+//! `heatplan eval --table`: the paper's Table 1 reproduced.
 //!
 //! Runs every method on the same episodes and writes `docs/results.md` (ours beside the
 //! paper's, 95% confidence intervals, run time), the bar charts `docs/img/fig4.{png,svg}` and
 //! one plan picture per method and setting under `docs/img/table/`. A hand-written reading below
-//! the marker line of `results.md` is kept when the table is made again.
+//! the marker line of `results.md` is kept when the table is made again. Every output path is
+//! checked before the run, and every file is written whole or not at all.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -16,7 +17,7 @@ use heatplan::params::OnCollision;
 use heatplan::table::{paper_kl_signed, run_table, Cell, Method, Nets, Protocol, Record, TableSpec};
 
 use super::charts::{fig4, ChartRow};
-use super::progress;
+use super::{check_output, escape_controls, progress, write_picture};
 
 /// The marker after which `results.md` holds hand-written text that a new run keeps.
 pub const READING_MARKER: &str = "<!-- reading: everything below this line is kept when the table is made again -->";
@@ -43,8 +44,9 @@ pub fn load_nets(dir: Option<&Path>) -> Result<Nets, String> {
         match dir {
             Some(d) => {
                 let p = d.join(format!("{}.bpk", t.name()));
-                let bytes = std::fs::read(&p).map_err(|e| format!("{}: {e}", p.display()))?;
-                LearnedField::from_bytes_for(&bytes, t).map_err(|e| format!("{}: {e}", p.display()))
+                let shown = escape_controls(&p.display().to_string());
+                let bytes = heatplan::model::weights::read_file(&p).map_err(|e| format!("--weights-dir: {shown}: {e}"))?;
+                LearnedField::from_bytes_for(&bytes, t).map_err(|e| format!("--weights-dir: {shown}: {e}"))
             }
             None => LearnedField::pretrained_for(t).map_err(|e| format!("{} weights: {e}", t.name())),
         }
@@ -61,6 +63,8 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
         return Err(format!("--picture-episode {} is not among the {} episodes", a.picture_episode, a.episodes));
     }
     let nets = load_nets(a.weights_dir.as_deref())?;
+    let outputs = Outputs::new(&a.out);
+    outputs.check(a)?;
     let protocol = Protocol::new(a.samples, a.on_collision);
     let spec = TableSpec {
         settings: a.settings.clone(),
@@ -98,10 +102,7 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
         eprintln!("{} episodes x {} samples per setting, {:.1} s", a.episodes, a.samples, secs);
     }
 
-    let img_dir = a.out.join("img");
-    let pic_dir = img_dir.join("table");
-    std::fs::create_dir_all(&pic_dir).map_err(|e| format!("{}: {e}", pic_dir.display()))?;
-    fig4(&chart_rows(&cells), &img_dir.join("fig4.png"), &img_dir.join("fig4.svg"))?;
+    outputs.fig4(&chart_rows(&cells))?;
     let mut pictures = Vec::new();
     for s in &table {
         let Some((pic, ep)) = s.recorded.first() else { continue };
@@ -110,23 +111,78 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
             let setting = &s.setting;
             let big = super::draw::trace_picture(&ep.scene, ep.seed, &t.starts, &t.positions, &t.paths)?;
             let small = image::imageops::resize(&big, 256, 256, image::imageops::FilterType::Triangle);
-            let name = format!("{}-{}.png", setting.name(), method.name());
-            small.save(pic_dir.join(&name)).map_err(|e| format!("{}: {e}", pic_dir.join(&name).display()))?;
-            pictures.push((*setting, *method, format!("img/table/{name}")));
+            write_picture(&outputs.picture(*setting, *method), &small, image::ImageFormat::Png)?;
+            pictures.push((*setting, *method, format!("img/table/{}", Outputs::picture_name(*setting, *method))));
         }
     }
-    let md_path = a.out.join("results.md");
-    let kept = std::fs::read_to_string(&md_path).ok().and_then(|old| old.find(READING_MARKER).map(|i| old[i..].to_string()));
+    let kept = std::fs::read_to_string(&outputs.results).ok().and_then(|old| old.find(READING_MARKER).map(|i| old[i..].to_string()));
     let md = markdown(a, &protocol, &cells, &pictures, secs, kept.as_deref());
-    std::fs::write(&md_path, md).map_err(|e| format!("{}: {e}", md_path.display()))?;
+    heatplan::files::write_atomic(&outputs.results, md.as_bytes())?;
     eprintln!(
         "wrote {}, {}/fig4.{{png,svg}} and {} pictures in {}",
-        md_path.display(),
-        img_dir.display(),
+        outputs.results.display(),
+        outputs.img.display(),
         pictures.len(),
-        pic_dir.display()
+        outputs.pictures.display()
     );
     Ok(())
+}
+
+/// The files the table writes under its report directory.
+struct Outputs {
+    /// `results.md` (read too: the reading below its marker is kept).
+    results: PathBuf,
+    /// `img/`, with `fig4.png` and `fig4.svg`.
+    img: PathBuf,
+    /// `img/table/`, with one plan picture per setting and method.
+    pictures: PathBuf,
+}
+
+impl Outputs {
+    fn new(out: &Path) -> Outputs {
+        let img = out.join("img");
+        Outputs { results: out.join("results.md"), pictures: img.join("table"), img }
+    }
+
+    fn picture_name(setting: Setting, method: Method) -> String {
+        format!("{}-{}.png", setting.name(), method.name())
+    }
+
+    fn picture(&self, setting: Setting, method: Method) -> PathBuf {
+        self.pictures.join(Outputs::picture_name(setting, method))
+    }
+
+    /// Creates the directories and checks every file the run may write
+    /// ([`heatplan::files::check_output`]), none of them one of the weight files it reads.
+    fn check(&self, a: &TableArgs) -> Result<(), String> {
+        std::fs::create_dir_all(&self.pictures).map_err(|e| format!("--out: {}: {e}", self.pictures.display()))?;
+        let weights: Vec<PathBuf> = match &a.weights_dir {
+            Some(d) => [Target::Heat, Target::Gaussian, Target::Bc].iter().map(|t| d.join(format!("{}.bpk", t.name()))).collect(),
+            None => Vec::new(),
+        };
+        let inputs: Vec<&Path> = weights.iter().map(PathBuf::as_path).collect();
+        let mut files = vec![self.results.clone(), self.img.join("fig4.png"), self.img.join("fig4.svg")];
+        for &s in &a.settings {
+            files.extend(a.methods.iter().map(|&m| self.picture(s, m)));
+        }
+        files.iter().try_for_each(|f| check_output("--out", f, &inputs))
+    }
+
+    /// Fig. 4 as `img/fig4.png` and `img/fig4.svg`: drawn into a temporary directory beside
+    /// them, then each written whole ([`heatplan::files::write_atomic`]).
+    fn fig4(&self, rows: &[ChartRow]) -> Result<(), String> {
+        let tmp = tempfile::Builder::new()
+            .prefix(".heatplan-fig4-")
+            .tempdir_in(&self.img)
+            .map_err(|e| format!("{}: cannot create a temporary directory: {e}", self.img.display()))?;
+        let (png, svg) = (tmp.path().join("fig4.png"), tmp.path().join("fig4.svg"));
+        fig4(rows, &png, &svg)?;
+        for (from, to) in [(png, self.img.join("fig4.png")), (svg, self.img.join("fig4.svg"))] {
+            let bytes = std::fs::read(&from).map_err(|e| format!("{}: {e}", from.display()))?;
+            heatplan::files::write_atomic(&to, &bytes)?;
+        }
+        Ok(())
+    }
 }
 
 fn setting_index(s: Setting) -> usize {

@@ -55,7 +55,7 @@ impl LearnedField {
     /// Weights of a network trained on `target`, as burnpack bytes.
     pub fn from_bytes_for(bytes: &[u8], target: Target) -> Result<LearnedField, String> {
         let device = backend::device();
-        Ok(LearnedField::new_for(weights::from_bytes_any(bytes, &device)?, device, target))
+        Ok(LearnedField::new_for(weights::from_bytes_for(bytes, target, &device)?, device, target))
     }
 
     /// The same network running its recurrent stage `iters` times
