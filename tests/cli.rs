@@ -264,7 +264,7 @@ fn eval_table_writes_the_report_and_keeps_the_reading() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Issue 10: every flag read or refused, one validation path, nothing that hangs
+// Every flag read or refused, one validation path, nothing that hangs
 // ---------------------------------------------------------------------------------------------
 
 fn plan_json(extra: &[&str]) -> serde_json::Value {
@@ -570,10 +570,7 @@ fn negative_values_are_refused_naming_the_flag() {
         let r = heatplan(&args);
         let err = String::from_utf8_lossy(&r.stderr);
         assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
-        assert!(
-            err.contains(&format!("invalid value '-")) && err.contains(flag) && err.contains("must not be negative"),
-            "{args:?}: {err}"
-        );
+        assert!(err.contains("invalid value '-") && err.contains(flag) && err.contains("must not be negative"), "{args:?}: {err}");
         assert!(!err.contains("unexpected argument"), "{args:?}: {err}");
     }
     // Real-valued flags take the negative value and their range check names them.
