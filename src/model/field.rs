@@ -60,7 +60,7 @@ impl LearnedField {
     /// Weights of a network trained on `target`, running on `device` (e.g. one of
     /// [`backend::cpu_devices`], to compare backends in one process).
     pub fn from_bytes_on(bytes: &[u8], target: Target, device: Device) -> Result<LearnedField, String> {
-        Ok(LearnedField::new_for(weights::from_bytes_any(bytes, &device)?, device, target))
+        Ok(LearnedField::new_for(weights::from_bytes_for(bytes, target, &device)?, device, target))
     }
 
     /// The same network running its recurrent stage `iters` times
