@@ -1,4 +1,4 @@
-// The <heat-planner> element's teaching views (issue 12), in Debian's chromium:
+// The <heat-planner> element's teaching views, in Debian's chromium:
 //  1. view="compare": field B's run beside the map and the angle map, with its summary;
 //  2. view="cross-section": a synthetic drag across a wall on the element's map gives a profile
 //     with samples, some inside the wall, and the plot draws the insulator curve;
@@ -152,7 +152,7 @@ async function main() {
       assert.equal(p.drawn.history, p.historyLength);
       assert.equal(p.perGoal.length, 2);
       assert.ok(p.perGoal[0] > 0.9 && p.perGoal[1] === 0, JSON.stringify(p.perGoal));
-      // The history plot is no longer white only: the lines are drawn (any colour but white).
+      // The history plot is not white only: the lines are drawn (any colour but white).
       const hist = await pixels(page, 'plots', '.teach-history', [255, 255, 255], 6);
       log('plots pixels', JSON.stringify(hist));
       assert.ok(hist.size > 0 && hist.size - hist.n > hist.size * 0.02, JSON.stringify(hist));

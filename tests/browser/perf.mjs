@@ -10,8 +10,8 @@ import { serve } from '../../scripts/serve.mjs';
 
 const OUT = fileURLToPath(new URL('./out/', import.meta.url));
 fs.mkdirSync(OUT, { recursive: true });
-// WWW=dir measures another copy of the page (e.g. a build of an earlier commit, for a before
-// and after in one sitting).
+// WWW=dir measures another copy of the page (e.g. a build of another commit, to compare two builds
+// in one sitting).
 const WWW = process.env.WWW || fileURLToPath(new URL('../../www/', import.meta.url));
 const SIDE = Number(process.env.SIDE || 64);
 const K = SIDE / 64; // the paper map's coordinates, magnified

@@ -1,6 +1,6 @@
 // The README's screenshot of the page: www/img/screenshot.png (and the side-by-side view,
 // www/img/compare.png). Run: node screenshot.mjs (after `make wasm`).
-// `node screenshot.mjs teach` writes only the teaching views' (issue 12): www/img/teach-*.png.
+// `node screenshot.mjs teach` writes only the teaching views': www/img/teach-*.png.
 import { fileURLToPath } from 'node:url';
 import { launch } from './browser.mjs';
 import { serve } from '../../scripts/serve.mjs';

@@ -1,4 +1,4 @@
-// Maps of any size in the page (issue 11), in Debian's chromium driven by playwright-core:
+// Maps of any size in the page, in Debian's chromium driven by playwright-core:
 //  1. a 256 x 256 version 2 scenario plans with the exact field: the particles reach the goal,
 //     none ends in an obstacle (checked against the map's own width); the brush paints in paper
 //     cells (a wider stroke on a larger map); the map survives a reload from the URL fragment;

@@ -1,4 +1,4 @@
-// The teaching views of the page (issue 12) in Debian's chromium, driven by playwright-core. Each
+// The teaching views of the page in Debian's chromium, driven by playwright-core. Each
 // check reads what the view shows through window.heatplan.state().teach AND reads back pixels of
 // its canvas:
 //  1. the level scrubber: a finished run, the end of level 10 shown again (its snapshot, drawn in

@@ -5,7 +5,7 @@ import { Engine, LIMITS, MAX_PARTICLES, MAX_RADIUS, MIN_SIDE, MAX_SIDE, clampPar
 import { Controller } from './controller.js';
 import { View } from './view.js';
 import { Tools } from './tools.js';
-import { Teach } from './teach.js'; // the teaching views (issue 12)
+import { Teach } from './teach.js'; // the teaching views
 import { PRESETS, DEFAULT_PRESET, presetById } from './presets.js';
 import { statusText, mapDescription, levelText, sealedGoals, compareText, resamplingText, sizeText } from './words.js';
 
@@ -18,7 +18,7 @@ const STORE_KEY = 'heatplan.user-scenario';
 const URL_LIMIT = 256 * 1024;
 // Sizes offered for a new empty map and for imports (within the library's limits).
 const SIZE_CHOICES = [64, 128, 256, 512];
-// The import's longest side unless the user picks another (the brief's default for the page).
+// The import's longest side unless the user picks another.
 const DEFAULT_IMPORT_SIDE = 256;
 const reducedMotion = window.matchMedia?.('(prefers-reduced-motion: reduce)').matches ?? false;
 
@@ -802,7 +802,7 @@ async function main() {
   });
   fitCanvases();
   updateTexts(performance.now(), true);
-  // The teaching views (issue 12): what the page lends them.
+  // The teaching views: what the page lends them.
   teach = new Teach(eng, {
     $, layersFor, setParam, loadPreset,
     get view() {

@@ -1,4 +1,4 @@
-// The level scrubber (issue 12): a slider over the levels of the run that shows one level's heat
+// The level scrubber: a slider over the levels of the run that shows one level's heat
 // kernel, score arrows and where the particles were at the end of that level (the library's
 // snapshot()), without restarting the run; for the forward process, a slider over the heat time
 // (the engine's own animation clock, so the heat of each level is where the animation shows it).
@@ -86,7 +86,7 @@ export class Levels {
     this.t.changed();
   }
 
-  /** One step with the keyboard: +1 = later in the run (a lower level), -1 = earlier. */
+  /** One step with the keyboard: +1 = on in the run (a lower level), -1 = back (a higher level). */
   step(dir) {
     const eng = this.eng;
     if (eng.mode === 'forward') {

@@ -1,4 +1,4 @@
-// Two fields side by side (issue 12): the page's run (field A, the page's field) on the map, a
+// Two fields side by side: the page's run (field A, the page's field) on the map, a
 // second run on the same map with field B beside it (a Planner of its own, stepped in lockstep
 // with the page's run, same particles, seed and rule), their counts, and a map of the angle
 // between the two score fields in every cell at the current level (the library's compare(), in a

@@ -1,4 +1,4 @@
-// Small canvas charts of the teaching views (issue 12), and the live plots: reached / moving /
+// Small canvas charts of the teaching views, and the live plots: reached / moving /
 // collided / stranded over the iterations of the run (the library's history()) and the share of
 // the particles at each goal (the modes of the plan). Everything plotted is read from the wasm;
 // nothing of the method is computed here.

@@ -1,4 +1,4 @@
-// Presentation mode (issue 12): full screen, large type, high contrast, and a five-step story
+// Presentation mode: full screen, large type, high contrast, and a five-step story
 // driven by the arrow keys or PageUp / PageDown (presentation clickers send those). Each step is
 // a preset (js/presets.js) with its field, its overlay and one sentence, in words.
 
@@ -13,7 +13,7 @@ export const STEPS = [
   {
     id: 'insulators',
     title: 'Heat with insulators',
-    sentence: 'Make the walls insulators: the same heat now flows around them and reaches the far side only through the door.',
+    sentence: 'Make the walls insulators: the same heat flows around them and reaches the far side only through the door.',
     preset: 'present-door', field: 'exact', mode: 'forward', insulated: true, overlay: 'heat',
     quiver: false, trails: false, play: true,
   },

@@ -1,4 +1,4 @@
-// The cross-section (issue 12): the user drags a line on the map; a plot beside it shows the heat
+// The cross-section: the user drags a line on the map; a plot beside it shows the heat
 // of the current level along that line for the insulator heat kernel and for the plain Gaussian
 // kernel (the library's cross_section(), in a worker that keeps the map's heat kernel), on a
 // linear or a log scale, with the samples inside walls shaded. Where a wall cuts the line the

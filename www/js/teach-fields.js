@@ -1,4 +1,4 @@
-// The teaching views' work off the main thread (issue 12), shared by their worker
+// The teaching views' work off the main thread, shared by their worker
 // (teach-worker.js) and the main-thread fallback. No DOM here.
 // Two fields (js/pair.js): the second field of the pair, then the per-cell angle between the two
 // fields level by level (the library's compare(); the current level first):

@@ -1,4 +1,4 @@
-// The teaching views' worker (issue 12): field B of the compare view and its angle maps (a
+// The teaching views' worker: field B of the compare view and its angle maps (a
 // learned field is a U-net pass per level), and the cross-section's heat kernel (seconds on a
 // 512 x 512 map), off the main thread. The page runs one worker for each; the jobs are in
 // teach-fields.js.

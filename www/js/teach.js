@@ -1,4 +1,4 @@
-// The teaching views of the page (issue 12), one at a time beside the map:
+// The teaching views of the page, one at a time beside the map:
 //   levels         the level scrubber (js/levels.js)
 //   cross-section  the heat along a line, insulator vs plain Gaussian kernel (js/section.js)
 //   compare        two fields side by side with their runs and the angle map (js/pair.js)
