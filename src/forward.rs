@@ -4,6 +4,7 @@
 //! spreading around the insulators, and tested against the solver.
 
 use crate::map::{Grid, Map};
+use crate::params::{Scale, LEVELS};
 
 /// The forward process (the paper's Fig. 1): particles released at the goals take the random
 /// walk of the revised explicit scheme, `u <- u + 1/4 (sum of free neighbours - V u)`: each
@@ -128,5 +129,64 @@ impl Forward {
             h[c as usize] += w;
         }
         h
+    }
+}
+
+/// Where a forward walk stands after some explicit steps on a map of a given scale: what the
+/// page shows beside the particles ([`clock`]).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Clock {
+    /// Explicit steps walked.
+    pub steps: usize,
+    /// Heat time k = steps dt, dt = 1/4 (the revised explicit scheme's step).
+    pub heat_time: f64,
+    /// Free-space std of the walk, sqrt(2 k) px.
+    pub sigma: f64,
+    /// The widest level (1-based, 1..=[`LEVELS`]) whose explicit steps the walk has taken;
+    /// 1 before the narrowest level's.
+    pub level: usize,
+}
+
+/// The forward walk's clock after `steps` explicit steps on a map of `scale`.
+pub fn clock(scale: Scale, steps: usize) -> Clock {
+    let heat_time = steps as f64 / 4.0;
+    let level = (0..LEVELS).filter(|&i| steps >= scale.level_steps(i)).count().max(1);
+    Clock { steps, heat_time, sigma: (2.0 * heat_time).sqrt(), level }
+}
+
+/// The explicit steps after which the walk's free-space std is `fraction` (clamped to 0..=1)
+/// of the widest level's: round(2 (fraction sigma_T)^2), so that a walk shown over equal
+/// frames widens at an even pace.
+pub fn steps_at(scale: Scale, fraction: f64) -> usize {
+    let sigma = scale.sigma_px(LEVELS - 1) as f64 * fraction.clamp(0.0, 1.0);
+    (2.0 * sigma * sigma).round() as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_clock_reaches_each_level_at_its_steps() {
+        let s = Scale::PAPER;
+        assert_eq!(clock(s, 0).level, 1);
+        for i in 0..LEVELS {
+            let at = clock(s, s.level_steps(i));
+            assert_eq!(at.level, i + 1);
+            assert_eq!(at.heat_time as f32, s.heat_time(i));
+            assert_eq!(at.sigma as f32, s.sigma_px(i));
+        }
+        assert_eq!(clock(s, s.level_steps(3) - 1).level, 3);
+    }
+
+    #[test]
+    fn steps_at_ends_at_the_widest_level() {
+        for s in [Scale::PAPER, Scale::of(512, 512), Scale::of(16, 40)] {
+            assert_eq!(steps_at(s, 0.0), 0);
+            assert_eq!(steps_at(s, 1.0), s.level_steps(LEVELS - 1));
+            assert_eq!(steps_at(s, 2.0), s.level_steps(LEVELS - 1));
+            assert_eq!(steps_at(s, 0.5), (s.level_steps(LEVELS - 1) as f64 / 4.0).round() as usize);
+        }
     }
 }

@@ -1,7 +1,10 @@
 //! The browser API (`wasm-pack build --target web`): marshalling only, over the native [`Session`], in
 //! the style of the Rust and WebAssembly book's game of life. Fallible calls throw a JS `Error` naming the
-//! problem; string parameters are checked `JsValue`s (a number or an object is an error naming the
-//! parameter, not a trap); seeds are u64 end to end (decimal string, BigInt or safe integer in, decimal
+//! problem; every parameter is a checked `JsValue`, taken as strictly as the scenario file takes its
+//! fields: a string where a number belongs, a fraction, a negative or too large count, a number
+//! where a boolean belongs, an array of the wrong kind is an error naming the parameter, never a
+//! coercion, and a refused call leaves the Planner as it was; a map [`Planner::set_map`] accepts is
+//! one the CLI and the page load back (the scenario format's start rules); seeds are u64 end to end (decimal string, BigInt or safe integer in, decimal
 //! string out); answers are plain objects with named fields; per-particle data are typed arrays or
 //! zero-copy views (states as [`crate::metrics::ParticleKind`] bytes); the page reads every limit from
 //! [`limits`]. Typical use: `new Planner()`, `load_scenario(json)`, `compute_field()`, `reset(n, "7")`.
@@ -9,8 +12,13 @@
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
+use std::ops::RangeInclusive;
+
 use crate::fields::FieldKind;
-use crate::map::Grid;
+use crate::forward;
+use crate::map::{Grid, Scene, Starts};
+use crate::params::{SamplerParams, LEVELS, MAX_ITERS_PER_LEVEL, MAX_PARTICLES, MAX_RADIUS};
+use crate::scenario::MAX_START_POINTS;
 use crate::session::{self, Limits, Session};
 
 type R<T> = Result<T, JsError>;
@@ -22,6 +30,124 @@ fn e(msg: impl AsRef<str>) -> JsError {
 /// A string parameter, or an error naming it.
 fn text(v: &JsValue, name: &str) -> R<String> {
     v.as_string().ok_or_else(|| e(format!("{name}: expected a string, got {}", v.js_typeof().as_string().unwrap_or_default())))
+}
+
+/// What a JS value is, for messages: its `typeof`, or "null" / "array" / the typed array's name.
+fn kind(v: &JsValue) -> String {
+    if v.is_null() {
+        return "null".into();
+    }
+    if js_sys::Array::is_array(v) {
+        return "array".into();
+    }
+    if v.is_object() {
+        let ctor = js_sys::Reflect::get(v, &JsValue::from_str("constructor")).ok();
+        let name = ctor.and_then(|c| js_sys::Reflect::get(&c, &JsValue::from_str("name")).ok()).and_then(|n| n.as_string());
+        if let Some(n) = name.filter(|n| n.ends_with("Array")) {
+            return n;
+        }
+    }
+    v.js_typeof().as_string().unwrap_or_default()
+}
+
+/// An integer parameter in `range`: a JS number with no fraction (a string, a boolean,
+/// undefined or a BigInt is an error naming the parameter, not a coercion).
+fn int_in(v: &JsValue, name: &str, range: RangeInclusive<usize>) -> R<usize> {
+    let (lo, hi) = (*range.start(), *range.end());
+    let f = v.as_f64().ok_or_else(|| e(format!("{name}: expected an integer {lo}..={hi}, got {}", kind(v))))?;
+    if !f.is_finite() || f.fract() != 0.0 {
+        return Err(e(format!("{name}: expected an integer {lo}..={hi}, got {f}")));
+    }
+    if f < lo as f64 || f > hi as f64 {
+        return Err(e(format!("{name}: must be in {lo}..={hi}, got {f}")));
+    }
+    Ok(f as usize)
+}
+
+/// A non-negative integer parameter whose range the library checks (levels, samples).
+fn whole(v: &JsValue, name: &str) -> R<usize> {
+    int_in(v, name, 0..=u32::MAX as usize)
+}
+
+/// A finite number parameter (a coordinate).
+fn number(v: &JsValue, name: &str) -> R<f32> {
+    match v.as_f64() {
+        Some(f) if f.is_finite() && f.abs() <= f32::MAX as f64 => Ok(f as f32),
+        Some(f) => Err(e(format!("{name}: expected a finite number, got {f}"))),
+        None => Err(e(format!("{name}: expected a number, got {}", kind(v)))),
+    }
+}
+
+/// A boolean parameter: `true` or `false` (not a string, a number or undefined).
+fn flag(v: &JsValue, name: &str) -> R<bool> {
+    v.as_bool().ok_or_else(|| e(format!("{name}: expected true or false, got {}", kind(v))))
+}
+
+/// A byte array parameter: a Uint8Array (a mask, a weights file).
+fn bytes(v: &JsValue, name: &str) -> R<Vec<u8>> {
+    match v.dyn_ref::<js_sys::Uint8Array>() {
+        Some(a) => Ok(a.to_vec()),
+        None => Err(e(format!("{name}: expected a Uint8Array, got {}", kind(v)))),
+    }
+}
+
+/// A number array parameter: a Float32Array, a Float64Array or an array of numbers (goals,
+/// starts, a field).
+fn floats(v: &JsValue, name: &str) -> R<Vec<f32>> {
+    if let Some(a) = v.dyn_ref::<js_sys::Float32Array>() {
+        return Ok(a.to_vec());
+    }
+    if let Some(a) = v.dyn_ref::<js_sys::Float64Array>() {
+        return Ok(a.to_vec().into_iter().map(|f| f as f32).collect());
+    }
+    if let Some(a) = v.dyn_ref::<js_sys::Array>() {
+        return a
+            .iter()
+            .enumerate()
+            .map(|(i, x)| x.as_f64().map(|f| f as f32).ok_or_else(|| e(format!("{name}[{i}]: expected a number, got {}", kind(&x)))))
+            .collect();
+    }
+    Err(e(format!("{name}: expected a Float32Array or an array of numbers, got {}", kind(v))))
+}
+
+/// The files of [`Planner::import_map`]: an array of `{name: string, bytes: Uint8Array |
+/// ArrayBuffer}`, as (name, bytes) pairs.
+fn import_files(files: &JsValue) -> R<Vec<(String, Vec<u8>)>> {
+    let files =
+        files.dyn_ref::<js_sys::Array>().ok_or_else(|| e(format!("files: expected an array of {{name, bytes}}, got {}", kind(files))))?;
+    let mut list = Vec::with_capacity(files.length() as usize);
+    for (i, item) in files.iter().enumerate() {
+        let field = |k: &str| js_sys::Reflect::get(&item, &JsValue::from_str(k)).unwrap_or(JsValue::UNDEFINED);
+        let name = text(&field("name"), &format!("files[{i}].name"))?;
+        let bytes = field("bytes");
+        let bytes = if let Some(a) = bytes.dyn_ref::<js_sys::Uint8Array>() {
+            a.to_vec()
+        } else if let Some(b) = bytes.dyn_ref::<js_sys::ArrayBuffer>() {
+            js_sys::Uint8Array::new(b).to_vec()
+        } else {
+            return Err(e(format!("files[{i}].bytes: expected a Uint8Array, got {}", kind(&bytes))));
+        };
+        list.push((name, bytes));
+    }
+    Ok(list)
+}
+
+/// Refuse a scene the scenario format would refuse when the page or the CLI loads it back: more
+/// start points than [`MAX_START_POINTS`], or a start region the sampler cannot start from (a
+/// start point inside an obstacle or outside the sampler's bound, a region with no clear point):
+/// [`crate::sampler::start_problem`] with the default bound, the check behind
+/// [`crate::scenario::load`]'s start errors. A scene without goals is accepted (the page edits
+/// it; a run and [`Planner::scenario_json`]'s file need a goal).
+fn loadable(scene: &Scene) -> Result<(), String> {
+    if let Starts::Points(p) = &scene.starts {
+        if p.len() > MAX_START_POINTS {
+            return Err(format!("starts: at most {MAX_START_POINTS} start points, got {}", p.len()));
+        }
+    }
+    match crate::sampler::start_problem(&scene.map, &scene.starts, SamplerParams::default().bound) {
+        Some((field, message)) => Err(format!("{field}: {message}")),
+        None => Ok(()),
+    }
 }
 
 /// A parameter parsed from one of its names (a field kind, a rule...).
@@ -44,6 +170,9 @@ fn obj<T: Serialize>(v: &T) -> R<JsValue> {
     let json = serde_json::to_string(v).map_err(|x| e(x.to_string()))?;
     js_sys::JSON::parse(&json).map_err(|_| e("internal: could not build the answer"))
 }
+
+/// Most passes of [`Planner::warm_up`] (the page asks for 3).
+pub const MAX_WARM_UP_PASSES: usize = 10;
 
 #[wasm_bindgen(start)]
 pub fn start() {
@@ -70,33 +199,35 @@ impl Planner {
         Planner(Session::new())
     }
 
-    /// Set the map on the current grid and radius: `mask` one byte per cell (non-zero =
-    /// obstacle), `goals` x0 y0 ..., `starts_kind` "anywhere" | "rect" ([x, y, w, h]) | "points"
-    /// (x0 y0 ...).
-    pub fn set_map(&mut self, mask: &[u8], goals: &[f32], starts_kind: JsValue, starts: &[f32]) -> R<()> {
+    /// Set the map on the current grid and radius: `mask` a Uint8Array, one byte per cell
+    /// (non-zero = obstacle), `goals` x0 y0 ..., `starts_kind` "anywhere" | "rect" ([x, y, w, h])
+    /// | "points" (x0 y0 ...); numbers as a Float32Array or an array. A map the scenario format
+    /// refuses (too many start points, a start inside an obstacle) is refused here too.
+    pub fn set_map(&mut self, mask: JsValue, goals: JsValue, starts_kind: JsValue, starts: JsValue) -> R<()> {
         let (grid, radius) = (self.0.scene().map.grid(), self.0.scene().map.radius());
-        self.set_map_sized(grid.width, grid.height, radius, mask, goals, starts_kind, starts)
+        self.set_grid_map(grid, radius, &mask, &goals, &starts_kind, &starts)
     }
-    /// [`Planner::set_map`] on a `width` x `height` grid (16..=512 a side) with a robot radius.
+    /// [`Planner::set_map`] on a `width` x `height` grid (`limits().minSide..=maxSide` a side)
+    /// with a robot radius (`0..=limits().maxRadius` cells).
     #[allow(clippy::too_many_arguments)]
     pub fn set_map_sized(
         &mut self,
-        width: usize,
-        height: usize,
-        radius: usize,
-        mask: &[u8],
-        goals: &[f32],
+        width: JsValue,
+        height: JsValue,
+        radius: JsValue,
+        mask: JsValue,
+        goals: JsValue,
         starts_kind: JsValue,
-        starts: &[f32],
+        starts: JsValue,
     ) -> R<()> {
-        let grid = Grid::new(width, height).map_err(|m| e(format!("size: {m}")))?;
-        let starts = session::starts_from(grid, &text(&starts_kind, "starts_kind")?, starts).map_err(e)?;
-        let goals = session::points(grid, "goals", goals).map_err(e)?;
-        self.0.set_map_of(grid, radius, mask.iter().map(|&b| b != 0).collect(), goals, starts).map_err(e)
+        let (w, h) = (whole(&width, "width")?, whole(&height, "height")?);
+        let grid = Grid::new(w, h).map_err(|m| e(format!("size: {m}")))?;
+        let radius = int_in(&radius, "radius", 0..=MAX_RADIUS)?;
+        self.set_grid_map(grid, radius, &mask, &goals, &starts_kind, &starts)
     }
     /// The same map with another robot radius (cells, 0..=`limits().maxRadius`).
-    pub fn set_radius(&mut self, radius: usize) -> R<()> {
-        self.0.set_radius(radius).map_err(e)
+    pub fn set_radius(&mut self, radius: JsValue) -> R<()> {
+        self.0.set_radius(int_in(&radius, "radius", 0..=MAX_RADIUS)?).map_err(e)
     }
     /// The current map's size and levels: `{width, height, cells, radius, scale, successRadius,
     /// fieldLen, levelTable}`.
@@ -123,23 +254,12 @@ impl Planner {
     /// `particles?`, `name?`). Returns the report: `{name, file, format, sourceSize, outputSize,
     /// cellM, freeClosed, obstaclesOpened, components, goals: [{at, automatic, component, reachable}], starts,
     /// warnings, ...}`.
-    pub fn import_map(&mut self, files: js_sys::Array, options: JsValue) -> R<JsValue> {
-        let mut list = Vec::with_capacity(files.length() as usize);
-        for (i, item) in files.iter().enumerate() {
-            let field = |k: &str| js_sys::Reflect::get(&item, &JsValue::from_str(k)).unwrap_or(JsValue::UNDEFINED);
-            let name = field("name").as_string().ok_or_else(|| e(format!("files[{i}].name: expected a string")))?;
-            let bytes = field("bytes");
-            let bytes = if let Some(a) = bytes.dyn_ref::<js_sys::Uint8Array>() {
-                a.to_vec()
-            } else if let Some(b) = bytes.dyn_ref::<js_sys::ArrayBuffer>() {
-                js_sys::Uint8Array::new(b).to_vec()
-            } else {
-                return Err(e(format!("files[{i}].bytes: expected a Uint8Array")));
-            };
-            list.push((name, bytes));
-        }
+    pub fn import_map(&mut self, files: JsValue, options: JsValue) -> R<JsValue> {
+        let list = import_files(&files)?;
         let options = if options.is_undefined() || options.is_null() {
             String::new()
+        } else if !options.is_object() || js_sys::Array::is_array(&options) {
+            return Err(e(format!("options: expected an object, got {}", kind(&options))));
         } else {
             js_sys::JSON::stringify(&options)
                 .ok()
@@ -149,8 +269,9 @@ impl Planner {
         obj(&self.0.import_files(&list, &options).map_err(e)?)
     }
     /// The current map as scenario JSON (`pretty`: indented for export).
-    pub fn scenario_json(&self, name: JsValue, particles: usize, seed_: JsValue, pretty: bool) -> R<String> {
-        self.0.scenario_json(&text(&name, "name")?, particles, seed(&seed_)?, pretty).map_err(e)
+    pub fn scenario_json(&self, name: JsValue, particles: JsValue, seed_: JsValue, pretty: JsValue) -> R<String> {
+        let (name, particles) = (text(&name, "name")?, int_in(&particles, "particles", 1..=MAX_PARTICLES)?);
+        self.0.scenario_json(&name, particles, seed(&seed_)?, flag(&pretty, "pretty")?).map_err(e)
     }
     /// Warnings about the current map.
     pub fn warnings(&self) -> R<Vec<String>> {
@@ -190,9 +311,9 @@ impl Planner {
         Ok(())
     }
     /// Hand over burnpack weights for "learned" or "learned-gaussian".
-    pub fn load_weights(&mut self, kind: JsValue, bytes: &[u8]) -> R<()> {
+    pub fn load_weights(&mut self, kind: JsValue, weights: JsValue) -> R<()> {
         let k = named(&kind, "load_weights")?;
-        self.0.load_weights(k, bytes).map_err(e)
+        self.0.load_weights(k, &bytes(&weights, "bytes")?).map_err(e)
     }
     /// Are weights loaded for the learned Gaussian baseline?
     pub fn has_learned_gaussian(&self) -> bool {
@@ -214,10 +335,12 @@ impl Planner {
     pub fn load_learned(&mut self) -> R<()> {
         self.0.load_learned().map_err(e)
     }
-    /// Run the U-net `passes` times (load and tier-up); returns the last pass in ms.
-    pub fn warm_up(&mut self, passes: usize) -> R<f64> {
+    /// Run the U-net `passes` times (1..=[`MAX_WARM_UP_PASSES`]: load and tier-up); returns the
+    /// last pass in ms.
+    pub fn warm_up(&mut self, passes: JsValue) -> R<f64> {
+        let passes = int_in(&passes, "passes", 1..=MAX_WARM_UP_PASSES)?;
         let mut last = 0.0;
-        for _ in 0..passes.max(1) {
+        for _ in 0..passes {
             let t0 = js_sys::Date::now();
             self.0.learned_field().map_err(e)?;
             last = js_sys::Date::now() - t0;
@@ -229,12 +352,12 @@ impl Planner {
         self.0.export_field().map_err(e)
     }
     /// Install a field in the layout of `export_field`.
-    pub fn import_field(&mut self, data: &[f32]) -> R<()> {
-        self.0.import_field(data).map_err(e)
+    pub fn import_field(&mut self, data: JsValue) -> R<()> {
+        self.0.import_field(&floats(&data, "field")?).map_err(e)
     }
     /// The score field of one level (1-based).
-    pub fn score(&self, level: usize) -> R<Vec<f32>> {
-        self.0.score(level).map_err(e)
+    pub fn score(&self, level: JsValue) -> R<Vec<f32>> {
+        self.0.score(whole(&level, "level")?).map_err(e)
     }
     /// The exact heat kernel of all levels, level-major, normalised per level.
     pub fn export_heat(&self) -> R<Vec<f32>> {
@@ -256,20 +379,24 @@ impl Planner {
     }
     /// Clip the drift of the next resets per axis (true) or in length (false, the default): the
     /// robust recipe's `drift_clip_per_axis`, for mazes.
-    pub fn set_drift_clip_per_axis(&mut self, on: bool) {
-        self.0.set_drift_clip_per_axis(on);
+    pub fn set_drift_clip_per_axis(&mut self, on: JsValue) -> R<()> {
+        self.0.set_drift_clip_per_axis(flag(&on, "on")?);
+        Ok(())
     }
     /// Start a run of `n` particles with a u64 seed (string, BigInt or safe integer).
-    pub fn reset(&mut self, n: usize, seed_: JsValue) -> R<()> {
+    pub fn reset(&mut self, n: JsValue, seed_: JsValue) -> R<()> {
+        let n = int_in(&n, "particles", 1..=MAX_PARTICLES)?;
         self.0.reset(n, seed(&seed_)?).map_err(e)
     }
     /// Drop the run.
     pub fn clear_run(&mut self) {
         self.0.clear_run()
     }
-    /// Run up to `iterations` iterations; returns how many ran.
-    pub fn step(&mut self, iterations: usize) -> R<usize> {
-        self.0.step(iterations).map_err(e)
+    /// Run up to `iterations` iterations (at most the longest run's, levels x the largest
+    /// iterations per level); returns how many ran.
+    pub fn step(&mut self, iterations: JsValue) -> R<usize> {
+        let n = int_in(&iterations, "iterations", 0..=LEVELS * MAX_ITERS_PER_LEVEL)?;
+        self.0.step(n).map_err(e)
     }
     /// Particle positions, x0 y0 ... px.
     pub fn positions(&self) -> Vec<f32> {
@@ -312,18 +439,21 @@ impl Planner {
     }
     /// Positions x0 y0 ... at the end of `level` (1-based), or undefined if the run has not
     /// got there (the level scrubber).
-    pub fn snapshot(&self, level: usize) -> R<Option<Vec<f32>>> {
-        Ok(self.0.snapshot(level).map_err(e)?.map(|p| p.iter().flatten().copied().collect()))
+    pub fn snapshot(&self, level: JsValue) -> R<Option<Vec<f32>>> {
+        Ok(self.0.snapshot(whole(&level, "level")?).map_err(e)?.map(|p| p.iter().flatten().copied().collect()))
     }
     /// The heat of `level` along the line (ax, ay) -> (bx, by): `{distance, insulator,
     /// gaussian, obstacle}` at `samples` points (the cross-section view; needs compute()).
-    pub fn cross_section(&self, level: usize, ax: f32, ay: f32, bx: f32, by: f32, samples: usize) -> R<JsValue> {
-        obj(&self.0.cross_section(level, [ax, ay], [bx, by], samples).map_err(e)?)
+    pub fn cross_section(&self, level: JsValue, ax: JsValue, ay: JsValue, bx: JsValue, by: JsValue, samples: JsValue) -> R<JsValue> {
+        let level = whole(&level, "level")?;
+        let a = [number(&ax, "ax")?, number(&ay, "ay")?];
+        let b = [number(&bx, "bx")?, number(&by, "by")?];
+        obj(&self.0.cross_section(level, a, b, whole(&samples, "samples")?).map_err(e)?)
     }
     /// The angle between fields `a` and `b` of `level` per cell (degrees, null where not
     /// compared) and its summary `{cells, mean, median, within30}`: `{error, summary}`.
-    pub fn compare(&mut self, a: JsValue, b: JsValue, level: usize) -> R<JsValue> {
-        let (fa, fb) = (named(&a, "a")?, named(&b, "b")?);
+    pub fn compare(&mut self, a: JsValue, b: JsValue, level: JsValue) -> R<JsValue> {
+        let (fa, fb, level) = (named(&a, "a")?, named(&b, "b")?, whole(&level, "level")?);
         let (error, summary) = self.0.compare(fa, fb, level).map_err(e)?;
         #[derive(Serialize)]
         struct Compared {
@@ -338,12 +468,28 @@ impl Planner {
     }
 
     /// Release `n` forward particles at the goals (`insulated`: walls reflect them).
-    pub fn forward_reset(&mut self, n: usize, seed_: JsValue, insulated: bool) -> R<()> {
-        self.0.forward_reset(n, seed(&seed_)?, insulated).map_err(e)
+    pub fn forward_reset(&mut self, n: JsValue, seed_: JsValue, insulated: JsValue) -> R<()> {
+        let n = int_in(&n, "particles", 1..=MAX_PARTICLES)?;
+        self.0.forward_reset(n, seed(&seed_)?, flag(&insulated, "insulated")?).map_err(e)
     }
     /// Advance the forward walk to `steps` explicit steps in all.
-    pub fn forward_advance_to(&mut self, steps: usize) -> R<()> {
-        self.0.forward_advance_to(steps).map_err(e)
+    pub fn forward_advance_to(&mut self, steps: JsValue) -> R<()> {
+        self.0.forward_advance_to(whole(&steps, "steps")?).map_err(e)
+    }
+    /// The explicit steps after which the forward walk's std is `fraction` (0..=1) of the
+    /// widest level's on this map ([`forward::steps_at`]: equal fractions widen it evenly).
+    pub fn forward_steps_at(&self, fraction: JsValue) -> R<usize> {
+        let f = number(&fraction, "fraction")?;
+        if !(0.0..=1.0).contains(&f) {
+            return Err(e(format!("fraction: must be in 0..=1, got {f}")));
+        }
+        Ok(forward::steps_at(self.0.scene().map.scale(), fraction.as_f64().unwrap_or_default()))
+    }
+    /// Where the forward walk stands: `{steps, heatTime, sigma, level}` ([`forward::clock`]; 0
+    /// steps before `forward_reset`).
+    pub fn forward_clock(&self) -> R<JsValue> {
+        let steps = self.0.forward().map_or(0, |f| f.steps());
+        obj(&forward::clock(self.0.scene().map.scale(), steps))
     }
     /// Explicit steps walked so far.
     pub fn forward_steps(&self) -> usize {
@@ -356,5 +502,24 @@ impl Planner {
     /// Positions of the forward particles, x0 y0 ... px.
     pub fn forward_positions(&self) -> Vec<f32> {
         self.0.forward().map_or_else(Vec::new, |f| f.positions())
+    }
+}
+
+impl Planner {
+    /// [`Planner::set_map_sized`] with a checked grid and radius: the arguments, then the scene
+    /// against the scenario format's start rules ([`loadable`]), then the session's own checks.
+    fn set_grid_map(&mut self, grid: Grid, radius: usize, mask: &JsValue, goals: &JsValue, kind: &JsValue, starts: &JsValue) -> R<()> {
+        let mask = bytes(mask, "mask")?;
+        let starts = session::starts_from(grid, &text(kind, "starts_kind")?, &floats(starts, "starts")?).map_err(e)?;
+        let goals = session::points(grid, "goals", &floats(goals, "goals")?).map_err(e)?;
+        let obstacles: Vec<bool> = mask.iter().map(|&b| b != 0).collect();
+        if obstacles.len() == grid.cells() && goals.len() <= crate::params::MAX_GOALS {
+            if let Ok(map) = crate::map::Map::with_grid(grid, obstacles.clone(), radius) {
+                if map.free_cells() > 0 {
+                    loadable(&Scene { map, goals: goals.clone(), starts: starts.clone() }).map_err(e)?;
+                }
+            }
+        }
+        self.0.set_map_of(grid, radius, obstacles, goals, starts).map_err(e)
     }
 }
