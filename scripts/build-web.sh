@@ -26,7 +26,7 @@ wasm-pack build --target web --release --no-opt --no-pack --out-dir www/pkg --ou
 rm -f www/pkg/.gitignore
 
 wasm=www/pkg/heatplan_bg.wasm
-raw_cargo=target/wasm32-unknown-unknown/release/heatplan.wasm
+raw_cargo="${CARGO_TARGET_DIR:-target}/wasm32-unknown-unknown/release/heatplan.wasm"
 if command -v wasm-opt >/dev/null 2>&1 && [ "${WASM_OPT:-1}" != 0 ]; then
   ver=$(awk '/^name = "wasm-bindgen"$/{getline; gsub(/[^0-9.]/, ""); print; exit}' Cargo.lock)
   bindgen=$(ls -d "$HOME"/.cache/.wasm-pack/wasm-bindgen-cargo-install-"$ver"*/wasm-bindgen 2>/dev/null | head -1 || true)

@@ -50,16 +50,25 @@ fn kind(v: &JsValue) -> String {
     v.js_typeof().as_string().unwrap_or_default()
 }
 
+/// A number as JavaScript writes it (Infinity, not inf).
+fn js_num(f: f64) -> String {
+    match f {
+        f64::INFINITY => "Infinity".into(),
+        f64::NEG_INFINITY => "-Infinity".into(),
+        _ => f.to_string(),
+    }
+}
+
 /// An integer parameter in `range`: a JS number with no fraction (a string, a boolean,
 /// undefined or a BigInt is an error naming the parameter, not a coercion).
 fn int_in(v: &JsValue, name: &str, range: RangeInclusive<usize>) -> R<usize> {
     let (lo, hi) = (*range.start(), *range.end());
     let f = v.as_f64().ok_or_else(|| e(format!("{name}: expected an integer {lo}..={hi}, got {}", kind(v))))?;
     if !f.is_finite() || f.fract() != 0.0 {
-        return Err(e(format!("{name}: expected an integer {lo}..={hi}, got {f}")));
+        return Err(e(format!("{name}: expected an integer {lo}..={hi}, got {}", js_num(f))));
     }
     if f < lo as f64 || f > hi as f64 {
-        return Err(e(format!("{name}: must be in {lo}..={hi}, got {f}")));
+        return Err(e(format!("{name}: must be in {lo}..={hi}, got {}", js_num(f))));
     }
     Ok(f as usize)
 }
@@ -73,7 +82,7 @@ fn whole(v: &JsValue, name: &str) -> R<usize> {
 fn number(v: &JsValue, name: &str) -> R<f32> {
     match v.as_f64() {
         Some(f) if f.is_finite() && f.abs() <= f32::MAX as f64 => Ok(f as f32),
-        Some(f) => Err(e(format!("{name}: expected a finite number, got {f}"))),
+        Some(f) => Err(e(format!("{name}: expected a finite number, got {}", js_num(f)))),
         None => Err(e(format!("{name}: expected a number, got {}", kind(v)))),
     }
 }

@@ -25,8 +25,9 @@ import { Controller } from './js/controller.js';
 import { View } from './js/view.js';
 import { Tools } from './js/tools.js';
 import { presetById, DEFAULT_PRESET } from './js/presets.js';
-import { statusText, mapDescription, levelText, sealedGoals } from './js/words.js';
-import { Teach, VIEWS } from './js/teach.js';
+import { statusText, mapDescription, levelText } from './js/words.js';
+import { VIEWS } from './js/teach.js';
+import { currentLevel, mapLayers, startPreset, makeTeach, hostState } from './js/host.js';
 
 const CSS = `
 :host { display: block; font: 14px/1.4 system-ui, sans-serif; color: #1f2933; max-width: 100%;
@@ -128,10 +129,8 @@ class HeatPlanner extends HTMLElement {
 
   /** The teaching views on the element's engine and view: the element's side of their callbacks. */
   makeTeach() {
-    const el = this;
     const root = this.shadowRoot;
-    const toggles = this.toggles;
-    return new Teach(this.eng, {
+    return makeTeach(this.eng, {
       $: (id) => root.getElementById(id),
       root,
       row: root.getElementById('canvases'),
@@ -139,20 +138,12 @@ class HeatPlanner extends HTMLElement {
       mapBox: root.querySelector('.map-figure'),
       modeHost: root.querySelector('.wrap'),
       fullscreen: this,
-      get view() {
-        return el.view;
-      },
-      layersFor: () => this.layersFor(),
-      checked: (id) => !!toggles[id],
+      view: () => this.view,
+      layers: () => this.layersFor(),
+      checked: (id) => !!this.toggles[id],
       setToggle: (id, on) => this.setToggle(id, on),
       setField: (kind) => this.setField(kind),
-      loadPreset: (id, { autoplay = true } = {}) => {
-        const p = presetById(id) || presetById(DEFAULT_PRESET);
-        this.presetId = p.id;
-        this.eng.autoplayNext = autoplay;
-        this.eng.running = false;
-        this.eng.loadScenario(p.scenario);
-      },
+      loadPreset: (id, { autoplay = true } = {}) => (this.presetId = startPreset(this.eng, id, { autoplay }).id),
       presetValue: () => this.presetId || '',
       setParam: (name, value) => {
         // The view the keys chose (1-6, p, Esc): the attribute follows it.
@@ -178,35 +169,12 @@ class HeatPlanner extends HTMLElement {
 
   /** The level on screen: a teaching view's (the level scrubber's) or the run's. */
   currentLevel() {
-    if (this.teach) return this.teach.level();
-    return this.eng.mode === 'forward' ? this.eng.forwardLevel() : this.eng.state().level;
+    return currentLevel(this.eng, this.teach);
   }
 
-  /** The map's layers at the level on screen (the page's layersFor('main')). */
+  /** The map's layers at the level on screen. */
   layersFor() {
-    const eng = this.eng;
-    const level = this.currentLevel();
-    const i = level - 1;
-    const g = eng.geom;
-    const cells = g.cells;
-    const f = eng.fields && eng.fields.cells === cells ? eng.fields : null;
-    const heat = f && this.toggles.heat && f.heat;
-    const score = f && this.toggles.quiver && f.field;
-    return {
-      width: g.width,
-      height: g.height,
-      scale: g.scale,
-      mask: eng.mask,
-      insulators: eng.info ? eng.info.insulators : null,
-      heat: heat ? heat.subarray(i * cells, (i + 1) * cells) : null,
-      score: score ? score.subarray(i * cells * 2, (i + 1) * cells * 2) : null,
-      quiver: !!score,
-      sigma: eng.levelTable()[i].sigma,
-      starts: eng.starts,
-      goals: eng.goals,
-      goalStates: eng.info ? eng.info.goalStates : [],
-      sealed: sealedGoals(eng),
-    };
+    return mapLayers(this.eng, this.currentLevel(), { heat: this.toggles.heat, quiver: this.toggles.quiver });
   }
 
   setField(kind) {
@@ -330,12 +298,10 @@ class HeatPlanner extends HTMLElement {
     if (size) this.view.resize(size);
   }
 
-  /** Counts of the run (same as the page's window.heatplan.state()). */
+  /** Counts of the run (same as the page's window.heatplan.state()), with what a teaching view
+   * shows (state().view and state().teach). */
   state() {
-    const base = { phase: this.controller.phase, error: this.controller.error };
-    if (!this.eng || !this.eng.main || base.phase === 'loading') return { ...base, planVersion: 0, running: false, done: false };
-    // With what a teaching view shows (the page's state().view and state().teach).
-    return { ...this.eng.state(), ...base, error: this.eng.error ?? base.error, view: this.teach ? this.teach.view : 'map', teach: this.teach ? this.teach.state() : null };
+    return hostState(this.eng, this.controller, this.teach);
   }
 }
 

@@ -113,9 +113,7 @@ test('run arguments and imported fields are validated', () => {
   const q = new Planner();
   const mask = new Uint8Array(4096);
   for (let y = 10; y < 30; y++) for (let x = 10; x < 30; x++) mask[y * 64 + x] = 1;
-  q.set_map(mask, new Float32Array([50, 50]), 'rect', new Float32Array([12, 12, 10, 10]));
-  q.compute_field();
-  throwsWith(() => q.reset(100, 1n), /^starts: no free point/);
+  throwsWith(() => q.set_map(mask, new Float32Array([50, 50]), 'rect', new Float32Array([12, 12, 10, 10])), /^starts: no free point/);
   // The forward process needs a goal that releases heat.
   const r = new Planner();
   r.set_map(mask, new Float32Array([20, 20]), 'anywhere', new Float32Array());
@@ -248,4 +246,109 @@ test('the particle states are the library enum, read through zero-copy views', (
   assert.equal(st.filter((s) => s === K.Reached).length, c.reached);
   assert.equal(st.filter((s) => s === K.Moving).length, c.moving);
   assert.equal(goal.filter((g) => g === 0).length, c.reachedPerGoal[0]);
+});
+
+test('numbers and booleans are taken as strictly as the scenario file takes them', () => {
+  const p = planned();
+  const { maxParticles: maxN, maxRadius } = L;
+  // Integers: a wrong type, a fraction, a negative or too large value names the argument.
+  throwsWith(() => p.set_radius(undefined), new RegExp(`^radius: expected an integer 0..=${maxRadius}, got undefined`));
+  throwsWith(() => p.set_radius('2'), /^radius: expected an integer 0..=\d+, got string/);
+  throwsWith(() => p.set_radius(1.5), /^radius: expected an integer 0..=\d+, got 1.5/);
+  throwsWith(() => p.set_radius(maxRadius + 1), new RegExp(`^radius: must be in 0..=${maxRadius}, got ${maxRadius + 1}`));
+  throwsWith(() => p.reset(2 ** 32 + 100, '1'), new RegExp(`^particles: must be in 1..=${maxN}, got 4294967396`));
+  throwsWith(() => p.reset(-1, '1'), new RegExp(`^particles: must be in 1..=${maxN}, got -1`));
+  throwsWith(() => p.reset(NaN, '1'), /^particles: expected an integer 1..=\d+, got NaN/);
+  throwsWith(() => p.reset(100n, '1'), /^particles: expected an integer 1..=\d+, got bigint/);
+  throwsWith(() => p.reset(true, '1'), /^particles: expected an integer 1..=\d+, got boolean/);
+  throwsWith(() => p.warm_up(-1), /^passes: must be in 1..=\d+, got -1/);
+  throwsWith(() => p.warm_up(2 ** 32 - 1), /^passes: must be in 1..=\d+, got 4294967295/);
+  throwsWith(() => p.score('1'), /^level: expected an integer/);
+  throwsWith(() => p.score(1e10), /^level: must be in 0..=4294967295/);
+  throwsWith(() => p.snapshot(null), /^level: expected an integer 0..=\d+, got null/);
+  throwsWith(() => p.step(-5), /^iterations: must be in 0..=\d+, got -5/);
+  throwsWith(() => p.scenario_json('x', 0, '1', false), new RegExp(`^particles: must be in 1..=${maxN}, got 0`));
+  throwsWith(() => p.forward_advance_to(-1), /^steps: must be in 0..=\d+, got -1/);
+  throwsWith(() => p.cross_section(10, 1, 2, 'a', 4, 16), /^bx: expected a number, got string/);
+  throwsWith(() => p.cross_section(10, 1, 2, 3, Infinity, 16), /^by: expected a finite number, got Infinity/);
+  throwsWith(() => p.forward_steps_at(1.5), /^fraction: must be in 0..=1, got 1.5/);
+  // Booleans: a string, a number or undefined is not a boolean.
+  throwsWith(() => p.set_drift_clip_per_axis('false'), /^on: expected true or false, got string/);
+  throwsWith(() => p.set_drift_clip_per_axis(1), /^on: expected true or false, got number/);
+  throwsWith(() => p.set_drift_clip_per_axis(), /^on: expected true or false, got undefined/);
+  throwsWith(() => p.scenario_json('x', 100, '1', 'yes'), /^pretty: expected true or false, got string/);
+  throwsWith(() => p.forward_reset(100, '1', 0), /^insulated: expected true or false, got number/);
+  // Arrays: a mask is a Uint8Array, numbers come as a Float32Array or an array of numbers.
+  const mask = new Uint8Array(L.cells);
+  throwsWith(() => p.set_map('#'.repeat(L.cells), new Float32Array([5, 5]), 'anywhere', new Float32Array()), /^mask: expected a Uint8Array, got string/);
+  throwsWith(() => p.set_map(Array.from(mask), new Float32Array([5, 5]), 'anywhere', new Float32Array()), /^mask: expected a Uint8Array, got array/);
+  throwsWith(() => p.set_map(mask, '5 5', 'anywhere', new Float32Array()), /^goals: expected a Float32Array or an array of numbers, got string/);
+  throwsWith(() => p.set_map(mask, [5, '5'], 'anywhere', new Float32Array()), /^goals\[1\]: expected a number, got string/);
+  throwsWith(() => p.set_map_sized(64.5, 64, 1, mask, [5, 5], 'anywhere', []), /^width: expected an integer/);
+  throwsWith(() => p.set_map_sized(64, 64, '1', mask, [5, 5], 'anywhere', []), /^radius: expected an integer 0..=\d+, got string/);
+  throwsWith(() => p.load_weights('learned-gaussian', 'abc'), /^bytes: expected a Uint8Array, got string/);
+  throwsWith(() => p.import_field('0'), /^field: expected a Float32Array or an array of numbers, got string/);
+  // None of it changed the planner: the run and the settings are the ones before.
+  assert.deepEqual(p.scenario().goals, [[10.5, 10.5], [54.5, 50.0]]);
+  p.set_drift_clip_per_axis(true);
+  p.reset(50, '3');
+  p.step(10);
+  assert.equal(p.particle_count(), 50);
+  // Plain arrays of numbers are taken as the typed arrays are.
+  const q = new Planner();
+  q.set_map(mask, [20.5, 20.5], 'points', [40.5, 40.5, 30.5, 30.5]);
+  assert.deepEqual(q.scenario().starts, { points: [[40.5, 40.5], [30.5, 30.5]] });
+});
+
+test('a bad import_map call is an error and the planner stays usable', () => {
+  const p = planned();
+  throwsWith(() => p.import_map(null), /^files: expected an array of \{name, bytes\}, got null/);
+  throwsWith(() => p.import_map('map.png'), /^files: expected an array of \{name, bytes\}, got string/);
+  throwsWith(() => p.import_map([null]), /^files\[0\]\.name: expected a string, got undefined/);
+  throwsWith(() => p.import_map([{ name: 'a.map', bytes: 'x' }]), /^files\[0\]\.bytes: expected a Uint8Array, got string/);
+  throwsWith(() => p.import_map([{ name: 'a.map', bytes: new Uint8Array(3) }], 7), /^options: expected an object, got number/);
+  // Still the scenario's map, and it still plans.
+  assert.equal(p.scenario().name, 'two-goals-one-sealed');
+  p.reset(20, '1');
+  p.step(5);
+  assert.equal(p.progress().iterationsDone, 5);
+});
+
+test('set_map refuses a map the scenario file could not load back', () => {
+  const p = new Planner();
+  p.load_scenario(SPEC_EXAMPLE);
+  const mask = new Uint8Array(L.cells);
+  for (let y = 10; y < 30; y++) for (let x = 10; x < 30; x++) mask[y * 64 + x] = 1;
+  throwsWith(() => p.set_map(mask, [50.5, 50.5], 'points', [20.5, 20.5]), /^starts\[0\]: \(20.5, 20.5\) lies inside an obstacle/);
+  const many = new Float32Array(2 * (L.maxParticles + 1)).fill(40.5);
+  throwsWith(() => p.set_map(mask, [50.5, 50.5], 'points', many), new RegExp(`^starts: at most ${L.maxParticles} start points, got ${L.maxParticles + 1}`));
+  assert.equal(p.scenario().name, 'two-goals-one-sealed', 'a refused map keeps the current one');
+  // What it accepts loads back through the scenario file's validation.
+  p.set_map(mask, [50.5, 50.5], 'points', [40.5, 40.5, 5.5, 45.5]);
+  const q = new Planner();
+  q.load_scenario(p.scenario_json('back', 100, '1', false));
+  assert.deepEqual(q.obstacles(), p.obstacles());
+  assert.deepEqual(q.scenario().starts, { points: [[40.5, 40.5], [5.5, 45.5]] });
+  // A map without goals is accepted (the page edits it), but no run starts on it.
+  p.set_map(mask, [], 'anywhere', []);
+  p.compute_field();
+  throwsWith(() => p.reset(10, '1'), /^goals: add at least one goal/);
+});
+
+test('the forward walk\'s clock is the library\'s', () => {
+  const p = new Planner();
+  p.load_scenario(SPEC_EXAMPLE);
+  const table = p.geometry().levelTable;
+  const widest = table[L.levels - 1].explicitSteps;
+  assert.equal(p.forward_steps_at(0), 0);
+  assert.equal(p.forward_steps_at(1), widest);
+  assert.equal(p.forward_steps_at(0.5), Math.round(2 * (table[L.levels - 1].sigma * 0.5) ** 2));
+  assert.deepEqual(p.forward_clock(), { steps: 0, heatTime: 0, sigma: 0, level: 1 });
+  p.forward_reset(200, '1', true);
+  p.forward_advance_to(table[2].explicitSteps);
+  const c = p.forward_clock();
+  assert.equal(c.steps, table[2].explicitSteps);
+  assert.equal(c.level, 3);
+  assert.equal(c.heatTime, table[2].heatTime);
+  assert.equal(c.sigma, table[2].sigma);
 });

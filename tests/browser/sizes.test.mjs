@@ -275,7 +275,7 @@ async function main() {
     });
 
     const canImport = await page.evaluate(() => typeof window.heatplan.engine.probe.import_map === 'function');
-    if (!canImport) log('SKIP the map file checks: this wasm has no Planner.import_map yet (branch imp2 not merged)');
+    if (!canImport) log('SKIP the map file checks: this wasm has no Planner.import_map');
     const den = fs.readFileSync(`${MAPS}den101d.map`);
     let denObstacles = null;
 

@@ -5,17 +5,13 @@ import { Engine, LIMITS, MAX_PARTICLES, MAX_RADIUS, MIN_SIDE, MAX_SIDE, clampPar
 import { Controller } from './controller.js';
 import { View } from './view.js';
 import { Tools } from './tools.js';
-import { Teach } from './teach.js'; // the teaching views
-import { PRESETS, DEFAULT_PRESET, presetById } from './presets.js';
-import { statusText, mapDescription, levelText, sealedGoals, compareText, resamplingText, sizeText } from './words.js';
+import { PRESETS, DEFAULT_PRESET } from './presets.js';
+import { statusText, mapDescription, levelText, compareText, resamplingText, sizeText } from './words.js';
+import { fileOpener } from './files.js';
+import { Address, URL_LIMIT, STORE_KEY, hashParams, storedScenario, setParam } from './address.js';
+import { currentLevel as levelOnScreen, mapLayers, startPreset, makeTeach, hostState } from './host.js';
 
 const $ = (id) => document.getElementById(id);
-const STORE_KEY = 'heatplan.user-scenario';
-// The longest address the page writes (characters). A choice of the page, not of the method:
-// browsers take about 2 MB (Chrome), but long links break in mail and chat. A map whose link
-// would be longer stays in this browser's storage (the address says #map=local) and the page
-// says so; Export JSON shares it. A 512 x 512 map as a v2 scenario (PNG mask) takes 15-95 KB.
-const URL_LIMIT = 256 * 1024;
 // Sizes offered for a new empty map and for imports (within the library's limits).
 const SIZE_CHOICES = [64, 128, 256, 512];
 // The import's longest side unless the user picks another.
@@ -32,6 +28,7 @@ const TOOL_HINTS = {
 
 const eng = new Engine({ particles: 3000 });
 const controller = new Controller();
+const address = new Address(eng, $('keep'));
 let view; // the canvases' views, made once the wasm (and so the map size) is there
 let cmpView;
 let tools;
@@ -60,19 +57,11 @@ function show(msg, isError = false, kind = 'info') {
 }
 
 function currentLevel() {
-  const pinned = teach && teach.pinnedLevel(); // the level scrubber's
-  if (pinned) return pinned;
-  if (eng.mode === 'forward') return eng.forwardLevel();
-  return eng.state().level;
+  return levelOnScreen(eng, teach);
 }
 
+/** The map's layers ('main', or 'cmp': the side-by-side view's plain Gaussian side). */
 function layersFor(which) {
-  const geom = eng.geom;
-  const cells = geom.cells;
-  // Fields of another map size (a new map is being planned) are not drawn.
-  const f = eng.fields && eng.fields.cells === cells ? eng.fields : null;
-  const level = currentLevel();
-  const i = level - 1;
   const useBg = $('bg').checked;
   if (useBg && bgVersion !== eng.mapVersion) {
     try {
@@ -82,28 +71,8 @@ function layersFor(which) {
     }
     bgVersion = eng.mapVersion;
   }
-  const gaussian = which === 'cmp';
-  const heatAll = f && $('heat').checked ? (gaussian ? f.gheat : f.heat) : null;
-  const heat = heatAll ? heatAll.subarray(i * cells, (i + 1) * cells) : null;
-  const scoreAll = f ? (gaussian ? f.gfield : f.field) : null;
-  const score = scoreAll && $('quiver').checked ? scoreAll.subarray(i * cells * 2, (i + 1) * cells * 2) : null;
-  return {
-    width: geom.width,
-    height: geom.height,
-    scale: geom.scale,
-    mask: eng.mask,
-    insulators: eng.info ? eng.info.insulators : null,
-    background: useBg ? bgImage : null,
-    heat,
-    gaussian,
-    score,
-    quiver: !!score,
-    sigma: eng.levelTable()[level - 1].sigma,
-    starts: eng.starts,
-    goals: eng.goals,
-    goalStates: eng.info ? eng.info.goalStates : [],
-    sealed: sealedGoals(eng),
-  };
+  const background = useBg ? bgImage : null;
+  return mapLayers(eng, currentLevel(), { heat: $('heat').checked, quiver: $('quiver').checked, gaussian: which === 'cmp', background });
 }
 
 let layersKey = '';
@@ -205,91 +174,6 @@ function frame(now) {
   requestAnimationFrame(frame);
 }
 
-// -- URL and storage ------------------------------------------------------------------------------
-// The map lives in the address's fragment, #scenario=<URL-encoded scenario JSON> (version 2 for
-// maps other than the paper's: a PNG mask), which browsers never send to the server, so a long
-// map cannot make a static server refuse the request. ?scenario= (older links, the embed) is
-// read too. A map whose address would pass URL_LIMIT is kept in local storage (#map=local).
-let saveTimer = 0;
-let lastSavedJSON = null;
-const keep = { where: 'url', urlLength: 0 }; // where the map is kept: 'url', 'local' or 'page'
-function scheduleSave() {
-  clearTimeout(saveTimer);
-  // Not while a plan is computed: the page would take the worker's answer that much later.
-  saveTimer = setTimeout(() => (eng.svc.planning() ? scheduleSave() : saveNow()), 250);
-}
-
-/** The fragment's keys (#a=1&b=2), decoded. */
-function hashParams(hash = location.hash) {
-  const out = new Map();
-  for (const part of hash.replace(/^#/, '').split('&')) {
-    if (!part) continue;
-    const i = part.indexOf('=');
-    try {
-      out.set(decodeURIComponent(i < 0 ? part : part.slice(0, i)), i < 0 ? '' : decodeURIComponent(part.slice(i + 1)));
-    } catch (_) {
-      /* a malformed key is ignored */
-    }
-  }
-  return out;
-}
-function hashString(params) {
-  return [...params].map(([k, v]) => `${encodeURIComponent(k)}=${encodeURIComponent(v)}`).join('&');
-}
-
-function saveNow() {
-  clearTimeout(saveTimer);
-  let json;
-  try {
-    json = eng.scenarioJSON(false);
-  } catch (e) {
-    return;
-  }
-  lastSavedJSON = json;
-  const url = new URL(location.href);
-  url.searchParams.delete('preset');
-  url.searchParams.delete('scenario');
-  const h = hashParams(url.hash);
-  h.delete('map');
-  h.set('scenario', json);
-  url.hash = hashString(h);
-  const length = url.href.length;
-  let stored = true;
-  try {
-    localStorage.setItem(STORE_KEY, json);
-  } catch (_) {
-    stored = false; // storage may be disabled or full
-  }
-  if (length > URL_LIMIT) {
-    h.delete('scenario');
-    if (stored) h.set('map', 'local');
-    url.hash = hashString(h);
-  }
-  history.replaceState(null, '', url);
-  const where = length <= URL_LIMIT ? 'url' : stored ? 'local' : 'page';
-  Object.assign(keep, { where, urlLength: length });
-  const fmt = (n) => n.toLocaleString('en-US');
-  $('keep').textContent = where === 'url' ? '' : where === 'local'
-    ? `This map is too large for a link (its address would have ${fmt(length)} characters; the page writes at most ${fmt(URL_LIMIT)}), so it is kept in this browser instead: a reload keeps it. Use Export JSON to share it.`
-    : `This map is too large for a link (${fmt(length)} characters) and this browser's storage refused it: it is kept in this page only. Use Export JSON to keep it.`;
-}
-
-function storedScenario() {
-  try {
-    return localStorage.getItem(STORE_KEY);
-  } catch (_) {
-    return null;
-  }
-}
-
-/** Keep a view setting in the address (null removes it). */
-function setParam(key, value) {
-  const url = new URL(location.href);
-  if (value === null) url.searchParams.delete(key);
-  else url.searchParams.set(key, value);
-  history.replaceState(null, '', url);
-}
-
 function pushUndo() {
   undoStack.push({
     mask: eng.mask.slice(), geom: eng.geom, radius: eng.radius,
@@ -313,11 +197,7 @@ function undo() {
 }
 
 function loadPreset(id, { autoplay = true, loop = false } = {}) {
-  const p = presetById(id) || presetById(DEFAULT_PRESET);
-  eng.autoRestart = loop;
-  eng.autoplayNext = autoplay;
-  eng.running = false;
-  eng.loadScenario(p.scenario);
+  const p = startPreset(eng, id, { autoplay, loop });
   $('preset').value = p.id;
   syncControls();
   const url = new URL(location.href);
@@ -325,7 +205,7 @@ function loadPreset(id, { autoplay = true, loop = false } = {}) {
   url.searchParams.set('preset', p.id);
   url.hash = '';
   history.replaceState(null, '', url);
-  Object.assign(keep, { where: 'url', urlLength: url.href.length });
+  Object.assign(address.keep, { where: 'url', urlLength: url.href.length });
   $('keep').textContent = '';
   $('restore').hidden = !storedScenario();
 }
@@ -409,7 +289,7 @@ function wire() {
       eng.autoRestart = false;
       eng.name = eng.name && !eng.name.endsWith('(edited)') && !eng.name.startsWith('my-') ? `${eng.name} (edited)` : eng.name || 'my map';
       $('preset').value = '';
-      scheduleSave();
+      address.schedule();
     }
     view.clearTrails();
     refreshLayers(true, GOAL_EDITS.has(e.detail.reason) && !$('bg').checked);
@@ -446,7 +326,7 @@ function wire() {
   $('particles').addEventListener('change', () => {
     eng.setParticles(clampParticles($('particles').value));
     syncControls();
-    scheduleSave();
+    address.schedule();
   });
   $('speed').addEventListener('change', () => (eng.speed = Number($('speed').value)));
   $('field').addEventListener('change', () => {
@@ -521,7 +401,7 @@ function wire() {
       eng.newMap(n, n, [[Math.round(n * 0.75) + 0.5, Math.round(n * 0.5) + 0.5]]);
       $('preset').value = '';
       syncControls();
-      saveNow();
+      address.save();
       show(`New empty map of ${sizeText(eng.geom)}: draw walls, move the goal.`);
     } catch (e) {
       undoStack.pop();
@@ -552,7 +432,7 @@ function wire() {
       eng.autoplayNext = true;
       eng.loadScenario(localStorage.getItem(STORE_KEY));
       syncControls();
-      saveNow();
+      address.save();
       $('restore').hidden = true;
       $('preset').value = '';
     } catch (e) {
@@ -560,9 +440,9 @@ function wire() {
     }
   });
   $('copy').addEventListener('click', async () => {
-    saveNow();
-    if (keep.where !== 'url') {
-      show(`This map is too large for a link (${keep.urlLength.toLocaleString('en-US')} characters): use Export JSON to share it.`, true);
+    address.save();
+    if (address.keep.where !== 'url') {
+      show(`This map is too large for a link (${address.keep.urlLength.toLocaleString('en-US')} characters): use Export JSON to share it.`, true);
       return;
     }
     try {
@@ -647,80 +527,12 @@ function wire() {
   matchMedia(`(resolution: ${window.devicePixelRatio}dppx)`).addEventListener?.('change', fitCanvases);
 }
 
-/** The import options the user chose: the library's names. */
-function importOptions(files) {
-  const opts = { pool: $('import-pool').value, radius: eng.radius };
-  // Only ROS maps have unknown space (the library notes the option as ignored for others).
-  if (files.some((f) => /\.ya?ml$/i.test(f.name))) opts.unknown = $('import-unknown').value;
-  if ($('import-size').value) opts.size = Number($('import-size').value); // none: the file's own size when it fits
-  return opts;
-}
-
-const isScenarioFile = (f) => /\.json$/i.test(f.name) || (() => {
-  for (const b of f.bytes.subarray(0, 64)) {
-    if (b === 0x7b) return true; // '{'
-    if (![0x20, 0x09, 0x0a, 0x0d, 0xef, 0xbb, 0xbf].includes(b)) return false;
-  }
-  return false;
-})();
-
-/**
- * Open dropped or picked files: one scenario JSON (load_scenario), or the files of one map
- * (Moving AI .map; ROS .yaml with its .pgm/.png; a PNG/JPEG/PGM picture) through the library's
- * importer. A bad file shows the library's message and keeps the current map.
- */
-async function openFiles(list) {
-  const names = list.map((f) => f.name).join(', ');
-  let files;
-  try {
-    files = await Promise.all(list.map(async (f) => ({ name: f.name, bytes: new Uint8Array(await f.arrayBuffer()) })));
-  } catch (e) {
-    show(`Could not read ${names}: ${e.message}. Your current map is unchanged.`, true);
-    return false;
-  }
-  const scenarios = files.filter(isScenarioFile);
-  if (scenarios.length && files.length > 1) {
-    show(`Could not open ${names}: open one scenario JSON at a time, or the files of one map. Your current map is unchanged.`, true);
-    return false;
-  }
-  if (scenarios.length) return importText(scenarios[0].bytes, scenarios[0].name);
-  pushUndo();
-  const label = files.map((f) => f.name).join(' + ');
-  try {
-    $('status').textContent = `Importing ${label}…`;
-    eng.autoRestart = false;
-    eng.autoplayNext = true;
-    const report = eng.importMap(files, importOptions(files));
-    $('preset').value = '';
-    syncControls();
-    saveNow();
-    show(null); // the import report is in the status line (words.js statusText)
-    updateTexts(performance.now(), true);
-    return report;
-  } catch (e) {
-    undoStack.pop();
-    show(`Could not import ${label}: ${e.message}. Your current map is unchanged.`, true);
-    updateTexts(performance.now(), true);
-    return false;
-  }
-}
-
-function importText(text, from = 'file') {
-  try {
-    const warnings = eng.loadScenario(text);
-    syncControls();
-    $('preset').value = '';
-    eng.autoRestart = false;
-    eng.autoplayNext = true;
-    saveNow();
-    show(warnings.length ? `Imported ${from}. Note: ${warnings.join('; ')}.` : `Imported ${from}.`);
-    return true;
-  } catch (e) {
-    // The current map stays as it is.
-    show(`Could not import ${from}: ${e.message}. Your current map is unchanged.`, true);
-    return false;
-  }
-}
+const { openFiles, importText } = fileOpener({
+  eng, show, syncControls, pushUndo,
+  dropUndo: () => undoStack.pop(),
+  save: () => address.save(),
+  updateTexts: () => updateTexts(performance.now(), true),
+});
 
 async function main() {
   try {
@@ -769,12 +581,12 @@ async function main() {
       eng.loadScenario(fromAddress);
       $('preset').value = '';
       loaded = true;
-      lastSavedJSON = fromAddress;
+      address.lastSavedJSON = fromAddress;
     } catch (e) {
       show(`The scenario in the address is not valid: ${e.message}. Showing a preset instead.`, true);
     }
   } else if (h.get('map') === 'local') {
-    // A map too large for its link, kept in this browser by saveNow().
+    // A map too large for its link, kept in this browser by address.save().
     const saved = storedScenario();
     try {
       if (!saved) throw new Error('this browser has no map stored');
@@ -782,7 +594,7 @@ async function main() {
       eng.loadScenario(saved);
       $('preset').value = '';
       loaded = true;
-      saveNow();
+      address.save();
     } catch (e) {
       show(`The address points to a map kept in this browser, but it cannot be loaded: ${e.message}. Showing a preset instead.`, true);
     }
@@ -798,16 +610,15 @@ async function main() {
   // A fragment edited by hand (or a pasted link in the same tab) loads its scenario.
   window.addEventListener('hashchange', () => {
     const sc = hashParams().get('scenario');
-    if (sc && sc !== lastSavedJSON) importText(sc, 'the address');
+    if (sc && sc !== address.lastSavedJSON) importText(sc, 'the address');
   });
   fitCanvases();
   updateTexts(performance.now(), true);
   // The teaching views: what the page lends them.
-  teach = new Teach(eng, {
-    $, layersFor, setParam, loadPreset,
-    get view() {
-      return view;
-    },
+  teach = makeTeach(eng, {
+    $, setParam, loadPreset,
+    view: () => view,
+    layers: layersFor,
     checked: (id) => $(id).checked,
     setToggle: (id, on) => {
       if ($(id).checked !== on) toggle(id);
@@ -831,17 +642,12 @@ async function main() {
   requestAnimationFrame(frame);
 }
 
-/** The state of the page in every phase: during loading only the phase (and any error). */
-function pageState() {
-  const base = { phase: controller.phase, ready: window.heatplan.ready, error: controller.error };
-  if (!eng.main || controller.phase === 'loading') return { ...base, planVersion: 0, running: false, done: false };
-  return { ...eng.state(), ...base, error: eng.error ?? controller.error, kept: keep.where };
-}
 
 // The test hook and a small console API (a stub in index.html answers before this module runs).
 window.heatplan = {
-  // With what the teaching views show (js/teach.js): view, teach.
-  state: () => ({ ...pageState(), view: teach ? teach.view : 'map', teach: teach ? teach.state() : null }),
+  // In every phase (during loading only the phase and any error), with what the teaching views
+  // show (js/teach.js): view, teach.
+  state: () => hostState(eng, controller, teach, { ready: window.heatplan.ready, ...(eng.main ? { kept: address.keep.where } : {}) }),
   engine: eng,
   controller,
   limits: () => LIMITS,
@@ -855,7 +661,7 @@ window.heatplan = {
   load: (json) => importText(typeof json === 'string' ? json : JSON.stringify(json), 'scenario'),
   /** Open files as the file picker does: [{name, bytes (Uint8Array or Array)}]. */
   open: (files) => openFiles(files.map((f) => new File([f.bytes instanceof Uint8Array ? f.bytes : Uint8Array.from(f.bytes)], f.name))),
-  keep: () => ({ ...keep, limit: URL_LIMIT }),
+  keep: () => ({ ...address.keep, limit: URL_LIMIT }),
   geometry: () => eng.geom,
   views: () => ({ view, cmpView, tools }),
   setSeed: (seed) => eng.setSeed(seed),

@@ -173,9 +173,7 @@ export class Levels {
     if (fwd) {
       const f = Math.min(eng.forwardFrame, FORWARD_FRAMES);
       if (this.slider.getRootNode().activeElement !== this.slider) this.slider.value = String(f); // the page or a shadow root
-      const steps = eng.main.forward_steps();
-      const lv = eng.forwardLevel();
-      const k = (steps * t[0].heatTime) / t[0].explicitSteps;
+      const { steps, level: lv, heatTime: k } = eng.forwardClock();
       text = `Forward process · heat time ${k.toFixed(1)} · past level ${lv} of ${LEVELS} (level ${lv}'s heat time is ${t[lv - 1].heatTime}) · ← → step by level`;
       this.shown = { level: lv, snapshot: false, particles: eng.frame.pos.length / 2, forwardSteps: steps, heatTime: k };
     } else {

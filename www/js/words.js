@@ -101,9 +101,8 @@ export function mapDescription(eng) {
 /** Level, iteration, heat time and sigma, in words. */
 export function levelText(eng) {
   if (eng.mode === 'forward') {
-    const steps = eng.main.forward_steps();
-    const k = steps / 4;
-    return `Forward process · heat time k = ${k.toFixed(1)} · σ = ${Math.sqrt(2 * k).toFixed(1)} px · past level ${eng.forwardLevel()} of ${LEVELS}`;
+    const c = eng.forwardClock();
+    return `Forward process · heat time k = ${c.heatTime.toFixed(1)} · σ = ${c.sigma.toFixed(1)} px · past level ${c.level} of ${LEVELS}`;
   }
   const s = eng.state();
   const level = s.level;
