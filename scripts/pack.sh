@@ -7,12 +7,13 @@
 # Layout (the same relative paths as www/, so every `new URL('...', import.meta.url)` of the
 # modules resolves in the package as it does on the page, and bundlers copy the assets):
 #   heat-planner.js, heat-planner.d.ts   the element (package entry ".")
-#   js/*.js                              its modules and the field worker (not the page's app.js)
+#   js/*.js                              its modules and the workers (not the page's own app.js,
+#                                        address.js and files.js)
 #   css/teach.css                        the teaching views' styles (the view attribute)
 #   pkg/heatplan.js, .d.ts, _bg.wasm     wasm-pack's output (entry "./wasm"); the learned U-net's
 #                                        weights are embedded in the wasm
 #   pkg/gaussian.bpk                     the Gaussian-diffusion baseline's weights, fetched by
-#                                        engine.js the first time field="learned-gaussian" is chosen
+#                                        js/wasm.js the first time field="learned-gaussian" is chosen
 #   README.md, package.json              from scripts/npm/
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -30,7 +31,7 @@ mkdir -p "$stage/js" "$stage/pkg" "$stage/css"
 cp www/css/teach.css "$stage/css/"
 cp www/heat-planner.js scripts/npm/heat-planner.d.ts scripts/npm/README.md "$stage/"
 for f in www/js/*.js; do
-  [ "$(basename "$f")" = app.js ] || cp "$f" "$stage/js/"
+  case "$(basename "$f")" in app.js | address.js | files.js) ;; *) cp "$f" "$stage/js/" ;; esac
 done
 cp www/pkg/heatplan.js www/pkg/heatplan.d.ts www/pkg/heatplan_bg.wasm www/pkg/heatplan_bg.wasm.d.ts \
   www/pkg/gaussian.bpk "$stage/pkg/"

@@ -1,18 +1,20 @@
-//! The browser API (`wasm-pack build --target web`): marshalling only, over the native [`Session`], in
-//! the style of the Rust and WebAssembly book's game of life. Fallible calls throw a JS `Error` naming the
-//! problem; every parameter is a checked `JsValue`, taken as strictly as the scenario file takes its
-//! fields: a string where a number belongs, a fraction, a negative or too large count, a number
-//! where a boolean belongs, an array of the wrong kind is an error naming the parameter, never a
-//! coercion, and a refused call leaves the Planner as it was; a map [`Planner::set_map`] accepts is
-//! one the CLI and the page load back (the scenario format's start rules); seeds are u64 end to end (decimal string, BigInt or safe integer in, decimal
-//! string out); answers are plain objects with named fields; per-particle data are typed arrays or
-//! zero-copy views (states as [`crate::metrics::ParticleKind`] bytes); the page reads every limit from
-//! [`limits`]. Typical use: `new Planner()`, `load_scenario(json)`, `compute_field()`, `reset(n, "7")`.
+//! The browser API (`wasm-pack build --target web`): marshalling only, over the native [`Session`],
+//! in the style of the Rust and WebAssembly book's game of life. Fallible calls throw a JS `Error`
+//! naming the problem. Every parameter is a `JsValue` checked here, as strictly as the scenario
+//! file takes its fields: a string where a number belongs, a fraction, a count out of its range,
+//! a number where a boolean belongs or an array of the wrong kind is an error naming the
+//! parameter, never a coercion, and a refused call leaves the Planner as it was. A map
+//! [`Planner::set_map`] accepts is one the CLI and the page load back (the scenario format's start
+//! rules). Seeds are u64 end to end (decimal string, BigInt or safe integer in, decimal string
+//! out); answers are plain objects with named fields; per-particle data are typed arrays or
+//! zero-copy views (states as [`crate::metrics::ParticleKind`] bytes); the page reads every limit
+//! from [`limits`]. Typical use: `new Planner()`, `load_scenario(json)`, `compute_field()`,
+//! `reset(n, "7")`.
+
+use std::ops::RangeInclusive;
 
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
-
-use std::ops::RangeInclusive;
 
 use crate::fields::FieldKind;
 use crate::forward;
@@ -169,7 +171,9 @@ fn seed(v: &JsValue) -> R<u64> {
     match v.as_f64() {
         _ if v.is_bigint() => u64::try_from(v.clone()).map_err(|_| e("seed: the BigInt is outside 0..=18446744073709551615")),
         Some(f) if f >= 0.0 && f.fract() == 0.0 && f <= 9_007_199_254_740_991.0 => Ok(f as u64),
-        Some(f) => Err(e(format!("seed: the number {f} is not an exact non-negative integer (pass large seeds as a string or BigInt)"))),
+        Some(f) => {
+            Err(e(format!("seed: the number {} is not an exact non-negative integer (pass large seeds as a string or BigInt)", js_num(f))))
+        }
         None => session::parse_seed(&text(v, "seed")?).map_err(e),
     }
 }

@@ -4,10 +4,11 @@
 //   compare        two fields side by side with their runs and the angle map (js/pair.js)
 //   plots          live plots of the run (js/plots.js)
 //   present        presentation mode, a five-step story (js/present.js)
-// app.js creates one Teach and calls its hooks: level() and layers() when it builds the map's
-// layers, tick() after the engine's tick (the wasm calls), frameFor() / preview() / draw() when it
-// draws, fit() when it sizes the canvases, key() first in its key handler, state() in the test
-// hook. Everything the views show comes from the wasm API; the levels and sizes from geometry().
+// The page (app.js) and the element each make one Teach (host.js's makeTeach) and call its
+// hooks: level() and layers() when they build the map's layers, tick() after the engine's tick
+// (the wasm calls), frameFor() / preview() / draw() when they draw, fit() when they size the
+// canvases, key() first in their key handlers, state() in the test hook. Everything the views
+// show comes from the wasm API; the levels and sizes from geometry().
 
 import { LEVELS } from './engine.js';
 import { Levels } from './levels.js';
