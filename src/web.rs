@@ -216,7 +216,13 @@ impl Planner {
     /// (non-zero = obstacle), `goals` x0 y0 ..., `starts_kind` "anywhere" | "rect" ([x, y, w, h])
     /// | "points" (x0 y0 ...); numbers as a Float32Array or an array. A map the scenario format
     /// refuses (too many start points, a start inside an obstacle) is refused here too.
-    pub fn set_map(&mut self, mask: JsValue, goals: JsValue, starts_kind: JsValue, starts: JsValue) -> R<()> {
+    pub fn set_map(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "Uint8Array")] mask: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "Float32Array | number[]")] goals: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "string")] starts_kind: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "Float32Array | number[]")] starts: JsValue,
+    ) -> R<()> {
         let (grid, radius) = (self.0.scene().map.grid(), self.0.scene().map.radius());
         self.set_grid_map(grid, radius, &mask, &goals, &starts_kind, &starts)
     }
@@ -225,13 +231,13 @@ impl Planner {
     #[allow(clippy::too_many_arguments)]
     pub fn set_map_sized(
         &mut self,
-        width: JsValue,
-        height: JsValue,
-        radius: JsValue,
-        mask: JsValue,
-        goals: JsValue,
-        starts_kind: JsValue,
-        starts: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] width: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] height: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] radius: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "Uint8Array")] mask: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "Float32Array | number[]")] goals: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "string")] starts_kind: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "Float32Array | number[]")] starts: JsValue,
     ) -> R<()> {
         let (w, h) = (whole(&width, "width")?, whole(&height, "height")?);
         let grid = Grid::new(w, h).map_err(|m| e(format!("size: {m}")))?;
@@ -239,7 +245,7 @@ impl Planner {
         self.set_grid_map(grid, radius, &mask, &goals, &starts_kind, &starts)
     }
     /// The same map with another robot radius (cells, 0..=`limits().maxRadius`).
-    pub fn set_radius(&mut self, radius: JsValue) -> R<()> {
+    pub fn set_radius(&mut self, #[wasm_bindgen(unchecked_param_type = "number")] radius: JsValue) -> R<()> {
         self.0.set_radius(int_in(&radius, "radius", 0..=MAX_RADIUS)?).map_err(e)
     }
     /// The current map's size and levels: `{width, height, cells, radius, scale, successRadius,
@@ -252,7 +258,7 @@ impl Planner {
         obj(&self.0.resampling())
     }
     /// Load a scenario (§10 JSON) from a string or a file's bytes (Uint8Array); warnings back.
-    pub fn load_scenario(&mut self, json: JsValue) -> R<Vec<String>> {
+    pub fn load_scenario(&mut self, #[wasm_bindgen(unchecked_param_type = "string | Uint8Array")] json: JsValue) -> R<Vec<String>> {
         let bytes = match json.dyn_ref::<js_sys::Uint8Array>() {
             Some(a) => a.to_vec(),
             None => text(&json, "json")?.into_bytes(),
@@ -267,7 +273,11 @@ impl Planner {
     /// `particles?`, `name?`). Returns the report: `{name, file, format, sourceSize, outputSize,
     /// cellM, freeClosed, obstaclesOpened, components, goals: [{at, automatic, component, reachable}], starts,
     /// warnings, ...}`.
-    pub fn import_map(&mut self, files: JsValue, options: JsValue) -> R<JsValue> {
+    pub fn import_map(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "{ name: string, bytes: Uint8Array | ArrayBuffer }[]")] files: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "object | null | undefined")] options: JsValue,
+    ) -> R<JsValue> {
         let list = import_files(&files)?;
         let options = if options.is_undefined() || options.is_null() {
             String::new()
@@ -282,7 +292,13 @@ impl Planner {
         obj(&self.0.import_files(&list, &options).map_err(e)?)
     }
     /// The current map as scenario JSON (`pretty`: indented for export).
-    pub fn scenario_json(&self, name: JsValue, particles: JsValue, seed_: JsValue, pretty: JsValue) -> R<String> {
+    pub fn scenario_json(
+        &self,
+        #[wasm_bindgen(unchecked_param_type = "string")] name: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] particles: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "string | bigint | number")] seed_: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "boolean")] pretty: JsValue,
+    ) -> R<String> {
         let (name, particles) = (text(&name, "name")?, int_in(&particles, "particles", 1..=MAX_PARTICLES)?);
         self.0.scenario_json(&name, particles, seed(&seed_)?, flag(&pretty, "pretty")?).map_err(e)
     }
@@ -314,17 +330,21 @@ impl Planner {
 
     /// Does field `kind` come from the exact heat kernel (`compute_heat` first, and the heat is
     /// kept for `export_heat`)?
-    pub fn field_uses_heat(&self, kind: JsValue) -> R<bool> {
+    pub fn field_uses_heat(&self, #[wasm_bindgen(unchecked_param_type = "string")] kind: JsValue) -> R<bool> {
         Ok(named::<FieldKind>(&kind, "field")?.uses_heat())
     }
 
     /// Choose the field: "exact", "exact-neumann", "gaussian", "learned" or "learned-gaussian".
-    pub fn set_field(&mut self, kind: JsValue) -> R<()> {
+    pub fn set_field(&mut self, #[wasm_bindgen(unchecked_param_type = "string")] kind: JsValue) -> R<()> {
         self.0.set_field(named(&kind, "field")?);
         Ok(())
     }
     /// Hand over burnpack weights for "learned" or "learned-gaussian".
-    pub fn load_weights(&mut self, kind: JsValue, weights: JsValue) -> R<()> {
+    pub fn load_weights(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "string")] kind: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "Uint8Array")] weights: JsValue,
+    ) -> R<()> {
         let k = named(&kind, "load_weights")?;
         self.0.load_weights(k, &bytes(&weights, "bytes")?).map_err(e)
     }
@@ -350,7 +370,7 @@ impl Planner {
     }
     /// Run the U-net `passes` times (1..=[`MAX_WARM_UP_PASSES`]: load and tier-up); returns the
     /// last pass in ms.
-    pub fn warm_up(&mut self, passes: JsValue) -> R<f64> {
+    pub fn warm_up(&mut self, #[wasm_bindgen(unchecked_param_type = "number")] passes: JsValue) -> R<f64> {
         let passes = int_in(&passes, "passes", 1..=MAX_WARM_UP_PASSES)?;
         let mut last = 0.0;
         for _ in 0..passes {
@@ -365,11 +385,11 @@ impl Planner {
         self.0.export_field().map_err(e)
     }
     /// Install a field in the layout of `export_field`.
-    pub fn import_field(&mut self, data: JsValue) -> R<()> {
+    pub fn import_field(&mut self, #[wasm_bindgen(unchecked_param_type = "Float32Array | number[]")] data: JsValue) -> R<()> {
         self.0.import_field(&floats(&data, "field")?).map_err(e)
     }
     /// The score field of one level (1-based).
-    pub fn score(&self, level: JsValue) -> R<Vec<f32>> {
+    pub fn score(&self, #[wasm_bindgen(unchecked_param_type = "number")] level: JsValue) -> R<Vec<f32>> {
         self.0.score(whole(&level, "level")?).map_err(e)
     }
     /// The exact heat kernel of all levels, level-major, normalised per level.
@@ -386,18 +406,22 @@ impl Planner {
     }
 
     /// The collision rule of the next reset: "reject" or "stop".
-    pub fn set_rule(&mut self, rule: JsValue) -> R<()> {
+    pub fn set_rule(&mut self, #[wasm_bindgen(unchecked_param_type = "string")] rule: JsValue) -> R<()> {
         self.0.set_rule(named(&rule, "rule")?);
         Ok(())
     }
     /// Clip the drift of the next resets per axis (true) or in length (false, the default): the
     /// robust recipe's `drift_clip_per_axis`, for mazes.
-    pub fn set_drift_clip_per_axis(&mut self, on: JsValue) -> R<()> {
+    pub fn set_drift_clip_per_axis(&mut self, #[wasm_bindgen(unchecked_param_type = "boolean")] on: JsValue) -> R<()> {
         self.0.set_drift_clip_per_axis(flag(&on, "on")?);
         Ok(())
     }
     /// Start a run of `n` particles with a u64 seed (string, BigInt or safe integer).
-    pub fn reset(&mut self, n: JsValue, seed_: JsValue) -> R<()> {
+    pub fn reset(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "number")] n: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "string | bigint | number")] seed_: JsValue,
+    ) -> R<()> {
         let n = int_in(&n, "particles", 1..=MAX_PARTICLES)?;
         self.0.reset(n, seed(&seed_)?).map_err(e)
     }
@@ -407,7 +431,7 @@ impl Planner {
     }
     /// Run up to `iterations` iterations (at most the longest run's, levels x the largest
     /// iterations per level); returns how many ran.
-    pub fn step(&mut self, iterations: JsValue) -> R<usize> {
+    pub fn step(&mut self, #[wasm_bindgen(unchecked_param_type = "number")] iterations: JsValue) -> R<usize> {
         let n = int_in(&iterations, "iterations", 0..=LEVELS * MAX_ITERS_PER_LEVEL)?;
         self.0.step(n).map_err(e)
     }
@@ -452,12 +476,20 @@ impl Planner {
     }
     /// Positions x0 y0 ... at the end of `level` (1-based), or undefined if the run has not
     /// got there (the level scrubber).
-    pub fn snapshot(&self, level: JsValue) -> R<Option<Vec<f32>>> {
+    pub fn snapshot(&self, #[wasm_bindgen(unchecked_param_type = "number")] level: JsValue) -> R<Option<Vec<f32>>> {
         Ok(self.0.snapshot(whole(&level, "level")?).map_err(e)?.map(|p| p.iter().flatten().copied().collect()))
     }
     /// The heat of `level` along the line (ax, ay) -> (bx, by): `{distance, insulator,
     /// gaussian, obstacle}` at `samples` points (the cross-section view; needs compute()).
-    pub fn cross_section(&self, level: JsValue, ax: JsValue, ay: JsValue, bx: JsValue, by: JsValue, samples: JsValue) -> R<JsValue> {
+    pub fn cross_section(
+        &self,
+        #[wasm_bindgen(unchecked_param_type = "number")] level: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] ax: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] ay: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] bx: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] by: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] samples: JsValue,
+    ) -> R<JsValue> {
         let level = whole(&level, "level")?;
         let a = [number(&ax, "ax")?, number(&ay, "ay")?];
         let b = [number(&bx, "bx")?, number(&by, "by")?];
@@ -465,7 +497,12 @@ impl Planner {
     }
     /// The angle between fields `a` and `b` of `level` per cell (degrees, null where not
     /// compared) and its summary `{cells, mean, median, within30}`: `{error, summary}`.
-    pub fn compare(&mut self, a: JsValue, b: JsValue, level: JsValue) -> R<JsValue> {
+    pub fn compare(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "string")] a: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "string")] b: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "number")] level: JsValue,
+    ) -> R<JsValue> {
         let (fa, fb, level) = (named(&a, "a")?, named(&b, "b")?, whole(&level, "level")?);
         let (error, summary) = self.0.compare(fa, fb, level).map_err(e)?;
         #[derive(Serialize)]
@@ -481,17 +518,22 @@ impl Planner {
     }
 
     /// Release `n` forward particles at the goals (`insulated`: walls reflect them).
-    pub fn forward_reset(&mut self, n: JsValue, seed_: JsValue, insulated: JsValue) -> R<()> {
+    pub fn forward_reset(
+        &mut self,
+        #[wasm_bindgen(unchecked_param_type = "number")] n: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "string | bigint | number")] seed_: JsValue,
+        #[wasm_bindgen(unchecked_param_type = "boolean")] insulated: JsValue,
+    ) -> R<()> {
         let n = int_in(&n, "particles", 1..=MAX_PARTICLES)?;
         self.0.forward_reset(n, seed(&seed_)?, flag(&insulated, "insulated")?).map_err(e)
     }
     /// Advance the forward walk to `steps` explicit steps in all.
-    pub fn forward_advance_to(&mut self, steps: JsValue) -> R<()> {
+    pub fn forward_advance_to(&mut self, #[wasm_bindgen(unchecked_param_type = "number")] steps: JsValue) -> R<()> {
         self.0.forward_advance_to(whole(&steps, "steps")?).map_err(e)
     }
     /// The explicit steps after which the forward walk's std is `fraction` (0..=1) of the
     /// widest level's on this map ([`forward::steps_at`]: equal fractions widen it evenly).
-    pub fn forward_steps_at(&self, fraction: JsValue) -> R<usize> {
+    pub fn forward_steps_at(&self, #[wasm_bindgen(unchecked_param_type = "number")] fraction: JsValue) -> R<usize> {
         let f = number(&fraction, "fraction")?;
         if !(0.0..=1.0).contains(&f) {
             return Err(e(format!("fraction: must be in 0..=1, got {f}")));
