@@ -1,4 +1,4 @@
-// Maps of any size in the page (issue 11), in Debian's chromium driven by playwright-core:
+// Maps of any size in the page, in Debian's chromium driven by playwright-core:
 //  1. a 256 x 256 version 2 scenario plans with the exact field: the particles reach the goal,
 //     none ends in an obstacle (checked against the map's own width); the brush paints in paper
 //     cells (a wider stroke on a larger map); the map survives a reload from the URL fragment;
@@ -275,7 +275,7 @@ async function main() {
     });
 
     const canImport = await page.evaluate(() => typeof window.heatplan.engine.probe.import_map === 'function');
-    if (!canImport) log('SKIP the map file checks: this wasm has no Planner.import_map yet (branch imp2 not merged)');
+    if (!canImport) log('SKIP the map file checks: this wasm has no Planner.import_map');
     const den = fs.readFileSync(`${MAPS}den101d.map`);
     let denObstacles = null;
 

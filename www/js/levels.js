@@ -1,4 +1,4 @@
-// The level scrubber (issue 12): a slider over the levels of the run that shows one level's heat
+// The level scrubber: a slider over the levels of the run that shows one level's heat
 // kernel, score arrows and where the particles were at the end of that level (the library's
 // snapshot()), without restarting the run; for the forward process, a slider over the heat time
 // (the engine's own animation clock, so the heat of each level is where the animation shows it).
@@ -86,7 +86,7 @@ export class Levels {
     this.t.changed();
   }
 
-  /** One step with the keyboard: +1 = later in the run (a lower level), -1 = earlier. */
+  /** One step with the keyboard: +1 = on in the run (a lower level), -1 = back (a higher level). */
   step(dir) {
     const eng = this.eng;
     if (eng.mode === 'forward') {
@@ -173,9 +173,7 @@ export class Levels {
     if (fwd) {
       const f = Math.min(eng.forwardFrame, FORWARD_FRAMES);
       if (this.slider.getRootNode().activeElement !== this.slider) this.slider.value = String(f); // the page or a shadow root
-      const steps = eng.main.forward_steps();
-      const lv = eng.forwardLevel();
-      const k = (steps * t[0].heatTime) / t[0].explicitSteps;
+      const { steps, level: lv, heatTime: k } = eng.forwardClock();
       text = `Forward process · heat time ${k.toFixed(1)} · past level ${lv} of ${LEVELS} (level ${lv}'s heat time is ${t[lv - 1].heatTime}) · ← → step by level`;
       this.shown = { level: lv, snapshot: false, particles: eng.frame.pos.length / 2, forwardSteps: steps, heatTime: k };
     } else {
