@@ -6,10 +6,10 @@ use std::time::Instant;
 
 use heatplan::eval::episode;
 use heatplan::eval::Suite;
+use heatplan::fields;
 use heatplan::heat::{self, Simd, SolverOptions};
 use heatplan::params::SamplerParams;
 use heatplan::sampler::Sampler;
-use heatplan::{fields, score};
 use serde::Serialize;
 
 #[derive(clap::Args)]
@@ -258,41 +258,26 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
     }
 }
 
-/// The exact field as computed before issue 11 (the ablation's first row): the solver of then
-/// ([`heat::v0`]), its smoothing and the paper's score.
-fn field_v0(scene: &heatplan::map::Scene) -> score::ScoreGrid {
-    let (map, g) = (&scene.map, scene.map.grid());
-    let raw = heat::v0::levels_chebyshev_v0(map, &heat::source(map, &scene.goals));
-    let levels = raw.iter().map(|u| score::score_from_heat(g, &heat::v0::smooth3_v0(g, u), map.insulators())).collect();
-    score::ScoreGrid::from_levels(g, levels)
-}
-
 /// The exact field with each idea switched off, interleaved with the default, at one size.
 fn bench_ablation(a: &BenchArgs, side: usize) -> Vec<AblationRow> {
     let scene = heat::bench_scene(side);
     let d = SolverOptions::default();
-    let variants: [(&'static str, Option<SolverOptions>); 11] = [
-        ("default", Some(d)),
-        ("solver before issue 11", None),
-        ("SSE2 only (no AVX dispatch)", Some(SolverOptions { simd: Simd::Baseline, ..d })),
-        ("AVX2 instead of AVX-512", Some(SolverOptions { simd: Simd::Avx2, ..d })),
-        ("one even term per accumulation", Some(SolverOptions { pair: false, ..d })),
-        ("tolerance 1e-10 for the wide levels", Some(SolverOptions { wide_tol: heat::CHEB_TOL, ..d })),
-        ("every cell swept (no spans)", Some(SolverOptions { gap: 0, ..d })),
-        ("no band of reached rows", Some(SolverOptions { band: false, ..d })),
-        ("no wavefront (one sweep per pass)", Some(SolverOptions { block: 1, ..d })),
-        ("one worker (no bands)", Some(SolverOptions { threads: 1, ..d })),
-        ("every level on the map's own grid (no coarse grid)", Some(SolverOptions { coarse_px: 0, ..d })),
+    let variants: [(&'static str, SolverOptions); 10] = [
+        ("default", d),
+        ("SSE2 only (no AVX dispatch)", SolverOptions { simd: Simd::Baseline, ..d }),
+        ("AVX2 instead of AVX-512", SolverOptions { simd: Simd::Avx2, ..d }),
+        ("one even term per accumulation", SolverOptions { pair: false, ..d }),
+        ("tolerance 1e-10 for the wide levels", SolverOptions { wide_tol: heat::CHEB_TOL, ..d }),
+        ("every cell swept (no spans)", SolverOptions { gap: 0, ..d }),
+        ("no band of reached rows", SolverOptions { band: false, ..d }),
+        ("no wavefront (one sweep per pass)", SolverOptions { block: 1, ..d }),
+        ("one worker (no bands)", SolverOptions { threads: 1, ..d }),
+        ("every level on the map's own grid (no coarse grid)", SolverOptions { coarse_px: 0, ..d }),
     ];
     let scene = &scene;
     let mut fs: Vec<Box<dyn FnMut()>> = variants
         .iter()
-        .map(|(_, o)| -> Box<dyn FnMut()> {
-            match *o {
-                Some(o) => Box::new(move || drop(std::hint::black_box(fields::exact_field_with(scene, &o)))),
-                None => Box::new(move || drop(std::hint::black_box(field_v0(scene)))),
-            }
-        })
+        .map(|&(_, o)| -> Box<dyn FnMut()> { Box::new(move || drop(std::hint::black_box(fields::exact_field_with(scene, &o)))) })
         .collect();
     let mut refs: Vec<&mut dyn FnMut()> = fs.iter_mut().map(|f| &mut **f as &mut dyn FnMut()).collect();
     let t = interleaved(runs_at(a.runs, side, 5), &mut refs);
