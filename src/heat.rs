@@ -636,89 +636,173 @@ impl Job<'_> {
         halo_cells(self.opts.block, self.plan.w)
     }
 
+    /// Run the next block of sweeps (the first call also does the first sweep, T_1 = A T_0).
     #[inline(always)]
-    fn run<F: Arith>(&mut self) {
+    fn advance<F: Arith>(&mut self, st: &mut Sweeps) {
         let plan = self.plan;
         match &plan.links {
-            None => self.run_with::<F, _>(Uniform { d: &plan.d }),
-            Some(l) => self.run_with::<F, _>(Linked { d: &plan.d, e: &l.e, s: &l.s }),
+            None => self.advance_with::<F, _>(Uniform { d: &plan.d }, st),
+            Some(l) => self.advance_with::<F, _>(Linked { d: &plan.d, e: &l.e, s: &l.s }, st),
+        }
+    }
+
+    /// The buffers of this worker before its first sweep: T_0 = u0, and zeros for T_1.
+    fn sweeps(&self) -> Sweeps {
+        let n = self.plan.w * self.plan.h;
+        Sweeps {
+            even: Aligned::from_slice(self.u0),
+            odd: Aligned::zeros(n),
+            pieces: Vec::new(),
+            own_pieces: Vec::new(),
+            terms: Vec::with_capacity(self.coeffs.len()),
+            done: 0,
         }
     }
 
     #[inline(always)]
-    fn run_with<F: Arith, K: Stencil>(&mut self, d: K) {
+    fn advance_with<F: Arith, K: Stencil>(&mut self, d: K, st: &mut Sweeps) {
+        let w = self.plan.w;
+        if st.done == 0 {
+            let (lo, hi) = self.band(1);
+            self.plan.pieces(lo, hi, &mut st.pieces);
+            first_sweep(d, &st.even, &mut st.odd, w, &st.pieces);
+            st.done = 1;
+        }
+        if st.done < self.k_end {
+            self.block::<F, K>(d, st);
+        }
+    }
+
+    /// One block of `opts.block` sweeps (fewer at the end) as a wavefront over the chunks of
+    /// this worker's valid cells.
+    #[inline(always)]
+    fn block<F: Arith, K: Stencil>(&mut self, d: K, st: &mut Sweeps) {
         let plan = self.plan;
         let (w, h) = (plan.w, plan.h);
         let n = w * h;
-        let block = self.opts.block.max(1);
         let (halo, step) = (self.halo(), w + LANES);
         let (left, right) = (self.own.0 > 0, self.own.1 < n);
-        let mut even = Aligned::from_slice(self.u0);
-        let mut odd = Aligned::zeros(n);
-        let mut pieces = Vec::new();
-        let mut own_pieces = Vec::new();
-        let (lo, hi) = self.band(1);
-        plan.pieces(lo, hi, &mut pieces);
-        first_sweep(d, &even, &mut odd, w, &pieces);
         let size = chunk_cells(w, n, self.opts);
-        let mut terms: Vec<(usize, f32, f32)> = Vec::with_capacity(self.coeffs.len());
-        let mut done = 1;
-        let mut block_no = 0;
-        while done < self.k_end {
-            let s = block.min(self.k_end - done);
-            // The valid cells at the start of the block, and the chunks of the wavefront.
-            let v0 = if left { self.own.0 - halo } else { 0 };
-            let v1 = if right { self.own.1 + halo } else { n };
-            let chunks = (v1 - v0).div_ceil(size);
-            for f in 0..chunks + s - 1 {
-                for j in 0..s.min(f + 1) {
-                    let ch = f - j;
-                    if ch >= chunks {
-                        continue;
-                    }
-                    let k = done + 1 + j;
-                    let (blo, bhi) = self.band(k);
-                    // Sweep j may update the valid cells shrunk by j + 1 steps.
-                    let lo = if left { (v0 + (j + 1) * step).div_ceil(LANES) * LANES } else { 0 };
-                    let hi = if right { (v1 - (j + 1) * step) / LANES * LANES } else { n };
-                    let a = (v0 + ch * size).max(blo).max(lo);
-                    let b = (v0 + (ch + 1) * size).min(bhi).min(hi);
-                    if a >= b {
-                        continue;
-                    }
-                    // With `pair`, every fourth sweep adds terms k/2 - 1 (T_{k-2}) and k/2
-                    // (T_k); without, every second sweep adds term k/2. Only in own cells.
-                    terms.clear();
-                    let q = k / 2;
-                    if (self.opts.pair && k % 4 == 0) || (!self.opts.pair && k % 2 == 0) {
-                        for (level, c) in self.coeffs.iter().enumerate().filter(|(_, c)| q < c.len()) {
-                            terms.push(if self.opts.pair { (level, c[q - 1], c[q]) } else { (level, 0.0, c[q]) });
-                        }
-                    }
-                    let (cur, prev) = if k % 2 == 0 { (&odd, &mut even) } else { (&even, &mut odd) };
-                    let (oa, ob) = (a.max(self.own.0), b.min(self.own.1));
-                    for (x, y) in [(a, b.min(oa)), (ob.max(a), b)] {
-                        if x < y {
-                            plan.pieces(x, y, &mut pieces);
-                            sweep_levels::<F, K>(d, cur, prev, w, &pieces, &mut [], 0, &[]);
-                        }
-                    }
-                    if oa < ob {
-                        plan.pieces(oa, ob, &mut own_pieces);
-                        sweep_levels::<F, K>(d, cur, prev, w, &own_pieces, &mut self.accs, self.own.0, &terms);
-                    }
+        let done = st.done;
+        let s = self.opts.block.max(1).min(self.k_end - done);
+        // The valid cells at the start of the block, and the chunks of the wavefront.
+        let v0 = if left { self.own.0 - halo } else { 0 };
+        let v1 = if right { self.own.1 + halo } else { n };
+        let chunks = (v1 - v0).div_ceil(size);
+        for f in 0..chunks + s - 1 {
+            for j in 0..s.min(f + 1) {
+                let ch = f - j;
+                if ch >= chunks {
+                    continue;
+                }
+                let k = done + 1 + j;
+                let (blo, bhi) = self.band(k);
+                // Sweep j may update the valid cells shrunk by j + 1 steps.
+                let lo = if left { (v0 + (j + 1) * step).div_ceil(LANES) * LANES } else { 0 };
+                let hi = if right { (v1 - (j + 1) * step) / LANES * LANES } else { n };
+                let a = (v0 + ch * size).max(blo).max(lo);
+                let b = (v0 + (ch + 1) * size).min(bhi).min(hi);
+                if a < b {
+                    self.sweep_chunk::<F, K>(d, st, k, a, b);
                 }
             }
-            done += s;
-            if done < self.k_end {
-                if let Some(ex) = self.exchange {
-                    ex.swap(self.part, block_no % 2, self.own, halo, [&mut even[..], &mut odd[..]]);
-                }
+        }
+        st.done += s;
+    }
+
+    /// Sweep k over the cells `a..b`; the levels' terms are added on this worker's own cells.
+    #[inline(always)]
+    fn sweep_chunk<F: Arith, K: Stencil>(&mut self, d: K, st: &mut Sweeps, k: usize, a: usize, b: usize) {
+        let (plan, w) = (self.plan, self.plan.w);
+        // With `pair`, every fourth sweep adds terms k/2 - 1 (T_{k-2}) and k/2 (T_k); without,
+        // every second sweep adds term k/2. Only in own cells.
+        st.terms.clear();
+        let q = k / 2;
+        if (self.opts.pair && k % 4 == 0) || (!self.opts.pair && k % 2 == 0) {
+            for (level, c) in self.coeffs.iter().enumerate().filter(|(_, c)| q < c.len()) {
+                st.terms.push(if self.opts.pair { (level, c[q - 1], c[q]) } else { (level, 0.0, c[q]) });
+            }
+        }
+        let (cur, prev) = if k % 2 == 0 { (&st.odd, &mut st.even) } else { (&st.even, &mut st.odd) };
+        let (oa, ob) = (a.max(self.own.0), b.min(self.own.1));
+        for (x, y) in [(a, b.min(oa)), (ob.max(a), b)] {
+            if x < y {
+                plan.pieces(x, y, &mut st.pieces);
+                sweep_levels::<F, K>(d, cur, prev, w, &st.pieces, &mut [], 0, &[]);
+            }
+        }
+        if oa < ob {
+            plan.pieces(oa, ob, &mut st.own_pieces);
+            sweep_levels::<F, K>(d, cur, prev, w, &st.own_pieces, &mut self.accs, self.own.0, &st.terms);
+        }
+    }
+
+    /// The whole recurrence of this worker, meeting the others at the exchange's barrier
+    /// after each block.
+    fn run_pooled(&mut self, isa: Isa) {
+        let mut st = self.sweeps();
+        let mut block_no = 0;
+        loop {
+            isa.run(self, &mut st);
+            if st.done >= self.k_end {
+                break;
+            }
+            if let Some(ex) = self.exchange {
+                ex.swap(self.part, block_no % 2, self.own, self.halo(), [&mut st.even[..], &mut st.odd[..]]);
             }
             block_no += 1;
         }
     }
 }
+
+/// A worker's two buffers of the recurrence (T_k and T_{k-1} over the whole map, valid on its
+/// own cells and halos), its scratch lists, and the sweeps done.
+struct Sweeps {
+    even: Aligned,
+    odd: Aligned,
+    pieces: Vec<(usize, usize)>,
+    own_pieces: Vec<(usize, usize)>,
+    terms: Vec<(usize, f32, f32)>,
+    done: usize,
+}
+
+/// Copy each worker's edge cells into its neighbours' halos (both buffers).
+fn exchange_halos(bands: &mut [(Job, Sweeps)]) {
+    for t in 1..bands.len() {
+        let (before, after) = bands.split_at_mut(t);
+        let ((lj, ls), (rj, rs)) = (&mut before[t - 1], &mut after[0]);
+        let (edge, halo) = (rj.own.0, rj.halo());
+        debug_assert_eq!(lj.own.1, edge);
+        for (l, r) in [(&mut ls.even, &mut rs.even), (&mut ls.odd, &mut rs.odd)] {
+            r[edge - halo..edge].copy_from_slice(&l[edge - halo..edge]);
+            l[edge..edge + halo].copy_from_slice(&r[edge..edge + halo]);
+        }
+    }
+}
+
+/// The bands' recurrences run block by block: each block on all bands at once (rayon; one
+/// after the other on wasm), then the halo exchange.
+fn run_bands(bands: &mut [(Job, Sweeps)], isa: Isa) {
+    let k_end = bands[0].0.k_end;
+    loop {
+        #[cfg(not(target_arch = "wasm32"))]
+        {
+            use rayon::prelude::*;
+            bands.par_iter_mut().for_each(|(job, st)| isa.run(job, st));
+        }
+        #[cfg(target_arch = "wasm32")]
+        bands.iter_mut().for_each(|(job, st)| isa.run(job, st));
+        if bands[0].1.done >= k_end {
+            return;
+        }
+        exchange_halos(bands);
+    }
+}
+
+/// Which driver runs several workers: the pooled threads with the spin barrier (true) or
+/// rayon's fork-join per block (false). For the comparison benchmark.
+#[doc(hidden)]
+pub static SPIN_POOL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 #[cfg(not(target_arch = "wasm32"))]
 impl Exchange {
@@ -864,28 +948,29 @@ impl Isa {
         Isa::Baseline
     }
 
-    fn run(self, job: &mut Job) {
+    /// The next block of `job`'s sweeps ([`Job::advance`]) with this instruction set.
+    fn run(self, job: &mut Job, st: &mut Sweeps) {
         match self {
             // SAFETY: `detect` saw the features these functions are compiled for.
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => unsafe { run_avx512(job) },
+            Isa::Avx512 => unsafe { run_avx512(job, st) },
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 => unsafe { run_avx2(job) },
-            Isa::Baseline => job.run::<Plain>(),
+            Isa::Avx2 => unsafe { run_avx2(job, st) },
+            Isa::Baseline => job.advance::<Plain>(st),
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
-fn run_avx512(job: &mut Job) {
-    job.run::<Fused>()
+fn run_avx512(job: &mut Job, st: &mut Sweeps) {
+    job.advance::<Fused>(st)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn run_avx2(job: &mut Job) {
-    job.run::<Fused>()
+fn run_avx2(job: &mut Job, st: &mut Sweeps) {
+    job.advance::<Fused>(st)
 }
 
 /// The Chebyshev recurrence `T_k = 2 A T_{k-1} - T_{k-2}` for all levels at once, T_k written
@@ -926,10 +1011,43 @@ fn recurrence_into(plan: &Plan, u0: &[f32], coeffs: &[Vec<f32>], opts: &SolverOp
         let _abort = exchange.map(AbortOnPanic);
         let mut job =
             Job { plan, coeffs, opts, u0, goal_rows: (g_lo, g_hi), k_end, own: (bounds[part], bounds[part + 1]), accs, part, exchange };
-        isa.run(&mut job);
+        job.run_pooled(isa);
     };
     if parts == 1 {
         job(0, out.iter_mut().map(|l| &mut l[..]).collect(), None);
+        return;
+    }
+    if !SPIN_POOL.load(std::sync::atomic::Ordering::Relaxed) {
+        let mut shares: Vec<Vec<&mut [f32]>> = (0..parts).map(|_| Vec::new()).collect();
+        for level in out.iter_mut() {
+            let mut rest = &mut level[..];
+            for (t, share) in shares.iter_mut().enumerate() {
+                let (mine, tail) = rest.split_at_mut(bounds[t + 1] - bounds[t]);
+                share.push(mine);
+                rest = tail;
+            }
+        }
+        let mut bands: Vec<(Job, Sweeps)> = shares
+            .into_iter()
+            .enumerate()
+            .map(|(part, accs)| {
+                let job = Job {
+                    plan,
+                    coeffs,
+                    opts,
+                    u0,
+                    goal_rows: (g_lo, g_hi),
+                    k_end,
+                    own: (bounds[part], bounds[part + 1]),
+                    accs,
+                    part,
+                    exchange: None,
+                };
+                let st = job.sweeps();
+                (job, st)
+            })
+            .collect();
+        run_bands(&mut bands, isa);
         return;
     }
     #[cfg(not(target_arch = "wasm32"))]
