@@ -21,6 +21,41 @@ fn released(scene: &Scene) -> f64 {
     valid as f64 / scene.goals.len() as f64
 }
 
+/// For each component that holds a goal, the heat it holds in `u` minus the heat its goals
+/// release (1/n per goal in it); and the heat outside those components.
+fn component_imbalance(scene: &Scene, u: &[f32]) -> (Vec<(u32, f64)>, f64) {
+    let comps = scene.map.components();
+    let goal_comps = scene.goal_components();
+    let mut heated: Vec<u32> = goal_comps.iter().flatten().copied().collect();
+    heated.sort_unstable();
+    heated.dedup();
+    let share = 1.0 / scene.goals.len() as f64;
+    let imbalance = heated
+        .iter()
+        .map(|&k| {
+            let held: f64 = u.iter().zip(comps).filter(|(_, &c)| c == k).map(|(&v, _)| v as f64).sum();
+            let released = goal_comps.iter().filter(|&&g| g == Some(k)).count() as f64 * share;
+            (k, held - released)
+        })
+        .collect();
+    let stray = u.iter().zip(comps).filter(|(_, c)| !heated.contains(c)).map(|(&v, _)| (v as f64).abs()).sum();
+    (imbalance, stray)
+}
+
+/// Every component that holds a goal keeps exactly its goals' heat at every level (raw heat),
+/// and there is none anywhere else (insulators, components without a goal).
+fn assert_conserved_per_component(scene: &Scene, h: &heat::HeatLevels, tol: f64) {
+    let grid = scene.map.grid();
+    for i in 0..LEVELS {
+        let (imbalance, stray) = component_imbalance(scene, h.raw(i));
+        assert!(!imbalance.is_empty() || scene.goal_components().iter().all(Option::is_none), "{grid}: no heated component");
+        for (k, d) in imbalance {
+            assert!(d.abs() < tol, "{grid} level {i}: component {k} is off its goals' heat by {d}");
+        }
+        assert_eq!(stray, 0.0, "{grid} level {i}: heat outside the goals' components");
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
 
@@ -32,6 +67,13 @@ proptest! {
             prop_assert!((total(h.raw(i)) - released(&scene)).abs() < 1e-4, "level {i}: raw {}", total(h.raw(i)));
             prop_assert!((total(h.smoothed(i)) - released(&scene)).abs() < 1e-4, "level {i}: smoothed");
         }
+    }
+
+    #[test]
+    fn each_component_keeps_the_heat_of_its_own_goals(seed in any::<u64>()) {
+        let scene = generate::rich_episode(seed);
+        let h = heat::solve(&scene.map, &scene.goals);
+        assert_conserved_per_component(&scene, &h, 1e-4);
     }
 
     #[test]
@@ -95,6 +137,28 @@ fn no_heat_leaks_into_a_sealed_room() {
     assert!((room - 1.0).abs() < 1e-4, "room holds {room}");
 }
 
+#[test]
+fn a_sealed_room_and_the_ground_around_it_each_keep_their_goals_heat() {
+    // One goal inside a sealed room, two outside: a third of the heat stays in the room and two
+    // thirds outside at every level, on the paper's grid and on 256 x 256 (several workers, and
+    // the coarse grid for the wide levels).
+    for (grid, room, goals) in [
+        (G, (36, 36, 56, 56), vec![[46.5, 46.5], [12.5, 12.5], [20.5, 50.5]]),
+        (Grid::new(256, 256).unwrap(), (150, 150, 230, 230), vec![[190.5, 190.5], [40.5, 40.5], [60.5, 200.5]]),
+    ] {
+        let scene = Scene::new(ring_map(grid, room.0, room.1, room.2, room.3), goals);
+        let comps: Vec<Option<u32>> = scene.goal_components();
+        assert!(comps.iter().all(Option::is_some) && comps[0] != comps[1] && comps[1] == comps[2], "{grid}: the room splits the map");
+        let h = heat::solve(&scene.map, &scene.goals);
+        assert_conserved_per_component(&scene, &h, 1e-4);
+        for i in 0..LEVELS {
+            for (c, &ins) in scene.map.insulators().iter().enumerate() {
+                assert!(!ins || h.raw(i)[c] == 0.0, "{grid} level {i}: heat {} in insulator cell {c}", h.raw(i)[c]);
+            }
+        }
+    }
+}
+
 /// The free-space kernel of levels 0 and 1 on an empty map, heat released at the centre cell
 /// `(cx, cx)`: the raw walk's second moment per axis is exactly 2k, and the smoothed heat is the
 /// Gaussian density of variance 2k (+ 1/2 per axis from the [1 2 1]/4 smoothing), pointwise.
@@ -106,12 +170,16 @@ fn check_free_space_kernel(map: &Map, cx: usize) {
         let var = (scale.level_n(i) * scale.level_n(i)) as f64;
         assert_eq!(var, 2.0 * scale.heat_time(i) as f64);
         let offset = |c: usize| (grid.xy(c).0 as f64 - cx as f64, grid.xy(c).1 as f64 - cx as f64);
-        let (mut mx, mut my) = (0.0, 0.0);
+        let (mut mass, mut ex, mut ey, mut mx, mut my, mut mxy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
         for c in 0..grid.cells() {
-            let (x, y) = offset(c);
-            mx += h.raw(i)[c] as f64 * x * x;
-            my += h.raw(i)[c] as f64 * y * y;
+            let ((x, y), u) = (offset(c), h.raw(i)[c] as f64);
+            (mass, ex, ey) = (mass + u, ex + u * x, ey + u * y);
+            (mx, my, mxy) = (mx + u * x * x, my + u * y * y, mxy + u * x * y);
         }
+        // all the heat, centred on the source, uncorrelated axes of variance 2k each
+        assert!((mass - 1.0).abs() < 1e-5, "level {i}: total {mass}");
+        assert!(ex.abs() < 1e-3 && ey.abs() < 1e-3, "level {i}: mean ({ex}, {ey})");
+        assert!((mxy / var).abs() < 2e-3, "level {i}: cross moment {mxy} vs {var}");
         assert!((mx / var - 1.0).abs() < 2e-3 && (my / var - 1.0).abs() < 2e-3, "level {i}: {mx} {my} vs {var}");
         let v = var + 0.5;
         let peak = 1.0 / (2.0 * std::f64::consts::PI * v);
@@ -184,7 +252,7 @@ fn a_goal_in_an_insulator_releases_no_heat() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The same physics on maps of other sizes (issue 11): a non-square 96 x 48 map and 128 x 128.
+// The same physics on maps of other sizes: a non-square 96 x 48 map and 128 x 128.
 
 /// Conservation, no heat in insulators or in components without a goal, a finite score that is
 /// zero in insulators, on one scene of any size.
@@ -202,6 +270,7 @@ fn check_physics(scene: &Scene) {
             }
         }
     }
+    assert_conserved_per_component(scene, &h, 1e-4);
     let f = score::score_fields(&scene.map, &h);
     for i in 0..LEVELS {
         for (c, v) in f.level(i).iter().enumerate() {

@@ -1,4 +1,4 @@
-//! Maps of any size (issue 11): the scale rule, scenario version 2, and planning on a map that
+//! Maps of any size: the scale rule, scenario version 2, and planning on a map that
 //! is a paper episode magnified, which must plan as well as the original.
 
 use heatplan::eval::{episode, run_scene, Suite};

@@ -20,7 +20,7 @@
 //!   fine explicit step on a grid of twice the spacing, `1/4 sum (u_n - u)`. Heat (`sum m u`) is
 //!   conserved, and since `sum g <= 2 m` the spectrum is in [-1, 1], as the Chebyshev expansion
 //!   needs. The recurrence runs on `v = sqrt(m) u`, for which the step is symmetric, so it fits
-//!   the sweeps' five-point form with one weight per link ([`super::Links`]) and gets their
+//!   the sweeps' five-point form with one weight per link ([`super::stencil::Links`]) and gets their
 //!   SIMD, wavefront and paired terms.
 //! - **Time.** The fine steps that remain of each wide level are a quarter as many coarse ones,
 //!   from the block densities of the last fine level.
@@ -33,7 +33,7 @@
 //! [`Coarse::new`] refuses (and the map is solved on the fine grid alone) where leaving out the
 //! diagonal blocks would split or lose a component that holds heat.
 
-use super::{level_tol, recurrence, Plan, SolverOptions};
+use super::{coefficients_f32, level_tol, recurrence, Plan, SolverOptions};
 use crate::map::{label_components, Grid, Map};
 use crate::params::LEVELS;
 
@@ -217,11 +217,7 @@ impl Coarse {
         let done = scale.level_steps(self.first_level - 1);
         (self.first_level..LEVELS)
             .map(|i| {
-                super::coefficients_f32(
-                    coarse_steps(scale.level_steps(i).saturating_sub(done + POST_STEPS)),
-                    level_tol(map, i, opts),
-                    opts.pair,
-                )
+                coefficients_f32(coarse_steps(scale.level_steps(i).saturating_sub(done + POST_STEPS)), level_tol(map, i, opts), opts.pair)
             })
             .collect()
     }
