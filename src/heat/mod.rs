@@ -99,7 +99,8 @@ pub struct SolverOptions {
     pub chunk: usize,
     /// Runs of at least this many insulator cells are not swept (0 = sweep every cell).
     pub gap: usize,
-    /// Workers (bands of the map with overlapping halos, one thread each): n, or 0 (the
+    /// Workers (bands of the map with overlapping halos, run as tasks on rayon's pool, so at
+    /// most `RAYON_NUM_THREADS` at once; [`recurrence`]): n, or 0 (the
     /// default) = the machine's parallelism for maps of at least [`THREADED_CELLS`] cells, one
     /// below. Always 1 on wasm. Any grid works with any count, and gives the one-worker levels
     /// bit for bit; a map too small for n bands of at least two halos and 64 rows each gets fewer
