@@ -35,7 +35,7 @@ use crate::heat;
 use crate::map::{Grid, Map, Scene};
 use crate::model::backend;
 use crate::model::far;
-use crate::model::mirror::{self, Mirrors};
+use crate::model::mirror;
 use crate::model::unet::{UNet, UNetConfig, OUT_CHANNELS};
 use crate::model::weights::{self, Precision};
 use crate::model::LearnedField;
@@ -74,29 +74,14 @@ pub struct TrainConfig {
     /// ...); the rest split by `rich_share` as before. 0 = the first model's data.
     #[serde(default)]
     pub family_share: f64,
-    /// Share of the training maps mirrored left to right (obstacles and goals, before the
-    /// rendering and the solve), so that the network cannot prefer one side. 0 = no extra
-    /// random number, the earlier runs' data.
-    #[serde(default)]
-    pub mirror_share: f64,
-    /// Warm start: initial weights from this file (a plain U-net's weights load into a
-    /// recurrent one, whose stage starts as the identity); None = random initialisation.
+    /// Warm start: initial weights from this file (a U-net's weights load into one with a
+    /// far-field head, whose head starts from its initialisation); None = random initialisation.
     #[serde(default)]
     pub init: Option<PathBuf>,
-    /// Recurrent stage: train with an iteration count drawn per step from this inclusive range
-    /// (a function of (seed, step)), so the stage learns to keep improving rather than to stop
-    /// at one count (Bansal et al.'s aim of running longer on harder maps). None = always
-    /// `unet.recur_iters`.
-    #[serde(default)]
-    pub recur_iters_train: Option<[usize; 2]>,
     /// Keep the weights mirror-equivariant ([`crate::model::mirror`]): projected at the
     /// initialisation and after every optimiser step (needs `unet.down_kernel` 4).
     #[serde(default)]
     pub mirror_equivariant: bool,
-    /// With `mirror_equivariant`: under the up-down mirror too (needs 4 GroupNorm groups at
-    /// width 16, [`UNetConfig::mirror_both`]).
-    #[serde(default)]
-    pub mirror_both: bool,
     /// Train on the planner's exact field ([`far_field_target`]): where the heat is unresolved,
     /// the far-field limit ([`crate::geodesic`]) instead of the solved score's rounding noise,
     /// its size capped at this many times the level's output scale. None = the solved score
@@ -128,25 +113,10 @@ pub struct TrainConfig {
     /// Weight of the close-goal loss ([`close_goal_loss`]) beside the MSE; None = none.
     #[serde(default)]
     pub close_goal_weight: Option<f32>,
-    /// Weight of the reach stage's cost loss ([`reach_cost_loss`]) beside the MSE; None = none
-    /// (the stage learns from the fields' loss alone).
-    #[serde(default)]
-    pub reach_cost_weight: Option<f32>,
-    /// Weight of the reach stage's start loss ([`reach_start_loss`]); None = none.
-    #[serde(default)]
-    pub reach_start_weight: Option<f32>,
     /// Train the far-field head alone ([`crate::model::far`], `unet.far_head`): no fields'
     /// loss, so the U-net's weights stay those of `init` bit for bit.
     #[serde(default)]
     pub freeze_fields: bool,
-    /// Weight of the far-field head's insulator loss on the one-cell passages
-    /// ([`passage_cells`]) on top of every cell's; None = none, the earlier runs' loss.
-    #[serde(default)]
-    pub door_weight: Option<f32>,
-    /// Weight of the direction loss over the goal ring ([`goal_ring_cells`], less the
-    /// close-goal cells) beside the MSE; None = none, the earlier runs' loss.
-    #[serde(default)]
-    pub goal_ring_weight: Option<f32>,
 }
 
 fn default_shift_max() -> i32 {
@@ -154,26 +124,13 @@ fn default_shift_max() -> i32 {
 }
 
 impl TrainConfig {
-    /// The mirrors the weights are kept equivariant under, if any.
-    pub fn mirrors(&self) -> Option<Mirrors> {
-        match (self.mirror_equivariant, self.mirror_both) {
-            (false, _) => None,
-            (true, false) => Some(Mirrors::X),
-            (true, true) => Some(Mirrors::XY),
-        }
-    }
-
     /// What the training loss weighs.
     pub fn loss_weights(&self) -> LossWeights {
         LossWeights {
             levels: self.level_weights,
             direction: self.direction_weight,
             close_goals: self.close_goal_weight,
-            reach_cost: self.reach_cost_weight,
-            reach_start: self.reach_start_weight,
             freeze_fields: self.freeze_fields,
-            doors: self.door_weight,
-            goal_ring: self.goal_ring_weight,
         }
     }
 }
@@ -193,11 +150,8 @@ impl Default for TrainConfig {
             val_every: 250,
             target: Target::Heat,
             family_share: 0.0,
-            mirror_share: 0.0,
             init: None,
-            recur_iters_train: None,
             mirror_equivariant: false,
-            mirror_both: false,
             far_field_cap: None,
             shift_share: 0.0,
             shift_max: SHIFT_MAX,
@@ -205,11 +159,7 @@ impl Default for TrainConfig {
             direction_weight: None,
             close_goals: None,
             close_goal_weight: None,
-            reach_cost_weight: None,
-            reach_start_weight: None,
             freeze_fields: false,
-            door_weight: None,
-            goal_ring_weight: None,
         }
     }
 }
@@ -244,9 +194,6 @@ pub struct RunOptions {
     pub resume: bool,
     /// Show a progress bar on stderr.
     pub progress: bool,
-    /// Also keep the weights of every validation step as `snap-STEP.bpk` in the run directory
-    /// (half precision), for weight averaging over the end of a run (`train --average`).
-    pub snapshots: bool,
 }
 
 /// The persistent part of a checkpoint.
@@ -299,10 +246,8 @@ pub struct Batch {
     /// The close-goal cells ([`close_goal_cells`]; none unless [`TrainConfig::close_goals`] is
     /// set).
     pub close_mask: Vec<f32>,
-    /// The goal cells ([`goal_cells`]), for the reach stage's start loss.
+    /// The goal cells ([`goal_cells`]), for the far-field head's goal loss.
     pub goal_mask: Vec<f32>,
-    /// The goal ring's cells ([`goal_ring_cells`]), for the goal-ring direction loss.
-    pub ring_mask: Vec<f32>,
 }
 
 /// The training stream's seed mixing (its own combination of `a` and `b`, kept so that runs
@@ -395,13 +340,9 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
         mask: Vec::with_capacity(n * CELLS),
         close_mask: Vec::with_capacity(n * CELLS),
         goal_mask: Vec::with_capacity(n * CELLS),
-        ring_mask: Vec::with_capacity(n * CELLS),
     };
     for _ in 0..n {
         let mut scene = random_scene(&mut rng, mix_.rich_share, mix_.family_share);
-        if mix_.mirror_share > 0.0 && rng.random_bool(mix_.mirror_share) {
-            scene = mirrored(&scene);
-        }
         if mix_.shift_share > 0.0 && rng.random_bool(mix_.shift_share) {
             let [dx, dy] = [(); 2].map(|_| rng.random_range(-mix_.shift_max..=mix_.shift_max));
             scene = shifted(&scene, dx, dy);
@@ -409,7 +350,6 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
         let ex = example_with(&scene, rng.random(), kind, mix_.far_field_cap, mix_.goal_layer);
         b.close_mask.extend(close_goal_cells(&scene, &ex.mask, mix_.close_goals));
         b.goal_mask.extend(goal_cells(&scene, &ex.mask));
-        b.ring_mask.extend(goal_ring_cells(&scene, &ex.mask));
         b.input.extend(ex.input);
         b.target.extend(ex.target);
         b.mask.extend(ex.mask);
@@ -444,21 +384,8 @@ pub fn close_goal_cells(scene: &Scene, mask: &[f32], close: Option<f32>) -> Vec<
     out
 }
 
-/// The goal ring ([`goal_ring_cells`]): from 1 px inside the success radius out to past the
-/// goal marker's edge (its radius is 7.5 px), px.
-pub const GOAL_RING_PX: [f32; 2] = [crate::params::SUCCESS_RADIUS_PX - 1.0, 10.0];
-
-/// The goal ring's cells of `scene`: 1 in the cells of the loss mask `mask` whose distance to
-/// the nearest goal lies within [`GOAL_RING_PX`], else 0. There the learned narrowest levels
-/// had sinks 5.5-7 px from a goal, just outside the success radius, where the particles of a
-/// few episodes settled (`pretrained/MODEL_CARD.md`, "Session 18").
-pub fn goal_ring_cells(scene: &Scene, mask: &[f32]) -> Vec<f32> {
-    let [lo, hi] = GOAL_RING_PX;
-    cells_by_goal_distance(scene, mask, |d| (lo..=hi).contains(&d))
-}
-
 /// 1 in the cells of the loss mask `mask` whose distance to the nearest goal of `scene`
-/// satisfies `keep`, else 0 ([`goal_cells`], [`goal_ring_cells`]).
+/// satisfies `keep`, else 0.
 fn cells_by_goal_distance(scene: &Scene, mask: &[f32], keep: impl Fn(f32) -> bool) -> Vec<f32> {
     let grid = scene.map.grid();
     (0..mask.len())
@@ -477,26 +404,9 @@ fn cells_by_goal_distance(scene: &Scene, mask: &[f32], keep: impl Fn(f32) -> boo
 pub const REACH_GOAL_PX: f32 = 2.0;
 
 /// The goal cells of `scene`: 1 in the cells of the loss mask `mask` within [`REACH_GOAL_PX`]
-/// of a goal, else 0 (where the reach stage's start value should be 0).
+/// of a goal, else 0 (what the far-field head's goal plane reads, [`far_head_loss`]).
 pub fn goal_cells(scene: &Scene, mask: &[f32]) -> Vec<f32> {
     cells_by_goal_distance(scene, mask, |d| d < REACH_GOAL_PX)
-}
-
-/// The scene mirrored left to right: obstacles, radius and goals (the starts do not matter for
-/// training; a goal exactly on a cell edge, x an integer, lands in the cell on the other side of
-/// that edge, since cells are half-open).
-pub fn mirrored(scene: &Scene) -> Scene {
-    let grid = scene.map.grid();
-    let obstacles = scene.map.obstacles();
-    let flipped = (0..grid.cells())
-        .map(|c| {
-            let (x, y) = grid.xy(c);
-            obstacles[grid.idx(grid.width - 1 - x, y)]
-        })
-        .collect();
-    let map = Map::with_grid(grid, flipped, scene.map.radius()).expect("the mirror of a valid map");
-    let goals = scene.goals.iter().map(|g| [grid.width as f32 - g[0], g[1]]).collect();
-    Scene::new(map, goals)
 }
 
 /// The default largest shift of [`shifted`] ([`TrainConfig::shift_max`]), px: the generators'
@@ -540,7 +450,6 @@ pub fn shifted(scene: &Scene, dx: i32, dy: i32) -> Scene {
 pub struct DataMix {
     pub rich_share: f64,
     pub family_share: f64,
-    pub mirror_share: f64,
     /// Share of shifted maps ([`TrainConfig::shift_share`]).
     pub shift_share: f64,
     /// Their largest shift ([`TrainConfig::shift_max`]).
@@ -559,7 +468,6 @@ impl DataMix {
         DataMix {
             rich_share: config.rich_share,
             family_share: config.family_share,
-            mirror_share: config.mirror_share,
             shift_share: config.shift_share,
             shift_max: config.shift_max,
             far_field_cap: config.far_field_cap,
@@ -711,55 +619,13 @@ pub struct LossWeights {
     pub direction: Option<f32>,
     /// Weight of [`close_goal_loss`] added to the MSE (None = none).
     pub close_goals: Option<f32>,
-    /// Weight of [`reach_cost_loss`] added to the MSE (None = none; only for a network with a
-    /// reach stage).
-    pub reach_cost: Option<f32>,
-    /// Weight of [`reach_start_loss`] added to the MSE (None = none).
-    pub reach_start: Option<f32>,
     /// No fields' loss at all (the far-field head alone learns).
     pub freeze_fields: bool,
-    /// Extra weight of the far-field head's insulator loss on the one-cell passages (None =
-    /// none; [`far_head_loss`]).
-    pub doors: Option<f32>,
-    /// Weight of [`direction_loss`] over the goal ring's cells (None = none).
-    pub goal_ring: Option<f32>,
-}
-
-/// The cost a reach stage should read for a cell (at 32 x 32 a block of 2 x 2 map cells) of
-/// which a share `s` are insulators: `1 + (REACH_WALL_COST - 1) s^4`, about 1 in free space and
-/// in a door's half-free blocks (s = 1/2: 2.9), `REACH_WALL_COST` on a wall (every wall with its
-/// rim covers whole blocks), so that the stage's distance runs around walls.
-pub const REACH_WALL_COST: f32 = 32.0;
-
-/// The reach stage's auxiliary loss: the mean squared difference of the logarithms of its cost
-/// plane `cost` `[B, 1, N, N]` and of the cost of the insulators under each of its cells
-/// ([`REACH_WALL_COST`]), from the free-cell mask `free` `[B, 1, 64, 64]` (pooled to N).
-pub fn reach_cost_loss(cost: Tensor<4>, free: Tensor<4>) -> Tensor<1> {
-    use burn::tensor::module::avg_pool2d;
-    use burn::tensor::ops::AvgPoolOptions;
-    let k = free.dims()[2] / cost.dims()[2];
-    let free = if k > 1 { avg_pool2d(free, AvgPoolOptions::new([k, k]).with_stride([k, k])) } else { free };
-    let share = -free + 1.0;
-    let target = (share.powi_scalar(4) * (REACH_WALL_COST - 1.0) + 1.0).log();
-    (cost.log() - target).powi_scalar(2).mean()
-}
-
-/// The reach stage's start loss: the squared difference of its start plane `start`
-/// `[B, 1, N, N]` (over [`crate::model::reach::D_MAX`]) and 0 on the goal cells `goal`
-/// `[B, 1, 64, 64]` (max-pooled to N), 1 elsewhere; the goal cells' mean and the other cells'
-/// mean weigh alike, since goal cells are a few of a map's thousands.
-pub fn reach_start_loss(start: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
-    use burn::tensor::module::max_pool2d;
-    use burn::tensor::ops::MaxPoolOptions;
-    let k = goal.dims()[2] / start.dims()[2];
-    let goal = if k > 1 { max_pool2d(goal, MaxPoolOptions::new([k, k]).with_stride([k, k])) } else { goal };
-    let err = (start / crate::model::reach::D_MAX - (-goal.clone() + 1.0)).powi_scalar(2);
-    goal_balanced_mean(err, goal)
 }
 
 /// The mean of `err` over the goal cells `goal` (a 0 / 1 mask) plus its mean over the other
 /// cells: the two kinds of cells weigh alike, since goal cells are a few of a map's thousands
-/// (the reach stage's start loss and the far-field head's goal loss).
+/// (the far-field head's goal loss).
 fn goal_balanced_mean(err: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
     let mean_over = |w: Tensor<4>| (err.clone() * w.clone()).sum() / w.sum().clamp_min(1.0);
     mean_over(goal.clone()) + mean_over(-goal + 1.0)
@@ -775,11 +641,10 @@ pub const FOCAL_GAMMA: i32 = 2;
 
 /// The far-field head's loss ([`crate::model::far`]) on its logits `[B, 2, 64, 64]`: the
 /// binary cross-entropy of the insulator plane with a focal term ([`FOCAL_GAMMA`]) against the insulators
-/// (`free` `[B, 1, 64, 64]` is 1 in free cells), each one-cell passage's cell ([`passage_cells`])
-/// weighed `1 + doors` times (`doors` None: once), plus the binary cross-entropy of the goal
+/// (`free` `[B, 1, 64, 64]` is 1 in free cells), plus the binary cross-entropy of the goal
 /// plane against the goal cells `goal` `[B, 1, 64, 64]`, the goal cells' mean and the other
 /// cells' mean weighed alike (goal cells are a few dozen of a map's 4,096).
-pub fn far_head_loss(logits: Tensor<4>, free: Tensor<4>, goal: Tensor<4>, doors: Option<f32>) -> Tensor<1> {
+pub fn far_head_loss(logits: Tensor<4>, free: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
     use burn::tensor::activation::{sigmoid, softplus};
     let [b, _, h, w] = logits.dims();
     let plane = |k: usize| logits.clone().slice([0..b, k..k + 1, 0..h, 0..w]);
@@ -787,28 +652,8 @@ pub fn far_head_loss(logits: Tensor<4>, free: Tensor<4>, goal: Tensor<4>, doors:
     let bce = |z: Tensor<4>, y: Tensor<4>| softplus(z.clone(), 1.0) - z * y;
     let (z, ins) = (plane(far::INSULATOR), -free.clone() + 1.0);
     let focus = (ins.clone() - sigmoid(z.clone())).abs().powi_scalar(FOCAL_GAMMA) + 1.0;
-    let weighted = bce(z, ins) * focus;
-    let insulator = match doors {
-        Some(d) => weighted * (passage_cells(free) * d + 1.0),
-        None => weighted,
-    }
-    .mean();
+    let insulator = (bce(z, ins) * focus).mean();
     insulator + goal_balanced_mean(bce(plane(far::GOAL), goal.clone()), goal)
-}
-
-/// The free cells of `free` `[B, 1, H, W]` (1 = free) that lie between two insulators, left
-/// and right or above and below: the cells of one-cell passages, where one cell the far-field
-/// head reads as an insulator closes the passage to the field's far field (1 there, else 0;
-/// the map's outermost cells, insulators always, are 0).
-pub fn passage_cells(free: Tensor<4>) -> Tensor<4> {
-    let [b, c, h, w] = free.dims();
-    let ins = -free.clone() + 1.0;
-    let at = |y: std::ops::Range<usize>, x: std::ops::Range<usize>| ins.clone().slice([0..b, 0..c, y, x]);
-    let (rows, cols) = (1..h - 1, 1..w - 1);
-    let across = at(rows.clone(), 0..w - 2) * at(rows.clone(), 2..w);
-    let along = at(0..h - 2, cols.clone()) * at(2..h, cols.clone());
-    let inner = free.clone().slice([0..b, 0..c, rows, cols]) * (across + along).clamp_max(1.0);
-    free.zeros_like().slice_assign([0..b, 0..c, 1..h - 1, 1..w - 1], inner)
 }
 
 /// The levels [`direction_loss`] covers: the three narrowest (std 5, 8 and 12 px on the paper's
@@ -820,12 +665,11 @@ pub const DIRECTION_LEVELS: usize = 3;
 /// here by [`Target::output_scale`]; the MSE over `mask` in those units, each level's squared
 /// error weighted by `weights.levels`, plus `weights.direction` times [`direction_loss`] over
 /// the mask less the close-goal cells `close`, plus `weights.close_goals` times
-/// [`close_goal_loss`] over them, plus `weights.goal_ring` times [`direction_loss`] over the
-/// goal ring's cells `ring` less the close-goal cells.
+/// [`close_goal_loss`] over them.
 fn training_loss(
     pred: Tensor<4>,
     target: Tensor<4>,
-    [mask, close, ring]: [Tensor<4>; 3],
+    [mask, close]: [Tensor<4>; 2],
     kind: Target,
     weights: &LossWeights,
 ) -> Tensor<1> {
@@ -840,10 +684,7 @@ fn training_loss(
     };
     let mut loss = sq.sum() / denom.max(1.0);
     if let Some(w) = weights.direction {
-        loss = loss + direction_loss(pred.clone(), target.clone(), mask - close.clone()) * w;
-    }
-    if let Some(w) = weights.goal_ring {
-        loss = loss + direction_loss(pred, target, ring.clone() - ring * close.clone()) * w;
+        loss = loss + direction_loss(pred, target, mask - close.clone()) * w;
     }
     if let Some(w) = weights.close_goals {
         loss = loss + close_goal_loss(diff, close) * w;
@@ -889,15 +730,14 @@ fn channel_weights(w: &[f32; LEVELS], device: &backend::Device) -> Tensor<4> {
 }
 
 /// [`training_loss`] of `model` on `x` (none with `weights.freeze_fields`), plus
-/// `weights.reach_cost` times [`reach_cost_loss`] and `weights.reach_start` times
-/// [`reach_start_loss`] when the model has a reach stage, plus [`far_head_loss`] when it has a
+/// [`far_head_loss`] when it has a
 /// far-field head (whose input is detached, so its loss and the fields' reach different weights
 /// and need no relative weight under Adam).
 fn total_loss(
     model: &UNet,
     x: Tensor<4>,
     y: Tensor<4>,
-    [free, close, goal, ring]: [Tensor<4>; 4],
+    [free, close, goal]: [Tensor<4>; 3],
     kind: Target,
     weights: &LossWeights,
 ) -> Tensor<1> {
@@ -905,28 +745,20 @@ fn total_loss(
     let mut loss = if weights.freeze_fields {
         Tensor::zeros([1], &y.device())
     } else {
-        training_loss(out.fields, y, [free.clone(), close, ring], kind, weights)
+        training_loss(out.fields, y, [free.clone(), close], kind, weights)
     };
     if let Some(logits) = out.far_logits {
-        loss = loss + far_head_loss(logits, free.clone(), goal.clone(), weights.doors);
-    }
-    if let Some([cost, start]) = out.reach_planes {
-        if let Some(w) = weights.reach_cost {
-            loss = loss + reach_cost_loss(cost, free) * w;
-        }
-        if let Some(w) = weights.reach_start {
-            loss = loss + reach_start_loss(start, goal) * w;
-        }
+        loss = loss + far_head_loss(logits, free, goal);
     }
     loss
 }
 
-/// A batch's input, target and its four masks (loss, close-goal cells, goal cells, goal ring) as tensors.
-fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, [Tensor<4>; 4]) {
+/// A batch's input, target and its three masks (loss, close-goal cells, goal cells) as tensors.
+fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor<4>, [Tensor<4>; 3]) {
     let x = Tensor::from_data(TensorData::new(b.input.clone(), [b.n, 3, SIZE, SIZE]), device);
     let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);
     let plane = |v: &[f32]| Tensor::from_data(TensorData::new(v.to_vec(), [b.n, 1, SIZE, SIZE]), device);
-    (x, y, [plane(&b.mask), plane(&b.close_mask), plane(&b.goal_mask), plane(&b.ring_mask)])
+    (x, y, [plane(&b.mask), plane(&b.close_mask), plane(&b.goal_mask)])
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
@@ -968,8 +800,9 @@ pub struct Trainer {
     pub optim: burn::optim::ModuleOptimizer,
     /// What it learns.
     pub target: Target,
-    /// Project the weights after every step onto the equivariant ones ([`TrainConfig::mirrors`]).
-    pub mirror: Option<Mirrors>,
+    /// Project the weights after every step onto the mirror-equivariant ones
+    /// ([`TrainConfig::mirror_equivariant`]).
+    pub mirror: bool,
     /// What the loss weighs ([`TrainConfig::loss_weights`]).
     pub loss_weights: LossWeights,
     device: backend::Device,
@@ -984,19 +817,19 @@ impl Trainer {
             model: UNet::new(config, &device),
             optim: AdamConfig::new().init(),
             target,
-            mirror: None,
+            mirror: false,
             loss_weights: LossWeights::default(),
             device,
         }
     }
 
-    /// Keep the weights equivariant under `mirrors` from now on (projects them at once).
-    pub fn mirror_equivariant(mut self, mirrors: Mirrors) -> Result<Trainer, String> {
-        if let Some(why) = mirror::unsupported(&self.model.config(), mirrors) {
+    /// Keep the weights mirror-equivariant from now on (projects them at once).
+    pub fn mirror_equivariant(mut self) -> Result<Trainer, String> {
+        if let Some(why) = mirror::unsupported(&self.model.config()) {
             return Err(format!("--mirror-equivariant: {why}"));
         }
-        self.model = mirror::project(self.model, mirrors);
-        self.mirror = Some(mirrors);
+        self.model = mirror::project(self.model);
+        self.mirror = true;
         Ok(self)
     }
 
@@ -1007,8 +840,8 @@ impl Trainer {
         let loss_v = loss.clone().into_scalar::<f32>();
         let grads = GradientsParams::from_grads(loss.backward(), &self.model);
         self.model = self.optim.step(lr, self.model.clone(), grads);
-        if let Some(mirrors) = self.mirror {
-            self.model = mirror::project(self.model.clone(), mirrors);
+        if self.mirror {
+            self.model = mirror::project(self.model.clone());
         }
         loss_v
     }
@@ -1076,26 +909,10 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
         // The GroupNorm groups leave every shape alone, so a mismatch would load and compute otherwise.
         let (file, run) = (of_file.groups, config.unet.groups);
         if file != run {
-            return Err(format!(
-                "--init {}: its GroupNorms have {file} groups, this run's network has {run} (--mirror-equivariant xy has 4)",
-                init.display()
-            ));
+            return Err(format!("--init {}: its GroupNorms have {file} groups, this run's network has {run}", init.display()));
         }
-        // A stage the file has and this run's network lacks would be dropped without a word.
+        // A head the file has and this run's network lacks would be dropped without a word.
         let run = &config.unet;
-        if let Some((width, at)) = of_file.recur_shape().filter(|&shape| run.recur_shape() != Some(shape)) {
-            return Err(format!(
-                "--init {}: it has a recurrent stage of {width} channels at {at} x {at}, which this run's network lacks (give --recur-width {width} --recur-at {at})",
-                init.display()
-            ));
-        }
-        if let Some(at) = of_file.reach_shape().filter(|&at| run.reach_shape() != Some(at)) {
-            return Err(format!(
-                "--init {}: it has a reach stage at {at} x {at}, which this run's network lacks (give --reach-iters {} --reach-at {at})",
-                init.display(),
-                of_file.reach_iters
-            ));
-        }
         if of_file.far_head && !run.far_head {
             return Err(format!("--init {}: it has a far-field head, which this run's network lacks (give --far-head)", init.display()));
         }
@@ -1106,12 +923,12 @@ fn start_fresh(config: &TrainConfig, files: &RunFiles, device: &backend::Device)
         model,
         optim: AdamConfig::new().init(),
         target: config.target,
-        mirror: None,
+        mirror: false,
         loss_weights: config.loss_weights(),
         device: device.clone(),
     };
-    if let Some(mirrors) = config.mirrors() {
-        trainer = trainer.mirror_equivariant(mirrors)?;
+    if config.mirror_equivariant {
+        trainer = trainer.mirror_equivariant()?;
     }
     Ok((trainer, TrainState { step: 0, elapsed_secs: 0.0, config: config.clone(), optim_fnv: None }))
 }
@@ -1140,21 +957,16 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
     }
     let ckpt = std::fs::read(&files.ckpt).map_err(|e| at(&files.ckpt, &e))?;
     let found = weights::config_of(&ckpt).map_err(|e| at(&files.ckpt, &e))?;
-    let shape = |c: &UNetConfig| (c.width, c.recur_shape(), c.reach_shape(), c.far_head);
+    let shape = |c: &UNetConfig| (c.width, c.far_head);
     if shape(&found) != shape(&config.unet) {
-        let stage = |c: &UNetConfig| {
-            let recur = c.recur_shape().map_or("recurrent 0".into(), |(r, at)| format!("recurrent {r} at {at} x {at}"));
-            let reach = c.reach_shape().map_or("no reach stage".into(), |at| format!("a reach stage at {at} x {at}"));
-            let far = if c.far_head { "a far-field head" } else { "no far-field head" };
-            format!("{recur}, {reach}, {far}")
-        };
+        let far = |c: &UNetConfig| if c.far_head { "a far-field head" } else { "no far-field head" };
         return Err(format!(
             "--resume: {} holds a network of width {} ({}), the run is configured for width {} ({})",
             files.ckpt.display(),
             found.width,
-            stage(&found),
+            far(&found),
             config.unet.width,
-            stage(&config.unet)
+            far(&config.unet)
         ));
     }
     let model = weights::from_bytes(&ckpt, &config.unet, device).map_err(|e| at(&files.ckpt, &e))?;
@@ -1177,7 +989,7 @@ fn resume(config: &TrainConfig, files: &RunFiles, device: &backend::Device) -> R
         model,
         optim,
         target: config.target,
-        mirror: config.mirrors(),
+        mirror: config.mirror_equivariant,
         loss_weights: config.loss_weights(),
         device: device.clone(),
     };
@@ -1274,12 +1086,7 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         let (k, batch) = rx.recv().map_err(|_| "data thread stopped".to_string())?;
         debug_assert_eq!(k, state.step);
         let lr = config.lr_at(k);
-        if let Some([lo, hi]) = config.recur_iters_train {
-            let iters = lo + (mix(config.seed ^ 0x6974_6572, k as u64) % (hi.saturating_sub(lo) as u64 + 1)) as usize;
-            trainer.model = trainer.model.clone().with_recur_iters(iters);
-        }
         let loss_v = trainer.step(&batch, lr);
-        trainer.model = trainer.model.clone().with_recur_iters(config.unet.recur_iters);
         if !loss_v.is_finite() {
             return Err(format!("loss is not finite at step {k}"));
         }
@@ -1296,9 +1103,6 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         let is_last = state.step == config.steps;
         if (config.val_every > 0 && state.step % config.val_every == 0) || is_last {
             last_val = Some(validate_and_log(&trainer, &val_scenes, &state, &mut val_log, bar.as_ref())?);
-            if opts.snapshots {
-                weights::save_file(&trainer.model.valid(), &snapshot_path(&opts.dir, state.step), Precision::F16)?;
-            }
         }
         let out_of_time = opts.max_secs.is_some_and(|t| session.elapsed().as_secs_f64() >= t);
         interrupted = INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst);
@@ -1328,11 +1132,6 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
         last_loss,
         validation: last_val,
     })
-}
-
-/// Where [`RunOptions::snapshots`] keeps the weights of step `step`.
-pub fn snapshot_path(dir: &Path, step: usize) -> PathBuf {
-    dir.join(format!("snap-{step:05}.bpk"))
 }
 
 /// Export the checkpoint of a run directory as shipped weights (and redraw its loss plot).

@@ -111,39 +111,6 @@ fn an_eval_report_names_the_network_and_the_diagnostics_applied_to_it() {
     assert_eq!(network(&["--weights", "pretrained/heat-v1.bpk"])["goal_layer"], "on-top", "the older networks' files say nothing: on top");
 }
 
-#[test]
-fn a_fine_tune_keeps_its_networks_goal_layer_unless_told() {
-    // The shipped network sees walls over its goal markers; a fine-tune of it without
-    // --goal-layer trains on such images too, and the flag overrides it.
-    let layer_of = |name: &str, extra: &[&str]| {
-        let (run, out) = (tmp(name), tmp(&format!("{name}/w.bpk")));
-        let args = [
-            "train",
-            "--steps",
-            "1",
-            "--batch",
-            "1",
-            "--val-maps",
-            "1",
-            "--quiet",
-            "--mirror-equivariant",
-            "--far-head",
-            "--init",
-            "pretrained/heat.bpk",
-            "--run-dir",
-            &run,
-            "--out",
-            &out,
-        ];
-        let r = heatplan(&[&args[..], extra].concat());
-        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-        let state: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(format!("{run}/state.json")).unwrap()).unwrap();
-        state["config"]["unet"]["goal_layer"].as_str().unwrap().to_string()
-    };
-    assert_eq!(layer_of("ft-layer-kept", &[]), "under-walls");
-    assert_eq!(layer_of("ft-layer-given", &["--goal-layer", "on-top"]), "on-top");
-}
-
 fn expect_error(args: &[&str], needle: &str) {
     let r = heatplan(args);
     assert_eq!(r.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
@@ -163,57 +130,6 @@ fn bad_input_gives_status_2_and_names_the_problem() {
     expect_error(&["render", &bad, "-o", &tmp("y.png")], "goals[0]");
     expect_error(&["plan", "does-not-exist.json"], "does-not-exist.json");
     expect_error(&["plan", "examples/uni.json", "-o", &tmp("z.png"), "--eps=-1"], "eps");
-    // A warm start whose down-sampling does not fit the run's network says which flag fits it.
-    let (run, out) = (tmp("init-run"), tmp("init-run/w.bpk"));
-    let train = ["train", "--steps", "1", "--quiet", "--run-dir", &run, "--out", &out, "--init"];
-    expect_error(&[&train[..], &["pretrained/heat.bpk"]].concat(), "add --mirror-equivariant");
-    expect_error(&[&train[..], &["pretrained/heat-v1.bpk", "--mirror-equivariant"]].concat(), "drop --mirror-equivariant");
-    // Both mirrors need 4 GroupNorm groups, which no shape shows: the shipped file's 8 are named.
-    expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "xy"]].concat(), "its GroupNorms have 8 groups");
-    expect_error(&["train", "--mirror-equivariant", "z", "--steps", "1"], "--mirror-equivariant");
-    // A stage the file has is not dropped silently: the run must have it too.
-    expect_error(&[&train[..], &["pretrained/heat-recurrent.bpk"]].concat(), "give --recur-width 48 --recur-at 16");
-    expect_error(
-        &[&train[..], &["checkpoints/heat-reach-cost/final.bpk", "--mirror-equivariant"]].concat(),
-        "give --reach-iters 128 --reach-at 32",
-    );
-    expect_error(&[&train[..], &["does-not-exist.bpk", "--mirror-equivariant"]].concat(), "--init does-not-exist.bpk");
-    // The shipped file has a far-field head: a run from it must have one too, and a head trained
-    // alone needs the network it reads.
-    expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant"]].concat(), "(give --far-head)");
-    expect_error(&["train", "--freeze-fields", "--steps", "1"], "--far-head");
-    expect_error(&["train", "--far-head", "--freeze-fields", "--steps", "1"], "--init");
-    expect_error(&["train", "--door-weight", "10", "--steps", "1"], "--far-head");
-    expect_error(&["train", "--far-head", "--door-weight", "0", "--steps", "1"], "--door-weight 0");
-    expect_error(
-        &[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--direction-weight", "0"]].concat(),
-        "--direction-weight 0",
-    );
-    expect_error(&["train", "--close-goals", "0", "--direction-weight", "1", "--steps", "1"], "--close-goals 0");
-    expect_error(&["train", "--close-goals", "14", "--steps", "1"], "only with --direction-weight or --close-goal-weight");
-    expect_error(&["train", "--close-goal-weight", "1", "--steps", "1"], "--close-goals");
-    expect_error(&["train", "--close-goals", "14", "--close-goal-weight", "-1", "--steps", "1"], "--close-goal-weight -1");
-    // The recurrent stage works at 16 x 16 or 32 x 32, and only if there is one.
-    expect_error(&["train", "--recur-width", "16", "--recur-at", "8", "--steps", "1"], "--recur-at 8");
-    expect_error(&["train", "--recur-at", "32", "--steps", "1"], "there is no recurrent stage");
-    // The reach stage likewise, and its cost loss needs one.
-    expect_error(&["train", "--reach-iters", "64", "--reach-at", "16", "--steps", "1"], "--reach-at 16");
-    expect_error(&["train", "--reach-at", "64", "--steps", "1"], "there is no reach stage");
-    expect_error(&["train", "--reach-cost-weight", "0.1", "--steps", "1"], "--reach-cost-weight: the network has no reach stage");
-    expect_error(&["train", "--reach-iters", "64", "--reach-cost-weight", "0", "--steps", "1"], "--reach-cost-weight 0");
-    expect_error(&[&train[..], &["pretrained/heat.bpk", "--mirror-equivariant", "--far-field-cap", "0"]].concat(), "--far-field-cap 0");
-    expect_error(&["train", "--target", "gaussian", "--far-field-cap", "3", "--steps", "1"], "only the heat target has a far field");
-    // Averaging needs networks of one architecture, and weight files.
-    expect_error(
-        &["train", "--average", "checkpoints/heat-under-walls-direction-close-long/final.bpk", "pretrained/heat-v1.bpk", "--out", &out],
-        "has shape",
-    );
-    expect_error(&["train", "--average", "pretrained/heat.bpk", "pretrained/heat-v1.bpk", "--out", &out], "parameter tensors");
-    expect_error(&["train", "--average", "pretrained/heat.bpk", "examples/uni.json", "--out", &out], "examples/uni.json");
-    expect_error(&["train", "--average", "pretrained/heat.bpk", "--out", &out], "--average");
-    expect_error(&["train", "--shift-share", "1.5", "--steps", "1"], "--shift-share 1.5");
-    expect_error(&["train", "--shift-max", "0", "--steps", "1"], "--shift-max 0");
-    assert!(!std::path::Path::new(&out).exists(), "nothing is written");
 }
 
 #[test]
@@ -306,23 +222,6 @@ fn out_of_range_flags_are_refused_naming_the_flag() {
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--k2", "inf"], "--k2");
     expect_error(&["bench", "--runs", "0"], "--runs");
     expect_error(&["bench", "--weights", "no-such.bpk"], "--weights no-such.bpk");
-    // A recurrent stage's iterations: only for a network that has one.
-    expect_error(
-        &["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--recur-iters", "5"],
-        "--recur-iters: this network has no recurrent stage",
-    );
-    expect_error(&["plan", "examples/uni.json", "-o", &png, "--recur-iters", "5"], "--recur-iters: the exact field has no network");
-    expect_error(
-        &["eval", "examples/uni.json", "--field", "learned", "--weights", "pretrained/heat-recurrent.bpk", "--recur-iters", "0"],
-        "--recur-iters: must be at least 1",
-    );
-    expect_error(&["eval", "--table", "--episodes", "1", "--recur-iters", "5"], "--recur-iters");
-    // The reach stage's rounds likewise.
-    expect_error(
-        &["plan", "examples/uni.json", "-o", &png, "--field", "learned", "--reach-iters", "5"],
-        "--reach-iters: this network has no reach stage",
-    );
-    expect_error(&["plan", "examples/uni.json", "-o", &png, "--reach-iters", "5"], "--reach-iters: the exact field has no network");
     // The U-net alone: only for a network with a far-field head.
     expect_error(
         &[

@@ -130,10 +130,6 @@ struct LearnedBench {
     /// "shipped" or the weight file's path.
     network: String,
     params: usize,
-    /// Iterations of its recurrent stage (0: none).
-    recur_iters: usize,
-    /// Rounds of its reach stage (0: none).
-    reach_iters: usize,
     /// It has a far-field head (timed with the far field it computes).
     far_head: bool,
     one_thread_ms: f64,
@@ -170,8 +166,6 @@ fn bench_learned(runs: usize, scene: &heatplan::map::Scene, weights: &[std::path
         .map(|((name, m), (&(one_thread_ms, _), &(all_cores_ms, _)))| LearnedBench {
             network: name.clone(),
             params: m.num_params(),
-            recur_iters: if m.model().config().recur_width > 0 { m.model().config().recur_iters } else { 0 },
-            reach_iters: m.model().config().reach_iters,
             far_head: m.model().config().far_head,
             one_thread_ms,
             all_cores_ms,
@@ -377,16 +371,7 @@ pub fn run(a: &BenchArgs) -> Result<(), String> {
     println!();
     println!("sampler, one iteration of 10k particles {:>9.3} ms", rep.sampler_step_10k_ms);
     for l in &rep.learned {
-        let mut stages = String::new();
-        if l.recur_iters > 0 {
-            stages += &format!(", {} recurrent iterations", l.recur_iters);
-        }
-        if l.reach_iters > 0 {
-            stages += &format!(", {} reach rounds", l.reach_iters);
-        }
-        if l.far_head {
-            stages += ", far-field head";
-        }
+        let stages = if l.far_head { ", far-field head" } else { "" };
         let what = match l.network.as_str() {
             "shipped" => String::new(),
             w => format!(" ({w}, {} parameters{stages})", l.params),

@@ -201,14 +201,6 @@ pub struct NetworkArgs {
     /// Weights of the learned field (default: the embedded `pretrained/` weights).
     #[arg(long, value_name = "FILE.bpk")]
     pub weights: Option<std::path::PathBuf>,
-    /// Iterations of a recurrent network's stage (default: the count it was trained for, which
-    /// its file records).
-    #[arg(long, value_name = "N")]
-    pub recur_iters: Option<usize>,
-    /// Rounds of a network's reach stage (default: the count it was trained with, which its
-    /// file records).
-    #[arg(long, value_name = "N")]
-    pub reach_iters: Option<usize>,
     /// Run the network without its far-field head (`model::far`): the U-net's own fields
     /// everywhere, far from the goals too.
     #[arg(long)]
@@ -229,8 +221,7 @@ pub struct NetworkArgs {
 impl NetworkArgs {
     /// The field source of `kind` with these options.
     pub fn source(&self, kind: FieldKind) -> Result<FieldSource, String> {
-        FieldSource::with_weights(kind, self.weights.as_deref(), self.recur_iters)?
-            .with_reach_iters(self.reach_iters)?
+        FieldSource::with_weights(kind, self.weights.as_deref())?
             .without_far_head(self.no_far_head)?
             .with_exact_levels(self.exact_levels.as_deref(), self.exact_direction_only)?
             .with_goal_layer(self.goal_layer)
@@ -240,8 +231,6 @@ impl NetworkArgs {
     pub fn given(&self) -> Vec<(&'static str, bool)> {
         vec![
             ("--weights", self.weights.is_some()),
-            ("--recur-iters", self.recur_iters.is_some()),
-            ("--reach-iters", self.reach_iters.is_some()),
             ("--no-far-head", self.no_far_head),
             ("--exact-levels", self.exact_levels.is_some()),
             ("--exact-direction-only", self.exact_direction_only),
@@ -262,35 +251,15 @@ pub struct FieldSource {
 
 impl FieldSource {
     /// A learned field from a weight file instead of the embedded weights (an error for the
-    /// analytic fields, which have none), its recurrent stage run `recur_iters` times if given
-    /// (an error for a network without one).
-    pub fn with_weights(kind: FieldKind, weights: Option<&std::path::Path>, recur_iters: Option<usize>) -> Result<FieldSource, String> {
+    /// analytic fields, which have none).
+    pub fn with_weights(kind: FieldKind, weights: Option<&std::path::Path>) -> Result<FieldSource, String> {
         let learned = match (kind.network(), weights) {
             (None, Some(_)) => return Err(format!("--weights: the {} field has no weights (use a learned field)", kind.name())),
             (None, None) => None,
             (Some(t), None) => Some(heatplan::model::LearnedField::pretrained_for(t).map_err(|e| format!("{} field: {e}", kind.name()))?),
             (Some(t), Some(path)) => Some(network_file(path, t)?),
         };
-        let learned = match (learned, recur_iters) {
-            (learned, None) => learned,
-            (_, Some(0)) => return Err("--recur-iters: must be at least 1".into()),
-            (Some(net), Some(n)) if net.model().config().recur_width > 0 => Some(net.with_recur_iters(n)),
-            (Some(_), Some(_)) => return Err("--recur-iters: this network has no recurrent stage".into()),
-            (None, Some(_)) => return Err(format!("--recur-iters: the {} field has no network", kind.name())),
-        };
         Ok(FieldSource { kind, learned, splice: None, told: std::cell::Cell::new(false) })
-    }
-
-    /// The network's reach stage run `iters` rounds (an error for a network without one);
-    /// None leaves it alone.
-    pub fn with_reach_iters(self, iters: Option<usize>) -> Result<FieldSource, String> {
-        let Some(n) = iters else { return Ok(self) };
-        match self.learned {
-            _ if n == 0 => Err("--reach-iters: must be at least 1".into()),
-            Some(net) if net.model().config().reach_iters > 0 => Ok(FieldSource { learned: Some(net.with_reach_iters(n)), ..self }),
-            Some(_) => Err("--reach-iters: this network has no reach stage".into()),
-            None => Err(format!("--reach-iters: the {} field has no network", self.kind.name())),
-        }
     }
 
     /// The network without its far-field head if `drop` (an error for a network without
@@ -334,15 +303,13 @@ impl FieldSource {
     }
 
     /// What a report says of the network behind a learned field (None for the analytic fields):
-    /// its file (`weights`, None for the embedded one), the layer and iteration count it runs
-    /// with, and the levels taken from the exact field.
+    /// its file (`weights`, None for the embedded one), the layer it runs with, its far-field head,
+    /// and the levels taken from the exact field.
     pub fn network_report(&self, weights: Option<&std::path::Path>) -> Option<NetworkReport> {
         let config = self.learned.as_ref()?.model().config();
         Some(NetworkReport {
             weights: weights.map(|p| p.display().to_string()),
             goal_layer: config.goal_layer.name().into(),
-            recur_iters: (config.recur_width > 0).then_some(config.recur_iters),
-            reach_iters: (config.reach_iters > 0).then_some(config.reach_iters),
             far_head: config.far_head,
             exact_levels: self.splice.as_ref().map(|(l, _)| l.clone()),
             exact_direction_only: matches!(self.splice, Some((_, heatplan::fields::Splice::Direction))),
@@ -379,10 +346,6 @@ pub struct NetworkReport {
     pub weights: Option<String>,
     /// Where the goal markers were drawn in its images.
     pub goal_layer: String,
-    /// Iterations of its recurrent stage (None: it has none).
-    pub recur_iters: Option<usize>,
-    /// Rounds of its reach stage (None: it has none).
-    pub reach_iters: Option<usize>,
     /// It takes its far field from its far-field head (`model::far`).
     pub far_head: bool,
     /// Levels taken from the exact field (`--exact-levels`).
@@ -392,15 +355,9 @@ pub struct NetworkReport {
 }
 
 impl NetworkReport {
-    /// One line for the text report: `network WEIGHTS  goal layer L[  recurrent N][  exact levels ...]`.
+    /// One line for the text report: `network WEIGHTS  goal layer L[  far-field head][  exact levels ...]`.
     pub fn describe(&self) -> String {
         let mut line = format!("network {}  goal layer {}", self.weights.as_deref().unwrap_or("(embedded)"), self.goal_layer);
-        if let Some(n) = self.recur_iters {
-            line += &format!("  recurrent iterations {n}");
-        }
-        if let Some(n) = self.reach_iters {
-            line += &format!("  reach rounds {n}");
-        }
         if self.far_head {
             line += "  far-field head";
         }

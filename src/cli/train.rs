@@ -10,7 +10,6 @@
 
 use std::path::PathBuf;
 
-use heatplan::model::mirror::Mirrors;
 use heatplan::model::unet::UNetConfig;
 use heatplan::model::weights::Precision;
 use heatplan::train::{self, RunOptions, TrainConfig};
@@ -66,10 +65,6 @@ pub struct TrainArgs {
     /// strokes, clutter, sealed rooms); the rest split by --rich-share.
     #[arg(long, default_value_t = 0.0)]
     pub family_share: f64,
-    /// Share of the training maps mirrored left to right (obstacles and goals), so that the
-    /// network cannot prefer one side.
-    #[arg(long, default_value_t = 0.0)]
-    pub mirror_share: f64,
     /// Share of the training maps shifted by up to --shift-max px (obstacles and goals), so
     /// that goals come as close as 3.5 px to the map's edge (the generators keep them 6.4 px
     /// away).
@@ -79,10 +74,10 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = heatplan::train::SHIFT_MAX)]
     pub shift_max: i32,
     /// Mirror-equivariant weights: 4 x 4 down-sampling, weights projected after every step, so
-    /// that the fields of a mirrored image are the mirrored fields exactly (`pretrained/MODEL_CARD.md`).
-    /// `x` (the default value): the left-right mirror; `xy`: both mirrors (4 GroupNorm groups).
-    #[arg(long, num_args = 0..=1, default_missing_value = "x", value_parser = ["x", "xy"], value_name = "MIRRORS")]
-    pub mirror_equivariant: Option<String>,
+    /// that the fields of a left-right mirrored image are the mirrored fields exactly
+    /// (`pretrained/MODEL_CARD.md`; the shipped recipe trains every run so).
+    #[arg(long)]
+    pub mirror_equivariant: bool,
     /// Train on the planner's exact field: where the heat is unresolved, the far-field limit
     /// (the geodesic descent, `docs/method.md` §4a) in place of the solved score's rounding
     /// noise, capped at CAP times the level's output scale. Default: the solved score alone.
@@ -115,30 +110,6 @@ pub struct TrainArgs {
     /// U-net base width.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
-    /// Channels of the weight-tied recurrent stage (0 = the plain U-net).
-    #[arg(long, default_value_t = 0)]
-    pub recur_width: usize,
-    /// The resolution of the recurrent stage: 16 (the 16 x 16 skip) or 32 (the 32 x 32 one).
-    #[arg(long, value_name = "16|32")]
-    pub recur_at: Option<usize>,
-    /// Iterations of the recurrent stage.
-    #[arg(long, default_value_t = heatplan::model::unet::RECUR_ITERS)]
-    pub recur_iters: usize,
-    /// Add the reach stage (value iteration on the 32 x 32 features, `model::reach`) with N
-    /// rounds (0 = none; 128 covers routes of twice the map's side).
-    #[arg(long, default_value_t = 0, value_name = "N")]
-    pub reach_iters: usize,
-    /// The resolution of the reach stage: 32 (the 32 x 32 skip) or 64 (the full-resolution one).
-    #[arg(long, value_name = "32|64")]
-    pub reach_at: Option<usize>,
-    /// Teach the reach stage's cost where the insulators are: add W times
-    /// `train::reach_cost_loss` to the MSE. Needs --reach-iters.
-    #[arg(long, value_name = "W")]
-    pub reach_cost_weight: Option<f32>,
-    /// Teach the reach stage's start value where the goals are: add W times
-    /// `train::reach_start_loss` to the MSE. Needs --reach-iters.
-    #[arg(long, value_name = "W")]
-    pub reach_start_weight: Option<f32>,
     /// Add the far-field head (`model::far`): it reads the insulators and the goals from the
     /// image, and the learned field takes its far field along the routes they leave.
     #[arg(long)]
@@ -147,19 +118,8 @@ pub struct TrainArgs {
     /// they were, bit for bit. Needs --far-head and --init.
     #[arg(long, requires_all = ["far_head", "init"])]
     pub freeze_fields: bool,
-    /// Weigh the far-field head's insulator loss on the cells of one-cell passages (doors, where
-    /// one misread cell closes the route) 1 + W times. Needs --far-head.
-    #[arg(long, value_name = "W", requires = "far_head")]
-    pub door_weight: Option<f32>,
-    /// Add W times the direction loss of the three narrowest levels over the goal ring (the free
-    /// cells 4-10 px from a goal, less the close-goal cells: `train::goal_ring_cells`) to the MSE.
-    #[arg(long, value_name = "W")]
-    pub goal_ring_weight: Option<f32>,
-    /// Train the recurrent stage with an iteration count drawn per step from LO..=HI.
-    #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
-    pub recur_iters_train: Option<Vec<usize>>,
-    /// Warm start from these weights (e.g. pretrained/heat.bpk; a plain U-net's weights load
-    /// into a recurrent one, whose new stage starts as the identity).
+    /// Warm start from these weights (e.g. pretrained/heat.bpk; a U-net's weights load into one
+    /// with --far-head, whose head starts from its initialisation).
     #[arg(long)]
     pub init: Option<PathBuf>,
     /// Write f32 weights instead of f16.
@@ -168,14 +128,6 @@ pub struct TrainArgs {
     /// Only export the run directory's checkpoint to --out (no training).
     #[arg(long)]
     pub export: bool,
-    /// Only average these weight files (two or more networks of one architecture, e.g.
-    /// fine-tunes of one network: a model soup) into --out (no training).
-    #[arg(long, num_args = 2.., value_name = "FILE.bpk", conflicts_with = "export")]
-    pub average: Option<Vec<PathBuf>>,
-    /// Keep the weights of every validation step (`snap-STEP.bpk` in the run directory) for
-    /// weight averaging over the end of the run (--average).
-    #[arg(long)]
-    pub snapshots: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -192,20 +144,6 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     });
     let dir = args.run_dir.clone().or(resume_dir.clone()).unwrap_or_else(|| PathBuf::from("runs/heat"));
     let precision = if args.f32 { Precision::F32 } else { Precision::F16 };
-    if let Some(files) = &args.average {
-        let device = heatplan::model::device();
-        let models = files
-            .iter()
-            .map(|f| {
-                let bytes = std::fs::read(f).map_err(|e| format!("{}: {e}", f.display()))?;
-                heatplan::model::weights::from_bytes_any(&bytes, &device).map_err(|e| format!("{}: {e}", f.display()))
-            })
-            .collect::<Result<Vec<_>, String>>()?;
-        let soup = heatplan::model::average::average(&models)?;
-        heatplan::model::weights::save_file(&soup, &args.out, precision)?;
-        eprintln!("averaged {} networks -> {}", files.len(), args.out.display());
-        return Ok(());
-    }
     if args.export {
         train::export(&dir, &args.out, precision)?;
         eprintln!("exported {} -> {}", dir.display(), args.out.display());
@@ -223,7 +161,6 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     for (flag, v) in [
         ("--rich-share", args.rich_share),
         ("--family-share", args.family_share),
-        ("--mirror-share", args.mirror_share),
         ("--shift-share", args.shift_share),
     ] {
         if !(0.0..=1.0).contains(&v) {
@@ -252,19 +189,6 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if args.close_goals.is_some() && args.direction_weight.is_none() && args.close_goal_weight.is_none() {
         return Err("--close-goals: the close-goal cells change the loss only with --direction-weight or --close-goal-weight".into());
     }
-    let reach_weights = [("--reach-cost-weight", args.reach_cost_weight), ("--reach-start-weight", args.reach_start_weight)];
-    for (flag, weight) in
-        [("--door-weight", args.door_weight), ("--goal-ring-weight", args.goal_ring_weight)].into_iter().chain(reach_weights)
-    {
-        if let Some(w) = weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
-            return Err(format!("{flag} {w}: expected a finite weight above 0"));
-        }
-    }
-    for (flag, weight) in reach_weights {
-        if weight.is_some() && args.reach_iters == 0 {
-            return Err(format!("{flag}: the network has no reach stage (give --reach-iters)"));
-        }
-    }
     let goal_layer = match (args.goal_layer, &args.init) {
         (Some(layer), _) => layer,
         (None, Some(init)) => {
@@ -272,11 +196,6 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             heatplan::model::weights::config_of(&std::fs::read(init).map_err(|e| at(e.to_string()))?).map_err(at)?.goal_layer
         }
         (None, None) => heatplan::render::GoalLayer::OnTop,
-    };
-    let mirrors = match args.mirror_equivariant.as_deref() {
-        None => None,
-        Some("xy") => Some(Mirrors::XY),
-        Some(_) => Some(Mirrors::X),
     };
     let config = TrainConfig {
         steps: args.steps,
@@ -287,37 +206,21 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         rich_share: args.rich_share,
         unet: UNetConfig {
             width: args.width,
-            recur_width: args.recur_width,
-            recur_iters: args.recur_iters,
-            recur_at: recur_at(args)?,
-            reach_iters: args.reach_iters,
-            reach_at: reach_at(args)?,
             far_head: args.far_head,
             goal_layer,
-            ..mirrors.map_or(UNetConfig::default(), Mirrors::config)
+            ..if args.mirror_equivariant { UNetConfig::mirror() } else { UNetConfig::default() }
         },
-        mirror_equivariant: mirrors.is_some(),
-        mirror_both: mirrors == Some(Mirrors::XY),
+        mirror_equivariant: args.mirror_equivariant,
         far_field_cap: args.far_field_cap,
         family_share: args.family_share,
-        mirror_share: args.mirror_share,
         shift_share: args.shift_share,
         shift_max: args.shift_max,
         level_weights,
         direction_weight: args.direction_weight,
         close_goals: args.close_goals,
         close_goal_weight: args.close_goal_weight,
-        reach_cost_weight: args.reach_cost_weight,
-        reach_start_weight: args.reach_start_weight,
-        door_weight: args.door_weight,
-        goal_ring_weight: args.goal_ring_weight,
         freeze_fields: args.freeze_fields,
         init: args.init.clone(),
-        recur_iters_train: match args.recur_iters_train.as_deref() {
-            None => None,
-            Some([lo, hi]) if lo <= hi && *lo > 0 => Some([*lo, *hi]),
-            Some(v) => return Err(format!("--recur-iters-train: expected LO HI with 0 < LO <= HI, got {v:?}")),
-        },
         val_maps: args.val_maps,
         val_every: args.val_every,
         target: args.target,
@@ -331,7 +234,6 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         max_secs: args.minutes.map(|m| m * 60.0),
         resume: resume_dir.is_some(),
         progress: !args.quiet,
-        snapshots: args.snapshots,
     };
     // The backend in the log: a build with another backend trains at another speed (ndarray:
     // about 20x slower than Flex on this machine), and a run's log should say which it was.
@@ -372,25 +274,4 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         eprintln!("continue with: heatplan train --resume {} --steps {} ...(same options)", dir.display(), config.steps);
     }
     Ok(())
-}
-
-/// A stage's resolution from its `--...-at` flag: the first of `allowed` unless given, and
-/// only for a network that has the stage (`stage`: its name, `gives`: the flag that adds it).
-fn stage_at(flag: &str, given: Option<usize>, has_stage: bool, allowed: [usize; 2], stage: &str, gives: &str) -> Result<usize, String> {
-    match given {
-        None => Ok(allowed[0]),
-        Some(_) if !has_stage => Err(format!("{flag}: there is no {stage} stage (give {gives})")),
-        Some(r) if allowed.contains(&r) => Ok(r),
-        Some(r) => Err(format!("{flag} {r}: the stage works at {0} x {0} or at {1} x {1} ({0} or {1})", allowed[0], allowed[1])),
-    }
-}
-
-/// The recurrent stage's resolution from `--recur-at` (16 unless given).
-fn recur_at(args: &TrainArgs) -> Result<usize, String> {
-    stage_at("--recur-at", args.recur_at, args.recur_width > 0, heatplan::model::unet::RECUR_AT, "recurrent", "--recur-width")
-}
-
-/// The reach stage's resolution from `--reach-at` (32 unless given).
-fn reach_at(args: &TrainArgs) -> Result<usize, String> {
-    stage_at("--reach-at", args.reach_at, args.reach_iters > 0, heatplan::model::unet::REACH_AT, "reach", "--reach-iters")
 }

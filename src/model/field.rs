@@ -58,18 +58,6 @@ impl LearnedField {
         Ok(LearnedField::new_for(weights::from_bytes_any(bytes, &device)?, device, target))
     }
 
-    /// The same network running its recurrent stage `iters` times
-    /// ([`UNet::with_recur_iters`]).
-    pub fn with_recur_iters(self, iters: usize) -> LearnedField {
-        LearnedField { model: self.model.with_recur_iters(iters), ..self }
-    }
-
-    /// The same network running its reach stage's value iteration `iters` rounds
-    /// ([`UNet::with_reach_iters`]).
-    pub fn with_reach_iters(self, iters: usize) -> LearnedField {
-        LearnedField { model: self.model.with_reach_iters(iters), ..self }
-    }
-
     /// The network's input image of a scene: [`crate::render::render_with`] with the goal layer
     /// it was trained on.
     pub fn input_image(&self, scene: &crate::map::Scene, seed: u64) -> RgbImage {

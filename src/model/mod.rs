@@ -3,24 +3,20 @@
 //!
 //! - [`backend`]: the one place where the device (Flex by default, ndarray by feature) is chosen;
 //! - [`unet`]: the architecture;
-//! - [`reach`]: its optional value-iteration stage (distances along the free space);
 //! - [`far`]: its optional far-field head (the insulators and goals the far field is taken from);
 //! - [`weights`]: burnpack bytes in and out (the shipped weights are embedded);
 //! - [`field`]: [`LearnedField`], image -> [`crate::score::ScoreGrid`];
 //! - [`target`]: what a network was trained on (heat kernel, Gaussian kernel, expert moves);
-//! - [`average`]: the mean of networks of one architecture (a model soup of fine-tunes);
 //! - [`mirror`]: mirror-equivariant weights (the projection training applies; native only:
 //!   such weights load as any others).
 //!
 //! Training lives in [`crate::train`] (native only).
 
-pub mod average;
 pub mod backend;
 pub mod far;
 pub mod field;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod mirror;
-pub mod reach;
 pub mod target;
 pub mod unet;
 pub mod weights;

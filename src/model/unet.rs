@@ -19,16 +19,6 @@
 //! instead of 3 x 3 ([`UNetConfig::down_kernel`]), which mirror-equivariant weights need
 //! ([`super::mirror`]).
 //!
-//! Optionally ([`UNetConfig::recur_width`] > 0) a weight-tied recurrent stage ([`Recurrent`])
-//! refines the 16 x 16 skip (or the 32 x 32 one, [`UNetConfig::recur_at`]) before the rest of
-//! the network reads it: the plain U-net sees the whole map from its 8 x 8 middle but cannot
-//! follow a corridor that winds; the recurrent stage passes information along the free space
-//! one step per iteration.
-//!
-//! Optionally ([`UNetConfig::reach_iters`] > 0) the value-iteration stage of [`super::reach`]
-//! refines the 32 x 32 skip (or the full-resolution one, [`UNetConfig::reach_at`]) with a
-//! learned distance to the goals along the free space.
-//!
 //! Optionally ([`UNetConfig::far_head`]) the far-field head of [`super::far`] reads the
 //! insulators and the goals from the last features and the image; the learned field takes its
 //! far field from them ([`crate::model::LearnedField::fields`]).
@@ -44,7 +34,6 @@ use burn::tensor::activation::silu;
 use burn::tensor::{Device, Tensor, TensorData};
 
 use super::far::FarHead;
-use super::reach::Reach;
 use crate::params::{LEVELS, SIZE};
 pub use crate::render::GoalLayer;
 
@@ -57,9 +46,6 @@ pub const Y_PLANE: usize = 4;
 /// Output channels: (dx, dy) for each of the ten levels.
 pub const OUT_CHANNELS: usize = 2 * LEVELS;
 
-/// Iterations of the recurrent stage when a weight file does not say otherwise.
-pub const RECUR_ITERS: usize = 40;
-
 /// Architecture hyper-parameters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct UNetConfig {
@@ -67,34 +53,10 @@ pub struct UNetConfig {
     pub width: usize,
     /// GroupNorm groups (must divide w).
     pub groups: usize,
-    /// Channels of the weight-tied recurrent stage (0 = no recurrent stage, the plain U-net of
-    /// the first model).
-    #[serde(default)]
-    pub recur_width: usize,
-    /// The resolution the recurrent stage works at: 16 (the 16 x 16 skip, 4 px per cell, the
-    /// first recurrent networks) or 32 (the 32 x 32 skip, 2 px per cell, where a maze's walls
-    /// of 1-4 px still separate the cells of neighbouring corridors). Weight files record it
-    /// through the shape of the stage's injection ([`super::weights::config_of`]).
-    #[serde(default = "recur_at_default")]
-    pub recur_at: usize,
-    /// Rounds of the reach stage's value iteration ([`super::reach`]; 0 = no reach stage). A
-    /// run-time choice like the recurrent stage's iterations; the file records the count it was
-    /// trained with.
-    #[serde(default)]
-    pub reach_iters: usize,
-    /// The resolution of the reach stage: 32 (the 32 x 32 skip, 2 px per cell) or 64 (the full
-    /// resolution skip, where no wall is thinner than a cell). Weight files record it through
-    /// the shape of the stage's head.
-    #[serde(default = "reach_at_default")]
-    pub reach_at: usize,
     /// The far-field head ([`super::far`]): the insulators and goals read from the image, from
     /// which the learned field takes its far field. Weight files record it through its tensors.
     #[serde(default)]
     pub far_head: bool,
-    /// Iterations of the recurrent stage (a run-time choice: more iterations carry information
-    /// further along a winding route).
-    #[serde(default = "recur_iters_default")]
-    pub recur_iters: usize,
     /// Kernel of the three stride-2 down-sampling convolutions: 3 (the first models) or 4. A
     /// 4 x 4 kernel with padding 1 covers the cells 2j-1 ..= 2j+2, a window that a left-right
     /// mirror of the 64-cell map maps onto another output's window (3 x 3 windows centred on
@@ -108,24 +70,6 @@ pub struct UNetConfig {
     pub goal_layer: GoalLayer,
 }
 
-fn recur_iters_default() -> usize {
-    RECUR_ITERS
-}
-
-fn recur_at_default() -> usize {
-    16
-}
-
-/// The resolutions a recurrent stage can work at ([`UNetConfig::recur_at`]).
-pub const RECUR_AT: [usize; 2] = [16, 32];
-
-fn reach_at_default() -> usize {
-    32
-}
-
-/// The resolutions a reach stage can work at ([`UNetConfig::reach_at`]).
-pub const REACH_AT: [usize; 2] = [32, 64];
-
 fn down_kernel_default() -> usize {
     3
 }
@@ -135,11 +79,6 @@ impl Default for UNetConfig {
         UNetConfig {
             width: 16,
             groups: 8,
-            recur_width: 0,
-            recur_iters: RECUR_ITERS,
-            recur_at: recur_at_default(),
-            reach_iters: 0,
-            reach_at: reach_at_default(),
             far_head: false,
             down_kernel: down_kernel_default(),
             goal_layer: GoalLayer::OnTop,
@@ -148,31 +87,10 @@ impl Default for UNetConfig {
 }
 
 impl UNetConfig {
-    /// The recurrent stage's shape, if there is one: (channels, resolution).
-    pub fn recur_shape(&self) -> Option<(usize, usize)> {
-        (self.recur_width > 0).then_some((self.recur_width, self.recur_at))
-    }
-
-    /// The reach stage's resolution, if there is one.
-    pub fn reach_shape(&self) -> Option<usize> {
-        (self.reach_iters > 0).then_some(self.reach_at)
-    }
-
-    /// The plain U-net with a recurrent stage of `recur_width` channels.
-    pub fn recurrent(recur_width: usize) -> UNetConfig {
-        UNetConfig { recur_width, ..UNetConfig::default() }
-    }
-
     /// The plain U-net with 4 x 4 down-sampling, whose weights can be mirror-equivariant
     /// ([`super::mirror`]).
     pub fn mirror() -> UNetConfig {
         UNetConfig { down_kernel: 4, ..UNetConfig::default() }
-    }
-
-    /// [`UNetConfig::mirror`] with 4 GroupNorm groups, whose weights can be equivariant under
-    /// both mirrors (every group then maps onto a group; [`super::mirror`]).
-    pub fn mirror_both() -> UNetConfig {
-        UNetConfig { groups: 4, ..UNetConfig::mirror() }
     }
 }
 
@@ -221,71 +139,6 @@ impl ResBlock {
     }
 }
 
-/// The weight-tied recurrent stage (Bansal et al. 2022, "End-to-end algorithm synthesis with
-/// recurrent networks", with recall): at 16 x 16 or 32 x 32, the encoder's features are
-/// injected once (`e`), then `h <- h + Res(h + e)` runs `iters` times with the same weights.
-/// Each iteration spreads information two cells (8 px at 16 x 16, 4 px at 32 x 32) along the
-/// free space the features describe, so heat can be carried around the folds of a corridor;
-/// the result is added to the skip it read.
-/// The output projection starts at zero, so a plain U-net's weights load into a recurrent one
-/// and compute the same fields until training changes them.
-#[derive(Module, Debug)]
-pub struct Recurrent {
-    inject: Conv2d,
-    norm1: GroupNorm,
-    conv1: Conv2d,
-    norm2: GroupNorm,
-    conv2: Conv2d,
-    out: Conv2d,
-}
-
-impl Recurrent {
-    fn new(c_skip: usize, r: usize, groups: usize, device: &Device) -> Self {
-        Recurrent {
-            inject: Conv2dConfig::new([c_skip, r], [1, 1]).init(device),
-            norm1: norm(groups, r, device),
-            conv1: conv3(r, r, 1, device),
-            norm2: norm(groups, r, device),
-            conv2: conv3(r, r, 1, device),
-            out: Conv2dConfig::new([r, c_skip], [1, 1]).with_initializer(burn::nn::Initializer::Zeros).init(device),
-        }
-    }
-
-    /// Channels of the recurrent state.
-    pub fn width(&self) -> usize {
-        self.inject.weight.val().dims()[0]
-    }
-
-    /// Channels of the skip it refines ([`skip_channels`]).
-    fn skip_channels(&self) -> usize {
-        self.inject.weight.val().dims()[1]
-    }
-
-    fn forward(&self, skip: Tensor<4>, iters: usize) -> Tensor<4> {
-        let e = self.inject.forward(skip.clone());
-        let mut h = e.zeros_like();
-        for _ in 0..iters {
-            let x = h.clone() + e.clone();
-            let d = self.conv1.forward(silu(self.norm1.forward(x)));
-            let d = self.conv2.forward(silu(self.norm2.forward(d)));
-            h = h + d;
-        }
-        skip + self.out.forward(h)
-    }
-}
-
-/// Channels of the U-net's skip at resolution `res` (64, 32 or 16) for base width `width`: w,
-/// 2w, 4w (the encoder doubles its channels as it halves the resolution). A stage that refines
-/// a skip has that many channels on its input, so its file shows where it works.
-pub fn skip_channels(width: usize, res: usize) -> usize {
-    width * SIZE / res
-}
-
-/// The resolution of the skip with `channels` channels (the inverse of [`skip_channels`]).
-pub fn skip_resolution(width: usize, channels: usize) -> usize {
-    SIZE * width / channels.max(1)
-}
-
 /// Nearest-neighbour x2 upsampling.
 fn up2(x: Tensor<4>) -> Tensor<4> {
     let [b, c, h, w] = x.dims();
@@ -303,10 +156,6 @@ pub struct UNet {
     enc2: ResBlock,
     down2: Conv2d,
     mid: Vec<ResBlock>,
-    recur: Option<Recurrent>,
-    recur_iters: usize,
-    reach: Option<Reach>,
-    reach_iters: usize,
     far: Option<FarHead>,
     #[module(skip)]
     goal_layer: GoalLayer,
@@ -330,10 +179,6 @@ impl UNet {
             enc2: ResBlock::new(2 * w, 4 * w, g, device),
             down2: conv(4 * w, 4 * w, k, 2, device),
             mid: (0..3).map(|_| ResBlock::new(4 * w, 4 * w, g, device)).collect(),
-            recur: (config.recur_width > 0).then(|| Recurrent::new(skip_channels(w, config.recur_at), config.recur_width, g, device)),
-            recur_iters: config.recur_iters,
-            reach: (config.reach_iters > 0).then(|| Reach::new(skip_channels(w, config.reach_at), device)),
-            reach_iters: config.reach_iters,
             far: config.far_head.then(|| FarHead::new(w, device)),
             goal_layer: config.goal_layer,
             dec2: ResBlock::new(8 * w, 4 * w, g, device),
@@ -354,11 +199,6 @@ impl UNet {
         UNetConfig {
             width: self.width(),
             groups: self.enc0.norm1.num_groups,
-            recur_width: self.recur.as_ref().map_or(0, |r| r.width()),
-            recur_iters: self.recur_iters,
-            recur_at: self.recur_stage().map_or(recur_at_default(), |(at, _)| at),
-            reach_iters: if self.reach.is_some() { self.reach_iters } else { 0 },
-            reach_at: self.reach_stage().map_or(reach_at_default(), |(at, _)| at),
             far_head: self.far.is_some(),
             down_kernel: self.down0.weight.val().dims()[2],
             goal_layer: self.goal_layer,
@@ -372,48 +212,11 @@ impl UNet {
         self
     }
 
-    /// The same network running its reach stage's value iteration `iters` rounds (no effect
-    /// without one).
-    pub fn with_reach_iters(mut self, iters: usize) -> Self {
-        self.reach_iters = iters;
-        self
-    }
-
     /// The same network without its far-field head (no effect without one): the U-net's own
     /// fields everywhere (`--no-far-head`).
     pub fn without_far_head(mut self) -> Self {
         self.far = None;
         self
-    }
-
-    /// The reach stage, if any.
-    pub fn reach(&self) -> Option<&Reach> {
-        self.reach.as_ref()
-    }
-
-    /// The reach stage and its resolution (from the channels of the skip it reads).
-    fn reach_stage(&self) -> Option<(usize, &Reach)> {
-        self.reach.as_ref().map(|r| (skip_resolution(self.width(), r.skip_channels()), r))
-    }
-
-    /// The recurrent stage and its resolution (from the channels of the skip it refines).
-    fn recur_stage(&self) -> Option<(usize, &Recurrent)> {
-        self.recur.as_ref().map(|r| (skip_resolution(self.width(), r.skip_channels()), r))
-    }
-
-    /// The same network running its recurrent stage `iters` times.
-    pub fn with_recur_iters(mut self, iters: usize) -> Self {
-        self.recur_iters = iters;
-        self
-    }
-
-    /// The reach stage's distance to the goals `[B, 1, N, N]` (in its cells: N = 32 or 64) for
-    /// RGB planes `[B, 3, 64, 64]`: what the stage learned to compute (None without a stage).
-    pub fn reach_distance(&self, rgb: Tensor<4>) -> Option<Tensor<4>> {
-        let (at, reach) = self.reach_stage()?;
-        let s0 = self.enc0.forward(self.stem.forward(self.with_coords(rgb)));
-        let skip = if at == 64 { s0 } else { self.enc1.forward(self.down0.forward(s0)) };
-        Some(reach.distance(skip, self.reach_iters))
     }
 
     /// The input planes and the coordinate planes after them.
@@ -441,28 +244,8 @@ impl UNet {
     pub fn forward_all(&self, rgb: Tensor<4>) -> Outputs {
         let x = self.stem.forward(self.with_coords(rgb.clone()));
         let s0 = self.enc0.forward(x);
-        let recur = self.recur_stage();
-        let reach = self.reach_stage();
-        let mut planes = None;
-        let mut refine = |skip: Tensor<4>, res: usize| match reach {
-            Some((at, r)) if at == res => {
-                let (skip, p) = r.forward(skip, self.reach_iters);
-                planes = Some(p);
-                skip
-            }
-            _ => skip,
-        };
-        let s0 = refine(s0, 64);
-        let s1 = refine(self.enc1.forward(self.down0.forward(s0.clone())), 32);
-        let s1 = match recur {
-            Some((32, r)) => r.forward(s1, self.recur_iters),
-            _ => s1,
-        };
+        let s1 = self.enc1.forward(self.down0.forward(s0.clone()));
         let s2 = self.enc2.forward(self.down1.forward(s1.clone()));
-        let s2 = match recur {
-            Some((16, r)) => r.forward(s2, self.recur_iters),
-            _ => s2,
-        };
         let mut h = self.down2.forward(s2.clone());
         for block in &self.mid {
             h = block.forward(h);
@@ -471,7 +254,7 @@ impl UNet {
         let h = self.dec1.forward(Tensor::cat(vec![up2(h), s1], 1));
         let h = self.dec0.forward(Tensor::cat(vec![up2(h), s0], 1));
         let far_logits = self.far.as_ref().map(|far| far.forward(rgb, h.clone()));
-        Outputs { fields: self.out_conv.forward(silu(self.out_norm.forward(h))), reach_planes: planes, far_logits }
+        Outputs { fields: self.out_conv.forward(silu(self.out_norm.forward(h))), far_logits }
     }
 }
 
@@ -480,9 +263,6 @@ pub struct Outputs {
     /// The head's output before the per-level output scale `[B, 20, 64, 64]`
     /// ([`UNet::forward_normalized`]).
     pub fields: Tensor<4>,
-    /// The reach stage's cost and start planes `[B, 1, N, N]` (None without a stage), for
-    /// training's auxiliary losses.
-    pub reach_planes: Option<[Tensor<4>; 2]>,
     /// The far-field head's logits `[B, 2, 64, 64]` ([`super::far`]; None without a head).
     pub far_logits: Option<Tensor<4>>,
 }

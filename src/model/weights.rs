@@ -45,12 +45,6 @@ pub fn to_bytes(model: &UNet, precision: Precision) -> Result<Vec<u8>, String> {
         .metadata("model", "heatplan-unet")
         .metadata("width", model_width(model).to_string())
         .metadata(GROUPS_KEY, model.config().groups.to_string());
-    if model.config().recur_width > 0 {
-        store = store.metadata(RECUR_ITERS_KEY, model.config().recur_iters.to_string());
-    }
-    if model.config().reach_iters > 0 {
-        store = store.metadata(REACH_ITERS_KEY, model.config().reach_iters.to_string());
-    }
     if model.config().goal_layer != GoalLayer::OnTop {
         store = store.metadata(GOAL_LAYER_KEY, model.config().goal_layer.name());
     }
@@ -69,21 +63,11 @@ const GROUPS_KEY: &str = "groups";
 /// [`GoalLayer::OnTop`], the only rendering before session 13).
 const GOAL_LAYER_KEY: &str = "goal_layer";
 
-/// The metadata key of a recurrent stage's iterations: the count the network was trained for
-/// (files written before it have [`super::unet::RECUR_ITERS`]).
-const RECUR_ITERS_KEY: &str = "recur_iters";
-
-/// The metadata key of the reach stage's rounds of value iteration (the count it was trained
-/// with).
-const REACH_ITERS_KEY: &str = "reach_iters";
-
 /// The architecture a weight file holds, read in one pass over its header: from the tensors'
-/// shapes the base width (the stem), the recurrent stage if any (its injection), the reach stage
-/// and the far-field head if any, and the
-/// down-sampling kernel (the first down-sampling convolution); from its metadata the GroupNorm
-/// groups, which no shape holds (files without the key have the default, 8), and the recurrent
-/// stage's iterations (a run-time choice, [`super::unet::UNet::with_recur_iters`]; the file
-/// gives the count it was trained for, files without the key [`super::unet::RECUR_ITERS`]).
+/// shapes the base width (the stem), the far-field head if any and the down-sampling kernel
+/// (the first down-sampling convolution); from its metadata the GroupNorm groups, which no
+/// shape holds (files without the key have the default, 8). A file with a stage this network
+/// does not have (`recur.*`, `reach.*` tensors) is refused.
 pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
     let unreadable = |e: burn_pack::Error| format!("cannot read the weights: {e}");
     let reader = burn_pack::Reader::from_bytes(Bytes::from_bytes_vec(bytes.to_vec())).map_err(unreadable)?;
@@ -95,8 +79,6 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
         }
     };
     let groups = count(GROUPS_KEY, plain.groups)?;
-    let recur_iters = count(RECUR_ITERS_KEY, plain.recur_iters)?;
-    let reach_iters = count(REACH_ITERS_KEY, super::reach::REACH_ITERS)?;
     let goal_layer = match reader.metadata().get(GOAL_LAYER_KEY) {
         None => GoalLayer::OnTop,
         Some(v) => v.parse::<GoalLayer>().map_err(|e| format!("the weights' metadata has goal_layer = {v:?}: {e}"))?,
@@ -105,17 +87,14 @@ pub fn config_of(bytes: &[u8]) -> Result<UNetConfig, String> {
     let tensors = reader.into_tensors().map_err(unreadable)?;
     let dim = |name: &str, d: usize| tensors.iter().find(|t| t.name == name).and_then(|t| t.shape.get(d).copied());
     let width = dim("stem.weight", 0).ok_or("not a heatplan U-net: the weights have no stem.weight")?;
-    let recur_at = dim("recur.inject.weight", 1).map_or(plain.recur_at, |c| super::unet::skip_resolution(width, c));
+    if let Some(t) = tensors.iter().find(|t| t.name.starts_with("recur.") || t.name.starts_with("reach.")) {
+        return Err(format!("the weights hold {}, a stage this network does not have", t.name));
+    }
     Ok(UNetConfig {
         width,
-        recur_width: dim("recur.inject.weight", 0).unwrap_or(0),
-        recur_at,
-        reach_iters: if dim("reach.head.weight", 0).is_some() { reach_iters } else { 0 },
-        reach_at: dim("reach.head.weight", 1).map_or(plain.reach_at, |c| super::unet::skip_resolution(width, c)),
         far_head: dim("far.c0.weight", 0).is_some(),
         down_kernel: dim("down0.weight", 2).unwrap_or(plain.down_kernel),
         groups,
-        recur_iters,
         goal_layer,
     })
 }
@@ -126,7 +105,7 @@ pub fn from_bytes_any(bytes: &[u8], device: &Device) -> Result<UNet, String> {
 }
 
 /// Warm start: load `bytes` into `model`, where the model may have parts the file lacks (a
-/// recurrent stage added to a plain U-net); those keep their initialisation and are returned.
+/// far-field head added to a finished U-net); those keep their initialisation and are returned.
 /// Every tensor the file has must fit.
 pub fn load_warm_start(model: &mut UNet, bytes: &[u8]) -> Result<Vec<String>, String> {
     load(model, bytes, true)
