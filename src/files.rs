@@ -18,9 +18,7 @@ pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<(), String> {
     }
     if let Ok(meta) = std::fs::symlink_metadata(path) {
         if meta.file_type().is_symlink() {
-            return Err(format!(
-                "{shown}: is a symbolic link; heatplan does not write through links (give the path it points to)"
-            ));
+            return Err(format!("{shown}: is a symbolic link; heatplan does not write through links (give the path it points to)"));
         }
         if meta.is_dir() {
             return Err(format!("{shown}: is a directory, not a file"));
@@ -50,10 +48,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
 /// Writes the output of `write` to `path` whole or not at all: if `write` fails (a full disk, a
 /// file-size limit, an error of the caller's), the destination keeps what it held and no
 /// temporary file is left behind.
-pub fn write_atomic_with(
-    path: &Path,
-    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
-) -> Result<(), String> {
+pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), String> {
     check_output(path, &[])?;
     let shown = path.display();
     let dir = parent_dir(path);
@@ -112,8 +107,7 @@ mod tests {
     }
 
     fn entries(d: &Path) -> Vec<String> {
-        let mut v: Vec<String> =
-            std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        let mut v: Vec<String> = std::fs::read_dir(d).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         v.sort();
         v
     }

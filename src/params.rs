@@ -305,3 +305,18 @@ pub const BC_STEPS: usize = 200;
 /// e^-3 over the level. With the heat recipe's 0.0008 it is 0.04% and the particles barely
 /// move (`tests/baselines.rs` checks that 0.06 samples N(goal, sigma_1^2)).
 pub const LANGEVIN_EPS: f32 = 0.06;
+
+// ---------------------------------------------------------------------------------------------
+// Training bounds (`heatplan train`; [`crate::train::TrainConfig::check`])
+
+/// The most optimiser steps of a run (the shipped recipe's longest run takes 5,000).
+pub const TRAIN_STEPS_MAX: usize = 1_000_000;
+/// The widest U-net training builds (the shipped network: 16).
+pub const TRAIN_WIDTH_MAX: usize = 64;
+/// The most maps per step (the shipped recipe: 8).
+pub const TRAIN_BATCH_MAX: usize = 64;
+/// The largest width x batch of a step, whose activations grow with both (the shipped recipe:
+/// 16 x 8 = 128).
+pub const TRAIN_WIDTH_X_BATCH_MAX: usize = 1024;
+/// The most held-out validation maps (the default: 32).
+pub const TRAIN_VAL_MAPS_MAX: usize = 1024;

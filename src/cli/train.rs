@@ -1,12 +1,13 @@
-//! `heatplan train`: train the score U-net (`docs/method.md` §4, §5, §11; issue 3).
+//! `heatplan train`: train the score U-net (`docs/method.md` §4, §5, §11).
 //!
 //! ```text
 //! heatplan train [--steps N] [--batch B] [--seed S] [--out pretrained/heat.bpk]
 //!                [--run-dir runs/heat] [--resume RUN_DIR] [--lr LR] [--minutes M]
 //! ```
-//! Checkpoints (`ckpt.bpk`, `optim.bin`, `state.json`), `loss.csv`, `val.csv` and `loss.png`
-//! go to the run directory; `--resume` continues a run from its last checkpoint with the same
-//! data stream, so an interrupted run ends with the same weights as an uninterrupted one.
+//! The checkpoint (weights, Adam state, and the manifest `state.json` written last),
+//! `loss.csv`, `val.csv` and `loss.png` go to the run directory; `--resume` continues a run
+//! from its last checkpoint with the same data stream, so an interrupted run ends with the same
+//! weights as an uninterrupted one. `scripts/train-heat.sh` is the shipped network's recipe.
 
 use std::path::PathBuf;
 
@@ -16,11 +17,15 @@ use heatplan::train::{self, RunOptions, TrainConfig};
 
 /// Arguments of `heatplan train`.
 #[derive(clap::Args, Debug, Clone)]
+#[command(after_help = "The shipped network's recipe is scripts/train-heat.sh (make train): eight runs, each warm-started \
+from the one before, every one with --mirror-equivariant --batch 8. Run it again after an interruption: a finished run is \
+skipped, an unfinished one resumes. One run by hand:\n  heatplan train --mirror-equivariant --steps 5000 --family-share 0.4 \
+--run-dir runs/mine --out runs/mine/final.bpk\n  (interrupted: the same command with --resume runs/mine)")]
 pub struct TrainArgs {
-    /// Total optimiser steps (the learning-rate schedule spans them).
+    /// Total optimiser steps (the learning-rate schedule spans them; 1 to 1,000,000).
     #[arg(long, default_value_t = 4800)]
     pub steps: usize,
-    /// Maps per step.
+    /// Maps per step (1 to 64; width x batch at most 1024).
     #[arg(long, default_value_t = 8)]
     pub batch: usize,
     /// Seed of the initial weights and of the training data stream.
@@ -30,9 +35,11 @@ pub struct TrainArgs {
     #[arg(long, default_value = "pretrained/heat.bpk")]
     pub out: PathBuf,
     /// Run directory for checkpoints and logs (default: runs/heat, or the --resume directory).
+    /// A directory that holds a run is refused unless --resume continues it.
     #[arg(long)]
     pub run_dir: Option<PathBuf>,
-    /// Resume from the checkpoint in this run directory (or its state.json).
+    /// Resume from the checkpoint in this run directory (or its state.json), with the same
+    /// options (--steps may change).
     #[arg(long, value_name = "CHECKPOINT")]
     pub resume: Option<PathBuf>,
     /// Peak learning rate (Adam; linear warm-up then cosine decay).
@@ -50,7 +57,7 @@ pub struct TrainArgs {
     /// Validate on the held-out maps every this many steps.
     #[arg(long, default_value_t = 250)]
     pub val_every: usize,
-    /// Number of held-out validation maps.
+    /// Number of held-out validation maps (1 to 1024).
     #[arg(long, default_value_t = 32)]
     pub val_maps: usize,
     /// Share of maps from the richer distribution (the rest: the paper's three settings).
@@ -107,7 +114,8 @@ pub struct TrainArgs {
     /// network's layer (a fine-tune keeps the images it was trained on), else on-top.
     #[arg(long)]
     pub goal_layer: Option<heatplan::render::GoalLayer>,
-    /// U-net base width.
+    /// U-net base width: a multiple of 8 (the GroupNorm groups) up to 64; with
+    /// --mirror-equivariant a multiple of 16.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
     /// Add the far-field head (`model::far`): it reads the insulators and the goals from the
@@ -135,6 +143,40 @@ pub struct TrainArgs {
 
 /// Run `heatplan train`.
 pub fn run(args: &TrainArgs) -> Result<(), String> {
+    let (dir, resume) = run_dir(args)?;
+    let precision = if args.f32 { Precision::F32 } else { Precision::F16 };
+    if args.export {
+        train::export(&dir, &args.out, precision)?;
+        eprintln!("exported {} -> {}", dir.display(), args.out.display());
+        return Ok(());
+    }
+    check_flags(args)?;
+    let config = train_config(args)?;
+    let opts = RunOptions {
+        dir: dir.clone(),
+        out: args.out.clone(),
+        f32_out: args.f32,
+        ckpt_secs: args.ckpt_minutes * 60.0,
+        max_secs: args.minutes.map(|m| m * 60.0),
+        resume,
+        progress: !args.quiet,
+        writer: train::Writer::atomic(),
+    };
+    config.check()?;
+    // The backend in the log: a build with another backend trains at another speed (ndarray:
+    // about 20x slower than Flex on this machine), and a run's log should say which it was.
+    eprintln!("training on the {} backend ({} steps, batch {})", heatplan::model::backend::BACKEND_NAME, config.steps, config.batch);
+    let report = train::train(&config, &opts)?;
+    print_report(&report, &config, args, &dir);
+    if report.interrupted {
+        std::process::exit(130);
+    }
+    Ok(())
+}
+
+/// The run directory and whether the run resumes: `--run-dir`, else the `--resume` directory
+/// (given as the directory or its state.json), else runs/heat.
+fn run_dir(args: &TrainArgs) -> Result<(PathBuf, bool), String> {
     let resume_dir = args.resume.as_ref().map(|p| {
         if p.file_name().is_some_and(|n| n == "state.json") {
             p.parent().map(PathBuf::from).unwrap_or_default()
@@ -142,15 +184,30 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             p.clone()
         }
     });
-    let dir = args.run_dir.clone().or(resume_dir.clone()).unwrap_or_else(|| PathBuf::from("runs/heat"));
-    let precision = if args.f32 { Precision::F32 } else { Precision::F16 };
-    if args.export {
-        train::export(&dir, &args.out, precision)?;
-        eprintln!("exported {} -> {}", dir.display(), args.out.display());
-        return Ok(());
+    if let (Some(run), Some(resume)) = (&args.run_dir, &resume_dir) {
+        if run != resume {
+            return Err(format!("--run-dir {} and --resume {} name different run directories", run.display(), resume.display()));
+        }
     }
-    if args.batch == 0 || args.steps == 0 {
-        return Err("--steps and --batch must be positive".into());
+    let dir = args.run_dir.clone().or(resume_dir.clone()).unwrap_or_else(|| PathBuf::from("runs/heat"));
+    Ok((dir, resume_dir.is_some()))
+}
+
+/// A finite weight above 0, if given.
+fn check_weight(flag: &str, w: Option<f32>) -> Result<(), String> {
+    match w {
+        Some(w) if !(w.is_finite() && w > 0.0) => Err(format!("{flag} {w}: expected a finite weight above 0")),
+        _ => Ok(()),
+    }
+}
+
+/// The flags' values that [`TrainConfig::check`] does not see: the times, shares, shift, loss
+/// weights and the far-field cap.
+fn check_flags(args: &TrainArgs) -> Result<(), String> {
+    for (flag, m) in [("--ckpt-minutes", Some(args.ckpt_minutes)), ("--minutes", args.minutes)] {
+        if let Some(m) = m.filter(|m| !(m.is_finite() && *m > 0.0)) {
+            return Err(format!("{flag} {m}: expected a positive number of minutes"));
+        }
     }
     if let Some(c) = args.far_field_cap.filter(|c| !(c.is_finite() && *c > 0.0)) {
         return Err(format!("--far-field-cap {c}: expected a positive number"));
@@ -158,11 +215,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if args.far_field_cap.is_some() && args.target != heatplan::train::Target::Heat {
         return Err("--far-field-cap: only the heat target has a far field".into());
     }
-    for (flag, v) in [
-        ("--rich-share", args.rich_share),
-        ("--family-share", args.family_share),
-        ("--shift-share", args.shift_share),
-    ] {
+    for (flag, v) in [("--rich-share", args.rich_share), ("--family-share", args.family_share), ("--shift-share", args.shift_share)] {
         if !(0.0..=1.0).contains(&v) {
             return Err(format!("{flag} {v}: a share is between 0 and 1"));
         }
@@ -170,34 +223,45 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if !(1..=16).contains(&args.shift_max) {
         return Err(format!("--shift-max {}: expected 1 to 16 px", args.shift_max));
     }
-    let level_weights = match args.level_weights.as_deref() {
-        None => None,
-        Some(w) if w.iter().all(|v| v.is_finite() && *v >= 0.0) && w.iter().any(|v| *v > 0.0) => Some(
-            <[f32; heatplan::params::LEVELS]>::try_from(w).map_err(|_| format!("--level-weights: expected 10 weights, got {}", w.len()))?,
-        ),
-        Some(w) => return Err(format!("--level-weights {w:?}: weights must be finite, at least 0, and not all 0")),
-    };
-    if let Some(w) = args.direction_weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
-        return Err(format!("--direction-weight {w}: expected a finite weight above 0"));
-    }
+    check_weight("--direction-weight", args.direction_weight)?;
     if let Some(r) = args.close_goals.filter(|r| !(r.is_finite() && *r > 0.0 && *r <= 64.0)) {
         return Err(format!("--close-goals {r}: expected a radius above 0 and at most 64 px"));
     }
-    if let Some(w) = args.close_goal_weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
-        return Err(format!("--close-goal-weight {w}: expected a finite weight above 0"));
-    }
+    check_weight("--close-goal-weight", args.close_goal_weight)?;
     if args.close_goals.is_some() && args.direction_weight.is_none() && args.close_goal_weight.is_none() {
         return Err("--close-goals: the close-goal cells change the loss only with --direction-weight or --close-goal-weight".into());
     }
-    let goal_layer = match (args.goal_layer, &args.init) {
-        (Some(layer), _) => layer,
+    Ok(())
+}
+
+/// `--level-weights` as ten finite weights, at least 0 and not all 0.
+fn level_weights(args: &TrainArgs) -> Result<Option<[f32; heatplan::params::LEVELS]>, String> {
+    match args.level_weights.as_deref() {
+        None => Ok(None),
+        Some(w) if w.iter().all(|v| v.is_finite() && *v >= 0.0) && w.iter().any(|v| *v > 0.0) => {
+            <[f32; heatplan::params::LEVELS]>::try_from(w)
+                .map(Some)
+                .map_err(|_| format!("--level-weights: expected 10 weights, got {}", w.len()))
+        }
+        Some(w) => Err(format!("--level-weights {w:?}: weights must be finite, at least 0, and not all 0")),
+    }
+}
+
+/// The goal markers' layer: `--goal-layer`, else the `--init` network's, else on top.
+fn goal_layer(args: &TrainArgs) -> Result<heatplan::render::GoalLayer, String> {
+    match (args.goal_layer, &args.init) {
+        (Some(layer), _) => Ok(layer),
         (None, Some(init)) => {
             let at = |e: String| format!("--init {}: {e}", init.display());
-            heatplan::model::weights::config_of(&std::fs::read(init).map_err(|e| at(e.to_string()))?).map_err(at)?.goal_layer
+            Ok(heatplan::model::weights::config_of(&std::fs::read(init).map_err(|e| at(e.to_string()))?).map_err(at)?.goal_layer)
         }
-        (None, None) => heatplan::render::GoalLayer::OnTop,
-    };
-    let config = TrainConfig {
+        (None, None) => Ok(heatplan::render::GoalLayer::OnTop),
+    }
+}
+
+/// The run's configuration from the flags.
+fn train_config(args: &TrainArgs) -> Result<TrainConfig, String> {
+    Ok(TrainConfig {
         steps: args.steps,
         batch: args.batch,
         seed: args.seed,
@@ -207,7 +271,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         unet: UNetConfig {
             width: args.width,
             far_head: args.far_head,
-            goal_layer,
+            goal_layer: goal_layer(args)?,
             ..if args.mirror_equivariant { UNetConfig::mirror() } else { UNetConfig::default() }
         },
         mirror_equivariant: args.mirror_equivariant,
@@ -215,7 +279,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         family_share: args.family_share,
         shift_share: args.shift_share,
         shift_max: args.shift_max,
-        level_weights,
+        level_weights: level_weights(args)?,
         direction_weight: args.direction_weight,
         close_goals: args.close_goals,
         close_goal_weight: args.close_goal_weight,
@@ -225,53 +289,29 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         val_every: args.val_every,
         target: args.target,
         ..TrainConfig::default()
-    };
-    let opts = RunOptions {
-        dir: dir.clone(),
-        out: args.out.clone(),
-        f32_out: args.f32,
-        ckpt_secs: args.ckpt_minutes * 60.0,
-        max_secs: args.minutes.map(|m| m * 60.0),
-        resume: resume_dir.is_some(),
-        progress: !args.quiet,
-    };
-    // The backend in the log: a build with another backend trains at another speed (ndarray:
-    // about 20x slower than Flex on this machine), and a run's log should say which it was.
-    eprintln!("training on the {} backend ({} steps, batch {})", heatplan::model::backend::BACKEND_NAME, config.steps, config.batch);
-    let report = train::train(&config, &opts)?;
+    })
+}
+
+/// What the session did, on stderr, with the command that continues an unfinished run.
+fn print_report(report: &train::TrainReport, config: &TrainConfig, args: &TrainArgs, dir: &std::path::Path) {
     // A resumed run that had nothing left to do took no step, so it has no loss of its own.
     let session = if report.last_loss.is_finite() {
         format!("{:.2} s/step this session, last loss {:.5}", report.secs_per_step, report.last_loss)
     } else {
         "no step this session".into()
     };
-    eprintln!(
-        "{} {} / {} steps, {:.1} min in all, {session}",
-        if report.finished { "finished" } else { "paused at" },
-        report.steps_done,
-        config.steps,
-        report.elapsed_secs / 60.0,
-    );
+    let done = if report.finished { "finished" } else { "paused at" };
+    eprintln!("{done} {} / {} steps, {:.1} min in all, {session}", report.steps_done, config.steps, report.elapsed_secs / 60.0);
     if let Some(v) = &report.validation {
-        eprintln!(
-            "validation: mse {:.5}, cosine per level [{}], mean {:.4}",
-            v.mse,
-            v.cosine.iter().map(|c| format!("{c:.3}")).collect::<Vec<_>>().join(", "),
-            v.mean_cosine()
-        );
+        let cos: Vec<String> = v.cosine.iter().map(|c| format!("{c:.3}")).collect();
+        eprintln!("validation: mse {:.5} on {} maps, cosine per level [{}], mean {:.4}", v.mse, v.maps, cos.join(", "), v.mean_cosine());
     }
+    let resume = format!("heatplan train --resume {} --steps {} ...(same options)", dir.display(), config.steps);
     if report.finished {
         eprintln!("weights written to {}", args.out.display());
     } else if report.interrupted {
-        eprintln!(
-            "interrupted: checkpoint written at step {}; continue with: heatplan train --resume {} --steps {} ...(same options)",
-            report.steps_done,
-            dir.display(),
-            config.steps
-        );
-        std::process::exit(130);
+        eprintln!("interrupted: checkpoint written at step {}; continue with: {resume}", report.steps_done);
     } else {
-        eprintln!("continue with: heatplan train --resume {} --steps {} ...(same options)", dir.display(), config.steps);
+        eprintln!("continue with: {resume}");
     }
-    Ok(())
 }

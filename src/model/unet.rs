@@ -76,13 +76,7 @@ fn down_kernel_default() -> usize {
 
 impl Default for UNetConfig {
     fn default() -> Self {
-        UNetConfig {
-            width: 16,
-            groups: 8,
-            far_head: false,
-            down_kernel: down_kernel_default(),
-            goal_layer: GoalLayer::OnTop,
-        }
+        UNetConfig { width: 16, groups: 8, far_head: false, down_kernel: down_kernel_default(), goal_layer: GoalLayer::OnTop }
     }
 }
 
