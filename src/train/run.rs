@@ -36,10 +36,10 @@ pub fn request_stop() {
     INTERRUPTED.store(true, Ordering::SeqCst);
 }
 
-/// Checks what a run needs before it starts: the configuration's bounds, a run directory that
-/// holds no run unless this one resumes it, and an output path that can be written and is not
-/// the warm start's file.
-fn check_run(config: &TrainConfig, opts: &RunOptions, files: &RunFiles) -> Result<(), String> {
+/// Checks what a run needs before it starts and makes its directories: the configuration's
+/// bounds, a run directory that holds no run unless this one resumes it, and an output path
+/// that can be written and is not the warm start's file.
+fn prepare_run(config: &TrainConfig, opts: &RunOptions, files: &RunFiles) -> Result<(), String> {
     config.check()?;
     if !opts.resume && files.state.exists() {
         let at = read_state(files).map_or_else(|_| "a checkpoint".to_string(), |s| format!("a checkpoint at step {}", s.step));
@@ -47,6 +47,10 @@ fn check_run(config: &TrainConfig, opts: &RunOptions, files: &RunFiles) -> Resul
             "--run-dir {}: holds a run ({at}); continue it with --resume {0}, or give another --run-dir",
             opts.dir.display()
         ));
+    }
+    let out_dir = opts.out.parent().filter(|d| !d.as_os_str().is_empty());
+    for dir in std::iter::once(opts.dir.as_path()).chain(out_dir) {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
     let inputs: Vec<&std::path::Path> = config.init.iter().map(|p| p.as_path()).collect();
     crate::files::check_output(&opts.out, &inputs).map_err(|e| format!("--out {e}"))
@@ -101,8 +105,7 @@ impl Session {
 /// Train (or resume) a run; see the module documentation and [`crate::train`].
 pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, String> {
     let files = RunFiles::in_dir(&opts.dir);
-    check_run(config, opts, &files)?;
-    std::fs::create_dir_all(&opts.dir).map_err(|e| format!("{}: {e}", opts.dir.display()))?;
+    prepare_run(config, opts, &files)?;
     catch_interrupts();
     INTERRUPTED.store(false, Ordering::SeqCst);
     let (mut trainer, mut state) = open_run(config, opts, &files)?;
