@@ -1,4 +1,4 @@
-//! Map families the paper never trained on (issue 9): the maps people draw when they test a
+//! Map families the paper never trained on: the maps people draw when they test a
 //! planner. Every family is a seeded generator like the paper's settings, so
 //! `heatplan eval --settings maze,rooms,...` measures the learned and the exact field on the same
 //! episodes, and training can mix them in.
@@ -57,8 +57,8 @@ impl Family {
         (Family::Sealed, "sealed"),
         (Family::Edge, "edge"),
     ];
-    /// The families of the training mix and the validation maps (`edge`, added later, is not:
-    /// so the earlier runs' data and validation stay what they were).
+    /// The families of the training mix and the validation maps (`edge` is not: it measures
+    /// goals near the map's edge, which the training data's shifted maps stand for).
     pub const TRAINED: [Family; 9] = [
         Family::Maze,
         Family::MazeLoops,

@@ -118,16 +118,15 @@ fn the_exact_fields_misses_on_the_corridors_are_goals_too_close_to_tell_apart() 
 #[test]
 fn the_learned_fields_misses_on_the_rooms_are_its_narrow_levels() {
     // The shipped network's worst rooms episodes (seed 2023, as `heatplan eval --field learned
-    // --settings rooms`): rooms-067 and -013 plan 72 and 89%, the rest 98% or more (session 14's
-    // network planned rooms-003, -076 and -067 54, 68 and 72%; the one before it, which drew the
-    // goal markers over the walls, rooms-067, -024 and -003 33, 51 and 54%; the README's "Which
-    // levels cost the learned field its success"). Each is a miss of the
+    // --settings rooms`): rooms-067 and -013 plan 72 and 89%, the rest 98% or more (a network
+    // trained with the goal markers drawn over the walls planned rooms-067, -024 and -003 33, 51
+    // and 54%). Each is a miss of the
     // network alone, and with the three narrowest levels from the exact field (all of the score,
     // or only its direction at the learned magnitude) each plans 95% or more.
     use heatplan::fields::{splice_exact, Splice};
     use heatplan::params::{OnCollision, SamplerParams};
     let params = SamplerParams::robust(OnCollision::Reject);
-    // The U-net alone: the far-field head (session 17) leaves these episodes' misses, which lie
+    // The U-net alone: the far-field head leaves these episodes' misses, which lie
     // near the goals, where its fields are the network's own.
     let model = heatplan::model::LearnedField::pretrained().unwrap().without_far_head();
     let rate = |ep: &heatplan::eval::Episode, field: &heatplan::score::ScoreGrid| {
@@ -139,7 +138,7 @@ fn the_learned_fields_misses_on_the_rooms_are_its_narrow_levels() {
         let exact = heatplan::fields::exact_field(&ep.scene);
         let alone = rate(&ep, &learned);
         // If the network now plans it, the claim has to be made again on its new worst episodes.
-        assert!(alone < 0.9, "{}: the network alone plans {alone}: no longer one of its misses", ep.name);
+        assert!(alone < 0.9, "{}: the network alone plans {alone}: not one of its misses", ep.name);
         for what in [Splice::Score, Splice::Direction] {
             let spliced = rate(&ep, &splice_exact(&learned, &exact, &[0, 1, 2], what));
             println!("{}: learned {alone}, with the exact levels 0-2 ({what:?}) {spliced}", ep.name);

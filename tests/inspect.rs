@@ -1,4 +1,4 @@
-//! The teaching views' numbers (issue 12): a cross-section through a wall, the angle between two
+//! The teaching views' numbers: a cross-section through a wall, the angle between two
 //! fields, a run's history and its per-level snapshots.
 
 use heatplan::fields::FieldKind;

@@ -181,7 +181,7 @@ fn the_shipped_weights_are_mirror_equivariant_and_split_two_mirrored_goals() {
             assert!(m.success_rate.unwrap() >= 0.95, "{name} seed {seed}: {:?}", m.success_rate);
             // Each goal gets at least a quarter. The exact field gives 38.5-48% to the left one;
             // the networks have given 23.5-47.5%; the bar is there to catch a collapse onto one
-            // goal (session 5's family-data network sent 95-100% of the particles to one).
+            // goal (a network that was not equivariant sent 95-100% of the particles to one).
             assert!(m.mode_shares.iter().all(|&s| s >= 0.25), "{name} seed {seed}: mode shares {:?}", m.mode_shares);
         }
     }
@@ -190,8 +190,8 @@ fn the_shipped_weights_are_mirror_equivariant_and_split_two_mirrored_goals() {
 #[test]
 fn the_shipped_weights_plan_the_maze_example_whose_goal_is_near_the_edge() {
     let _serial = serial();
-    // Issue 9's example: a maze whose goal (57.5, 55) is 9 px from the bottom edge, in a corner
-    // the training maps' goals rarely reach. Session 8's network planned it 2%, the shipped one
+    // A maze whose goal (57.5, 55) is 9 px from the bottom edge, in a corner the training maps'
+    // goals rarely reach. A network trained without shifted maps planned it 2%, the shipped one
     // (trained with shifted maps, `train --shift-share`) 99% with the file's seed, as
     // `heatplan plan examples/maze.json --field learned --robust --on-collision reject` does.
     use heatplan::params::{OnCollision, SamplerParams};
@@ -272,7 +272,7 @@ fn the_shipped_far_field_head_plans_the_maze_episodes_the_u_net_alone_missed() {
     use heatplan::families::Family;
     use heatplan::params::{OnCollision, SamplerParams};
     // The U-net alone (`--no-far-head`) planned maze-095 43% and maze-015 62%, pointing into dead
-    // ends far from the goal (`pretrained/MODEL_CARD.md`, "Session 16"); with the far field taken
+    // ends far from the goal (`pretrained/MODEL_CARD.md`); with the far field taken
     // along the routes its head reads, each plans as the exact field does.
     let net = LearnedField::pretrained().unwrap();
     let params = SamplerParams::robust(OnCollision::Reject);
@@ -286,6 +286,6 @@ fn the_shipped_far_field_head_plans_the_maze_episodes_the_u_net_alone_missed() {
         let alone = rate(&LearnedField::pretrained().unwrap().without_far_head());
         println!("{}: {with_head} with the far-field head, {alone} without", ep.name);
         assert!(with_head >= 0.95, "{}: {with_head}", ep.name);
-        assert!(alone < 0.8, "{}: the U-net alone plans {alone}: no longer one of its misses", ep.name);
+        assert!(alone < 0.8, "{}: the U-net alone plans {alone}: not one of its misses", ep.name);
     }
 }

@@ -29,11 +29,11 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 128)]
     pub plain_up_to: usize,
     /// Also time the exact field with each idea of the solver switched off, and the solver
-    /// before issue 11, at every size (same run, interleaved).
+    /// first solver (`heat::v0`), at every size (same run, interleaved).
     #[arg(long)]
     pub ablation: bool,
-    /// Also time the learned fields of these networks (heat weight files, e.g. a recurrent
-    /// one), interleaved with the shipped network's.
+    /// Also time the learned fields of these networks (heat weight files), interleaved with the
+    /// shipped network's.
     #[arg(long, num_args = 1..)]
     pub weights: Vec<std::path::PathBuf>,
 }
@@ -252,8 +252,8 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
     }
 }
 
-/// The exact field as computed before issue 11 (the ablation's first row): the solver of then
-/// ([`heat::v0`]), its smoothing and the paper's score.
+/// The exact field of the first solver ([`heat::v0`], the ablation's first row after the
+/// default): its levels, its smoothing and the paper's score.
 fn field_v0(scene: &heatplan::map::Scene) -> score::ScoreGrid {
     let (map, g) = (&scene.map, scene.map.grid());
     let raw = heat::v0::levels_chebyshev_v0(map, &heat::source(map, &scene.goals));
@@ -267,7 +267,7 @@ fn bench_ablation(a: &BenchArgs, side: usize) -> Vec<AblationRow> {
     let d = SolverOptions::default();
     let variants: [(&'static str, Option<SolverOptions>); 11] = [
         ("default", Some(d)),
-        ("solver before issue 11", None),
+        ("the first solver (heat::v0)", None),
         ("SSE2 only (no AVX dispatch)", Some(SolverOptions { simd: Simd::Baseline, ..d })),
         ("AVX2 instead of AVX-512", Some(SolverOptions { simd: Simd::Avx2, ..d })),
         ("one even term per accumulation", Some(SolverOptions { pair: false, ..d })),

@@ -1,11 +1,12 @@
 //! The far-field head: the U-net reads from the image where the insulators and the goals are,
-//! and the learned field takes its far field from them (`docs/method.md` §11; session 17).
+//! and the learned field takes its far field from them (`docs/method.md` §11).
 //!
 //! Why: far from a goal along a winding route, the narrow levels' score is the far-field limit
 //! of the heat kernel, `-(d / sigma^2) grad d` with `d` the geodesic distance
-//! (`docs/method.md` §4a), and `grad d` depends on the whole route. Sixteen sessions of data,
-//! losses and stages (weight-tied recurrence, value iteration mixed into the features) left the
-//! U-net pointing into the dead ends of a maze; its few misses were all there.
+//! (`docs/method.md` §4a), and `grad d` depends on the whole route. More data, other losses
+//! and stages (weight-tied recurrence, value iteration mixed into the features; the code at
+//! commit 7ed8b75) left the U-net pointing into the dead ends of a maze; its few misses were all
+//! there.
 //!
 //! How: two per-cell logits, read by a small convolution stack from the U-net's last
 //! full-resolution features (whose receptive field spans the map, so a goal's marker is seen

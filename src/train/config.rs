@@ -34,11 +34,11 @@ pub struct TrainConfig {
     pub val_maps: usize,
     /// Validate every this many steps (0 = only at the end).
     pub val_every: usize,
-    /// What the network predicts (older checkpoints without the field trained the heat kernel).
+    /// What the network predicts (a checkpoint without the field trained the heat kernel).
     #[serde(default)]
     pub target: Target,
     /// Share of maps from the new families ([`crate::families`]: mazes, rooms, serpentines,
-    /// ...); the rest split by `rich_share` as before. 0 = the first model's data.
+    /// ...); the rest split by `rich_share`. 0 = the paper's and the rich maps alone.
     #[serde(default)]
     pub family_share: f64,
     /// Warm start: initial weights from this file (a U-net's weights load into one with a
@@ -52,7 +52,7 @@ pub struct TrainConfig {
     /// Train on the planner's exact field ([`far_field_target`](super::far_field_target)): where the heat is unresolved,
     /// the far-field limit ([`crate::geodesic`]) instead of the solved score's rounding noise,
     /// its size capped at this many times the level's output scale. None = the solved score
-    /// alone, the earlier runs' target. Validation keeps the solved score either way.
+    /// alone. Validation keeps the solved score either way.
     #[serde(default)]
     pub far_field_cap: Option<f32>,
     /// Share of the training maps shifted by a few px ([`shifted`](super::shifted)), so that goals reach the
@@ -63,18 +63,17 @@ pub struct TrainConfig {
     #[serde(default = "default_shift_max")]
     pub shift_max: i32,
     /// Per-level weights of the training loss (scaled to a mean of 1, so the step size stays
-    /// where it was); None = every level alike, the earlier runs' loss. Validation is
+    /// where it was); None = every level alike. Validation is
     /// unweighted either way.
     #[serde(default)]
     pub level_weights: Option<[f32; LEVELS]>,
     /// Weight of the direction loss of the narrowest levels ([`direction_loss`](super::direction_loss)) beside the
-    /// MSE; None = the MSE alone, the earlier runs' loss.
+    /// MSE; None = the MSE alone.
     #[serde(default)]
     pub direction_weight: Option<f32>,
     /// The close-goal cells ([`close_goal_cells`](super::close_goal_cells)): the free cells within this many px of a
     /// goal that has another goal within it. The direction loss leaves them out, and
-    /// [`TrainConfig::close_goal_weight`] weighs their squared error; None = no such cells, the
-    /// earlier runs' loss.
+    /// [`TrainConfig::close_goal_weight`] weighs their squared error; None = no such cells.
     #[serde(default)]
     pub close_goals: Option<f32>,
     /// Weight of the close-goal loss ([`close_goal_loss`](super::close_goal_loss)) beside the MSE; None = none.

@@ -151,8 +151,8 @@ pub fn make_batch(seed: u64, k: usize, n: usize, mix_: DataMix, kind: Target) ->
 /// The close-goal cells of `scene`: 1 in the cells of the loss mask `mask` within `close` px
 /// of a goal that has another goal within `close` px, else 0 (all 0 when `close` is None).
 /// Between such goals the narrowest levels' score has saddles where its direction turns within
-/// a few px, and particles settle there, outside both goals' success radii: session 14's
-/// direction loss, which counts every cell alike, lost rich-043 (three goals 11.7 px apart).
+/// a few px, and particles settle there, outside both goals' success radii: a direction loss
+/// that counts every cell alike lost rich-043 (three goals 11.7 px apart).
 pub fn close_goal_cells(scene: &Scene, mask: &[f32], close: Option<f32>) -> Vec<f32> {
     let mut out = vec![0.0; mask.len()];
     let Some(r) = close else {

@@ -37,7 +37,7 @@ fn goal_balanced_mean(err: Tensor<4>, goal: Tensor<4>) -> Tensor<1> {
 /// `1 + |y - p|^FOCAL_GAMMA`, so the cells the head still gets wrong count up to twice. The
 /// cells that decide a route, a door one cell wide under the rim, are a few of a map's 4,096;
 /// with the plain cross-entropy the head closed such doors, with the focal term alone (no 1)
-/// it read blobs of free space as walls (`pretrained/MODEL_CARD.md`, "Session 17").
+/// it read blobs of free space as walls (`pretrained/MODEL_CARD.md`, the far-field head).
 pub const FOCAL_GAMMA: i32 = 2;
 
 /// The far-field head's loss ([`crate::model::far`]) on its logits `[B, 2, 64, 64]`: the
@@ -58,8 +58,9 @@ pub fn far_head_loss(logits: Tensor<4>, free: Tensor<4>, goal: Tensor<4>) -> Ten
 }
 
 /// The levels [`direction_loss`] covers: the three narrowest (std 5, 8 and 12 px on the paper's
-/// map), whose direction session 13's diagnostic found the learned field's gap to be
-/// (`heatplan eval --field learned --exact-levels 0,1,2 --exact-direction-only`).
+/// map), whose direction is where the learned field's gap to the exact one lies
+/// (`tests/families.rs`: with these levels' direction from the exact field, the rooms episodes
+/// the network misses plan 95% or more).
 pub const DIRECTION_LEVELS: usize = 3;
 
 /// The training loss: `pred` is the head's normalised output, `target` the raw target, divided
