@@ -202,7 +202,10 @@ pub struct RunOptions {
 /// default, writes through [`crate::files::write_atomic`] (whole or not at all); a test can
 /// stand in one that fails at a chosen write, as a kill there would stop the run.
 #[derive(Clone)]
-pub struct Writer(pub std::sync::Arc<dyn Fn(&std::path::Path, &[u8]) -> Result<(), String> + Send + Sync>);
+pub struct Writer(pub std::sync::Arc<WriteFn>);
+
+/// The function behind a [`Writer`]: writes the bytes to the path, or says why not.
+pub type WriteFn = dyn Fn(&std::path::Path, &[u8]) -> Result<(), String> + Send + Sync;
 
 impl Writer {
     /// Every file through [`crate::files::write_atomic`].
