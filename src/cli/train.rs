@@ -68,7 +68,7 @@ pub struct TrainArgs {
     /// cloning). The same architecture in all three cases.
     #[arg(long, default_value = "heat")]
     pub target: heatplan::train::Target,
-    /// Share of maps from the new families (mazes, rooms, serpentines, spirals, corridors,
+    /// Share of maps from the map families (mazes, rooms, serpentines, spirals, corridors,
     /// strokes, clutter, sealed rooms); the rest split by --rich-share.
     #[arg(long, default_value_t = 0.0)]
     pub family_share: f64,

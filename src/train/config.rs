@@ -37,7 +37,7 @@ pub struct TrainConfig {
     /// What the network predicts (a checkpoint without the field trained the heat kernel).
     #[serde(default)]
     pub target: Target,
-    /// Share of maps from the new families ([`crate::families`]: mazes, rooms, serpentines,
+    /// Share of maps from the map families ([`crate::families`]: mazes, rooms, serpentines,
     /// ...); the rest split by `rich_share`. 0 = the paper's and the rich maps alone.
     #[serde(default)]
     pub family_share: f64,
