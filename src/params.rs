@@ -325,3 +325,18 @@ pub const MAX_WEIGHTS_BYTES: usize = 64 * 1024 * 1024;
 /// Widest network (base width, the stem's channels) a weight file may hold: four times the
 /// shipped width of 16, sixteen times its parameters (about 8 M, 32 MB in f32).
 pub const MAX_NETWORK_WIDTH: usize = 64;
+
+// ---------------------------------------------------------------------------------------------
+// Training bounds (`heatplan train`; [`crate::train::TrainConfig::check`])
+
+/// The most optimiser steps of a run (the shipped recipe's longest run takes 5,000).
+pub const TRAIN_STEPS_MAX: usize = 1_000_000;
+/// The widest U-net training builds (the shipped network: 16).
+pub const TRAIN_WIDTH_MAX: usize = 64;
+/// The most maps per step (the shipped recipe: 8).
+pub const TRAIN_BATCH_MAX: usize = 64;
+/// The largest width x batch of a step, whose activations grow with both (the shipped recipe:
+/// 16 x 8 = 128).
+pub const TRAIN_WIDTH_X_BATCH_MAX: usize = 1024;
+/// The most held-out validation maps (the default: 32).
+pub const TRAIN_VAL_MAPS_MAX: usize = 1024;

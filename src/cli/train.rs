@@ -1,27 +1,31 @@
-//! `heatplan train`: train the score U-net (`docs/method.md` §4, §5, §11; issue 3).
+//! `heatplan train`: train the score U-net (`docs/method.md` §4, §5, §11).
 //!
 //! ```text
 //! heatplan train [--steps N] [--batch B] [--seed S] [--out pretrained/heat.bpk]
 //!                [--run-dir runs/heat] [--resume RUN_DIR] [--lr LR] [--minutes M]
 //! ```
-//! Checkpoints (`ckpt.bpk`, `optim.bin`, `state.json`), `loss.csv`, `val.csv` and `loss.png`
-//! go to the run directory; `--resume` continues a run from its last checkpoint with the same
-//! data stream, so an interrupted run ends with the same weights as an uninterrupted one.
+//! The checkpoint (weights, Adam state, and the manifest `state.json` written last),
+//! `loss.csv`, `val.csv` and `loss.png` go to the run directory; `--resume` continues a run
+//! from its last checkpoint with the same data stream, so an interrupted run ends with the same
+//! weights as an uninterrupted one. `scripts/train-heat.sh` is the shipped network's recipe.
 
 use std::path::PathBuf;
 
-use heatplan::model::mirror::Mirrors;
 use heatplan::model::unet::UNetConfig;
 use heatplan::model::weights::Precision;
 use heatplan::train::{self, RunOptions, TrainConfig};
 
 /// Arguments of `heatplan train`.
 #[derive(clap::Args, Debug, Clone)]
+#[command(after_help = "The shipped network's recipe is scripts/train-heat.sh (make train): eight runs, each warm-started \
+from the one before, every one with --mirror-equivariant --batch 8. Run it again after an interruption: a finished run is \
+skipped, an unfinished one resumes. One run by hand:\n  heatplan train --mirror-equivariant --steps 5000 --family-share 0.4 \
+--run-dir runs/mine --out runs/mine/final.bpk\n  (interrupted: the same command with --resume runs/mine)")]
 pub struct TrainArgs {
-    /// Total optimiser steps (the learning-rate schedule spans them).
+    /// Total optimiser steps (the learning-rate schedule spans them; 1 to 1,000,000).
     #[arg(long, default_value_t = 4800)]
     pub steps: usize,
-    /// Maps per step.
+    /// Maps per step (1 to 64; width x batch at most 1024).
     #[arg(long, default_value_t = 8)]
     pub batch: usize,
     /// Seed of the initial weights and of the training data stream.
@@ -31,9 +35,11 @@ pub struct TrainArgs {
     #[arg(long, default_value = "pretrained/heat.bpk")]
     pub out: PathBuf,
     /// Run directory for checkpoints and logs (default: runs/heat, or the --resume directory).
+    /// A directory that holds a run is refused unless --resume continues it.
     #[arg(long)]
     pub run_dir: Option<PathBuf>,
-    /// Resume from the checkpoint in this run directory (or its state.json).
+    /// Resume from the checkpoint in this run directory (or its state.json), with the same
+    /// options (--steps may change).
     #[arg(long, value_name = "CHECKPOINT")]
     pub resume: Option<PathBuf>,
     /// Peak learning rate (Adam; linear warm-up then cosine decay).
@@ -51,7 +57,7 @@ pub struct TrainArgs {
     /// Validate on the held-out maps every this many steps.
     #[arg(long, default_value_t = 250)]
     pub val_every: usize,
-    /// Number of held-out validation maps.
+    /// Number of held-out validation maps (1 to 1024).
     #[arg(long, default_value_t = 32)]
     pub val_maps: usize,
     /// Share of maps from the richer distribution (the rest: the paper's three settings).
@@ -62,14 +68,10 @@ pub struct TrainArgs {
     /// cloning). The same architecture in all three cases.
     #[arg(long, default_value = "heat")]
     pub target: heatplan::train::Target,
-    /// Share of maps from the new families (mazes, rooms, serpentines, spirals, corridors,
+    /// Share of maps from the map families (mazes, rooms, serpentines, spirals, corridors,
     /// strokes, clutter, sealed rooms); the rest split by --rich-share.
     #[arg(long, default_value_t = 0.0)]
     pub family_share: f64,
-    /// Share of the training maps mirrored left to right (obstacles and goals), so that the
-    /// network cannot prefer one side.
-    #[arg(long, default_value_t = 0.0)]
-    pub mirror_share: f64,
     /// Share of the training maps shifted by up to --shift-max px (obstacles and goals), so
     /// that goals come as close as 3.5 px to the map's edge (the generators keep them 6.4 px
     /// away).
@@ -79,10 +81,10 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = heatplan::train::SHIFT_MAX)]
     pub shift_max: i32,
     /// Mirror-equivariant weights: 4 x 4 down-sampling, weights projected after every step, so
-    /// that the fields of a mirrored image are the mirrored fields exactly (`pretrained/MODEL_CARD.md`).
-    /// `x` (the default value): the left-right mirror; `xy`: both mirrors (4 GroupNorm groups).
-    #[arg(long, num_args = 0..=1, default_missing_value = "x", value_parser = ["x", "xy"], value_name = "MIRRORS")]
-    pub mirror_equivariant: Option<String>,
+    /// that the fields of a left-right mirrored image are the mirrored fields exactly
+    /// (`pretrained/MODEL_CARD.md`; the shipped recipe trains every run so).
+    #[arg(long)]
+    pub mirror_equivariant: bool,
     /// Train on the planner's exact field: where the heat is unresolved, the far-field limit
     /// (the geodesic descent, `docs/method.md` §4a) in place of the solved score's rounding
     /// noise, capped at CAP times the level's output scale. Default: the solved score alone.
@@ -112,33 +114,10 @@ pub struct TrainArgs {
     /// network's layer (a fine-tune keeps the images it was trained on), else on-top.
     #[arg(long)]
     pub goal_layer: Option<heatplan::render::GoalLayer>,
-    /// U-net base width.
+    /// U-net base width: a multiple of 8 (the GroupNorm groups) up to 64; with
+    /// --mirror-equivariant a multiple of 16.
     #[arg(long, default_value_t = 16)]
     pub width: usize,
-    /// Channels of the weight-tied recurrent stage (0 = the plain U-net).
-    #[arg(long, default_value_t = 0)]
-    pub recur_width: usize,
-    /// The resolution of the recurrent stage: 16 (the 16 x 16 skip) or 32 (the 32 x 32 one).
-    #[arg(long, value_name = "16|32")]
-    pub recur_at: Option<usize>,
-    /// Iterations of the recurrent stage.
-    #[arg(long, default_value_t = heatplan::model::unet::RECUR_ITERS)]
-    pub recur_iters: usize,
-    /// Add the reach stage (value iteration on the 32 x 32 features, `model::reach`) with N
-    /// rounds (0 = none; 128 covers routes of twice the map's side).
-    #[arg(long, default_value_t = 0, value_name = "N")]
-    pub reach_iters: usize,
-    /// The resolution of the reach stage: 32 (the 32 x 32 skip) or 64 (the full-resolution one).
-    #[arg(long, value_name = "32|64")]
-    pub reach_at: Option<usize>,
-    /// Teach the reach stage's cost where the insulators are: add W times
-    /// `train::reach_cost_loss` to the MSE. Needs --reach-iters.
-    #[arg(long, value_name = "W")]
-    pub reach_cost_weight: Option<f32>,
-    /// Teach the reach stage's start value where the goals are: add W times
-    /// `train::reach_start_loss` to the MSE. Needs --reach-iters.
-    #[arg(long, value_name = "W")]
-    pub reach_start_weight: Option<f32>,
     /// Add the far-field head (`model::far`): it reads the insulators and the goals from the
     /// image, and the learned field takes its far field along the routes they leave.
     #[arg(long)]
@@ -147,19 +126,8 @@ pub struct TrainArgs {
     /// they were, bit for bit. Needs --far-head and --init.
     #[arg(long, requires_all = ["far_head", "init"])]
     pub freeze_fields: bool,
-    /// Weigh the far-field head's insulator loss on the cells of one-cell passages (doors, where
-    /// one misread cell closes the route) 1 + W times. Needs --far-head.
-    #[arg(long, value_name = "W", requires = "far_head")]
-    pub door_weight: Option<f32>,
-    /// Add W times the direction loss of the three narrowest levels over the goal ring (the free
-    /// cells 4-10 px from a goal, less the close-goal cells: `train::goal_ring_cells`) to the MSE.
-    #[arg(long, value_name = "W")]
-    pub goal_ring_weight: Option<f32>,
-    /// Train the recurrent stage with an iteration count drawn per step from LO..=HI.
-    #[arg(long, value_names = ["LO", "HI"], num_args = 2)]
-    pub recur_iters_train: Option<Vec<usize>>,
-    /// Warm start from these weights (e.g. pretrained/heat.bpk; a plain U-net's weights load
-    /// into a recurrent one, whose new stage starts as the identity).
+    /// Warm start from these weights (e.g. pretrained/heat.bpk; a U-net's weights load into one
+    /// with --far-head, whose head starts from its initialisation).
     #[arg(long)]
     pub init: Option<PathBuf>,
     /// Write f32 weights instead of f16.
@@ -168,14 +136,6 @@ pub struct TrainArgs {
     /// Only export the run directory's checkpoint to --out (no training).
     #[arg(long)]
     pub export: bool,
-    /// Only average these weight files (two or more networks of one architecture, e.g.
-    /// fine-tunes of one network: a model soup) into --out (no training).
-    #[arg(long, num_args = 2.., value_name = "FILE.bpk", conflicts_with = "export")]
-    pub average: Option<Vec<PathBuf>>,
-    /// Keep the weights of every validation step (`snap-STEP.bpk` in the run directory) for
-    /// weight averaging over the end of the run (--average).
-    #[arg(long)]
-    pub snapshots: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -183,6 +143,40 @@ pub struct TrainArgs {
 
 /// Run `heatplan train`.
 pub fn run(args: &TrainArgs) -> Result<(), String> {
+    let (dir, resume) = run_dir(args)?;
+    let precision = if args.f32 { Precision::F32 } else { Precision::F16 };
+    if args.export {
+        train::export(&dir, &args.out, precision)?;
+        eprintln!("exported {} -> {}", dir.display(), args.out.display());
+        return Ok(());
+    }
+    check_flags(args)?;
+    let config = train_config(args)?;
+    let opts = RunOptions {
+        dir: dir.clone(),
+        out: args.out.clone(),
+        f32_out: args.f32,
+        ckpt_secs: args.ckpt_minutes * 60.0,
+        max_secs: args.minutes.map(|m| m * 60.0),
+        resume,
+        progress: !args.quiet,
+        writer: train::Writer::atomic(),
+    };
+    config.check()?;
+    // The backend in the log: a build with another backend trains at another speed (ndarray:
+    // about 20x slower than Flex on this machine), and a run's log should say which it was.
+    eprintln!("training on the {} backend ({} steps, batch {})", heatplan::model::backend::BACKEND_NAME, config.steps, config.batch);
+    let report = train::train(&config, &opts)?;
+    print_report(&report, &config, args, &dir);
+    if report.interrupted {
+        std::process::exit(130);
+    }
+    Ok(())
+}
+
+/// The run directory and whether the run resumes: `--run-dir`, else the `--resume` directory
+/// (given as the directory or its state.json), else runs/heat.
+fn run_dir(args: &TrainArgs) -> Result<(PathBuf, bool), String> {
     let resume_dir = args.resume.as_ref().map(|p| {
         if p.file_name().is_some_and(|n| n == "state.json") {
             p.parent().map(PathBuf::from).unwrap_or_default()
@@ -190,29 +184,30 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
             p.clone()
         }
     });
+    if let (Some(run), Some(resume)) = (&args.run_dir, &resume_dir) {
+        if run != resume {
+            return Err(format!("--run-dir {} and --resume {} name different run directories", run.display(), resume.display()));
+        }
+    }
     let dir = args.run_dir.clone().or(resume_dir.clone()).unwrap_or_else(|| PathBuf::from("runs/heat"));
-    let precision = if args.f32 { Precision::F32 } else { Precision::F16 };
-    if let Some(files) = &args.average {
-        let device = heatplan::model::device();
-        let models = files
-            .iter()
-            .map(|f| {
-                let bytes = std::fs::read(f).map_err(|e| format!("{}: {e}", f.display()))?;
-                heatplan::model::weights::from_bytes_any(&bytes, &device).map_err(|e| format!("{}: {e}", f.display()))
-            })
-            .collect::<Result<Vec<_>, String>>()?;
-        let soup = heatplan::model::average::average(&models)?;
-        heatplan::model::weights::save_file(&soup, &args.out, precision)?;
-        eprintln!("averaged {} networks -> {}", files.len(), args.out.display());
-        return Ok(());
+    Ok((dir, resume_dir.is_some()))
+}
+
+/// A finite weight above 0, if given.
+fn check_weight(flag: &str, w: Option<f32>) -> Result<(), String> {
+    match w {
+        Some(w) if !(w.is_finite() && w > 0.0) => Err(format!("{flag} {w}: expected a finite weight above 0")),
+        _ => Ok(()),
     }
-    if args.export {
-        train::export(&dir, &args.out, precision)?;
-        eprintln!("exported {} -> {}", dir.display(), args.out.display());
-        return Ok(());
-    }
-    if args.batch == 0 || args.steps == 0 {
-        return Err("--steps and --batch must be positive".into());
+}
+
+/// The flags' values that [`TrainConfig::check`] does not see: the times, shares, shift, loss
+/// weights and the far-field cap.
+fn check_flags(args: &TrainArgs) -> Result<(), String> {
+    for (flag, m) in [("--ckpt-minutes", Some(args.ckpt_minutes)), ("--minutes", args.minutes)] {
+        if let Some(m) = m.filter(|m| !(m.is_finite() && *m > 0.0)) {
+            return Err(format!("{flag} {m}: expected a positive number of minutes"));
+        }
     }
     if let Some(c) = args.far_field_cap.filter(|c| !(c.is_finite() && *c > 0.0)) {
         return Err(format!("--far-field-cap {c}: expected a positive number"));
@@ -220,12 +215,7 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if args.far_field_cap.is_some() && args.target != heatplan::train::Target::Heat {
         return Err("--far-field-cap: only the heat target has a far field".into());
     }
-    for (flag, v) in [
-        ("--rich-share", args.rich_share),
-        ("--family-share", args.family_share),
-        ("--mirror-share", args.mirror_share),
-        ("--shift-share", args.shift_share),
-    ] {
+    for (flag, v) in [("--rich-share", args.rich_share), ("--family-share", args.family_share), ("--shift-share", args.shift_share)] {
         if !(0.0..=1.0).contains(&v) {
             return Err(format!("{flag} {v}: a share is between 0 and 1"));
         }
@@ -233,52 +223,45 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     if !(1..=16).contains(&args.shift_max) {
         return Err(format!("--shift-max {}: expected 1 to 16 px", args.shift_max));
     }
-    let level_weights = match args.level_weights.as_deref() {
-        None => None,
-        Some(w) if w.iter().all(|v| v.is_finite() && *v >= 0.0) && w.iter().any(|v| *v > 0.0) => Some(
-            <[f32; heatplan::params::LEVELS]>::try_from(w).map_err(|_| format!("--level-weights: expected 10 weights, got {}", w.len()))?,
-        ),
-        Some(w) => return Err(format!("--level-weights {w:?}: weights must be finite, at least 0, and not all 0")),
-    };
-    if let Some(w) = args.direction_weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
-        return Err(format!("--direction-weight {w}: expected a finite weight above 0"));
-    }
+    check_weight("--direction-weight", args.direction_weight)?;
     if let Some(r) = args.close_goals.filter(|r| !(r.is_finite() && *r > 0.0 && *r <= 64.0)) {
         return Err(format!("--close-goals {r}: expected a radius above 0 and at most 64 px"));
     }
-    if let Some(w) = args.close_goal_weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
-        return Err(format!("--close-goal-weight {w}: expected a finite weight above 0"));
-    }
+    check_weight("--close-goal-weight", args.close_goal_weight)?;
     if args.close_goals.is_some() && args.direction_weight.is_none() && args.close_goal_weight.is_none() {
         return Err("--close-goals: the close-goal cells change the loss only with --direction-weight or --close-goal-weight".into());
     }
-    let reach_weights = [("--reach-cost-weight", args.reach_cost_weight), ("--reach-start-weight", args.reach_start_weight)];
-    for (flag, weight) in
-        [("--door-weight", args.door_weight), ("--goal-ring-weight", args.goal_ring_weight)].into_iter().chain(reach_weights)
-    {
-        if let Some(w) = weight.filter(|w| !(w.is_finite() && *w > 0.0)) {
-            return Err(format!("{flag} {w}: expected a finite weight above 0"));
+    Ok(())
+}
+
+/// `--level-weights` as ten finite weights, at least 0 and not all 0.
+fn level_weights(args: &TrainArgs) -> Result<Option<[f32; heatplan::params::LEVELS]>, String> {
+    match args.level_weights.as_deref() {
+        None => Ok(None),
+        Some(w) if w.iter().all(|v| v.is_finite() && *v >= 0.0) && w.iter().any(|v| *v > 0.0) => {
+            <[f32; heatplan::params::LEVELS]>::try_from(w)
+                .map(Some)
+                .map_err(|_| format!("--level-weights: expected 10 weights, got {}", w.len()))
         }
+        Some(w) => Err(format!("--level-weights {w:?}: weights must be finite, at least 0, and not all 0")),
     }
-    for (flag, weight) in reach_weights {
-        if weight.is_some() && args.reach_iters == 0 {
-            return Err(format!("{flag}: the network has no reach stage (give --reach-iters)"));
-        }
-    }
-    let goal_layer = match (args.goal_layer, &args.init) {
-        (Some(layer), _) => layer,
+}
+
+/// The goal markers' layer: `--goal-layer`, else the `--init` network's, else on top.
+fn goal_layer(args: &TrainArgs) -> Result<heatplan::render::GoalLayer, String> {
+    match (args.goal_layer, &args.init) {
+        (Some(layer), _) => Ok(layer),
         (None, Some(init)) => {
             let at = |e: String| format!("--init {}: {e}", init.display());
-            heatplan::model::weights::config_of(&std::fs::read(init).map_err(|e| at(e.to_string()))?).map_err(at)?.goal_layer
+            Ok(heatplan::model::weights::config_of(&std::fs::read(init).map_err(|e| at(e.to_string()))?).map_err(at)?.goal_layer)
         }
-        (None, None) => heatplan::render::GoalLayer::OnTop,
-    };
-    let mirrors = match args.mirror_equivariant.as_deref() {
-        None => None,
-        Some("xy") => Some(Mirrors::XY),
-        Some(_) => Some(Mirrors::X),
-    };
-    let config = TrainConfig {
+        (None, None) => Ok(heatplan::render::GoalLayer::OnTop),
+    }
+}
+
+/// The run's configuration from the flags.
+fn train_config(args: &TrainArgs) -> Result<TrainConfig, String> {
+    Ok(TrainConfig {
         steps: args.steps,
         batch: args.batch,
         seed: args.seed,
@@ -287,110 +270,48 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
         rich_share: args.rich_share,
         unet: UNetConfig {
             width: args.width,
-            recur_width: args.recur_width,
-            recur_iters: args.recur_iters,
-            recur_at: recur_at(args)?,
-            reach_iters: args.reach_iters,
-            reach_at: reach_at(args)?,
             far_head: args.far_head,
-            goal_layer,
-            ..mirrors.map_or(UNetConfig::default(), Mirrors::config)
+            goal_layer: goal_layer(args)?,
+            ..if args.mirror_equivariant { UNetConfig::mirror() } else { UNetConfig::default() }
         },
-        mirror_equivariant: mirrors.is_some(),
-        mirror_both: mirrors == Some(Mirrors::XY),
+        mirror_equivariant: args.mirror_equivariant,
         far_field_cap: args.far_field_cap,
         family_share: args.family_share,
-        mirror_share: args.mirror_share,
         shift_share: args.shift_share,
         shift_max: args.shift_max,
-        level_weights,
+        level_weights: level_weights(args)?,
         direction_weight: args.direction_weight,
         close_goals: args.close_goals,
         close_goal_weight: args.close_goal_weight,
-        reach_cost_weight: args.reach_cost_weight,
-        reach_start_weight: args.reach_start_weight,
-        door_weight: args.door_weight,
-        goal_ring_weight: args.goal_ring_weight,
         freeze_fields: args.freeze_fields,
         init: args.init.clone(),
-        recur_iters_train: match args.recur_iters_train.as_deref() {
-            None => None,
-            Some([lo, hi]) if lo <= hi && *lo > 0 => Some([*lo, *hi]),
-            Some(v) => return Err(format!("--recur-iters-train: expected LO HI with 0 < LO <= HI, got {v:?}")),
-        },
         val_maps: args.val_maps,
         val_every: args.val_every,
         target: args.target,
         ..TrainConfig::default()
-    };
-    let opts = RunOptions {
-        dir: dir.clone(),
-        out: args.out.clone(),
-        f32_out: args.f32,
-        ckpt_secs: args.ckpt_minutes * 60.0,
-        max_secs: args.minutes.map(|m| m * 60.0),
-        resume: resume_dir.is_some(),
-        progress: !args.quiet,
-        snapshots: args.snapshots,
-    };
-    // The backend in the log: a build with another backend trains at another speed (ndarray:
-    // about 20x slower than Flex on this machine), and a run's log should say which it was.
-    eprintln!("training on the {} backend ({} steps, batch {})", heatplan::model::backend::BACKEND_NAME, config.steps, config.batch);
-    let report = train::train(&config, &opts)?;
+    })
+}
+
+/// What the session did, on stderr, with the command that continues an unfinished run.
+fn print_report(report: &train::TrainReport, config: &TrainConfig, args: &TrainArgs, dir: &std::path::Path) {
     // A resumed run that had nothing left to do took no step, so it has no loss of its own.
     let session = if report.last_loss.is_finite() {
         format!("{:.2} s/step this session, last loss {:.5}", report.secs_per_step, report.last_loss)
     } else {
         "no step this session".into()
     };
-    eprintln!(
-        "{} {} / {} steps, {:.1} min in all, {session}",
-        if report.finished { "finished" } else { "paused at" },
-        report.steps_done,
-        config.steps,
-        report.elapsed_secs / 60.0,
-    );
+    let done = if report.finished { "finished" } else { "paused at" };
+    eprintln!("{done} {} / {} steps, {:.1} min in all, {session}", report.steps_done, config.steps, report.elapsed_secs / 60.0);
     if let Some(v) = &report.validation {
-        eprintln!(
-            "validation: mse {:.5}, cosine per level [{}], mean {:.4}",
-            v.mse,
-            v.cosine.iter().map(|c| format!("{c:.3}")).collect::<Vec<_>>().join(", "),
-            v.mean_cosine()
-        );
+        let cos: Vec<String> = v.cosine.iter().map(|c| format!("{c:.3}")).collect();
+        eprintln!("validation: mse {:.5} on {} maps, cosine per level [{}], mean {:.4}", v.mse, v.maps, cos.join(", "), v.mean_cosine());
     }
+    let resume = format!("heatplan train --resume {} --steps {} ...(same options)", dir.display(), config.steps);
     if report.finished {
         eprintln!("weights written to {}", args.out.display());
     } else if report.interrupted {
-        eprintln!(
-            "interrupted: checkpoint written at step {}; continue with: heatplan train --resume {} --steps {} ...(same options)",
-            report.steps_done,
-            dir.display(),
-            config.steps
-        );
-        std::process::exit(130);
+        eprintln!("interrupted: checkpoint written at step {}; continue with: {resume}", report.steps_done);
     } else {
-        eprintln!("continue with: heatplan train --resume {} --steps {} ...(same options)", dir.display(), config.steps);
+        eprintln!("continue with: {resume}");
     }
-    Ok(())
-}
-
-/// A stage's resolution from its `--...-at` flag: the first of `allowed` unless given, and
-/// only for a network that has the stage (`stage`: its name, `gives`: the flag that adds it).
-fn stage_at(flag: &str, given: Option<usize>, has_stage: bool, allowed: [usize; 2], stage: &str, gives: &str) -> Result<usize, String> {
-    match given {
-        None => Ok(allowed[0]),
-        Some(_) if !has_stage => Err(format!("{flag}: there is no {stage} stage (give {gives})")),
-        Some(r) if allowed.contains(&r) => Ok(r),
-        Some(r) => Err(format!("{flag} {r}: the stage works at {0} x {0} or at {1} x {1} ({0} or {1})", allowed[0], allowed[1])),
-    }
-}
-
-/// The recurrent stage's resolution from `--recur-at` (16 unless given).
-fn recur_at(args: &TrainArgs) -> Result<usize, String> {
-    stage_at("--recur-at", args.recur_at, args.recur_width > 0, heatplan::model::unet::RECUR_AT, "recurrent", "--recur-width")
-}
-
-/// The reach stage's resolution from `--reach-at` (32 unless given).
-fn reach_at(args: &TrainArgs) -> Result<usize, String> {
-    stage_at("--reach-at", args.reach_at, args.reach_iters > 0, heatplan::model::unet::REACH_AT, "reach", "--reach-iters")
 }
