@@ -7,12 +7,12 @@
 #   RUNS=DIR OUT=FILE scripts/train-heat.sh
 #
 # Every run keeps its checkpoints in $RUNS/<name> (default runs/recipe). Run the script again
-# after an interruption, in this session or the next: a finished run is skipped (its weights
+# after an interruption, on this machine or another: a finished run is skipped (its weights
 # are there), an unfinished one resumes from its last checkpoint (`heatplan train --resume`,
 # the same options), and the rest start in turn. The last run's weights go to $OUT (default
-# $RUNS/heat.bpk); copy them to pretrained/heat.bpk and rebuild to ship them. The committed
-# runs of the shipped network are in checkpoints/ under the same names
-# (RUNS=checkpoints re-exports them without training).
+# $RUNS/heat.bpk); copy them to pretrained/heat.bpk and rebuild to ship them. $RUNS is ignored
+# by git; to go on on another machine, commit the running run's latest checkpoint directory
+# (its state.json and the files it names) and remove it once the weights are in pretrained/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RUNS="${RUNS:-runs/recipe}"

@@ -40,7 +40,7 @@ pub const LOG_FLOOR: f32 = 1e-9;
 /// space a Gaussian falls to 1e-4 of its peak ([`crate::geodesic::RESOLVED`]) at 4.3 std; along
 /// a maze's corridors the heat falls sooner (dead ends take their share), and with the exact
 /// insulators and goals the mazes with loops planned 99.40% from 2.5 to 3.5 and 98.62% (the
-/// network alone) at 4.3 (`pretrained/MODEL_CARD.md`, "Session 17").
+/// network alone) at 4.3 (`docs/experiments.md`, the far-field head).
 pub const FAR_ROUTE_SIGMAS: f32 = 3.0;
 /// The `exact-neumann` field (`docs/method.md` §4b) differentiates every level with the
 /// zero normal gradient of the walls ([`crate::score::neumann_differences`]); the levels from
@@ -211,7 +211,7 @@ pub struct SamplerParams {
     pub drift_clip_px: Option<f32>,
     /// Robustness option: clip each axis of the drift to `drift_clip_px` instead of its length
     /// (a step then moves at most one clip length along x and along y). In a corridor along an
-    /// axis, the score across it (the walls' repulsion, the rim's push) no longer shortens the
+    /// axis, the score across it (the walls' repulsion, the rim's push) does not shorten the
     /// step along it: `docs/method.md` §7 (false = the clip of the length).
     #[serde(default)]
     pub drift_clip_per_axis: bool,
