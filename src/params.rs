@@ -305,3 +305,27 @@ pub const BC_STEPS: usize = 200;
 /// e^-3 over the level. With the heat recipe's 0.0008 it is 0.04% and the particles barely
 /// move (`tests/baselines.rs` checks that 0.06 samples N(goal, sigma_1^2)).
 pub const LANGEVIN_EPS: f32 = 0.06;
+
+// ---------------------------------------------------------------------------------------------
+// Limits of the files a run reads: map files, ROS YAML, scenario files. Each is checked before
+// the work starts, and a refused file's message names the limit.
+
+/// Largest side, in px or characters, of a map file that is imported at all.
+pub const IMPORT_MAX_SIDE: usize = 8192;
+/// Largest number of pixels of a map image that is decoded (64 M).
+pub const IMPORT_MAX_PIXELS: u64 = 64 << 20;
+/// Sides of an imported map after resampling, in cells: the planner's map sizes.
+pub const IMPORT_OUT_SIDES: std::ops::RangeInclusive<usize> = MIN_SIDE..=MAX_SIDE;
+/// Largest map file (image or `.map`) read, in bytes (256 MiB).
+pub const MAX_MAP_FILE_BYTES: u64 = 256 << 20;
+/// Largest ROS map YAML read, in bytes (the real ones are a few hundred bytes).
+pub const MAX_MAP_YAML_BYTES: u64 = 64 << 10;
+/// Largest number of YAML events (scalars, starts and ends of lists and maps) of a ROS map
+/// YAML: a map_server file has about 30. Aliases are refused outright (map_server files never
+/// use them), so the tree built is never larger than the text.
+pub const MAX_YAML_EVENTS: usize = 4096;
+/// Deepest nesting of lists and maps in a ROS map YAML (map_server files nest 2 levels).
+pub const MAX_YAML_DEPTH: usize = 16;
+/// Largest scenario file, in bytes (a file with a full 64 x 64 mask is about 5 KB, a 512 x 512
+/// mask as rows about 270 KB).
+pub const MAX_SCENARIO_BYTES: usize = 1 << 20;
