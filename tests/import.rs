@@ -543,3 +543,71 @@ fn inconsistent_grids_do_not_panic() {
     assert_eq!(resample(&bad, 0, 5, Pool::Nearest).obstacle.len(), 0);
     let _ = ImportError::Io { file: "f".into(), message: "m".into() }.to_string();
 }
+
+/// Nine lists of nine aliases of the list before: 474 bytes that a loader expanding aliases
+/// turns into 9^9 (387 million) strings.
+fn billion_laughs() -> String {
+    let mut lines = vec![r#"a0: &a0 ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]"#.to_string()];
+    for i in 1..9 {
+        let refs = vec![format!("*a{}", i - 1); 9].join(",");
+        lines.push(format!("a{i}: &a{i} [{refs}]"));
+    }
+    lines.extend(["image: map.pgm".to_string(), "resolution: 0.05".to_string(), "origin: *a8".to_string()]);
+    lines.join("\n") + "\n"
+}
+
+#[test]
+fn a_yaml_of_nested_aliases_is_refused_at_once() {
+    let yaml = billion_laughs();
+    assert!(yaml.len() < 1024);
+    let start = std::time::Instant::now();
+    let e = parse_ros_yaml("laughs.yaml", yaml.as_bytes()).unwrap_err().to_string();
+    assert!(start.elapsed() < std::time::Duration::from_secs(1), "took {:?}", start.elapsed());
+    assert_eq!(
+        e,
+        "laughs.yaml: not a YAML file: line 2 column 10: an alias (*name); a map YAML does not use aliases, and they are not read"
+    );
+    // A plain anchor is harmless, but the alias that uses it is refused all the same.
+    let one = "base: &b 0.05\nimage: map.pgm\nresolution: *b\n";
+    assert!(parse_ros_yaml("one.yaml", one.as_bytes()).unwrap_err().to_string().contains("an alias"));
+}
+
+#[test]
+fn a_yaml_nested_too_deep_or_with_too_many_values_names_the_limit() {
+    use heatplan::params::{MAX_YAML_DEPTH, MAX_YAML_EVENTS};
+    let deep = format!("image: map.pgm\nresolution: 0.05\nx: {}{}\n", "[".repeat(MAX_YAML_DEPTH + 1), "]".repeat(MAX_YAML_DEPTH + 1));
+    let e = parse_ros_yaml("deep.yaml", deep.as_bytes()).unwrap_err().to_string();
+    assert!(e.contains(&format!("nested deeper than {MAX_YAML_DEPTH} levels (params::MAX_YAML_DEPTH)")), "{e}");
+    let many = format!("image: map.pgm\nresolution: 0.05\nx: [{}]\n", vec!["1"; MAX_YAML_EVENTS].join(","));
+    let e = parse_ros_yaml("many.yaml", many.as_bytes()).unwrap_err().to_string();
+    assert!(e.contains(&format!("more than {MAX_YAML_EVENTS} values (params::MAX_YAML_EVENTS)")), "{e}");
+    // The real map_server files stay well inside both limits.
+    let ok = "image: map.pgm\nresolution: 0.05\norigin: [-1.0, -2.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n";
+    assert_eq!(parse_ros_yaml("ok.yaml", ok.as_bytes()).unwrap().origin, [-1.0, -2.0, 0.0]);
+}
+
+#[test]
+fn an_oversized_file_is_refused_naming_the_limit() {
+    use heatplan::params::MAX_MAP_YAML_BYTES;
+    let dir = scratch("oversized");
+    let yaml = dir.join("big.yaml");
+    let mut text = "image: map.pgm\nresolution: 0.05\n".to_string();
+    text.push_str(&"# padding\n".repeat(MAX_MAP_YAML_BYTES as usize / 10 + 1));
+    std::fs::write(&yaml, &text).unwrap();
+    assert_eq!(
+        err_of(&yaml),
+        format!(
+            "{}: larger than {MAX_MAP_YAML_BYTES} bytes, too large to import (the limit is params::MAX_MAP_YAML_BYTES)",
+            yaml.display()
+        )
+    );
+    // A device that never ends is read only up to the limit, then refused.
+    #[cfg(unix)]
+    {
+        let opts = ImportOptions { format: Format::Ros, ..ImportOptions::default() };
+        let start = std::time::Instant::now();
+        let e = load_path(Path::new("/dev/zero"), &opts).unwrap_err().to_string();
+        assert!(e.contains("too large to import (the limit is params::MAX_MAP_YAML_BYTES)"), "{e}");
+        assert!(start.elapsed() < std::time::Duration::from_secs(2));
+    }
+}

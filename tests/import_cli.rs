@@ -508,3 +508,70 @@ fn eval_radius_overrides_the_file() {
         assert!(stderr(&r).contains("--radius: must be at most 8 cells, got 9"), "{}", stderr(&r));
     }
 }
+
+#[test]
+fn the_output_is_never_an_input_a_link_or_a_device() {
+    let dir = scratch("outputs");
+    let map = dir.join("den101d.map");
+    std::fs::copy(maps().join("den101d.map"), &map).unwrap();
+    let original = std::fs::read(&map).unwrap();
+    let r = heatplan(&["import", s(&map), "--out", s(&map)]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(stderr(&r).contains("is also an input of this run"), "{}", stderr(&r));
+    assert_eq!(std::fs::read(&map).unwrap(), original);
+    // A ROS map's image is an input too.
+    let ros = dir.join("ros");
+    std::fs::create_dir_all(&ros).unwrap();
+    for f in std::fs::read_dir(maps().join("ros-small-warehouse")).unwrap() {
+        let f = f.unwrap().path();
+        std::fs::copy(&f, ros.join(f.file_name().unwrap())).unwrap();
+    }
+    let yaml = std::fs::read_dir(&ros).unwrap().map(|f| f.unwrap().path()).find(|p| p.extension().is_some_and(|e| e == "yaml")).unwrap();
+    let image = ros.join(import::parse_ros_yaml("y", &std::fs::read(&yaml).unwrap()).unwrap().image);
+    let pixels = std::fs::read(&image).unwrap();
+    let r = heatplan(&["import", s(&yaml), "--out", s(&image)]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(stderr(&r).contains("is also an input of this run"), "{}", stderr(&r));
+    assert_eq!(std::fs::read(&image).unwrap(), pixels);
+    #[cfg(unix)]
+    {
+        let kept = dir.join("kept.json");
+        std::fs::write(&kept, b"keep").unwrap();
+        let link = dir.join("link.json");
+        std::os::unix::fs::symlink(&kept, &link).unwrap();
+        let r = heatplan(&["import", s(&map), "--out", s(&link)]);
+        assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+        assert!(stderr(&r).contains("symbolic link"), "{}", stderr(&r));
+        assert_eq!(std::fs::read(&kept).unwrap(), b"keep");
+        let r = heatplan(&["import", s(&map), "--out", "/dev/null"]);
+        assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+        assert!(stderr(&r).contains("not a regular file"), "{}", stderr(&r));
+    }
+    // A good import replaces an existing scenario whole and leaves no temporary file.
+    let out = dir.join("out.json");
+    std::fs::write(&out, b"old").unwrap();
+    let r = heatplan(&["import", s(&map), "--out", s(&out), "--size", "64"]);
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    heatplan::scenario::load(&std::fs::read(&out).unwrap()).unwrap();
+    let names: Vec<String> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
+}
+
+#[test]
+fn text_from_files_is_printed_with_control_characters_escaped() {
+    let dir = scratch("escapes");
+    let map = dir.join("a\u{1b}[2Jb.map");
+    std::fs::write(&map, b"type octile\nheight 2\nwidth 2\nmap\n..\n.\x1b\n").unwrap();
+    let out = dir.join("out.json");
+    let r = heatplan(&["import", s(&map), "--out", s(&out)]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    let e = stderr(&r);
+    assert!(!e.contains('\u{1b}'), "{e:?}");
+    assert!(e.contains("a\\u{1b}[2Jb.map"), "{e:?}");
+    let good = dir.join("n\u{7}.map");
+    std::fs::copy(maps().join("den101d.map"), &good).unwrap();
+    let r = heatplan(&["import", s(&good), "--out", s(&out), "--size", "64"]);
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    let shown = String::from_utf8_lossy(&r.stdout);
+    assert!(!shown.contains('\u{7}') && shown.contains("n\\u{7}.map"), "{shown:?}");
+}

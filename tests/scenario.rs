@@ -544,3 +544,46 @@ fn the_fuzz_corpus_passes_the_fuzz_checks() {
         check_any_bytes(&std::fs::read(&path).unwrap()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     }
 }
+
+#[test]
+fn an_unknown_key_inside_a_shape_is_named() {
+    let shapes = |list: &str| format!(r#"{{"name": "t", "size": 64, "obstacles": {list}, "goals": [[32, 32]]}}"#);
+    let after = shapes(r#"[{"rect": [1, 2, 3, 4], "colour": "red"}]"#);
+    assert_eq!(parse(&after).unwrap_err().field_name(), Some("obstacles[0].colour"));
+    assert!(error_of(&after).starts_with("unknown field \"obstacles[0].colour\""), "{}", error_of(&after));
+    let before = shapes(r#"[{"rect": [1, 2, 3, 4]}, {"colour": "red", "disc": [5, 5, 2]}]"#);
+    assert_eq!(parse(&before).unwrap_err().field_name(), Some("obstacles[1].colour"));
+    let two = shapes(r#"[{"rect": [1, 2, 3, 4], "disc": [5, 5, 2]}]"#);
+    assert!(error_of(&two).contains("a shape has one key, rect or disc; \"disc\" is a second one"), "{}", error_of(&two));
+    let none = shapes("[{}]");
+    assert!(error_of(&none).contains("a shape needs a key, rect or disc"), "{}", error_of(&none));
+    let ok = shapes(r#"[{"rect": [1, 2, 3, 4]}, {"disc": [30, 30, 2]}]"#);
+    assert_eq!(parse(&ok).unwrap().obstacles, vec![Shape::Rect([1.0, 2.0, 3.0, 4.0]), Shape::Disc([30.0, 30.0, 2.0])]);
+}
+
+#[test]
+fn a_png_mask_in_base64_wrapped_in_lines_reads_as_the_same_mask() {
+    use heatplan::map::Grid;
+    use heatplan::scenario::{decode_mask_png, mask_png};
+    let grid = Grid::new(32, 24).unwrap();
+    let cells: Vec<bool> = (0..grid.cells()).map(|c| c % 7 == 0 || c % 11 == 3).collect();
+    let data = mask_png(grid, &cells);
+    let wrapped: String = data.as_bytes().chunks(76).map(|l| std::str::from_utf8(l).unwrap().to_string() + "\r\n").collect();
+    assert!(wrapped.lines().count() > 1);
+    assert_eq!(decode_mask_png(grid, &wrapped).unwrap(), cells);
+    assert_eq!(decode_mask_png(grid, &format!(" \t{}\n", data.replace('A', "A\n"))).unwrap(), cells);
+    let e = decode_mask_png(grid, &format!("{data}%")).unwrap_err().to_string();
+    assert!(e.starts_with("mask.png: not base64"), "{e}");
+}
+
+#[test]
+fn names_from_files_print_with_their_control_characters_escaped() {
+    use heatplan::scenario::escape_controls;
+    let json = replacing("name", "\"evil\\u001b]0;owned\\u0007\\u001b[2J\"");
+    let s = parse(&json).unwrap();
+    assert_eq!(s.name, "evil\u{1b}]0;owned\u{7}\u{1b}[2J");
+    let shown = escape_controls(&s.name);
+    assert_eq!(shown, "evil\\u{1b}]0;owned\\u{7}\\u{1b}[2J");
+    assert!(!shown.chars().any(char::is_control));
+    assert_eq!(escape_controls("plain name, caf\u{e9}"), "plain name, caf\u{e9}");
+}

@@ -1,8 +1,13 @@
 //! `heatplan import`: a real map file (ROS map_server YAML + image, Moving AI `.map`, PNG, JPEG,
 //! PGM) to a version-2 scenario file, through the library's [`heatplan::import::import_path`],
-//! the same path as the page's dropped files. Prints what it did; writes nothing on error.
+//! the same path as the page's dropped files. Prints what it did (text from the files with its
+//! control characters escaped); writes nothing on error, and never over one of its inputs.
 
+use std::path::Path;
+
+use heatplan::files;
 use heatplan::import::{self, Format, Pool, ScenarioOptions, Target, Unknown};
+use heatplan::scenario::escape_controls;
 
 #[derive(clap::Args)]
 pub struct ImportArgs {
@@ -108,13 +113,18 @@ pub fn run(a: &ImportArgs) -> Result<(), String> {
         particles: a.particles,
         seed: a.seed,
     };
-    let (scenario, report) = import::import_path(std::path::Path::new(&a.file), &opts).map_err(|e| e.to_string())?;
-    std::fs::write(&a.out, scenario.to_json()).map_err(|e| format!("{}: cannot write: {e}", a.out))?;
+    let (file, out) = (Path::new(&a.file), Path::new(&a.out));
+    files::check_output(out, &[file]).map_err(|e| escape_controls(&e))?;
+    let (scenario, report) = import::import_path(file, &opts).map_err(|e| escape_controls(&e.to_string()))?;
+    // A ROS map's image is an input too; the scenario is written over neither.
+    let inputs: Vec<&Path> = std::iter::once(file).chain(report.image.as_deref().map(Path::new)).collect();
+    files::check_output(out, &inputs).map_err(|e| escape_controls(&e))?;
+    files::write_atomic(out, scenario.to_json().as_bytes()).map_err(|e| escape_controls(&e))?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?);
     } else {
         print!("{report}");
-        println!("wrote         {}", a.out);
+        println!("wrote         {}", escape_controls(&a.out));
     }
     Ok(())
 }

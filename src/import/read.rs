@@ -54,14 +54,18 @@ pub fn detect_format(name: &str, bytes: &[u8]) -> Result<Format, ImportError> {
     })
 }
 
-/// Read a whole file of at most `cap` bytes.
-fn read_capped(path: &Path, cap: u64) -> Result<Vec<u8>, ImportError> {
+/// Read a whole file of at most `cap` bytes (the constant `limit`): at most `cap + 1` bytes are
+/// read, so a device that never ends is refused as too large.
+fn read_capped(path: &Path, cap: u64, limit: &str) -> Result<Vec<u8>, ImportError> {
     let file = path.display().to_string();
     let f = std::fs::File::open(path).map_err(|e| ImportError::Io { file: file.clone(), message: e.to_string() })?;
     let mut bytes = Vec::new();
     f.take(cap + 1).read_to_end(&mut bytes).map_err(|e| ImportError::Io { file: file.clone(), message: e.to_string() })?;
     if bytes.len() as u64 > cap {
-        return Err(ImportError::File { file, message: format!("larger than {} MiB, too large to import", cap >> 20) });
+        return Err(ImportError::File {
+            file,
+            message: format!("larger than {cap} bytes, too large to import (the limit is params::{limit})"),
+        });
     }
     Ok(bytes)
 }
@@ -83,16 +87,16 @@ pub fn load_path(path: &Path, opts: &ImportOptions) -> Result<Imported, ImportEr
     };
     let opts = ImportOptions { format, ..*opts };
     if format != Format::Ros {
-        return read_map(&[(name, read_capped(path, MAX_FILE_BYTES)?)], &opts);
+        return read_map(&[(name, read_capped(path, MAX_FILE_BYTES, "MAX_MAP_FILE_BYTES")?)], &opts);
     }
-    let yaml_bytes = read_capped(path, MAX_YAML_BYTES)?;
+    let yaml_bytes = read_capped(path, MAX_YAML_BYTES, "MAX_MAP_YAML_BYTES")?;
     let yaml = parse_ros_yaml(&name, &yaml_bytes)?;
     let image_path = path.parent().unwrap_or(Path::new("")).join(&yaml.image);
     if !image_path.is_file() {
         let what = if image_path.exists() { "which is not a file" } else { "which does not exist" };
         return Err(field(&name, "image", format!("points to \"{}\", {what}", yaml.image)));
     }
-    let image_bytes = read_capped(&image_path, MAX_FILE_BYTES)?;
+    let image_bytes = read_capped(&image_path, MAX_FILE_BYTES, "MAX_MAP_FILE_BYTES")?;
     read_map(&[(name, yaml_bytes), (image_path.display().to_string(), image_bytes)], &opts)
 }
 

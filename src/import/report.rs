@@ -68,8 +68,23 @@ pub struct Report {
     pub warnings: Vec<String>,
 }
 
+/// The report as text, with the control characters of what comes from the files (names,
+/// messages that quote them) escaped, so that a terminal shows them and does not obey them.
 impl std::fmt::Display for Report {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut text = String::new();
+        self.write_text(&mut text)?;
+        for line in text.lines() {
+            writeln!(f, "{}", crate::scenario::escape_controls(line))?;
+        }
+        Ok(())
+    }
+}
+
+impl Report {
+    /// The report's lines, unescaped.
+    fn write_text(&self, f: &mut String) -> std::fmt::Result {
+        use std::fmt::Write as _;
         let [sw, sh] = self.source_size;
         let [w, h] = self.output_size;
         if let Some(file) = &self.file {

@@ -1,9 +1,11 @@
 //! ROS map_server maps: the YAML's fields and the occupancy of its image.
 
+use yaml_rust2::parser::{Event, Parser};
 use yaml_rust2::{Yaml, YamlLoader};
 
 use super::image::{decode, Mix};
 use super::{field, Format, ImportError, Occupancy, Unknown, MAX_YAML_BYTES};
+use crate::params::{MAX_YAML_DEPTH, MAX_YAML_EVENTS};
 
 /// How map_server reads the pixel values (`mode`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -41,6 +43,7 @@ pub fn parse_ros_yaml(name: &str, bytes: &[u8]) -> Result<RosYaml, ImportError> 
         return Err(not_yaml(format!("{} bytes is more than a map YAML has (at most {MAX_YAML_BYTES})", bytes.len())));
     }
     let text = std::str::from_utf8(bytes).map_err(|e| not_yaml(format!("not UTF-8 text ({e})")))?;
+    check_yaml_events(text).map_err(not_yaml)?;
     let docs = YamlLoader::load_from_str(text).map_err(|e| {
         let m = e.marker();
         not_yaml(format!("line {} column {}: {}", m.line(), m.col() + 1, e.info()))
@@ -112,6 +115,40 @@ pub fn parse_ros_yaml(name: &str, bytes: &[u8]) -> Result<RosYaml, ImportError> 
         Some(other) => return Err(field(name, "mode", format!("expected trinary, scale or raw, got {}", describe(other)))),
     };
     Ok(RosYaml { image, resolution, origin, negate, occupied_thresh, free_thresh, mode })
+}
+
+/// Read the YAML's events before its tree is built: an alias (map_server files never use one,
+/// and nested aliases expand to a tree exponentially larger than the text), more than
+/// [`MAX_YAML_EVENTS`] events or nesting deeper than [`MAX_YAML_DEPTH`] is refused, so the tree
+/// built is never larger than the text.
+fn check_yaml_events(text: &str) -> Result<(), String> {
+    let mut parser = Parser::new_from_str(text);
+    let (mut events, mut depth) = (0usize, 0usize);
+    loop {
+        let (event, at) = match parser.next_token() {
+            Ok(e) => e,
+            Err(e) => return Err(format!("line {} column {}: {}", e.marker().line(), e.marker().col() + 1, e.info())),
+        };
+        let place = || format!("line {} column {}", at.line(), at.col() + 1);
+        events += 1;
+        if events > MAX_YAML_EVENTS {
+            return Err(format!("{}: more than {MAX_YAML_EVENTS} values (params::MAX_YAML_EVENTS); a map YAML has a few", place()));
+        }
+        match event {
+            Event::StreamEnd => return Ok(()),
+            Event::Alias(_) => {
+                return Err(format!("{}: an alias (*name); a map YAML does not use aliases, and they are not read", place()))
+            }
+            Event::SequenceStart(..) | Event::MappingStart(..) => {
+                depth += 1;
+                if depth > MAX_YAML_DEPTH {
+                    return Err(format!("{}: nested deeper than {MAX_YAML_DEPTH} levels (params::MAX_YAML_DEPTH)", place()));
+                }
+            }
+            Event::SequenceEnd | Event::MappingEnd => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+    }
 }
 
 /// A short description of a YAML value for messages.

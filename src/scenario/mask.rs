@@ -19,12 +19,15 @@ pub fn mask_png(grid: Grid, obstacles: &[bool]) -> String {
     base64::engine::general_purpose::STANDARD.encode(png)
 }
 
-/// Decode a `{"png": ...}` mask: base64, a PNG of exactly the map's size; a pixel darker than 128
+/// Decode a `{"png": ...}` mask: base64 (ASCII whitespace, such as line breaks, ignored), a PNG of exactly the map's size; a pixel darker than 128
 /// (luminance, alpha ignored) is an obstacle.
 pub fn decode_mask_png(grid: Grid, data: &str) -> Result<Vec<bool>, ScenarioError> {
     use base64::Engine;
     let bad = |m: String| ScenarioError::field("mask.png", m);
-    let bytes = base64::engine::general_purpose::STANDARD.decode(data.trim()).map_err(|e| bad(format!("not base64: {e}")))?;
+    // Base64 wrapped in lines (as `base64` writes it) is the same data: ASCII whitespace is
+    // dropped before decoding.
+    let compact: Vec<u8> = data.bytes().filter(|b| !b.is_ascii_whitespace()).collect();
+    let bytes = base64::engine::general_purpose::STANDARD.decode(&compact).map_err(|e| bad(format!("not base64: {e}")))?;
     let mut reader = image::ImageReader::with_format(std::io::Cursor::new(&bytes), image::ImageFormat::Png);
     reader.limits(image::Limits::default());
     let (w, h) = reader.into_dimensions().map_err(|e| bad(format!("not a PNG image: {e}")))?;

@@ -51,7 +51,7 @@ pub const MAX_START_POINTS: usize = MAX_PARTICLES;
 pub const MAX_DEPTH: usize = 16;
 
 /// One obstacle shape, in pixel coordinates.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Shape {
     /// `{"rect": [x, y, w, h]}`, like a canvas `fillRect`.

@@ -7,7 +7,7 @@ use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::ser::{SerializeMap, Serializer};
 use serde::{Deserialize, Serialize};
 
-use super::{MaskSpec, SizeSpec, StartsSpec};
+use super::{MaskSpec, Shape, SizeSpec, StartsSpec};
 
 impl Serialize for StartsSpec {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
@@ -150,5 +150,42 @@ impl<'de> Visitor<'de> for MaskVisitor {
             png = Some(map.next_value::<String>()?);
         }
         png.map(MaskSpec::Png).ok_or_else(|| de::Error::missing_field("png"))
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// serde for Shape: an object of exactly one key, rect or disc; any other key is named
+// ---------------------------------------------------------------------------------------------
+
+impl<'de> Deserialize<'de> for Shape {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_map(ShapeVisitor)
+    }
+}
+
+struct ShapeVisitor;
+
+impl<'de> Visitor<'de> for ShapeVisitor {
+    type Value = Shape;
+
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("{\"rect\": [x, y, w, h]} or {\"disc\": [cx, cy, r]}")
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Shape, A::Error> {
+        const KEYS: &[&str] = &["rect", "disc"];
+        let mut shape = None;
+        while let Some(key) = map.next_key::<String>()? {
+            let next = match key.as_str() {
+                "rect" => Shape::Rect(map.next_value()?),
+                "disc" => Shape::Disc(map.next_value()?),
+                _ => return Err(de::Error::unknown_field(&key, KEYS)),
+            };
+            if shape.is_some() {
+                return Err(de::Error::custom(format!("a shape has one key, rect or disc; \"{key}\" is a second one")));
+            }
+            shape = Some(next);
+        }
+        shape.ok_or_else(|| de::Error::custom("a shape needs a key, rect or disc"))
     }
 }
