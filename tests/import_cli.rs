@@ -268,8 +268,8 @@ const SAMPLES: [&str; 8] = [
 /// The samples whose free space survives the resampling to 128 and 256 cells under radius 1.
 const PLANNABLE: [&str; 4] = ["den101d.map", "AR0204SR.map", "AR0307SR.map", "ros-small-warehouse/map.yaml"];
 
-/// Of those, the (map, size) that meet the bar with seed 0: all of them since the rim passages
-/// that join components are blocked (session 5; AR0204SR and AR0307SR at 256 had 99%).
+/// Of those, the (map, size) that meet the bar with seed 0: all of them, as the rim passages
+/// that join components are blocked (with them open, AR0204SR and AR0307SR at 256 plan 99%).
 const MEET_THE_BAR: [(&str, usize); 8] = [
     ("den101d.map", 128),
     ("den101d.map", 256),

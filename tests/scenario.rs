@@ -367,7 +367,7 @@ fn every_example_file_parses_and_validates() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// The one validation path (issue 10): bytes in, the same errors for the CLI and the page
+// The one validation path: bytes in, the same errors for the CLI and the page
 // ---------------------------------------------------------------------------------------------
 
 use heatplan::params::SamplerParams;

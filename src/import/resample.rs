@@ -108,13 +108,13 @@ pub fn resample(occ: &Occupancy, out_w: usize, out_h: usize, pool: Pool) -> Occu
 pub struct Resampled {
     /// Free pixels of the source.
     pub source_free: usize,
-    /// Of those, the ones now under obstacle cells.
+    /// Of those, the ones under obstacle cells of the output.
     pub closed: usize,
     /// closed / source_free (0 when the source has no free pixel).
     pub fraction: f64,
     /// Obstacle pixels of the source.
     pub source_obstacles: usize,
-    /// Of those, the ones now under free cells.
+    /// Of those, the ones under free cells of the output.
     pub opened: usize,
     /// opened / source_obstacles (0 when the source has no obstacle pixel).
     pub opened_fraction: f64,
