@@ -120,7 +120,7 @@ pub struct Scenario {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ScenarioError {
     /// More than [`MAX_SCENARIO_BYTES`].
-    #[error("the file has {bytes} bytes; a scenario has at most {MAX_SCENARIO_BYTES}")]
+    #[error("the file has {bytes} bytes or more; a scenario has at most {MAX_SCENARIO_BYTES} (params::MAX_SCENARIO_BYTES)")]
     TooLarge { bytes: usize },
     /// The bytes are not UTF-8 (`offset` counts from the start of the input, BOM included).
     #[error("not UTF-8: byte 0x{byte:02X} at offset {offset} (line {line}) is not valid UTF-8")]

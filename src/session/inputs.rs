@@ -1,6 +1,8 @@
 //! A front end's inputs checked and turned into the library's types: points, start regions,
 //! seeds and the import options.
 
+use serde_json::Value;
+
 use crate::map::{Grid, Starts};
 
 /// Flat x, y numbers as points on a map of `grid`; `name` is the input's name in messages.
@@ -59,8 +61,46 @@ pub fn parse_seed(s: &str) -> Result<u64, String> {
 /// "image"), `goals` ([[x, y], ...] in output cells), `particles` and `name`. An unknown or
 /// ill-typed field is an error naming it (`options.size: ...`).
 pub fn import_options(json: &str) -> Result<crate::import::ScenarioOptions, String> {
-    use crate::import::{ScenarioOptions, Target};
-    use serde_json::Value;
+    use crate::import::Target;
+    let obj = options_object(json)?;
+    let get = |k: &str| obj.get(k).filter(|v| !v.is_null());
+    let mut o = crate::import::ScenarioOptions::default();
+    let size = get("size").map(size_option).transpose()?;
+    let cell_m = get("cellM").map(|v| number("cellM", v)).transpose()?;
+    o.size = match (size, cell_m) {
+        (Some(_), Some(_)) => return Err("options.cellM: give size or cellM, not both".into()),
+        (Some(t), None) => Some(t),
+        (None, Some(m)) => Some(Target::CellM(m)),
+        (None, None) => None,
+    };
+    if let Some(v) = get("pool") {
+        o.pool = text("pool", v)?.parse().map_err(|m| format!("options.pool: {m}"))?;
+    }
+    if let Some(v) = get("unknown") {
+        o.unknown = Some(text("unknown", v)?.parse().map_err(|m| format!("options.unknown: {m}"))?);
+    }
+    if let Some(v) = get("format") {
+        o.format = text("format", v)?.parse().map_err(|m| format!("options.format: {m}"))?;
+    }
+    o.threshold = get("threshold").map(|v| number("threshold", v)).transpose()?;
+    o.negate = get("negate").map(|v| v.as_bool().ok_or_else(|| bad("negate", "true or false", v))).transpose()?;
+    if let Some(v) = get("radius") {
+        o.radius = whole("radius", v)?;
+    }
+    if let Some(v) = get("particles") {
+        o.particles = whole("particles", v)?;
+    }
+    o.crop = get("crop").map(crop_option).transpose()?;
+    if let Some(v) = get("goals") {
+        o.goals = goals_option(v)?;
+    }
+    o.seed = get("seed").map(seed_option).transpose()?.unwrap_or(0);
+    o.name = get("name").map(|v| text("name", v)).transpose()?;
+    Ok(o)
+}
+
+/// The options' JSON object (empty text and `null` are no options); an unknown key is named.
+fn options_object(json: &str) -> Result<serde_json::Map<String, Value>, String> {
     let text = if json.trim().is_empty() { "{}" } else { json };
     let value: Value = serde_json::from_str(text).map_err(|e| format!("options: not JSON: {e}"))?;
     let obj = match value {
@@ -73,67 +113,61 @@ pub fn import_options(json: &str) -> Result<crate::import::ScenarioOptions, Stri
     if let Some(k) = obj.keys().find(|k| !KNOWN.contains(&k.as_str())) {
         return Err(format!("options.{k}: unknown option (expected one of {})", KNOWN.join(", ")));
     }
-    let get = |k: &str| obj.get(k).filter(|v| !v.is_null());
-    let bad = |k: &str, what: &str, v: &Value| format!("options.{k}: expected {what}, got {v}");
-    let whole = |k: &str, v: &Value| v.as_u64().map(|n| n as usize).ok_or_else(|| bad(k, "a whole number", v));
-    let number = |k: &str, v: &Value| v.as_f64().map(|n| n as f32).ok_or_else(|| bad(k, "a number", v));
-    let name = |k: &str, v: &Value| v.as_str().map(str::to_string).ok_or_else(|| bad(k, "a string", v));
-    let mut o = ScenarioOptions::default();
-    let size = match get("size") {
-        None => None,
-        Some(v) if v.is_u64() => Some(Target::Longest(whole("size", v)?)),
-        Some(Value::Array(a)) if a.len() == 2 => Some(Target::Cells(whole("size", &a[0])?, whole("size", &a[1])?)),
-        Some(v) => return Err(bad("size", "a number of cells or [width, height]", v)),
-    };
-    let cell_m = get("cellM").map(|v| number("cellM", v)).transpose()?;
-    o.size = match (size, cell_m) {
-        (Some(_), Some(_)) => return Err("options.cellM: give size or cellM, not both".into()),
-        (Some(t), None) => Some(t),
-        (None, Some(m)) => Some(Target::CellM(m)),
-        (None, None) => None,
-    };
-    if let Some(v) = get("pool") {
-        o.pool = name("pool", v)?.parse().map_err(|m| format!("options.pool: {m}"))?;
+    Ok(obj)
+}
+
+fn bad(k: &str, what: &str, v: &Value) -> String {
+    format!("options.{k}: expected {what}, got {v}")
+}
+
+fn whole(k: &str, v: &Value) -> Result<usize, String> {
+    v.as_u64().map(|n| n as usize).ok_or_else(|| bad(k, "a whole number", v))
+}
+
+fn number(k: &str, v: &Value) -> Result<f32, String> {
+    v.as_f64().map(|n| n as f32).ok_or_else(|| bad(k, "a number", v))
+}
+
+fn text(k: &str, v: &Value) -> Result<String, String> {
+    v.as_str().map(str::to_string).ok_or_else(|| bad(k, "a string", v))
+}
+
+/// `size`: N (the longer side) or [W, H].
+fn size_option(v: &Value) -> Result<crate::import::Target, String> {
+    use crate::import::Target;
+    match v {
+        v if v.is_u64() => Ok(Target::Longest(whole("size", v)?)),
+        Value::Array(a) if a.len() == 2 => Ok(Target::Cells(whole("size", &a[0])?, whole("size", &a[1])?)),
+        v => Err(bad("size", "a number of cells or [width, height]", v)),
     }
-    if let Some(v) = get("unknown") {
-        o.unknown = Some(name("unknown", v)?.parse().map_err(|m| format!("options.unknown: {m}"))?);
-    }
-    if let Some(v) = get("format") {
-        o.format = name("format", v)?.parse().map_err(|m| format!("options.format: {m}"))?;
-    }
-    o.threshold = get("threshold").map(|v| number("threshold", v)).transpose()?;
-    o.negate = get("negate").map(|v| v.as_bool().ok_or_else(|| bad("negate", "true or false", v))).transpose()?;
-    if let Some(v) = get("radius") {
-        o.radius = whole("radius", v)?;
-    }
-    if let Some(v) = get("particles") {
-        o.particles = whole("particles", v)?;
-    }
-    o.crop = match get("crop") {
-        None => None,
-        Some(Value::Array(a)) if a.len() == 4 => {
+}
+
+/// `crop`: [x, y, w, h].
+fn crop_option(v: &Value) -> Result<[usize; 4], String> {
+    match v {
+        Value::Array(a) if a.len() == 4 => {
             let c: Vec<usize> = a.iter().map(|x| whole("crop", x)).collect::<Result<_, _>>()?;
-            Some([c[0], c[1], c[2], c[3]])
+            Ok([c[0], c[1], c[2], c[3]])
         }
-        Some(v) => return Err(bad("crop", "[x, y, w, h]", v)),
-    };
-    if let Some(v) = get("goals") {
-        let list = v.as_array().ok_or_else(|| bad("goals", "a list of [x, y]", v))?;
-        o.goals = list
-            .iter()
-            .map(|g| match g.as_array().map(Vec::as_slice) {
-                Some([x, y]) => Ok([number("goals", x)?, number("goals", y)?]),
-                _ => Err(bad("goals", "[x, y]", g)),
-            })
-            .collect::<Result<_, _>>()?;
+        v => Err(bad("crop", "[x, y, w, h]", v)),
     }
-    o.seed = match get("seed") {
-        None => 0,
-        Some(Value::String(s)) => parse_seed(s).map_err(|m| format!("options.{m}"))?,
-        Some(v) => {
-            v.as_u64().filter(|&n| n <= 9_007_199_254_740_991).ok_or_else(|| bad("seed", "a decimal string or a safe integer", v))?
-        }
-    };
-    o.name = get("name").map(|v| name("name", v)).transpose()?;
-    Ok(o)
+}
+
+/// `goals`: [[x, y], ...].
+fn goals_option(v: &Value) -> Result<Vec<[f32; 2]>, String> {
+    let list = v.as_array().ok_or_else(|| bad("goals", "a list of [x, y]", v))?;
+    list.iter()
+        .map(|g| match g.as_array().map(Vec::as_slice) {
+            Some([x, y]) => Ok([number("goals", x)?, number("goals", y)?]),
+            _ => Err(bad("goals", "[x, y]", g)),
+        })
+        .collect()
+}
+
+/// `seed`: a decimal string or a safe integer.
+fn seed_option(v: &Value) -> Result<u64, String> {
+    match v {
+        Value::String(s) => parse_seed(s).map_err(|m| format!("options.{m}")),
+        v => v.as_u64().filter(|&n| n <= 9_007_199_254_740_991).ok_or_else(|| bad("seed", "a decimal string or a safe integer", v)),
+    }
 }
