@@ -4,15 +4,17 @@
 //! worker and with the machine's parallelism.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use heatplan::eval::{episode, Suite};
-use heatplan::heat::{self, SolverOptions};
+use heatplan::evaluation::eval::{episode, Suite};
+use heatplan::method::heat::{self, SolverOptions};
 
 fn solver(c: &mut Criterion) {
     let scene = episode(Suite::Rich, 99, 0).scene;
     let mut g = c.benchmark_group("heat solver, 10 levels + score");
-    g.bench_function("chebyshev", |b| b.iter(|| heatplan::fields::exact_field(std::hint::black_box(&scene))));
+    g.bench_function("chebyshev", |b| b.iter(|| heatplan::learned::fields::exact_field(std::hint::black_box(&scene))));
     g.sample_size(10);
-    g.bench_function("plain explicit loop", |b| b.iter(|| heatplan::fields::exact_field_by_plain_loop(std::hint::black_box(&scene))));
+    g.bench_function("plain explicit loop", |b| {
+        b.iter(|| heatplan::learned::fields::exact_field_by_plain_loop(std::hint::black_box(&scene)))
+    });
     g.finish();
 }
 
@@ -22,12 +24,12 @@ fn sizes(c: &mut Criterion) {
     for side in [64usize, 128, 256, 512] {
         let scene = heat::bench_scene(side);
         g.bench_with_input(BenchmarkId::new("one worker", side), &scene, |b, s| {
-            b.iter(|| heatplan::fields::exact_field(std::hint::black_box(s)))
+            b.iter(|| heatplan::learned::fields::exact_field(std::hint::black_box(s)))
         });
         let auto = SolverOptions { threads: 0, ..SolverOptions::default() };
         if heat::workers(&auto, scene.map.grid()) > 1 {
             g.bench_with_input(BenchmarkId::new("all workers", side), &scene, |b, s| {
-                b.iter(|| heatplan::fields::exact_field_with(std::hint::black_box(s), &auto))
+                b.iter(|| heatplan::learned::fields::exact_field_with(std::hint::black_box(s), &auto))
             });
         }
     }

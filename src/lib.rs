@@ -2,51 +2,32 @@
 //!
 //! Obstacles are insulators: heat released at the goals flows around them, and its
 //! log-gradient (the score) leads particles along collision-free routes to the goals that can be
-//! reached. Modules follow the concepts of the paper:
+//! reached. The crate is layered; a layer uses the ones above it in this list, never one below:
 //!
-//! - [`params`]: every number of the method, in one place;
-//! - [`map`]: obstacles, insulators, free-space components, reachability;
-//! - [`scenario`]: the scenario JSON format (`docs/method.md` §10) and its validation;
-//! - [`generate`]: seeded random maps (the paper's distribution and a richer one);
-//! - [`families`]: map families beyond the paper's (mazes, rooms with doors, serpentines, ...);
-//! - [`files`]: output files written whole or not at all, never over an input (native only);
-//! - [`import`]: real map files (ROS map_server, Moving AI `.map`, images) to occupancy grids;
-//! - [`render`]: the network's visual input image, one renderer for training, CLI and page;
-//! - [`heat`]: the insulator heat-kernel solver (ten levels);
-//! - [`score`]: score fields and their bilinear lookup;
-//! - [`forward`]: the forward process, particles random-walking out of the goals;
-//! - [`sampler`]: the annealed Langevin sampler;
-//! - [`metrics`]: success, collisions, KL, mode shares, the state of a particle;
-//! - [`inspect`]: what the teaching views show (cross-sections, field angle errors, run history);
-//! - [`session`]: one interactive run (scene, field, sampler, particle states), under the page;
-//! - [`baselines`]: behaviour cloning, Gaussian diffusion, Gaussian diffusion + RRT*;
-//! - [`eval`]: the evaluation protocol;
-//! - [`table`]: the paper's Table 1, every method on the same episodes.
+//! - [`params`]: every number of the method, and every bound on what a user gives, in one place;
+//!   [`seed`]: seeds and the named-enum helper shared by every layer;
+//! - [`method`]: the paper's method on a given map: map and insulators, heat solver, score,
+//!   forward process, Langevin sampler, far field, metrics;
+//! - [`learned`]: the learned score field: training maps, the input image, the U-net, its
+//!   training, and the field sources a run can plan on;
+//! - [`io`]: files: the scenario format, the import of real maps, whole-or-nothing writes;
+//! - [`evaluation`]: the paper's protocol, its baselines and Table 1;
+//! - [`app`]: one interactive run under the page and the CLI, and what the teaching views show;
+//! - `web` (wasm32 only): the page's wasm API, marshalling only. The CLI is the `heatplan` binary
+//!   (`src/cli/`).
 
-pub mod baselines;
-pub mod eval;
-pub mod families;
-pub mod fields;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod files;
-pub mod forward;
-pub mod generate;
-pub mod geodesic;
-pub mod heat;
-pub mod import;
-pub mod inspect;
-pub mod map;
-pub mod metrics;
-pub mod model;
 pub mod params;
-pub mod render;
-pub mod sampler;
-pub mod scenario;
-pub mod score;
 pub mod seed;
-pub mod session;
-pub mod table;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod train;
+
+pub mod method;
+
+pub mod learned;
+
+pub mod io;
+
+pub mod evaluation;
+
+pub mod app;
+
 #[cfg(target_arch = "wasm32")]
 pub mod web;

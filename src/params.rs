@@ -34,17 +34,17 @@ pub const LEVEL_N: [usize; LEVELS] = [5, 8, 12, 17, 23, 31, 40, 52, 67, 85];
 pub const SIGMA_CLAMP: f32 = 32.0;
 /// Probability floor before the log (`docs/method.md` §4).
 pub const LOG_FLOOR: f32 = 1e-9;
-/// The learned field's far-field head (`docs/method.md` §11, [`crate::model::far`]): a level's
+/// The learned field's far-field head (`docs/method.md` §11, [`crate::learned::model::far`]): a level's
 /// score becomes the far-field limit along the route the head's insulators allow wherever that
 /// route to the nearest goal it reads is longer than this many times the level's std. In free
-/// space a Gaussian falls to 1e-4 of its peak ([`crate::geodesic::RESOLVED`]) at 4.3 std; along
+/// space a Gaussian falls to 1e-4 of its peak ([`crate::method::geodesic::RESOLVED`]) at 4.3 std; along
 /// a maze's corridors the heat falls sooner (dead ends take their share), and with the exact
 /// insulators and goals the mazes with loops planned 99.40% from 2.5 to 3.5 and 98.62% (the
 /// network alone) at 4.3 (`docs/experiments.md`, the far-field head).
 pub const FAR_ROUTE_SIGMAS: f32 = 3.0;
 /// The `exact-neumann` field (`docs/method.md` §4b) differentiates every level with the
-/// zero normal gradient of the walls ([`crate::score::neumann_differences`]); the levels from
-/// this one (0-based) up are smoothed over free cells only ([`crate::score::free_blur`]), the
+/// zero normal gradient of the walls ([`crate::method::score::neumann_differences`]); the levels from
+/// this one (0-based) up are smoothed over free cells only ([`crate::method::score::free_blur`]), the
 /// ones below it with the paper's blur. The narrowest level keeps the paper's blur, whose dip
 /// beside walls keeps its peak at a goal near a wall: the Neumann heat kernel of a goal a few
 /// px from a wall peaks at the wall (the wall mirrors the source, and with sigma_0 = 5 px the
@@ -167,7 +167,7 @@ pub const GOALS_MERGE_PX: f32 = 14.0;
 pub const KL_STD: f32 = 0.1563;
 
 /// Convert a pixel coordinate on the paper's map to normalised units (see
-/// [`crate::map::Grid::to_unit`] for any size).
+/// [`crate::method::map::Grid::to_unit`] for any size).
 pub fn px_to_unit(px: f32) -> f32 {
     px / PX_PER_UNIT - 1.0
 }
@@ -327,7 +327,7 @@ pub const MAX_WEIGHTS_BYTES: usize = 64 * 1024 * 1024;
 pub const MAX_NETWORK_WIDTH: usize = 64;
 
 // ---------------------------------------------------------------------------------------------
-// Training bounds (`heatplan train`; [`crate::train::TrainConfig::check`])
+// Training bounds (`heatplan train`; [`crate::learned::train::TrainConfig::check`])
 
 /// The most optimiser steps of a run (the shipped recipe's longest run takes 5,000).
 pub const TRAIN_STEPS_MAX: usize = 1_000_000;

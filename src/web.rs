@@ -7,7 +7,7 @@
 //! [`Planner::set_map`] accepts is one the CLI and the page load back (the scenario format's start
 //! rules). Seeds are u64 end to end (decimal string, BigInt or safe integer in, decimal string
 //! out); answers are plain objects with named fields; per-particle data are typed arrays or
-//! zero-copy views (states as [`crate::metrics::ParticleKind`] bytes); the page reads every limit
+//! zero-copy views (states as [`crate::method::metrics::ParticleKind`] bytes); the page reads every limit
 //! from [`limits`]. Typical use: `new Planner()`, `load_scenario(json)`, `compute_field()`,
 //! `reset(n, "7")`.
 
@@ -16,12 +16,12 @@ use std::ops::RangeInclusive;
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
 
-use crate::fields::FieldKind;
-use crate::forward;
-use crate::map::{Grid, Scene, Starts};
+use crate::app::session::{self, Limits, Session};
+use crate::io::scenario::MAX_START_POINTS;
+use crate::learned::fields::FieldKind;
+use crate::method::forward;
+use crate::method::map::{Grid, Scene, Starts};
 use crate::params::{SamplerParams, LEVELS, MAX_ITERS_PER_LEVEL, MAX_PARTICLES, MAX_RADIUS};
-use crate::scenario::MAX_START_POINTS;
-use crate::session::{self, Limits, Session};
 
 type R<T> = Result<T, JsError>;
 
@@ -146,8 +146,8 @@ fn import_files(files: &JsValue) -> R<Vec<(String, Vec<u8>)>> {
 /// Refuse a scene the scenario format would refuse when the page or the CLI loads it back: more
 /// start points than [`MAX_START_POINTS`], or a start region the sampler cannot start from (a
 /// start point inside an obstacle or outside the sampler's bound, a region with no clear point):
-/// [`crate::sampler::start_problem`] with the default bound, the check behind
-/// [`crate::scenario::load`]'s start errors. A scene without goals is accepted (the page edits
+/// [`crate::method::sampler::start_problem`] with the default bound, the check behind
+/// [`crate::io::scenario::load`]'s start errors. A scene without goals is accepted (the page edits
 /// it; a run and [`Planner::scenario_json`]'s file need a goal).
 fn loadable(scene: &Scene) -> Result<(), String> {
     if let Starts::Points(p) = &scene.starts {
@@ -155,7 +155,7 @@ fn loadable(scene: &Scene) -> Result<(), String> {
             return Err(format!("starts: at most {MAX_START_POINTS} start points, got {}", p.len()));
         }
     }
-    match crate::sampler::start_problem(&scene.map, &scene.starts, SamplerParams::default().bound) {
+    match crate::method::sampler::start_problem(&scene.map, &scene.starts, SamplerParams::default().bound) {
         Some((field, message)) => Err(format!("{field}: {message}")),
         None => Ok(()),
     }
@@ -508,7 +508,7 @@ impl Planner {
         #[derive(Serialize)]
         struct Compared {
             error: Vec<f32>,
-            summary: crate::inspect::AngleSummary,
+            summary: crate::app::inspect::AngleSummary,
         }
         obj(&Compared { error, summary })
     }
@@ -569,7 +569,7 @@ impl Planner {
         let goals = session::points(grid, "goals", &floats(goals, "goals")?).map_err(e)?;
         let obstacles: Vec<bool> = mask.iter().map(|&b| b != 0).collect();
         if obstacles.len() == grid.cells() && goals.len() <= crate::params::MAX_GOALS {
-            if let Ok(map) = crate::map::Map::with_grid(grid, obstacles.clone(), radius) {
+            if let Ok(map) = crate::method::map::Map::with_grid(grid, obstacles.clone(), radius) {
                 if map.free_cells() > 0 {
                     loadable(&Scene { map, goals: goals.clone(), starts: starts.clone() }).map_err(e)?;
                 }

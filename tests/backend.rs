@@ -7,9 +7,9 @@
 //! --release --test backend` rewrites it). `make test` builds with both backends, so this one
 //! run checks both, and the two agree with each other to twice the tolerance.
 
-use heatplan::generate::{self, Setting};
-use heatplan::model::{backend, Device, LearnedField, Target, PRETRAINED_BPK};
-use heatplan::render::input_planes;
+use heatplan::learned::generate::{self, Setting};
+use heatplan::learned::model::{backend, Device, LearnedField, Target, PRETRAINED_BPK};
+use heatplan::learned::render::input_planes;
 
 /// Largest allowed difference, in the network's normalised output units (each level's field
 /// divided by its typical size, so 1e-3 is a thousandth of a typical score).

@@ -1,11 +1,11 @@
 //! The baselines' building blocks: the behaviour-cloning expert, the plain Langevin update of
 //! Gaussian diffusion, and the goal-then-RRT* pipeline.
 
-use heatplan::baselines::{bc, gaussian, rrt::RrtParams};
-use heatplan::generate::{self, Setting};
-use heatplan::map::{dist, Map, Scene};
+use heatplan::evaluation::baselines::{bc, gaussian, rrt::RrtParams};
+use heatplan::learned::generate::{self, Setting};
+use heatplan::method::map::{dist, Map, Scene};
+use heatplan::method::sampler::Sampler;
 use heatplan::params::{OnCollision, SamplerParams, BC_STEPS, CELLS, SIZE, SUCCESS_RADIUS_PX};
-use heatplan::sampler::Sampler;
 
 fn centre(c: usize) -> [f32; 2] {
     [(c % SIZE) as f32 + 0.5, (c / SIZE) as f32 + 0.5]
@@ -15,7 +15,7 @@ fn centre(c: usize) -> [f32; 2] {
 fn geodesic_distance_is_euclidean_in_free_space_up_to_the_16_direction_metric() {
     let map = Map::empty();
     let goal = [20.5, 31.5];
-    let d = heatplan::geodesic::shortest_paths(&map, goal);
+    let d = heatplan::method::geodesic::shortest_paths(&map, goal);
     for (c, &dc) in d.iter().enumerate().take(CELLS) {
         if map.insulators()[c] {
             assert!(dc.is_infinite());
@@ -107,7 +107,7 @@ fn one_goal_free_space() -> Scene {
 #[test]
 fn plain_langevin_samples_the_finest_gaussian_and_the_final_step_lands_on_the_goal() {
     let scene = one_goal_free_space();
-    let field = heatplan::fields::gaussian_field(&scene);
+    let field = heatplan::learned::fields::gaussian_field(&scene);
     let g = scene.goals[0];
     let run = |eps: f32, final_denoise: bool| {
         let params = SamplerParams { eps, final_denoise, ..SamplerParams::langevin(OnCollision::Reject) };

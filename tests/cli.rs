@@ -276,7 +276,7 @@ fn scenario_errors_name_the_file_and_match_the_library() {
     ];
     for (name, bytes, needle) in cases {
         let path = scenario_file(name, &bytes);
-        let lib = heatplan::scenario::load(&bytes).unwrap_err().to_string();
+        let lib = heatplan::io::scenario::load(&bytes).unwrap_err().to_string();
         assert!(lib.contains(needle), "{name}: library says {lib}");
         for args in [
             vec!["plan", path.as_str(), "-o", "unused.png"],

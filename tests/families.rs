@@ -1,9 +1,9 @@
 //! The map families beyond the paper's: every family gives valid, seeded, deterministic scenes
 //! with what its name promises.
 
-use heatplan::eval::{episode, Suite};
-use heatplan::families::{self, Family};
-use heatplan::generate::largest_component;
+use heatplan::evaluation::eval::{episode, Suite};
+use heatplan::learned::families::{self, Family};
+use heatplan::learned::generate::largest_component;
 
 #[test]
 fn every_family_is_deterministic_and_has_a_reachable_goal() {
@@ -53,8 +53,8 @@ fn the_exact_field_plans_the_winding_families() {
     use heatplan::params::{OnCollision, SamplerParams};
     for f in [Family::Serpentine, Family::Maze, Family::Rooms] {
         let ep = episode(Suite::Family(f), 7, 1);
-        let field = heatplan::fields::exact_field(&ep.scene);
-        let m = heatplan::eval::run_scene(&ep.scene, &field, 60, SamplerParams::robust(OnCollision::Reject), ep.seed).unwrap();
+        let field = heatplan::learned::fields::exact_field(&ep.scene);
+        let m = heatplan::evaluation::eval::run_scene(&ep.scene, &field, 60, SamplerParams::robust(OnCollision::Reject), ep.seed).unwrap();
         assert!(m.success_rate.unwrap() > 0.8, "{}: exact field success {:?}", f.name(), m.success_rate);
         assert_eq!(m.collision_rate, 0.0, "{}: reject rule let a particle into a wall", f.name());
     }
@@ -62,7 +62,7 @@ fn the_exact_field_plans_the_winding_families() {
 
 #[test]
 fn the_edge_family_puts_its_first_goal_near_the_frame_and_training_never_draws_it() {
-    use heatplan::generate::{GOAL_MAX, GOAL_MIN};
+    use heatplan::learned::generate::{GOAL_MAX, GOAL_MIN};
     for seed in 0..20u64 {
         let s = families::episode(seed, Family::Edge);
         let edge = |g: [f32; 2]| g[0].min(g[1]).min(64.0 - g[0]).min(64.0 - g[1]);
@@ -85,7 +85,7 @@ fn nearest_goals(goals: &[[f32; 2]]) -> f32 {
     let mut d = f32::INFINITY;
     for (i, a) in goals.iter().enumerate() {
         for b in &goals[i + 1..] {
-            d = d.min(heatplan::map::dist(*a, *b));
+            d = d.min(heatplan::method::map::dist(*a, *b));
         }
     }
     d
@@ -101,15 +101,15 @@ fn the_exact_fields_misses_on_the_corridors_are_goals_too_close_to_tell_apart() 
     let params = SamplerParams::robust(OnCollision::Reject);
     for e in 0..100 {
         let ep = episode(Suite::Family(Family::Corridor), 2023, e);
-        let field = heatplan::fields::exact_field(&ep.scene);
-        let rate = heatplan::eval::run_scene(&ep.scene, &field, 100, params, ep.seed).unwrap().success_rate.unwrap();
+        let field = heatplan::learned::fields::exact_field(&ep.scene);
+        let rate = heatplan::evaluation::eval::run_scene(&ep.scene, &field, 100, params, ep.seed).unwrap().success_rate.unwrap();
         let d = nearest_goals(&ep.scene.goals);
         if d >= GOALS_MERGE_PX {
             assert!(rate >= 0.95, "{}: goals {d:.1} px apart, exact field {rate}", ep.name);
         }
         if e == 96 {
             assert!(d < GOALS_MERGE_PX && rate < 0.7, "{}: goals {d:.1} px apart, exact field {rate}", ep.name);
-            let warnings = heatplan::scenario::goal_warnings(&ep.scene);
+            let warnings = heatplan::io::scenario::goal_warnings(&ep.scene);
             assert!(warnings.iter().any(|w| w.contains("px apart")), "{warnings:?}");
         }
     }

@@ -1,8 +1,8 @@
 //! The forward process: particles random-walking out of the goals reproduce the solver's heat.
 
-use heatplan::forward::Forward;
-use heatplan::generate::{self, Setting};
-use heatplan::heat;
+use heatplan::learned::generate::{self, Setting};
+use heatplan::method::forward::Forward;
+use heatplan::method::heat;
 use heatplan::params::level_steps;
 
 #[test]

@@ -1,7 +1,7 @@
 //! Random maps: determinism per seed and the guarantees of each setting.
 
-use heatplan::generate::{self, largest_component, Setting, GOAL_MAX, GOAL_MIN};
-use heatplan::map::Scene;
+use heatplan::learned::generate::{self, largest_component, Setting, GOAL_MAX, GOAL_MIN};
+use heatplan::method::map::Scene;
 
 const SEEDS: u64 = 200;
 

@@ -1,17 +1,17 @@
-//! The far field (`src/geodesic.rs`): the geodesic distance through the free space, the
+//! The far field (`src/method/geodesic.rs`): the geodesic distance through the free space, the
 //! far-field limit of the score where the heat is below the solver's resolution, and what it
 //! does for planning on long routes.
 
 #![allow(clippy::needless_range_loop)] // cells are addressed by index across several grids
 
-use heatplan::eval::planning_field;
-use heatplan::fields;
-use heatplan::geodesic;
-use heatplan::heat;
-use heatplan::map::{dist, Grid, Map, Scene};
+use heatplan::evaluation::eval::planning_field;
+use heatplan::learned::fields;
+use heatplan::method::geodesic;
+use heatplan::method::heat;
+use heatplan::method::map::{dist, Grid, Map, Scene};
+use heatplan::method::sampler::Sampler;
+use heatplan::method::score::ScoreGrid;
 use heatplan::params::{OnCollision, SamplerParams, LEVELS};
-use heatplan::sampler::Sampler;
-use heatplan::score::ScoreGrid;
 
 fn map_of(grid: Grid, blocked: impl Fn(usize, usize) -> bool) -> Map {
     let obstacle = (0..grid.cells()).map(|c| blocked(grid.xy(c).0, grid.xy(c).1)).collect();
@@ -81,7 +81,7 @@ fn the_far_field_leads_along_a_serpentine_where_the_heat_is_unresolved() {
     let goal = [128.5, 250.5];
     let scene = Scene::new(map.clone(), vec![goal]);
     let h = heat::solve(&map, &scene.goals);
-    let solved = heatplan::score::score_fields(&map, &h);
+    let solved = heatplan::method::score::score_fields(&map, &h);
     let field = fields::exact_field(&scene);
     let d = geodesic::distance(&map, &scene.goals);
     let grid = map.grid();
@@ -143,7 +143,7 @@ fn success(scene: &Scene, field: &ScoreGrid, particles: usize) -> f64 {
     let field = planning_field(field, scene, &params);
     let mut sampler = Sampler::new(scene, particles, params, 0).unwrap();
     sampler.run(field.as_ref(), &scene.map);
-    heatplan::metrics::evaluate(scene, &sampler).success_rate.unwrap()
+    heatplan::method::metrics::evaluate(scene, &sampler).success_rate.unwrap()
 }
 
 #[test]
@@ -153,8 +153,8 @@ fn the_far_field_plans_the_long_routes_of_a_512_maze() {
     // is unresolved.
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/maps/maze512-8-0.map");
     let bytes = std::fs::read(path).unwrap();
-    let opts = heatplan::import::ScenarioOptions { size: Some(heatplan::import::Target::Longest(512)), ..Default::default() };
-    let (scenario, _) = heatplan::import::import_files(&[("maze512-8-0.map", bytes)], &opts).unwrap();
+    let opts = heatplan::io::import::ScenarioOptions { size: Some(heatplan::io::import::Target::Longest(512)), ..Default::default() };
+    let (scenario, _) = heatplan::io::import::import_files(&[("maze512-8-0.map", bytes)], &opts).unwrap();
     let (scene, _) = scenario.to_scene().unwrap();
     let with = success(&scene, &fields::exact_field(&scene), 100);
     let without = success(&scene, &fields::solved_field(&scene), 100);

@@ -1,12 +1,12 @@
 //! Physics of the insulator heat kernel: conservation, insulation, sealed rooms, the free-space
 //! Gaussian, and agreement of the fast Chebyshev solver with the plain explicit loop.
 
-use heatplan::fields;
-use heatplan::generate;
-use heatplan::heat::{self, reference, SolverOptions};
-use heatplan::map::{Grid, Map, Scene};
+use heatplan::learned::fields;
+use heatplan::learned::generate;
+use heatplan::method::heat::{self, reference, SolverOptions};
+use heatplan::method::map::{Grid, Map, Scene};
+use heatplan::method::score;
 use heatplan::params::{CELLS, LEVELS};
-use heatplan::score;
 use proptest::prelude::*;
 
 const G: Grid = Grid::PAPER;
@@ -464,8 +464,9 @@ fn workers_give_the_one_worker_levels_on_the_imported_sample_maps() {
     let mut split = 0;
     for file in files {
         for side in [128usize, 256] {
-            let opts = heatplan::import::ScenarioOptions { size: Some(heatplan::import::Target::Longest(side)), ..Default::default() };
-            let (scenario, _) = heatplan::import::import_path(&dir.join(file), &opts).expect("a sample map");
+            let opts =
+                heatplan::io::import::ScenarioOptions { size: Some(heatplan::io::import::Target::Longest(side)), ..Default::default() };
+            let (scenario, _) = heatplan::io::import::import_path(&dir.join(file), &opts).expect("a sample map");
             let (scene, _) = scenario.to_scene().expect("a valid scenario");
             let grid = scene.map.grid();
             let base = levels_within(&scene, SolverOptions::default(), 60).expect("one worker finishes");
@@ -503,7 +504,7 @@ fn coarse_errors(scene: &Scene) -> Vec<(usize, f64, f32, f32)> {
             let flat = |c: usize| ff.level(i)[c][0].hypot(ff.level(i)[c][1]) < 1e-4;
             let skip: Vec<bool> =
                 (0..map.grid().cells()).map(|c| map.insulators()[c] || fine.smoothed(i)[c] < 1e-4 * peak || flat(c)).collect();
-            let mut a: Vec<f32> = heatplan::inspect::angle_error(&fc, &ff, i, &skip).into_iter().filter(|x| x.is_finite()).collect();
+            let mut a: Vec<f32> = heatplan::app::inspect::angle_error(&fc, &ff, i, &skip).into_iter().filter(|x| x.is_finite()).collect();
             a.sort_by(f32::total_cmp);
             let mean = a.iter().sum::<f32>() / a.len().max(1) as f32;
             let p99 = a.get(a.len() * 99 / 100).copied().unwrap_or(0.0);
@@ -518,8 +519,8 @@ fn the_coarse_grid_keeps_the_wide_levels_heat_and_score() {
     let mut scenes =
         vec![("bench 256".to_string(), heat::bench_scene(256)), ("tiled 256 x 192".to_string(), heat::tiled_scene(256, 192, 4))];
     for file in ["16room_000.map", "AR0204SR.map", "den101d.map", "ros-small-warehouse/map.yaml"] {
-        let opts = heatplan::import::ScenarioOptions { size: Some(heatplan::import::Target::Longest(256)), ..Default::default() };
-        let (scenario, _) = heatplan::import::import_path(&dir.join(file), &opts).expect("a sample map");
+        let opts = heatplan::io::import::ScenarioOptions { size: Some(heatplan::io::import::Target::Longest(256)), ..Default::default() };
+        let (scenario, _) = heatplan::io::import::import_path(&dir.join(file), &opts).expect("a sample map");
         scenes.push((format!("{file} at 256"), scenario.to_scene().expect("a valid scenario").0));
     }
     for (name, scene) in &scenes {

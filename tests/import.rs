@@ -1,11 +1,11 @@
-//! Map import (`src/import.rs`): the real sample maps of `tests/data/maps/` import with their
+//! Map import (`src/io/import/`): the real sample maps of `tests/data/maps/` import with their
 //! known sizes, bad files give errors that name the file and the problem, no input panics a
 //! parser, and resampling keeps what it promises.
 
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 
-use heatplan::import::{
+use heatplan::io::import::{
     self, compare_resampled, crop, detect_format, load_path, parse_image, parse_movingai, parse_ros_yaml, resample, ros_occupancy,
     target_size, Format, ImportError, ImportOptions, Occupancy, Pool, Target, Unknown,
 };

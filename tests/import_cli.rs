@@ -7,11 +7,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
-use heatplan::fields::{self, FieldKind};
-use heatplan::import::{self, Occupancy, ScenarioOptions};
-use heatplan::map::{dist, Scene};
+use heatplan::io::import::{self, Occupancy, ScenarioOptions};
+use heatplan::learned::fields::{self, FieldKind};
+use heatplan::method::map::{dist, Scene};
+use heatplan::method::sampler::Sampler;
 use heatplan::params::{OnCollision, SamplerParams, LEVELS};
-use heatplan::sampler::Sampler;
 
 mod common;
 use common::png_header;
@@ -119,7 +119,7 @@ fn import_prints_its_report_and_writes_a_version_2_scenario() {
     assert_eq!(rep["goals"][0]["reachable"], true);
     assert_eq!(rep["starts"], 64);
     assert_eq!(rep["seed"], "3");
-    let loaded = heatplan::scenario::load(&std::fs::read(&out).unwrap()).unwrap();
+    let loaded = heatplan::io::scenario::load(&std::fs::read(&out).unwrap()).unwrap();
     assert_eq!(loaded.scenario.version, Some(2));
     assert_eq!(loaded.scenario.name, "map");
     assert_eq!(loaded.scenario.seed, Some(3));
@@ -142,9 +142,9 @@ fn import_prints_its_report_and_writes_a_version_2_scenario() {
         assert!(r.status.success(), "{}", stderr(&r));
     }
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
-    let sc = heatplan::scenario::load(&std::fs::read(&a).unwrap()).unwrap().scenario;
+    let sc = heatplan::io::scenario::load(&std::fs::read(&a).unwrap()).unwrap().scenario;
     assert_eq!(sc.goals, vec![[20.5, 20.5], [50.5, 20.5]]);
-    assert_eq!(sc.size, heatplan::scenario::SizeSpec::Dims([73, 41]));
+    assert_eq!(sc.size, heatplan::io::scenario::SizeSpec::Dims([73, 41]));
 }
 
 #[test]
@@ -206,10 +206,10 @@ fn plan_on(kind: FieldKind, scene: &Scene, particles: usize, seed: u64) -> Plann
     let field = fields::analytic_field(kind, scene).expect("a field of the scene alone");
     let solve = t0.elapsed();
     let params = SamplerParams::robust(OnCollision::Reject);
-    let pushed = heatplan::eval::planning_field(&field, scene, &params);
+    let pushed = heatplan::evaluation::eval::planning_field(&field, scene, &params);
     let mut sampler = Sampler::new(scene, particles, params, seed).unwrap();
     sampler.run(pushed.as_ref(), &scene.map);
-    let m = heatplan::metrics::evaluate(scene, &sampler);
+    let m = heatplan::method::metrics::evaluate(scene, &sampler);
     let radius = scene.map.scale().success_radius_px();
     let at_unreachable = sampler
         .starts()
@@ -237,7 +237,7 @@ fn import_and_plan_on(kind: FieldKind, file: &str, size: usize, options: &[&str]
 
 /// Import a sample with the CLI at `--size size` and more options, and load the file written
 /// with the import's JSON report; the error message when the import fails (exit 2, no file).
-fn import_sample(file: &str, size: usize, options: &[&str]) -> Result<(heatplan::scenario::Loaded, serde_json::Value), String> {
+fn import_sample(file: &str, size: usize, options: &[&str]) -> Result<(heatplan::io::scenario::Loaded, serde_json::Value), String> {
     let dir = scratch(&format!("sample-{}-{size}-{}", import::base_name(file), options.join("")));
     let out = dir.join("out.json");
     let (source, size_arg) = (maps().join(file), size.to_string());
@@ -250,7 +250,7 @@ fn import_sample(file: &str, size: usize, options: &[&str]) -> Result<(heatplan:
         return Err(stderr(&r));
     }
     let report: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
-    let loaded = heatplan::scenario::load(&std::fs::read(&out).unwrap()).unwrap_or_else(|e| panic!("{file} at {size}: {e}"));
+    let loaded = heatplan::io::scenario::load(&std::fs::read(&out).unwrap()).unwrap_or_else(|e| panic!("{file} at {size}: {e}"));
     Ok((loaded, report))
 }
 
@@ -336,7 +336,7 @@ fn the_8px_maze_at_256_plans_with_the_neumann_score_and_the_drift_clipped_per_ax
     let field = fields::exact_neumann_field(scene);
     let run = |per_axis| {
         let params = SamplerParams { drift_clip_per_axis: per_axis, ..SamplerParams::robust(OnCollision::Reject) };
-        heatplan::eval::run_scene(scene, &field, loaded.scenario.particles(), params, loaded.scenario.seed()).unwrap()
+        heatplan::evaluation::eval::run_scene(scene, &field, loaded.scenario.particles(), params, loaded.scenario.seed()).unwrap()
     };
     let (length, per_axis) = (run(false), run(true));
     println!("exact-neumann: drift clipped in length {length:?}, per axis {per_axis:?}");
@@ -426,7 +426,7 @@ fn a_radius_2_robot_cannot_pass_a_4_cell_door_that_radius_1_passes() {
     assert_eq!(report.components, 1);
     assert!(report.goals[0].reachable, "{report:?}");
     assert!(scene.unreachable_goals().is_empty());
-    let heatplan::map::Starts::Points(starts) = &scene.starts else { panic!("{:?}", scene.starts) };
+    let heatplan::method::map::Starts::Points(starts) = &scene.starts else { panic!("{:?}", scene.starts) };
     assert!(starts.iter().filter(|p| p[0] < 40.0).count() > 32, "{starts:?}");
     assert!(starts.iter().all(|&p| scene.reachable_goals(p) == [0]));
     let p = plan(&scene, sc.particles(), sc.seed());
@@ -442,10 +442,10 @@ fn a_radius_2_robot_cannot_pass_a_4_cell_door_that_radius_1_passes() {
     // Scene::unreachable_goals lists goals no particle can reach from anywhere (in an
     // insulator); this one is reachable from its own room, but not from any start.
     assert!(scene.unreachable_goals().is_empty());
-    let heatplan::map::Starts::Points(starts) = &scene.starts else { panic!("{:?}", scene.starts) };
+    let heatplan::method::map::Starts::Points(starts) = &scene.starts else { panic!("{:?}", scene.starts) };
     assert!(starts.iter().all(|&p| p[0] < 40.0 && scene.reachable_goals(p).is_empty()), "{starts:?}");
     // The exact field: no heat crosses the door, and no particle does.
-    let heat = heatplan::heat::solve(&scene.map, &scene.goals);
+    let heat = heatplan::method::heat::solve(&scene.map, &scene.goals);
     let grid = scene.map.grid();
     for i in 0..LEVELS {
         let in_a: f32 = (0..grid.cells()).filter(|&c| grid.xy(c).0 < 40).map(|c| heat.raw(i)[c]).sum();
@@ -453,11 +453,11 @@ fn a_radius_2_robot_cannot_pass_a_4_cell_door_that_radius_1_passes() {
     }
     let params = SamplerParams::robust(OnCollision::Reject);
     let field = fields::exact_field(&scene);
-    let pushed = heatplan::eval::planning_field(&field, &scene, &params);
+    let pushed = heatplan::evaluation::eval::planning_field(&field, &scene, &params);
     let mut sampler = Sampler::new(&scene, 500, params, 11).unwrap();
     sampler.run(pushed.as_ref(), &scene.map);
     assert!(sampler.positions().iter().all(|p| p[0] < 40.0), "a particle crossed the closed door");
-    let m = heatplan::metrics::evaluate(&scene, &sampler);
+    let m = heatplan::method::metrics::evaluate(&scene, &sampler);
     assert_eq!((m.success_rate, m.stranded), (None, 500));
 }
 
@@ -489,8 +489,8 @@ fn eval_radius_overrides_the_file() {
     assert!(one["success_rate"].as_f64().unwrap() >= 0.995, "{one}");
     // The starts were drawn in both rooms (one component under radius 1); with radius 2 the
     // particles of room A's starts are stranded, room B's reach the goal.
-    let sc = heatplan::scenario::load(&std::fs::read(&out).unwrap()).unwrap().scenario;
-    let Some(heatplan::scenario::StartsSpec::Points(points)) = &sc.starts else { panic!("{:?}", sc.starts) };
+    let sc = heatplan::io::scenario::load(&std::fs::read(&out).unwrap()).unwrap().scenario;
+    let Some(heatplan::io::scenario::StartsSpec::Points(points)) = &sc.starts else { panic!("{:?}", sc.starts) };
     let in_a = (0..sc.particles()).filter(|k| points[k % points.len()][0] < 40.0).count();
     assert!(in_a > 0 && in_a < sc.particles(), "{in_a}");
     let two = eval(&["--radius", "2"]);
@@ -552,7 +552,7 @@ fn the_output_is_never_an_input_a_link_or_a_device() {
     std::fs::write(&out, b"old").unwrap();
     let r = heatplan(&["import", s(&map), "--out", s(&out), "--size", "64"]);
     assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
-    heatplan::scenario::load(&std::fs::read(&out).unwrap()).unwrap();
+    heatplan::io::scenario::load(&std::fs::read(&out).unwrap()).unwrap();
     let names: Vec<String> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     assert!(names.iter().all(|n| !n.ends_with(".tmp")), "{names:?}");
 }

@@ -1,11 +1,11 @@
 //! The teaching views' numbers: a cross-section through a wall, the angle between two
 //! fields, a run's history and its per-level snapshots.
 
-use heatplan::fields::FieldKind;
-use heatplan::inspect::{angle_error, summarise_angles};
-use heatplan::map::{Grid, Starts};
+use heatplan::app::inspect::{angle_error, summarise_angles};
+use heatplan::app::session::Session;
+use heatplan::learned::fields::FieldKind;
+use heatplan::method::map::{Grid, Starts};
 use heatplan::params::{CELLS, LEVELS};
-use heatplan::session::Session;
 
 /// A wall from top to bottom at x = 30..34 (sealing the right half), one goal on the left.
 fn walled() -> Session {
@@ -61,8 +61,8 @@ fn the_angle_error_is_zero_for_a_field_against_itself_and_large_for_the_gaussian
 #[test]
 fn angle_summary_of_known_angles() {
     let grid = Grid::PAPER;
-    let mut a = heatplan::score::ScoreGrid::zeros(grid);
-    let mut b = heatplan::score::ScoreGrid::zeros(grid);
+    let mut a = heatplan::method::score::ScoreGrid::zeros(grid);
+    let mut b = heatplan::method::score::ScoreGrid::zeros(grid);
     a.level_mut(0)[0] = [1.0, 0.0];
     b.level_mut(0)[0] = [0.0, 2.0];
     a.level_mut(0)[1] = [1.0, 1.0];

@@ -5,17 +5,17 @@
 #[path = "common/learned.rs"]
 mod learned;
 
-use heatplan::fields;
-use heatplan::model::unet::{UNet, UNetConfig};
-use heatplan::model::weights::{self, Precision};
-use heatplan::model::{device, LearnedField, PRETRAINED_BPK};
+use heatplan::learned::fields;
+use heatplan::learned::model::unet::{UNet, UNetConfig};
+use heatplan::learned::model::weights::{self, Precision};
+use heatplan::learned::model::{device, LearnedField, PRETRAINED_BPK};
+use heatplan::learned::render;
+use heatplan::learned::render::input_planes;
+use heatplan::learned::train;
 use heatplan::params::{CELLS, LEVELS};
-use heatplan::render;
-use heatplan::render::input_planes;
-use heatplan::train;
 use learned::{fixed_scenes, rendered_batch, serial};
 
-fn mean_cosine(field: &LearnedField, scenes: &[(heatplan::map::Scene, u64)]) -> ([f64; LEVELS], f64) {
+fn mean_cosine(field: &LearnedField, scenes: &[(heatplan::method::map::Scene, u64)]) -> ([f64; LEVELS], f64) {
     let mut per = [0.0; LEVELS];
     for (scene, seed) in scenes {
         let learned = field.fields(&field.input_image(scene, *seed));
@@ -121,7 +121,7 @@ const THRESHOLD_LEVEL: f64 = 0.9;
 
 /// A network's left-right equivariance error on `x`, its projection and the projection's error.
 fn projected_left_right(raw: UNet, x: &burn::tensor::Tensor<4>) -> (f32, UNet, f32) {
-    use heatplan::model::mirror;
+    use heatplan::learned::model::mirror;
     let before = mirror::equivariance_error(&raw, x.clone());
     let net = mirror::project(raw);
     let after = mirror::equivariance_error(&net, x.clone());
@@ -131,7 +131,7 @@ fn projected_left_right(raw: UNet, x: &burn::tensor::Tensor<4>) -> (f32, UNet, f
 #[test]
 fn projected_weights_are_mirror_equivariant() {
     let _serial = serial();
-    use heatplan::model::mirror;
+    use heatplan::learned::model::mirror;
     let dev = device();
     dev.seed(3);
     // The shipped width and groups.
@@ -161,11 +161,11 @@ fn projected_weights_are_mirror_equivariant() {
 #[test]
 fn the_shipped_weights_are_mirror_equivariant_and_split_two_mirrored_goals() {
     let _serial = serial();
-    use heatplan::map::{Map, Scene, Starts};
+    use heatplan::method::map::{Map, Scene, Starts};
     use heatplan::params::{OnCollision, SamplerParams};
     let field = LearnedField::pretrained().unwrap();
     assert_eq!(field.model().config().down_kernel, 4);
-    let error = heatplan::model::mirror::equivariance_error(field.model(), rendered_batch(2));
+    let error = heatplan::learned::model::mirror::equivariance_error(field.model(), rendered_batch(2));
     assert!(error < 1e-4, "the half-precision weights stay equivariant: {error}");
     // The map of tests/table.rs on which the family-data network sends 95-100% of the particles
     // to one goal: open space, the goals mirrored about the start region's axis.
@@ -177,7 +177,7 @@ fn the_shipped_weights_are_mirror_equivariant_and_split_two_mirrored_goals() {
         ("robust", SamplerParams::robust(OnCollision::Stop)),
     ] {
         for seed in 1..=3 {
-            let m = heatplan::eval::run_scene(&scene, &grid, 200, params, seed).unwrap();
+            let m = heatplan::evaluation::eval::run_scene(&scene, &grid, 200, params, seed).unwrap();
             assert!(m.success_rate.unwrap() >= 0.95, "{name} seed {seed}: {:?}", m.success_rate);
             // Each goal gets at least a quarter. The exact field gives 38.5-48% to the left one;
             // the networks have given 23.5-47.5%; the bar is there to catch a collapse onto one
@@ -195,18 +195,19 @@ fn the_shipped_weights_plan_the_maze_example_whose_goal_is_near_the_edge() {
     // (trained with shifted maps, `train --shift-share`) 99% with the file's seed, as
     // `heatplan plan examples/maze.json --field learned --robust --on-collision reject` does.
     use heatplan::params::{OnCollision, SamplerParams};
-    let loaded = heatplan::scenario::load(include_bytes!("../examples/maze.json")).unwrap();
+    let loaded = heatplan::io::scenario::load(include_bytes!("../examples/maze.json")).unwrap();
     let (sc, scene) = (loaded.scenario, loaded.scene);
     let field = LearnedField::pretrained().unwrap();
     let grid = field.fields(&field.input_image(&scene, sc.seed()));
-    let m = heatplan::eval::run_scene(&scene, &grid, sc.particles(), SamplerParams::robust(OnCollision::Reject), sc.seed()).unwrap();
+    let m = heatplan::evaluation::eval::run_scene(&scene, &grid, sc.particles(), SamplerParams::robust(OnCollision::Reject), sc.seed())
+        .unwrap();
     assert!(m.success_rate.unwrap() >= 0.95, "examples/maze.json, learned field: {:?}", m.success_rate);
 }
 
 #[test]
 fn the_far_field_head_reads_the_frame_as_insulating_and_goals_only_in_free_cells() {
-    use heatplan::map::Grid;
-    use heatplan::model::far;
+    use heatplan::learned::model::far;
+    use heatplan::method::map::Grid;
     let grid = Grid::PAPER;
     let n = grid.cells();
     // Logits: everything free, a goal blob at (20, 20) and one at (0, 0) in the frame; an
@@ -228,11 +229,11 @@ fn the_far_field_head_reads_the_frame_as_insulating_and_goals_only_in_free_cells
 #[test]
 fn the_shipped_far_field_head_reads_the_insulators_and_the_goals_of_held_out_maps() {
     let _serial = serial();
-    use heatplan::eval::{episode, Suite};
-    use heatplan::families::Family;
-    use heatplan::generate::Setting;
-    use heatplan::map::{dist, Grid};
-    use heatplan::model::far;
+    use heatplan::evaluation::eval::{episode, Suite};
+    use heatplan::learned::families::Family;
+    use heatplan::learned::generate::Setting;
+    use heatplan::learned::model::far;
+    use heatplan::method::map::{dist, Grid};
     // Five episodes of every setting and family of the evaluation (base seed 2023, streams the
     // training never draws).
     let net = LearnedField::pretrained().unwrap();
@@ -268,8 +269,8 @@ fn the_shipped_far_field_head_reads_the_insulators_and_the_goals_of_held_out_map
 #[test]
 fn the_shipped_far_field_head_plans_the_maze_episodes_the_u_net_alone_missed() {
     let _serial = serial();
-    use heatplan::eval::{episode, Suite};
-    use heatplan::families::Family;
+    use heatplan::evaluation::eval::{episode, Suite};
+    use heatplan::learned::families::Family;
     use heatplan::params::{OnCollision, SamplerParams};
     // The U-net alone (`--no-far-head`) planned maze-095 43% and maze-015 62%, pointing into dead
     // ends far from the goal (`pretrained/MODEL_CARD.md`); with the far field taken
@@ -279,8 +280,8 @@ fn the_shipped_far_field_head_plans_the_maze_episodes_the_u_net_alone_missed() {
     for e in [95, 15] {
         let ep = episode(Suite::Family(Family::Maze), 2023, e);
         let rate = |net: &LearnedField| {
-            let field = heatplan::fields::learned(net, &ep.scene, ep.seed).field;
-            heatplan::eval::run_scene(&ep.scene, &field, 100, params, ep.seed).unwrap().success_rate.unwrap()
+            let field = heatplan::learned::fields::learned(net, &ep.scene, ep.seed).field;
+            heatplan::evaluation::eval::run_scene(&ep.scene, &field, 100, params, ep.seed).unwrap().success_rate.unwrap()
         };
         let with_head = rate(&net);
         let alone = rate(&LearnedField::pretrained().unwrap().without_far_head());

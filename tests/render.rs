@@ -1,10 +1,10 @@
 //! The renderer: determinism, exact black obstacles, no dark background, a marker on each goal,
 //! planar input, speed.
 
-use heatplan::generate::{self, Setting};
-use heatplan::map::{Map, Scene};
+use heatplan::learned::generate::{self, Setting};
+use heatplan::learned::render::{background, input_planes, render, MIN_BACKGROUND_SUM};
+use heatplan::method::map::{Map, Scene};
 use heatplan::params::{CELLS, SIZE};
-use heatplan::render::{background, input_planes, render, MIN_BACKGROUND_SUM};
 
 fn scenes() -> Vec<Scene> {
     let mut out: Vec<Scene> = (0..20).map(|s| generate::episode(s, Setting::ALL[s as usize % 3])).collect();
@@ -166,7 +166,7 @@ fn write_examples_preview() {
     let side = SIZE as u32 * scale + 4;
     let mut sheet = image::RgbImage::from_pixel(4 * side, paths.len().div_ceil(4) as u32 * side, image::Rgb([255; 3]));
     for (k, path) in paths.iter().enumerate() {
-        let sc = heatplan::scenario::parse(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let sc = heatplan::io::scenario::parse(&std::fs::read_to_string(path).unwrap()).unwrap();
         let (scene, _) = sc.to_scene().unwrap();
         let img = render(&scene, sc.seed());
         let (ox, oy) = ((k as u32 % 4) * side + 2, (k as u32 / 4) * side + 2);
@@ -181,7 +181,7 @@ fn write_examples_preview() {
 
 #[test]
 fn under_walls_the_obstacles_stay_black_and_the_rest_is_the_same_image() {
-    use heatplan::render::{render_with, GoalLayer};
+    use heatplan::learned::render::{render_with, GoalLayer};
     let mut differ = 0;
     for (k, scene) in scenes().iter().enumerate() {
         let top = render(scene, k as u64);
@@ -198,8 +198,8 @@ fn under_walls_the_obstacles_stay_black_and_the_rest_is_the_same_image() {
             }
         }
         // Where a marker covers an obstacle the layers differ; elsewhere they cannot.
-        let covered =
-            (0..CELLS).any(|c| scene.map.obstacles()[c] && near_goal(scene, c % SIZE, c / SIZE, heatplan::render::MARKER_RADIUS + 0.5));
+        let covered = (0..CELLS)
+            .any(|c| scene.map.obstacles()[c] && near_goal(scene, c % SIZE, c / SIZE, heatplan::learned::render::MARKER_RADIUS + 0.5));
         if !covered {
             assert_eq!(changed, 0, "scene {k}");
         }

@@ -1,8 +1,8 @@
 //! RRT* baseline: collision-free paths, anytime improvement, failure modes, timing.
 
-use heatplan::baselines::rrt::*;
-use heatplan::generate::{self, Mask, Setting};
-use heatplan::map::{dist, Map};
+use heatplan::evaluation::baselines::rrt::*;
+use heatplan::learned::generate::{self, Mask, Setting};
+use heatplan::method::map::{dist, Map};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 

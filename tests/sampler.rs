@@ -1,14 +1,14 @@
 //! The annealed Langevin sampler: determinism, obstacle-free positions under both collision
 //! rules, parameter validation, and end-to-end planning outcomes on the exact field.
 
-use heatplan::eval::{episode, run_scene, Suite};
-use heatplan::fields;
-use heatplan::generate::{self, Setting};
-use heatplan::heat;
-use heatplan::map::{dist, Grid, Map, Scene, Starts};
+use heatplan::evaluation::eval::{episode, run_scene, Suite};
+use heatplan::learned::fields;
+use heatplan::learned::generate::{self, Setting};
+use heatplan::method::heat;
+use heatplan::method::map::{dist, Grid, Map, Scene, Starts};
+use heatplan::method::sampler::Sampler;
+use heatplan::method::score;
 use heatplan::params::{OnCollision, SamplerParams, CELLS};
-use heatplan::sampler::Sampler;
-use heatplan::score;
 use proptest::prelude::*;
 
 const G: Grid = Grid::PAPER;
@@ -142,12 +142,12 @@ fn runs_are_bounded() {
     let p = SamplerParams { iters_per_level: MAX_ITERS_PER_LEVEL + 1, ..Default::default() };
     assert!(Sampler::new(&scene, 10, p, 0).unwrap_err().contains("iters_per_level"));
     let p = SamplerParams { k2: f32::INFINITY, ..Default::default() };
-    assert_eq!(heatplan::sampler::check_params(&p).unwrap_err().param, "k2");
+    assert_eq!(heatplan::method::sampler::check_params(&p).unwrap_err().param, "k2");
 }
 
 #[test]
 fn start_problems_are_the_samplers_errors() {
-    use heatplan::sampler::start_problem;
+    use heatplan::method::sampler::start_problem;
     // A 6 px corridor: only its centre line is 3 px from both walls; the lattice finds it.
     let mut cells = vec![true; CELLS];
     for y in 29..35 {
@@ -197,11 +197,11 @@ fn a_door_the_rim_closes_is_closed_for_the_particles_too() {
     scene.starts = Starts::Rect([26.0, 24.0, 12.0, 6.0]); // just above the door
     let field = fields::exact_field(&scene);
     let params = SamplerParams::robust(OnCollision::Reject);
-    let pushed = heatplan::eval::planning_field(&field, &scene, &params).into_owned();
+    let pushed = heatplan::evaluation::eval::planning_field(&field, &scene, &params).into_owned();
     let mut s = Sampler::new(&scene, 300, params, 4).unwrap();
     s.run(&pushed, &scene.map);
     assert!(s.positions().iter().all(|p| p[1] < 32.0), "a particle crossed the closed door");
-    let m = heatplan::metrics::evaluate(&scene, &s);
+    let m = heatplan::method::metrics::evaluate(&scene, &s);
     assert!(m.success_rate.unwrap() >= 0.95, "{:?}", m.success_rate);
 }
 
@@ -219,7 +219,7 @@ fn the_neumann_field_plans_a_goal_near_a_corner_that_a_free_blur_on_every_level_
     let solved = heat::solve(&scene.map, &scene.goals);
     let levels = (0..heatplan::params::LEVELS).map(|i| score::neumann_score_from_heat(grid, solved.raw(i), ins)).collect();
     let mut free_everywhere = score::ScoreGrid::from_levels(grid, levels);
-    heatplan::geodesic::complete(&scene.map, &scene.goals, &solved, &mut free_everywhere);
+    heatplan::method::geodesic::complete(&scene.map, &scene.goals, &solved, &mut free_everywhere);
     let params = SamplerParams::robust(OnCollision::Reject);
     let success = |field| run_scene(scene, field, 100, params, ep.seed).unwrap().success_rate.unwrap();
     let (ours, free) = (success(&fields::exact_neumann_field(scene)), success(&free_everywhere));

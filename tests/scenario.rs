@@ -1,10 +1,10 @@
 //! Scenario format v1: parsing, every error naming its field, round trips, rasterisation, and
 //! the example files.
 
-use heatplan::fields;
-use heatplan::map::{Grid, Starts};
+use heatplan::io::scenario::{parse, Scenario, ScenarioError, Shape, StartsSpec};
+use heatplan::learned::fields;
+use heatplan::method::map::{Grid, Starts};
 use heatplan::params::SIZE;
-use heatplan::scenario::{parse, Scenario, ScenarioError, Shape, StartsSpec};
 
 /// The example of `docs/method.md` §10.
 const FORMAT_EXAMPLE: &str = r#"{
@@ -92,7 +92,7 @@ fn round_trip_scene_via_mask() {
     let (scene, _) = s.to_scene().unwrap();
     let back = Scenario::from_scene("copy", &scene, 50, 3);
     assert!(back.obstacles.is_empty());
-    assert!(matches!(back.mask.as_ref().unwrap(), heatplan::scenario::MaskSpec::Rows(rows) if rows.len() == SIZE));
+    assert!(matches!(back.mask.as_ref().unwrap(), heatplan::io::scenario::MaskSpec::Rows(rows) if rows.len() == SIZE));
     assert_eq!(back.version, None, "a paper-size scene is written as version 1");
     let reparsed = parse(&back.to_json()).unwrap();
     let (scene2, _) = reparsed.to_scene().unwrap();
@@ -265,17 +265,17 @@ fn goals_too_close_to_tell_apart_are_warned_about_and_do_plan_badly() {
     let close = replacing("goals", "[[30.5, 32.5], [41.5, 32.5]]");
     let w = parse(&close).unwrap().validate().unwrap();
     assert!(w.iter().any(|m| m.contains("goals[0] and goals[1] are 11.0 px apart") && m.contains("keep goals 14 px apart")), "{w:?}");
-    let loaded = heatplan::scenario::load(close.as_bytes()).unwrap();
+    let loaded = heatplan::io::scenario::load(close.as_bytes()).unwrap();
     let params = heatplan::params::SamplerParams::robust(heatplan::params::OnCollision::Reject);
     let field = fields::exact_field(&loaded.scene);
-    let m = heatplan::eval::run_scene(&loaded.scene, &field, 200, params, 1).unwrap();
+    let m = heatplan::evaluation::eval::run_scene(&loaded.scene, &field, 200, params, 1).unwrap();
     assert!(m.success_rate.unwrap() < 0.9, "two goals 11 px apart plan {:?}", m.success_rate);
     // 20 px apart: no warning, and they plan.
     let apart = replacing("goals", "[[26.5, 32.5], [46.5, 32.5]]");
     assert!(parse(&apart).unwrap().validate().unwrap().is_empty());
-    let loaded = heatplan::scenario::load(apart.as_bytes()).unwrap();
+    let loaded = heatplan::io::scenario::load(apart.as_bytes()).unwrap();
     let field = fields::exact_field(&loaded.scene);
-    let m = heatplan::eval::run_scene(&loaded.scene, &field, 200, params, 1).unwrap();
+    let m = heatplan::evaluation::eval::run_scene(&loaded.scene, &field, 200, params, 1).unwrap();
     assert!(m.success_rate.unwrap() > 0.99, "two goals 20 px apart plan {:?}", m.success_rate);
     // 11 px apart with a wall between them (open at both ends): their heat does not merge.
     let walled = close.replace(r#""obstacles":[]"#, r#""obstacles":[{"rect":[35,10,1,44]}]"#);
@@ -370,9 +370,9 @@ fn every_example_file_parses_and_validates() {
 // The one validation path: bytes in, the same errors for the CLI and the page
 // ---------------------------------------------------------------------------------------------
 
+use heatplan::io::scenario::{load, parse_bytes, MAX_GOALS, MAX_OBSTACLES, MAX_SCENARIO_BYTES};
+use heatplan::method::sampler::Sampler;
 use heatplan::params::SamplerParams;
-use heatplan::sampler::Sampler;
-use heatplan::scenario::{load, parse_bytes, MAX_GOALS, MAX_OBSTACLES, MAX_SCENARIO_BYTES};
 
 const G: Grid = Grid::PAPER;
 
@@ -563,8 +563,8 @@ fn an_unknown_key_inside_a_shape_is_named() {
 
 #[test]
 fn a_png_mask_in_base64_wrapped_in_lines_reads_as_the_same_mask() {
-    use heatplan::map::Grid;
-    use heatplan::scenario::{decode_mask_png, mask_png};
+    use heatplan::io::scenario::{decode_mask_png, mask_png};
+    use heatplan::method::map::Grid;
     let grid = Grid::new(32, 24).unwrap();
     let cells: Vec<bool> = (0..grid.cells()).map(|c| c % 7 == 0 || c % 11 == 3).collect();
     let data = mask_png(grid, &cells);
@@ -578,7 +578,7 @@ fn a_png_mask_in_base64_wrapped_in_lines_reads_as_the_same_mask() {
 
 #[test]
 fn names_from_files_print_with_their_control_characters_escaped() {
-    use heatplan::scenario::escape_controls;
+    use heatplan::io::scenario::escape_controls;
     let json = replacing("name", "\"evil\\u001b]0;owned\\u0007\\u001b[2J\"");
     let s = parse(&json).unwrap();
     assert_eq!(s.name, "evil\u{1b}]0;owned\u{7}\u{1b}[2J");

@@ -1,14 +1,14 @@
-//! The interactive session under the page (`heatplan::session`): bounded reset on a thin start
+//! The interactive session under the page (`heatplan::app::session`): bounded reset on a thin start
 //! region, counts that add up, sealed goals, the same metrics as the evaluation protocol, limits.
 
 use std::time::{Duration, Instant};
 
-use heatplan::eval::run_scene;
-use heatplan::fields::{self, FieldKind};
-use heatplan::map::{Grid, Scene, Starts};
-use heatplan::metrics::{ParticleKind, ParticleState};
+use heatplan::app::session::{self, Counts, GoalState, Limits, Session};
+use heatplan::evaluation::eval::run_scene;
+use heatplan::learned::fields::{self, FieldKind};
+use heatplan::method::map::{Grid, Scene, Starts};
+use heatplan::method::metrics::{ParticleKind, ParticleState};
 use heatplan::params::{OnCollision, SamplerParams, CELLS, LEVELS, MAX_GOALS, MAX_PARTICLES, SIZE};
-use heatplan::session::{self, Counts, GoalState, Limits, Session};
 
 fn cells(f: impl Fn(usize, usize) -> bool) -> Vec<bool> {
     (0..CELLS).map(|c| f(c % SIZE, c / SIZE)).collect()
@@ -99,7 +99,7 @@ fn stepping_to_the_end_gives_the_metrics_of_run_scene() {
                 break;
             }
         }
-        let mut scene = Scene::new(heatplan::map::Map::new(obstacles.clone()), goals.clone());
+        let mut scene = Scene::new(heatplan::method::map::Map::new(obstacles.clone()), goals.clone());
         scene.starts = starts.clone();
         let want = run_scene(&scene, &fields::exact_field(&scene), 400, SamplerParams::robust(rule), seed).unwrap();
         let got = s.metrics().unwrap();
@@ -206,7 +206,7 @@ fn u64_seeds_round_trip_exactly() {
 
 #[test]
 fn particle_state_is_the_one_classification() {
-    let mut scene = Scene::new(heatplan::map::Map::new(sealed_room()), vec![[14.0, 14.0], [50.0, 50.0]]);
+    let mut scene = Scene::new(heatplan::method::map::Map::new(sealed_room()), vec![[14.0, 14.0], [50.0, 50.0]]);
     scene.starts = Starts::Anywhere;
     let reach = scene.reachable_goals([10.0, 10.0]);
     assert_eq!(reach, vec![0]);
@@ -220,7 +220,7 @@ fn particle_state_is_the_one_classification() {
     );
     assert_eq!(ParticleState::classify(&scene, &[], [14.0, 14.0], false), ParticleState::Stranded);
     assert_eq!(ParticleState::Reached(3).kind(), ParticleKind::Reached);
-    assert_eq!(heatplan::metrics::classify(&scene, [10.0, 10.0], [30.0, 30.0]), heatplan::metrics::Outcome::Failed);
+    assert_eq!(heatplan::method::metrics::classify(&scene, [10.0, 10.0], [30.0, 30.0]), heatplan::method::metrics::Outcome::Failed);
 }
 
 /// The page computes a field in a worker's session and installs it in another one (export_field,

@@ -4,8 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
-use heatplan::import::Target;
-use heatplan::session::{import_options, Session, StartRegion};
+use heatplan::app::session::{import_options, Session, StartRegion};
+use heatplan::io::import::Target;
 
 fn maps() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/maps")
@@ -110,14 +110,14 @@ fn the_options_of_the_page() {
     assert_eq!(o.size, Some(Target::Cells(100, 60)));
     assert_eq!(
         (o.pool.name(), o.unknown, o.threshold, o.negate),
-        ("nearest", Some(heatplan::import::Unknown::Free), Some(0.4), Some(false))
+        ("nearest", Some(heatplan::io::import::Unknown::Free), Some(0.4), Some(false))
     );
     assert_eq!((o.radius, o.crop, o.seed, o.particles), (2, Some([1, 2, 30, 40]), u64::MAX, 300));
-    assert_eq!((o.goals, o.name.as_deref(), o.format), (vec![[5.5, 6.5]], Some("x"), heatplan::import::Format::Image));
+    assert_eq!((o.goals, o.name.as_deref(), o.format), (vec![[5.5, 6.5]], Some("x"), heatplan::io::import::Format::Image));
     assert_eq!(import_options(r#"{"size": 128, "seed": 5, "cellM": null}"#).unwrap().size, Some(Target::Longest(128)));
     assert_eq!(import_options(r#"{"cellM": 0.1}"#).unwrap().size, Some(Target::CellM(0.1)));
-    assert_eq!(import_options("").unwrap(), heatplan::import::ScenarioOptions::default());
-    assert_eq!(import_options("null").unwrap(), heatplan::import::ScenarioOptions::default());
+    assert_eq!(import_options("").unwrap(), heatplan::io::import::ScenarioOptions::default());
+    assert_eq!(import_options("null").unwrap(), heatplan::io::import::ScenarioOptions::default());
 }
 
 #[test]

@@ -1,13 +1,13 @@
 //! Maps of any size: the scale rule, scenario version 2, and planning on a map that
 //! is a paper episode magnified, which must plan as well as the original.
 
-use heatplan::eval::{episode, run_scene, Suite};
-use heatplan::fields::{self, paper_size_scene};
-use heatplan::generate::Setting;
-use heatplan::heat;
-use heatplan::map::{Grid, Map, Scene, Starts};
+use heatplan::evaluation::eval::{episode, run_scene, Suite};
+use heatplan::io::scenario::{self, MaskSpec, Scenario};
+use heatplan::learned::fields::{self, paper_size_scene};
+use heatplan::learned::generate::Setting;
+use heatplan::method::heat;
+use heatplan::method::map::{Grid, Map, Scene, Starts};
 use heatplan::params::{OnCollision, SamplerParams, Scale, LEVELS, LEVEL_N};
-use heatplan::scenario::{self, MaskSpec, Scenario};
 
 /// The scene magnified `k` times: every cell becomes k x k cells, goals and start points scale.
 fn magnify(scene: &Scene, k: usize) -> Scene {
@@ -96,7 +96,7 @@ fn version_2_fields_are_checked_with_their_names() {
     assert!(err(&format!(r#"{{"version": 3, {base}, "size": 64}}"#)).contains("version: must be 1 or 2"));
     assert!(err(&format!(r#"{{"version": 2, {base}, "size": 64, "mask": {{"png": "@@@"}}}}"#)).contains("mask.png: not base64"));
     assert!(err(&format!(r#"{{"version": 2, {base}, "size": 64, "mask": {{"png": "aGVsbG8="}}}}"#)).contains("mask.png: not a PNG"));
-    let png16 = heatplan::scenario::mask_png(Grid::new(16, 16).unwrap(), &[false; 256]);
+    let png16 = heatplan::io::scenario::mask_png(Grid::new(16, 16).unwrap(), &[false; 256]);
     assert!(err(&format!(r#"{{"version": 2, {base}, "size": 64, "mask": {{"png": "{png16}"}}}}"#))
         .contains("the image is 16 x 16; the map is 64 x 64"));
     assert!(err(r#"{"version": 2, "name": "t", "goals": [[100, 20]], "size": [96, 64]}"#)

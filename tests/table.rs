@@ -6,13 +6,13 @@
 
 use std::sync::OnceLock;
 
-use heatplan::eval::{episode, Episode, Suite};
-use heatplan::generate::Setting;
-use heatplan::map::{Map, Scene, Starts};
-use heatplan::metrics::reached_goal;
-use heatplan::model::{LearnedField, Target};
+use heatplan::evaluation::eval::{episode, Episode, Suite};
+use heatplan::evaluation::table::{cell, run_method, run_table, Cell, Method, MethodRun, Nets, Protocol, Record, TableSpec};
+use heatplan::learned::generate::Setting;
+use heatplan::learned::model::{LearnedField, Target};
+use heatplan::method::map::{Map, Scene, Starts};
+use heatplan::method::metrics::reached_goal;
 use heatplan::params::OnCollision;
-use heatplan::table::{cell, run_method, run_table, Cell, Method, MethodRun, Nets, Protocol, Record, TableSpec};
 
 const EPISODES: usize = 12;
 const PARTICLES: usize = 60;

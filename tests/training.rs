@@ -5,15 +5,15 @@
 #[path = "common/learned.rs"]
 mod learned;
 
-use heatplan::fields;
-use heatplan::generate;
-use heatplan::model::unet::{UNet, UNetConfig};
-use heatplan::model::weights::{self, Precision};
-use heatplan::model::{device, LearnedField};
+use heatplan::learned::fields;
+use heatplan::learned::generate;
+use heatplan::learned::model::unet::{UNet, UNetConfig};
+use heatplan::learned::model::weights::{self, Precision};
+use heatplan::learned::model::{device, LearnedField};
+use heatplan::learned::render;
+use heatplan::learned::render::input_planes;
+use heatplan::learned::train::{self, make_batch, RunOptions, TrainConfig, Trainer};
 use heatplan::params::{CELLS, LEVELS};
-use heatplan::render;
-use heatplan::render::input_planes;
-use heatplan::train::{self, make_batch, RunOptions, TrainConfig, Trainer};
 use learned::{fixed_scenes, rendered_batch, serial};
 
 /// The first model's data: half rich maps, half the paper's, nothing else.
@@ -113,20 +113,24 @@ fn the_direction_loss_sees_the_narrow_levels_direction_and_nothing_else() {
 
 /// A 64 x 64 map with one wall row at `y` over the columns `xs`, its scene with `goals`, and its
 /// loss mask (1 in free cells).
-fn wall_row_scene(y: usize, xs: std::ops::Range<usize>, goals: Vec<[f32; 2]>) -> (heatplan::map::Map, heatplan::map::Scene, Vec<f32>) {
+fn wall_row_scene(
+    y: usize,
+    xs: std::ops::Range<usize>,
+    goals: Vec<[f32; 2]>,
+) -> (heatplan::method::map::Map, heatplan::method::map::Scene, Vec<f32>) {
     let mut obstacle = vec![false; CELLS];
     for x in xs {
         obstacle[y * 64 + x] = true;
     }
-    let map = heatplan::map::Map::new(obstacle);
-    let scene = heatplan::map::Scene::new(map.clone(), goals);
+    let map = heatplan::method::map::Map::new(obstacle);
+    let scene = heatplan::method::map::Scene::new(map.clone(), goals);
     let mask = map.insulators().iter().map(|&i| if i { 0.0 } else { 1.0 }).collect();
     (map, scene, mask)
 }
 
 #[test]
 fn the_cells_between_close_goals_can_be_left_out_of_the_direction_loss_and_weighed_on_their_own() {
-    use heatplan::map::dist;
+    use heatplan::method::map::dist;
     // Two goals 10 px apart and one far from both; a wall row.
     let goals = vec![[20.5, 20.5], [30.5, 20.5], [50.5, 52.5]];
     let (map, scene, mask) = wall_row_scene(40, 0..30, goals.clone());
@@ -339,7 +343,7 @@ fn a_shifted_training_map_moves_obstacles_and_goals_and_keeps_the_goals_off_the_
     let _serial = serial();
     let scene = generate::rich_episode(930_123);
     let grid = scene.map.grid();
-    let edge = |s: &heatplan::map::Scene, axis: usize| {
+    let edge = |s: &heatplan::method::map::Scene, axis: usize| {
         s.goals.iter().map(|g| g[axis].min([grid.width, grid.height][axis] as f32 - g[axis])).fold(f32::INFINITY, f32::min)
     };
     for (dx, dy) in [(3, -2), (-4, 4), (0, 0)] {
@@ -389,7 +393,7 @@ impl burn::module::ModuleMapper for Jitter {
 #[test]
 fn equivariant_training_stays_equivariant() {
     let _serial = serial();
-    use heatplan::model::mirror;
+    use heatplan::learned::model::mirror;
     let config = UNetConfig { width: 8, groups: 4, ..UNetConfig::mirror() };
     let mut trainer = Trainer::new(&config, 2, train::Target::Heat).mirror_equivariant().unwrap();
     let batch = make_batch(2, 0, 2, first_mix(), train::Target::Heat);
@@ -413,7 +417,7 @@ fn the_far_field_target_is_the_planners_field_capped_where_the_heat_is_unresolve
     let _serial = serial();
     // A serpentine: a route that winds across the whole map, so the narrow levels' heat is
     // unresolved over most of it.
-    let scene = heatplan::families::episode(3, heatplan::families::Family::Serpentine);
+    let scene = heatplan::learned::families::episode(3, heatplan::learned::families::Family::Serpentine);
     let cap = 3.0;
     let target = train::far_field_target(&scene, cap);
     let solved = fields::solved_field(&scene).to_sigma_scaled();
@@ -451,7 +455,7 @@ fn the_far_field_target_is_the_planners_field_capped_where_the_heat_is_unresolve
 fn a_far_field_head_trained_alone_leaves_the_fields_bit_for_bit_and_keeps_the_mirror() {
     let _serial = serial();
     use burn::module::Module;
-    use heatplan::model::mirror;
+    use heatplan::learned::model::mirror;
     // The shipped U-net with a fresh head, trained alone on a batch: the head learns, the
     // U-net's fields stay the shipped ones exactly (the head reads them detached and no fields'
     // loss is taken), and the file records the head.
@@ -505,7 +509,7 @@ fn failing_writer(n: usize, count: std::sync::Arc<std::sync::atomic::AtomicUsize
         if count.fetch_add(1, std::sync::atomic::Ordering::SeqCst) >= n {
             return Err(format!("{}: killed before this write", path.display()));
         }
-        heatplan::files::write_atomic(path, bytes)
+        heatplan::io::files::write_atomic(path, bytes)
     }))
 }
 

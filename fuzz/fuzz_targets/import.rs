@@ -6,7 +6,7 @@
 //! allocation (libFuzzer's `-rss_limit_mb`) is a bug.
 #![no_main]
 
-use heatplan::import::{self, Format, Pool, ScenarioOptions, Target, Unknown};
+use heatplan::io::import::{self, Format, Pool, ScenarioOptions, Target, Unknown};
 use libfuzzer_sys::arbitrary::{self, Arbitrary};
 use libfuzzer_sys::fuzz_target;
 
@@ -64,7 +64,7 @@ fuzz_target!(|input: Input| {
     if let Ok((scenario, _report)) = import::import_files(&files, &opts) {
         // What an import writes must load as a scenario.
         let json = scenario.to_json();
-        if let Err(e) = heatplan::scenario::load(json.as_bytes()) {
+        if let Err(e) = heatplan::io::scenario::load(json.as_bytes()) {
             panic!("an imported scenario does not load: {e}");
         }
     }

@@ -5,7 +5,7 @@
 //! allocation (a YAML whose aliases expand, libFuzzer's `-rss_limit_mb`) is a bug.
 #![no_main]
 
-use heatplan::import::{self, ImportOptions, Unknown};
+use heatplan::io::import::{self, ImportOptions, Unknown};
 use libfuzzer_sys::arbitrary::{self, Arbitrary};
 use libfuzzer_sys::fuzz_target;
 

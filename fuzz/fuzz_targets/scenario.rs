@@ -4,8 +4,8 @@
 #![no_main]
 
 use heatplan::params::SamplerParams;
-use heatplan::sampler::Sampler;
-use heatplan::scenario::parse_bytes;
+use heatplan::method::sampler::Sampler;
+use heatplan::io::scenario::parse_bytes;
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {

@@ -5,8 +5,8 @@
 //! take no user input but the map, which the exact field reads the same way.
 #![no_main]
 
-use heatplan::fields::FieldKind;
-use heatplan::session::{self, Session};
+use heatplan::learned::fields::FieldKind;
+use heatplan::app::session::{self, Session};
 use libfuzzer_sys::arbitrary::{self, Arbitrary};
 use libfuzzer_sys::fuzz_target;
 
@@ -34,7 +34,7 @@ fuzz_target!(|ops: Vec<Op>| {
                     (0..heatplan::params::CELLS).map(|i| mask[(i / 8) % mask.len()] >> (i % 8) & 1 == 1).collect()
                 };
                 let kind = ["anywhere", "rect", "points", "bogus"][kind as usize % 4];
-                let (Ok(goals), Ok(starts)) = (session::points(heatplan::map::Grid::PAPER, "goals", &goals), session::starts_from(heatplan::map::Grid::PAPER, kind, &starts)) else { continue };
+                let (Ok(goals), Ok(starts)) = (session::points(heatplan::method::map::Grid::PAPER, "goals", &goals), session::starts_from(heatplan::method::map::Grid::PAPER, kind, &starts)) else { continue };
                 let _ = s.set_map(bits, goals, starts);
             }
             Op::LoadScenario(bytes) => {
@@ -57,7 +57,7 @@ fuzz_target!(|ops: Vec<Op>| {
                 let _ = s.scenario_json("fuzz", 100, 1, false);
             }
             Op::Parse { level, seed, xy } => {
-                let _ = (session::level_index(level), session::parse_seed(&seed), session::points(heatplan::map::Grid::PAPER, "p", &xy));
+                let _ = (session::level_index(level), session::parse_seed(&seed), session::points(heatplan::method::map::Grid::PAPER, "p", &xy));
                 let _ = s.score(level % 12).map(|v| v.len());
             }
         }

@@ -5,7 +5,7 @@
 //! or a large allocation (libFuzzer's `-rss_limit_mb`) is a bug.
 #![no_main]
 
-use heatplan::model::{device, weights, PRETRAINED_BPK};
+use heatplan::learned::model::{device, weights, PRETRAINED_BPK};
 use libfuzzer_sys::arbitrary::{self, Arbitrary};
 use libfuzzer_sys::fuzz_target;
 

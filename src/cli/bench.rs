@@ -4,12 +4,12 @@
 
 use std::time::Instant;
 
-use heatplan::eval::episode;
-use heatplan::eval::Suite;
-use heatplan::fields;
-use heatplan::heat::{self, Simd, SolverOptions};
+use heatplan::evaluation::eval::episode;
+use heatplan::evaluation::eval::Suite;
+use heatplan::learned::fields;
+use heatplan::method::heat::{self, Simd, SolverOptions};
+use heatplan::method::sampler::Sampler;
 use heatplan::params::SamplerParams;
-use heatplan::sampler::Sampler;
 use serde::Serialize;
 
 #[derive(clap::Args)]
@@ -140,12 +140,12 @@ struct LearnedBench {
 /// Time the learned fields of one map (one forward pass, all ten levels) of the shipped network
 /// and of each file of `weights`, interleaved, in a one-thread rayon pool and in the global
 /// pool. An unreadable weight file is an error; no shipped weights, an empty table.
-fn bench_learned(runs: usize, scene: &heatplan::map::Scene, weights: &[std::path::PathBuf]) -> Result<Vec<LearnedBench>, String> {
-    use heatplan::model::LearnedField;
+fn bench_learned(runs: usize, scene: &heatplan::method::map::Scene, weights: &[std::path::PathBuf]) -> Result<Vec<LearnedBench>, String> {
+    use heatplan::learned::model::LearnedField;
     let Ok(shipped) = LearnedField::pretrained() else { return Ok(Vec::new()) };
     let mut nets = vec![("shipped".to_string(), shipped)];
     for w in weights {
-        nets.push((w.display().to_string(), super::network_file(w, heatplan::model::Target::Heat)?));
+        nets.push((w.display().to_string(), super::network_file(w, heatplan::learned::model::Target::Heat)?));
     }
     let imgs: Vec<_> = nets.iter().map(|(_, m)| m.input_image(scene, 1)).collect();
     let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().map_err(|e| e.to_string())?;
@@ -176,7 +176,7 @@ fn bench_learned(runs: usize, scene: &heatplan::map::Scene, weights: &[std::path
 
 /// Median time of one RRT* plan between free points of the maps whose straight segment
 /// crosses an obstacle (so that the tree grows).
-fn bench_rrt(runs: usize, scenes: &[heatplan::map::Scene]) -> Result<f64, String> {
+fn bench_rrt(runs: usize, scenes: &[heatplan::method::map::Scene]) -> Result<f64, String> {
     use rand::{Rng, SeedableRng};
     let mut rng = rand::rngs::StdRng::seed_from_u64(5);
     let mut pairs = Vec::new();
@@ -194,11 +194,11 @@ fn bench_rrt(runs: usize, scenes: &[heatplan::map::Scene]) -> Result<f64, String
     if pairs.is_empty() {
         return Err("bench: no blocked pair of points found for RRT*".into());
     }
-    let params = heatplan::baselines::rrt::RrtParams::default();
+    let params = heatplan::evaluation::baselines::rrt::RrtParams::default();
     let mut k = 0;
     Ok(median_ms(runs, || {
         let (scene, a, b) = pairs[k % pairs.len()];
-        let _ = std::hint::black_box(heatplan::baselines::rrt::plan(&scene.map, a, b, &params, &mut rng));
+        let _ = std::hint::black_box(heatplan::evaluation::baselines::rrt::plan(&scene.map, a, b, &params, &mut rng));
         k += 1;
     }))
 }

@@ -1,10 +1,10 @@
 //! Plan pictures like the paper's Fig. 3: the map, every particle's path coloured by its
 //! outcome, the starts, the final positions and the success radius around each goal.
 
-use heatplan::map::Grid;
-use heatplan::map::Scene;
-use heatplan::metrics::{classify, Outcome};
-use heatplan::sampler::Sampler;
+use heatplan::method::map::Grid;
+use heatplan::method::map::Scene;
+use heatplan::method::metrics::{classify, Outcome};
+use heatplan::method::sampler::Sampler;
 use plotters::prelude::*;
 
 /// Pixels per map cell in the picture of a 64 x 64 map; larger maps get fewer, so that the
@@ -45,7 +45,7 @@ pub fn trace_picture(
     // The network's image of a paper-size map (its clutter faded so the paths stand out), a
     // plain background for other sizes; obstacles black.
     let input = (grid == Grid::PAPER)
-        .then(|| image::imageops::resize(&heatplan::render::render(scene, seed), w, h, image::imageops::FilterType::Nearest));
+        .then(|| image::imageops::resize(&heatplan::learned::render::render(scene, seed), w, h, image::imageops::FilterType::Nearest));
     let mut buf: Vec<u8> = (0..w * h)
         .flat_map(|i| {
             let (x, y) = ((i % w) / scale, (i / w) / scale);

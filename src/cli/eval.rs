@@ -1,13 +1,13 @@
 //! `heatplan eval`: evaluate scenario files, or run the paper's protocol on random maps.
 
-use heatplan::eval::{episode, run_scene, summarise, Suite, Summary};
-use heatplan::fields::FieldKind;
-use heatplan::metrics::RunMetrics;
+use heatplan::evaluation::eval::{episode, run_scene, summarise, Suite, Summary};
+use heatplan::learned::fields::FieldKind;
+use heatplan::method::metrics::RunMetrics;
 use serde::Serialize;
 
 use std::path::{Path, PathBuf};
 
-use heatplan::map::Grid;
+use heatplan::method::map::Grid;
 use heatplan::params::MAX_EPISODES;
 
 use super::{check_count, check_output, check_run_size, load_scenario_with, progress, refuse_unused, whole, NetworkArgs, SamplerArgs};
@@ -62,7 +62,7 @@ pub struct EvalArgs {
     pub table: bool,
     /// With --table: the methods (comma-separated; default all).
     #[arg(long, value_delimiter = ',')]
-    pub methods: Vec<heatplan::table::Method>,
+    pub methods: Vec<heatplan::evaluation::table::Method>,
     /// With --table: the report directory (default docs).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -191,8 +191,8 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
             for e in 0..episodes {
                 let ep = episode(suite, seed, e);
                 if let Some(dir) = &a.export_episodes {
-                    let sc = heatplan::scenario::Scenario::from_scene(&ep.name, &ep.scene, samples, ep.seed);
-                    heatplan::files::write_atomic(&export_path(dir, &ep.name), sc.to_json().as_bytes())?;
+                    let sc = heatplan::io::scenario::Scenario::from_scene(&ep.name, &ep.scene, samples, ep.seed);
+                    heatplan::io::files::write_atomic(&export_path(dir, &ep.name), sc.to_json().as_bytes())?;
                 }
                 let field = source.fields(&ep.scene, ep.seed);
                 let m = run_scene(&ep.scene, &field, samples, params, ep.seed).map_err(|e| format!("{}: {e}", ep.name))?;
@@ -280,7 +280,7 @@ fn check_exports(dir: &Path, suites: &[Suite], episodes: usize) -> Result<(), St
     std::fs::create_dir_all(dir).map_err(|e| format!("--export-episodes {}: {e}", dir.display()))?;
     for suite in suites {
         for e in 0..episodes {
-            // The name of `heatplan::eval::episode(suite, seed, e)`.
+            // The name of `heatplan::evaluation::eval::episode(suite, seed, e)`.
             check_output("--export-episodes", &export_path(dir, &format!("{}-{e:03}", suite.name())), &[])?;
         }
     }
@@ -289,7 +289,7 @@ fn check_exports(dir: &Path, suites: &[Suite], episodes: usize) -> Result<(), St
 
 /// --settings (default the paper's three).
 fn settings(a: &EvalArgs) -> Vec<Suite> {
-    a.settings.clone().unwrap_or_else(|| heatplan::generate::Setting::ALL.map(Suite::Paper).to_vec())
+    a.settings.clone().unwrap_or_else(|| heatplan::learned::generate::Setting::ALL.map(Suite::Paper).to_vec())
 }
 
 fn run_table(a: &EvalArgs) -> Result<(), String> {
@@ -316,7 +316,7 @@ fn run_table(a: &EvalArgs) -> Result<(), String> {
             }
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let methods = if a.methods.is_empty() { heatplan::table::Method::ALL.to_vec() } else { a.methods.clone() };
+    let methods = if a.methods.is_empty() { heatplan::evaluation::table::Method::ALL.to_vec() } else { a.methods.clone() };
     let command = std::iter::once("heatplan".to_string()).chain(std::env::args().skip(1)).collect::<Vec<_>>().join(" ");
     super::table::run(&super::table::TableArgs {
         episodes,

@@ -1,13 +1,13 @@
 //! `heatplan import`: a real map file (ROS map_server YAML + image, Moving AI `.map`, PNG, JPEG,
-//! PGM) to a version-2 scenario file, through the library's [`heatplan::import::import_path`],
+//! PGM) to a version-2 scenario file, through the library's [`heatplan::io::import::import_path`],
 //! the same path as the page's dropped files. Prints what it did (text from the files with its
 //! control characters escaped); writes nothing on error, and never over one of its inputs.
 
 use std::path::Path;
 
-use heatplan::files;
-use heatplan::import::{self, Format, Pool, ScenarioOptions, Target, Unknown};
-use heatplan::scenario::escape_controls;
+use heatplan::io::files;
+use heatplan::io::import::{self, Format, Pool, ScenarioOptions, Target, Unknown};
+use heatplan::io::scenario::escape_controls;
 
 #[derive(clap::Args)]
 pub struct ImportArgs {
@@ -50,7 +50,7 @@ pub struct ImportArgs {
     #[arg(long = "goal", value_name = "X,Y", value_parser = parse_point, allow_negative_numbers = true)]
     pub goals: Vec<[f32; 2]>,
     /// Particles of the scenario (default 100).
-    #[arg(long, value_name = "N", default_value_t = heatplan::scenario::DEFAULT_PARTICLES)]
+    #[arg(long, value_name = "N", default_value_t = heatplan::io::scenario::DEFAULT_PARTICLES)]
     pub particles: usize,
     /// The scenario's seed; it also picks the automatic goal and the starts (default 0).
     #[arg(long, value_name = "S", default_value_t = 0)]

@@ -12,11 +12,11 @@ pub mod train;
 
 use std::path::{Path, PathBuf};
 
-use heatplan::fields::{analytic_field, FieldKind};
-use heatplan::map::{Grid, Scene};
+use heatplan::io::scenario::{self, Scenario, MAX_SCENARIO_BYTES};
+use heatplan::learned::fields::{analytic_field, FieldKind};
+use heatplan::method::map::{Grid, Scene};
+use heatplan::method::score::ScoreGrid;
 use heatplan::params::{OnCollision, SamplerParams, Scale, MAX_ITERS_PER_LEVEL, MAX_PARTICLES, MAX_PARTICLE_ITERS};
-use heatplan::scenario::{self, Scenario, MAX_SCENARIO_BYTES};
-use heatplan::score::ScoreGrid;
 
 /// Sampler flags; every default is the paper's (`docs/method.md` §7).
 #[derive(clap::Args, Clone, Debug)]
@@ -111,7 +111,7 @@ impl SamplerArgs {
             wall_push: self.wall_push.or(base.wall_push),
             ..base
         };
-        heatplan::sampler::check_params(&params).map_err(|e| {
+        heatplan::method::sampler::check_params(&params).map_err(|e| {
             let flag = match e.param {
                 "iters_per_level" => "--iters-per-level",
                 "drift_clip_px" => "--drift-clip",
@@ -187,10 +187,10 @@ pub fn escape_controls(s: &str) -> String {
     s.chars().map(|c| if c.is_control() { c.escape_unicode().to_string() } else { c.to_string() }).collect()
 }
 
-/// An output path of this run, checked before the run ([`heatplan::files::check_output`]: not
+/// An output path of this run, checked before the run ([`heatplan::io::files::check_output`]: not
 /// a link, a device, a directory or one of `inputs`); an error names the flag.
 pub fn check_output(flag: &str, path: &Path, inputs: &[&Path]) -> Result<(), String> {
-    heatplan::files::check_output(path, inputs).map_err(|e| format!("{flag}: {}", escape_controls(&e)))
+    heatplan::io::files::check_output(path, inputs).map_err(|e| format!("{flag}: {}", escape_controls(&e)))
 }
 
 /// The picture format of an output path (by its extension), checked before the run.
@@ -208,11 +208,11 @@ pub fn check_picture(flag: &str, path: &Path, inputs: &[&Path]) -> Result<image:
     Ok(format)
 }
 
-/// Write a picture whole or not at all ([`heatplan::files::write_atomic`]).
+/// Write a picture whole or not at all ([`heatplan::io::files::write_atomic`]).
 pub fn write_picture(path: &Path, img: &image::RgbImage, format: image::ImageFormat) -> Result<(), String> {
     let mut bytes = std::io::Cursor::new(Vec::new());
     img.write_to(&mut bytes, format).map_err(|e| format!("{}: cannot encode the picture: {e}", path.display()))?;
-    heatplan::files::write_atomic(path, bytes.get_ref())
+    heatplan::io::files::write_atomic(path, bytes.get_ref())
 }
 
 /// Refuse flags that the chosen mode does not read: `given` lists (flag, was it given).
@@ -270,10 +270,10 @@ pub fn check_radius(r: usize) -> Result<usize, String> {
 /// The network of a `--weights` file, trained on `target`: the file is read up to
 /// [`heatplan::params::MAX_WEIGHTS_BYTES`] and checked against the network (its shapes, its
 /// metadata and the field it was trained on) before use; an error names the file.
-pub fn network_file(path: &Path, target: heatplan::model::Target) -> Result<heatplan::model::LearnedField, String> {
+pub fn network_file(path: &Path, target: heatplan::learned::model::Target) -> Result<heatplan::learned::model::LearnedField, String> {
     let shown = format!("--weights {}", escape_controls(&path.display().to_string()));
-    let bytes = heatplan::model::weights::read_file(path).map_err(|e| format!("{shown}: {e}"))?;
-    heatplan::model::LearnedField::from_bytes_for(&bytes, target).map_err(|e| format!("{shown}: {e}"))
+    let bytes = heatplan::learned::model::weights::read_file(path).map_err(|e| format!("{shown}: {e}"))?;
+    heatplan::learned::model::LearnedField::from_bytes_for(&bytes, target).map_err(|e| format!("{shown}: {e}"))
 }
 
 /// Which network a learned field runs (`plan` and `eval`).
@@ -303,7 +303,7 @@ impl NetworkArgs {
 /// Computes the score fields of scenes for one field kind (the learned model is loaded once).
 pub struct FieldSource {
     kind: FieldKind,
-    learned: Option<heatplan::model::LearnedField>,
+    learned: Option<heatplan::learned::model::LearnedField>,
     /// The resampling note was printed.
     told: std::cell::Cell<bool>,
 }
@@ -315,7 +315,9 @@ impl FieldSource {
         let learned = match (kind.network(), weights) {
             (None, Some(_)) => return Err(format!("--weights: the {} field has no weights (use a learned field)", kind.name())),
             (None, None) => None,
-            (Some(t), None) => Some(heatplan::model::LearnedField::pretrained_for(t).map_err(|e| format!("{} field: {e}", kind.name()))?),
+            (Some(t), None) => {
+                Some(heatplan::learned::model::LearnedField::pretrained_for(t).map_err(|e| format!("{} field: {e}", kind.name()))?)
+            }
             (Some(t), Some(path)) => Some(network_file(path, t)?),
         };
         Ok(FieldSource { kind, learned, told: std::cell::Cell::new(false) })
@@ -351,7 +353,7 @@ impl FieldSource {
     pub fn fields(&self, scene: &Scene, seed: u64) -> ScoreGrid {
         match &self.learned {
             Some(model) => {
-                let out = heatplan::fields::learned(model, scene, seed);
+                let out = heatplan::learned::fields::learned(model, scene, seed);
                 if let Some(r) = out.resampling {
                     if !self.told.replace(true) {
                         eprintln!("{}", resampling_note(self.kind, scene, &r));
@@ -388,7 +390,7 @@ impl NetworkReport {
 }
 
 /// What the learned field did with a map of another size.
-pub fn resampling_note(kind: FieldKind, scene: &Scene, r: &heatplan::fields::Resampling) -> String {
+pub fn resampling_note(kind: FieldKind, scene: &Scene, r: &heatplan::learned::fields::Resampling) -> String {
     format!(
         "note: the {} field was trained on 64 x 64 maps: this {} map was pooled to 64 cells on its longer side ({:.2} cells per network pixel); {:.1}% of its free cells lie under obstacle pixels there and are invisible to the network (the exact field uses the map as it is)",
         kind.name(),

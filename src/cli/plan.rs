@@ -1,8 +1,8 @@
 //! `heatplan plan`: plan one scenario, draw it and print its metrics.
 
-use heatplan::fields::FieldKind;
-use heatplan::metrics::evaluate;
-use heatplan::sampler::Sampler;
+use heatplan::learned::fields::FieldKind;
+use heatplan::method::metrics::evaluate;
+use heatplan::method::sampler::Sampler;
 
 use std::path::{Path, PathBuf};
 
@@ -55,7 +55,7 @@ pub fn run(a: &PlanArgs) -> Result<(), String> {
     let seed = a.seed.unwrap_or(sc.seed());
     let source = a.network.source(a.field)?;
     let computed = source.fields(&scene, sc.seed());
-    let field = heatplan::eval::planning_field(&computed, &scene, &params);
+    let field = heatplan::evaluation::eval::planning_field(&computed, &scene, &params);
     let mut sampler = Sampler::new(&scene, n, params, seed).map_err(|e| format!("{}: {e}", a.scenario))?.record_paths();
     sampler.run(field.as_ref(), &scene.map);
     let m = evaluate(&scene, &sampler);

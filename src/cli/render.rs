@@ -20,7 +20,7 @@ pub struct RenderArgs {
     /// (under-walls, the input of a network trained with `train --goal-layer under-walls`).
     /// Default: the shipped network's layer, so that the image is what it sees.
     #[arg(long)]
-    pub goal_layer: Option<heatplan::render::GoalLayer>,
+    pub goal_layer: Option<heatplan::learned::render::GoalLayer>,
 }
 
 pub fn run(a: &RenderArgs) -> Result<(), String> {
@@ -32,17 +32,17 @@ pub fn run(a: &RenderArgs) -> Result<(), String> {
     let layer = match a.goal_layer {
         Some(layer) => layer,
         None => {
-            heatplan::model::weights::config_of(heatplan::model::PRETRAINED_BPK)
+            heatplan::learned::model::weights::config_of(heatplan::learned::model::PRETRAINED_BPK)
                 .map_err(|e| format!("the shipped weights: {e}"))?
                 .goal_layer
         }
     };
-    let img = if scene.map.grid() == heatplan::map::Grid::PAPER {
-        heatplan::render::render_with(&scene, sc.seed(), layer)
+    let img = if scene.map.grid() == heatplan::method::map::Grid::PAPER {
+        heatplan::learned::render::render_with(&scene, sc.seed(), layer)
     } else {
-        let (small, r) = heatplan::fields::paper_size_scene(&scene);
-        eprintln!("{}", super::resampling_note(heatplan::fields::FieldKind::Learned, &scene, &r));
-        heatplan::render::render_with(&small, sc.seed(), layer)
+        let (small, r) = heatplan::learned::fields::paper_size_scene(&scene);
+        eprintln!("{}", super::resampling_note(heatplan::learned::fields::FieldKind::Learned, &scene, &r));
+        heatplan::learned::render::render_with(&small, sc.seed(), layer)
     };
     let img = image::imageops::resize(&img, 64 * a.scale, 64 * a.scale, image::imageops::FilterType::Nearest);
     write_picture(&a.output, &img, format)?;

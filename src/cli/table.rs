@@ -10,11 +10,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use heatplan::eval::Suite;
-use heatplan::generate::Setting;
-use heatplan::model::{LearnedField, Target};
+use heatplan::evaluation::eval::Suite;
+use heatplan::evaluation::table::{paper_kl_signed, run_table, Cell, Method, Nets, Protocol, Record, TableSpec};
+use heatplan::learned::generate::Setting;
+use heatplan::learned::model::{LearnedField, Target};
 use heatplan::params::OnCollision;
-use heatplan::table::{paper_kl_signed, run_table, Cell, Method, Nets, Protocol, Record, TableSpec};
 
 use super::charts::{fig4, ChartRow};
 use super::{check_output, escape_controls, progress, write_picture};
@@ -45,7 +45,7 @@ pub fn load_nets(dir: Option<&Path>) -> Result<Nets, String> {
             Some(d) => {
                 let p = d.join(format!("{}.bpk", t.name()));
                 let shown = escape_controls(&p.display().to_string());
-                let bytes = heatplan::model::weights::read_file(&p).map_err(|e| format!("--weights-dir: {shown}: {e}"))?;
+                let bytes = heatplan::learned::model::weights::read_file(&p).map_err(|e| format!("--weights-dir: {shown}: {e}"))?;
                 LearnedField::from_bytes_for(&bytes, t).map_err(|e| format!("--weights-dir: {shown}: {e}"))
             }
             None => LearnedField::pretrained_for(t).map_err(|e| format!("{} weights: {e}", t.name())),
@@ -117,7 +117,7 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
     }
     let kept = std::fs::read_to_string(&outputs.results).ok().and_then(|old| old.find(READING_MARKER).map(|i| old[i..].to_string()));
     let md = markdown(a, &protocol, &cells, &pictures, secs, kept.as_deref());
-    heatplan::files::write_atomic(&outputs.results, md.as_bytes())?;
+    heatplan::io::files::write_atomic(&outputs.results, md.as_bytes())?;
     eprintln!(
         "wrote {}, {}/fig4.{{png,svg}} and {} pictures in {}",
         outputs.results.display(),
@@ -153,7 +153,7 @@ impl Outputs {
     }
 
     /// Creates the directories and checks every file the run may write
-    /// ([`heatplan::files::check_output`]), none of them one of the weight files it reads.
+    /// ([`heatplan::io::files::check_output`]), none of them one of the weight files it reads.
     fn check(&self, a: &TableArgs) -> Result<(), String> {
         std::fs::create_dir_all(&self.pictures).map_err(|e| format!("--out: {}: {e}", self.pictures.display()))?;
         let weights: Vec<PathBuf> = match &a.weights_dir {
@@ -169,7 +169,7 @@ impl Outputs {
     }
 
     /// Fig. 4 as `img/fig4.png` and `img/fig4.svg`: drawn into a temporary directory beside
-    /// them, then each written whole ([`heatplan::files::write_atomic`]).
+    /// them, then each written whole ([`heatplan::io::files::write_atomic`]).
     fn fig4(&self, rows: &[ChartRow]) -> Result<(), String> {
         let tmp = tempfile::Builder::new()
             .prefix(".heatplan-fig4-")
@@ -179,7 +179,7 @@ impl Outputs {
         fig4(rows, &png, &svg)?;
         for (from, to) in [(png, self.img.join("fig4.png")), (svg, self.img.join("fig4.svg"))] {
             let bytes = std::fs::read(&from).map_err(|e| format!("{}: {e}", from.display()))?;
-            heatplan::files::write_atomic(&to, &bytes)?;
+            heatplan::io::files::write_atomic(&to, &bytes)?;
         }
         Ok(())
     }
@@ -296,7 +296,7 @@ fn markdown(a: &TableArgs, p: &Protocol, cells: &[Cell], pictures: &[(Setting, M
         }
     }
     let _ = writeln!(md, "\n## What else happened to the particles\n");
-    let _ = writeln!(md, "Collisions: particles that tried at least once to enter an obstacle. No plan: particles RRT* found no path for (they stay at their start). Stranded: particles whose start has no reachable goal (not scored). Both goals (multi): the share of the multi-goal episodes in which each goal got at least {:.0}% of the successful particles. Time: field (network or solver) plus planning, per episode of {} particles.\n", 100.0 * heatplan::table::MODE_FLOOR, a.samples);
+    let _ = writeln!(md, "Collisions: particles that tried at least once to enter an obstacle. No plan: particles RRT* found no path for (they stay at their start). Stranded: particles whose start has no reachable goal (not scored). Both goals (multi): the share of the multi-goal episodes in which each goal got at least {:.0}% of the successful particles. Time: field (network or solver) plus planning, per episode of {} particles.\n", 100.0 * heatplan::evaluation::table::MODE_FLOOR, a.samples);
     let mut head = "| method | reads at inference |".to_string();
     let mut rule = "|---|---|".to_string();
     for s in suites {

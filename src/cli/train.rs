@@ -11,9 +11,9 @@
 
 use std::path::PathBuf;
 
-use heatplan::model::unet::UNetConfig;
-use heatplan::model::weights::Precision;
-use heatplan::train::{self, RunOptions, TrainConfig};
+use heatplan::learned::model::unet::UNetConfig;
+use heatplan::learned::model::weights::Precision;
+use heatplan::learned::train::{self, RunOptions, TrainConfig};
 
 /// Arguments of `heatplan train`.
 #[derive(clap::Args, Debug, Clone)]
@@ -67,7 +67,7 @@ pub struct TrainArgs {
     /// kernel: the Gaussian-diffusion baseline) or bc (the expert's displacement: behaviour
     /// cloning). The same architecture in all three cases.
     #[arg(long, default_value = "heat")]
-    pub target: heatplan::train::Target,
+    pub target: heatplan::learned::train::Target,
     /// Share of maps from the map families (mazes, rooms, serpentines, spirals, corridors,
     /// strokes, clutter, sealed rooms); the rest split by --rich-share.
     #[arg(long, default_value_t = 0.0)]
@@ -78,7 +78,7 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 0.0)]
     pub shift_share: f64,
     /// The largest shift of --shift-share, px (1..=16).
-    #[arg(long, default_value_t = heatplan::train::SHIFT_MAX)]
+    #[arg(long, default_value_t = heatplan::learned::train::SHIFT_MAX)]
     pub shift_max: i32,
     /// Mirror-equivariant weights: 4 x 4 down-sampling, weights projected after every step, so
     /// that the fields of a left-right mirrored image are the mirrored fields exactly
@@ -113,7 +113,7 @@ pub struct TrainArgs {
     /// door beside a goal stays visible). The weight file records it. Default: the --init
     /// network's layer (a fine-tune keeps the images it was trained on), else on-top.
     #[arg(long)]
-    pub goal_layer: Option<heatplan::render::GoalLayer>,
+    pub goal_layer: Option<heatplan::learned::render::GoalLayer>,
     /// U-net base width: a multiple of 8 (the GroupNorm groups) up to 64; with
     /// --mirror-equivariant a multiple of 16.
     #[arg(long, default_value_t = 16)]
@@ -165,7 +165,12 @@ pub fn run(args: &TrainArgs) -> Result<(), String> {
     config.check()?;
     // The backend in the log: a build with another backend trains at another speed (ndarray:
     // about 20x slower than Flex on this machine), and a run's log should say which it was.
-    eprintln!("training on the {} backend ({} steps, batch {})", heatplan::model::backend::BACKEND_NAME, config.steps, config.batch);
+    eprintln!(
+        "training on the {} backend ({} steps, batch {})",
+        heatplan::learned::model::backend::BACKEND_NAME,
+        config.steps,
+        config.batch
+    );
     let report = train::train(&config, &opts)?;
     print_report(&report, &config, args, &dir);
     if report.interrupted {
@@ -212,7 +217,7 @@ fn check_flags(args: &TrainArgs) -> Result<(), String> {
     if let Some(c) = args.far_field_cap.filter(|c| !(c.is_finite() && *c > 0.0)) {
         return Err(format!("--far-field-cap {c}: expected a positive number"));
     }
-    if args.far_field_cap.is_some() && args.target != heatplan::train::Target::Heat {
+    if args.far_field_cap.is_some() && args.target != heatplan::learned::train::Target::Heat {
         return Err("--far-field-cap: only the heat target has a far field".into());
     }
     for (flag, v) in [("--rich-share", args.rich_share), ("--family-share", args.family_share), ("--shift-share", args.shift_share)] {
@@ -248,14 +253,14 @@ fn level_weights(args: &TrainArgs) -> Result<Option<[f32; heatplan::params::LEVE
 }
 
 /// The goal markers' layer: `--goal-layer`, else the `--init` network's, else on top.
-fn goal_layer(args: &TrainArgs) -> Result<heatplan::render::GoalLayer, String> {
+fn goal_layer(args: &TrainArgs) -> Result<heatplan::learned::render::GoalLayer, String> {
     match (args.goal_layer, &args.init) {
         (Some(layer), _) => Ok(layer),
         (None, Some(init)) => {
             let at = |e: String| format!("--init {}: {e}", init.display());
-            Ok(heatplan::model::weights::config_of(&std::fs::read(init).map_err(|e| at(e.to_string()))?).map_err(at)?.goal_layer)
+            Ok(heatplan::learned::model::weights::config_of(&std::fs::read(init).map_err(|e| at(e.to_string()))?).map_err(at)?.goal_layer)
         }
-        (None, None) => Ok(heatplan::render::GoalLayer::OnTop),
+        (None, None) => Ok(heatplan::learned::render::GoalLayer::OnTop),
     }
 }
 

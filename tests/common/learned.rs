@@ -1,12 +1,12 @@
 //! Helpers shared by the tests of the learned field (`tests/model.rs`, `tests/training.rs`).
 #![allow(dead_code)]
 
-use heatplan::generate::{self, Setting};
-use heatplan::model::device;
-use heatplan::render::{self, input_planes};
+use heatplan::learned::generate::{self, Setting};
+use heatplan::learned::model::device;
+use heatplan::learned::render::{self, input_planes};
 
 /// A few fixed held-out maps of each kind.
-pub fn fixed_scenes() -> Vec<(heatplan::map::Scene, u64)> {
+pub fn fixed_scenes() -> Vec<(heatplan::method::map::Scene, u64)> {
     let mut v = Vec::new();
     for s in 0..2u64 {
         v.push((generate::episode(900_000 + s, Setting::Uni), s));
