@@ -1,6 +1,6 @@
 //! Criterion benchmark of the heat solver: all ten levels plus score fields, the fast Chebyshev
 //! solver against the plain explicit loop on one 64 x 64 map, then the fast solver on the
-//! benchmark maps of 64 to 512 cells a side (`heat::bench_scene`, rich maps tiled up), with one
+//! benchmark maps of 64 to 512 cells a side (`heatplan::evaluation::bench_maps::bench_scene`, rich maps tiled up), with one
 //! worker and with the machine's parallelism.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
@@ -22,7 +22,7 @@ fn sizes(c: &mut Criterion) {
     let mut g = c.benchmark_group("exact field by map side");
     g.sample_size(10);
     for side in [64usize, 128, 256, 512] {
-        let scene = heat::bench_scene(side);
+        let scene = heatplan::evaluation::bench_maps::bench_scene(side);
         g.bench_with_input(BenchmarkId::new("one worker", side), &scene, |b, s| {
             b.iter(|| heatplan::learned::fields::exact_field(std::hint::black_box(s)))
         });

@@ -285,9 +285,9 @@ fn check_physics(scene: &Scene) {
 #[test]
 fn heat_physics_on_a_non_square_and_a_128_map() {
     for seed in [1u64, 7, 40] {
-        check_physics(&heat::tiled_scene(96, 48, seed));
+        check_physics(&heatplan::evaluation::bench_maps::tiled_scene(96, 48, seed));
     }
-    check_physics(&heat::tiled_scene(128, 128, 3));
+    check_physics(&heatplan::evaluation::bench_maps::tiled_scene(128, 128, 3));
 }
 
 /// A map of the grid with a closed ring of obstacle cells from (x0, y0) to (x1, y1).
@@ -347,7 +347,7 @@ fn fast_solver_matches_the_plain_loop_on_a_non_square_map() {
     // Measured: 2.1e-5 and 2.5e-5 of the peak (f32 rounding of the recurrence, largest at the
     // widest level); the paper's maps give 1e-5 to 3e-5.
     for seed in [2u64, 11] {
-        let scene = heat::tiled_scene(96, 48, seed);
+        let scene = heatplan::evaluation::bench_maps::tiled_scene(96, 48, seed);
         for (i, e) in level_errors(&scene).into_iter().enumerate() {
             assert!(e < 1e-4, "seed {seed} level {i}: error {e} of the peak");
         }
@@ -358,9 +358,12 @@ fn fast_solver_matches_the_plain_loop_on_a_non_square_map() {
 fn solver_options_that_only_skip_work_change_nothing() {
     // Spans, the band of reached rows, the wavefront and the workers decide where and in which
     // order cells are swept, never how: the levels are equal bit for bit.
-    for scene in
-        [heat::tiled_scene(96, 48, 5), heat::tiled_scene(128, 128, 9), heat::tiled_scene(256, 192, 4), heat::tiled_scene(141, 259, 6)]
-    {
+    for scene in [
+        heatplan::evaluation::bench_maps::tiled_scene(96, 48, 5),
+        heatplan::evaluation::bench_maps::tiled_scene(128, 128, 9),
+        heatplan::evaluation::bench_maps::tiled_scene(256, 192, 4),
+        heatplan::evaluation::bench_maps::tiled_scene(141, 259, 6),
+    ] {
         let u0 = heat::source(&scene.map, &scene.goals);
         let base = heat::levels_with(&scene.map, &u0, &SolverOptions { threads: 1, ..SolverOptions::default() });
         let mut variants = vec![
@@ -385,7 +388,7 @@ fn solver_options_that_only_skip_work_change_nothing() {
 fn fast_score_matches_the_library_score() {
     // score::score_fields takes its own vectorised logarithm; it must agree with
     // score::score_from_heat (f32::ln) to rounding.
-    for scene in [generate::rich_episode(4), heat::tiled_scene(96, 48, 3)] {
+    for scene in [generate::rich_episode(4), heatplan::evaluation::bench_maps::tiled_scene(96, 48, 3)] {
         let h = heat::solve(&scene.map, &scene.goals);
         let f = score::score_fields(&scene.map, &h);
         for i in 0..LEVELS {
@@ -438,7 +441,7 @@ fn workers_give_the_one_worker_levels_on_non_square_maps() {
     ];
     let mut split = 0;
     for (i, &(w, h)) in sizes.iter().enumerate() {
-        let scene = heat::tiled_scene(w, h, 20 + i as u64);
+        let scene = heatplan::evaluation::bench_maps::tiled_scene(w, h, 20 + i as u64);
         let grid = scene.map.grid();
         let base = levels_within(&scene, SolverOptions::default(), 60).expect("one worker finishes");
         for threads in [2usize, 3, 4] {
@@ -516,8 +519,10 @@ fn coarse_errors(scene: &Scene) -> Vec<(usize, f64, f32, f32)> {
 #[test]
 fn the_coarse_grid_keeps_the_wide_levels_heat_and_score() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/maps");
-    let mut scenes =
-        vec![("bench 256".to_string(), heat::bench_scene(256)), ("tiled 256 x 192".to_string(), heat::tiled_scene(256, 192, 4))];
+    let mut scenes = vec![
+        ("bench 256".to_string(), heatplan::evaluation::bench_maps::bench_scene(256)),
+        ("tiled 256 x 192".to_string(), heatplan::evaluation::bench_maps::tiled_scene(256, 192, 4)),
+    ];
     for file in ["16room_000.map", "AR0204SR.map", "den101d.map", "ros-small-warehouse/map.yaml"] {
         let opts = heatplan::io::import::ScenarioOptions { size: Some(heatplan::io::import::Target::Longest(256)), ..Default::default() };
         let (scenario, _) = heatplan::io::import::import_path(&dir.join(file), &opts).expect("a sample map");

@@ -509,7 +509,7 @@ fn failing_writer(n: usize, count: std::sync::Arc<std::sync::atomic::AtomicUsize
         if count.fetch_add(1, std::sync::atomic::Ordering::SeqCst) >= n {
             return Err(format!("{}: killed before this write", path.display()));
         }
-        heatplan::io::files::write_atomic(path, bytes)
+        heatplan::files::write_atomic(path, bytes)
     }))
 }
 

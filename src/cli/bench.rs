@@ -1,9 +1,10 @@
 //! `heatplan bench`: in-process timings of each stage (medians over repeated runs), with the
 //! plain scalar explicit loop measured in the same run for the solver ratio, and the exact field
-//! on maps of 64 to 512 cells a side ([`heat::bench_scene`]).
+//! on maps of 64 to 512 cells a side ([`bench_maps::bench_scene`]).
 
 use std::time::Instant;
 
+use heatplan::evaluation::bench_maps;
 use heatplan::evaluation::eval::episode;
 use heatplan::evaluation::eval::Suite;
 use heatplan::learned::fields;
@@ -210,7 +211,7 @@ fn runs_at(runs: usize, side: usize, min: usize) -> usize {
 
 /// The exact field on a `side` x `side` map: default solver, one worker, the plain loop.
 fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
-    let scene = heat::bench_scene(side);
+    let scene = bench_maps::bench_scene(side);
     let runs = runs_at(a.runs, side, 5);
     let default = SolverOptions::default();
     let one = SolverOptions { threads: 1, ..default };
@@ -254,7 +255,7 @@ fn bench_size(a: &BenchArgs, side: usize) -> SizeBench {
 
 /// The exact field with each idea switched off, interleaved with the default, at one size.
 fn bench_ablation(a: &BenchArgs, side: usize) -> Vec<AblationRow> {
-    let scene = heat::bench_scene(side);
+    let scene = bench_maps::bench_scene(side);
     let d = SolverOptions::default();
     let variants: [(&'static str, SolverOptions); 10] = [
         ("default", d),

@@ -192,7 +192,7 @@ pub fn run(a: &EvalArgs) -> Result<(), String> {
                 let ep = episode(suite, seed, e);
                 if let Some(dir) = &a.export_episodes {
                     let sc = heatplan::io::scenario::Scenario::from_scene(&ep.name, &ep.scene, samples, ep.seed);
-                    heatplan::io::files::write_atomic(&export_path(dir, &ep.name), sc.to_json().as_bytes())?;
+                    heatplan::files::write_atomic(&export_path(dir, &ep.name), sc.to_json().as_bytes())?;
                 }
                 let field = source.fields(&ep.scene, ep.seed);
                 let m = run_scene(&ep.scene, &field, samples, params, ep.seed).map_err(|e| format!("{}: {e}", ep.name))?;

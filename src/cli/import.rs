@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use heatplan::io::files;
+use heatplan::files;
 use heatplan::io::import::{self, Format, Pool, ScenarioOptions, Target, Unknown};
 use heatplan::io::scenario::escape_controls;
 

@@ -187,10 +187,10 @@ pub fn escape_controls(s: &str) -> String {
     s.chars().map(|c| if c.is_control() { c.escape_unicode().to_string() } else { c.to_string() }).collect()
 }
 
-/// An output path of this run, checked before the run ([`heatplan::io::files::check_output`]: not
+/// An output path of this run, checked before the run ([`heatplan::files::check_output`]: not
 /// a link, a device, a directory or one of `inputs`); an error names the flag.
 pub fn check_output(flag: &str, path: &Path, inputs: &[&Path]) -> Result<(), String> {
-    heatplan::io::files::check_output(path, inputs).map_err(|e| format!("{flag}: {}", escape_controls(&e)))
+    heatplan::files::check_output(path, inputs).map_err(|e| format!("{flag}: {}", escape_controls(&e)))
 }
 
 /// The picture format of an output path (by its extension), checked before the run.
@@ -208,11 +208,11 @@ pub fn check_picture(flag: &str, path: &Path, inputs: &[&Path]) -> Result<image:
     Ok(format)
 }
 
-/// Write a picture whole or not at all ([`heatplan::io::files::write_atomic`]).
+/// Write a picture whole or not at all ([`heatplan::files::write_atomic`]).
 pub fn write_picture(path: &Path, img: &image::RgbImage, format: image::ImageFormat) -> Result<(), String> {
     let mut bytes = std::io::Cursor::new(Vec::new());
     img.write_to(&mut bytes, format).map_err(|e| format!("{}: cannot encode the picture: {e}", path.display()))?;
-    heatplan::io::files::write_atomic(path, bytes.get_ref())
+    heatplan::files::write_atomic(path, bytes.get_ref())
 }
 
 /// Refuse flags that the chosen mode does not read: `given` lists (flag, was it given).

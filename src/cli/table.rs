@@ -117,7 +117,7 @@ pub fn run(a: &TableArgs) -> Result<(), String> {
     }
     let kept = std::fs::read_to_string(&outputs.results).ok().and_then(|old| old.find(READING_MARKER).map(|i| old[i..].to_string()));
     let md = markdown(a, &protocol, &cells, &pictures, secs, kept.as_deref());
-    heatplan::io::files::write_atomic(&outputs.results, md.as_bytes())?;
+    heatplan::files::write_atomic(&outputs.results, md.as_bytes())?;
     eprintln!(
         "wrote {}, {}/fig4.{{png,svg}} and {} pictures in {}",
         outputs.results.display(),
@@ -153,7 +153,7 @@ impl Outputs {
     }
 
     /// Creates the directories and checks every file the run may write
-    /// ([`heatplan::io::files::check_output`]), none of them one of the weight files it reads.
+    /// ([`heatplan::files::check_output`]), none of them one of the weight files it reads.
     fn check(&self, a: &TableArgs) -> Result<(), String> {
         std::fs::create_dir_all(&self.pictures).map_err(|e| format!("--out: {}: {e}", self.pictures.display()))?;
         let weights: Vec<PathBuf> = match &a.weights_dir {
@@ -169,7 +169,7 @@ impl Outputs {
     }
 
     /// Fig. 4 as `img/fig4.png` and `img/fig4.svg`: drawn into a temporary directory beside
-    /// them, then each written whole ([`heatplan::io::files::write_atomic`]).
+    /// them, then each written whole ([`heatplan::files::write_atomic`]).
     fn fig4(&self, rows: &[ChartRow]) -> Result<(), String> {
         let tmp = tempfile::Builder::new()
             .prefix(".heatplan-fig4-")
@@ -179,7 +179,7 @@ impl Outputs {
         fig4(rows, &png, &svg)?;
         for (from, to) in [(png, self.img.join("fig4.png")), (svg, self.img.join("fig4.svg"))] {
             let bytes = std::fs::read(&from).map_err(|e| format!("{}: {e}", from.display()))?;
-            heatplan::io::files::write_atomic(&to, &bytes)?;
+            heatplan::files::write_atomic(&to, &bytes)?;
         }
         Ok(())
     }

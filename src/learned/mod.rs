@@ -3,11 +3,13 @@
 //!
 //! - [`generate`]: seeded random maps (the paper's distribution and a richer one);
 //! - [`families`]: map families beyond the paper's (mazes, rooms with doors, serpentines, ...);
+//! - [`expert`]: the behaviour-cloning expert, whose demonstrations train the BC baseline;
 //! - [`render`]: the network's input image, one renderer for training, CLI and page;
 //! - [`model`]: the U-net, its far-field head, weights and devices;
 //! - [`train`]: training (native only);
 //! - [`fields`]: the field sources (exact, Neumann, Gaussian, learned) and how each is computed.
 
+pub mod expert;
 pub mod families;
 pub mod fields;
 pub mod generate;

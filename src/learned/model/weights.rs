@@ -162,7 +162,7 @@ fn load(model: &mut UNet, bytes: &[u8], partial: bool) -> Result<Vec<String>, St
 }
 
 /// Write weights to a file (native only), creating the parent directory; the file is written
-/// whole or not at all, never through a link or onto a device ([`crate::io::files::write_atomic`]).
+/// whole or not at all, never through a link or onto a device ([`crate::files::write_atomic`]).
 #[cfg(not(target_arch = "wasm32"))]
 pub fn save_file(model: &UNet, path: &std::path::Path, precision: Precision) -> Result<(), String> {
     write_file(path, &to_bytes(model, precision)?)
@@ -181,7 +181,7 @@ fn write_file(path: &std::path::Path, bytes: &[u8]) -> Result<(), String> {
             std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         }
     }
-    crate::io::files::write_atomic(path, bytes)
+    crate::files::write_atomic(path, bytes)
 }
 
 /// Read weights from a file (native only), at most [`MAX_WEIGHTS_BYTES`] of it.

@@ -265,10 +265,10 @@ fn load_checkpoint_weights(bytes: &[u8], config: &TrainConfig, path: &Path, devi
 /// Export the checkpoint of a run directory as shipped weights (and redraw its loss plot).
 pub fn export(dir: &Path, out: &Path, precision: Precision) -> Result<(), String> {
     let files = RunFiles::in_dir(dir);
-    crate::io::files::check_output(out, &[])?;
+    crate::files::check_output(out, &[])?;
     let state = read_state(&files)?;
     let bytes = read_checked(&files, &state.weights, state.weights_fnv, "network")?;
     let model = weights::from_bytes(&bytes, &state.config.unet, &backend::device())?;
     let _ = plot_loss(&files.loss, &files.val, &files.plot);
-    crate::io::files::write_atomic(out, &weights::to_bytes(&model, precision)?)
+    crate::files::write_atomic(out, &weights::to_bytes(&model, precision)?)
 }

@@ -199,7 +199,7 @@ pub struct RunOptions {
 }
 
 /// How a run writes a file: a function of the path and the bytes. [`Writer::atomic`], the
-/// default, writes through [`crate::io::files::write_atomic`] (whole or not at all); a test can
+/// default, writes through [`crate::files::write_atomic`] (whole or not at all); a test can
 /// stand in one that fails at a chosen write, as a kill there would stop the run.
 #[derive(Clone)]
 pub struct Writer(pub std::sync::Arc<WriteFn>);
@@ -208,9 +208,9 @@ pub struct Writer(pub std::sync::Arc<WriteFn>);
 pub type WriteFn = dyn Fn(&std::path::Path, &[u8]) -> Result<(), String> + Send + Sync;
 
 impl Writer {
-    /// Every file through [`crate::io::files::write_atomic`].
+    /// Every file through [`crate::files::write_atomic`].
     pub fn atomic() -> Writer {
-        Writer(std::sync::Arc::new(crate::io::files::write_atomic))
+        Writer(std::sync::Arc::new(crate::files::write_atomic))
     }
 
     /// Write `bytes` to `path`.

@@ -8,7 +8,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
 use super::config::TrainConfig;
-use crate::evaluation::baselines::bc;
+use crate::learned::expert;
 use crate::learned::families;
 use crate::learned::generate;
 use crate::learned::model::unet::OUT_CHANNELS;
@@ -88,7 +88,7 @@ pub fn example_with(scene: &Scene, render_seed: u64, kind: Target, far_field_cap
             Some(cap) => far_field_target(scene, cap),
         },
         Target::Gaussian => crate::learned::fields::gaussian_field(scene).to_sigma_scaled(),
-        Target::Bc => bc::expert_target(scene, mix(render_seed, 0xbc)),
+        Target::Bc => expert::expert_target(scene, mix(render_seed, 0xbc)),
     };
     let mask = match kind {
         Target::Gaussian => vec![1.0; CELLS],

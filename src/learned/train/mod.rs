@@ -19,7 +19,7 @@
 //!   Adam state in files named by their step and the manifest `state.json` naming them, written
 //!   last, so that a run killed at any moment resumes from its last whole checkpoint; with
 //!   `loss.csv`, `val.csv` and `loss.png` next to them. Every file goes through
-//!   [`crate::io::files::write_atomic`].
+//!   [`crate::files::write_atomic`].
 //! - Validation ([`validate`]): held-out maps from a seed stream the training never draws from;
 //!   per-level cosine similarity between learned and exact score over free cells reachable from
 //!   a goal.

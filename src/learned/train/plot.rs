@@ -14,7 +14,7 @@ fn read_csv(path: &Path) -> Vec<Vec<f64>> {
 const PLOT_SIZE: (u32, u32) = (900, 540);
 
 /// Loss curve (per step and smoothed, log scale) with the validation MSE, as a PNG written whole
-/// or not at all ([`crate::io::files::write_atomic`]); nothing without a loss row.
+/// or not at all ([`crate::files::write_atomic`]); nothing without a loss row.
 pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), String> {
     let rows = read_csv(loss_csv);
     if rows.is_empty() {
@@ -26,7 +26,7 @@ pub fn plot_loss(loss_csv: &Path, val_csv: &Path, png: &Path) -> Result<(), Stri
     let img = image::RgbImage::from_raw(w, h, rgb).ok_or("the plot's buffer has the wrong size")?;
     let mut bytes = std::io::Cursor::new(Vec::new());
     img.write_to(&mut bytes, image::ImageFormat::Png).map_err(|e| format!("{}: {e}", png.display()))?;
-    crate::io::files::write_atomic(png, bytes.get_ref())
+    crate::files::write_atomic(png, bytes.get_ref())
 }
 
 /// Draw the loss rows and the validation rows into an RGB buffer of [`PLOT_SIZE`].

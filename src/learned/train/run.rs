@@ -53,7 +53,7 @@ fn prepare_run(config: &TrainConfig, opts: &RunOptions, files: &RunFiles) -> Res
         std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     }
     let inputs: Vec<&std::path::Path> = config.init.iter().map(|p| p.as_path()).collect();
-    crate::io::files::check_output(&opts.out, &inputs).map_err(|e| format!("--out {e}"))
+    crate::files::check_output(&opts.out, &inputs).map_err(|e| format!("--out {e}"))
 }
 
 /// The trainer and state a session starts from: a fresh network and Adam, or the checkpoint's.

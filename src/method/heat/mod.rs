@@ -9,14 +9,13 @@
 //! sweeps in all ([`recurrence`], on the blocked SIMD sweeps of [`stencil`], in bands on several
 //! cores for large maps). On large maps the widest levels continue on a grid of 2 x 2 blocks
 //! ([`coarse`]). [`reference`] is the plain explicit loop for tests and benchmarks, and
-//! [`bench_scene`] / [`tiled_scene`] build the benchmarks' maps.
+//! The benchmarks' maps are built by `evaluation::bench_maps`.
 //!
 //! The heat is all this module makes: its score is [`crate::method::score`]'s, and the fields a run plans
 //! on are assembled in [`crate::learned::fields`].
 
 use crate::method::map::{Grid, Map, Scene};
 
-mod bench_maps;
 mod chebyshev;
 mod coarse;
 mod isa;
@@ -25,7 +24,6 @@ pub mod reference;
 mod smooth;
 mod stencil;
 
-pub use bench_maps::{bench_scene, tiled_scene};
 pub use chebyshev::{power_coefficients, power_coefficients_tol, CHEB_TOL, CHEB_TOL_WIDE};
 pub use coarse::{COARSE_MIN_SIDE, COARSE_SIGMA_PX};
 pub(crate) use isa::Isa;

@@ -9,7 +9,7 @@
 //! thread, so the workers share no lock and no barrier, and a panic in one reaches the caller.
 //! Against a pool of its own threads meeting at a spin barrier after each block (spinning 2,000
 //! times before sleeping), in one binary, the two interleaved with one worker, 15 to 31 runs each
-//! on the benchmark maps (`heat::bench_scene`) in four rounds on the 2-core machine beside other
+//! on the benchmark maps (`evaluation::bench_maps::bench_scene`) in four rounds on the 2-core machine beside other
 //! jobs (load 2 to 3), the fork-join's time over the spin pool's is 0.95 / 1.22 / 1.05 / 0.86 at
 //! 256 x 256 and 0.92 / 1.03 / 0.97 / 0.81 at 512 x 512 (two workers; 0.72 / 0.96 / 1.15 / 1.35
 //! at 128 x 128 forced to two): a hand-written pool does not pay. The comparison is
