@@ -3,9 +3,6 @@
 
 use std::path::PathBuf;
 
-use super::data::SHIFT_MAX;
-use super::loss::LossWeights;
-use super::validate::Validation;
 use crate::learned::model::mirror;
 use crate::learned::model::unet::UNetConfig;
 pub use crate::learned::model::Target;
@@ -123,16 +120,6 @@ impl TrainConfig {
             _ => Ok(()),
         }
     }
-
-    /// What the training loss weighs.
-    pub fn loss_weights(&self) -> LossWeights {
-        LossWeights {
-            levels: self.level_weights,
-            direction: self.direction_weight,
-            close_goals: self.close_goal_weight,
-            freeze_fields: self.freeze_fields,
-        }
-    }
 }
 
 impl Default for TrainConfig {
@@ -240,21 +227,13 @@ pub struct TrainState {
     pub elapsed_secs: f64,
     /// The run's configuration.
     pub config: TrainConfig,
-    /// Fingerprint (FNV-1a) of the optimiser file written with this state (older checkpoints
-    /// have none).
+    /// Fingerprint (FNV-1a) of the optimiser file written with this state (absent from checkpoints made
+    /// without one).
     #[serde(default)]
     pub optim_fnv: Option<u64>,
 }
 
-/// What a finished (or paused) session reports.
-#[derive(Clone, Debug)]
-pub struct TrainReport {
-    pub steps_done: usize,
-    pub finished: bool,
-    /// Stopped early by SIGINT / SIGTERM (after writing a checkpoint).
-    pub interrupted: bool,
-    pub elapsed_secs: f64,
-    pub secs_per_step: f64,
-    pub last_loss: f32,
-    pub validation: Option<Validation>,
-}
+/// The default largest shift of [`super::data::shifted`] ([`TrainConfig::shift_max`]), px: the generators'
+/// goals are at least 6.4 px from the map's edge, so shifted ones come to 2.4 px before
+/// [`super::data::shifted`] limits them.
+pub const SHIFT_MAX: i32 = 4;

@@ -200,10 +200,6 @@ pub fn goal_cells(scene: &Scene, mask: &[f32]) -> Vec<f32> {
     cells_by_goal_distance(scene, mask, |d| d < REACH_GOAL_PX)
 }
 
-/// The default largest shift of [`shifted`] ([`TrainConfig::shift_max`]), px: the generators'
-/// goals are at least 6.4 px from the map's edge, so shifted ones come to 2.4 px before
-/// [`shifted`] limits them.
-pub const SHIFT_MAX: i32 = 4;
 /// [`shifted`] keeps the goals at least this far from the map's edge (px): 1.5 px clear of the
 /// 2-cell frame.
 pub const SHIFT_GOAL_MARGIN: f32 = 3.5;

@@ -3,6 +3,7 @@
 
 use burn::tensor::{Tensor, TensorData};
 
+use super::config::TrainConfig;
 use super::data::Batch;
 use crate::learned::model::backend;
 use crate::learned::model::far;
@@ -155,4 +156,16 @@ pub(super) fn tensors(b: &Batch, device: &backend::Device) -> (Tensor<4>, Tensor
     let y = Tensor::from_data(TensorData::new(b.target.clone(), [b.n, OUT_CHANNELS, SIZE, SIZE]), device);
     let plane = |v: &[f32]| Tensor::from_data(TensorData::new(v.to_vec(), [b.n, 1, SIZE, SIZE]), device);
     (x, y, [plane(&b.mask), plane(&b.close_mask), plane(&b.goal_mask)])
+}
+
+impl TrainConfig {
+    /// What the training loss weighs.
+    pub fn loss_weights(&self) -> LossWeights {
+        LossWeights {
+            levels: self.level_weights,
+            direction: self.direction_weight,
+            close_goals: self.close_goal_weight,
+            freeze_fields: self.freeze_fields,
+        }
+    }
 }

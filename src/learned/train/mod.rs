@@ -35,14 +35,14 @@ pub mod trainer;
 pub mod validate;
 
 pub use checkpoint::{export, TrainState};
-pub use config::{RunOptions, TrainConfig, TrainReport, Writer};
+pub use config::{RunOptions, TrainConfig, Writer, SHIFT_MAX};
 pub use data::{
     close_goal_cells, example, example_with, far_field_target, goal_cells, make_batch, random_scene, shifted, Batch, DataMix, Example,
-    REACH_GOAL_PX, SHIFT_GOAL_MARGIN, SHIFT_MAX,
+    REACH_GOAL_PX, SHIFT_GOAL_MARGIN,
 };
 pub use loss::{close_goal_loss, direction_loss, far_head_loss, LossWeights, DIRECTION_LEVELS, FOCAL_GAMMA};
 pub use plot::plot_loss;
-pub use run::{request_stop, train};
+pub use run::{request_stop, train, TrainReport};
 pub use trainer::Trainer;
 pub use validate::{field_cosine, reachable_free_cells, validate, validation_scenes, Validation};
 

@@ -10,7 +10,7 @@ use burn::module::Module;
 use burn::optim::AdamConfig;
 
 use super::checkpoint::{fresh_model, read_state, resume, save_checkpoint, RunFiles, TrainState};
-use super::config::{RunOptions, TrainConfig, TrainReport};
+use super::config::{RunOptions, TrainConfig};
 use super::data::{spawn_loader, DataMix};
 use super::logs::RunLogs;
 use super::trainer::Trainer;
@@ -200,4 +200,17 @@ fn progress_bar(steps: usize, at: usize) -> indicatif::ProgressBar {
     bar.set_position(at as u64);
     bar.reset_eta();
     bar
+}
+
+/// What a finished (or paused) training run reports.
+#[derive(Clone, Debug)]
+pub struct TrainReport {
+    pub steps_done: usize,
+    pub finished: bool,
+    /// Stopped early by SIGINT / SIGTERM (after writing a checkpoint).
+    pub interrupted: bool,
+    pub elapsed_secs: f64,
+    pub secs_per_step: f64,
+    pub last_loss: f32,
+    pub validation: Option<Validation>,
 }
