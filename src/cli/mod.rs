@@ -181,11 +181,8 @@ pub fn check_run_size(what: &str, flag: &str, particles: usize, params: &Sampler
     Ok(())
 }
 
-/// `s` with its control characters (C0, DEL and C1) escaped as `\u{1b}`, so that text read
-/// from a file (a scenario's name) cannot move the cursor or recolour the terminal.
-pub fn escape_controls(s: &str) -> String {
-    s.chars().map(|c| if c.is_control() { c.escape_unicode().to_string() } else { c.to_string() }).collect()
-}
+/// Text from files printed with its control characters escaped (one rule for every front end).
+pub use heatplan::io::scenario::escape_controls;
 
 /// An output path of this run, checked before the run ([`heatplan::files::check_output`]: not
 /// a link, a device, a directory or one of `inputs`); an error names the flag.
