@@ -29,8 +29,8 @@ pub struct BenchArgs {
     /// 60 s at 256).
     #[arg(long, default_value_t = 128)]
     pub plain_up_to: usize,
-    /// Also time the exact field with each idea of the solver switched off, and the solver
-    /// first solver (`heat::v0`), at every size (same run, interleaved).
+    /// Also time the exact field with each idea of the solver switched off, at every size (same
+    /// run, interleaved).
     #[arg(long)]
     pub ablation: bool,
     /// Also time the learned fields of these networks (heat weight files), interleaved with the
