@@ -34,9 +34,13 @@ fn main() {
     // A closed stdout (`heatplan eval | head`) ends the process quietly, as it ends other Unix
     // tools, instead of a panic in `println!` (Rust ignores SIGPIPE by default).
     #[cfg(unix)]
-    // SAFETY: restoring the default action of one signal before any thread is started.
+    // A write past the file-size limit (`ulimit -f`) fails with an error instead of killing the
+    // process, so the whole-or-nothing writer (`heatplan::files`) removes its temporary file and
+    // reports the failure.
+    // SAFETY: setting the action of two signals before any thread is started.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
     }
     let cli = Cli::parse();
     let result = match &cli.command {

@@ -537,7 +537,8 @@ fn outputs_are_checked_before_the_run() {
     assert_eq!(std::fs::read(&target).unwrap(), b"keep");
 }
 
-/// Run heatplan with a file-size limit of `bytes` (a write past it fails with EFBIG).
+/// Run heatplan with a file-size limit of `bytes` (heatplan ignores SIGXFSZ, so a write past it
+/// fails with EFBIG instead of killing the process).
 #[cfg(unix)]
 fn heatplan_with_file_limit(args: &[&str], bytes: u64) -> std::process::Output {
     use std::os::unix::process::CommandExt;
@@ -548,7 +549,6 @@ fn heatplan_with_file_limit(args: &[&str], bytes: u64) -> std::process::Output {
         cmd.pre_exec(move || {
             let limit = libc::rlimit { rlim_cur: bytes as libc::rlim_t, rlim_max: bytes as libc::rlim_t };
             libc::setrlimit(libc::RLIMIT_FSIZE, &limit);
-            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
             Ok(())
         });
     }
