@@ -490,7 +490,9 @@ fn negative_values_are_refused_naming_the_flag() {
         assert!(!err.contains("unexpected argument"), "{args:?}: {err}");
     }
     // Real-valued flags take the negative value and their range check names them.
-    for (flag, value) in [("--eps", "-1"), ("--drift-clip", "-1"), ("--wall-push", "-0.5"), ("--wall-margin", "-3")] {
+    for (flag, value) in
+        [("--eps", "-1"), ("--k1", "-0.6"), ("--k2", "-0.4"), ("--drift-clip", "-1"), ("--wall-push", "-0.5"), ("--wall-margin", "-3")]
+    {
         expect_error(&["plan", "examples/uni.json", "-o", &png, flag, value], &format!("{flag}: "));
     }
     expect_error(&["plan", "examples/uni.json", "-o", &png, "--particles", "1.5"], "not a whole number");

@@ -244,11 +244,11 @@ pub fn check_params(p: &SamplerParams) -> Result<(), ParamError> {
     if !finite_pos(p.eps) {
         return bad("eps", format!("must be a positive number, got {}", p.eps));
     }
-    if !p.k1.is_finite() {
-        return bad("k1", format!("must be finite, got {}", p.k1));
+    if !(p.k1.is_finite() && p.k1 >= 0.0) {
+        return bad("k1", format!("must be a finite number >= 0 (the drift's step factor), got {}", p.k1));
     }
-    if !p.k2.is_finite() {
-        return bad("k2", format!("must be finite, got {}", p.k2));
+    if !(p.k2.is_finite() && p.k2 >= 0.0) {
+        return bad("k2", format!("must be a finite number >= 0 (the noise's factor), got {}", p.k2));
     }
     if !finite_non_neg(p.drift_gain) {
         return bad("drift_gain", format!("must be a non-negative number, got {}", p.drift_gain));
