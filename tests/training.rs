@@ -203,6 +203,9 @@ fn training_is_reproducible_and_resumable() {
     let load =
         |name: &str| weights::load_file(&base.join(name).join("w.bpk"), &config.unet, &device()).map(|m| LearnedField::new(m, device()));
     assert_eq!(load("a").unwrap().raw_from_planes(&planes, 1), load("b").unwrap().raw_from_planes(&planes, 1));
+    // The final weights record what they were trained on, so they cannot be loaded as another kind of field.
+    let out = std::fs::read(base.join("a").join("w.bpk")).unwrap();
+    assert_eq!(weights::target_of(&out).unwrap(), Some(config.target));
     let state = train::checkpoint::read_state(&train::checkpoint::RunFiles::in_dir(&base.join("a"))).unwrap();
     assert_eq!((state.weights.as_str(), state.optim.as_str()), ("ckpt-0000004.bpk", "optim-0000004.bin"));
     for f in ["loss.csv", "val.csv", "loss.png", "state.json", &state.weights, &state.optim] {

@@ -270,5 +270,5 @@ pub fn export(dir: &Path, out: &Path, precision: Precision) -> Result<(), String
     let bytes = read_checked(&files, &state.weights, state.weights_fnv, "network")?;
     let model = weights::from_bytes(&bytes, &state.config.unet, &backend::device())?;
     let _ = plot_loss(&files.loss, &files.val, &files.plot);
-    crate::files::write_atomic(out, &weights::to_bytes(&model, precision)?)
+    crate::files::write_atomic(out, &weights::to_bytes_for(&model, precision, state.config.target)?)
 }

@@ -153,12 +153,13 @@ pub fn train(config: &TrainConfig, opts: &RunOptions) -> Result<TrainReport, Str
     finish(&trainer, &state, opts, session, interrupted)
 }
 
-/// The session's report, after writing the final weights if the run is done.
+/// The run's report, after writing the final weights (which record the run's target) if the
+/// run is done.
 fn finish(trainer: &Trainer, state: &TrainState, opts: &RunOptions, session: Session, interrupted: bool) -> Result<TrainReport, String> {
     let finished = state.step >= state.config.steps;
     if finished {
         let precision = if opts.f32_out { Precision::F32 } else { Precision::F16 };
-        opts.writer.write(&opts.out, &weights::to_bytes(&trainer.model.valid(), precision)?)?;
+        opts.writer.write(&opts.out, &weights::to_bytes_for(&trainer.model.valid(), precision, state.config.target)?)?;
     }
     Ok(TrainReport {
         steps_done: state.step,
