@@ -1,17 +1,10 @@
 //! The `heatplan` binary end to end: plan, render and eval on the example scenarios, and clear
 //! errors (exit status 2, the field named) on bad input.
 
+#[path = "common/cli.rs"]
+mod cli_common;
+use cli_common::{expect_error, heatplan, tmp};
 use std::process::Command;
-
-fn heatplan(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_heatplan")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("run heatplan")
-}
-
-fn tmp(name: &str) -> String {
-    let dir = std::env::temp_dir().join(format!("heatplan-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name).to_string_lossy().into_owned()
-}
 
 #[test]
 fn plan_draws_a_picture_and_prints_metrics() {
@@ -107,14 +100,6 @@ fn an_eval_report_names_the_network() {
     assert_eq!(given["goal_layer"], "under-walls");
     let headless = network(&["--weights", "pretrained/heat.bpk", "--no-far-head"]);
     assert_eq!(headless["far_head"], false);
-}
-
-fn expect_error(args: &[&str], needle: &str) {
-    let r = heatplan(args);
-    assert_eq!(r.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert!(err.contains(needle), "{args:?}: expected '{needle}' in: {err}");
-    assert!(!err.contains("panicked"), "{err}");
 }
 
 #[test]

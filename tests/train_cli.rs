@@ -3,25 +3,9 @@
 //! and warm starts are checked, a fine-tune keeps its network's goal layer, and the help names
 //! what a retraining needs.
 
-use std::process::Command;
-
-fn heatplan(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_heatplan")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("run heatplan")
-}
-
-fn tmp(name: &str) -> String {
-    let dir = std::env::temp_dir().join(format!("heatplan-train-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name).to_string_lossy().into_owned()
-}
-
-fn expect_error(args: &[&str], needle: &str) {
-    let r = heatplan(args);
-    assert_eq!(r.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert!(err.contains(needle), "{args:?}: expected '{needle}' in: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-}
+#[path = "common/cli.rs"]
+mod cli_common;
+use cli_common::{expect_error, heatplan, tmp};
 
 /// A run of `steps` steps of a width-8 network (fast) in `run`, with `extra` flags; its weights
 /// at `run/w.bpk`.
