@@ -1,4 +1,4 @@
-//! The product's output files: each is written whole or not at all, never over one of the run's
+//! Reading input files with a bound, and the product's output files (native only): each is written whole or not at all, never over one of the run's
 //! inputs, never through a symbolic link and never onto a device or a directory.
 //!
 //! A file is written to a temporary file in the same directory, synced, then renamed over the
@@ -6,6 +6,7 @@
 //! the platforms this crate runs on), so a reader sees the old file or the new one. Output paths
 //! are checked with [`check_output`] before a run starts, so a long run does not fail at its end.
 
+#[cfg(not(target_arch = "wasm32"))]
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -40,7 +41,17 @@ pub fn check_output(path: &Path, inputs: &[&Path]) -> Result<(), String> {
     }
 }
 
+/// The first `cap + 1` bytes of the file at `path` at most: a caller that finds more than `cap`
+/// refuses the file as too large, and a device that never ends (`/dev/zero`) is not read on.
+pub fn read_at_most(path: &Path, cap: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read as _;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?.take(cap + 1).read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
 /// Writes `bytes` to `path` whole or not at all (see the module doc).
+#[cfg(not(target_arch = "wasm32"))]
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
     write_atomic_with(path, |w| w.write_all(bytes))
 }
@@ -48,6 +59,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
 /// Writes the output of `write` to `path` whole or not at all: if `write` fails (a full disk, a
 /// file-size limit, an error of the caller's), the destination keeps what it held and no
 /// temporary file is left behind.
+#[cfg(not(target_arch = "wasm32"))]
 pub fn write_atomic_with(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<(), String> {
     check_output(path, &[])?;
     let shown = path.display();
@@ -98,7 +110,7 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, not(target_arch = "wasm32")))]
 mod tests {
     use super::*;
 

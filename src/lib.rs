@@ -5,8 +5,8 @@
 //! reached. The crate is layered; a layer uses the ones above it in this list, never one below:
 //!
 //! - [`params`]: every number of the method, and every bound on what a user gives, in one place;
-//!   [`seed`]: seeds and the named-enum helper shared by every layer; [`files`] (native only):
-//!   output files written whole or not at all, never over an input;
+//!   [`seed`]: seeds and the named-enum helper shared by every layer; [`files`]: input
+//!   files read with a bound, output files (native only) written whole or not at all;
 //! - [`method`]: the paper's method on a given map: map and insulators, heat solver, score,
 //!   forward process, Langevin sampler, far field, metrics;
 //! - [`learned`]: the learned score field: training maps, the input image, the U-net, its
@@ -17,7 +17,6 @@
 //! - `web` (wasm32 only): the page's wasm API, marshalling only. The CLI is the `heatplan` binary
 //!   (`src/cli/`).
 
-#[cfg(not(target_arch = "wasm32"))]
 pub mod files;
 pub mod params;
 pub mod seed;

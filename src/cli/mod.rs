@@ -231,14 +231,12 @@ pub fn load_scenario(path: &str) -> Result<(Scenario, Scene), String> {
 /// [`load_scenario`] with the robot radius of `--radius` instead of the file's: the file is
 /// validated with that radius (a version 1 file becomes version 2, which it is a subset of).
 pub fn load_scenario_with(path: &str, radius: Option<usize>) -> Result<(Scenario, Scene), String> {
-    use std::io::Read as _;
     if let Some(r) = radius {
         check_radius(r)?;
     }
-    let file = std::fs::File::open(path).map_err(|e| format!("{path}: cannot read: {e}"))?;
     // Read at most one byte past the limit: a huge file (or /dev/zero) is refused, not read.
-    let mut bytes = Vec::new();
-    file.take(MAX_SCENARIO_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("{path}: cannot read: {e}"))?;
+    let bytes =
+        heatplan::files::read_at_most(Path::new(path), MAX_SCENARIO_BYTES as u64).map_err(|e| format!("{path}: cannot read: {e}"))?;
     let loaded = match radius {
         None => scenario::load(&bytes),
         Some(r) => scenario::parse_bytes(&bytes).and_then(|mut sc| {

@@ -58,9 +58,7 @@ pub fn detect_format(name: &str, bytes: &[u8]) -> Result<Format, ImportError> {
 /// read, so a device that never ends is refused as too large.
 fn read_capped(path: &Path, cap: u64, limit: &str) -> Result<Vec<u8>, ImportError> {
     let file = path.display().to_string();
-    let f = std::fs::File::open(path).map_err(|e| ImportError::Io { file: file.clone(), message: e.to_string() })?;
-    let mut bytes = Vec::new();
-    f.take(cap + 1).read_to_end(&mut bytes).map_err(|e| ImportError::Io { file: file.clone(), message: e.to_string() })?;
+    let bytes = crate::files::read_at_most(path, cap).map_err(|e| ImportError::Io { file: file.clone(), message: e.to_string() })?;
     if bytes.len() as u64 > cap {
         return Err(ImportError::File {
             file,

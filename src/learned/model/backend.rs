@@ -61,6 +61,8 @@ pub fn device() -> Device {
 }
 
 /// Every CPU backend compiled into this build, by name (Flex first when it is there).
+// The pushes depend on the features compiled in, so `vec![...]` cannot list them.
+#[allow(clippy::vec_init_then_push)]
 pub fn cpu_devices() -> Vec<(&'static str, Device)> {
     let mut devices = Vec::new();
     #[cfg(feature = "flex")]

@@ -196,10 +196,7 @@ pub fn load_file(path: &std::path::Path, config: &UNetConfig, device: &Device) -
 /// name the file (the caller does).
 #[cfg(not(target_arch = "wasm32"))]
 pub fn read_file(path: &std::path::Path) -> Result<Vec<u8>, String> {
-    use std::io::Read as _;
-    let file = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
-    let mut bytes = Vec::new();
-    file.take(MAX_WEIGHTS_BYTES as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("cannot read: {e}"))?;
+    let bytes = crate::files::read_at_most(path, MAX_WEIGHTS_BYTES as u64).map_err(|e| format!("cannot read: {e}"))?;
     check_size(bytes.len())?;
     Ok(bytes)
 }
